@@ -1,0 +1,1 @@
+//! The interpreter: runs checked programs on a target.

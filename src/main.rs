@@ -1,0 +1,5 @@
+//! The `fprog` command line: see `fprog --help`.
+
+fn main() -> std::process::ExitCode {
+    fprog::cli::main()
+}

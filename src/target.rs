@@ -1,0 +1,1 @@
+//! The `Target` trait: what the interpreter drives, simulated or real.
