@@ -1,9 +1,24 @@
-//! The controller core of the paper (Hirzinger-style inner-loop force control
-//! with a predictive, Smith-predictor-like force and impedance controller).
+//! The controller core of the paper: per axis of a task frame it turns set
+//! points and measurements into increments of the correction p_cor of the
+//! planned path (eq. 2-4), with the predictive force and impedance
+//! controller (sections 4-8), distance, velocity and position control
+//! (section 9), limiters (Fig. 7, eq. 18), bumpless switch-over and
+//! supervision.
 //!
-//! Pure: no I/O, no clock, no heap allocation per cycle, no language types.
-//! Time is the cycle count handed in; one call advances one cycle.
+//! Pure: no I/O, no clock, no heap allocation per cycle, no language types,
+//! nothing of `std` beyond `core` and nalgebra ([`math`] wraps the
+//! elementary functions). Time is the cycle handed in; one call to
+//! [`TaskCore::step`] advances one cycle, deterministically.
 
+pub mod axis;
+pub mod filter;
+pub mod math;
 pub mod mode;
+pub mod model;
+pub mod params;
+pub mod task;
 
+pub use axis::{Axis, AxisDefaults, AxisInput, AxisOutput, Fault};
 pub use mode::ModeKind;
+pub use params::{ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, ParamError};
+pub use task::{Six, TaskCore, TaskInput, TaskOutput, AXES};

@@ -1,0 +1,151 @@
+//! The six axes of a task frame, and the transformation of measurements
+//! into the frame and of corrections out of it (paper, Fig. 1 and 2).
+//!
+//! Inputs come in base coordinates with the rotation R from the task frame to
+//! base; outputs are per-axis task-frame values plus the increment rotated
+//! into base (translational and rotational parts each multiplied by R).
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::axis::{Axis, AxisDefaults, AxisInput, AxisOutput, Fault};
+use super::params::{ControllerSpec, ParamError};
+use super::ModeKind;
+
+/// A 6-vector x y z rx ry rz.
+pub type Six = [f64; 6];
+
+/// The axes' names in order.
+pub const AXES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
+
+/// True for the rotational axes rx, ry, rz.
+pub const fn is_rotational(axis: usize) -> bool {
+    axis >= 3
+}
+
+/// Measurements for one cycle.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub struct TaskInput {
+    /// Rotation from the task frame to base.
+    pub rotation: Matrix3<f64>,
+    /// Measured wrench the robot exerts on the world, in base (N, Nm).
+    pub wrench: Six,
+    /// For each axis in distance control, its sensor's reading (m).
+    pub distance: Six,
+    /// Position loop error p_des - p_act in base (m, rad).
+    pub servo_error: Six,
+}
+
+/// What a cycle of the task produces.
+#[derive(Clone, Copy, PartialEq, Debug, Default)]
+pub struct TaskOutput {
+    /// Per axis, in the task frame.
+    pub axes: [AxisOutput; 6],
+    /// The increment of p_cor rotated into base.
+    pub increment_base: Six,
+    /// The corrective velocity in base.
+    pub v_base: Six,
+    /// The corrective acceleration in base.
+    pub a_base: Six,
+    /// The measured force or distance each axis used, in the task frame.
+    pub f_act: Six,
+    /// The first fault of this cycle, with its axis.
+    pub fault: Option<(usize, Fault)>,
+}
+
+/// Six axes with their controllers.
+#[derive(Clone, Debug)]
+pub struct TaskCore {
+    axes: [Axis; 6],
+}
+
+/// Rotates a 6-vector's translational and rotational parts by `r`.
+pub fn rotate(r: &Matrix3<f64>, v: &Six) -> Six {
+    let t = r * Vector3::new(v[0], v[1], v[2]);
+    let w = r * Vector3::new(v[3], v[4], v[5]);
+    [t[0], t[1], t[2], w[0], w[1], w[2]]
+}
+
+impl TaskCore {
+    /// Six axes at rest in position control; `defaults(i)` gives axis i's.
+    pub fn new(cycle: f64, defaults: impl Fn(usize) -> AxisDefaults) -> TaskCore {
+        TaskCore {
+            axes: core::array::from_fn(|i| Axis::new(cycle, defaults(i))),
+        }
+    }
+
+    /// Switches axis `i` (bumpless).
+    pub fn switch(&mut self, i: usize, spec: &ControllerSpec) -> Result<(), ParamError> {
+        self.axes[i].switch(spec)
+    }
+
+    /// Changes axis `i`'s parameters on line.
+    pub fn retune(&mut self, i: usize, spec: &ControllerSpec) -> Result<(), ParamError> {
+        self.axes[i].retune(spec)
+    }
+
+    /// Axis `i`.
+    pub fn axis(&self, i: usize) -> &Axis {
+        &self.axes[i]
+    }
+
+    /// Every axis's controller kind.
+    pub fn modes(&self) -> [ModeKind; 6] {
+        core::array::from_fn(|i| self.axes[i].kind())
+    }
+
+    /// Advances all six axes by one cycle.
+    pub fn step(&mut self, input: &TaskInput) -> TaskOutput {
+        let rt = input.rotation.transpose();
+        let wrench = rotate(&rt, &input.wrench);
+        let servo_error = rotate(&rt, &input.servo_error);
+        let mut out = TaskOutput::default();
+        for i in 0..6 {
+            let f_act = if self.axes[i].kind() == ModeKind::Distance {
+                input.distance[i]
+            } else {
+                wrench[i]
+            };
+            out.f_act[i] = f_act;
+            out.axes[i] = self.axes[i].step(&AxisInput {
+                f_act,
+                servo_error: servo_error[i],
+            });
+            if out.fault.is_none() {
+                if let Some(f) = out.axes[i].fault {
+                    out.fault = Some((i, f));
+                }
+            }
+        }
+        if out.fault.is_some() {
+            self.halt();
+        }
+        let pick = |f: fn(&AxisOutput) -> f64| -> Six { core::array::from_fn(|i| f(&out.axes[i])) };
+        out.increment_base = rotate(&input.rotation, &pick(|a| a.increment));
+        out.v_base = rotate(&input.rotation, &pick(|a| a.v_cor));
+        out.a_base = rotate(&input.rotation, &pick(|a| a.a_cor));
+        out
+    }
+
+    /// Halts every axis within its acceleration limit.
+    pub fn halt(&mut self) {
+        for a in &mut self.axes {
+            a.halt();
+        }
+    }
+
+    /// True when no axis has a corrective velocity.
+    pub fn at_rest(&self) -> bool {
+        self.axes.iter().all(Axis::at_rest)
+    }
+
+    /// Takes every axis's correction into the plan; returns the corrections
+    /// (task frame) that the caller adds to the plan.
+    pub fn rebase(&mut self) -> Six {
+        core::array::from_fn(|i| self.axes[i].rebase())
+    }
+
+    /// p_cor of every axis (task frame).
+    pub fn p_cor(&self) -> Six {
+        core::array::from_fn(|i| self.axes[i].p_cor())
+    }
+}
