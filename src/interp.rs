@@ -1,1 +1,3 @@
 //! The interpreter: runs checked programs on a target.
+
+pub mod lockstep;

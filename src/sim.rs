@@ -1,2 +1,6 @@
-//! Simulated plants: the decoupled axes of the paper, the Manutec r2, the
-//! world they touch and their sensors.
+//! Simulated plants: the decoupled axes of the paper, the world they touch
+//! and their sensors.
+
+pub mod decoupled;
+pub mod sensor;
+pub mod world;

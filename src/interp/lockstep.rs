@@ -1,0 +1,115 @@
+//! One control cycle in lockstep: measurements from the target into the
+//! controller core, the core's corrections and the plan back to the target.
+//!
+//! This is the whole real-time path; it allocates nothing and does no I/O.
+
+use nalgebra::Matrix3;
+
+use crate::control::task::rotate;
+use crate::control::{ModeKind, Six, TaskCore, TaskInput, TaskOutput};
+use crate::target::{Command, Target, TargetFault};
+use crate::trace::AxesRecord;
+
+/// The core and the target, with the plan and the active task frame.
+#[derive(Clone, Debug)]
+pub struct Lockstep<T> {
+    /// The controller core of the active task (all `position` without one).
+    pub core: TaskCore,
+    /// The robot.
+    pub target: T,
+    /// Planned pose p_pln in base, updated by the planner each cycle.
+    pub plan: Six,
+    /// Planned velocity in base.
+    pub plan_velocity: Six,
+    /// Planned joints for joint-space motion.
+    pub plan_joints: Option<[f64; 6]>,
+    /// Rotation from the task frame to base.
+    pub rotation: Matrix3<f64>,
+    /// Origin of the task frame in base (for positions in the trace).
+    pub origin: Six,
+    /// For each axis, the index of the distance sensor it reads.
+    pub distance_sensor: [Option<usize>; 6],
+    /// Cycles run.
+    pub cycles: u64,
+}
+
+impl<T: Target> Lockstep<T> {
+    /// Runs one cycle; returns the core's output.
+    pub fn cycle(&mut self) -> Result<TaskOutput, TargetFault> {
+        let m = *self.target.measurement();
+        let input = TaskInput {
+            rotation: self.rotation,
+            wrench: m.wrench,
+            distance: self.distances(),
+            servo_error: m.servo_error,
+        };
+        let out = self.core.step(&input);
+        let command = Command {
+            plan: self.plan,
+            plan_joints: self.plan_joints,
+            plan_velocity: self.plan_velocity,
+            increment: out.increment_base,
+            v_cor: out.v_base,
+            a_cor: out.a_base,
+        };
+        self.target.step(&command)?;
+        self.cycles += 1;
+        Ok(out)
+    }
+
+    /// For each axis, the reading of the distance sensor it uses (NaN for none).
+    fn distances(&self) -> Six {
+        let m = self.target.measurement();
+        core::array::from_fn(|i| self.distance_sensor[i].map_or(f64::NAN, |s| m.distances[s]))
+    }
+
+    /// What each axis measures now, in the task frame: the wrench the robot
+    /// exerts, or the distance on a distance axis.
+    pub fn task_measurement(&self) -> Six {
+        let wrench = rotate(&self.rotation.transpose(), &self.target.measurement().wrench);
+        let distance = self.distances();
+        let modes = self.core.modes();
+        core::array::from_fn(|i| {
+            if modes[i] == ModeKind::Distance {
+                distance[i]
+            } else {
+                wrench[i]
+            }
+        })
+    }
+
+    /// Seconds since the start.
+    pub fn time(&self) -> f64 {
+        self.cycles as f64 * self.target.cycle()
+    }
+
+    /// The axes record at the end of the last cycle, in the task frame: set
+    /// points, what each axis measures now, p_pln, p_cor and p_des held
+    /// during the cycle, and p_act now.
+    pub fn record(&self) -> AxesRecord {
+        let m = self.target.measurement();
+        let rt = self.rotation.transpose();
+        let rel = |v: &Six| -> Six {
+            let d: Six = core::array::from_fn(|i| v[i] - self.origin[i]);
+            rotate(&rt, &d)
+        };
+        let p_pln = rel(&self.plan);
+        let p_cor = self.core.p_cor();
+        let p_des: Six = core::array::from_fn(|i| p_pln[i] + p_cor[i]);
+        let err = rotate(&rt, &m.servo_error);
+        let modes = self.core.modes();
+        AxesRecord {
+            t: self.time(),
+            mode: modes,
+            f_des: core::array::from_fn(|i| match modes[i] {
+                ModeKind::Position => 0.0,
+                _ => self.core.axis(i).settings().mode.setpoint(),
+            }),
+            f_act: self.task_measurement(),
+            p_pln,
+            p_cor,
+            p_des,
+            p_act: core::array::from_fn(|i| p_des[i] - err[i]),
+        }
+    }
+}
