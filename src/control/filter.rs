@@ -13,13 +13,11 @@ pub fn second_order_gains(c: f64, cycle: f64) -> (f64, f64) {
     (1.5 - a - 0.5 * a * a, 1.0 - 2.0 * a + a * a)
 }
 
-/// Gain g of the first-order filter `δp = g (p*_des - x2)`. With the
-/// trapezoidal summation of eq. 2 the loop is of second order; g places its
-/// dominant pole exactly at z = e^{-cT} (the other lies at g/2 / e^{-cT},
-/// near the origin).
+/// Gain g of the first-order filter `δp = g (p*_des - x2)` of Fig. 4: the
+/// P-unit c in front of the plant model's integrator, so g = c T (a first-order
+/// system with its pole at s = -c, section 4).
 pub fn first_order_gain(c: f64, cycle: f64) -> f64 {
-    let a = exp(-c * cycle);
-    2.0 * a * (1.0 - a) / (1.0 + a)
+    c * cycle
 }
 
 /// The velocity limit that keeps the acceleration-limited second-order
@@ -86,12 +84,14 @@ mod tests {
     }
 
     #[test]
-    fn first_order_gain_places_a_root_at_e_to_the_minus_c_t() {
+    fn first_order_loop_has_its_slow_pole_near_e_to_the_minus_c_t() {
+        // With the trapezoidal sum of eq. 2 the loop is
+        // z^2 - (1 - g/2) z + g/2; its slow root approximates e^{-cT}.
         let (c, t) = (50.0, 0.002);
         let g = first_order_gain(c, t);
-        let a = (-c * t as f64).exp();
-        // z^2 - (1 - g/2) z + g/2 at z = a
-        assert!((a * a - (1.0 - g / 2.0) * a + g / 2.0).abs() < 1e-15);
+        let b = 1.0 - g / 2.0;
+        let slow = 0.5 * (b + (b * b - 2.0 * g).sqrt());
+        assert!((slow - (-c * t as f64).exp()).abs() < 0.01, "{slow}");
     }
 
     #[test]
