@@ -1,3 +1,377 @@
-//! The interpreter: runs checked programs on a target.
+//! The interpreter: runs a [`Checked`] program on a [`Target`], statement by
+//! statement, advancing the controller core and the target cycle by cycle in
+//! lockstep (so a simulated run is deterministic).
+//!
+//! Stages: a `Checked` program (known free of name, kind and dimension
+//! errors) becomes a running [`Interpreter`], which owns the environment, the
+//! declared tasks, sensors and world and, once the robot is needed, the
+//! [`Lockstep`] of core and target. Any statement can be run on its own
+//! ([`Interpreter::exec_stmts`]), which is what the REPL builds on. A runtime
+//! error halts the robot bumplessly (plan and corrections decelerate within
+//! their limits) before it is reported.
 
+mod eval;
+mod exec;
 pub mod lockstep;
+mod motion;
+mod setup;
+pub mod value;
+
+use std::io::Write;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use crate::check::{self, Checked};
+use crate::diag::{Diag, Kind};
+use crate::syntax::ast::{Block, Ident};
+use crate::syntax::span::{SourceMap, Span};
+use crate::target::{Target, TargetFault};
+use crate::trace::{AxesRecord, JointsRecord, WrenchRecord};
+
+pub use lockstep::Lockstep;
+pub use value::Value;
+
+/// Receives what a run produces, cycle by cycle: a trace recorder, an
+/// in-memory recording for tests, a progress display.
+pub trait Observer {
+    /// One control cycle. Called inside the loop: must not block or allocate.
+    fn cycle(
+        &mut self,
+        axes: &AxesRecord,
+        joints: &JointsRecord,
+        wrench: Option<&WrenchRecord>,
+    ) -> Result<(), String>;
+    /// A program event: a statement started, a switch-over, a print, an error.
+    fn event(&mut self, t: f64, line: u32, text: &str);
+}
+
+/// An observer that keeps nothing.
+#[derive(Debug, Default)]
+pub struct NoObserver;
+
+impl Observer for NoObserver {
+    fn cycle(&mut self, _: &AxesRecord, _: &JointsRecord, _: Option<&WrenchRecord>) -> Result<(), String> {
+        Ok(())
+    }
+    fn event(&mut self, _: f64, _: u32, _: &str) {}
+}
+
+/// An observer that keeps every record in memory.
+#[derive(Debug, Default, Clone)]
+pub struct Recording {
+    /// `/fprog/axes`.
+    pub axes: Vec<AxesRecord>,
+    /// `/fprog/joints`.
+    pub joints: Vec<JointsRecord>,
+    /// `/fprog/wrench`.
+    pub wrench: Vec<WrenchRecord>,
+    /// `/fprog/events` as (t, line, text).
+    pub events: Vec<(f64, u32, String)>,
+}
+
+impl Observer for Recording {
+    fn cycle(&mut self, axes: &AxesRecord, joints: &JointsRecord, wrench: Option<&WrenchRecord>) -> Result<(), String> {
+        self.axes.push(*axes);
+        self.joints.push(*joints);
+        if let Some(w) = wrench {
+            self.wrench.push(*w);
+        }
+        Ok(())
+    }
+    fn event(&mut self, t: f64, line: u32, text: &str) {
+        self.events.push((t, line, text.to_string()));
+    }
+}
+
+impl<O: Observer + ?Sized> Observer for &mut O {
+    fn cycle(&mut self, a: &AxesRecord, j: &JointsRecord, w: Option<&WrenchRecord>) -> Result<(), String> {
+        (**self).cycle(a, j, w)
+    }
+    fn event(&mut self, t: f64, line: u32, text: &str) {
+        (**self).event(t, line, text)
+    }
+}
+
+impl<T: Target + ?Sized> Target for Box<T> {
+    fn cycle(&self) -> f64 {
+        (**self).cycle()
+    }
+    fn step(&mut self, command: &crate::target::Command) -> Result<(), TargetFault> {
+        (**self).step(command)
+    }
+    fn measurement(&self) -> &crate::target::Measurement {
+        (**self).measurement()
+    }
+    fn fold_correction(&mut self) -> crate::control::Six {
+        (**self).fold_correction()
+    }
+    fn world_mut(&mut self) -> Option<&mut crate::sim::world::World> {
+        (**self).world_mut()
+    }
+}
+
+/// Why execution stopped early.
+#[derive(Debug)]
+pub enum Stop {
+    /// A runtime error, already a diagnostic; the robot has been halted.
+    Error(Box<Diag>),
+    /// `return` from a function (internal to the interpreter).
+    Return(Value),
+    /// Interrupted from outside (Ctrl-C); the robot has been halted.
+    Interrupted {
+        /// Where the program was.
+        span: Span,
+        /// Simulated time (s).
+        t: f64,
+    },
+}
+
+impl Stop {
+    fn error(span: Span, message: impl Into<String>) -> Stop {
+        Stop::Error(Box::new(Diag::error(Kind::Runtime, "fprog::runtime", span, message)))
+    }
+
+    fn internal(span: Span, message: impl Into<String>) -> Stop {
+        Stop::Error(Box::new(Diag::error(
+            Kind::Internal,
+            "fprog::internal",
+            span,
+            format!("internal error: {}", message.into()),
+        )))
+    }
+}
+
+type Exec<T> = Result<T, Stop>;
+
+/// Where the standard library is and how to run.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Checker options (standard library directory).
+    pub check: check::Options,
+    /// Seed of the simulation's noise generators (default 1).
+    pub seed: Option<u64>,
+}
+
+/// What a completed run did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Outcome {
+    /// Control cycles run.
+    pub cycles: u64,
+    /// Simulated time at the end (s).
+    pub time: f64,
+}
+
+/// A declared function.
+#[derive(Clone, Debug)]
+struct FnDef {
+    name: String,
+    params: Vec<Ident>,
+    body: Block,
+}
+
+/// The interpreter of one program.
+pub struct Interpreter<'o> {
+    sources: SourceMap,
+    scopes: Vec<Vec<(String, Value)>>,
+    fns: Vec<FnDef>,
+    decls: setup::Declarations,
+    machine: Option<Lockstep<Box<dyn Target>>>,
+    motion: Option<motion::Motion>,
+    active: Option<usize>,
+    observer: Box<dyn Observer + 'o>,
+    out: Box<dyn Write + 'o>,
+    interrupt: Arc<AtomicBool>,
+    current: Span,
+    seed: u64,
+    /// The condition that ended the last motion, if an `until` fired.
+    last_until: Option<String>,
+}
+
+impl<'o> Interpreter<'o> {
+    /// An interpreter with no program state, printing to `out` and reporting
+    /// cycles to `observer`.
+    pub fn new(sources: SourceMap, observer: Box<dyn Observer + 'o>, out: Box<dyn Write + 'o>) -> Interpreter<'o> {
+        Interpreter {
+            sources,
+            scopes: vec![Vec::new()],
+            fns: Vec::new(),
+            decls: setup::Declarations::default(),
+            machine: None,
+            motion: None,
+            active: None,
+            observer,
+            out,
+            interrupt: Arc::new(AtomicBool::new(false)),
+            current: Span::default(),
+            seed: 1,
+            last_until: None,
+        }
+    }
+
+    /// Sets the seed of the simulation's noise (before the robot is built).
+    pub fn set_seed(&mut self, seed: u64) {
+        self.seed = seed;
+    }
+
+    /// The flag that interrupts a running statement when set (Ctrl-C).
+    pub fn interrupt_flag(&self) -> Arc<AtomicBool> {
+        self.interrupt.clone()
+    }
+
+    /// Replaces the sources (the REPL adds a file per input).
+    pub fn set_sources(&mut self, sources: SourceMap) {
+        self.sources = sources;
+    }
+
+    /// Runs a checked program from its first statement to its last.
+    pub fn run(&mut self, program: &Checked) -> Result<Outcome, Stop> {
+        self.sources = program.sources.clone();
+        self.exec_stmts(&program.stmts)?;
+        self.finish()
+    }
+
+    /// Brings the robot to rest at the end of a program.
+    pub fn finish(&mut self) -> Result<Outcome, Stop> {
+        if self.machine.is_some() {
+            self.settle(self.current)?;
+        }
+        Ok(self.outcome())
+    }
+
+    /// Cycles and time so far.
+    pub fn outcome(&self) -> Outcome {
+        let (cycles, time) = self
+            .machine
+            .as_ref()
+            .map_or((0, 0.0), |m| (m.cycles, m.time()));
+        Outcome { cycles, time }
+    }
+
+    /// The sources the interpreter renders diagnostics with.
+    pub fn sources(&self) -> &SourceMap {
+        &self.sources
+    }
+
+    /// The lockstep machine, once the robot has been built.
+    pub fn machine(&self) -> Option<&Lockstep<Box<dyn Target>>> {
+        self.machine.as_ref()
+    }
+
+    /// The name of the active task, if any.
+    pub fn active_task(&self) -> Option<&str> {
+        self.active.map(|i| self.decls.tasks[i].name.as_str())
+    }
+
+    /// 1-based line of a span.
+    fn line(&self, span: Span) -> u32 {
+        if (span.file.0 as usize) < self.sources.len() {
+            self.sources.line_col(span).0 as u32
+        } else {
+            0
+        }
+    }
+
+    fn time(&self) -> f64 {
+        self.machine.as_ref().map_or(0.0, |m| m.time())
+    }
+
+    fn event(&mut self, span: Span, text: &str) {
+        let (t, line) = (self.time(), self.line(span));
+        self.observer.event(t, line, text);
+    }
+
+    /// Halts the robot after an error or an interrupt: the plan decelerates,
+    /// every axis halts within its limits; the correction stays in place.
+    fn halt_robot(&mut self) {
+        if let Some(m) = &mut self.motion {
+            m.stop();
+        }
+        if let Some(machine) = &mut self.machine {
+            machine.core.halt();
+        }
+        let limit = self.machine.as_ref().map_or(0, |m| (10.0 / m.target.cycle()) as u64);
+        for _ in 0..limit {
+            let moving = self.motion.is_some() || self.machine.as_ref().is_some_and(|m| !m.core.at_rest());
+            if !moving || self.cycle_once().is_err() {
+                break;
+            }
+        }
+    }
+
+    /// Turns a stop into a diagnostic after halting the robot.
+    fn fail(&mut self, stop: Stop) -> Stop {
+        match &stop {
+            Stop::Error(d) => {
+                let text = format!("error: {}", d.message);
+                let span = d.span;
+                self.halt_robot();
+                self.event(span, &text);
+            }
+            Stop::Interrupted { span, .. } => {
+                let span = *span;
+                self.halt_robot();
+                self.event(span, "interrupted");
+            }
+            Stop::Return(_) => {}
+        }
+        stop
+    }
+}
+
+/// Checks and runs the program in `path` on the simulated target, reporting
+/// cycles to `observer` and printing to `out`.
+pub fn run_path(path: &Path, options: &RunOptions, observer: &mut dyn Observer, out: &mut dyn Write) -> Result<Outcome, Failure> {
+    let checked = check::check_path(path, &options.check).map_err(|r| Failure::Rejected(Box::new(r)))?;
+    run_checked(&checked, options, observer, out)
+}
+
+/// Runs a checked program on the simulated target.
+pub fn run_checked(checked: &Checked, options: &RunOptions, observer: &mut dyn Observer, out: &mut dyn Write) -> Result<Outcome, Failure> {
+    let mut interp = Interpreter::new(checked.sources.clone(), Box::new(observer), Box::new(out));
+    if let Some(seed) = options.seed {
+        interp.set_seed(seed);
+    }
+    match interp.run(checked) {
+        Ok(outcome) => Ok(outcome),
+        Err(stop) => {
+            let diag = match stop {
+                Stop::Error(d) => *d,
+                Stop::Interrupted { span, t } => Diag::error(
+                    Kind::Runtime,
+                    "fprog::interrupted",
+                    span,
+                    format!("interrupted at t = {t:.3} s; the robot was halted"),
+                ),
+                Stop::Return(_) => Diag::error(Kind::Internal, "fprog::internal", Span::default(), "`return` outside a function"),
+            };
+            Err(Failure::Runtime {
+                sources: interp.sources.clone(),
+                diag: Box::new(diag),
+                outcome: interp.outcome(),
+            })
+        }
+    }
+}
+
+/// Why a run did not complete.
+#[derive(Debug)]
+pub enum Failure {
+    /// The checker rejected the program; nothing moved.
+    Rejected(Box<check::Rejected>),
+    /// A runtime error stopped it; the robot was halted.
+    Runtime {
+        /// Sources for rendering.
+        sources: SourceMap,
+        /// The diagnostic.
+        diag: Box<Diag>,
+        /// How far it got.
+        outcome: Outcome,
+    },
+}
+
+/// An interrupt flag shared with a signal handler.
+pub fn interrupted(flag: &AtomicBool) -> bool {
+    flag.load(Ordering::Relaxed)
+}
+

@@ -1,0 +1,364 @@
+//! Expression evaluation: arithmetic with units, comparisons, built-in
+//! functions, frames, and the readings of the robot's sensors.
+
+use std::rc::Rc;
+
+use nalgebra::Vector3;
+
+use super::setup::{axis_index, SensorDecl};
+use super::value::{Anchor, Frame, Value};
+use super::{Exec, Interpreter, Stop};
+use crate::control::task::rotate;
+use crate::syntax::ast::{BinaryOp, Call, Expr, ExprKind, UnaryOp, UnitExpr};
+use crate::syntax::span::Span;
+use crate::units::{unit, Dim, Quantity};
+
+/// The value of a unit as written, scale and dimension.
+pub(super) fn unit_value(u: &UnitExpr) -> Option<(f64, Dim)> {
+    let mut scale = 1.0;
+    let mut dim = Dim::NONE;
+    for f in &u.factors {
+        let base = unit(&f.name.name)?;
+        scale *= base.scale.powi(i32::from(f.power));
+        dim = dim.mul(base.dim.powi(f.power));
+    }
+    Some((scale, dim))
+}
+
+impl Interpreter<'_> {
+    /// Looks a variable up, innermost scope first.
+    pub(super) fn lookup(&self, name: &str) -> Option<&Value> {
+        self.scopes
+            .iter()
+            .rev()
+            .find_map(|scope| scope.iter().rev().find(|(n, _)| n == name).map(|(_, v)| v))
+    }
+
+    /// Evaluates an expression.
+    pub(super) fn eval(&mut self, expr: &Expr) -> Exec<Value> {
+        match &expr.kind {
+            ExprKind::Quantity { value, unit } => {
+                let (scale, dim) = match unit {
+                    Some(u) => unit_value(u).ok_or_else(|| Stop::internal(u.span, "unknown unit"))?,
+                    None => (1.0, Dim::NONE),
+                };
+                Ok(Value::num(value * scale, dim))
+            }
+            ExprKind::Bool(b) => Ok(Value::Bool(*b)),
+            ExprKind::Str(s) => Ok(Value::Str(Rc::from(s.as_str()))),
+            ExprKind::Name(id) => self.name(&id.name, id.span),
+            ExprKind::Field { base, field } => self.field(base, &field.name, expr.span),
+            ExprKind::Call(call) => self.call(call),
+            ExprKind::Unary { op, operand } => {
+                let v = self.eval(operand)?;
+                match (op, v) {
+                    (UnaryOp::Neg, Value::Num(q)) => Ok(Value::num(-q.value, q.dim)),
+                    (UnaryOp::Not, Value::Bool(b)) => Ok(Value::Bool(!b)),
+                    (_, v) => Err(Stop::internal(expr.span, format!("cannot apply the operator to a {}", v.kind()))),
+                }
+            }
+            ExprKind::Binary { op, lhs, rhs, .. } => {
+                // `and` / `or` short-circuit
+                if matches!(op, BinaryOp::And | BinaryOp::Or) {
+                    let l = self.truth(lhs)?;
+                    return match (op, l) {
+                        (BinaryOp::And, false) => Ok(Value::Bool(false)),
+                        (BinaryOp::Or, true) => Ok(Value::Bool(true)),
+                        _ => Ok(Value::Bool(self.truth(rhs)?)),
+                    };
+                }
+                let l = self.eval(lhs)?;
+                let r = self.eval(rhs)?;
+                binary(*op, l, r, expr.span)
+            }
+            ExprKind::Tuple(items) => {
+                let mut v = Vec::with_capacity(items.len());
+                for e in items {
+                    match self.eval(e)? {
+                        Value::Num(q) => v.push(q),
+                        other => return Err(Stop::internal(e.span, format!("a vector holds quantities, not a {}", other.kind()))),
+                    }
+                }
+                Ok(Value::Vector(v.into()))
+            }
+        }
+    }
+
+    /// Evaluates a condition.
+    pub(super) fn truth(&mut self, expr: &Expr) -> Exec<bool> {
+        match self.eval(expr)? {
+            Value::Bool(b) => Ok(b),
+            other => Err(Stop::internal(expr.span, format!("a condition must be true or false, not a {}", other.kind()))),
+        }
+    }
+
+    /// A quantity-valued expression in SI units.
+    pub(super) fn quantity(&mut self, expr: &Expr) -> Exec<Quantity> {
+        match self.eval(expr)? {
+            Value::Num(q) => Ok(q),
+            other => Err(Stop::internal(expr.span, format!("expected a quantity, found a {}", other.kind()))),
+        }
+    }
+
+    fn name(&mut self, name: &str, span: Span) -> Exec<Value> {
+        if let Some(v) = self.lookup(name) {
+            return Ok(v.clone());
+        }
+        match name {
+            "base" => Ok(Value::Frame(Frame::identity(Anchor::Base))),
+            "tool" => Ok(Value::Frame(Frame::identity(Anchor::Tool))),
+            "time" => Ok(Value::num(self.time(), Dim::TIME)),
+            _ => {
+                if let Some(i) = self.decls.tasks.iter().position(|t| t.name == name) {
+                    return Ok(Value::Task(i));
+                }
+                if let Some(i) = self.decls.sensors.iter().position(|(n, _)| n == name) {
+                    return Ok(Value::Sensor(i));
+                }
+                if let Some(i) = self.fns.iter().position(|f| f.name == name) {
+                    return Ok(Value::Func(i));
+                }
+                Err(Stop::internal(span, format!("unknown name `{name}`")))
+            }
+        }
+    }
+
+    fn field(&mut self, base: &Expr, field: &str, span: Span) -> Exec<Value> {
+        if let ExprKind::Name(id) = &base.kind {
+            if self.lookup(&id.name).is_none() {
+                match id.name.as_str() {
+                    "force" => return self.force_reading(field, span),
+                    "pos" => return self.pos_reading(field, span),
+                    _ => {}
+                }
+            }
+        }
+        match self.eval(base)? {
+            Value::Sensor(s) => match (&self.decls.sensors[s].1, field) {
+                (SensorDecl::Distance(_, index), "value") => {
+                    let index = *index;
+                    self.ensure_machine(span)?;
+                    let m = self.machine.as_ref().expect("machine built");
+                    Ok(Value::num(m.target.measurement().distances[index], Dim::LENGTH))
+                }
+                (SensorDecl::Force(_), "value") => Err(Stop::error(span, "a force sensor is read with `force.x` ... `force.rz`")),
+                _ => Err(Stop::internal(span, format!("a sensor has no field `{field}`"))),
+            },
+            Value::Vector(v) => {
+                let i = ["x", "y", "z"].iter().position(|a| *a == field);
+                match i.and_then(|i| v.get(i)) {
+                    Some(q) => Ok(Value::Num(*q)),
+                    None => Err(Stop::internal(span, format!("a vector has no field `{field}`"))),
+                }
+            }
+            other => Err(Stop::internal(span, format!("a {} has no field `{field}`", other.kind()))),
+        }
+    }
+
+    /// `force.x` ... `force.rz`: the measured wrench in the active task frame.
+    fn force_reading(&mut self, field: &str, span: Span) -> Exec<Value> {
+        let i = axis_index(field).ok_or_else(|| Stop::internal(span, format!("`force` has no axis `{field}`")))?;
+        self.ensure_machine(span)?;
+        let m = self.machine.as_ref().expect("machine built");
+        let wrench = rotate(&m.rotation.transpose(), &m.target.measurement().wrench);
+        let dim = if i < 3 { Dim::FORCE } else { Dim::TORQUE };
+        Ok(Value::num(wrench[i], dim))
+    }
+
+    /// `pos.x` ... `pos.rz`: the actual pose in the active task frame.
+    fn pos_reading(&mut self, field: &str, span: Span) -> Exec<Value> {
+        let i = axis_index(field).ok_or_else(|| Stop::internal(span, format!("`pos` has no axis `{field}`")))?;
+        self.ensure_machine(span)?;
+        let m = self.machine.as_ref().expect("machine built");
+        let p = m.record().p_act;
+        let dim = if i < 3 { Dim::LENGTH } else { Dim::ANGLE };
+        Ok(Value::num(p[i], dim))
+    }
+
+    fn call(&mut self, call: &Call) -> Exec<Value> {
+        let name = call.callee.name.as_str();
+        if let Some(Value::Func(f)) = self.lookup(name).cloned().or_else(|| {
+            self.fns.iter().position(|f| f.name == name).map(Value::Func)
+        }) {
+            return self.call_fn(f, call);
+        }
+        let mut args = Vec::with_capacity(call.args.len());
+        for a in &call.args {
+            args.push(self.eval(&a.value)?);
+        }
+        let span = call.span;
+        let q = |i: usize| -> Exec<Quantity> {
+            match args.get(i) {
+                Some(Value::Num(q)) => Ok(*q),
+                _ => Err(Stop::internal(span, format!("`{name}` takes quantities"))),
+            }
+        };
+        let same = |a: Quantity, b: Quantity| -> Exec<()> {
+            if a.dim == b.dim {
+                Ok(())
+            } else {
+                Err(Stop::internal(span, format!("`{name}` of {} and {}", a.dim, b.dim)))
+            }
+        };
+        let number = |v: f64| Ok(Value::num(v, Dim::NONE));
+        match name {
+            "print" => {
+                let text: Vec<String> = args.iter().map(|v| v.to_string()).collect();
+                let line = text.join(" ");
+                let _ = writeln!(self.out, "{line}");
+                self.event(span, &format!("print: {line}"));
+                Ok(Value::Unit)
+            }
+            "assert" => {
+                let Some(Value::Bool(ok)) = args.first() else {
+                    return Err(Stop::internal(span, "assert takes a condition"));
+                };
+                if *ok {
+                    return Ok(Value::Unit);
+                }
+                let message = match args.get(1) {
+                    Some(Value::Str(s)) => format!("assertion failed: {s}"),
+                    _ => "assertion failed".to_string(),
+                };
+                let detail = self.describe_condition(&call.args[0].value);
+                Err(Stop::Error(Box::new(
+                    crate::diag::Diag::error(crate::diag::Kind::Runtime, "fprog::assert", call.args[0].value.span, format!("{message} (at t = {:.3} s)", self.time()))
+                        .with_label(detail),
+                )))
+            }
+            "abs" => q(0).map(|a| Value::num(a.value.abs(), a.dim)),
+            "sqrt" => {
+                let a = q(0)?;
+                let dim = a.dim.sqrt().ok_or_else(|| Stop::internal(span, "sqrt of an odd dimension"))?;
+                if a.value < 0.0 {
+                    return Err(Stop::error(span, format!("sqrt of a negative value ({a})")));
+                }
+                Ok(Value::num(a.value.sqrt(), dim))
+            }
+            "min" | "max" => {
+                let (a, b) = (q(0)?, q(1)?);
+                same(a, b)?;
+                let v = if name == "min" { a.value.min(b.value) } else { a.value.max(b.value) };
+                Ok(Value::num(v, a.dim))
+            }
+            "clamp" => {
+                let (x, lo, hi) = (q(0)?, q(1)?, q(2)?);
+                same(x, lo)?;
+                same(x, hi)?;
+                Ok(Value::num(x.value.max(lo.value).min(hi.value), x.dim))
+            }
+            "sin" => number(q(0)?.value.sin()),
+            "cos" => number(q(0)?.value.cos()),
+            "tan" => number(q(0)?.value.tan()),
+            "atan2" => {
+                let (a, b) = (q(0)?, q(1)?);
+                same(a, b)?;
+                Ok(Value::num(a.value.atan2(b.value), Dim::ANGLE))
+            }
+            "floor" => q(0).map(|a| Value::num(a.value.floor(), a.dim)),
+            "round" => q(0).map(|a| Value::num(a.value.round(), a.dim)),
+            "trans" => Ok(Value::Frame(Frame::trans(q(0)?.value, q(1)?.value, q(2)?.value))),
+            "rot_x" => Ok(Value::Frame(Frame::rot(Vector3::x(), q(0)?.value))),
+            "rot_y" => Ok(Value::Frame(Frame::rot(Vector3::y(), q(0)?.value))),
+            "rot_z" => Ok(Value::Frame(Frame::rot(Vector3::z(), q(0)?.value))),
+            "rpy" => {
+                let (r, p, y) = (q(0)?.value, q(1)?.value, q(2)?.value);
+                let rot = Frame::rot(Vector3::z(), y).compose(&Frame::rot(Vector3::y(), p)).compose(&Frame::rot(Vector3::x(), r));
+                Ok(Value::Frame(rot))
+            }
+            "joints" => {
+                let mut j = [0.0; 6];
+                for (i, slot) in j.iter_mut().enumerate() {
+                    *slot = q(i)?.value;
+                }
+                Ok(Value::Joints(j))
+            }
+            _ => Err(Stop::internal(call.callee.span, format!("unknown function `{name}`"))),
+        }
+    }
+
+    fn call_fn(&mut self, f: usize, call: &Call) -> Exec<Value> {
+        let def = self.fns[f].clone();
+        if def.params.len() != call.args.len() {
+            return Err(Stop::internal(call.span, format!("`{}` takes {} arguments", def.name, def.params.len())));
+        }
+        let mut frame = Vec::with_capacity(def.params.len());
+        for (p, a) in def.params.iter().zip(&call.args) {
+            frame.push((p.name.clone(), self.eval(&a.value)?));
+        }
+        if self.scopes.len() > 200 {
+            return Err(Stop::error(call.span, "functions nest too deeply (more than 200 calls)"));
+        }
+        self.scopes.push(frame);
+        let result = self.exec_block_in_scope(&def.body.stmts);
+        self.scopes.pop();
+        match result {
+            Ok(()) => Ok(Value::Unit),
+            Err(Stop::Return(v)) => Ok(v),
+            Err(e) => Err(e),
+        }
+    }
+
+    /// For a failed condition `a < b`, the values of both sides.
+    pub(super) fn describe_condition(&mut self, expr: &Expr) -> String {
+        match &expr.kind {
+            ExprKind::Binary { op, lhs, rhs, .. } if !matches!(op, BinaryOp::And | BinaryOp::Or) => {
+                match (self.eval(lhs), self.eval(rhs)) {
+                    (Ok(l), Ok(r)) => format!("{l} {} {r} is false", op.symbol()),
+                    _ => "this is false".to_string(),
+                }
+            }
+            _ => "this is false".to_string(),
+        }
+    }
+}
+
+use std::io::Write as _;
+
+fn binary(op: BinaryOp, l: Value, r: Value, span: Span) -> Exec<Value> {
+    use BinaryOp as B;
+    match (l, r) {
+        (Value::Num(a), Value::Num(b)) => {
+            let need_same = || -> Exec<()> {
+                if a.dim == b.dim {
+                    Ok(())
+                } else {
+                    Err(Stop::internal(span, format!("`{}` of {} and {}", op.symbol(), a.dim, b.dim)))
+                }
+            };
+            let cmp = |x: bool| Ok(Value::Bool(x));
+            match op {
+                B::Add => need_same().map(|_| Value::num(a.value + b.value, a.dim)),
+                B::Sub => need_same().map(|_| Value::num(a.value - b.value, a.dim)),
+                B::Mul => Ok(Value::num(a.value * b.value, a.dim.mul(b.dim))),
+                B::Div => {
+                    if b.value == 0.0 {
+                        return Err(Stop::error(span, "division by zero"));
+                    }
+                    Ok(Value::num(a.value / b.value, a.dim.div(b.dim)))
+                }
+                B::Pow => {
+                    let k = b.value;
+                    if !b.dim.is_none() || k.fract() != 0.0 || k.abs() > 16.0 {
+                        return Err(Stop::internal(span, "the exponent must be a whole number"));
+                    }
+                    Ok(Value::num(a.value.powi(k as i32), a.dim.powi(k as i8)))
+                }
+                B::Lt => need_same().and_then(|_| cmp(a.value < b.value)),
+                B::Le => need_same().and_then(|_| cmp(a.value <= b.value)),
+                B::Gt => need_same().and_then(|_| cmp(a.value > b.value)),
+                B::Ge => need_same().and_then(|_| cmp(a.value >= b.value)),
+                B::Eq => need_same().and_then(|_| cmp(a.value == b.value)),
+                B::Ne => need_same().and_then(|_| cmp(a.value != b.value)),
+                B::And | B::Or => Err(Stop::internal(span, "`and`/`or` of quantities")),
+            }
+        }
+        (Value::Frame(a), Value::Frame(b)) if op == B::Mul => Ok(Value::Frame(a.compose(&b))),
+        (Value::Bool(a), Value::Bool(b)) if matches!(op, B::Eq | B::Ne) => Ok(Value::Bool((a == b) == (op == B::Eq))),
+        (Value::Str(a), Value::Str(b)) if op == B::Add => Ok(Value::Str(Rc::from(format!("{a}{b}").as_str()))),
+        (Value::Num(a), Value::Vector(v)) | (Value::Vector(v), Value::Num(a)) if op == B::Mul => {
+            Ok(Value::Vector(v.iter().map(|q| Quantity::new(q.value * a.value, q.dim.mul(a.dim))).collect::<Vec<_>>().into()))
+        }
+        (l, r) => Err(Stop::internal(span, format!("`{}` of a {} and a {}", op.symbol(), l.kind(), r.kind()))),
+    }
+}

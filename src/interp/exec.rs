@@ -1,0 +1,371 @@
+//! Statement execution: declarations, variables, control flow, tasks and
+//! switch-overs, parameter and world assignments. Motion and waiting are in
+//! `motion`.
+
+use super::setup::{axis_index, set_param, TaskDecl};
+use super::value::{Anchor, Frame, Value};
+use super::{Exec, FnDef, Interpreter, Stop};
+use crate::control::{ControllerSpec, AXES};
+use crate::sim::world::Shape;
+use crate::syntax::ast::{Block, Expr, Ident, Stmt, StmtKind};
+use crate::syntax::span::Span;
+
+impl Interpreter<'_> {
+    /// Runs statements in the current scope. On a runtime error the robot
+    /// is halted before the error is returned.
+    pub fn exec_stmts(&mut self, stmts: &[Stmt]) -> Result<(), Stop> {
+        for s in stmts {
+            if let Err(stop) = self.exec(s) {
+                return Err(match stop {
+                    Stop::Return(v) => Stop::Return(v),
+                    other => self.fail(other),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Runs a block in a new scope.
+    fn block(&mut self, block: &Block) -> Exec<()> {
+        self.scopes.push(Vec::new());
+        let r = self.exec_block_in_scope(&block.stmts);
+        self.scopes.pop();
+        r
+    }
+
+    /// Runs statements without opening a scope (function bodies).
+    pub(super) fn exec_block_in_scope(&mut self, stmts: &[Stmt]) -> Exec<()> {
+        for s in stmts {
+            self.exec(s)?;
+        }
+        Ok(())
+    }
+
+    fn define(&mut self, name: &Ident, value: Value) {
+        self.scopes.last_mut().expect("a scope").push((name.name.clone(), value));
+    }
+
+    fn statement_text(&self, span: Span) -> String {
+        if (span.file.0 as usize) >= self.sources.len() {
+            return String::new();
+        }
+        let text = self.sources.snippet(span);
+        let first = text.lines().next().unwrap_or("").trim();
+        first.trim_end_matches('{').trim().to_string()
+    }
+
+    /// Runs one statement.
+    pub(super) fn exec(&mut self, stmt: &Stmt) -> Exec<()> {
+        let span = stmt.span;
+        self.current = span;
+        let is_motion = matches!(
+            stmt.kind,
+            StmtKind::Move { .. } | StmtKind::Wait { .. } | StmtKind::WaitUntil { .. } | StmtKind::With { .. } | StmtKind::Switch { .. }
+        );
+        if is_motion {
+            let text = self.statement_text(span);
+            self.event(span, &text);
+        }
+        match &stmt.kind {
+            StmtKind::Use { .. } => Ok(()),
+            StmtKind::Robot { call } => self.declare_robot(call, span),
+            StmtKind::Sensor { name, call } => {
+                let v = self.declare_sensor(&name.name, call)?;
+                let _ = v;
+                Ok(())
+            }
+            StmtKind::World { objects } => {
+                if self.machine.is_some() {
+                    return Err(Stop::error(span, "the world must be declared before the robot first moves"));
+                }
+                for o in objects {
+                    self.declare_world_object(o.name.as_ref().map(|n| n.name.as_str()), &o.call)?;
+                }
+                Ok(())
+            }
+            StmtKind::Frame { name, value } => {
+                let v = self.eval(value)?;
+                self.define(name, v);
+                Ok(())
+            }
+            StmtKind::Task { name, frame, axes } => self.declare_task(name, frame, axes, span),
+            StmtKind::Fn { name, params, body } => {
+                self.fns.push(FnDef {
+                    name: name.name.clone(),
+                    params: params.clone(),
+                    body: body.clone(),
+                });
+                Ok(())
+            }
+            StmtKind::Let { name, value } => {
+                let v = self.eval(value)?;
+                self.define(name, v);
+                Ok(())
+            }
+            StmtKind::Assign { target, value } => self.assign(target, value, span),
+            StmtKind::If { cond, then, otherwise } => {
+                if self.truth(cond)? {
+                    self.block(then)
+                } else if let Some(b) = otherwise {
+                    self.block(b)
+                } else {
+                    Ok(())
+                }
+            }
+            StmtKind::While { cond, body } => {
+                while self.truth(cond)? {
+                    self.check_interrupt()?;
+                    self.block(body)?;
+                }
+                Ok(())
+            }
+            StmtKind::Repeat { count, body } => {
+                let n = self.quantity(count)?.value;
+                if !(n >= 0.0 && n.fract() == 0.0) {
+                    return Err(Stop::error(count.span, format!("`repeat` needs a whole number of passes, not {n}")));
+                }
+                for _ in 0..n as u64 {
+                    self.check_interrupt()?;
+                    self.block(body)?;
+                }
+                Ok(())
+            }
+            StmtKind::For { var, start, end, body } => {
+                let a = self.quantity(start)?;
+                let b = self.quantity(end)?;
+                let mut i = a.value;
+                while i < b.value {
+                    self.check_interrupt()?;
+                    self.scopes.push(vec![(var.name.clone(), Value::num(i, a.dim))]);
+                    let r = self.exec_block_in_scope(&body.stmts);
+                    self.scopes.pop();
+                    r?;
+                    i += 1.0;
+                }
+                Ok(())
+            }
+            StmtKind::With { task, body } => self.with_task(task, body, span),
+            StmtKind::Switch { task, axis, controller } => self.switch(task, axis, controller),
+            StmtKind::Move { kind, target, speed, accel, until, .. } => {
+                self.move_to(*kind, target, speed.as_ref(), accel.as_ref(), until.as_ref(), span)
+            }
+            StmtKind::Wait { duration } => {
+                let d = self.quantity(duration)?.value;
+                self.wait(d, span)
+            }
+            StmtKind::WaitUntil { cond, timeout, otherwise } => self.wait_until(cond, timeout.as_ref(), otherwise.as_ref(), span),
+            StmtKind::Return { value } => {
+                let v = match value {
+                    Some(e) => self.eval(e)?,
+                    None => Value::Unit,
+                };
+                Err(Stop::Return(v))
+            }
+            StmtKind::Expr { expr } => {
+                self.eval(expr)?;
+                Ok(())
+            }
+        }
+    }
+
+    fn check_interrupt(&self) -> Exec<()> {
+        if super::interrupted(&self.interrupt) {
+            return Err(Stop::Interrupted {
+                span: self.current,
+                t: self.time(),
+            });
+        }
+        Ok(())
+    }
+
+    fn declare_task(&mut self, name: &Ident, frame: &Expr, axes: &[crate::syntax::ast::AxisDecl], span: Span) -> Exec<()> {
+        let frame = match self.eval(frame)? {
+            Value::Frame(f) => f,
+            other => return Err(Stop::internal(span, format!("a task frame must be a frame, not a {}", other.kind()))),
+        };
+        if self.decls.robot.is_none() {
+            return Err(Stop::error(span, "declare the robot before its tasks"));
+        }
+        let mut specs = [ControllerSpec::new(crate::control::Mode::Position); 6];
+        let mut distance_sensor = [None; 6];
+        for a in axes {
+            let i = axis_index(&a.axis.name).ok_or_else(|| Stop::internal(a.axis.span, "unknown axis"))?;
+            let (spec, sensor) = self.controller_spec(&a.controller, i)?;
+            specs[i] = spec;
+            distance_sensor[i] = sensor;
+        }
+        self.decls.tasks.push(TaskDecl {
+            name: name.name.clone(),
+            frame,
+            specs,
+            distance_sensor,
+        });
+        Ok(())
+    }
+
+    fn task_index(&self, task: &Ident) -> Exec<usize> {
+        self.decls
+            .tasks
+            .iter()
+            .position(|t| t.name == task.name)
+            .ok_or_else(|| Stop::internal(task.span, format!("unknown task `{}`", task.name)))
+    }
+
+    /// The rotation and origin of a task frame now.
+    pub(super) fn frame_now(&self, frame: &Frame) -> (nalgebra::Matrix3<f64>, [f64; 6]) {
+        match frame.anchor {
+            Anchor::Base => {
+                let r = frame.iso.rotation.to_rotation_matrix().into_inner();
+                (r, frame.to_six())
+            }
+            Anchor::Tool => {
+                // The decoupled robot's tool frame is parallel to base and at
+                // the planned position.
+                let plan = self.machine.as_ref().map_or([0.0; 6], |m| m.plan);
+                let tool = Frame::from_six(&plan).compose(frame);
+                let r = tool.iso.rotation.to_rotation_matrix().into_inner();
+                let mut origin = tool.to_six();
+                // orientation offsets stay those of the plan's coordinates
+                origin[3..].copy_from_slice(&plan[3..]);
+                (r, origin)
+            }
+        }
+    }
+
+    fn with_task(&mut self, task: &Ident, body: &Block, span: Span) -> Exec<()> {
+        let t = self.task_index(task)?;
+        if let Some(active) = self.active {
+            return Err(Stop::error(span, format!("task `{}` is already active", self.decls.tasks[active].name)));
+        }
+        self.ensure_machine(span)?;
+        // let the motion so far come to rest so the frame can change
+        self.settle(span)?;
+        let decl = self.decls.tasks[t].clone();
+        let (rotation, origin) = self.frame_now(&decl.frame);
+        {
+            let m = self.machine.as_mut().expect("machine built");
+            m.rotation = rotation;
+            m.origin = origin;
+            m.distance_sensor = decl.distance_sensor;
+            for (i, spec) in decl.specs.iter().enumerate() {
+                m.core.switch(i, spec).map_err(|e| Stop::error(span, format!("axis {}: {e}", AXES[i])))?;
+            }
+        }
+        self.active = Some(t);
+        let result = self.block(body);
+        if result.is_ok() {
+            self.leave_task(span)?;
+        }
+        self.active = None;
+        result
+    }
+
+    /// Leaving `with`: every axis switches to position, bumplessly; once at
+    /// rest the correction is taken into the plan and the frame is base.
+    fn leave_task(&mut self, span: Span) -> Exec<()> {
+        {
+            let m = self.machine.as_mut().expect("machine built");
+            for i in 0..6 {
+                let keep = ControllerSpec::new(crate::control::Mode::Position);
+                m.core.switch(i, &keep).map_err(|e| Stop::internal(span, e.to_string()))?;
+            }
+        }
+        self.settle(span)?;
+        let m = self.machine.as_mut().expect("machine built");
+        m.core.rebase();
+        let folded = m.target.fold_correction();
+        for (p, c) in m.plan.iter_mut().zip(folded) {
+            *p += c;
+        }
+        m.rotation = nalgebra::Matrix3::identity();
+        m.origin = [0.0; 6];
+        m.distance_sensor = [None; 6];
+        self.event(span, "task ended; correction taken into the plan");
+        Ok(())
+    }
+
+    fn switch(&mut self, task: &Ident, axis: &Ident, controller: &Expr) -> Exec<()> {
+        let t = self.task_index(task)?;
+        let i = axis_index(&axis.name).ok_or_else(|| Stop::internal(axis.span, "unknown axis"))?;
+        let (spec, sensor) = self.controller_spec(controller, i)?;
+        self.decls.tasks[t].specs[i] = spec;
+        self.decls.tasks[t].distance_sensor[i] = sensor;
+        if self.active == Some(t) {
+            let m = self.machine.as_mut().expect("machine built");
+            m.distance_sensor[i] = sensor;
+            m.core
+                .switch(i, &spec)
+                .map_err(|e| Stop::error(controller.span, format!("axis {}: {e}", AXES[i])))?;
+        }
+        Ok(())
+    }
+
+    fn assign(&mut self, target: &[Ident], value: &Expr, span: Span) -> Exec<()> {
+        let v = self.eval(value)?;
+        match target {
+            [name] => {
+                for scope in self.scopes.iter_mut().rev() {
+                    if let Some(slot) = scope.iter_mut().rev().find(|(n, _)| *n == name.name) {
+                        slot.1 = v;
+                        return Ok(());
+                    }
+                }
+                Err(Stop::internal(name.span, format!("assignment to undeclared `{}`", name.name)))
+            }
+            [world, object, param] if world.name == "world" => self.assign_world(object, param, &v, span),
+            [task, axis, param] => {
+                let t = self.task_index(task)?;
+                let i = axis_index(&axis.name).ok_or_else(|| Stop::internal(axis.span, "unknown axis"))?;
+                let mut spec = self.decls.tasks[t].specs[i];
+                set_param(&mut spec, &param.name, &v, value.span)?;
+                if param.name == "stiffness" {
+                    // k_r stays what it was: nothing to do, k_rel is relative
+                }
+                let cycle = self.decls.robot.map_or(0.002, |r| r.cycle);
+                spec.validate(cycle).map_err(|e| Stop::error(value.span, format!("axis {}: {e}", AXES[i])))?;
+                self.decls.tasks[t].specs[i] = spec;
+                if self.active == Some(t) {
+                    let m = self.machine.as_mut().expect("machine built");
+                    m.core.retune(i, &spec).map_err(|e| Stop::error(value.span, format!("axis {}: {e}", AXES[i])))?;
+                    let text = format!("{}.{}.{} = {v}", task.name, axis.name, param.name);
+                    self.event(span, &text);
+                }
+                Ok(())
+            }
+            _ => Err(Stop::internal(span, "cannot assign to this")),
+        }
+    }
+
+    fn assign_world(&mut self, object: &Ident, param: &Ident, v: &Value, span: Span) -> Exec<()> {
+        let world = match self.machine.as_mut() {
+            Some(m) => m.target.world_mut(),
+            None => Some(&mut self.decls.world),
+        }
+        .ok_or_else(|| Stop::error(span, "the world can only be changed in simulation"))?;
+        let obj = world
+            .find_mut(&object.name)
+            .ok_or_else(|| Stop::error(object.span, format!("no world object `{}`", object.name)))?;
+        let num = match v {
+            Value::Num(q) => Some(q.value),
+            _ => None,
+        };
+        match (&mut obj.shape, param.name.as_str(), num) {
+            (Shape::Spring { at, .. }, "at", Some(x)) => *at = x,
+            (Shape::Spring { stiffness, .. } | Shape::Plane { stiffness, .. }, "stiffness", Some(x)) => {
+                if !(x > 0.0) {
+                    return Err(Stop::error(span, format!("stiffness must be positive, not {v}")));
+                }
+                *stiffness = x
+            }
+            (Shape::Plane { friction, .. }, "friction", Some(x)) => *friction = x.max(0.0),
+            (Shape::Plane { point, .. }, "point", None) => match v {
+                Value::Vector(p) if p.len() == 3 => *point = nalgebra::Vector3::new(p[0].value, p[1].value, p[2].value),
+                _ => return Err(Stop::internal(span, "a point is a vector of three lengths")),
+            },
+            _ => return Err(Stop::internal(param.span, format!("a world object has no parameter `{}`", param.name))),
+        }
+        let text = format!("world.{}.{} = {v}", object.name, param.name);
+        self.event(span, &text);
+        Ok(())
+    }
+}

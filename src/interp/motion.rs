@@ -1,0 +1,329 @@
+//! Motion and time: the trajectory planner (trapezoidal velocity profile,
+//! all coordinates synchronised), `move`, `wait`, `wait until`, and the one
+//! place where a control cycle is run and observed.
+
+use super::value::{Anchor, Frame, Value};
+use super::{Exec, Interpreter, Stop};
+use crate::control::{Fault, AXES};
+use crate::diag::{Diag, Kind};
+use crate::syntax::ast::{Block, Expr, MoveKind};
+use crate::syntax::span::Span;
+use crate::trace::{JointsRecord, WrenchRecord};
+use crate::units::{Dim, Quantity};
+
+/// Default Cartesian speed of `move lin` without `speed` (m/s).
+const DEFAULT_SPEED: f64 = 0.05;
+/// Default Cartesian acceleration (m/s²).
+const DEFAULT_ACCEL: f64 = 0.5;
+/// Largest rotational speed of a move (rad/s) and acceleration (rad/s²).
+const ROT_SPEED: f64 = 0.5;
+const ROT_ACCEL: f64 = 2.0;
+
+/// A trapezoidal profile of the path parameter s from 0 to 1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Profile {
+    v: f64,
+    a: f64,
+    t_acc: f64,
+    t_flat: f64,
+}
+
+impl Profile {
+    fn new(v: f64, a: f64) -> Profile {
+        let t_acc = v / a;
+        if v * t_acc >= 1.0 {
+            let v = a.sqrt();
+            Profile { v, a, t_acc: v / a, t_flat: 0.0 }
+        } else {
+            Profile { v, a, t_acc, t_flat: (1.0 - v * t_acc) / v }
+        }
+    }
+
+    fn duration(&self) -> f64 {
+        2.0 * self.t_acc + self.t_flat
+    }
+
+    /// (s, ds/dt) at time t.
+    fn at(&self, t: f64) -> (f64, f64) {
+        let total = self.duration();
+        if t <= 0.0 {
+            (0.0, 0.0)
+        } else if t < self.t_acc {
+            (0.5 * self.a * t * t, self.a * t)
+        } else if t < self.t_acc + self.t_flat {
+            (0.5 * self.v * self.t_acc + self.v * (t - self.t_acc), self.v)
+        } else if t < total {
+            let r = total - t;
+            (1.0 - 0.5 * self.a * r * r, self.a * r)
+        } else {
+            (1.0, 0.0)
+        }
+    }
+}
+
+/// A motion in progress from one pose to another.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct Motion {
+    from: [f64; 6],
+    to: [f64; 6],
+    profile: Profile,
+    t: f64,
+    /// (s, ds/dt, t) when a stop began.
+    stopping: Option<(f64, f64, f64)>,
+}
+
+impl Motion {
+    /// Stops along the path within the profile's acceleration.
+    pub(super) fn stop(&mut self) {
+        if self.stopping.is_none() {
+            let (s, v) = self.profile.at(self.t);
+            self.stopping = Some((s, v, self.t));
+        }
+    }
+
+    /// Advances by `dt`; returns (pose, velocity, done).
+    fn advance(&mut self, dt: f64) -> ([f64; 6], [f64; 6], bool) {
+        self.t += dt;
+        let (s, v, done) = match self.stopping {
+            None => {
+                let (s, v) = self.profile.at(self.t);
+                (s, v, self.t >= self.profile.duration())
+            }
+            Some((s0, v0, t0)) => {
+                let a = self.profile.a;
+                let tau = (self.t - t0).min(v0 / a);
+                (s0 + v0 * tau - 0.5 * a * tau * tau, v0 - a * tau, v0 - a * tau <= 0.0)
+            }
+        };
+        let pose = core::array::from_fn(|i| self.from[i] + s * (self.to[i] - self.from[i]));
+        let vel = core::array::from_fn(|i| v * (self.to[i] - self.from[i]));
+        (pose, vel, done)
+    }
+}
+
+impl Interpreter<'_> {
+    /// Runs one control cycle and reports it to the observer.
+    pub(super) fn cycle_once(&mut self) -> Exec<()> {
+        let span = self.current;
+        let m = self.machine.as_mut().ok_or_else(|| Stop::internal(span, "no robot"))?;
+        let dt = m.target.cycle();
+        if let Some(motion) = &mut self.motion {
+            let (pose, vel, done) = motion.advance(dt);
+            m.plan = pose;
+            m.plan_velocity = vel;
+            if done {
+                m.plan_velocity = [0.0; 6];
+                self.motion = None;
+            }
+        }
+        let out = m
+            .cycle()
+            .map_err(|e| Stop::error(span, format!("the robot stopped at t = {:.3} s: {e}", m.time())))?;
+        let axes = m.record();
+        let meas = m.target.measurement();
+        let joints = JointsRecord {
+            t: axes.t,
+            q_des: meas.q_des,
+            q_act: meas.q_act,
+        };
+        let wrench = meas.wrench_sample.map(|w| WrenchRecord {
+            t: axes.t,
+            force: [w[0], w[1], w[2]],
+            torque: [w[3], w[4], w[5]],
+        });
+        let time = m.time();
+        self.observer
+            .cycle(&axes, &joints, wrench.as_ref())
+            .map_err(|e| Stop::error(span, format!("the trace failed at t = {time:.3} s: {e}")))?;
+        if let Some((axis, fault)) = out.fault {
+            return Err(self.fault_error(axis, fault, span));
+        }
+        if super::interrupted(&self.interrupt) {
+            return Err(Stop::Interrupted { span, t: time });
+        }
+        Ok(())
+    }
+
+    fn fault_error(&self, axis: usize, fault: Fault, span: Span) -> Stop {
+        let t = self.time();
+        let task = self.active_task().map_or(String::new(), |n| format!(" of task `{n}`"));
+        let (rot, name) = (axis >= 3, AXES[axis]);
+        let show = |v: f64, d: Dim| Quantity::new(v, d).to_string();
+        let len = if rot { Dim::ANGLE } else { Dim::LENGTH };
+        let force = if rot { Dim::TORQUE } else { Dim::FORCE };
+        let (message, help) = match fault {
+            Fault::MaxCorrection { value, limit } => (
+                format!("axis {name}{task} faulted at t = {t:.3} s: the correction reached {}, beyond max_correction {}", show(value, len), show(limit, len)),
+                "a force-controlled axis that loses contact runs after its set point: check the contact, or raise `max_correction` if so large a correction is intended",
+            ),
+            Fault::ForceLimit { value, limit } => (
+                format!("axis {name}{task} faulted at t = {t:.3} s: the force reached {}, beyond max_force {}", show(value, force), show(limit, force)),
+                "lower the set point or the approach speed, or raise `max_force`",
+            ),
+            Fault::BadMeasurement => (format!("axis {name}{task} faulted at t = {t:.3} s: a measurement is not a number"), "the sensor failed"),
+        };
+        Stop::Error(Box::new(
+            Diag::error(Kind::Runtime, "fprog::fault", span, message)
+                .with_label("the robot was halted here")
+                .with_help(help),
+        ))
+    }
+
+    /// Runs cycles until the plan and every correction are at rest.
+    pub(super) fn settle(&mut self, span: Span) -> Exec<()> {
+        let Some(m) = &self.machine else { return Ok(()) };
+        let limit = (30.0 / m.target.cycle()) as u64;
+        for _ in 0..limit {
+            let m = self.machine.as_ref().expect("machine built");
+            if self.motion.is_none() && m.core.at_rest() {
+                return Ok(());
+            }
+            self.cycle_once()?;
+        }
+        Err(Stop::error(span, "the robot did not come to rest within 30 s"))
+    }
+
+    /// `wait D`: D rounded up to whole cycles.
+    pub(super) fn wait(&mut self, duration: f64, span: Span) -> Exec<()> {
+        self.ensure_machine(span)?;
+        let cycle = self.machine.as_ref().expect("machine built").target.cycle();
+        let n = (duration / cycle - 1e-9).ceil().max(0.0) as u64;
+        for _ in 0..n {
+            self.cycle_once()?;
+        }
+        Ok(())
+    }
+
+    /// `wait until C [timeout T] [else { }]`.
+    pub(super) fn wait_until(&mut self, cond: &Expr, timeout: Option<&Expr>, otherwise: Option<&Block>, span: Span) -> Exec<()> {
+        self.ensure_machine(span)?;
+        let timeout = match timeout {
+            Some(e) => Some(self.quantity(e)?.value),
+            None => None,
+        };
+        let start = self.time();
+        loop {
+            if self.truth(cond)? {
+                return Ok(());
+            }
+            if let Some(limit) = timeout {
+                if self.time() - start >= limit - 1e-12 {
+                    if let Some(block) = otherwise {
+                        self.event(span, "wait until timed out: else");
+                        return self.exec_block_in_scope(&block.stmts);
+                    }
+                    let detail = self.describe_condition(cond);
+                    return Err(Stop::Error(Box::new(
+                        Diag::error(Kind::Runtime, "fprog::timeout", span, format!("timed out after {} at t = {:.3} s", Quantity::new(limit, Dim::TIME), self.time()))
+                            .with_label(detail)
+                            .with_help("add `else { ... }` to handle the timeout, or give it more time"),
+                    )));
+                }
+            }
+            self.cycle_once()?;
+        }
+    }
+
+    /// `move ptp|lin to TARGET [speed] [accel] [until]`.
+    pub(super) fn move_to(&mut self, kind: MoveKind, target: &Expr, speed: Option<&Expr>, accel: Option<&Expr>, until: Option<&Expr>, span: Span) -> Exec<()> {
+        self.ensure_machine(span)?;
+        self.settle(span)?;
+        let from = self.machine.as_ref().expect("machine built").plan;
+        let to = match self.eval(target)? {
+            Value::Frame(f) => match f.anchor {
+                Anchor::Base => f.to_six(),
+                Anchor::Tool => Frame::from_six(&from).compose(&f).to_six(),
+            },
+            Value::Joints(_) => {
+                return Err(Stop::error(target.span, "the decoupled robot has no joints").with_help("move it to a frame: `move lin to trans(0 mm, 0 mm, 5 mm)`"))
+            }
+            other => return Err(Stop::internal(target.span, format!("cannot move to a {}", other.kind()))),
+        };
+        let robot = self.decls.robot.expect("robot declared");
+        let (mut v, mut a) = (DEFAULT_SPEED, DEFAULT_ACCEL);
+        if let Some(e) = speed {
+            let q = self.quantity(e)?;
+            v = if q.dim.is_none() { q.value * robot.v_max } else { q.value };
+        }
+        if let Some(e) = accel {
+            let q = self.quantity(e)?;
+            a = if q.dim.is_none() { q.value * robot.a_max } else { q.value };
+        }
+        let (v, a) = match kind {
+            MoveKind::Lin | MoveKind::Ptp => (v.min(robot.v_max), a.min(robot.a_max)),
+        };
+        if !(v > 0.0 && a > 0.0) {
+            return Err(Stop::error(span, "speed and acceleration must be positive"));
+        }
+        let lt = ((to[0] - from[0]).powi(2) + (to[1] - from[1]).powi(2) + (to[2] - from[2]).powi(2)).sqrt();
+        let lr = ((to[3] - from[3]).powi(2) + (to[4] - from[4]).powi(2) + (to[5] - from[5]).powi(2)).sqrt();
+        if lt == 0.0 && lr == 0.0 {
+            return Ok(());
+        }
+        let ratio = |x: f64, l: f64| if l > 0.0 { x / l } else { f64::INFINITY };
+        let vn = ratio(v, lt).min(ratio(ROT_SPEED, lr));
+        let an = ratio(a, lt).min(ratio(ROT_ACCEL, lr));
+        self.motion = Some(Motion {
+            from,
+            to,
+            profile: Profile::new(vn, an),
+            t: 0.0,
+            stopping: None,
+        });
+        self.last_until = None;
+        while self.motion.is_some() {
+            self.cycle_once()?;
+            if let (Some(cond), Some(m)) = (until, &self.motion) {
+                if m.stopping.is_none() && self.truth(cond)? {
+                    let text = self.until_text(cond);
+                    self.event(span, &format!("until fired: {text}"));
+                    self.last_until = Some(text);
+                    if let Some(m) = &mut self.motion {
+                        m.stop();
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The condition of an `until` with the values it had when it fired.
+    fn until_text(&mut self, cond: &Expr) -> String {
+        let written = if (cond.span.file.0 as usize) < self.sources.len() {
+            self.sources.snippet(cond.span).to_string()
+        } else {
+            String::new()
+        };
+        let values = self.describe_condition(cond).replace(" is false", "");
+        format!("{written} ({values}) at t = {:.3} s", self.time())
+    }
+}
+
+impl Stop {
+    /// Adds a help line to an error.
+    pub(super) fn with_help(self, help: &str) -> Stop {
+        match self {
+            Stop::Error(d) => Stop::Error(Box::new(d.with_help(help))),
+            other => other,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trapezoid_reaches_the_end_at_rest() {
+        for (v, a) in [(0.5, 1.0), (10.0, 1.0), (0.01, 100.0)] {
+            let p = Profile::new(v, a);
+            let (s, sd) = p.at(p.duration());
+            assert!((s - 1.0).abs() < 1e-12 && sd == 0.0);
+            // continuous at the corners
+            let (s1, _) = p.at(p.t_acc - 1e-9);
+            let (s2, _) = p.at(p.t_acc + 1e-9);
+            assert!((s1 - s2).abs() < 1e-6);
+            assert!(p.at(p.duration() / 2.0).1 <= v + 1e-12);
+        }
+    }
+}

@@ -1,0 +1,467 @@
+//! Declarations as the program makes them (robot, sensors, world, tasks) and
+//! their translation into the target's configuration and the core's
+//! controller specs.
+
+use std::rc::Rc;
+
+use nalgebra::Vector3;
+
+use super::value::{Frame, Value};
+use super::{Exec, Interpreter, Stop};
+use crate::control::task::is_rotational;
+use crate::control::{
+    AxisDefaults, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, ModeKind, TaskCore, AXES,
+};
+use crate::sim::world::{Object, Shape, World};
+use crate::syntax::ast::{Arg, Call, Expr, ExprKind};
+use crate::syntax::span::Span;
+use crate::target::sim::{DistanceSensorSpec, ForceSensorSpec, RobotConfig, Sim, SimConfig};
+use crate::target::MAX_DISTANCE_SENSORS;
+
+/// The robot as declared.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct RobotDecl {
+    pub config: RobotConfig,
+    pub cycle: f64,
+    pub v_max: f64,
+    pub a_max: f64,
+    pub seed: Option<u64>,
+    pub span: Span,
+}
+
+/// A declared sensor.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) enum SensorDecl {
+    Force(ForceSensorSpec),
+    /// With its index among the distance sensors.
+    Distance(DistanceSensorSpec, usize),
+}
+
+/// A declared task: its frame and every axis's controller.
+#[derive(Clone, Debug)]
+pub(super) struct TaskDecl {
+    pub name: String,
+    pub frame: Frame,
+    pub specs: [ControllerSpec; 6],
+    /// The distance sensor each distance axis reads.
+    pub distance_sensor: [Option<usize>; 6],
+}
+
+/// Everything declared so far.
+#[derive(Clone, Debug, Default)]
+pub(super) struct Declarations {
+    pub robot: Option<RobotDecl>,
+    pub sensors: Vec<(String, SensorDecl)>,
+    pub world: World,
+    pub tasks: Vec<TaskDecl>,
+}
+
+impl Declarations {
+    pub fn force_sensor(&self) -> Option<ForceSensorSpec> {
+        self.sensors.iter().find_map(|(_, s)| match s {
+            SensorDecl::Force(f) => Some(*f),
+            SensorDecl::Distance(..) => None,
+        })
+    }
+}
+
+/// The index of an axis name.
+pub(super) fn axis_index(name: &str) -> Option<usize> {
+    AXES.iter().position(|a| *a == name)
+}
+
+impl Interpreter<'_> {
+    /// Named and positional arguments of a declaration call, evaluated.
+    pub(super) fn eval_args(&mut self, call: &Call) -> Exec<Vec<(Option<String>, Value, Span)>> {
+        let mut out = Vec::with_capacity(call.args.len());
+        for Arg { name, value, span } in &call.args {
+            let v = match (&value.kind, name.as_ref().map(|n| n.name.as_str())) {
+                // bare words of enum-valued parameters and axis names
+                (ExprKind::Name(id), Some("filter" | "feedback" | "law" | "axis")) => Value::Word(Rc::from(id.name.as_str())),
+                _ => self.eval(value)?,
+            };
+            out.push((name.as_ref().map(|n| n.name.clone()), v, *span));
+        }
+        Ok(out)
+    }
+
+    /// `robot = decoupled(...)` or `robot = manutec_r2(...)`.
+    pub(super) fn declare_robot(&mut self, call: &Call, span: Span) -> Exec<()> {
+        if self.decls.robot.is_some() {
+            return Err(Stop::error(span, "a program has exactly one robot"));
+        }
+        let args = self.eval_args(call)?;
+        let get = |name: &str| args.iter().find(|(n, ..)| n.as_deref() == Some(name)).map(|(_, v, s)| (v.clone(), *s));
+        let num = |name: &str, default: Option<f64>| -> Exec<f64> {
+            match get(name) {
+                Some((Value::Num(q), _)) => Ok(q.value),
+                Some((_, s)) => Err(Stop::internal(s, format!("`{name}` is not a quantity"))),
+                None => default.ok_or_else(|| Stop::internal(call.span, format!("`{name}` missing"))),
+            }
+        };
+        let cycle = num("cycle", Some(0.002))?;
+        let seed = num("seed", Some(f64::NAN))?;
+        let (config, v_max, a_max) = match call.callee.name.as_str() {
+            "decoupled" => (
+                RobotConfig::Decoupled {
+                    omega: num("omega", Some(50.0))?,
+                    zeta: num("zeta", Some(0.75))?,
+                },
+                num("v_max", Some(1.0))?,
+                num("a_max", Some(1000.0))?,
+            ),
+            other => {
+                return Err(Stop::error(call.callee.span, format!("the robot `{other}` is not available in this build")).with_help("use `decoupled(...)`"))
+            }
+        };
+        self.decls.robot = Some(RobotDecl {
+            config,
+            cycle,
+            v_max,
+            a_max,
+            seed: seed.is_finite().then_some(seed as u64),
+            span,
+        });
+        Ok(())
+    }
+
+    /// `sensor NAME = force_torque(...)` or `distance(...)`.
+    pub(super) fn declare_sensor(&mut self, name: &str, call: &Call) -> Exec<Value> {
+        let args = self.eval_args(call)?;
+        let num = |key: &str, default: f64| -> f64 {
+            args.iter()
+                .find(|(n, ..)| n.as_deref() == Some(key))
+                .and_then(|(_, v, _)| match v {
+                    Value::Num(q) => Some(q.value),
+                    _ => None,
+                })
+                .unwrap_or(default)
+        };
+        let decl = match call.callee.name.as_str() {
+            "force_torque" => {
+                if self.decls.force_sensor().is_some() {
+                    return Err(Stop::error(call.span, "only one force-torque sensor can be simulated"));
+                }
+                let bandwidth = num("bandwidth", f64::INFINITY);
+                SensorDecl::Force(ForceSensorSpec {
+                    period: num("period", 0.0),
+                    delay: num("delay", 0.0),
+                    bandwidth: bandwidth.is_finite().then_some(bandwidth),
+                    noise: num("noise", 0.0),
+                    range: num("range", 1e4),
+                })
+            }
+            "distance" => {
+                let index = self.decls.sensors.iter().filter(|(_, s)| matches!(s, SensorDecl::Distance(..))).count();
+                if index >= MAX_DISTANCE_SENSORS {
+                    return Err(Stop::error(call.span, format!("at most {MAX_DISTANCE_SENSORS} distance sensors are supported")));
+                }
+                SensorDecl::Distance(
+                    DistanceSensorSpec {
+                        period: num("period", 0.0),
+                        delay: num("delay", 0.0),
+                        range: num("range", 0.1),
+                        noise: num("noise", 0.0),
+                    },
+                    index,
+                )
+            }
+            other => return Err(Stop::internal(call.callee.span, format!("unknown sensor `{other}`"))),
+        };
+        self.decls.sensors.push((name.to_string(), decl));
+        Ok(Value::Sensor(self.decls.sensors.len() - 1))
+    }
+
+    /// One object of `world { }`.
+    pub(super) fn declare_world_object(&mut self, name: Option<&str>, call: &Call) -> Exec<()> {
+        let args = self.eval_args(call)?;
+        let find = |key: &str| args.iter().find(|(n, ..)| n.as_deref() == Some(key)).map(|(_, v, _)| v.clone());
+        let num = |key: &str, default: f64| match find(key) {
+            Some(Value::Num(q)) => q.value,
+            _ => default,
+        };
+        let vector = |key: &str| -> Exec<Vector3<f64>> {
+            match find(key) {
+                Some(Value::Vector(v)) if v.len() == 3 => Ok(Vector3::new(v[0].value, v[1].value, v[2].value)),
+                _ => Err(Stop::internal(call.span, format!("`{key}` must be a vector of three"))),
+            }
+        };
+        let shape = match call.callee.name.as_str() {
+            "spring" => {
+                let axis = match find("axis") {
+                    Some(Value::Word(w)) => axis_index(&w),
+                    _ => None,
+                }
+                .ok_or_else(|| Stop::internal(call.span, "spring without an axis"))?;
+                Shape::Spring {
+                    axis,
+                    at: num("at", 0.0),
+                    stiffness: num("stiffness", 0.0),
+                }
+            }
+            "plane" => {
+                let normal = vector("normal")?;
+                let norm = normal.norm();
+                if !(norm > 0.0) {
+                    return Err(Stop::error(call.span, "the plane's normal must not be zero"));
+                }
+                Shape::Plane {
+                    point: vector("point")?,
+                    normal: normal / norm,
+                    stiffness: num("stiffness", 0.0),
+                    friction: num("friction", 0.0),
+                }
+            }
+            other => return Err(Stop::internal(call.callee.span, format!("unknown world object `{other}`"))),
+        };
+        self.decls.world.objects.push(Object {
+            name: name.map(str::to_string),
+            shape,
+        });
+        Ok(())
+    }
+
+    /// The defaults axis `i` starts with on this robot.
+    pub(super) fn axis_defaults(&self, i: usize) -> AxisDefaults {
+        let robot = self.decls.robot.expect("robot declared");
+        let (omega, zeta) = match robot.config {
+            RobotConfig::Decoupled { omega, zeta } => (omega, zeta),
+        };
+        let sensor = self.decls.force_sensor();
+        let rot = is_rotational(i);
+        AxisDefaults {
+            v_max: robot.v_max,
+            a_max: robot.a_max,
+            max_correction: if rot { 0.5 } else { 0.05 },
+            max_force: if rot { 100.0 } else { 1000.0 },
+            servo_omega: omega,
+            servo_zeta: zeta,
+            sensor_delay: sensor.map_or(0.0, |s| s.delay),
+            sensor_bandwidth: sensor.and_then(|s| s.bandwidth),
+        }
+    }
+
+    /// Builds the target and the core when the robot is first needed.
+    pub(super) fn ensure_machine(&mut self, span: Span) -> Exec<()> {
+        if self.machine.is_some() {
+            return Ok(());
+        }
+        let Some(robot) = self.decls.robot else {
+            return Err(Stop::error(span, "no robot is declared").with_help("declare one first: `robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)`"));
+        };
+        let config = SimConfig {
+            robot: robot.config,
+            cycle: robot.cycle,
+            force_sensor: self.decls.force_sensor(),
+            distance_sensors: self
+                .decls
+                .sensors
+                .iter()
+                .filter_map(|(_, s)| match s {
+                    SensorDecl::Distance(d, _) => Some(*d),
+                    SensorDecl::Force(_) => None,
+                })
+                .collect(),
+            world: self.decls.world.clone(),
+            seed: robot.seed.unwrap_or(self.seed),
+        };
+        let sim = Sim::new(&config).map_err(|e| Stop::error(robot.span, e.to_string()))?;
+        let defaults: Vec<AxisDefaults> = (0..6).map(|i| self.axis_defaults(i)).collect();
+        self.machine = Some(super::Lockstep {
+            core: TaskCore::new(robot.cycle, |i| defaults[i]),
+            target: Box::new(sim),
+            plan: [0.0; 6],
+            plan_velocity: [0.0; 6],
+            plan_joints: None,
+            rotation: nalgebra::Matrix3::identity(),
+            origin: [0.0; 6],
+            distance_sensor: [None; 6],
+            cycles: 0,
+        });
+        Ok(())
+    }
+
+    /// The controller an expression names for axis `i`: a bare `position`
+    /// or a call `force(...)`, `impedance(...)`, ...
+    pub(super) fn controller_spec(&mut self, expr: &Expr, axis: usize) -> Exec<(ControllerSpec, Option<usize>)> {
+        let (name, call) = match &expr.kind {
+            ExprKind::Name(id) => (id.name.as_str(), None),
+            ExprKind::Call(call) => (call.callee.name.as_str(), Some(call)),
+            _ => return Err(Stop::internal(expr.span, "a controller must be a name or a call")),
+        };
+        let kind = ModeKind::from_name(name).ok_or_else(|| Stop::internal(expr.span, format!("unknown controller `{name}`")))?;
+        let args = match call {
+            Some(c) => self.eval_args(c)?,
+            None => Vec::new(),
+        };
+        let defaults = self.axis_defaults(axis);
+        let base_loop = |stiffness: f64, distance: bool| LoopParams {
+            stiffness,
+            c: 50.0,
+            filter: Filter::Second,
+            feedback: Feedback::ServoError,
+            servo_omega: defaults.servo_omega,
+            servo_zeta: defaults.servo_zeta,
+            sensor_delay: if distance { 0.0 } else { defaults.sensor_delay },
+            sensor_bandwidth: if distance { None } else { defaults.sensor_bandwidth },
+            law: Law::Predictive,
+        };
+        let mode = match kind {
+            ModeKind::Position => Mode::Position,
+            ModeKind::Velocity => Mode::Velocity { v: 0.0 },
+            ModeKind::Force => Mode::Force {
+                f_des: 0.0,
+                params: base_loop(f64::NAN, false),
+            },
+            ModeKind::Impedance => Mode::Impedance {
+                k_rel: 0.0,
+                f_des: 0.0,
+                params: base_loop(f64::NAN, false),
+            },
+            ModeKind::Distance => Mode::Distance {
+                d_des: 0.0,
+                params: base_loop(-1.0, true),
+            },
+        };
+        let mut spec = ControllerSpec::new(mode);
+        let mut sensor = None;
+        let mut k_r = None;
+        // `law` first, so that the gains after it find their law
+        let law_first = args.iter().filter(|(n, ..)| n.as_deref() == Some("law"));
+        let others = args.iter().filter(|(n, ..)| n.as_deref() != Some("law"));
+        for (name, value, span) in law_first.chain(others) {
+            match name.as_deref() {
+                None => set_param(&mut spec, "setpoint", value, *span)?,
+                Some("sensor") => {
+                    let Value::Sensor(s) = value else {
+                        return Err(Stop::internal(*span, "`sensor` must name a sensor"));
+                    };
+                    match &self.decls.sensors[*s].1 {
+                        SensorDecl::Distance(d, index) => {
+                            sensor = Some(*index);
+                            if let Mode::Distance { params, .. } = &mut spec.mode {
+                                params.sensor_delay = d.delay;
+                            }
+                        }
+                        SensorDecl::Force(_) => return Err(Stop::internal(*span, "distance control needs a distance sensor")),
+                    }
+                }
+                Some("k_r") => k_r = Some((value.clone(), *span)),
+                Some(other) => set_param(&mut spec, other, value, *span)?,
+            }
+        }
+        if let (Some((value, span)), Mode::Impedance { k_rel, params, .. }) = (k_r, &mut spec.mode) {
+            *k_rel = num(&value, span)? / params.stiffness;
+        }
+        let robot = self.decls.robot.expect("robot declared");
+        spec.validate(robot.cycle).map_err(|e| Stop::error(expr.span, format!("axis {}: {e}", AXES[axis])))?;
+        Ok((spec, sensor))
+    }
+}
+
+fn num(value: &Value, span: Span) -> Exec<f64> {
+    match value {
+        Value::Num(q) => Ok(q.value),
+        other => Err(Stop::internal(span, format!("expected a quantity, found a {}", other.kind()))),
+    }
+}
+
+fn word(value: &Value, span: Span) -> Exec<&str> {
+    match value {
+        Value::Word(w) => Ok(w),
+        other => Err(Stop::internal(span, format!("expected a word, found a {}", other.kind()))),
+    }
+}
+
+/// Sets one parameter of a controller spec by its name in the language.
+pub(super) fn set_param(spec: &mut ControllerSpec, name: &str, value: &Value, span: Span) -> Exec<()> {
+    let bad = || Stop::error(span, format!("the controller has no parameter `{name}`"));
+    match name {
+        "a_max" => spec.a_max = Some(num(value, span)?),
+        "v_max" => spec.v_max = Some(num(value, span)?),
+        "max_correction" => spec.max_correction = Some(num(value, span)?),
+        "max_force" => spec.max_force = Some(num(value, span)?),
+        "setpoint" | "bias" | "k_rel" => {
+            let v = num(value, span)?;
+            match (&mut spec.mode, name) {
+                (Mode::Velocity { v: target }, "setpoint") => *target = v,
+                (Mode::Force { f_des, .. }, "setpoint") => *f_des = v,
+                (Mode::Impedance { f_des, .. }, "setpoint" | "bias") => *f_des = v,
+                (Mode::Impedance { k_rel, .. }, "k_rel") => *k_rel = v,
+                (Mode::Distance { d_des, .. }, "setpoint") => *d_des = v,
+                _ => return Err(bad()),
+            }
+        }
+        _ => {
+            let Some(params) = loop_params_mut(&mut spec.mode) else {
+                return Err(bad());
+            };
+            match name {
+                "stiffness" => params.stiffness = num(value, span)?,
+                "c" => params.c = num(value, span)?,
+                "servo_omega" => params.servo_omega = num(value, span)?,
+                "servo_zeta" => params.servo_zeta = num(value, span)?,
+                "sensor_delay" => params.sensor_delay = num(value, span)?,
+                "sensor_bandwidth" => params.sensor_bandwidth = Some(num(value, span)?),
+                "filter" => {
+                    params.filter = match word(value, span)? {
+                        "first" => Filter::First,
+                        "second" => Filter::Second,
+                        w => return Err(Stop::internal(span, format!("unknown filter `{w}`"))),
+                    }
+                }
+                "feedback" => {
+                    params.feedback = match word(value, span)? {
+                        "servo_error" => Feedback::ServoError,
+                        "model" => Feedback::Model,
+                        w => return Err(Stop::internal(span, format!("unknown feedback `{w}`"))),
+                    }
+                }
+                "law" => {
+                    let (kp, kd, pole) = law_gains(&params.law);
+                    params.law = match word(value, span)? {
+                        "predictive" => Law::Predictive,
+                        "p" => Law::P { kp },
+                        "pd" => Law::Pd { kp, kd },
+                        "lowpass" => Law::Lowpass { kp, pole },
+                        w => return Err(Stop::internal(span, format!("unknown law `{w}`"))),
+                    }
+                }
+                "kp" | "kd" | "pole" => {
+                    let v = num(value, span)?;
+                    let (mut kp, mut kd, mut pole) = law_gains(&params.law);
+                    match name {
+                        "kp" => kp = v,
+                        "kd" => kd = v,
+                        _ => pole = v,
+                    }
+                    params.law = match params.law {
+                        // gains have no effect on the predictive law
+                        Law::Predictive => Law::Predictive,
+                        Law::P { .. } => Law::P { kp },
+                        Law::Pd { .. } => Law::Pd { kp, kd },
+                        Law::Lowpass { .. } => Law::Lowpass { kp, pole },
+                    };
+                }
+                _ => return Err(bad()),
+            }
+        }
+    }
+    Ok(())
+}
+
+fn law_gains(law: &Law) -> (f64, f64, f64) {
+    match *law {
+        Law::Predictive => (f64::NAN, 0.0, f64::NAN),
+        Law::P { kp } => (kp, 0.0, 50.0),
+        Law::Pd { kp, kd } => (kp, kd, 50.0),
+        Law::Lowpass { kp, pole } => (kp, 0.0, pole),
+    }
+}
+
+fn loop_params_mut(mode: &mut Mode) -> Option<&mut LoopParams> {
+    match mode {
+        Mode::Force { params, .. } | Mode::Impedance { params, .. } | Mode::Distance { params, .. } => Some(params),
+        Mode::Position | Mode::Velocity { .. } => None,
+    }
+}
