@@ -1,0 +1,43 @@
+//! One control cycle of a six-axis task with the second-order predictive
+//! force controller on every axis: the core alone, core plus decoupled
+//! plant (with a 7 ms / 10 ms / 120/s sensor), and a whole simulated second.
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use fprog::control::TaskInput;
+use nalgebra::Matrix3;
+
+fn cycle(c: &mut Criterion) {
+    let mut ls = common::six_axis_force_task();
+    for _ in 0..500 {
+        ls.cycle().unwrap();
+    }
+    let mut core = ls.core.clone();
+    let input = TaskInput {
+        rotation: Matrix3::identity(),
+        wrench: [1.0, 2.0, 3.0, 0.1, 0.2, 0.3],
+        distance: [0.0; 6],
+        servo_error: [1e-6; 6],
+    };
+    c.bench_function("core: one six-axis cycle", |b| {
+        b.iter(|| black_box(core.step(black_box(&input))))
+    });
+    c.bench_function("core + decoupled plant: one six-axis cycle", |b| {
+        b.iter(|| black_box(ls.cycle().unwrap()))
+    });
+    let mut group = c.benchmark_group("simulated second");
+    group.sample_size(50);
+    group.bench_function("core + decoupled plant: 500 cycles", |b| {
+        b.iter(|| {
+            for _ in 0..500 {
+                black_box(ls.cycle().unwrap());
+            }
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, cycle);
+criterion_main!(benches);
