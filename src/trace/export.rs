@@ -1,0 +1,190 @@
+//! Text views of a trace for `fprog trace FILE.mcap [--csv CHANNEL]`: a
+//! human summary and CSV export of one channel.
+//!
+//! CSV has a header row; 6-arrays are expanded as `f_des.x` ... `p_act.rz`
+//! (joints `q_des.1` ... `q_act.6`), modes are their names, floats are written
+//! so that they read back exactly, events' text is quoted as RFC 4180 wants.
+
+use std::fmt::Write as _;
+use std::io::Write;
+
+use super::channels::{self, AXES, EVENTS, JOINTS, WRENCH};
+use super::meta::{FINAL, PARAMETERS, PROGRAM, RUN};
+use super::reader::Trace;
+use super::TraceError;
+
+/// A multi-line human summary: program, parameters, seed, channels with
+/// message counts and time spans, events, final state, truncation.
+pub fn summary(trace: &Trace) -> String {
+    let mut s = String::new();
+    let meta = |name: &str, key: &str| trace.meta(name, key).unwrap_or("?").to_owned();
+    let _ = writeln!(s, "program:    {}", meta(PROGRAM, "path"));
+    let _ = writeln!(
+        s,
+        "run:        seed {}, fprog {}",
+        meta(RUN, "seed"),
+        meta(RUN, "fprog_version")
+    );
+    match trace.metadata.get(PARAMETERS) {
+        Some(p) if !p.is_empty() => {
+            let list: Vec<String> = p.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+            let _ = writeln!(s, "parameters: {}", list.join(", "));
+        }
+        _ => {
+            let _ = writeln!(s, "parameters: none");
+        }
+    }
+    if let Some((first, last)) = trace.time_span() {
+        let _ = writeln!(
+            s,
+            "duration:   {:.3} s ({first:.3} s to {last:.3} s)",
+            last - first
+        );
+    }
+    let _ = writeln!(s, "channels:");
+    let spans = [
+        (
+            AXES,
+            trace.axes.len(),
+            trace.axes.first().map(|r| r.t),
+            trace.axes.last().map(|r| r.t),
+        ),
+        (
+            JOINTS,
+            trace.joints.len(),
+            trace.joints.first().map(|r| r.t),
+            trace.joints.last().map(|r| r.t),
+        ),
+        (
+            WRENCH,
+            trace.wrench.len(),
+            trace.wrench.first().map(|r| r.t),
+            trace.wrench.last().map(|r| r.t),
+        ),
+        (
+            EVENTS,
+            trace.events.len(),
+            trace.events.first().map(|r| r.t),
+            trace.events.last().map(|r| r.t),
+        ),
+    ];
+    for (name, count, first, last) in spans {
+        let span = match (first, last) {
+            (Some(a), Some(b)) => format!("  {a:.3} s .. {b:.3} s"),
+            _ => String::new(),
+        };
+        let _ = writeln!(s, "  {name:<14} {count:>8} messages{span}");
+    }
+    if let Some(last) = trace.axes.last() {
+        let active: Vec<String> = (0..6)
+            .filter(|&i| {
+                trace
+                    .axes
+                    .iter()
+                    .any(|r| r.mode[i] != last.mode[i] || r.mode[i].name() != "position")
+            })
+            .map(|i| channels::MODE_SIGNALS[i][5..].to_owned())
+            .collect();
+        if !active.is_empty() {
+            let _ = writeln!(s, "active axes: {}", active.join(" "));
+        }
+    }
+    if !trace.events.is_empty() {
+        let _ = writeln!(s, "events:");
+        for e in trace.events.iter().take(20) {
+            let _ = writeln!(s, "  {:>9.3} s  line {:>4}  {}", e.t, e.line, e.text);
+        }
+        if trace.events.len() > 20 {
+            let _ = writeln!(s, "  ... {} more", trace.events.len() - 20);
+        }
+    }
+    match trace.metadata.get(FINAL) {
+        Some(f) => {
+            let get = |k: &str| f.get(k).map(String::as_str).unwrap_or("?");
+            let _ = write!(s, "final:      {}", get("outcome"));
+            if let Some(t) = f.get("t") {
+                let _ = write!(s, " at t = {t} s, p_act = {}", get("p_act"));
+            }
+            match f.get("message") {
+                Some(m) if !m.is_empty() => {
+                    let _ = writeln!(s, "\n            {m}");
+                }
+                _ => s.push('\n'),
+            }
+        }
+        None => {
+            let _ = writeln!(s, "final:      none recorded (the run did not finish)");
+        }
+    }
+    if let Some(why) = &trace.truncated {
+        let _ = writeln!(s, "TRUNCATED:  {why}");
+    }
+    s
+}
+
+fn csv_field(text: &str) -> String {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text.to_owned()
+    }
+}
+
+fn float_row(out: &mut String, t: f64, values: &[f64]) {
+    let mut floats = ryu::Buffer::new();
+    out.clear();
+    out.push_str(floats.format(t));
+    for v in values {
+        out.push(',');
+        out.push_str(floats.format(*v));
+    }
+    out.push('\n');
+}
+
+/// Writes one channel (`/fprog/axes`, `axes`, ...) of `trace` as CSV.
+pub fn write_csv(trace: &Trace, channel: &str, out: &mut dyn Write) -> Result<(), TraceError> {
+    let channel = channel.trim_start_matches("/fprog/");
+    let put = |out: &mut dyn Write, line: &str| {
+        out.write_all(line.as_bytes()).map_err(TraceError::Output)
+    };
+    let mut line = String::new();
+    match channel {
+        "axes" => {
+            let header: Vec<&str> = channels::MODE_SIGNALS
+                .iter()
+                .chain(&channels::AXES_SIGNALS)
+                .copied()
+                .collect();
+            put(out, &format!("t,{}\n", header.join(",")))?;
+            for r in &trace.axes {
+                float_row(&mut line, r.t, &channels::axes_values(r));
+                let modes: Vec<&str> = r.mode.iter().map(|m| m.name()).collect();
+                let (t, rest) = line.split_once(',').unwrap_or((line.as_str(), ""));
+                put(out, &format!("{t},{},{rest}", modes.join(",")))?;
+            }
+        }
+        "joints" => {
+            put(out, &format!("t,{}\n", channels::JOINTS_SIGNALS.join(",")))?;
+            for r in &trace.joints {
+                float_row(&mut line, r.t, &channels::joints_values(r));
+                put(out, &line)?;
+            }
+        }
+        "wrench" => {
+            put(out, &format!("t,{}\n", channels::WRENCH_SIGNALS.join(",")))?;
+            for r in &trace.wrench {
+                float_row(&mut line, r.t, &channels::wrench_values(r));
+                put(out, &line)?;
+            }
+        }
+        "events" => {
+            put(out, "t,line,text\n")?;
+            for e in &trace.events {
+                let t = ryu::Buffer::new().format(e.t).to_owned();
+                put(out, &format!("{t},{},{}\n", e.line, csv_field(&e.text)))?;
+            }
+        }
+        _ => return Err(TraceError::UnknownChannel(channel.to_owned())),
+    }
+    out.flush().map_err(TraceError::Output)
+}

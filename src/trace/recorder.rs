@@ -1,0 +1,430 @@
+//! The recorder: records handed in by the control loop go through a bounded
+//! queue to a writer thread that encodes them as JSON and writes a chunked,
+//! compressed MCAP file.
+//!
+//! Invariants:
+//! - [`Recorder::axes`], [`Recorder::joints`] and [`Recorder::wrench`] do no I/O
+//!   and no allocation on the calling thread: they check the record is finite
+//!   and move the `Copy` record into a queue sized once at
+//!   [`Recorder::create`]. The writer thread polls the queue (sleeping a
+//!   millisecond when it is empty) instead of blocking on it, so a push never
+//!   has to wake a parked thread (a system call).
+//! - A full queue is [`TraceError::QueueFull`] with [`OnFull::Error`] (a real
+//!   robot, where the cycle must not wait), or waits with [`OnFull::Wait`] (a
+//!   simulated target, which has no deadline); a record is never dropped.
+//! - Chunks are built in memory and written whole (mcap's buffered chunk mode),
+//!   and are small (256 KiB of JSON by default, about a third of a second of
+//!   cycles), so a writer killed at any byte leaves every completed chunk
+//!   readable ([`super::read`] recovers them).
+//! - [`Recorder::finish`] writes the final state and the summary; dropping a
+//!   recorder without it (a runtime error, a panic unwinding, an interrupt)
+//!   still finishes the file, with `outcome = aborted`.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TryRecvError, TrySendError};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+use mcap::records::MessageHeader;
+
+use super::channels::{self, ALL};
+use super::meta::{FinalState, Metadata, FINAL};
+use super::reader::Trace;
+use super::record::{AxesRecord, EventRecord, JointsRecord, WrenchRecord};
+use super::TraceError;
+
+/// What a push does when the queue to the writer is full.
+#[derive(Clone, Copy, PartialEq, Eq, Debug, Default)]
+pub enum OnFull {
+    /// Return [`TraceError::QueueFull`] (a real-time target).
+    #[default]
+    Error,
+    /// Wait for the writer (a simulated target: the run only gets slower).
+    Wait,
+}
+
+/// The chunk compression of a trace file.
+#[derive(Clone, Copy, PartialEq, Eq, Debug, Default)]
+pub enum Compression {
+    /// zstd (level 1 here: fast, and compresses JSON traces about tenfold).
+    #[default]
+    Zstd,
+    /// lz4 (faster, larger files).
+    Lz4,
+    /// Uncompressed chunks.
+    None,
+}
+
+/// How a [`Recorder`] is set up; [`RecorderOptions::default`] suits most runs.
+#[derive(Debug)]
+pub struct RecorderOptions {
+    /// Capacity of the queue to the writer thread, in messages (default 8192).
+    pub queue_capacity: usize,
+    /// Target size of a chunk before compression, in bytes (default 256 KiB).
+    pub chunk_size: u64,
+    /// Chunk compression (default zstd).
+    pub compression: Compression,
+    /// What a push does on a full queue (default [`OnFull::Error`]).
+    pub on_full: OnFull,
+    /// When set, the writer thread writes nothing until it receives a message
+    /// (or the sender is dropped) on this: a stalled writer, for tests and
+    /// benchmarks of the push side.
+    pub start_gate: Option<Receiver<()>>,
+}
+
+impl Default for RecorderOptions {
+    fn default() -> Self {
+        RecorderOptions {
+            queue_capacity: 8192,
+            chunk_size: 256 * 1024,
+            compression: Compression::Zstd,
+            on_full: OnFull::Error,
+            start_gate: None,
+        }
+    }
+}
+
+/// What a finished recording holds.
+#[derive(Clone, PartialEq, Eq, Debug, Default)]
+pub struct TraceStats {
+    /// The trace file.
+    pub path: PathBuf,
+    /// Messages on `/fprog/axes`.
+    pub axes: u64,
+    /// Messages on `/fprog/joints`.
+    pub joints: u64,
+    /// Messages on `/fprog/wrench`.
+    pub wrench: u64,
+    /// Messages on `/fprog/events`.
+    pub events: u64,
+    /// Chunks in the file.
+    pub chunks: u32,
+    /// Size of the file in bytes.
+    pub bytes: u64,
+}
+
+/// One queued item.
+enum Item {
+    Axes(AxesRecord),
+    Joints(JointsRecord),
+    Wrench(WrenchRecord),
+    Event(EventRecord),
+    /// Write the final-state metadata (`None`: aborted) and the summary, then stop.
+    Finish(Option<BTreeMap<String, String>>),
+}
+
+/// Records a run into an MCAP file from a writer thread; see the module doc.
+#[derive(Debug)]
+pub struct Recorder {
+    sender: Option<SyncSender<Item>>,
+    writer: Option<JoinHandle<Result<TraceStats, TraceError>>>,
+    capacity: usize,
+    on_full: OnFull,
+}
+
+impl Recorder {
+    /// Creates the trace file, writes its header, schemas, channels and start
+    /// metadata, and starts the writer thread, with default options.
+    pub fn create(path: &Path, meta: &Metadata) -> Result<Recorder, TraceError> {
+        Recorder::create_with(path, meta, RecorderOptions::default())
+    }
+
+    /// Like [`Recorder::create`], with options.
+    pub fn create_with(
+        path: &Path,
+        meta: &Metadata,
+        options: RecorderOptions,
+    ) -> Result<Recorder, TraceError> {
+        let records = meta
+            .records()
+            .into_iter()
+            .map(|(n, m)| (n.to_owned(), m))
+            .collect();
+        Recorder::create_raw(path, records, options)
+    }
+
+    /// Like [`Recorder::create_with`], with the start metadata records given
+    /// as they are stored (name, map).
+    pub fn create_raw(
+        path: &Path,
+        metadata: Vec<(String, BTreeMap<String, String>)>,
+        options: RecorderOptions,
+    ) -> Result<Recorder, TraceError> {
+        let io = |source| TraceError::Io {
+            path: path.to_owned(),
+            source,
+        };
+        let file = File::create(path).map_err(io)?;
+        let compression = match options.compression {
+            Compression::Zstd => Some(mcap::Compression::Zstd),
+            Compression::Lz4 => Some(mcap::Compression::Lz4),
+            Compression::None => None,
+        };
+        let level = match options.compression {
+            Compression::Zstd => 1,
+            _ => 0,
+        };
+        let mut mcap = mcap::WriteOptions::new()
+            .profile("")
+            .library(format!("fprog-{}", env!("CARGO_PKG_VERSION")))
+            .compression(compression)
+            .compression_level(level)
+            .compression_threads(0)
+            .chunk_size(Some(options.chunk_size))
+            .disable_seeking(true)
+            .create(file)?;
+        let mut ids = [0u16; 4];
+        for ((topic, (name, schema)), id) in ALL.iter().zip(channels::schemas()).zip(&mut ids) {
+            let schema_id = mcap.add_schema(name, "jsonschema", schema.as_bytes())?;
+            *id = mcap.add_channel(schema_id, topic, "json", &BTreeMap::new())?;
+        }
+        for (name, metadata) in metadata {
+            mcap.write_metadata(&mcap::records::Metadata { name, metadata })?;
+        }
+        mcap.flush()?;
+        let capacity = options.queue_capacity.max(1);
+        let (sender, receiver) = sync_channel(capacity);
+        let state = WriterState {
+            mcap,
+            path: path.to_owned(),
+            ids,
+            sequence: [0; 4],
+            buffer: Vec::with_capacity(1024),
+        };
+        let gate = options.start_gate;
+        let writer = std::thread::Builder::new()
+            .name("fprog-trace".to_owned())
+            .spawn(move || {
+                if let Some(gate) = gate {
+                    let _ = gate.recv();
+                }
+                state.run(receiver)
+            })
+            .map_err(io)?;
+        Ok(Recorder {
+            sender: Some(sender),
+            writer: Some(writer),
+            capacity,
+            on_full: options.on_full,
+        })
+    }
+
+    fn push(&mut self, item: Item, channel: &'static str, t: f64) -> Result<(), TraceError> {
+        let Some(sender) = &self.sender else {
+            return Err(TraceError::WriterStopped);
+        };
+        match self.on_full {
+            OnFull::Error => match sender.try_send(item) {
+                Ok(()) => Ok(()),
+                Err(TrySendError::Full(_)) => Err(TraceError::QueueFull {
+                    channel,
+                    t,
+                    capacity: self.capacity,
+                }),
+                Err(TrySendError::Disconnected(_)) => Err(TraceError::WriterStopped),
+            },
+            OnFull::Wait => sender.send(item).map_err(|_| TraceError::WriterStopped),
+        }
+    }
+
+    /// Queues one `/fprog/axes` message (per control cycle; no I/O, no allocation).
+    pub fn axes(&mut self, r: &AxesRecord) -> Result<(), TraceError> {
+        channels::check_axes(r)?;
+        self.push(Item::Axes(*r), channels::AXES, r.t)
+    }
+
+    /// Queues one `/fprog/joints` message (per control cycle; no I/O, no allocation).
+    pub fn joints(&mut self, r: &JointsRecord) -> Result<(), TraceError> {
+        channels::check_joints(r)?;
+        self.push(Item::Joints(*r), channels::JOINTS, r.t)
+    }
+
+    /// Queues one `/fprog/wrench` message (per sensor sample; no I/O, no allocation).
+    pub fn wrench(&mut self, r: &WrenchRecord) -> Result<(), TraceError> {
+        channels::check_wrench(r)?;
+        self.push(Item::Wrench(*r), channels::WRENCH, r.t)
+    }
+
+    /// Queues one `/fprog/events` message (outside the cycle: allocates, and
+    /// waits for room in the queue rather than failing).
+    pub fn event(&mut self, t: f64, line: u32, text: &str) -> Result<(), TraceError> {
+        if !t.is_finite() {
+            return Err(TraceError::NotFinite {
+                channel: channels::EVENTS,
+                field: "t",
+                t,
+            });
+        }
+        let Some(sender) = &self.sender else {
+            return Err(TraceError::WriterStopped);
+        };
+        let record = EventRecord {
+            t,
+            line,
+            text: text.to_owned(),
+        };
+        sender
+            .send(Item::Event(record))
+            .map_err(|_| TraceError::WriterStopped)
+    }
+
+    /// Writes everything queued, the final state and the summary, and closes
+    /// the file. Reports the first error the writer thread met.
+    pub fn finish(self, final_state: &FinalState) -> Result<TraceStats, TraceError> {
+        self.finish_raw(final_state.record())
+    }
+
+    /// Like [`Recorder::finish`], with the `fprog.final` map as it is stored.
+    pub fn finish_raw(
+        mut self,
+        final_record: BTreeMap<String, String>,
+    ) -> Result<TraceStats, TraceError> {
+        self.stop(Some(final_record))
+    }
+
+    fn stop(
+        &mut self,
+        final_state: Option<BTreeMap<String, String>>,
+    ) -> Result<TraceStats, TraceError> {
+        if let Some(sender) = self.sender.take() {
+            // A send fails only if the writer already stopped; join tells why.
+            let _ = sender.send(Item::Finish(final_state));
+        }
+        match self.writer.take() {
+            Some(writer) => writer.join().map_err(|_| TraceError::WriterPanicked)?,
+            None => Err(TraceError::WriterStopped),
+        }
+    }
+}
+
+impl Drop for Recorder {
+    /// Finishes the file (best effort) with `outcome = aborted` when
+    /// [`Recorder::finish`] was not called.
+    fn drop(&mut self) {
+        if self.writer.is_some() {
+            let _ = self.stop(None);
+        }
+    }
+}
+
+/// The writer thread's side.
+struct WriterState {
+    mcap: mcap::Writer<File>,
+    path: PathBuf,
+    ids: [u16; 4],
+    sequence: [u32; 4],
+    buffer: Vec<u8>,
+}
+
+impl WriterState {
+    fn run(mut self, receiver: Receiver<Item>) -> Result<TraceStats, TraceError> {
+        let mut final_state = None;
+        loop {
+            match receiver.try_recv() {
+                Ok(Item::Finish(state)) => {
+                    final_state = state;
+                    break;
+                }
+                Ok(item) => self.write(item)?,
+                Err(TryRecvError::Empty) => std::thread::sleep(Duration::from_millis(1)),
+                Err(TryRecvError::Disconnected) => break,
+            }
+        }
+        let record = final_state.unwrap_or_else(FinalState::aborted_record);
+        self.mcap.write_metadata(&mcap::records::Metadata {
+            name: FINAL.to_owned(),
+            metadata: record,
+        })?;
+        let summary = self.mcap.finish()?;
+        let stats = summary.stats.unwrap_or_default();
+        let count = |i: usize| {
+            stats
+                .channel_message_counts
+                .get(&self.ids[i])
+                .copied()
+                .unwrap_or(0)
+        };
+        let bytes = std::fs::metadata(&self.path).map(|m| m.len()).unwrap_or(0);
+        Ok(TraceStats {
+            path: self.path.clone(),
+            axes: count(0),
+            joints: count(1),
+            wrench: count(2),
+            events: count(3),
+            chunks: stats.chunk_count,
+            bytes,
+        })
+    }
+
+    fn write(&mut self, item: Item) -> Result<(), TraceError> {
+        let (index, t) = match &item {
+            Item::Axes(r) => {
+                channels::encode_axes(r, &mut self.buffer);
+                (0, r.t)
+            }
+            Item::Joints(r) => {
+                channels::encode_joints(r, &mut self.buffer);
+                (1, r.t)
+            }
+            Item::Wrench(r) => {
+                channels::encode_wrench(r, &mut self.buffer);
+                (2, r.t)
+            }
+            Item::Event(e) => {
+                channels::encode_event(e.t, e.line, &e.text, &mut self.buffer);
+                (3, e.t)
+            }
+            Item::Finish(_) => return Ok(()),
+        };
+        let time = nanoseconds(t);
+        let header = MessageHeader {
+            channel_id: self.ids[index],
+            sequence: self.sequence[index],
+            log_time: time,
+            publish_time: time,
+        };
+        self.sequence[index] = self.sequence[index].wrapping_add(1);
+        self.mcap.write_to_known_channel(&header, &self.buffer)?;
+        Ok(())
+    }
+}
+
+/// A run time in s as MCAP log time in ns (negative times clamp to 0).
+fn nanoseconds(t: f64) -> u64 {
+    (t * 1e9).round().max(0.0) as u64
+}
+
+/// Writes a whole [`Trace`] to `path` (its metadata, then its messages), as a
+/// recording of it would have; used to store golden traces and in tests.
+pub fn write_trace(
+    trace: &Trace,
+    path: &Path,
+    mut options: RecorderOptions,
+) -> Result<TraceStats, TraceError> {
+    options.on_full = OnFull::Wait;
+    let start = trace
+        .metadata
+        .iter()
+        .filter(|(name, _)| name.as_str() != FINAL)
+        .map(|(name, map)| (name.clone(), map.clone()))
+        .collect();
+    let mut recorder = Recorder::create_raw(path, start, options)?;
+    for e in &trace.events {
+        recorder.event(e.t, e.line, &e.text)?;
+    }
+    for r in &trace.axes {
+        recorder.axes(r)?;
+    }
+    for r in &trace.joints {
+        recorder.joints(r)?;
+    }
+    for r in &trace.wrench {
+        recorder.wrench(r)?;
+    }
+    match trace.metadata.get(FINAL) {
+        Some(record) => recorder.finish_raw(record.clone()),
+        None => recorder.finish_raw(FinalState::aborted_record()),
+    }
+}

@@ -1,0 +1,298 @@
+//! Recording and reading back traces: exact round trip, files cut or killed
+//! midway, the full-queue error, NaN refused, drop without finish.
+
+use std::path::PathBuf;
+use std::sync::mpsc::sync_channel;
+
+use fprog::trace::{self, synthetic, Recorder, RecorderOptions, Trace, TraceError};
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("fprog-trace-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir.join(name)
+}
+
+/// Records `cycles` synthetic cycles through the public per-cycle API.
+fn record(recorder: &mut Recorder, cycles: u64) {
+    let events = synthetic::events(cycles);
+    let mut next_event = 0;
+    for k in 0..cycles {
+        let a = synthetic::axes_at(k);
+        while next_event < events.len() && events[next_event].t <= a.t {
+            let e = &events[next_event];
+            recorder.event(e.t, e.line, &e.text).expect("event");
+            next_event += 1;
+        }
+        recorder.axes(&a).expect("axes");
+        recorder.joints(&synthetic::joints_at(k)).expect("joints");
+        recorder.wrench(&synthetic::wrench_at(k)).expect("wrench");
+    }
+}
+
+fn waiting(chunk_size: u64) -> RecorderOptions {
+    RecorderOptions {
+        on_full: trace::OnFull::Wait,
+        chunk_size,
+        ..RecorderOptions::default()
+    }
+}
+
+#[test]
+fn three_seconds_read_back_exactly() {
+    let cycles = 1500;
+    let path = temp("roundtrip.mcap");
+    let mut recorder =
+        Recorder::create_with(&path, &synthetic::metadata(), waiting(256 * 1024)).expect("create");
+    record(&mut recorder, cycles);
+    let stats = recorder
+        .finish(&synthetic::final_state(cycles))
+        .expect("finish");
+    assert_eq!(
+        (stats.axes, stats.joints, stats.wrench),
+        (cycles, cycles, cycles)
+    );
+    assert_eq!(stats.events, 3);
+    assert!(stats.chunks > 1, "{} chunks", stats.chunks);
+    let back = trace::read(&path).expect("read");
+    assert_eq!(back.truncated, None);
+    let expected = synthetic::trace(cycles);
+    assert_eq!(back.metadata, expected.metadata);
+    assert_eq!(back.events, expected.events);
+    assert_eq!(back.axes, expected.axes);
+    assert_eq!(back.joints, expected.joints);
+    assert_eq!(back.wrench, expected.wrench);
+    // Bit-exact, not only ==: -0.0 and 0.0 would compare equal.
+    for (a, b) in back.axes.iter().zip(&expected.axes) {
+        assert_eq!(a.p_act.map(f64::to_bits), b.p_act.map(f64::to_bits));
+    }
+}
+
+#[test]
+fn write_trace_then_read_is_identity() {
+    let expected = synthetic::trace(700);
+    let path = temp("write_trace.mcap");
+    trace::write_trace(&expected, &path, RecorderOptions::default()).expect("write");
+    assert_eq!(trace::read(&path).expect("read"), expected);
+}
+
+fn is_prefix<T: PartialEq + std::fmt::Debug>(part: &[T], whole: &[T], what: &str) {
+    assert!(
+        part.len() <= whole.len(),
+        "{what}: more records than written"
+    );
+    assert_eq!(
+        part,
+        &whole[..part.len()],
+        "{what}: not a prefix of what was written"
+    );
+}
+
+fn assert_prefix_of(part: &Trace, whole: &Trace) {
+    is_prefix(&part.axes, &whole.axes, "axes");
+    is_prefix(&part.joints, &whole.joints, "joints");
+    is_prefix(&part.wrench, &whole.wrench, "wrench");
+    is_prefix(&part.events, &whole.events, "events");
+}
+
+fn total(t: &Trace) -> usize {
+    t.axes.len() + t.joints.len() + t.wrench.len() + t.events.len()
+}
+
+#[test]
+fn a_file_cut_anywhere_keeps_every_completed_chunk() {
+    let cycles = 2000;
+    let whole = synthetic::trace(cycles);
+    let path = temp("cut-source.mcap");
+    trace::write_trace(&whole, &path, waiting(16 * 1024)).expect("write");
+    let bytes = std::fs::read(&path).expect("bytes");
+    let summary = mcap::Summary::read(&bytes)
+        .expect("summary")
+        .expect("has summary");
+    let chunk_ends: Vec<usize> = summary
+        .chunk_indexes
+        .iter()
+        .map(|c| (c.chunk_start_offset + c.chunk_length) as usize)
+        .collect();
+    assert!(chunk_ends.len() >= 10, "{} chunks", chunk_ends.len());
+    let cut_path = temp("cut.mcap");
+    let mut previous = 0;
+    let mut growing = 0;
+    for (k, end) in chunk_ends.iter().enumerate() {
+        // Cut exactly after chunk k (its message index records are lost) ...
+        std::fs::write(&cut_path, &bytes[..*end]).expect("write cut");
+        let at_end = trace::read(&cut_path).expect("read cut at chunk end");
+        assert!(
+            at_end.truncated.is_some(),
+            "cut after chunk {k} not reported"
+        );
+        assert_prefix_of(&at_end, &whole);
+        assert!(total(&at_end) >= previous, "chunk {k} lost records");
+        growing += usize::from(total(&at_end) > previous);
+        previous = total(&at_end);
+        // ... and in the middle of the next one, which then contributes nothing.
+        if let Some(next_end) = chunk_ends.get(k + 1) {
+            let middle = end + (next_end - end) / 2 + 7;
+            std::fs::write(&cut_path, &bytes[..middle]).expect("write cut");
+            let inside = trace::read(&cut_path).expect("read cut inside a chunk");
+            assert!(inside.truncated.is_some());
+            assert_eq!(total(&inside), total(&at_end), "cut inside chunk {}", k + 1);
+        }
+    }
+    // Only the first chunk (schemas and channels) holds no message.
+    assert_eq!(growing, chunk_ends.len() - 1);
+    assert_eq!(previous, total(&whole));
+}
+
+/// The child half of `a_killed_writer_keeps_completed_chunks`: does nothing
+/// unless that test started this binary with FPROG_TRACE_CHILD set.
+#[test]
+fn child_process_writer() {
+    let Some(path) = std::env::var_os("FPROG_TRACE_CHILD") else {
+        return;
+    };
+    let options = RecorderOptions {
+        queue_capacity: 64,
+        ..waiting(16 * 1024)
+    };
+    let mut recorder =
+        Recorder::create_with(path.as_ref(), &synthetic::metadata(), options).expect("create");
+    record(&mut recorder, 20_000);
+    // Killed with the writer thread busy: no finish, no drop, no unwinding.
+    std::process::abort();
+}
+
+#[test]
+fn a_killed_writer_keeps_completed_chunks() {
+    let path = temp("killed.mcap");
+    let status = std::process::Command::new(std::env::current_exe().expect("test binary"))
+        .args(["--exact", "child_process_writer", "--test-threads=1"])
+        .env("FPROG_TRACE_CHILD", &path)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .expect("run child");
+    assert!(!status.success(), "the child should have aborted");
+    let part = trace::read(&path).expect("read killed trace");
+    assert!(
+        part.truncated.is_some(),
+        "a killed writer's file must say it is truncated"
+    );
+    let whole = synthetic::trace(20_000);
+    assert_prefix_of(&part, &whole);
+    assert_eq!(part.metadata.get("fprog.final"), None);
+    assert_eq!(part.metadata["fprog.run"]["seed"], "42");
+    // 64 messages at most were queued when the last push returned; all but
+    // the last unfinished chunk (16 KiB, about 20 cycles) must be there.
+    assert!(
+        part.axes.len() > 19_000,
+        "only {} axes records survived",
+        part.axes.len()
+    );
+}
+
+#[test]
+fn a_full_queue_is_an_error_not_a_drop() {
+    let path = temp("full.mcap");
+    let (open_gate, gate) = sync_channel(1);
+    let options = RecorderOptions {
+        queue_capacity: 4,
+        start_gate: Some(gate),
+        ..RecorderOptions::default()
+    };
+    let mut recorder =
+        Recorder::create_with(&path, &synthetic::metadata(), options).expect("create");
+    for k in 0..4 {
+        recorder
+            .axes(&synthetic::axes_at(k))
+            .expect("room in the queue");
+    }
+    let err = recorder
+        .axes(&synthetic::axes_at(4))
+        .expect_err("queue is full");
+    assert!(
+        matches!(err, TraceError::QueueFull { channel: "/fprog/axes", capacity: 4, t } if t == 0.008),
+        "{err:?}"
+    );
+    let text = err.to_string();
+    assert!(
+        text.contains("fell behind") && text.contains("t = 0.008"),
+        "{text}"
+    );
+    open_gate.send(()).expect("open gate");
+    let stats = recorder.finish(&synthetic::final_state(4)).expect("finish");
+    assert_eq!(stats.axes, 4);
+    assert_eq!(trace::read(&path).expect("read").axes.len(), 4);
+}
+
+#[test]
+fn nan_and_infinity_are_refused_before_the_queue() {
+    let path = temp("nan.mcap");
+    let mut recorder = Recorder::create(&path, &synthetic::metadata()).expect("create");
+    let mut a = synthetic::axes_at(10);
+    a.p_act[2] = f64::NAN;
+    let err = recorder.axes(&a).expect_err("NaN");
+    assert!(
+        matches!(err, TraceError::NotFinite { channel: "/fprog/axes", field: "p_act.z", t } if t == 0.02),
+        "{err:?}"
+    );
+    assert!(
+        err.to_string()
+            .contains("/fprog/axes p_act.z at t = 0.02 s"),
+        "{err}"
+    );
+    let mut j = synthetic::joints_at(3);
+    j.q_act[5] = f64::INFINITY;
+    let err = recorder.joints(&j).expect_err("infinity");
+    assert!(
+        matches!(
+            err,
+            TraceError::NotFinite {
+                field: "q_act.6",
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    let mut w = synthetic::wrench_at(3);
+    w.t = f64::NAN;
+    assert!(matches!(
+        recorder.wrench(&w),
+        Err(TraceError::NotFinite { field: "t", .. })
+    ));
+    assert!(recorder.event(f64::NEG_INFINITY, 1, "x").is_err());
+    recorder
+        .axes(&synthetic::axes_at(11))
+        .expect("a finite record still goes");
+    recorder
+        .finish(&synthetic::final_state(12))
+        .expect("finish");
+    let back = trace::read(&path).expect("read");
+    assert_eq!(back.axes, vec![synthetic::axes_at(11)]);
+    assert!(back.joints.is_empty() && back.wrench.is_empty() && back.events.is_empty());
+}
+
+#[test]
+fn dropping_without_finish_leaves_a_complete_aborted_file() {
+    let path = temp("dropped.mcap");
+    let result = std::panic::catch_unwind(|| {
+        let mut recorder = Recorder::create_with(&path, &synthetic::metadata(), waiting(16 * 1024))
+            .expect("create");
+        record(&mut recorder, 300);
+        panic!("a runtime error unwinds through the run");
+    });
+    assert!(result.is_err());
+    let back = trace::read(&path).expect("read");
+    assert_eq!(back.truncated, None, "drop must finish the file");
+    assert_eq!(back.axes, synthetic::trace(300).axes);
+    assert_eq!(back.meta("fprog.final", "outcome"), Some("aborted"));
+}
+
+#[test]
+fn not_a_trace_is_a_clear_error() {
+    let path = temp("garbage.mcap");
+    std::fs::write(&path, b"hello, not mcap").expect("write");
+    let err = trace::read(&path).expect_err("garbage");
+    assert!(err.to_string().contains("is not an fprog trace"), "{err}");
+    let missing = trace::read(&temp("missing.mcap")).expect_err("missing");
+    assert!(matches!(missing, TraceError::Io { .. }), "{missing:?}");
+}
