@@ -11,6 +11,7 @@
 pub mod channels;
 pub mod error;
 pub mod export;
+pub mod golden;
 pub mod meta;
 pub mod reader;
 pub mod record;
