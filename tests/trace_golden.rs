@@ -154,18 +154,19 @@ fn bless_writes_a_small_file_that_then_compares() {
     let path = temp("blessed/synthetic.mcap");
     golden::bless(&run, &path).expect("bless");
     let size = std::fs::metadata(&path).expect("golden exists").len();
-    assert!(size < 100_000, "golden file is {size} bytes");
+    assert!(size < 60_000, "golden file is {size} bytes");
+    eprintln!("golden file of a 5 s run: {size} bytes");
     golden::check_golden_with(&run, &path, &Tolerance::default()).expect("the blessed run passes");
 
     // A changed run fails, with the message number of the full run (every
-    // 7th message is kept: 2500 cycles / 400).
+    // 10th message is kept: 2500 cycles / 250).
     let mut changed = run.clone();
-    changed.axes[1197].p_des[2] += 1e-4;
+    changed.axes[1190].p_des[2] += 1e-4;
     let err =
         golden::check_golden_with(&changed, &path, &Tolerance::default()).expect_err("differs");
     let text = err.to_string();
     assert!(
-        text.contains("/fprog/axes p_des.z at t = 2.394 s (message 1197)"),
+        text.contains("/fprog/axes p_des.z at t = 2.38 s (message 1190)"),
         "{text}"
     );
     assert!(text.contains("FPROG_BLESS=1"), "{text}");
@@ -194,7 +195,7 @@ fn check_golden_blesses_only_when_asked() {
     blessed.expect("bless");
     golden::check_golden(&run, &path).expect("compare passes after bless");
     let mut changed = run.clone();
-    changed.joints[10].q_des[3] = 5.0;
+    changed.joints[12].q_des[3] = 5.0; // kept: every 4th of 800
     assert!(matches!(
         golden::check_golden(&changed, &path),
         Err(GoldenError::Differs { .. })

@@ -12,7 +12,7 @@
 //!
 //! The default [`Tolerance`] is `abs 1e-9 + rel 1e-6 * |golden|` in SI units:
 //! runs are deterministic, so it only has to absorb the golden rounding
-//! (at most 5e-11 relative) and a different libm's last-bit differences in
+//! (at most 5e-10 relative) and a different libm's last-bit differences in
 //! `sin`/`exp`, grown by a closed loop over thousands of cycles. It is far
 //! below anything with a physical meaning (1 nm / 1 nN absolute, 1 µm per m,
 //! 10 µN at 10 N relative).
@@ -27,9 +27,9 @@ use super::recorder::{write_trace, RecorderOptions};
 use super::TraceError;
 
 /// The most messages a per-cycle channel keeps in a golden file (plus the last).
-pub const GOLDEN_MESSAGES: usize = 400;
+pub const GOLDEN_MESSAGES: usize = 250;
 /// Significant digits of the floats in a golden file.
-pub const GOLDEN_DIGITS: usize = 10;
+pub const GOLDEN_DIGITS: usize = 9;
 /// The metadata record of a golden file.
 pub const GOLDEN: &str = "fprog.golden";
 /// The environment variable that makes [`check_golden`] rewrite golden files.

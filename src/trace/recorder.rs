@@ -48,7 +48,7 @@ pub enum OnFull {
 /// The chunk compression of a trace file.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, Default)]
 pub enum Compression {
-    /// zstd (level 1 here: fast, and compresses JSON traces about tenfold).
+    /// zstd.
     #[default]
     Zstd,
     /// lz4 (faster, larger files).
@@ -66,6 +66,8 @@ pub struct RecorderOptions {
     pub chunk_size: u64,
     /// Chunk compression (default zstd).
     pub compression: Compression,
+    /// The zstd or lz4 level (default 1: fast; golden files use 19).
+    pub compression_level: u32,
     /// What a push does on a full queue (default [`OnFull::Error`]).
     pub on_full: OnFull,
     /// When set, the writer thread writes nothing until it receives a message
@@ -80,6 +82,7 @@ impl Default for RecorderOptions {
             queue_capacity: 8192,
             chunk_size: 256 * 1024,
             compression: Compression::Zstd,
+            compression_level: 1,
             on_full: OnFull::Error,
             start_gate: None,
         }
@@ -162,15 +165,11 @@ impl Recorder {
             Compression::Lz4 => Some(mcap::Compression::Lz4),
             Compression::None => None,
         };
-        let level = match options.compression {
-            Compression::Zstd => 1,
-            _ => 0,
-        };
         let mut mcap = mcap::WriteOptions::new()
             .profile("")
             .library(format!("fprog-{}", env!("CARGO_PKG_VERSION")))
             .compression(compression)
-            .compression_level(level)
+            .compression_level(options.compression_level)
             .compression_threads(0)
             .chunk_size(Some(options.chunk_size))
             .disable_seeking(true)
