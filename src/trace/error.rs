@@ -82,8 +82,8 @@ pub enum TraceError {
     /// The font needed for text in PNG plots is missing.
     #[error(
         "no font for PNG text: {path} not readable ({reason}); install it \
-         (Debian: `apt-get install fonts-dejavu-core`), set FPROG_FONT to a .ttf \
-         file, or plot to .svg"
+         (Debian: `apt-get install fonts-dejavu-core`) or set FPROG_FONT to a .ttf \
+         file (SVG plots need it too, to lay text out)"
     )]
     FontMissing {
         /// The font file looked for.

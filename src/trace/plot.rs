@@ -1,0 +1,389 @@
+//! Plots of a trace in the style of the paper's figures: for each active axis
+//! (one that was ever not in position control, or that moved) a panel of the
+//! force set point and the measured force, and a panel of p_des and p_act,
+//! against time, with a marked and labelled line where the axis' mode changed.
+//!
+//! Units on the panels: N or Nm for forces, mm for a distance-controlled
+//! axis' distance, mm for translations and degrees for rotations; time in s.
+//! PNG or SVG by the output's extension. Text needs a TrueType font, loaded
+//! once at run time from `FPROG_FONT` or Debian's `fonts-dejavu-core`
+//! ([`DEFAULT_FONT`]); a missing font is [`TraceError::FontMissing`].
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::reader::Trace;
+use super::record::{AxesRecord, AXIS_NAMES};
+use super::TraceError;
+use crate::control::ModeKind;
+
+/// The font used for text when `FPROG_FONT` is not set.
+pub const DEFAULT_FONT: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
+
+/// What to plot and how large.
+#[derive(Clone, PartialEq, Debug)]
+pub struct PlotOptions {
+    /// Plot only the last this many seconds of the run.
+    pub last_seconds: Option<f64>,
+    /// Width of the picture in pixels.
+    pub width: u32,
+    /// Height of one axis' row of panels in pixels.
+    pub row_height: u32,
+    /// A title over the panels (default: the program's path).
+    pub title: Option<String>,
+}
+
+impl Default for PlotOptions {
+    fn default() -> Self {
+        PlotOptions {
+            last_seconds: None,
+            width: 1400,
+            row_height: 320,
+            title: None,
+        }
+    }
+}
+
+/// The most points drawn per line (longer series are thinned evenly).
+const MAX_POINTS: usize = 4000;
+/// Below this range of p_act (0.1 mm, 0.06 deg) an axis in position control counts as still.
+const STILL: [f64; 2] = [1e-4, 1e-3];
+
+fn font_error(path: PathBuf, reason: String) -> TraceError {
+    TraceError::FontMissing { path, reason }
+}
+
+/// Registers the TrueType font as `sans-serif`, once per process.
+fn load_font() -> Result<(), TraceError> {
+    static FONT: OnceLock<Result<(), (PathBuf, String)>> = OnceLock::new();
+    let result = FONT.get_or_init(|| {
+        let path = std::env::var_os("FPROG_FONT")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| PathBuf::from(DEFAULT_FONT));
+        let bytes = std::fs::read(&path).map_err(|e| (path.clone(), e.to_string()))?;
+        // Registered fonts live as long as the process; this happens once.
+        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
+            .map_err(|_| (path.clone(), "not a TrueType/OpenType font".to_owned()))
+    });
+    result
+        .clone()
+        .map_err(|(path, reason)| font_error(path, reason))
+}
+
+/// The axes (0..6) worth plotting: ever not in position control, or moved.
+pub fn active_axes(axes: &[AxesRecord]) -> Vec<usize> {
+    (0..6)
+        .filter(|&i| {
+            let controlled = axes.iter().any(|r| r.mode[i] != ModeKind::Position);
+            let (lo, hi) = axes
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+                    (lo.min(r.p_act[i]), hi.max(r.p_act[i]))
+                });
+            controlled || hi - lo > STILL[usize::from(i >= 3)]
+        })
+        .collect()
+}
+
+/// Plots `trace` to `out` (`.png` or `.svg`); see the module doc.
+pub fn plot(trace: &Trace, out: &Path, options: &PlotOptions) -> Result<(), TraceError> {
+    let Some(last) = trace.axes.last() else {
+        return Err(TraceError::Plot(
+            "the trace has no /fprog/axes message to plot".into(),
+        ));
+    };
+    let start = options
+        .last_seconds
+        .map_or(f64::NEG_INFINITY, |s| last.t - s);
+    let window: Vec<AxesRecord> = trace
+        .axes
+        .iter()
+        .filter(|r| r.t >= start)
+        .copied()
+        .collect();
+    let mut axes = active_axes(&window);
+    if axes.is_empty() {
+        // Nothing moved: show z, so that the picture still says so.
+        axes.push(2);
+    }
+    load_font()?;
+    let title = options.title.clone().unwrap_or_else(|| {
+        trace
+            .meta(super::meta::PROGRAM, "path")
+            .unwrap_or("fprog trace")
+            .to_owned()
+    });
+    let size = (options.width, 60 + options.row_height * axes.len() as u32);
+    let extension = out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let plot_err = |e: String| TraceError::Plot(format!("{}: {e}", out.display()));
+    match extension.as_deref() {
+        Some("png") => {
+            let root = BitMapBackend::new(out, size).into_drawing_area();
+            draw(&root, &window, &axes, &title).map_err(plot_err)?;
+            root.present().map_err(|e| plot_err(e.to_string()))
+        }
+        Some("svg") => {
+            let root = SVGBackend::new(out, size).into_drawing_area();
+            draw(&root, &window, &axes, &title).map_err(plot_err)?;
+            root.present().map_err(|e| plot_err(e.to_string()))
+        }
+        _ => Err(TraceError::Plot(format!(
+            "{}: give a .png or .svg file name",
+            out.display()
+        ))),
+    }
+}
+
+/// One line of a panel: its name, colour and pieces (split where units change).
+struct Line {
+    name: String,
+    colour: RGBColor,
+    pieces: Vec<Vec<(f64, f64)>>,
+}
+
+/// Builds a line of one value per record, thinned to [`MAX_POINTS`], in
+/// pieces that break where `unit` changes (force to distance and back).
+fn line(
+    name: &str,
+    colour: RGBColor,
+    records: &[AxesRecord],
+    value: impl Fn(&AxesRecord) -> f64,
+    unit: impl Fn(&AxesRecord) -> bool,
+) -> Line {
+    let stride = records.len().div_ceil(MAX_POINTS).max(1);
+    let mut pieces: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut previous = None;
+    for (k, r) in records.iter().enumerate() {
+        let changed = previous != Some(unit(r));
+        if !(changed || k % stride == 0 || k + 1 == records.len()) {
+            continue;
+        }
+        if changed {
+            pieces.push(Vec::new());
+            previous = Some(unit(r));
+        }
+        if let Some(piece) = pieces.last_mut() {
+            piece.push((r.t, value(r)));
+        }
+    }
+    Line {
+        name: name.to_owned(),
+        colour,
+        pieces,
+    }
+}
+
+fn y_range(lines: &[Line]) -> (f64, f64) {
+    let values = lines
+        .iter()
+        .flat_map(|l| l.pieces.iter().flatten().map(|p| p.1));
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let span = hi - lo;
+    let pad = if span > 1e-9 * hi.abs().max(lo.abs()).max(1e-12) {
+        0.08 * span
+    } else {
+        // A constant: a band of one unit (1 N, 1 mm, 1 deg) or 10 % around it.
+        0.1 * hi.abs().max(10.0)
+    };
+    (lo - pad, hi + pad)
+}
+
+const SET_POINT: RGBColor = RGBColor(214, 39, 40);
+const ACTUAL: RGBColor = RGBColor(31, 119, 180);
+const MARKER: RGBColor = RGBColor(120, 120, 120);
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    records: &[AxesRecord],
+    axes: &[usize],
+    title: &str,
+) -> Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let (head, body) = root.split_vertically(60);
+    head.draw(&Text::new(
+        title.to_owned(),
+        (20, 18),
+        ("sans-serif", 22).into_font(),
+    ))
+    .map_err(e)?;
+    let rows = body.split_evenly((axes.len(), 2));
+    for (row, &axis) in axes.iter().enumerate() {
+        let rotational = axis >= 3;
+        let name = AXIS_NAMES[axis];
+        let distance = records.iter().any(|r| r.mode[axis] == ModeKind::Distance);
+        let force_like = records.iter().any(|r| r.mode[axis] != ModeKind::Distance);
+        let force_unit = if rotational {
+            "torque (Nm)"
+        } else {
+            "force (N)"
+        };
+        let force_label = match (distance, force_like) {
+            (true, false) => "distance (mm)".to_owned(),
+            (true, true) => format!("{force_unit}; distance (mm)"),
+            _ => force_unit.to_owned(),
+        };
+        let is_distance = |r: &AxesRecord| r.mode[axis] == ModeKind::Distance;
+        let shown = |v: f64, r: &AxesRecord| if is_distance(r) { v * 1e3 } else { v };
+        let force_lines = [
+            line(
+                "set point f_des",
+                SET_POINT,
+                records,
+                |r| shown(r.f_des[axis], r),
+                is_distance,
+            ),
+            line(
+                "measured f_act",
+                ACTUAL,
+                records,
+                |r| shown(r.f_act[axis], r),
+                is_distance,
+            ),
+        ];
+        let scale = if rotational {
+            180.0 / std::f64::consts::PI
+        } else {
+            1e3
+        };
+        let position_lines = [
+            line(
+                "p_des",
+                SET_POINT,
+                records,
+                |r| r.p_des[axis] * scale,
+                |_| false,
+            ),
+            line(
+                "p_act",
+                ACTUAL,
+                records,
+                |r| r.p_act[axis] * scale,
+                |_| false,
+            ),
+        ];
+        let position_label = if rotational {
+            format!("{name} (deg)")
+        } else {
+            format!("{name} (mm)")
+        };
+        let changes = mode_changes(records, axis);
+        panel(
+            &rows[row * 2],
+            &format!("axis {name}: {}", force_label),
+            &force_label,
+            &force_lines,
+            &changes,
+            records,
+        )?;
+        panel(
+            &rows[row * 2 + 1],
+            &format!("axis {name}: position"),
+            &position_label,
+            &position_lines,
+            &changes,
+            records,
+        )?;
+    }
+    Ok(())
+}
+
+/// The times where an axis' mode changed, with the new mode's name.
+fn mode_changes(records: &[AxesRecord], axis: usize) -> Vec<(f64, &'static str)> {
+    records
+        .windows(2)
+        .filter(|w| w[0].mode[axis] != w[1].mode[axis])
+        .map(|w| (w[1].t, w[1].mode[axis].name()))
+        .collect()
+}
+
+fn panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    caption: &str,
+    y_label: &str,
+    lines: &[Line],
+    changes: &[(f64, &'static str)],
+    records: &[AxesRecord],
+) -> Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let t0 = records.first().map_or(0.0, |r| r.t);
+    let mut t1 = records.last().map_or(1.0, |r| r.t);
+    if t1 <= t0 {
+        t1 = t0 + 1e-3;
+    }
+    let (y0, y1) = y_range(lines);
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 17))
+        .margin(10)
+        .x_label_area_size(42)
+        .y_label_area_size(78)
+        .build_cartesian_2d(t0..t1, y0..y1)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc(y_label)
+        .x_labels(8)
+        .y_labels(6)
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 14))
+        .light_line_style(RGBColor(238, 238, 238))
+        .max_light_lines(2)
+        .draw()
+        .map_err(e)?;
+    for &(t, mode) in changes {
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(t, y0), (t, y1)],
+                MARKER.stroke_width(1),
+            )))
+            .map_err(e)?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                format!(" {mode}"),
+                (t, y1),
+                ("sans-serif", 13).into_font().color(&MARKER),
+            )))
+            .map_err(e)?;
+    }
+    // The measured line first, the set point thinner on top of it.
+    for (l, width) in lines.iter().rev().zip([2, 1]) {
+        let colour = l.colour;
+        let mut first = true;
+        for piece in &l.pieces {
+            let series = chart
+                .draw_series(LineSeries::new(
+                    piece.iter().copied(),
+                    colour.stroke_width(width),
+                ))
+                .map_err(e)?;
+            if first {
+                series.label(l.name.clone()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(width))
+                });
+                first = false;
+            }
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(180, 180, 180))
+        .label_font(("sans-serif", 13))
+        .draw()
+        .map_err(e)?;
+    Ok(())
+}
