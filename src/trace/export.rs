@@ -75,19 +75,12 @@ pub fn summary(trace: &Trace) -> String {
         };
         let _ = writeln!(s, "  {name:<14} {count:>8} messages{span}");
     }
-    if let Some(last) = trace.axes.last() {
-        let active: Vec<String> = (0..6)
-            .filter(|&i| {
-                trace
-                    .axes
-                    .iter()
-                    .any(|r| r.mode[i] != last.mode[i] || r.mode[i].name() != "position")
-            })
-            .map(|i| channels::MODE_SIGNALS[i][5..].to_owned())
-            .collect();
-        if !active.is_empty() {
-            let _ = writeln!(s, "active axes: {}", active.join(" "));
-        }
+    let active: Vec<&str> = super::plot::active_axes(&trace.axes)
+        .into_iter()
+        .map(|i| super::AXIS_NAMES[i])
+        .collect();
+    if !active.is_empty() {
+        let _ = writeln!(s, "active axes: {}", active.join(" "));
     }
     if !trace.events.is_empty() {
         let _ = writeln!(s, "events:");
