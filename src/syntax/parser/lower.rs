@@ -1,0 +1,808 @@
+//! Lowering: pest pairs into the typed AST.
+//!
+//! Every node gets the exact byte range of its source. pest extends a pair
+//! over trailing spaces when the rule ends in an optional part, so the end
+//! of a node is taken from its last inner token ([`Lower::span`]), never from
+//! the pair alone. Expressions are flat in the grammar and put together here
+//! by a Pratt parser (precedence as in LANGUAGE.md). The checks the grammar
+//! cannot make are made here and reported as parse diagnostics: calls where
+//! a declaration needs one, positional arguments after named ones, chained
+//! comparisons, repeated `move` clauses, number and unit-power ranges, and
+//! expression depth. Lowering never stops at an error; it records it and goes
+//! on with a placeholder, so one run reports them all.
+
+use std::cell::RefCell;
+use std::sync::LazyLock;
+
+use pest::iterators::{Pair, Pairs};
+use pest::pratt_parser::{Assoc, Op, PrattParser};
+
+use super::errors;
+use super::grammar::Rule;
+use crate::diag::Diag;
+use crate::syntax::ast::*;
+use crate::syntax::span::{FileId, Span};
+
+/// Deepest allowed expression tree (operators and brackets together).
+const MAX_EXPR_DEPTH: u32 = 256;
+
+/// Most prefix operators and `^` in one flat expression (each costs the
+/// Pratt parser a level of recursion).
+const MAX_CHAIN: usize = 64;
+
+static PRATT: LazyLock<PrattParser<Rule>> = LazyLock::new(|| {
+    PrattParser::new()
+        .op(Op::infix(Rule::op_or, Assoc::Left))
+        .op(Op::infix(Rule::op_and, Assoc::Left))
+        .op(Op::prefix(Rule::op_not))
+        .op(Op::infix(Rule::op_eq, Assoc::Left)
+            | Op::infix(Rule::op_ne, Assoc::Left)
+            | Op::infix(Rule::op_lt, Assoc::Left)
+            | Op::infix(Rule::op_le, Assoc::Left)
+            | Op::infix(Rule::op_gt, Assoc::Left)
+            | Op::infix(Rule::op_ge, Assoc::Left))
+        .op(Op::infix(Rule::op_add, Assoc::Left) | Op::infix(Rule::op_sub, Assoc::Left))
+        .op(Op::infix(Rule::op_mul, Assoc::Left) | Op::infix(Rule::op_div, Assoc::Left))
+        .op(Op::prefix(Rule::op_neg))
+        .op(Op::infix(Rule::op_pow, Assoc::Right))
+        .op(Op::postfix(Rule::field))
+});
+
+/// An expression while it is being built.
+struct Built {
+    expr: Expr,
+    /// Height of the tree.
+    depth: u32,
+    /// A comparison not in parentheses (comparisons do not chain).
+    bare_comparison: bool,
+}
+
+impl Built {
+    fn leaf(expr: Expr) -> Built {
+        Built {
+            expr,
+            depth: 1,
+            bare_comparison: false,
+        }
+    }
+}
+
+/// Lowers the pairs of one parse of `text[base..]` in file `file`.
+pub(super) struct Lower {
+    file: FileId,
+    base: usize,
+    diags: RefCell<Vec<Diag>>,
+}
+
+/// Children of a pair that carry meaning (punctuation rules dropped).
+fn parts(pair: Pair<'_, Rule>) -> impl Iterator<Item = Pair<'_, Rule>> {
+    pair.into_inner().filter(|p| {
+        !matches!(
+            p.as_rule(),
+            Rule::dot
+                | Rule::comma
+                | Rule::colon
+                | Rule::lparen
+                | Rule::rparen
+                | Rule::lbrace
+                | Rule::rbrace
+                | Rule::task_lbrace
+                | Rule::switch_dot
+                | Rule::assign_eq
+                | Rule::range_dots
+                | Rule::stmt_end
+                | Rule::EOI
+        )
+    })
+}
+
+/// End of a pair without trailing whitespace: the end of its last inner token.
+fn tight_end(pair: &Pair<'_, Rule>) -> usize {
+    match pair.clone().into_inner().last() {
+        Some(last) => tight_end(&last),
+        None => pair.as_span().end(),
+    }
+}
+
+fn is_comparison(rule: Rule) -> bool {
+    matches!(
+        rule,
+        Rule::op_eq | Rule::op_ne | Rule::op_lt | Rule::op_le | Rule::op_gt | Rule::op_ge
+    )
+}
+
+impl Lower {
+    /// A lowering of text that starts at byte `base` of file `file`.
+    pub(super) fn new(file: FileId, base: usize) -> Lower {
+        Lower {
+            file,
+            base,
+            diags: RefCell::new(Vec::new()),
+        }
+    }
+
+    /// The diagnostics found while lowering.
+    pub(super) fn finish(self) -> Vec<Diag> {
+        self.diags.into_inner()
+    }
+
+    fn report(&self, diag: Diag) {
+        self.diags.borrow_mut().push(diag);
+    }
+
+    /// The exact span of a pair.
+    fn span(&self, pair: &Pair<'_, Rule>) -> Span {
+        let start = pair.as_span().start();
+        Span::new(self.file, self.base + start, self.base + tight_end(pair))
+    }
+
+    fn ident(&self, pair: Pair<'_, Rule>) -> Ident {
+        Ident {
+            name: pair.as_str().to_string(),
+            span: self.span(&pair),
+        }
+    }
+
+    /// The statements of a `program` or `fragment` pair.
+    pub(super) fn statements(&self, pairs: Pairs<'_, Rule>) -> Vec<Stmt> {
+        pairs
+            .flat_map(|p| p.into_inner())
+            .filter_map(|p| self.stmt(p))
+            .collect()
+    }
+
+    fn block(&self, pair: Pair<'_, Rule>) -> Block {
+        let span = self.span(&pair);
+        Block {
+            stmts: parts(pair).filter_map(|p| self.stmt(p)).collect(),
+            span,
+        }
+    }
+
+    /// One statement, or `None` for a pair that is not one (or is too broken
+    /// to build; the error is reported).
+    fn stmt(&self, pair: Pair<'_, Rule>) -> Option<Stmt> {
+        let span = self.span(&pair);
+        let rule = pair.as_rule();
+        let mut it = parts(pair);
+        let mut next = || it.next();
+        let kind = match rule {
+            Rule::use_stmt => StmtKind::Use {
+                path: std::iter::from_fn(&mut next)
+                    .filter(|p| p.as_rule() == Rule::ident)
+                    .map(|p| self.ident(p))
+                    .collect(),
+            },
+            Rule::robot_decl => {
+                next()?;
+                let value = self.expr(next()?);
+                StmtKind::Robot {
+                    call: self.call_of(
+                        value,
+                        "a robot",
+                        "decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)",
+                    )?,
+                }
+            }
+            Rule::sensor_decl => {
+                next()?;
+                let name = self.ident(next()?);
+                let value = self.expr(next()?);
+                StmtKind::Sensor {
+                    name,
+                    call: self.call_of(value, "a sensor", "force_torque(period: 7 ms)")?,
+                }
+            }
+            Rule::world_decl => {
+                next()?;
+                StmtKind::World {
+                    objects: std::iter::from_fn(&mut next)
+                        .filter(|p| p.as_rule() == Rule::world_obj)
+                        .filter_map(|p| self.world_object(p))
+                        .collect(),
+                }
+            }
+            Rule::frame_decl => {
+                next()?;
+                StmtKind::Frame {
+                    name: self.ident(next()?),
+                    value: self.expr(next()?),
+                }
+            }
+            Rule::task_decl => {
+                next()?;
+                let name = self.ident(next()?);
+                next()?;
+                let frame = self.expr(next()?);
+                let axes = std::iter::from_fn(&mut next)
+                    .filter(|p| p.as_rule() == Rule::axis_decl)
+                    .map(|p| self.axis(p))
+                    .collect();
+                StmtKind::Task { name, frame, axes }
+            }
+            Rule::fn_decl => {
+                next()?;
+                let name = self.ident(next()?);
+                let mut params = Vec::new();
+                let mut body = None;
+                for p in std::iter::from_fn(&mut next) {
+                    match p.as_rule() {
+                        Rule::ident => params.push(self.ident(p)),
+                        Rule::block => body = Some(self.block(p)),
+                        _ => {}
+                    }
+                }
+                StmtKind::Fn {
+                    name,
+                    params,
+                    body: body?,
+                }
+            }
+            Rule::let_stmt => {
+                next()?;
+                StmtKind::Let {
+                    name: self.ident(next()?),
+                    value: self.expr(next()?),
+                }
+            }
+            Rule::if_stmt => {
+                next()?;
+                let cond = self.expr(next()?);
+                let then = self.block(next()?);
+                let otherwise = match (next(), next()) {
+                    (Some(_else), Some(p)) if p.as_rule() == Rule::block => Some(self.block(p)),
+                    (Some(_else), Some(p)) => {
+                        let inner = self.stmt(p)?;
+                        Some(Block {
+                            span: inner.span,
+                            stmts: vec![inner],
+                        })
+                    }
+                    _ => None,
+                };
+                StmtKind::If {
+                    cond,
+                    then,
+                    otherwise,
+                }
+            }
+            Rule::while_stmt => {
+                next()?;
+                StmtKind::While {
+                    cond: self.expr(next()?),
+                    body: self.block(next()?),
+                }
+            }
+            Rule::repeat_stmt => {
+                next()?;
+                StmtKind::Repeat {
+                    count: self.expr(next()?),
+                    body: self.block(next()?),
+                }
+            }
+            Rule::for_stmt => {
+                next()?;
+                let var = self.ident(next()?);
+                next()?;
+                StmtKind::For {
+                    var,
+                    start: self.expr(next()?),
+                    end: self.expr(next()?),
+                    body: self.block(next()?),
+                }
+            }
+            Rule::with_stmt => {
+                next()?;
+                StmtKind::With {
+                    task: self.ident(next()?),
+                    body: self.block(next()?),
+                }
+            }
+            Rule::switch_stmt => {
+                next()?;
+                let task = self.ident(next()?);
+                let axis = self.ident(next()?);
+                next()?;
+                StmtKind::Switch {
+                    task,
+                    axis,
+                    controller: self.expr(next()?),
+                }
+            }
+            Rule::move_stmt => {
+                next()?;
+                let kind_pair = next()?;
+                let kind_span = self.span(&kind_pair);
+                let kind = if kind_pair.as_str() == "ptp" {
+                    MoveKind::Ptp
+                } else {
+                    MoveKind::Lin
+                };
+                next()?;
+                let target = self.expr(next()?);
+                let mut clauses: [Option<(Span, Expr)>; 3] = [None, None, None];
+                for clause in std::iter::from_fn(&mut next) {
+                    self.move_clause(clause, &mut clauses);
+                }
+                let [speed, accel, until] = clauses.map(|c| c.map(|(_, e)| e));
+                StmtKind::Move {
+                    kind,
+                    kind_span,
+                    target,
+                    speed,
+                    accel,
+                    until,
+                }
+            }
+            Rule::wait_until_stmt => {
+                next()?;
+                next()?;
+                let cond = self.expr(next()?);
+                let mut timeout = None;
+                let mut otherwise = None;
+                while let Some(p) = next() {
+                    match p.as_rule() {
+                        Rule::kw_timeout => timeout = Some(self.expr(next()?)),
+                        Rule::block => otherwise = Some(self.block(p)),
+                        _ => {}
+                    }
+                }
+                StmtKind::WaitUntil {
+                    cond,
+                    timeout,
+                    otherwise,
+                }
+            }
+            Rule::wait_stmt => {
+                next()?;
+                StmtKind::Wait {
+                    duration: self.expr(next()?),
+                }
+            }
+            Rule::return_stmt => {
+                next()?;
+                StmtKind::Return {
+                    value: next().map(|p| self.expr(p)),
+                }
+            }
+            Rule::assign_stmt => {
+                let mut target = Vec::new();
+                let mut value = None;
+                for p in std::iter::from_fn(&mut next) {
+                    match p.as_rule() {
+                        Rule::ident => target.push(self.ident(p)),
+                        Rule::expr => value = Some(self.expr(p)),
+                        _ => {}
+                    }
+                }
+                StmtKind::Assign {
+                    target,
+                    value: value?,
+                }
+            }
+            Rule::expr_stmt => StmtKind::Expr {
+                expr: self.expr(next()?),
+            },
+            _ => return None,
+        };
+        Some(Stmt { kind, span })
+    }
+
+    /// Records one `speed`/`accel`/`until` clause, reporting a repeated one.
+    fn move_clause(&self, clause: Pair<'_, Rule>, slots: &mut [Option<(Span, Expr)>; 3]) {
+        let mut it = parts(clause);
+        let (Some(word), Some(value)) = (it.next(), it.next()) else {
+            return;
+        };
+        let word_span = self.span(&word);
+        let slot = match word.as_rule() {
+            Rule::kw_speed => 0,
+            Rule::kw_accel => 1,
+            _ => 2,
+        };
+        let value = self.expr(value);
+        match &slots[slot] {
+            Some((first, _)) => self.report(
+                errors::at(
+                    word_span,
+                    format!("`{}` is given twice", word.as_str()),
+                    "given again here",
+                )
+                .with_related(*first, "first given here")
+                .with_help("give each of `speed`, `accel` and `until` at most once"),
+            ),
+            None => slots[slot] = Some((word_span, value)),
+        }
+    }
+
+    fn world_object(&self, pair: Pair<'_, Rule>) -> Option<WorldObject> {
+        let span = self.span(&pair);
+        let mut name = None;
+        let mut call = None;
+        for p in parts(pair) {
+            match p.as_rule() {
+                Rule::ident => name = Some(self.ident(p)),
+                Rule::expr => {
+                    let value = self.expr(p);
+                    call = self.call_of(
+                        value,
+                        "a world object",
+                        "spring(axis: z, at: 0 mm, stiffness: 1000 N/m)",
+                    );
+                }
+                _ => {}
+            }
+        }
+        Some(WorldObject {
+            name,
+            call: call?,
+            span,
+        })
+    }
+
+    fn axis(&self, pair: Pair<'_, Rule>) -> AxisDecl {
+        let span = self.span(&pair);
+        let mut it = parts(pair);
+        let axis = it.next().map(|p| self.ident(p));
+        let controller = it.next().map(|p| self.expr(p));
+        AxisDecl {
+            axis: axis.unwrap_or_else(|| Ident {
+                name: String::new(),
+                span,
+            }),
+            controller: controller.unwrap_or_else(|| placeholder(span)),
+            span,
+        }
+    }
+
+    /// The call an expression must be, or a report that it is not.
+    fn call_of(&self, value: Expr, what: &str, example: &str) -> Option<Call> {
+        match value.kind {
+            ExprKind::Call(call) => Some(call),
+            _ => {
+                self.report(
+                    errors::at(
+                        value.span,
+                        format!("expected {what} as a call, such as `{example}`"),
+                        "not a call",
+                    )
+                    .with_help(format!(
+                        "{what} is made by calling its constructor with named arguments"
+                    )),
+                );
+                None
+            }
+        }
+    }
+
+    /// An `expr` pair as an expression.
+    pub(super) fn expr(&self, pair: Pair<'_, Rule>) -> Expr {
+        self.built(pair).expr
+    }
+
+    fn built(&self, pair: Pair<'_, Rule>) -> Built {
+        let span = self.span(&pair);
+        let chain = pair
+            .clone()
+            .into_inner()
+            .filter(|p| matches!(p.as_rule(), Rule::op_neg | Rule::op_not | Rule::op_pow))
+            .count();
+        if chain > MAX_CHAIN {
+            self.report(errors::at(
+                span,
+                "this expression is too long",
+                format!("more than {MAX_CHAIN} `-`, `not` or `^` in one expression"),
+            ));
+            return Built::leaf(placeholder(span));
+        }
+        let built = PRATT
+            .map_primary(|p| self.primary(p))
+            .map_prefix(|op, rhs| {
+                let op_span = self.span(&op);
+                let op = if op.as_rule() == Rule::op_neg {
+                    UnaryOp::Neg
+                } else {
+                    UnaryOp::Not
+                };
+                let span = op_span.to(rhs.expr.span);
+                let depth = rhs.depth + 1;
+                self.node(
+                    ExprKind::Unary {
+                        op,
+                        operand: Box::new(rhs.expr),
+                    },
+                    span,
+                    depth,
+                    false,
+                )
+            })
+            .map_postfix(|lhs, field| {
+                let name = parts(field).next().map(|p| self.ident(p));
+                let name = name.unwrap_or_else(|| Ident {
+                    name: String::new(),
+                    span: lhs.expr.span,
+                });
+                let span = lhs.expr.span.to(name.span);
+                let depth = lhs.depth + 1;
+                self.node(
+                    ExprKind::Field {
+                        base: Box::new(lhs.expr),
+                        field: name,
+                    },
+                    span,
+                    depth,
+                    false,
+                )
+            })
+            .map_infix(|lhs, op, rhs| self.binary(lhs, op, rhs))
+            .parse(pair.into_inner());
+        built
+    }
+
+    fn node(&self, kind: ExprKind, span: Span, depth: u32, bare_comparison: bool) -> Built {
+        if depth > MAX_EXPR_DEPTH {
+            // Keep the tree flat from here on: a deep tree would cost stack
+            // to build, to drop and in every later stage.
+            if depth == MAX_EXPR_DEPTH + 1 {
+                self.report(errors::at(
+                    span,
+                    "this expression is nested too deeply",
+                    format!("more than {MAX_EXPR_DEPTH} levels of operators and brackets"),
+                ));
+            }
+            return Built {
+                expr: placeholder(span),
+                depth,
+                bare_comparison,
+            };
+        }
+        Built {
+            expr: Expr { kind, span },
+            depth,
+            bare_comparison,
+        }
+    }
+
+    fn binary(&self, lhs: Built, op: Pair<'_, Rule>, rhs: Built) -> Built {
+        let op_span = self.span(&op);
+        let rule = op.as_rule();
+        let comparison = is_comparison(rule);
+        if comparison && (lhs.bare_comparison || rhs.bare_comparison) {
+            self.report(
+                errors::at(
+                    op_span,
+                    "comparisons cannot be chained",
+                    "a second comparison",
+                )
+                .with_related(lhs.expr.span, "this is already a comparison")
+                .with_help("combine two comparisons with `and`, as in `a < b and b < c`"),
+            );
+        }
+        let op = match rule {
+            Rule::op_or => BinaryOp::Or,
+            Rule::op_and => BinaryOp::And,
+            Rule::op_eq => BinaryOp::Eq,
+            Rule::op_ne => BinaryOp::Ne,
+            Rule::op_lt => BinaryOp::Lt,
+            Rule::op_le => BinaryOp::Le,
+            Rule::op_gt => BinaryOp::Gt,
+            Rule::op_ge => BinaryOp::Ge,
+            Rule::op_add => BinaryOp::Add,
+            Rule::op_sub => BinaryOp::Sub,
+            Rule::op_mul => BinaryOp::Mul,
+            Rule::op_div => BinaryOp::Div,
+            _ => BinaryOp::Pow,
+        };
+        let span = lhs.expr.span.to(rhs.expr.span);
+        let depth = lhs.depth.max(rhs.depth) + 1;
+        self.node(
+            ExprKind::Binary {
+                op,
+                op_span,
+                lhs: Box::new(lhs.expr),
+                rhs: Box::new(rhs.expr),
+            },
+            span,
+            depth,
+            comparison,
+        )
+    }
+
+    fn primary(&self, pair: Pair<'_, Rule>) -> Built {
+        let span = self.span(&pair);
+        match pair.as_rule() {
+            Rule::quantity => Built::leaf(self.quantity(pair, span)),
+            Rule::string => Built::leaf(Expr {
+                kind: ExprKind::Str(unescape(pair.as_str())),
+                span,
+            }),
+            Rule::bool_lit => Built::leaf(Expr {
+                kind: ExprKind::Bool(pair.as_str() == "true"),
+                span,
+            }),
+            Rule::ident => Built::leaf(Expr {
+                kind: ExprKind::Name(self.ident(pair)),
+                span,
+            }),
+            Rule::call => {
+                let (call, depth) = self.call(pair);
+                Built {
+                    expr: Expr {
+                        kind: ExprKind::Call(call),
+                        span,
+                    },
+                    depth,
+                    bare_comparison: false,
+                }
+            }
+            Rule::paren => self.paren(pair, span),
+            _ => Built::leaf(placeholder(span)),
+        }
+    }
+
+    fn paren(&self, pair: Pair<'_, Rule>, span: Span) -> Built {
+        let has_comma = pair
+            .clone()
+            .into_inner()
+            .any(|p| p.as_rule() == Rule::comma);
+        let mut items: Vec<Built> = parts(pair).map(|p| self.built(p)).collect();
+        if items.len() == 1 && !has_comma {
+            let mut inner = items.remove(0);
+            inner.expr.span = span;
+            inner.bare_comparison = false;
+            return inner;
+        }
+        if items.len() == 1 {
+            self.report(
+                errors::at(
+                    span,
+                    "a vector needs at least two elements",
+                    "only one element",
+                )
+                .with_help("drop the `,` for a value in parentheses"),
+            );
+        }
+        let depth = items.iter().map(|b| b.depth).max().unwrap_or(0) + 1;
+        let items = items.into_iter().map(|b| b.expr).collect();
+        self.node(ExprKind::Tuple(items), span, depth, false)
+    }
+
+    /// A `call` pair: the call and the depth of its deepest argument plus one.
+    fn call(&self, pair: Pair<'_, Rule>) -> (Call, u32) {
+        let span = self.span(&pair);
+        let mut it = parts(pair);
+        let callee = match it.next() {
+            Some(p) => self.ident(p),
+            None => Ident {
+                name: String::new(),
+                span,
+            },
+        };
+        let mut args = Vec::new();
+        let mut depth = 1;
+        let mut first_named: Option<Span> = None;
+        for arg in it {
+            let arg_span = self.span(&arg);
+            let named = arg.as_rule() == Rule::named_arg;
+            let mut inner = parts(arg);
+            let name = if named {
+                inner.next().map(|p| self.ident(p))
+            } else {
+                None
+            };
+            let Some(value) = inner.next() else { continue };
+            let value = self.built(value);
+            depth = depth.max(value.depth + 1);
+            match (named, first_named) {
+                (true, None) => first_named = Some(arg_span),
+                (false, Some(first)) => self.report(
+                    errors::at(
+                        arg_span,
+                        "a positional argument after a named one",
+                        "positional argument",
+                    )
+                    .with_related(first, "the first named argument")
+                    .with_help("give the positional arguments first, then the named ones"),
+                ),
+                _ => {}
+            }
+            args.push(Arg {
+                name,
+                value: value.expr,
+                span: arg_span,
+            });
+        }
+        (Call { callee, args, span }, depth)
+    }
+
+    fn quantity(&self, pair: Pair<'_, Rule>, span: Span) -> Expr {
+        let mut it = pair.into_inner();
+        let mut value = 0.0;
+        if let Some(number) = it.next() {
+            let start = self.base + number.as_span().start();
+            match errors::number_value(self.file, number.as_str(), start) {
+                Ok(v) => value = v,
+                Err(d) => self.report(d),
+            }
+        }
+        let unit = match it.next() {
+            Some(p) if p.as_rule() == Rule::unit => Some(self.unit(p)),
+            Some(p) => {
+                let start = self.base + p.as_span().start();
+                if let Some(d) = errors::check_unit_word(self.file, p.as_str(), start) {
+                    self.report(d);
+                }
+                None
+            }
+            None => None,
+        };
+        Expr {
+            kind: ExprKind::Quantity { value, unit },
+            span,
+        }
+    }
+
+    fn unit(&self, pair: Pair<'_, Rule>) -> UnitExpr {
+        let span = self.span(&pair);
+        let mut factors = Vec::new();
+        let mut sign = 1i32;
+        for p in pair.into_inner() {
+            match p.as_rule() {
+                Rule::unit_div => sign = -1,
+                Rule::unit_mul => sign = 1,
+                Rule::unit_factor => {
+                    let mut inner = p.into_inner();
+                    let Some(name) = inner.next() else { continue };
+                    let name = self.ident(name);
+                    let power = match inner.next() {
+                        Some(k) => {
+                            let k_span = self.span(&k);
+                            match k.as_str().parse::<i32>().ok().map(|k| k * sign) {
+                                Some(k) if i8::try_from(k).is_ok() => k as i8,
+                                _ => {
+                                    self.report(errors::bad_power(k_span));
+                                    1
+                                }
+                            }
+                        }
+                        None => sign as i8,
+                    };
+                    factors.push(UnitFactor { name, power });
+                }
+                _ => {}
+            }
+        }
+        UnitExpr { factors, span }
+    }
+}
+
+/// Stands in for an expression that could not be built (an error is reported).
+fn placeholder(span: Span) -> Expr {
+    Expr {
+        kind: ExprKind::Bool(false),
+        span,
+    }
+}
+
+/// The text of a string literal (with its quotes) with escapes resolved.
+fn unescape(quoted: &str) -> String {
+    let body = quoted
+        .strip_prefix('"')
+        .and_then(|s| s.strip_suffix('"'))
+        .unwrap_or(quoted);
+    let mut out = String::with_capacity(body.len());
+    let mut chars = body.chars();
+    while let Some(c) = chars.next() {
+        if c != '\\' {
+            out.push(c);
+            continue;
+        }
+        match chars.next() {
+            Some('n') => out.push('\n'),
+            Some('t') => out.push('\t'),
+            Some(other) => out.push(other),
+            None => {}
+        }
+    }
+    out
+}
