@@ -56,7 +56,7 @@ pub fn parse(file: FileId, text: &str) -> Result<Program, Vec<Diag>> {
     if let Some(pos) = scan.too_deep {
         let mut diags = scan.diags;
         diags.push(errors::too_deep(file, pos));
-        return Err(finish(diags));
+        return Err(finish(diags, scan.unclosed_comment));
     }
     let mut diags = scan.diags.clone();
     match FprogParser::parse(Rule::program, text) {
@@ -70,14 +70,14 @@ pub fn parse(file: FileId, text: &str) -> Result<Program, Vec<Diag>> {
                     span: Span::new(file, 0, text.len()),
                 })
             } else {
-                Err(finish(diags))
+                Err(finish(diags, scan.unclosed_comment))
             }
         }
         Err(err) => {
             let (diag, pos) = errors::from_pest(file, text, 0, &err, &scan);
             diags.push(diag);
             recover(file, text, pos, &scan, &mut diags);
-            Err(finish(diags))
+            Err(finish(diags, scan.unclosed_comment))
         }
     }
 }
@@ -110,8 +110,12 @@ fn recover(file: FileId, text: &str, mut pos: usize, scan: &Scan, diags: &mut Ve
     }
 }
 
-/// Sorts diagnostics and drops the ones that repeat an earlier one's place.
-fn finish(mut diags: Vec<Diag>) -> Vec<Diag> {
+/// Sorts diagnostics and drops the ones that repeat an earlier one's place,
+/// and those inside a comment that never ends (at `comment`).
+fn finish(mut diags: Vec<Diag>, comment: Option<usize>) -> Vec<Diag> {
+    if let Some(start) = comment {
+        diags.retain(|d| d.span.start as usize <= start);
+    }
     // The lexical pass and the lowering may report the same token; keep the
     // first report at each place (the stable sort keeps the lexical one).
     diag::sort(&mut diags);

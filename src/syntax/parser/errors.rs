@@ -184,6 +184,64 @@ pub(super) fn at(span: Span, message: impl Into<String>, label: impl Into<String
     error(span, message).with_label(label)
 }
 
+/// What an expected value is called.
+const VALUE: &str = "a value (a number, a name or `(`)";
+
+/// Rules tried only where a statement may begin.
+fn is_statement_start(rule: Rule) -> bool {
+    use Rule::*;
+    matches!(
+        rule,
+        kw_use
+            | kw_robot
+            | kw_sensor
+            | kw_world
+            | kw_frame
+            | kw_task
+            | kw_fn
+            | kw_let
+            | kw_while
+            | kw_repeat
+            | kw_for
+            | kw_with
+            | kw_switch
+            | kw_move
+            | kw_wait
+            | kw_return
+            | use_stmt
+            | robot_decl
+            | sensor_decl
+            | world_decl
+            | frame_decl
+            | task_decl
+            | fn_decl
+            | let_stmt
+            | while_stmt
+            | repeat_stmt
+            | for_stmt
+            | with_stmt
+            | switch_stmt
+            | move_stmt
+            | wait_until_stmt
+            | wait_stmt
+            | return_stmt
+            | assign_stmt
+            | expr_stmt
+    )
+}
+
+/// Rules tried only where a value may begin.
+fn is_value_start(rule: Rule) -> bool {
+    use Rule::*;
+    matches!(rule, number | quantity | string | bool_lit | expr | pos_arg)
+}
+
+/// Rules that may begin a value (a name and `(` among them).
+fn is_value_part(rule: Rule) -> bool {
+    use Rule::*;
+    is_value_start(rule) || matches!(rule, ident | call | paren | lparen | op_neg | op_not)
+}
+
 /// How an expected rule reads, and how specific it is (higher wins).
 fn expected(rule: Rule) -> Option<(u8, &'static str)> {
     use Rule::*;
@@ -192,7 +250,7 @@ fn expected(rule: Rule) -> Option<(u8, &'static str)> {
         task_lbrace => (5, "`{` to open the task's axes"),
         move_kind => (5, "`ptp` or `lin` after `move`"),
         switch_dot => (5, "`.` and an axis, as in `press.z`"),
-        expr | pos_arg => (4, "a value (a number, a name or `(`)"),
+        expr | pos_arg | number | quantity | string | bool_lit => (4, VALUE),
         ident => (4, "a name"),
         lbrace => (4, "`{`"),
         kw_if => (4, "`if`"),
@@ -327,7 +385,13 @@ pub(super) fn from_pest(
 
 fn describe(file: FileId, text: &str, pos: usize, positives: &[Rule], scan: &Scan) -> Diag {
     let (start, end, found) = token_at(text, pos);
-    let span = Span::new(file, start, end);
+    let span = if start == text.len() {
+        // Point just after the last token: the end of the file may be blank.
+        let last = text.trim_end().len();
+        Span::new(file, last, last)
+    } else {
+        Span::new(file, start, end)
+    };
 
     // A misspelt keyword at the start of a statement: `wiat 1 s`.
     if let Some((ws, we)) = statement_word_before(text, pos) {
@@ -346,8 +410,19 @@ fn describe(file: FileId, text: &str, pos: usize, positives: &[Rule], scan: &Sca
 
     let mut best: Vec<&'static str> = Vec::new();
     let mut rank = 0;
+    let value_start = positives.iter().any(|&r| is_value_start(r));
+    let stmt_start = positives.iter().any(|&r| is_statement_start(r));
     for &rule in positives {
-        if let Some((r, what)) = expected(rule) {
+        let seen = if stmt_start
+            && (is_statement_start(rule) || is_value_part(rule) || rule == Rule::kw_if)
+        {
+            Some((6, "a statement"))
+        } else if value_start && is_value_part(rule) {
+            Some((4, VALUE))
+        } else {
+            expected(rule)
+        };
+        if let Some((r, what)) = seen {
             if r > rank || best.is_empty() {
                 if r > rank {
                     best.clear();
@@ -386,6 +461,15 @@ fn describe(file: FileId, text: &str, pos: usize, positives: &[Rule], scan: &Sca
         }
     }
     let word = &text[start..end];
+    if scan.stray.contains(&start) {
+        let open = if word == "}" { "{" } else { "(" };
+        return diag.with_help(format!("this `{word}` has no matching `{open}`"));
+    }
+    if word == ":" && wants(Rule::assign_eq) {
+        return diag.with_help(
+            "axes such as `z: force(10 N)` are listed inside `task NAME in FRAME { ... }`",
+        );
+    }
     if wants(Rule::move_kind) {
         if let Some(kind) = best_match(word, &["ptp", "lin"]) {
             return diag.with_help(format!("did you mean `{kind}`?"));

@@ -51,8 +51,14 @@ pub(super) struct Scan {
     /// Line starts outside any `( )`, comment or string, where a statement
     /// may begin: the places the parser resumes at after an error.
     pub resume_points: Vec<usize>,
+    /// For each resume point, whether its line begins with `task` or `world`.
+    pub first_word: Vec<Owner>,
     /// The first bracket nested deeper than [`MAX_NESTING`].
     pub too_deep: Option<usize>,
+    /// Closing brackets that match no opening one.
+    pub stray: Vec<usize>,
+    /// A `/*` that never ends: the rest of the file is that comment.
+    pub unclosed_comment: Option<usize>,
 }
 
 /// Statement words that decide what a `{` holds.
@@ -128,6 +134,7 @@ impl Scan {
                         Some(k) => i += 2 + k + 2,
                         None => {
                             scan.diags.push(errors::unclosed_comment(file, i));
+                            scan.unclosed_comment = Some(i);
                             return scan;
                         }
                     }
@@ -164,6 +171,8 @@ impl Scan {
                     if let Some(depth) = stack.iter().rposition(|&k| scan.opens[k].ch == want) {
                         scan.opens[stack[depth]].close = Some(i);
                         stack.truncate(depth);
+                    } else {
+                        scan.stray.push(i);
                     }
                     if b == b'}' {
                         stmt_word = None;
@@ -173,6 +182,13 @@ impl Scan {
                     let end = i + bytes[i..].iter().take_while(|&&c| is_ident_char(c)).count();
                     if stmt_word.is_none() {
                         stmt_word = Some((i, end));
+                        if scan.resume_points.last().is_some_and(|&p| p <= i)
+                            && scan.first_word.len() < scan.resume_points.len()
+                        {
+                            scan.first_word
+                                .resize(scan.resume_points.len() - 1, Owner::Other);
+                            scan.first_word.push(owner_of(&text[i..end]));
+                        }
                     }
                     i = end;
                     continue;
@@ -246,6 +262,20 @@ impl Scan {
         });
         if let Some(block) = holder {
             return block.close.map(|c| c + 1);
+        }
+        // A `task` or `world` line without its `{`: skip to its stray `}`.
+        let k = self.resume_points.partition_point(|&p| p <= pos);
+        if let Some(&line) = k.checked_sub(1).and_then(|k| self.resume_points.get(k)) {
+            let word = self.first_word.get(k - 1).copied().unwrap_or(Owner::Other);
+            let opened = self
+                .opens
+                .iter()
+                .any(|o| o.ch == b'{' && o.pos >= line && o.pos < pos);
+            if word != Owner::Other && !opened {
+                if let Some(&close) = self.stray.iter().find(|&&c| c > pos) {
+                    return Some(close + 1);
+                }
+            }
         }
         let k = self.resume_points.partition_point(|&p| p <= pos);
         self.resume_points.get(k).copied()
