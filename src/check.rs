@@ -7,12 +7,30 @@
 //! about parameters that have no effect. A [`Checked`] program is guaranteed
 //! to be free of such errors: the interpreter may treat a violation of these
 //! guarantees as an internal error.
+//!
+//! [`Session`] keeps the checked context (names, robot, sensors, world,
+//! tasks) so that a REPL can check one input at a time; [`check_source`] and
+//! [`check_path`] are one-input sessions. The parameter tables the interpreter
+//! needs are in [`builtins`].
+
+pub mod builtins;
+pub mod context;
+pub mod decls;
+pub mod exprs;
+pub mod modules;
+pub mod stmts;
+pub mod types;
 
 use std::path::{Path, PathBuf};
 
-use crate::diag::Diag;
+use crate::diag::{self, Diag, Kind};
 use crate::syntax::ast::Stmt;
-use crate::syntax::span::SourceMap;
+use crate::syntax::parse;
+use crate::syntax::span::{SourceMap, Span};
+
+pub use builtins::SensorKind;
+pub use context::{AxisInfo, Ctx, RobotInfo, SensorInfo, TaskInfo, WorldInfo, WorldObjectInfo};
+pub use types::Ty;
 
 /// Where to find modules and what to check against.
 #[derive(Clone, Debug)]
@@ -38,7 +56,7 @@ impl Default for Options {
 pub struct Checked {
     /// All source files: the program's and its modules'.
     pub sources: SourceMap,
-    /// The statements to run, modules first.
+    /// The statements to run, modules first. `use` statements are left out.
     pub stmts: Vec<Stmt>,
     /// Warnings (the program runs despite them).
     pub warnings: Vec<Diag>,
@@ -54,14 +72,163 @@ pub struct Rejected {
     pub diags: Vec<Diag>,
 }
 
+/// A checking session: the context of every input accepted so far. Each
+/// [`Session::check_more`] checks one more text in that context; a rejected
+/// input leaves the context as it was.
+#[derive(Clone, Debug)]
+pub struct Session {
+    ctx: Ctx,
+    warnings: Vec<Diag>,
+}
+
+impl Session {
+    /// A session with nothing declared.
+    pub fn new(options: Options) -> Session {
+        Session {
+            ctx: Ctx::new(options),
+            warnings: Vec::new(),
+        }
+    }
+
+    /// Parses and checks one more input named `name` (modules it uses are
+    /// looked up beside `name` when it is a path); returns the statements to
+    /// run: those of newly loaded modules first, then the input's.
+    pub fn check_more(&mut self, name: &str, text: &str) -> Result<Vec<Stmt>, Rejected> {
+        let dir = Path::new(name).parent().map(Path::to_path_buf);
+        self.check_input(name, text, dir)
+    }
+
+    fn check_input(
+        &mut self,
+        name: &str,
+        text: &str,
+        dir: Option<PathBuf>,
+    ) -> Result<Vec<Stmt>, Rejected> {
+        let saved = self.ctx.clone();
+        let ctx = &mut self.ctx;
+        ctx.diags.clear();
+        ctx.top_kinds.clear();
+        ctx.module_stmts.clear();
+        ctx.robotless = None;
+        ctx.file = context::FileState {
+            dir,
+            in_module: false,
+        };
+        let id = ctx.sources.add(name, text);
+        let mut stmts = match parse(id, text) {
+            Ok(program) => ctx.file_stmts(&program.stmts),
+            Err(diags) => {
+                ctx.diags.extend(diags);
+                Vec::new()
+            }
+        };
+        if let (None, Some(span)) = (&ctx.robot, ctx.robotless) {
+            let d = ctx.error(
+                "fprog::robot",
+                span,
+                "this program moves the robot but declares none",
+            );
+            d.label = "needs a robot".into();
+            d.help = Some(
+                "declare one first, e.g. `robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)`"
+                    .into(),
+            );
+        }
+        let mut diags = std::mem::take(&mut ctx.diags);
+        diags.iter_mut().for_each(clamp_span(&ctx.sources));
+        diag::sort(&mut diags);
+        diags.dedup_by(|a, b| a.span == b.span && a.message == b.message);
+        if diags.iter().any(Diag::is_error) {
+            let sources = ctx.sources.clone();
+            self.ctx = saved;
+            return Err(Rejected { sources, diags });
+        }
+        let mut out = std::mem::take(&mut ctx.module_stmts);
+        out.append(&mut stmts);
+        self.warnings.extend(diags);
+        Ok(out)
+    }
+
+    /// Every source file read so far.
+    pub fn sources(&self) -> &SourceMap {
+        &self.ctx.sources
+    }
+
+    /// Takes the warnings of the inputs accepted since the last call.
+    pub fn take_warnings(&mut self) -> Vec<Diag> {
+        std::mem::take(&mut self.warnings)
+    }
+
+    /// The kinds of the top-level expression statements of the last accepted
+    /// input, with their spans (a REPL prints a bare expression's value with
+    /// its unit: `Ty::Quantity(dim)`).
+    pub fn expr_kinds(&self) -> &[(Span, Ty)] {
+        &self.ctx.top_kinds
+    }
+
+    /// The checked context: names, robot, sensors, world, tasks.
+    pub fn context(&self) -> &Ctx {
+        &self.ctx
+    }
+}
+
+/// Keeps every span inside its file (a guard against an off-by-one in a stage
+/// before; such a span is reported as an internal error).
+fn clamp_span(sources: &SourceMap) -> impl Fn(&mut Diag) + '_ {
+    move |d: &mut Diag| {
+        let len = if (d.span.file.0 as usize) < sources.len() {
+            sources.file(d.span.file).text.len() as u32
+        } else {
+            0
+        };
+        if d.span.end > len || d.span.start > d.span.end {
+            d.kind = Kind::Internal;
+            d.span = Span {
+                start: len.min(d.span.start),
+                end: len,
+                ..d.span
+            };
+        }
+    }
+}
+
 /// Reads, parses and checks the program in `path`.
 pub fn check_path(path: &Path, options: &Options) -> Result<Checked, Rejected> {
-    let _ = (path, options);
-    todo!("checker")
+    let name = path.display().to_string();
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) => {
+            let mut sources = SourceMap::new();
+            let id = sources.add(name.clone(), "");
+            let d = Diag::error(
+                Kind::Check,
+                "fprog::io",
+                Span::new(id, 0, 0),
+                format!("cannot read {name}: {e}"),
+            );
+            return Err(Rejected {
+                sources,
+                diags: vec![d],
+            });
+        }
+    };
+    let mut session = Session::new(options.clone());
+    let dir = path.parent().map(Path::to_path_buf);
+    let stmts = session.check_input(&name, &text, dir)?;
+    Ok(Checked {
+        sources: session.ctx.sources.clone(),
+        stmts,
+        warnings: session.take_warnings(),
+    })
 }
 
 /// Parses and checks a program given as text, named `name` in diagnostics.
 pub fn check_source(name: &str, text: &str, options: &Options) -> Result<Checked, Rejected> {
-    let _ = (name, text, options);
-    todo!("checker")
+    let mut session = Session::new(options.clone());
+    let stmts = session.check_more(name, text)?;
+    Ok(Checked {
+        sources: session.ctx.sources.clone(),
+        stmts,
+        warnings: session.take_warnings(),
+    })
 }

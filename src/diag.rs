@@ -257,9 +257,14 @@ mod tests {
     fn renders_label_and_help_without_colour() {
         let mut map = SourceMap::new();
         let f = map.add("t.fprog", "let x = 10 mm\n");
-        let d = Diag::error(Kind::Check, "fprog::unit", Span::new(f, 8, 13), "wrong unit")
-            .with_label("this is a length")
-            .with_help("write a force");
+        let d = Diag::error(
+            Kind::Check,
+            "fprog::unit",
+            Span::new(f, 8, 13),
+            "wrong unit",
+        )
+        .with_label("this is a length")
+        .with_help("write a force");
         let text = render(&[d], &map, Style::PLAIN);
         assert!(text.contains("wrong unit"), "{text}");
         assert!(text.contains("this is a length"), "{text}");

@@ -1,0 +1,837 @@
+//! The table of every built-in name fprog knows: axes, readings, functions,
+//! and the signatures of robots, sensors, world objects and controllers with
+//! the dimension rule of each parameter.
+//!
+//! The checker enforces these tables and the interpreter reads them, so a
+//! parameter means the same thing before and while a program runs. The tables
+//! are plain data built once ([`controllers`], [`robots`], [`sensors`],
+//! [`world_objects`]); their order is fixed (no hash order anywhere).
+
+use std::sync::OnceLock;
+
+use crate::units::Dim;
+
+/// The six axes of a task frame, in trace order: translations then rotations.
+pub const AXES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
+
+/// The index of an axis name in [`AXES`].
+pub fn axis_index(name: &str) -> Option<usize> {
+    AXES.iter().position(|a| *a == name)
+}
+
+/// True for the rotational axes `rx ry rz` (index 3 to 5).
+pub fn is_rotational(axis: usize) -> bool {
+    axis >= 3
+}
+
+/// Names that are built in and cannot be declared again.
+pub const RESERVED: &[&str] = &["base", "tool", "time", "force", "pos", "world", "robot"];
+
+/// Built-in functions with their signature as documentation. The checker
+/// knows the rule of each by name.
+pub const FUNCTIONS: &[(&str, &str)] = &[
+    ("abs", "abs(x) -> x's dimension"),
+    ("min", "min(a, b, ...) -> the common dimension"),
+    ("max", "max(a, b, ...) -> the common dimension"),
+    (
+        "sqrt",
+        "sqrt(x) -> half x's dimension (every exponent even)",
+    ),
+    ("sin", "sin(angle or number) -> number"),
+    ("cos", "cos(angle or number) -> number"),
+    ("tan", "tan(angle or number) -> number"),
+    ("atan2", "atan2(y, x) with equal dimensions -> angle"),
+    ("floor", "floor(x) -> x's dimension"),
+    ("round", "round(x) -> x's dimension"),
+    (
+        "clamp",
+        "clamp(x, lo, hi) with equal dimensions -> that dimension",
+    ),
+    ("print", "print(any, ...) -> no value"),
+    ("assert", "assert(condition[, \"message\"]) -> no value"),
+    ("trans", "trans(x, y, z) lengths -> frame"),
+    ("rot_x", "rot_x(angle) -> frame"),
+    ("rot_y", "rot_y(angle) -> frame"),
+    ("rot_z", "rot_z(angle) -> frame"),
+    ("rpy", "rpy(roll, pitch, yaw) angles -> frame"),
+    ("joints", "joints(q1, ..., q6) angles -> joint vector"),
+];
+
+/// The kinds of sensors.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum SensorKind {
+    /// `force_torque(...)`: the wrist sensor; read through `force.x ... force.rz`.
+    ForceTorque,
+    /// `distance(...)`: distance along the tool's z axis; read through `S.value`.
+    Distance,
+}
+
+impl SensorKind {
+    /// The constructor's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            SensorKind::ForceTorque => "force_torque",
+            SensorKind::Distance => "distance",
+        }
+    }
+}
+
+/// What kind of value a parameter takes.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub enum ValueRule {
+    /// A quantity; the dimension depends on whether the axis is rotational
+    /// (for robots, sensors and planes both are the same).
+    Quantity {
+        /// Dimension on `x y z` (and for declarations without an axis).
+        translational: Dim,
+        /// Dimension on `rx ry rz`.
+        rotational: Dim,
+    },
+    /// One of these bare words.
+    Choice(&'static [&'static str]),
+    /// The name of a declared sensor of this kind.
+    Sensor(SensorKind),
+    /// A bare axis name (`x y z rx ry rz`).
+    Axis,
+    /// A vector `(a, b, c)` of three quantities of this dimension.
+    Vector3(Dim),
+}
+
+/// Whether a parameter must be given.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub enum Need {
+    /// Always.
+    Required,
+    /// Never; a default applies.
+    Optional,
+    /// When `law:` is one of these.
+    ByLaw(&'static [&'static str]),
+    /// Exactly one of this group of parameters must be given.
+    OneOf(&'static [&'static str]),
+}
+
+/// The allowed range of a parameter's value (checked when it is a constant).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Range {
+    /// Any finite value.
+    Any,
+    /// Greater than 0.
+    Positive,
+    /// 0 or more.
+    NonNegative,
+    /// A whole number, 0 or more.
+    Whole,
+    /// A control cycle: a whole number of microseconds from 100 us to 100 ms.
+    Cycle,
+}
+
+impl Range {
+    /// The allowed range in words, for error messages.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Range::Any => "any finite value",
+            Range::Positive => "greater than 0",
+            Range::NonNegative => "0 or more",
+            Range::Whole => "a whole number, 0 or more",
+            Range::Cycle => "a whole number of microseconds from 100 us to 100 ms",
+        }
+    }
+
+    /// True when `v` (in SI units) is in the range.
+    pub fn contains(self, v: f64) -> bool {
+        match self {
+            Range::Any => v.is_finite(),
+            Range::Positive => v > 0.0,
+            Range::NonNegative => v >= 0.0,
+            Range::Whole => v >= 0.0 && v.fract() == 0.0,
+            Range::Cycle => {
+                let us = v * 1e6;
+                (us - us.round()).abs() < 1e-6 && (100.0..=100_000.0).contains(&us.round())
+            }
+        }
+    }
+}
+
+/// When a controller parameter has an effect (otherwise giving it is warned about).
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub enum Effect {
+    /// With every law.
+    Always,
+    /// Only with `law: predictive` (the default).
+    Predictive,
+    /// Only with `law: predictive` and `feedback: model` (eq. 19).
+    ServoModel,
+    /// Only with one of these baseline laws (paper, section 3).
+    Laws(&'static [&'static str]),
+}
+
+/// One parameter of a signature.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub struct Param {
+    /// Its name, as written before `:`.
+    pub name: &'static str,
+    /// True if it may be given positionally (it is then the first argument).
+    pub positional: bool,
+    /// What it takes.
+    pub rule: ValueRule,
+    /// Whether it must be given.
+    pub need: Need,
+    /// Its allowed range.
+    pub range: Range,
+    /// When it has an effect.
+    pub effect: Effect,
+    /// True if it can be assigned while the program runs (`T.z.c = 30/s`,
+    /// `world.table.stiffness = 2000 N/m`).
+    pub assignable: bool,
+    /// What it means.
+    pub doc: &'static str,
+}
+
+/// Which declaration a signature belongs to.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Group {
+    /// `robot = NAME(...)`.
+    Robot,
+    /// `sensor S = NAME(...)`.
+    Sensor,
+    /// An entry of `world { }`.
+    World,
+    /// A task axis controller.
+    Controller,
+}
+
+/// The signature of a constructor or controller.
+#[derive(Clone, PartialEq, Debug)]
+pub struct Signature {
+    /// The name called.
+    pub name: &'static str,
+    /// Where it may appear.
+    pub group: Group,
+    /// Every parameter, positional ones first.
+    pub params: Vec<Param>,
+    /// True if only `x y z` may use it (distance control).
+    pub translational_only: bool,
+    /// The parameter `T.AXIS.setpoint` assigns, if any.
+    pub set_point: Option<&'static str>,
+    /// What it is.
+    pub doc: &'static str,
+}
+
+impl Signature {
+    /// The parameter with this name.
+    pub fn param(&self, name: &str) -> Option<&Param> {
+        self.params.iter().find(|p| p.name == name)
+    }
+
+    /// The parameters that may be given positionally, in order.
+    pub fn positional(&self) -> impl Iterator<Item = &Param> {
+        self.params.iter().filter(|p| p.positional)
+    }
+}
+
+/// The values of `law:`; the first is the default.
+pub const LAWS: &[&str] = &["predictive", "p", "pd", "lowpass"];
+/// The values of `filter:`; the default is `second`.
+pub const FILTERS: &[&str] = &["first", "second"];
+/// The values of `feedback:`; the first is the default.
+pub const FEEDBACKS: &[&str] = &["servo_error", "model"];
+
+const fn q(translational: Dim, rotational: Dim) -> ValueRule {
+    ValueRule::Quantity {
+        translational,
+        rotational,
+    }
+}
+
+const fn same(d: Dim) -> ValueRule {
+    q(d, d)
+}
+
+const fn param(
+    name: &'static str,
+    rule: ValueRule,
+    need: Need,
+    range: Range,
+    doc: &'static str,
+) -> Param {
+    Param {
+        name,
+        positional: false,
+        rule,
+        need,
+        range,
+        effect: Effect::Always,
+        assignable: true,
+        doc,
+    }
+}
+
+const fn positional(p: Param) -> Param {
+    Param {
+        positional: true,
+        ..p
+    }
+}
+
+const fn fixed(p: Param) -> Param {
+    Param {
+        assignable: false,
+        ..p
+    }
+}
+
+const fn effect(p: Param, effect: Effect) -> Param {
+    Param { effect, ..p }
+}
+
+use Need::{Optional, Required};
+
+const LEN_PER_FORCE_TIME: Dim = Dim::LENGTH.div(Dim::FORCE.mul(Dim::TIME));
+const ANGLE_PER_TORQUE_TIME: Dim = Dim::ANGLE.div(Dim::TORQUE.mul(Dim::TIME));
+
+fn a_max() -> Param {
+    param(
+        "a_max",
+        q(Dim::ACCELERATION, Dim::ANGULAR_ACCELERATION),
+        Optional,
+        Range::Positive,
+        "limit of the corrective acceleration",
+    )
+}
+
+fn v_max() -> Param {
+    param(
+        "v_max",
+        q(Dim::VELOCITY, Dim::ANGULAR_VELOCITY),
+        Optional,
+        Range::Positive,
+        "limit of the corrective velocity (default e * a_max / c, eq. 18)",
+    )
+}
+
+/// The parameters shared by force, impedance and distance control.
+fn common(distance: bool) -> Vec<Param> {
+    let (kp, kd) = if distance {
+        (same(Dim::RATE), same(Dim::NONE))
+    } else {
+        (
+            q(LEN_PER_FORCE_TIME, ANGLE_PER_TORQUE_TIME),
+            q(Dim::LENGTH.div(Dim::FORCE), Dim::ANGLE.div(Dim::TORQUE)),
+        )
+    };
+    let mut params = vec![
+        effect(
+            param(
+                "c",
+                same(Dim::RATE),
+                Optional,
+                Range::Positive,
+                "double pole of the closed loop (default 50/s)",
+            ),
+            Effect::Predictive,
+        ),
+        a_max(),
+        v_max(),
+        effect(
+            fixed(param(
+                "filter",
+                ValueRule::Choice(FILTERS),
+                Optional,
+                Range::Any,
+                "first or second order prediction (sections 4-5)",
+            )),
+            Effect::Predictive,
+        ),
+        effect(
+            fixed(param(
+                "feedback",
+                ValueRule::Choice(FEEDBACKS),
+                Optional,
+                Range::Any,
+                "feedback of the position loop error (eq. 20) or of its model (eq. 19)",
+            )),
+            Effect::Predictive,
+        ),
+        effect(
+            param(
+                "servo_omega",
+                same(Dim::RATE),
+                Optional,
+                Range::Positive,
+                "the predictor's position-loop model: omega",
+            ),
+            Effect::ServoModel,
+        ),
+        effect(
+            param(
+                "servo_zeta",
+                same(Dim::NONE),
+                Optional,
+                Range::Positive,
+                "the predictor's position-loop model: zeta",
+            ),
+            Effect::ServoModel,
+        ),
+        effect(
+            param(
+                "sensor_delay",
+                same(Dim::TIME),
+                Optional,
+                Range::NonNegative,
+                "the predictor's sensor model: dead time",
+            ),
+            Effect::Predictive,
+        ),
+        effect(
+            param(
+                "sensor_bandwidth",
+                same(Dim::RATE),
+                Optional,
+                Range::Positive,
+                "the predictor's sensor model: bandwidth a_s (eq. 6)",
+            ),
+            Effect::Predictive,
+        ),
+        fixed(param(
+            "law",
+            ValueRule::Choice(LAWS),
+            Optional,
+            Range::Any,
+            "predictive (default) or a baseline of section 3",
+        )),
+        effect(
+            param(
+                "kp",
+                kp,
+                Need::ByLaw(&["p", "pd", "lowpass"]),
+                Range::Positive,
+                "proportional gain of a baseline law",
+            ),
+            Effect::Laws(&["p", "pd", "lowpass"]),
+        ),
+        effect(
+            param(
+                "kd",
+                kd,
+                Need::ByLaw(&["pd"]),
+                Range::NonNegative,
+                "derivative gain of the pd baseline",
+            ),
+            Effect::Laws(&["pd"]),
+        ),
+        effect(
+            param(
+                "pole",
+                same(Dim::RATE),
+                Need::ByLaw(&["lowpass"]),
+                Range::Positive,
+                "pole of the lowpass baseline",
+            ),
+            Effect::Laws(&["lowpass"]),
+        ),
+        param(
+            "max_correction",
+            q(Dim::LENGTH, Dim::ANGLE),
+            Optional,
+            Range::Positive,
+            "how far the correction may leave the plan before the axis faults",
+        ),
+    ];
+    if !distance {
+        params.push(param(
+            "max_force",
+            q(Dim::FORCE, Dim::TORQUE),
+            Optional,
+            Range::Positive,
+            "the axis faults when the measured force exceeds this",
+        ));
+    }
+    params
+}
+
+fn stiffness() -> Param {
+    param(
+        "stiffness",
+        q(Dim::STIFFNESS, Dim::ROTATIONAL_STIFFNESS),
+        Required,
+        Range::Positive,
+        "assumed contact stiffness k_s",
+    )
+}
+
+fn build_controllers() -> Vec<Signature> {
+    let position = Signature {
+        name: "position",
+        group: Group::Controller,
+        params: vec![a_max()],
+        translational_only: false,
+        set_point: None,
+        doc: "halt: the planned trajectory is not corrected",
+    };
+    let velocity = Signature {
+        name: "velocity",
+        group: Group::Controller,
+        params: vec![
+            positional(param(
+                "v",
+                q(Dim::VELOCITY, Dim::ANGULAR_VELOCITY),
+                Required,
+                Range::Any,
+                "corrective velocity",
+            )),
+            a_max(),
+        ],
+        translational_only: false,
+        set_point: Some("v"),
+        doc: "corrective velocity along the axis",
+    };
+    let mut force = vec![
+        positional(param(
+            "f",
+            q(Dim::FORCE, Dim::TORQUE),
+            Required,
+            Range::Any,
+            "force set point f_des",
+        )),
+        stiffness(),
+    ];
+    force.extend(common(false));
+    let mut impedance = vec![
+        param(
+            "k_rel",
+            same(Dim::NONE),
+            Need::OneOf(&["k_rel", "k_r"]),
+            Range::NonNegative,
+            "relative stiffness k_r' (section 8)",
+        ),
+        param(
+            "k_r",
+            q(Dim::STIFFNESS, Dim::ROTATIONAL_STIFFNESS),
+            Need::OneOf(&["k_rel", "k_r"]),
+            Range::NonNegative,
+            "robot stiffness k_r (k_r' = k_r / k_s)",
+        ),
+        stiffness(),
+        param(
+            "bias",
+            q(Dim::FORCE, Dim::TORQUE),
+            Optional,
+            Range::Any,
+            "force offset f_des",
+        ),
+    ];
+    impedance.extend(common(false));
+    let mut distance = vec![
+        positional(param(
+            "d",
+            same(Dim::LENGTH),
+            Required,
+            Range::Any,
+            "distance set point",
+        )),
+        fixed(param(
+            "sensor",
+            ValueRule::Sensor(SensorKind::Distance),
+            Required,
+            Range::Any,
+            "the distance sensor measuring it",
+        )),
+    ];
+    distance.extend(common(true));
+    vec![
+        position,
+        velocity,
+        Signature {
+            name: "force",
+            group: Group::Controller,
+            params: force,
+            translational_only: false,
+            set_point: Some("f"),
+            doc: "explicit force control (sections 4-7)",
+        },
+        Signature {
+            name: "impedance",
+            group: Group::Controller,
+            params: impedance,
+            translational_only: false,
+            set_point: Some("bias"),
+            doc: "impedance control (section 8)",
+        },
+        Signature {
+            name: "distance",
+            group: Group::Controller,
+            params: distance,
+            translational_only: true,
+            set_point: Some("d"),
+            doc: "distance control (eq. 1 with k_s = -1)",
+        },
+    ]
+}
+
+fn cycle() -> Param {
+    fixed(param(
+        "cycle",
+        same(Dim::TIME),
+        Required,
+        Range::Cycle,
+        "control cycle",
+    ))
+}
+
+fn seed() -> Param {
+    fixed(param(
+        "seed",
+        same(Dim::NONE),
+        Optional,
+        Range::Whole,
+        "seed of the random generator",
+    ))
+}
+
+fn build_robots() -> Vec<Signature> {
+    vec![
+        Signature {
+            name: "decoupled",
+            group: Group::Robot,
+            params: vec![
+                fixed(param("omega", same(Dim::RATE), Required, Range::Positive, "position loop omega_r")),
+                fixed(param("zeta", same(Dim::NONE), Required, Range::Positive, "position loop damping")),
+                cycle(),
+                fixed(param("a_max", same(Dim::ACCELERATION), Optional, Range::Positive, "acceleration limit")),
+                fixed(param("v_max", same(Dim::VELOCITY), Optional, Range::Positive, "velocity limit")),
+                seed(),
+            ],
+            translational_only: false,
+            set_point: None,
+            doc: "six decoupled task-space coordinates, each omega^2/(s^2 + 2 zeta omega s + omega^2)",
+        },
+        Signature {
+            name: "manutec_r2",
+            group: Group::Robot,
+            params: vec![
+                cycle(),
+                fixed(param("load", same(Dim::MASS), Optional, Range::NonNegative, "mass of the load")),
+                seed(),
+            ],
+            translational_only: false,
+            set_point: None,
+            doc: "the simulated six-joint Manutec r2",
+        },
+    ]
+}
+
+fn build_sensors() -> Vec<Signature> {
+    let period = || {
+        fixed(param(
+            "period",
+            same(Dim::TIME),
+            Required,
+            Range::Positive,
+            "sample period",
+        ))
+    };
+    let delay = |need| {
+        fixed(param(
+            "delay",
+            same(Dim::TIME),
+            need,
+            Range::NonNegative,
+            "dead time",
+        ))
+    };
+    vec![
+        Signature {
+            name: "force_torque",
+            group: Group::Sensor,
+            params: vec![
+                period(),
+                delay(Required),
+                fixed(param(
+                    "bandwidth",
+                    same(Dim::RATE),
+                    Required,
+                    Range::Positive,
+                    "first-order bandwidth a_s (eq. 6)",
+                )),
+                fixed(param(
+                    "noise",
+                    same(Dim::FORCE),
+                    Optional,
+                    Range::NonNegative,
+                    "noise standard deviation",
+                )),
+                fixed(param(
+                    "range",
+                    same(Dim::FORCE),
+                    Optional,
+                    Range::Positive,
+                    "measuring range",
+                )),
+                seed(),
+            ],
+            translational_only: false,
+            set_point: None,
+            doc: "the wrist force-torque sensor",
+        },
+        Signature {
+            name: "distance",
+            group: Group::Sensor,
+            params: vec![
+                period(),
+                delay(Optional),
+                fixed(param(
+                    "range",
+                    same(Dim::LENGTH),
+                    Optional,
+                    Range::Positive,
+                    "measuring range",
+                )),
+                fixed(param(
+                    "noise",
+                    same(Dim::LENGTH),
+                    Optional,
+                    Range::NonNegative,
+                    "noise standard deviation",
+                )),
+            ],
+            translational_only: false,
+            set_point: None,
+            doc: "distance from the tool tip along tool z to the nearest surface",
+        },
+    ]
+}
+
+fn build_world_objects() -> Vec<Signature> {
+    vec![
+        Signature {
+            name: "spring",
+            group: Group::World,
+            params: vec![
+                fixed(param(
+                    "axis",
+                    ValueRule::Axis,
+                    Required,
+                    Range::Any,
+                    "the axis it acts along",
+                )),
+                param(
+                    "at",
+                    q(Dim::LENGTH, Dim::ANGLE),
+                    Required,
+                    Range::Any,
+                    "where contact begins",
+                ),
+                param(
+                    "stiffness",
+                    q(Dim::STIFFNESS, Dim::ROTATIONAL_STIFFNESS),
+                    Required,
+                    Range::Positive,
+                    "its stiffness",
+                ),
+            ],
+            translational_only: false,
+            set_point: None,
+            doc: "1-D contact along an axis: force stiffness * (p - at) beyond at",
+        },
+        Signature {
+            name: "plane",
+            group: Group::World,
+            params: vec![
+                param(
+                    "point",
+                    ValueRule::Vector3(Dim::LENGTH),
+                    Required,
+                    Range::Any,
+                    "a point of the surface",
+                ),
+                param(
+                    "normal",
+                    ValueRule::Vector3(Dim::NONE),
+                    Required,
+                    Range::Any,
+                    "its outward normal",
+                ),
+                param(
+                    "stiffness",
+                    same(Dim::STIFFNESS),
+                    Required,
+                    Range::Positive,
+                    "its stiffness",
+                ),
+                param(
+                    "friction",
+                    same(Dim::NONE),
+                    Optional,
+                    Range::NonNegative,
+                    "friction coefficient",
+                ),
+            ],
+            translational_only: false,
+            set_point: None,
+            doc: "a surface; contact where the tool tip is behind it",
+        },
+    ]
+}
+
+/// Every controller, in a fixed order: position, velocity, force, impedance, distance.
+pub fn controllers() -> &'static [Signature] {
+    static TABLE: OnceLock<Vec<Signature>> = OnceLock::new();
+    TABLE.get_or_init(build_controllers)
+}
+
+/// The robot constructors: decoupled, manutec_r2.
+pub fn robots() -> &'static [Signature] {
+    static TABLE: OnceLock<Vec<Signature>> = OnceLock::new();
+    TABLE.get_or_init(build_robots)
+}
+
+/// The sensor constructors: force_torque, distance.
+pub fn sensors() -> &'static [Signature] {
+    static TABLE: OnceLock<Vec<Signature>> = OnceLock::new();
+    TABLE.get_or_init(build_sensors)
+}
+
+/// The world object constructors: spring, plane.
+pub fn world_objects() -> &'static [Signature] {
+    static TABLE: OnceLock<Vec<Signature>> = OnceLock::new();
+    TABLE.get_or_init(build_world_objects)
+}
+
+/// The signature called `name` in a table.
+pub fn find<'a>(table: &'a [Signature], name: &str) -> Option<&'a Signature> {
+    table.iter().find(|s| s.name == name)
+}
+
+/// The controller called `name`.
+pub fn controller(name: &str) -> Option<&'static Signature> {
+    find(controllers(), name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kp_of_force_control_is_length_per_force_time() {
+        let force = controller("force").unwrap();
+        let kp = force.param("kp").unwrap();
+        assert_eq!(kp.rule, q(LEN_PER_FORCE_TIME, ANGLE_PER_TORQUE_TIME));
+        assert_eq!(LEN_PER_FORCE_TIME.to_string(), "m/(N*s)");
+    }
+
+    #[test]
+    fn distance_has_no_max_force_and_is_translational() {
+        let d = controller("distance").unwrap();
+        assert!(d.param("max_force").is_none());
+        assert!(d.translational_only);
+        assert_eq!(d.param("kp").unwrap().rule, same(Dim::RATE));
+    }
+
+    #[test]
+    fn cycle_range_is_whole_microseconds() {
+        assert!(Range::Cycle.contains(0.002));
+        assert!(!Range::Cycle.contains(0.0000505));
+        assert!(!Range::Cycle.contains(0.00005));
+        assert!(!Range::Cycle.contains(0.2));
+    }
+}

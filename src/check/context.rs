@@ -1,0 +1,379 @@
+//! The checker's context: every name declared so far with its kind, the
+//! robot, sensors, world and tasks, and the state of the walk (scopes, the
+//! active `with`, the function being instantiated).
+//!
+//! Invariants: the context only grows by declarations in source order; a
+//! [`Ctx`] is cloned before a REPL input and restored if it is rejected, so it
+//! holds nothing that cannot be cloned. Lookup order is fixed (innermost
+//! scope first) and nothing is iterated in hash order.
+
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use super::builtins::{self, SensorKind, Signature};
+use super::types::Ty;
+use super::Options;
+use crate::diag::{Diag, Kind};
+use crate::syntax::ast::{Block, Ident, Stmt};
+use crate::syntax::span::{SourceMap, Span};
+
+/// What a name stands for.
+#[derive(Clone, PartialEq, Debug)]
+pub enum Item {
+    /// A variable (`let`, a `for` variable, a function parameter) of this kind.
+    Var(Ty),
+    /// A named frame.
+    Frame,
+    /// A task: index into [`Ctx::tasks`].
+    Task(usize),
+    /// A sensor: index into [`Ctx::sensors`].
+    Sensor(usize),
+    /// A function: index into [`Ctx::fns`].
+    Function(usize),
+}
+
+impl Item {
+    /// The kind of value the name gives in an expression.
+    pub fn ty(&self, ctx: &Ctx) -> Ty {
+        match self {
+            Item::Var(t) => t.clone(),
+            Item::Frame => Ty::Frame,
+            Item::Task(_) => Ty::Task,
+            Item::Sensor(i) => Ty::Sensor(ctx.sensors[*i].kind),
+            Item::Function(_) => Ty::Function,
+        }
+    }
+
+    /// A word for the kind of declaration, for messages.
+    pub fn word(&self) -> &'static str {
+        match self {
+            Item::Var(_) => "variable",
+            Item::Frame => "frame",
+            Item::Task(_) => "task",
+            Item::Sensor(_) => "sensor",
+            Item::Function(_) => "function",
+        }
+    }
+}
+
+/// A declared name.
+#[derive(Clone, Debug)]
+pub struct Binding {
+    /// The name.
+    pub name: String,
+    /// Where it was declared.
+    pub span: Span,
+    /// What it is.
+    pub item: Item,
+    /// Its value in SI units when it is a constant quantity.
+    pub konst: Option<f64>,
+}
+
+/// The declared robot.
+#[derive(Clone, Debug)]
+pub struct RobotInfo {
+    /// `decoupled` or `manutec_r2`.
+    pub model: &'static str,
+    /// The declaration.
+    pub span: Span,
+    /// The control cycle in seconds, when constant.
+    pub cycle: Option<f64>,
+}
+
+/// A declared sensor.
+#[derive(Clone, Debug)]
+pub struct SensorInfo {
+    /// Its name.
+    pub name: String,
+    /// Its kind.
+    pub kind: SensorKind,
+    /// The declaration's name.
+    pub span: Span,
+}
+
+/// One object of the world.
+#[derive(Clone, Debug)]
+pub struct WorldObjectInfo {
+    /// Its name, if it has one.
+    pub name: Option<String>,
+    /// The constructor, `spring` or `plane`.
+    pub signature: &'static Signature,
+    /// For a spring, the axis it acts along.
+    pub axis: Option<usize>,
+    /// The entry.
+    pub span: Span,
+}
+
+/// The world block.
+#[derive(Clone, Debug)]
+pub struct WorldInfo {
+    /// The `world { }` statement.
+    pub span: Span,
+    /// The objects in order.
+    pub objects: Vec<WorldObjectInfo>,
+}
+
+/// One axis of a task.
+#[derive(Clone, Debug)]
+pub struct AxisInfo {
+    /// The controller at this point of the program (declared or switched to).
+    pub controller: &'static Signature,
+    /// Where the axis was declared (`None` for an unlisted axis).
+    pub declared: Option<Span>,
+}
+
+/// A declared task.
+#[derive(Clone, Debug)]
+pub struct TaskInfo {
+    /// Its name.
+    pub name: String,
+    /// Where it was declared.
+    pub span: Span,
+    /// The six axes, `x y z rx ry rz`.
+    pub axes: Vec<AxisInfo>,
+}
+
+/// A declared function.
+#[derive(Clone, Debug)]
+pub struct FnInfo {
+    /// Its name.
+    pub name: Ident,
+    /// Its parameters.
+    pub params: Vec<Ident>,
+    /// Its body.
+    pub body: Arc<Block>,
+    /// The number of global bindings visible in its body.
+    pub visible: usize,
+}
+
+/// A module being or having been loaded.
+#[derive(Clone, Debug)]
+pub struct ModuleInfo {
+    /// The canonical path.
+    pub path: PathBuf,
+    /// The dotted name as first written.
+    pub name: String,
+    /// False while its statements are being checked (a cycle if used again).
+    pub done: bool,
+}
+
+/// Where a file came from.
+#[derive(Clone, Debug)]
+pub struct FileState {
+    /// The directory `use NAME` looks in.
+    pub dir: Option<PathBuf>,
+    /// True for a module (no robot, world or motion at its top level).
+    pub in_module: bool,
+}
+
+/// How deep function calls are checked before giving up (recursion).
+pub const MAX_CALL_DEPTH: usize = 8;
+
+/// The whole state of the checker.
+#[derive(Clone, Debug)]
+pub struct Ctx {
+    /// Where modules are.
+    pub options: Options,
+    /// Every file read.
+    pub sources: SourceMap,
+    /// Diagnostics found so far.
+    pub diags: Vec<Diag>,
+    /// Top-level names in declaration order.
+    pub globals: Vec<Binding>,
+    /// Name to the newest global binding of that name.
+    pub global_index: BTreeMap<String, usize>,
+    /// Block scopes, innermost last.
+    pub locals: Vec<Vec<Binding>>,
+    /// How many globals are visible (all, except inside a function body).
+    pub visible_globals: usize,
+    /// The robot.
+    pub robot: Option<RobotInfo>,
+    /// The sensors in declaration order.
+    pub sensors: Vec<SensorInfo>,
+    /// The world.
+    pub world: Option<WorldInfo>,
+    /// The tasks in declaration order.
+    pub tasks: Vec<TaskInfo>,
+    /// The functions in declaration order.
+    pub fns: Vec<FnInfo>,
+    /// Top-level declarations of every file read, for "used before declared".
+    pub later: BTreeMap<String, Span>,
+    /// Names assigned anywhere: a `let` of such a name is no constant.
+    pub reassigned: BTreeSet<String>,
+    /// The `with` being checked.
+    pub active_with: Option<Span>,
+    /// One entry per function instantiation being checked: its return kind so far.
+    pub returns: Vec<Option<(Ty, Span)>>,
+    /// Results of function instantiations by function, argument kinds and `with`.
+    pub memo: HashMap<(usize, Vec<Ty>, bool), Ty>,
+    /// The first motion, `with` or `wait` seen without a robot.
+    pub robotless: Option<Span>,
+    /// The first sensor, world, task or motion statement of the main file.
+    pub first_robot_user: Option<Span>,
+    /// Modules loaded or loading, in first-use order.
+    pub modules: Vec<ModuleInfo>,
+    /// The modules' statements, each module once, in first-use order.
+    pub module_stmts: Vec<Stmt>,
+    /// The file being checked.
+    pub file: FileState,
+    /// Kinds of top-level expression statements of the last input.
+    pub top_kinds: Vec<(Span, Ty)>,
+}
+
+impl Ctx {
+    /// An empty context.
+    pub fn new(options: Options) -> Ctx {
+        Ctx {
+            options,
+            sources: SourceMap::new(),
+            diags: Vec::new(),
+            globals: Vec::new(),
+            global_index: BTreeMap::new(),
+            locals: Vec::new(),
+            visible_globals: usize::MAX,
+            robot: None,
+            sensors: Vec::new(),
+            world: None,
+            tasks: Vec::new(),
+            fns: Vec::new(),
+            later: BTreeMap::new(),
+            reassigned: BTreeSet::new(),
+            active_with: None,
+            returns: Vec::new(),
+            memo: HashMap::new(),
+            robotless: None,
+            first_robot_user: None,
+            modules: Vec::new(),
+            module_stmts: Vec::new(),
+            file: FileState {
+                dir: None,
+                in_module: false,
+            },
+            top_kinds: Vec::new(),
+        }
+    }
+
+    /// Records an error.
+    pub fn error(
+        &mut self,
+        code: &'static str,
+        span: Span,
+        message: impl Into<String>,
+    ) -> &mut Diag {
+        self.diags
+            .push(Diag::error(Kind::Check, code, span, message));
+        let last = self.diags.len() - 1;
+        &mut self.diags[last]
+    }
+
+    /// Records a finished diagnostic.
+    pub fn push(&mut self, diag: Diag) {
+        self.diags.push(diag);
+    }
+
+    /// The binding of a visible name: innermost scope first, then globals.
+    pub fn lookup(&self, name: &str) -> Option<&Binding> {
+        for scope in self.locals.iter().rev() {
+            if let Some(b) = scope.iter().rev().find(|b| b.name == name) {
+                return Some(b);
+            }
+        }
+        let i = *self.global_index.get(name)?;
+        if i < self.visible_globals {
+            return Some(&self.globals[i]);
+        }
+        // Shadowed by a newer global invisible here: look for an older one.
+        self.globals[..self.visible_globals.min(self.globals.len())]
+            .iter()
+            .rev()
+            .find(|b| b.name == name)
+    }
+
+    /// Marks a visible variable as no longer constant.
+    pub fn forget_konst(&mut self, name: &str) {
+        for scope in self.locals.iter_mut().rev() {
+            if let Some(b) = scope.iter_mut().rev().find(|b| b.name == name) {
+                b.konst = None;
+                return;
+            }
+        }
+        if let Some(&i) = self.global_index.get(name) {
+            self.globals[i].konst = None;
+        }
+    }
+
+    /// Declares a name in the current scope; an error if the scope has it
+    /// already or it is built in.
+    pub fn declare(&mut self, name: &Ident, item: Item, konst: Option<f64>) {
+        if builtins::RESERVED.contains(&name.name.as_str())
+            || builtins::FUNCTIONS.iter().any(|(f, _)| *f == name.name)
+        {
+            self.error(
+                "fprog::name",
+                name.span,
+                format!("`{}` is a built-in name and cannot be declared", name.name),
+            )
+            .label = "built in".into();
+            return;
+        }
+        let existing = match self.locals.last() {
+            Some(scope) => scope.iter().find(|b| b.name == name.name).map(|b| b.span),
+            None => self
+                .global_index
+                .get(&name.name)
+                .map(|&i| self.globals[i].span),
+        };
+        if let Some(first) = existing {
+            let d = self.error(
+                "fprog::redeclared",
+                name.span,
+                format!("`{}` is declared twice", name.name),
+            );
+            d.label = "declared again here".into();
+            d.related.push((first, "first declared here".into()));
+            d.help = Some("choose another name, or assign with `name = value`".into());
+            return;
+        }
+        let binding = Binding {
+            name: name.name.clone(),
+            span: name.span,
+            item,
+            konst,
+        };
+        match self.locals.last_mut() {
+            Some(scope) => scope.push(binding),
+            None => {
+                self.global_index
+                    .insert(name.name.clone(), self.globals.len());
+                self.globals.push(binding);
+            }
+        }
+    }
+
+    /// Every name visible now, for suggestions.
+    pub fn visible_names(&self) -> Vec<&str> {
+        let mut names: Vec<&str> = self
+            .locals
+            .iter()
+            .flatten()
+            .map(|b| b.name.as_str())
+            .collect();
+        names.extend(
+            self.globals[..self.visible_globals.min(self.globals.len())]
+                .iter()
+                .map(|b| b.name.as_str()),
+        );
+        names.extend(["base", "tool", "time", "force", "pos", "world"]);
+        names.extend(builtins::FUNCTIONS.iter().map(|(f, _)| *f));
+        names
+    }
+
+    /// The task called `name`, if it is one.
+    pub fn task(&self, name: &str) -> Option<usize> {
+        match self.lookup(name)?.item {
+            Item::Task(i) => Some(i),
+            _ => None,
+        }
+    }
+}

@@ -1,0 +1,547 @@
+//! Calls of signatures from the [`builtins`] tables: robots, sensors, world
+//! objects and controllers, with named and positional arguments, the
+//! dimension rule per axis kind, required parameters, ranges of constants,
+//! and warnings for parameters that have no effect.
+
+use super::builtins::{self, Effect, Need, Param, Range, Signature, ValueRule};
+use super::context::{Ctx, Item};
+use super::exprs::{unit_help, Val};
+use super::types::{describe_dim, Ty};
+use crate::diag::{suggest, Diag};
+use crate::syntax::ast::{Arg, Expr, ExprKind, Ident};
+use crate::syntax::span::Span;
+use crate::units::{Dim, Quantity};
+
+/// One argument matched to its parameter.
+#[derive(Clone, Debug)]
+pub struct Given {
+    /// The parameter.
+    pub param: &'static Param,
+    /// The checked value.
+    pub val: Val,
+    /// The bare word, for a choice.
+    pub word: Option<String>,
+    /// The whole argument.
+    pub span: Span,
+    /// The value.
+    pub value_span: Span,
+}
+
+impl Ctx {
+    /// Checks a call of `sig`: matches the arguments to parameters and checks
+    /// each; `rot` selects the rotational dimensions.
+    pub fn signature_call(
+        &mut self,
+        sig: &'static Signature,
+        callee: &Ident,
+        args: &[Arg],
+        rot: bool,
+    ) -> Vec<Given> {
+        let mut given: Vec<Given> = Vec::new();
+        let mut positional = sig.positional();
+        for arg in args {
+            let param = match &arg.name {
+                None => match positional.next() {
+                    Some(p) => p,
+                    None => {
+                        let names: Vec<&str> = sig.positional().map(|p| p.name).collect();
+                        let d = self.error(
+                            "fprog::arg",
+                            arg.span,
+                            match names.len() {
+                                0 => format!("`{}` takes only named arguments", sig.name),
+                                n => format!(
+                                    "`{}` takes {n} unnamed argument(s) ({})",
+                                    sig.name,
+                                    names.join(", ")
+                                ),
+                            },
+                        );
+                        d.label = "name this argument".into();
+                        let named: Vec<&str> = sig
+                            .params
+                            .iter()
+                            .filter(|p| !p.positional)
+                            .map(|p| p.name)
+                            .collect();
+                        d.help = Some(format!(
+                            "write `NAME: value`; `{}` takes {}",
+                            sig.name,
+                            named.join(", ")
+                        ));
+                        self.expr(&arg.value);
+                        continue;
+                    }
+                },
+                Some(name) => match sig.param(&name.name) {
+                    Some(p) => p,
+                    None => {
+                        self.unknown_param(sig, name);
+                        self.expr(&arg.value);
+                        continue;
+                    }
+                },
+            };
+            if let Some(first) = given.iter().find(|g| g.param.name == param.name) {
+                let first = first.span;
+                let d = self.error(
+                    "fprog::arg",
+                    arg.span,
+                    format!("`{}` is given twice", param.name),
+                );
+                d.label = "given again".into();
+                d.related.push((first, "first given here".into()));
+                self.expr(&arg.value);
+                continue;
+            }
+            let (val, word) = self.arg_value(param, &arg.value, rot);
+            given.push(Given {
+                param,
+                val,
+                word,
+                span: arg.span,
+                value_span: arg.value.span,
+            });
+        }
+        self.required(sig, callee, &given);
+        if sig.group == builtins::Group::Controller {
+            self.effects(sig, &given);
+        }
+        given
+    }
+
+    fn unknown_param(&mut self, sig: &Signature, name: &Ident) {
+        let names: Vec<&str> = sig.params.iter().map(|p| p.name).collect();
+        let elsewhere = builtins::controllers()
+            .iter()
+            .any(|c| c.param(&name.name).is_some());
+        let d = self.error(
+            "fprog::param",
+            name.span,
+            if elsewhere && sig.group == builtins::Group::Controller {
+                format!("`{}` does not apply to `{}` control", name.name, sig.name)
+            } else {
+                format!("`{}` has no parameter `{}`", sig.name, name.name)
+            },
+        );
+        d.label = "unknown parameter".into();
+        d.help = Some(match suggest(&name.name, names.iter().copied()) {
+            Some(s) => format!("did you mean `{s}`?"),
+            None if names.is_empty() => format!("`{}` takes no parameters", sig.name),
+            None => format!("`{}` takes {}", sig.name, names.join(", ")),
+        });
+    }
+
+    /// Checks one argument's value against its parameter's rule; returns the
+    /// value and, for a choice, the word.
+    pub fn arg_value(&mut self, param: &Param, e: &Expr, rot: bool) -> (Val, Option<String>) {
+        match param.rule {
+            ValueRule::Quantity {
+                translational,
+                rotational,
+            } => {
+                let want = if rot { rotational } else { translational };
+                let v = self.expr(e);
+                match &v.ty {
+                    Ty::Quantity(d) if *d == want => {
+                        self.range(param.name, param.range, &v, e.span);
+                    }
+                    Ty::Unknown => {}
+                    found => {
+                        let found = found.clone();
+                        let d = self.error(
+                            "fprog::unit",
+                            e.span,
+                            format!(
+                                "`{}` expects {}, found {found}",
+                                param.name,
+                                describe_dim(want)
+                            ),
+                        );
+                        d.label = format!("this is {found}");
+                        let mut help = unit_help(want);
+                        if let Ty::Quantity(fd) = found {
+                            if fd == translational && rot {
+                                help.push_str(" (a rotational axis takes angles and torques)");
+                            } else if fd == rotational && !rot {
+                                help.push_str(" (a translational axis takes lengths and forces)");
+                            }
+                        }
+                        d.help = Some(help);
+                    }
+                }
+                (v, None)
+            }
+            ValueRule::Choice(words) => match &e.kind {
+                ExprKind::Name(id) if words.contains(&id.name.as_str()) => {
+                    (Val::unknown(), Some(id.name.clone()))
+                }
+                _ => {
+                    let written = match &e.kind {
+                        ExprKind::Name(id) => Some(id.name.clone()),
+                        _ => None,
+                    };
+                    let d = self.error(
+                        "fprog::choice",
+                        e.span,
+                        format!("`{}` is one of {}", param.name, words.join(", ")),
+                    );
+                    d.label = "not one of these".into();
+                    d.help = Some(
+                        match written
+                            .as_deref()
+                            .and_then(|w| suggest(w, words.iter().copied()))
+                        {
+                            Some(s) => format!("did you mean `{s}`?"),
+                            None => format!(
+                                "write one of these words bare, e.g. `{}: {}`",
+                                param.name, words[0]
+                            ),
+                        },
+                    );
+                    (Val::unknown(), None)
+                }
+            },
+            ValueRule::Sensor(kind) => {
+                let ExprKind::Name(id) = &e.kind else {
+                    self.error(
+                        "fprog::kind",
+                        e.span,
+                        format!(
+                            "`{}` takes the name of a {} sensor",
+                            param.name,
+                            kind.name()
+                        ),
+                    )
+                    .label = "not a sensor name".into();
+                    return (Val::unknown(), None);
+                };
+                match self.lookup(&id.name).map(|b| (b.item.clone(), b.span)) {
+                    Some((Item::Sensor(i), _)) if self.sensors[i].kind == kind => {
+                        (Val::of(Ty::Sensor(kind)), None)
+                    }
+                    Some((Item::Sensor(i), decl)) => {
+                        let other = self.sensors[i].kind;
+                        let d = self.error(
+                            "fprog::kind",
+                            e.span,
+                            format!(
+                                "`{}` is a {} sensor, but `{}` needs a {} sensor",
+                                id.name,
+                                other.name(),
+                                param.name,
+                                kind.name()
+                            ),
+                        );
+                        d.label = format!("a {} sensor", other.name());
+                        d.related.push((decl, "declared here".into()));
+                        d.help = Some(format!(
+                            "declare one: `sensor gap = {}(period: 2 ms)`",
+                            kind.name()
+                        ));
+                        (Val::unknown(), None)
+                    }
+                    Some((item, decl)) => {
+                        let d = self.error(
+                            "fprog::kind",
+                            e.span,
+                            format!("`{}` is a {}, not a sensor", id.name, item.word()),
+                        );
+                        d.label = "not a sensor".into();
+                        d.related.push((decl, "declared here".into()));
+                        (Val::unknown(), None)
+                    }
+                    None => {
+                        let names: Vec<&str> = self
+                            .sensors
+                            .iter()
+                            .filter(|s| s.kind == kind)
+                            .map(|s| s.name.as_str())
+                            .collect();
+                        let s = suggest(&id.name, names.iter().copied()).map(str::to_string);
+                        let d = self.error(
+                            "fprog::name",
+                            e.span,
+                            format!("unknown sensor `{}`", id.name),
+                        );
+                        d.label = "not declared".into();
+                        d.help = Some(match s {
+                            Some(s) => format!("did you mean `{s}`?"),
+                            None => format!(
+                                "declare it first: `sensor {} = {}(period: 2 ms)`",
+                                id.name,
+                                kind.name()
+                            ),
+                        });
+                        (Val::unknown(), None)
+                    }
+                }
+            }
+            ValueRule::Axis => match &e.kind {
+                ExprKind::Name(id) if builtins::axis_index(&id.name).is_some() => {
+                    (Val::unknown(), Some(id.name.clone()))
+                }
+                ExprKind::Name(id) => {
+                    self.bad_axis(id);
+                    (Val::unknown(), None)
+                }
+                _ => {
+                    self.error(
+                        "fprog::kind",
+                        e.span,
+                        format!("`{}` takes a bare axis name", param.name),
+                    )
+                    .help = Some("write one of x, y, z, rx, ry, rz".into());
+                    (Val::unknown(), None)
+                }
+            },
+            ValueRule::Vector3(dim) => {
+                let v = self.expr(e);
+                match &v.ty {
+                    Ty::Vector(dims) if dims.len() == 3 && dims.iter().all(|d| *d == dim) => {}
+                    Ty::Unknown => {}
+                    found => {
+                        let found = found.clone();
+                        let unit = if dim.is_none() {
+                            String::new()
+                        } else {
+                            format!(" {dim}")
+                        };
+                        let d = self.error(
+                            "fprog::kind",
+                            e.span,
+                            format!(
+                                "`{}` expects a vector of three {}s, found {found}",
+                                param.name,
+                                describe_dim(dim)
+                            ),
+                        );
+                        d.label = format!("this is {found}");
+                        d.help = Some(format!("write `(0{unit}, 0{unit}, 1{unit})`"));
+                    }
+                }
+                (v, None)
+            }
+        }
+    }
+
+    /// Reports a constant outside a parameter's range.
+    pub fn range(&mut self, name: &str, range: Range, v: &Val, span: Span) {
+        let (Some(x), Ty::Quantity(dim)) = (v.konst, &v.ty) else {
+            return;
+        };
+        if !range.contains(x) {
+            let shown = Quantity::new(x, *dim);
+            let d = self.error(
+                "fprog::range",
+                span,
+                format!("`{name}` must be {}", range.describe()),
+            );
+            d.label = format!("this is {shown}");
+            d.help = Some(format!("allowed: {}", range.describe()));
+        }
+    }
+
+    fn required(&mut self, sig: &'static Signature, callee: &Ident, given: &[Given]) {
+        let law = given
+            .iter()
+            .find(|g| g.param.name == "law")
+            .and_then(|g| g.word.clone())
+            .unwrap_or_else(|| builtins::LAWS[0].to_string());
+        let has = |n: &str| given.iter().any(|g| g.param.name == n);
+        let mut groups_done: Vec<&'static [&'static str]> = Vec::new();
+        for p in &sig.params {
+            let missing = match p.need {
+                Need::Required => !has(p.name),
+                Need::ByLaw(laws) => laws.contains(&law.as_str()) && !has(p.name),
+                Need::Optional => false,
+                Need::OneOf(group) => {
+                    if !groups_done.contains(&group) {
+                        groups_done.push(group);
+                        self.one_of(sig, callee, group, given);
+                    }
+                    false
+                }
+            };
+            if missing {
+                let example = example_value(p, false);
+                let why = match p.need {
+                    Need::ByLaw(_) => format!(" with `law: {law}`"),
+                    _ => String::new(),
+                };
+                let d = self.error(
+                    "fprog::missing",
+                    callee.span,
+                    format!("`{}` needs `{}`{why}", sig.name, p.name),
+                );
+                d.label = format!("`{}` missing", p.name);
+                d.help = Some(format!("add `{}: {example}` ({})", p.name, p.doc));
+            }
+        }
+    }
+
+    fn one_of(&mut self, sig: &Signature, callee: &Ident, group: &[&str], given: &[Given]) {
+        let present: Vec<&Given> = given
+            .iter()
+            .filter(|g| group.contains(&g.param.name))
+            .collect();
+        let list = group
+            .iter()
+            .map(|g| format!("`{g}`"))
+            .collect::<Vec<_>>()
+            .join(" or ");
+        match present.len() {
+            0 => {
+                let d = self.error(
+                    "fprog::missing",
+                    callee.span,
+                    format!("`{}` needs {list}", sig.name),
+                );
+                d.label = "missing".into();
+                d.help = Some(format!("add exactly one of {list}, e.g. `{}: 1`", group[0]));
+            }
+            1 => {}
+            _ => {
+                let d = self.error(
+                    "fprog::arg",
+                    present[1].span,
+                    format!("`{}` takes {list}, not both", sig.name),
+                );
+                d.label = "given as well".into();
+                d.related.push((present[0].span, "first given here".into()));
+                d.help = Some("keep one of them".into());
+            }
+        }
+    }
+
+    /// Warns about controller parameters that have no effect with the chosen
+    /// law and feedback.
+    fn effects(&mut self, sig: &Signature, given: &[Given]) {
+        let word = |n: &str, default: &str| {
+            given
+                .iter()
+                .find(|g| g.param.name == n)
+                .and_then(|g| g.word.clone())
+                .unwrap_or_else(|| default.to_string())
+        };
+        let law = word("law", builtins::LAWS[0]);
+        let feedback = word("feedback", builtins::FEEDBACKS[0]);
+        let predictive = law == "predictive";
+        for g in given {
+            let why = match g.param.effect {
+                Effect::Always => None,
+                Effect::Predictive if !predictive => Some(format!("with `law: {law}`")),
+                Effect::ServoModel if !predictive => Some(format!("with `law: {law}`")),
+                Effect::ServoModel if feedback != "model" => {
+                    Some(format!("with `feedback: {feedback}` (the position-loop model of eq. 19 is used only with `feedback: model`)"))
+                }
+                Effect::Laws(laws) if !laws.contains(&law.as_str()) => Some(format!("with `law: {law}`")),
+                _ => None,
+            };
+            if let Some(why) = why {
+                self.push(
+                    Diag::warning(
+                        "fprog::no_effect",
+                        g.span,
+                        format!("`{}` has no effect {why}", g.param.name),
+                    )
+                    .with_label("ignored")
+                    .with_help(format!(
+                        "remove it, or change the law or feedback of this `{}` controller",
+                        sig.name
+                    )),
+                );
+            }
+        }
+    }
+
+    /// Checks a controller expression for an axis; returns its signature.
+    pub fn controller(
+        &mut self,
+        e: &Expr,
+        axis: usize,
+        axis_span: Span,
+    ) -> Option<&'static Signature> {
+        let (callee, args): (&Ident, &[Arg]) = match &e.kind {
+            ExprKind::Name(id) => (id, &[]),
+            ExprKind::Call(call) => (&call.callee, &call.args),
+            _ => {
+                let d = self.error("fprog::kind", e.span, "expected a controller");
+                d.label = "not a controller".into();
+                d.help = Some(
+                    "write position, velocity(...), force(...), impedance(...) or distance(...)"
+                        .into(),
+                );
+                return None;
+            }
+        };
+        let Some(sig) = builtins::controller(&callee.name) else {
+            let names = builtins::controllers().iter().map(|c| c.name);
+            let s = suggest(&callee.name, names.clone());
+            let d = self.error(
+                "fprog::controller",
+                callee.span,
+                format!("unknown controller `{}`", callee.name),
+            );
+            d.label = "not a controller".into();
+            d.help = Some(match s {
+                Some(s) => format!("did you mean `{s}`?"),
+                None => format!("controllers are {}", names.collect::<Vec<_>>().join(", ")),
+            });
+            for a in args {
+                self.expr(&a.value);
+            }
+            return None;
+        };
+        let rot = builtins::is_rotational(axis);
+        if sig.translational_only && rot {
+            let d = self.error(
+                "fprog::axis",
+                callee.span,
+                format!("`{}` control works on translational axes only", sig.name),
+            );
+            d.label = format!("on `{}`", builtins::AXES[axis]);
+            d.related.push((axis_span, "a rotational axis".into()));
+            d.help = Some("use it on x, y or z".into());
+            return None;
+        }
+        self.signature_call(sig, callee, args, rot);
+        Some(sig)
+    }
+}
+
+/// An example value for a parameter, for help lines.
+pub fn example_value(p: &Param, rot: bool) -> String {
+    match p.rule {
+        ValueRule::Quantity {
+            translational,
+            rotational,
+        } => {
+            let d = if rot { rotational } else { translational };
+            example_of(d)
+        }
+        ValueRule::Choice(words) => words[0].to_string(),
+        ValueRule::Sensor(_) => "NAME".into(),
+        ValueRule::Axis => "z".into(),
+        ValueRule::Vector3(d) => {
+            let u = if d.is_none() {
+                String::new()
+            } else {
+                format!(" {d}")
+            };
+            format!("(0{u}, 0{u}, 1{u})")
+        }
+    }
+}
+
+/// `1 N`, `50/s`, `1` for a dimension.
+pub fn example_of(d: Dim) -> String {
+    let text = d.to_string();
+    if d.is_none() {
+        "1".into()
+    } else if let Some(rest) = text.strip_prefix("1/") {
+        format!("1/{rest}")
+    } else {
+        format!("1 {text}")
+    }
+}

@@ -1,0 +1,889 @@
+//! Expressions: names, readings, operators, built-in and user functions, with
+//! the kind and dimension of every value and constant folding.
+//!
+//! Every expression gives a [`Val`]: its kind, and its value in SI units when
+//! it is a compile-time constant (literals, arithmetic on them, `let` of
+//! constants). A non-finite constant is reported where it first arises.
+
+use super::builtins::{self, SensorKind};
+use super::context::{Ctx, Item};
+use super::types::{describe_dim, dim_div, dim_mul, dim_pow, Ty};
+use crate::diag::suggest;
+use crate::syntax::ast::{BinaryOp, Call, Expr, ExprKind, Ident, UnaryOp, UnitExpr};
+use crate::syntax::span::Span;
+use crate::units::{self, Dim};
+
+/// The kind of an expression and its constant value, if known.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Val {
+    /// The kind.
+    pub ty: Ty,
+    /// The value in SI units of a constant quantity.
+    pub konst: Option<f64>,
+}
+
+impl Val {
+    /// A value of kind `ty`, not a constant.
+    pub fn of(ty: Ty) -> Val {
+        Val { ty, konst: None }
+    }
+
+    /// An unknown value (an error was reported).
+    pub fn unknown() -> Val {
+        Val::of(Ty::Unknown)
+    }
+
+    /// A quantity of dimension `d`.
+    pub fn quantity(d: Dim) -> Val {
+        Val::of(Ty::Quantity(d))
+    }
+}
+
+const READING_AXES: &str = "x, y, z, rx, ry, rz";
+
+impl Ctx {
+    /// Checks an expression.
+    pub fn expr(&mut self, e: &Expr) -> Val {
+        match &e.kind {
+            ExprKind::Quantity { value, unit } => self.literal(*value, unit.as_ref(), e.span),
+            ExprKind::Bool(_) => Val::of(Ty::Bool),
+            ExprKind::Str(_) => Val::of(Ty::Str),
+            ExprKind::Name(id) => self.name(id),
+            ExprKind::Field { base, field } => self.field(base, field, e.span),
+            ExprKind::Call(call) => self.call(call),
+            ExprKind::Unary { op, operand } => self.unary(*op, operand, e.span),
+            ExprKind::Binary {
+                op,
+                op_span,
+                lhs,
+                rhs,
+            } => self.binary(*op, *op_span, lhs, rhs, e.span),
+            ExprKind::Tuple(items) => {
+                let mut dims = Vec::new();
+                let mut unknown = false;
+                for item in items {
+                    let v = self.expr(item);
+                    match v.ty {
+                        Ty::Quantity(d) => dims.push(d),
+                        Ty::Unknown => unknown = true,
+                        other => {
+                            self.error(
+                                "fprog::kind",
+                                item.span,
+                                "a vector holds quantities only",
+                            )
+                            .label = format!("this is {other}");
+                            unknown = true;
+                        }
+                    }
+                }
+                if unknown {
+                    Val::unknown()
+                } else {
+                    Val::of(Ty::Vector(dims))
+                }
+            }
+        }
+    }
+
+    /// A number with an optional unit.
+    fn literal(&mut self, value: f64, unit: Option<&UnitExpr>, span: Span) -> Val {
+        let Some(unit) = unit else {
+            return self.finite(
+                Val {
+                    ty: Ty::Quantity(Dim::NONE),
+                    konst: Some(value),
+                },
+                span,
+            );
+        };
+        let mut dim = Dim::NONE;
+        let mut scale = 1.0;
+        for factor in &unit.factors {
+            let Some(u) = units::unit(&factor.name.name) else {
+                let d = self.error(
+                    "fprog::unit",
+                    factor.name.span,
+                    format!("unknown unit `{}`", factor.name.name),
+                );
+                d.label = "not a unit".into();
+                d.help = Some(match suggest(&factor.name.name, units::unit_names()) {
+                    Some(s) => format!("did you mean `{s}`?"),
+                    None => {
+                        let names: Vec<&str> = units::unit_names().collect();
+                        format!("known units: {}", names.join(" "))
+                    }
+                });
+                return Val::unknown();
+            };
+            let Some(d) = dim_pow(u.dim, factor.power.into()).and_then(|p| dim_mul(dim, p)) else {
+                self.error("fprog::unit", unit.span, "this unit's powers are too large")
+                    .label = "too large".into();
+                return Val::unknown();
+            };
+            dim = d;
+            scale *= u.scale.powi(factor.power.into());
+        }
+        self.finite(
+            Val {
+                ty: Ty::Quantity(dim),
+                konst: Some(value * scale),
+            },
+            span,
+        )
+    }
+
+    /// Reports a constant that is NaN or infinite, and drops it.
+    pub fn finite(&mut self, v: Val, span: Span) -> Val {
+        match v.konst {
+            Some(x) if !x.is_finite() => {
+                let what = if x.is_nan() {
+                    "not a number (NaN)"
+                } else {
+                    "infinite"
+                };
+                let d = self.error("fprog::range", span, format!("this value is {what}"));
+                d.label = format!("{what}");
+                d.help = Some(
+                    "every value must be a finite number; is there a division by zero?".into(),
+                );
+                Val { konst: None, ..v }
+            }
+            _ => v,
+        }
+    }
+
+    fn name(&mut self, id: &Ident) -> Val {
+        if let Some(b) = self.lookup(&id.name) {
+            let konst = b.konst;
+            let ty = b.item.ty(self);
+            return Val { ty, konst };
+        }
+        match id.name.as_str() {
+            "base" | "tool" => Val::of(Ty::Frame),
+            "time" => Val::quantity(Dim::TIME),
+            "force" | "pos" => {
+                let d = self.error(
+                    "fprog::kind",
+                    id.span,
+                    format!("`{}` is a reading of six axes, not one value", id.name),
+                );
+                d.label = "pick an axis".into();
+                d.help = Some(format!("write `{}.z` (axes {READING_AXES})", id.name));
+                Val::unknown()
+            }
+            "world" => {
+                self.error("fprog::kind", id.span, "`world` is not a value")
+                    .help = Some("write `world.NAME.PARAM` for a world object's parameter".into());
+                Val::unknown()
+            }
+            _ => {
+                self.unknown_name(id);
+                Val::unknown()
+            }
+        }
+    }
+
+    /// Reports an unknown name, with a suggestion or the declaration that comes later.
+    pub fn unknown_name(&mut self, id: &Ident) {
+        if let Some(&later) = self.later.get(&id.name) {
+            if later.file == id.span.file && later.start > id.span.start {
+                let d = self.error(
+                    "fprog::name",
+                    id.span,
+                    format!("`{}` is used before it is declared", id.name),
+                );
+                d.label = "used here".into();
+                d.related.push((later, "declared here, later".into()));
+                d.help = Some("move the declaration above its first use".into());
+                return;
+            }
+        }
+        let suggestion = suggest(&id.name, self.visible_names()).map(str::to_string);
+        let d = self.error(
+            "fprog::name",
+            id.span,
+            format!("unknown name `{}`", id.name),
+        );
+        d.label = "not declared".into();
+        d.help = if id.name == "home" {
+            Some("`home` comes from the standard library: add `use std.manutec_r2`".into())
+        } else {
+            suggestion.map(|s| format!("did you mean `{s}`?"))
+        };
+    }
+
+    fn field(&mut self, base: &Expr, field: &Ident, span: Span) -> Val {
+        if let ExprKind::Name(id) = &base.kind {
+            if self.lookup(&id.name).is_none() {
+                match id.name.as_str() {
+                    "force" => return self.reading_axis(field, Dim::FORCE, Dim::TORQUE),
+                    "pos" => return self.reading_axis(field, Dim::LENGTH, Dim::ANGLE),
+                    _ => {}
+                }
+            }
+        }
+        // world.NAME.PARAM and T.AXIS.PARAM read a parameter.
+        if let ExprKind::Field {
+            base: inner,
+            field: middle,
+        } = &base.kind
+        {
+            if let ExprKind::Name(root) = &inner.kind {
+                let path = [root.clone(), middle.clone(), field.clone()];
+                if let Some(rule) = self.param_place(&path, span) {
+                    return match rule {
+                        Some(d) => Val::quantity(d),
+                        None => Val::unknown(),
+                    };
+                }
+            }
+        }
+        let b = self.expr(base);
+        match b.ty {
+            Ty::Unknown => Val::unknown(),
+            Ty::Sensor(SensorKind::Distance) if field.name == "value" => Val::quantity(Dim::LENGTH),
+            Ty::Sensor(SensorKind::Distance) => {
+                let d = self.error(
+                    "fprog::field",
+                    field.span,
+                    format!("a distance sensor has no `{}`", field.name),
+                );
+                d.label = "unknown field".into();
+                d.help = Some("read the distance with `.value`".into());
+                Val::unknown()
+            }
+            Ty::Sensor(SensorKind::ForceTorque) => {
+                let d = self.error(
+                    "fprog::field",
+                    field.span,
+                    "a force-torque sensor is read through `force`",
+                );
+                d.label = "not a reading of this sensor".into();
+                d.help = Some(format!("write `force.z` (axes {READING_AXES})"));
+                Val::unknown()
+            }
+            Ty::Task => {
+                let d = self.error("fprog::field", span, "a task axis is not a value");
+                d.label = "a task axis".into();
+                d.help =
+                    Some("read a parameter, e.g. `T.z.setpoint`, or the pose with `pos.z`".into());
+                Val::unknown()
+            }
+            other => {
+                let d = self.error(
+                    "fprog::field",
+                    field.span,
+                    format!("{other} has no field `{}`", field.name),
+                );
+                d.label = "no such field".into();
+                Val::unknown()
+            }
+        }
+    }
+
+    fn reading_axis(&mut self, field: &Ident, translational: Dim, rotational: Dim) -> Val {
+        match builtins::axis_index(&field.name) {
+            Some(a) if builtins::is_rotational(a) => Val::quantity(rotational),
+            Some(_) => Val::quantity(translational),
+            None => {
+                self.bad_axis(field);
+                Val::unknown()
+            }
+        }
+    }
+
+    /// Reports a word that is not an axis name.
+    pub fn bad_axis(&mut self, id: &Ident) {
+        let s = suggest(&id.name, builtins::AXES);
+        let d = self.error(
+            "fprog::axis",
+            id.span,
+            format!("unknown axis `{}`", id.name),
+        );
+        d.label = "not an axis".into();
+        d.help = Some(match s {
+            Some(s) => format!("did you mean `{s}`? (axes are {READING_AXES})"),
+            None => format!("axes are {READING_AXES}"),
+        });
+    }
+
+    fn unary(&mut self, op: UnaryOp, operand: &Expr, span: Span) -> Val {
+        let v = self.expr(operand);
+        match (op, &v.ty) {
+            (_, Ty::Unknown) => Val::unknown(),
+            (UnaryOp::Neg, Ty::Quantity(_)) => Val {
+                ty: v.ty,
+                konst: v.konst.map(|x| -x),
+            },
+            (UnaryOp::Neg, Ty::Vector(_)) => Val::of(v.ty),
+            (UnaryOp::Not, Ty::Bool) => Val::of(Ty::Bool),
+            (UnaryOp::Neg, other) => {
+                self.error("fprog::kind", span, format!("cannot negate {other}"))
+                    .label = "needs a quantity".into();
+                Val::unknown()
+            }
+            (UnaryOp::Not, other) => {
+                self.error("fprog::kind", operand.span, "`not` needs a truth value")
+                    .label = format!("this is {other}");
+                Val::unknown()
+            }
+        }
+    }
+
+    fn binary(&mut self, op: BinaryOp, op_span: Span, lhs: &Expr, rhs: &Expr, span: Span) -> Val {
+        let a = self.expr(lhs);
+        let b = self.expr(rhs);
+        if a.ty.is_unknown() || b.ty.is_unknown() {
+            return Val::unknown();
+        }
+        use BinaryOp::*;
+        match op {
+            Or | And => {
+                for (v, e) in [(&a, lhs), (&b, rhs)] {
+                    if v.ty != Ty::Bool {
+                        self.error(
+                            "fprog::kind",
+                            e.span,
+                            format!("`{}` needs truth values", op.symbol()),
+                        )
+                        .label = format!("this is {}", v.ty);
+                    }
+                }
+                Val::of(Ty::Bool)
+            }
+            Eq | Ne if a.ty == b.ty && matches!(a.ty, Ty::Bool | Ty::Str) => Val::of(Ty::Bool),
+            Eq | Ne | Lt | Le | Gt | Ge => {
+                self.same_dims(op, op_span, &a, lhs, &b, rhs);
+                Val::of(Ty::Bool)
+            }
+            Add | Sub => match (&a.ty, &b.ty) {
+                (Ty::Vector(x), Ty::Vector(y)) if x == y => Val::of(a.ty.clone()),
+                _ => match self.same_dims(op, op_span, &a, lhs, &b, rhs) {
+                    Some(d) => {
+                        let konst = match (a.konst, b.konst) {
+                            (Some(x), Some(y)) if op == Add => Some(x + y),
+                            (Some(x), Some(y)) => Some(x - y),
+                            _ => None,
+                        };
+                        self.finite(
+                            Val {
+                                ty: Ty::Quantity(d),
+                                konst,
+                            },
+                            span,
+                        )
+                    }
+                    None => Val::unknown(),
+                },
+            },
+            Mul | Div => self.product(op, op_span, &a, lhs, &b, rhs, span),
+            Pow => self.power(&a, lhs, &b, rhs, span),
+        }
+    }
+
+    /// Checks that both operands are quantities of one dimension; returns it.
+    fn same_dims(
+        &mut self,
+        op: BinaryOp,
+        op_span: Span,
+        a: &Val,
+        lhs: &Expr,
+        b: &Val,
+        rhs: &Expr,
+    ) -> Option<Dim> {
+        match (&a.ty, &b.ty) {
+            (Ty::Quantity(x), Ty::Quantity(y)) if x == y => Some(*x),
+            (Ty::Quantity(x), Ty::Quantity(y)) => {
+                let verb = match op {
+                    BinaryOp::Add => "add",
+                    BinaryOp::Sub => "subtract",
+                    _ => "compare",
+                };
+                let d = self.error(
+                    "fprog::unit",
+                    op_span,
+                    format!(
+                        "cannot {verb} {} and {}",
+                        describe_dim(*x),
+                        describe_dim(*y)
+                    ),
+                );
+                d.label = format!("`{}` needs equal dimensions", op.symbol());
+                d.related.push((lhs.span, describe_dim(*x)));
+                d.related.push((rhs.span, describe_dim(*y)));
+                if y.is_none() && is_bare_number(rhs) {
+                    d.help = Some(format!(
+                        "a bare number has no unit: write it in {x}, e.g. `0 {x}`"
+                    ));
+                } else if x.is_none() && is_bare_number(lhs) {
+                    d.help = Some(format!(
+                        "a bare number has no unit: write it in {y}, e.g. `0 {y}`"
+                    ));
+                }
+                None
+            }
+            _ => {
+                let bad = if a.ty.dim().is_none() {
+                    (a, lhs)
+                } else {
+                    (b, rhs)
+                };
+                self.error(
+                    "fprog::kind",
+                    bad.1.span,
+                    format!("`{}` needs quantities", op.symbol()),
+                )
+                .label = format!("this is {}", bad.0.ty);
+                None
+            }
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn product(
+        &mut self,
+        op: BinaryOp,
+        op_span: Span,
+        a: &Val,
+        lhs: &Expr,
+        b: &Val,
+        rhs: &Expr,
+        span: Span,
+    ) -> Val {
+        match (&a.ty, &b.ty) {
+            (Ty::Frame, Ty::Frame) if op == BinaryOp::Mul => Val::of(Ty::Frame),
+            (Ty::Quantity(x), Ty::Quantity(y)) => {
+                let d = if op == BinaryOp::Mul {
+                    dim_mul(*x, *y)
+                } else {
+                    dim_div(*x, *y)
+                };
+                let Some(d) = d else {
+                    self.error("fprog::unit", span, "this dimension's powers are too large")
+                        .label = "too large".into();
+                    return Val::unknown();
+                };
+                let konst = match (a.konst, b.konst) {
+                    (Some(x), Some(y)) if op == BinaryOp::Mul => Some(x * y),
+                    (Some(x), Some(y)) => Some(x / y),
+                    _ => None,
+                };
+                self.finite(
+                    Val {
+                        ty: Ty::Quantity(d),
+                        konst,
+                    },
+                    span,
+                )
+            }
+            (Ty::Quantity(s), Ty::Vector(v)) if op == BinaryOp::Mul => {
+                self.scale_vector(*s, v, false, span)
+            }
+            (Ty::Vector(v), Ty::Quantity(s)) => self.scale_vector(*s, v, op == BinaryOp::Div, span),
+            _ => {
+                let d = self.error(
+                    "fprog::kind",
+                    op_span,
+                    format!("cannot apply `{}` to {} and {}", op.symbol(), a.ty, b.ty),
+                );
+                d.label = "wrong kinds".into();
+                d.related.push((lhs.span, a.ty.to_string()));
+                d.related.push((rhs.span, b.ty.to_string()));
+                if a.ty == Ty::Frame || b.ty == Ty::Frame {
+                    d.help = Some(
+                        "`*` composes two frames, e.g. `base * trans(0 mm, 0 mm, 5 mm)`".into(),
+                    );
+                }
+                Val::unknown()
+            }
+        }
+    }
+
+    fn scale_vector(&mut self, s: Dim, v: &[Dim], divide: bool, span: Span) -> Val {
+        let dims: Option<Vec<Dim>> = v
+            .iter()
+            .map(|d| {
+                if divide {
+                    dim_div(*d, s)
+                } else {
+                    dim_mul(*d, s)
+                }
+            })
+            .collect();
+        match dims {
+            Some(dims) => Val::of(Ty::Vector(dims)),
+            None => {
+                self.error("fprog::unit", span, "this dimension's powers are too large");
+                Val::unknown()
+            }
+        }
+    }
+
+    fn power(&mut self, a: &Val, lhs: &Expr, b: &Val, rhs: &Expr, span: Span) -> Val {
+        let Ty::Quantity(base) = a.ty else {
+            self.error("fprog::kind", lhs.span, "`^` needs a quantity")
+                .label = format!("this is {}", a.ty);
+            return Val::unknown();
+        };
+        if b.ty != Ty::Quantity(Dim::NONE) {
+            self.error(
+                "fprog::unit",
+                rhs.span,
+                "an exponent must be a number without unit",
+            )
+            .label = format!("this is {}", b.ty);
+            return Val::unknown();
+        }
+        match b.konst {
+            Some(k) if k.fract() == 0.0 && k.abs() <= 64.0 => {
+                let Some(d) = dim_pow(base, k as i64) else {
+                    self.error("fprog::unit", span, "this dimension's powers are too large");
+                    return Val::unknown();
+                };
+                let konst = a.konst.map(|x| x.powi(k as i32));
+                self.finite(
+                    Val {
+                        ty: Ty::Quantity(d),
+                        konst,
+                    },
+                    span,
+                )
+            }
+            _ if base.is_none() => {
+                let konst = match (a.konst, b.konst) {
+                    (Some(x), Some(y)) => Some(x.powf(y)),
+                    _ => None,
+                };
+                self.finite(
+                    Val {
+                        ty: Ty::Quantity(base),
+                        konst,
+                    },
+                    span,
+                )
+            }
+            _ => {
+                let d = self.error(
+                    "fprog::unit",
+                    rhs.span,
+                    format!(
+                        "{} can only be raised to a constant whole power",
+                        describe_dim(base)
+                    ),
+                );
+                d.label = "not a constant whole number".into();
+                d.help = Some("write a whole number such as `2`".into());
+                Val::unknown()
+            }
+        }
+    }
+
+    fn call(&mut self, call: &Call) -> Val {
+        let name = call.callee.name.as_str();
+        if let Some((item, decl)) = self.lookup(name).map(|b| (b.item.clone(), b.span)) {
+            return match item {
+                Item::Function(f) => self.call_fn(f, call),
+                _ => {
+                    let what = item.word();
+                    let d = self.error(
+                        "fprog::kind",
+                        call.callee.span,
+                        format!("`{name}` is a {what}, not a function"),
+                    );
+                    d.label = "not callable".into();
+                    d.related.push((decl, format!("declared here as a {what}")));
+                    Val::unknown()
+                }
+            };
+        }
+        if builtins::FUNCTIONS.iter().any(|(f, _)| *f == name) {
+            return self.builtin(call);
+        }
+        if builtins::controller(name).is_some()
+            || builtins::find(builtins::sensors(), name).is_some()
+            || builtins::find(builtins::robots(), name).is_some()
+            || builtins::find(builtins::world_objects(), name).is_some()
+        {
+            let d = self.error(
+                "fprog::kind",
+                call.callee.span,
+                format!("`{name}(...)` cannot be used as a value here"),
+            );
+            d.label = "not a value".into();
+            d.help = Some(if builtins::controller(name).is_some() {
+                format!("a controller is given to a task axis: `task T in F {{ z: {name}(...) }}` or `switch T.z to {name}(...)`")
+            } else {
+                "robots, sensors and world objects are declared: `robot = ...`, `sensor S = ...`, `world { ... }`".into()
+            });
+            return Val::unknown();
+        }
+        let mut candidates = self.visible_names();
+        candidates.extend(builtins::FUNCTIONS.iter().map(|(f, _)| *f));
+        let s = suggest(name, candidates).map(str::to_string);
+        let d = self.error(
+            "fprog::name",
+            call.callee.span,
+            format!("unknown function `{name}`"),
+        );
+        d.label = "not declared".into();
+        d.help = s.map(|s| format!("did you mean `{s}`?"));
+        for arg in &call.args {
+            self.expr(&arg.value);
+        }
+        Val::unknown()
+    }
+
+    /// Checks the arguments of a built-in function (positional only).
+    fn builtin(&mut self, call: &Call) -> Val {
+        let name = call.callee.name.as_str();
+        let mut vals = Vec::new();
+        for arg in &call.args {
+            if let Some(n) = &arg.name {
+                let d = self.error(
+                    "fprog::arg",
+                    n.span,
+                    format!("`{name}` takes no named arguments"),
+                );
+                d.label = "named".into();
+                d.help = Some(format!("write the value alone: {}", signature_of(name)));
+            }
+            vals.push(self.expr(&arg.value));
+        }
+        let args: Vec<(&Val, Span)> = vals
+            .iter()
+            .zip(call.args.iter().map(|a| a.value.span))
+            .collect();
+        let arity = |lo: usize, hi: usize| (lo..=hi).contains(&args.len());
+        let ok = match name {
+            "abs" | "sqrt" | "sin" | "cos" | "tan" | "floor" | "round" | "rot_x" | "rot_y"
+            | "rot_z" => arity(1, 1),
+            "atan2" => arity(2, 2),
+            "min" | "max" => arity(2, usize::MAX),
+            "clamp" | "trans" | "rpy" => arity(3, 3),
+            "joints" => arity(6, 6),
+            "assert" => arity(1, 2),
+            _ => true,
+        };
+        if !ok {
+            let d = self.error(
+                "fprog::arity",
+                call.span,
+                format!(
+                    "`{name}` takes {} argument(s), given {}",
+                    arity_text(name),
+                    args.len()
+                ),
+            );
+            d.label = "wrong number of arguments".into();
+            d.help = Some(signature_of(name).to_string());
+            return match name {
+                "trans" | "rot_x" | "rot_y" | "rot_z" | "rpy" => Val::of(Ty::Frame),
+                "joints" => Val::of(Ty::Joints),
+                "print" | "assert" => Val::of(Ty::Nothing),
+                _ => Val::unknown(),
+            };
+        }
+        if args.iter().any(|(v, _)| v.ty.is_unknown()) {
+            return match name {
+                "trans" | "rot_x" | "rot_y" | "rot_z" | "rpy" => Val::of(Ty::Frame),
+                "joints" => Val::of(Ty::Joints),
+                "print" | "assert" => Val::of(Ty::Nothing),
+                _ => Val::unknown(),
+            };
+        }
+        let k1 = |f: fn(f64) -> f64| args[0].0.konst.map(f);
+        match name {
+            "abs" | "floor" | "round" => match self.want_quantity(name, &args[0]) {
+                Some(d) => {
+                    let f: fn(f64) -> f64 = match name {
+                        "abs" => f64::abs,
+                        "floor" => f64::floor,
+                        _ => f64::round,
+                    };
+                    Val {
+                        ty: Ty::Quantity(d),
+                        konst: k1(f),
+                    }
+                }
+                None => Val::unknown(),
+            },
+            "sqrt" => match self.want_quantity(name, &args[0]) {
+                Some(d) => match d.sqrt() {
+                    Some(h) => self.finite(
+                        Val {
+                            ty: Ty::Quantity(h),
+                            konst: k1(f64::sqrt),
+                        },
+                        call.span,
+                    ),
+                    None => {
+                        let e = self.error(
+                            "fprog::unit",
+                            args[0].1,
+                            format!("the square root of {} has no dimension", describe_dim(d)),
+                        );
+                        e.label = "odd power".into();
+                        e.help = Some("`sqrt` needs every power of the unit even, e.g. m^2".into());
+                        Val::unknown()
+                    }
+                },
+                None => Val::unknown(),
+            },
+            "sin" | "cos" | "tan" => {
+                match args[0].0.ty {
+                    Ty::Quantity(d) if d == Dim::ANGLE || d.is_none() => {}
+                    _ => self.want(&args[0], Dim::ANGLE, &format!("`{name}` takes an angle")),
+                }
+                let f: fn(f64) -> f64 = match name {
+                    "sin" => f64::sin,
+                    "cos" => f64::cos,
+                    _ => f64::tan,
+                };
+                Val {
+                    ty: Ty::Quantity(Dim::NONE),
+                    konst: k1(f),
+                }
+            }
+            "atan2" => {
+                if let Some(d) = self.want_quantity(name, &args[0]) {
+                    self.want(
+                        &args[1],
+                        d,
+                        "`atan2(y, x)` takes two values of one dimension",
+                    );
+                }
+                Val::quantity(Dim::ANGLE)
+            }
+            "min" | "max" | "clamp" => {
+                let Some(d) = self.want_quantity(name, &args[0]) else {
+                    return Val::unknown();
+                };
+                for a in &args[1..] {
+                    self.want(a, d, &format!("`{name}` takes values of one dimension"));
+                }
+                Val::quantity(d)
+            }
+            "trans" => {
+                for a in &args {
+                    self.want(a, Dim::LENGTH, "`trans(x, y, z)` takes lengths");
+                }
+                Val::of(Ty::Frame)
+            }
+            "rot_x" | "rot_y" | "rot_z" | "rpy" => {
+                for a in &args {
+                    self.want(a, Dim::ANGLE, &format!("`{name}` takes angles"));
+                }
+                Val::of(Ty::Frame)
+            }
+            "joints" => {
+                for a in &args {
+                    self.want(a, Dim::ANGLE, "`joints` takes six joint angles");
+                }
+                Val::of(Ty::Joints)
+            }
+            "assert" => {
+                self.want_bool(args[0].0, args[0].1, "the condition of `assert`");
+                if let Some(m) = args.get(1) {
+                    if m.0.ty != Ty::Str {
+                        let d = self.error(
+                            "fprog::kind",
+                            m.1,
+                            "the message of `assert` must be a string",
+                        );
+                        d.label = format!("this is {}", m.0.ty);
+                    }
+                }
+                Val::of(Ty::Nothing)
+            }
+            "print" => {
+                for a in &args {
+                    if a.0.ty == Ty::Nothing {
+                        self.error("fprog::kind", a.1, "this gives no value to print")
+                            .label = "no value".into();
+                    }
+                }
+                Val::of(Ty::Nothing)
+            }
+            _ => Val::unknown(),
+        }
+    }
+
+    fn want_quantity(&mut self, name: &str, arg: &(&Val, Span)) -> Option<Dim> {
+        match arg.0.ty {
+            Ty::Quantity(d) => Some(d),
+            Ty::Unknown => None,
+            ref other => {
+                let d = self.error("fprog::kind", arg.1, format!("`{name}` takes a quantity"));
+                d.label = format!("this is {other}");
+                None
+            }
+        }
+    }
+
+    /// Checks that a value is a quantity of dimension `want`.
+    pub fn want(&mut self, arg: &(&Val, Span), want: Dim, message: &str) {
+        match &arg.0.ty {
+            Ty::Quantity(d) if *d == want => {}
+            Ty::Unknown => {}
+            found => {
+                let d = self.error(
+                    "fprog::unit",
+                    arg.1,
+                    format!("{message}: expected {}, found {found}", describe_dim(want)),
+                );
+                d.label = format!("this is {found}");
+                d.help = Some(unit_help(want));
+            }
+        }
+    }
+
+    /// Checks that a value is a truth value.
+    pub fn want_bool(&mut self, v: &Val, span: Span, what: &str) {
+        if !matches!(v.ty, Ty::Bool | Ty::Unknown) {
+            let d = self.error("fprog::kind", span, format!("{what} must be a truth value"));
+            d.label = format!("this is {}", v.ty);
+            if matches!(v.ty, Ty::Quantity(_)) {
+                d.help = Some("compare it, e.g. `force.z > 5 N`".into());
+            }
+        }
+    }
+}
+
+/// A help line saying how to write a value of dimension `d`.
+pub fn unit_help(d: Dim) -> String {
+    if d.is_none() {
+        "write a bare number without unit".into()
+    } else {
+        format!(
+            "write the value in {d}, e.g. `{}`",
+            super::decls::example_of(d)
+        )
+    }
+}
+
+fn is_bare_number(e: &Expr) -> bool {
+    match &e.kind {
+        ExprKind::Quantity { unit: None, .. } => true,
+        ExprKind::Unary { operand, .. } => is_bare_number(operand),
+        _ => false,
+    }
+}
+
+fn signature_of(name: &str) -> &'static str {
+    builtins::FUNCTIONS
+        .iter()
+        .find(|(f, _)| *f == name)
+        .map_or("", |(_, s)| s)
+}
+
+fn arity_text(name: &str) -> &'static str {
+    match name {
+        "atan2" => "2",
+        "min" | "max" => "2 or more",
+        "clamp" | "trans" | "rpy" => "3",
+        "joints" => "6",
+        "assert" => "1 or 2",
+        _ => "1",
+    }
+}

@@ -1,0 +1,1204 @@
+//! Statements and declarations: scopes, the robot, sensors, world and tasks,
+//! motions, waits, `with`, `switch`, assignments to variables and to
+//! parameters, and user functions (checked at each call with the arguments'
+//! kinds, memoised).
+
+use std::mem;
+
+use super::builtins::{self, Param, Range, Signature, ValueRule};
+use super::context::{
+    AxisInfo, Ctx, FnInfo, Item, RobotInfo, SensorInfo, TaskInfo, WorldInfo, WorldObjectInfo,
+    MAX_CALL_DEPTH,
+};
+use super::decls::example_of;
+use super::exprs::Val;
+use super::types::{describe_dim, Ty};
+use crate::diag::suggest;
+use crate::syntax::ast::{Block, Call, Expr, Ident, MoveKind, Stmt, StmtKind};
+use crate::syntax::span::Span;
+use crate::units::{Dim, Quantity};
+
+/// A parameter reached through a dotted place.
+pub struct PlaceParam {
+    /// The parameter.
+    pub param: &'static Param,
+    /// True on a rotational axis.
+    pub rot: bool,
+}
+
+impl Ctx {
+    /// Checks the top-level statements of one file; returns those to run.
+    pub fn file_stmts(&mut self, stmts: &[Stmt]) -> Vec<Stmt> {
+        for s in stmts {
+            collect_decls(s, &mut self.later);
+            collect_assigned(s, &mut self.reassigned);
+        }
+        let mut out = Vec::new();
+        for s in stmts {
+            self.stmt(s, true);
+            if !matches!(s.kind, StmtKind::Use { .. }) {
+                out.push(s.clone());
+            }
+        }
+        out
+    }
+
+    /// Checks the statements of a block in a new scope.
+    pub fn block(&mut self, b: &Block) {
+        self.locals.push(Vec::new());
+        for s in &b.stmts {
+            self.stmt(s, false);
+        }
+        self.locals.pop();
+    }
+
+    fn top_only(&mut self, s: &Stmt, top: bool, what: &str) -> bool {
+        if !top || !self.locals.is_empty() {
+            let d = self.error(
+                "fprog::place",
+                s.span,
+                format!("{what} is declared at the top level of a file only"),
+            );
+            d.label = "inside a block".into();
+            d.help = Some("move it out of the block".into());
+            return false;
+        }
+        true
+    }
+
+    fn module_forbids(&mut self, s: &Stmt, what: &str) -> bool {
+        if self.file.in_module {
+            let d = self.error(
+                "fprog::module",
+                s.span,
+                format!("a module cannot contain {what}"),
+            );
+            d.label = "not allowed in a module".into();
+            d.help = Some(
+                "modules hold `let`, `fn`, `frame`, `task` and `use`; move this into the program"
+                    .into(),
+            );
+            return true;
+        }
+        false
+    }
+
+    /// Notes a statement that needs the robot declared first.
+    fn needs_robot(&mut self, span: Span, motion: bool) {
+        if self.returns.is_empty() && self.robot.is_none() {
+            if motion && self.robotless.is_none() {
+                self.robotless = Some(span);
+            }
+            if !self.file.in_module && self.first_robot_user.is_none() {
+                self.first_robot_user = Some(span);
+            }
+        }
+    }
+
+    fn stmt(&mut self, s: &Stmt, top: bool) {
+        match &s.kind {
+            StmtKind::Use { path } => {
+                if self.top_only(s, top, "`use`") {
+                    self.use_module(path, s.span);
+                }
+            }
+            StmtKind::Robot { call } => {
+                if self.top_only(s, top, "the robot")
+                    && !self.module_forbids(s, "a robot declaration")
+                {
+                    self.robot_decl(call, s.span);
+                }
+            }
+            StmtKind::Sensor { name, call } => {
+                if self.top_only(s, top, "a sensor")
+                    && !self.module_forbids(s, "a sensor declaration")
+                {
+                    self.needs_robot(s.span, false);
+                    self.sensor_decl(name, call);
+                }
+            }
+            StmtKind::World { objects } => {
+                if self.top_only(s, top, "the world") && !self.module_forbids(s, "a world block") {
+                    self.needs_robot(s.span, false);
+                    self.world_decl(objects, s.span);
+                }
+            }
+            StmtKind::Frame { name, value } => {
+                let v = self.expr(value);
+                self.want_kind(&v, value.span, Ty::Frame, "a frame declaration");
+                if self.top_only(s, top, "a frame") {
+                    self.declare(name, Item::Frame, None);
+                }
+            }
+            StmtKind::Task { name, frame, axes } => {
+                if self.top_only(s, top, "a task") {
+                    self.needs_robot(s.span, false);
+                    self.task_decl(name, frame, axes);
+                }
+            }
+            StmtKind::Fn { name, params, body } => {
+                if self.top_only(s, top, "a function") {
+                    self.fn_decl(name, params, body);
+                }
+            }
+            StmtKind::Let { name, value } => {
+                let v = self.expr(value);
+                if v.ty == Ty::Nothing {
+                    self.error("fprog::kind", value.span, "this gives no value")
+                        .label = "no value".into();
+                }
+                let konst = if self.reassigned.contains(&name.name) {
+                    None
+                } else {
+                    v.konst
+                };
+                let ty = if v.ty == Ty::Nothing {
+                    Ty::Unknown
+                } else {
+                    v.ty
+                };
+                self.declare(name, Item::Var(ty), konst);
+            }
+            StmtKind::Assign { target, value } => self.assign(target, value, s.span),
+            StmtKind::If {
+                cond,
+                then,
+                otherwise,
+            } => {
+                let c = self.expr(cond);
+                self.want_bool(&c, cond.span, "the condition of `if`");
+                self.block(then);
+                if let Some(b) = otherwise {
+                    self.block(b);
+                }
+            }
+            StmtKind::While { cond, body } => {
+                let c = self.expr(cond);
+                self.want_bool(&c, cond.span, "the condition of `while`");
+                self.block(body);
+            }
+            StmtKind::Repeat { count, body } => {
+                let c = self.expr(count);
+                self.want(&(&c, count.span), Dim::NONE, "the count of `repeat`");
+                if c.ty == Ty::Quantity(Dim::NONE) {
+                    self.range("repeat count", Range::Whole, &c, count.span);
+                }
+                self.block(body);
+            }
+            StmtKind::For {
+                var,
+                start,
+                end,
+                body,
+            } => {
+                let a = self.expr(start);
+                let b = self.expr(end);
+                let ty = match (&a.ty, &b.ty) {
+                    (Ty::Quantity(x), Ty::Quantity(y)) if x == y => a.ty.clone(),
+                    (Ty::Unknown, _) | (_, Ty::Unknown) => Ty::Unknown,
+                    (Ty::Quantity(x), _) => {
+                        let x = *x;
+                        self.want(&(&b, end.span), x, "the end of a `for` range");
+                        Ty::Unknown
+                    }
+                    _ => {
+                        self.error("fprog::kind", start.span, "a `for` range runs over numbers")
+                            .label = format!("this is {}", a.ty);
+                        Ty::Unknown
+                    }
+                };
+                self.locals.push(Vec::new());
+                self.declare(var, Item::Var(ty), None);
+                self.block(body);
+                self.locals.pop();
+            }
+            StmtKind::With { task, body } => self.with(task, body, s.span),
+            StmtKind::Switch {
+                task,
+                axis,
+                controller,
+            } => {
+                if let Some((t, a)) = self.task_axis(task, axis) {
+                    if let Some(sig) = self.controller(controller, a, axis.span) {
+                        self.tasks[t].axes[a].controller = sig;
+                    }
+                } else {
+                    self.controller(controller, 0, axis.span);
+                }
+            }
+            StmtKind::Move {
+                kind,
+                target,
+                speed,
+                accel,
+                until,
+                ..
+            } => {
+                if self.module_forbids(s, "a motion") {
+                    return;
+                }
+                self.needs_robot(s.span, true);
+                self.motion(
+                    *kind,
+                    target,
+                    speed.as_ref(),
+                    accel.as_ref(),
+                    until.as_ref(),
+                );
+            }
+            StmtKind::Wait { duration } => {
+                if self.module_forbids(s, "a wait") {
+                    return;
+                }
+                self.needs_robot(s.span, true);
+                let v = self.expr(duration);
+                self.want(&(&v, duration.span), Dim::TIME, "`wait` takes a time");
+                if v.ty == Ty::Quantity(Dim::TIME) {
+                    self.range("wait", Range::NonNegative, &v, duration.span);
+                }
+            }
+            StmtKind::WaitUntil {
+                cond,
+                timeout,
+                otherwise,
+            } => {
+                if self.module_forbids(s, "a wait") {
+                    return;
+                }
+                self.needs_robot(s.span, true);
+                let c = self.expr(cond);
+                self.want_bool(&c, cond.span, "the condition of `wait until`");
+                if let Some(t) = timeout {
+                    let v = self.expr(t);
+                    self.want(&(&v, t.span), Dim::TIME, "`timeout` takes a time");
+                    if v.ty == Ty::Quantity(Dim::TIME) {
+                        self.range("timeout", Range::Positive, &v, t.span);
+                    }
+                }
+                if let Some(b) = otherwise {
+                    self.block(b);
+                }
+            }
+            StmtKind::Return { value } => {
+                let v = value.as_ref().map(|e| (self.expr(e), e.span));
+                let Some(slot) = self.returns.last_mut() else {
+                    self.error("fprog::place", s.span, "`return` outside a function")
+                        .label = "not in a function".into();
+                    return;
+                };
+                let (ty, span) = match v {
+                    Some((v, span)) => (v.ty, span),
+                    None => (Ty::Nothing, s.span),
+                };
+                match slot {
+                    None => *slot = Some((ty, span)),
+                    Some((first, first_span)) => {
+                        if first.is_unknown() {
+                            *slot = Some((ty, span));
+                        } else if *first != ty && !ty.is_unknown() {
+                            let (first, first_span) = (first.clone(), *first_span);
+                            let d = self.error(
+                                "fprog::kind",
+                                span,
+                                format!("this function returns {ty} here but {first} elsewhere"),
+                            );
+                            d.label = format!("{ty}");
+                            d.related.push((first_span, format!("{first}")));
+                        }
+                    }
+                }
+            }
+            StmtKind::Expr { expr } => {
+                let v = self.expr(expr);
+                if top && self.locals.is_empty() && self.returns.is_empty() {
+                    self.top_kinds.push((expr.span, v.ty));
+                }
+            }
+        }
+    }
+
+    fn want_kind(&mut self, v: &Val, span: Span, want: Ty, what: &str) {
+        if v.ty != want && !v.ty.is_unknown() {
+            let d = self.error(
+                "fprog::kind",
+                span,
+                format!("{what} needs {want}, found {}", v.ty),
+            );
+            d.label = format!("this is {}", v.ty);
+            if want == Ty::Frame {
+                d.help = Some("build a frame from `base`, `tool`, `trans(x, y, z)`, `rot_x(a)`, ... composed with `*`".into());
+            }
+        }
+    }
+
+    fn robot_decl(&mut self, call: &Call, span: Span) {
+        if let Some(first) = &self.robot {
+            let first = first.span;
+            let d = self.error("fprog::robot", span, "a program declares exactly one robot");
+            d.label = "second robot".into();
+            d.related.push((first, "first robot declared here".into()));
+            return;
+        }
+        if let Some(user) = self.first_robot_user {
+            let d = self.error(
+                "fprog::robot",
+                span,
+                "the robot must be declared before sensors, the world, tasks and motions",
+            );
+            d.label = "declared too late".into();
+            d.related.push((user, "needs the robot".into()));
+            d.help = Some("move `robot = ...` to the top of the program".into());
+        }
+        self.robotless = None;
+        let Some(sig) = self.constructor(builtins::robots(), &call.callee, "robot") else {
+            self.robot = Some(RobotInfo {
+                model: "unknown",
+                span,
+                cycle: None,
+            });
+            return;
+        };
+        let given = self.signature_call(sig, &call.callee, &call.args, false);
+        let cycle = given
+            .iter()
+            .find(|g| g.param.name == "cycle")
+            .and_then(|g| g.val.konst);
+        self.robot = Some(RobotInfo {
+            model: sig.name,
+            span,
+            cycle,
+        });
+    }
+
+    fn constructor(
+        &mut self,
+        table: &'static [Signature],
+        callee: &Ident,
+        what: &str,
+    ) -> Option<&'static Signature> {
+        if let Some(sig) = builtins::find(table, &callee.name) {
+            return Some(sig);
+        }
+        let names: Vec<&str> = table.iter().map(|s| s.name).collect();
+        let s = suggest(&callee.name, names.iter().copied());
+        let d = self.error(
+            "fprog::name",
+            callee.span,
+            format!("unknown {what} `{}`", callee.name),
+        );
+        d.label = format!("not a {what}");
+        d.help = Some(match s {
+            Some(s) => format!("did you mean `{s}`?"),
+            None => format!("{what}s are {}", names.join(", ")),
+        });
+        None
+    }
+
+    fn sensor_decl(&mut self, name: &Ident, call: &Call) {
+        let Some(sig) = self.constructor(builtins::sensors(), &call.callee, "sensor") else {
+            for a in &call.args {
+                self.expr(&a.value);
+            }
+            return;
+        };
+        let kind = if sig.name == "distance" {
+            builtins::SensorKind::Distance
+        } else {
+            builtins::SensorKind::ForceTorque
+        };
+        let given = self.signature_call(sig, &call.callee, &call.args, false);
+        let cycle = self.robot.as_ref().and_then(|r| r.cycle);
+        if let (Some(period), Some(cycle)) =
+            (given.iter().find(|g| g.param.name == "period"), cycle)
+        {
+            if let Some(p) = period.val.konst {
+                if p > 0.0 && p < cycle {
+                    let robot_span = self.robot.as_ref().map(|r| r.span);
+                    let d = self.error(
+                        "fprog::range",
+                        period.value_span,
+                        "a sensor's period must be at least the control cycle",
+                    );
+                    d.label = format!("this is {}", Quantity::new(p, Dim::TIME));
+                    d.help = Some(format!(
+                        "allowed: {} or more",
+                        Quantity::new(cycle, Dim::TIME)
+                    ));
+                    if let Some(r) = robot_span {
+                        d.related.push((r, "the cycle is set here".into()));
+                    }
+                }
+            }
+        }
+        let index = self.sensors.len();
+        self.sensors.push(SensorInfo {
+            name: name.name.clone(),
+            kind,
+            span: name.span,
+        });
+        self.declare(name, Item::Sensor(index), None);
+    }
+
+    fn world_decl(&mut self, objects: &[crate::syntax::ast::WorldObject], span: Span) {
+        if let Some(w) = &self.world {
+            let first = w.span;
+            let d = self.error(
+                "fprog::world",
+                span,
+                "a program has at most one world block",
+            );
+            d.label = "second world".into();
+            d.related.push((first, "first world here".into()));
+            d.help = Some("put every object into one `world { }`".into());
+            return;
+        }
+        if self.robot.is_none() {
+            let d = self.error(
+                "fprog::world",
+                span,
+                "a world needs a robot declared before it",
+            );
+            d.label = "no robot yet".into();
+            d.help = Some(
+                "declare `robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)` first".into(),
+            );
+        }
+        let mut infos: Vec<WorldObjectInfo> = Vec::new();
+        for o in objects {
+            let Some(sig) =
+                self.constructor(builtins::world_objects(), &o.call.callee, "world object")
+            else {
+                for a in &o.call.args {
+                    self.expr(&a.value);
+                }
+                continue;
+            };
+            // A spring's dimensions follow its axis.
+            let axis = o
+                .call
+                .args
+                .iter()
+                .find_map(|a| match (&a.name, &a.value.kind) {
+                    (Some(n), crate::syntax::ast::ExprKind::Name(id)) if n.name == "axis" => {
+                        builtins::axis_index(&id.name)
+                    }
+                    _ => None,
+                });
+            let rot = axis.is_some_and(builtins::is_rotational);
+            self.signature_call(sig, &o.call.callee, &o.call.args, rot);
+            if let Some(n) = &o.name {
+                if let Some(first) = infos
+                    .iter()
+                    .find(|i| i.name.as_deref() == Some(n.name.as_str()))
+                {
+                    let first = first.span;
+                    let d = self.error(
+                        "fprog::redeclared",
+                        n.span,
+                        format!("world object `{}` is declared twice", n.name),
+                    );
+                    d.label = "declared again".into();
+                    d.related.push((first, "first declared here".into()));
+                }
+            }
+            infos.push(WorldObjectInfo {
+                name: o.name.as_ref().map(|n| n.name.clone()),
+                signature: sig,
+                axis,
+                span: o.span,
+            });
+        }
+        self.world = Some(WorldInfo {
+            span,
+            objects: infos,
+        });
+    }
+
+    fn task_decl(&mut self, name: &Ident, frame: &Expr, axes: &[crate::syntax::ast::AxisDecl]) {
+        let f = self.expr(frame);
+        self.want_kind(&f, frame.span, Ty::Frame, "`task ... in`");
+        let position =
+            builtins::controller("position").expect("position is in the controller table");
+        let mut info = TaskInfo {
+            name: name.name.clone(),
+            span: name.span,
+            axes: (0..6)
+                .map(|_| AxisInfo {
+                    controller: position,
+                    declared: None,
+                })
+                .collect(),
+        };
+        for a in axes {
+            let Some(i) = builtins::axis_index(&a.axis.name) else {
+                self.bad_axis(&a.axis);
+                self.controller(&a.controller, 0, a.axis.span);
+                continue;
+            };
+            if let Some(first) = info.axes[i].declared {
+                let d = self.error(
+                    "fprog::axis",
+                    a.axis.span,
+                    format!("axis `{}` is given two controllers", a.axis.name),
+                );
+                d.label = "second controller".into();
+                d.related.push((first, "first given here".into()));
+                d.help = Some(
+                    "give each axis one controller; use `switch` to change it while running".into(),
+                );
+                continue;
+            }
+            info.axes[i].declared = Some(a.axis.span);
+            if let Some(sig) = self.controller(&a.controller, i, a.axis.span) {
+                info.axes[i].controller = sig;
+            }
+        }
+        let index = self.tasks.len();
+        self.tasks.push(info);
+        self.declare(name, Item::Task(index), None);
+    }
+
+    fn fn_decl(&mut self, name: &Ident, params: &[Ident], body: &Block) {
+        for (i, p) in params.iter().enumerate() {
+            if let Some(first) = params[..i].iter().find(|q| q.name == p.name) {
+                let d = self.error(
+                    "fprog::redeclared",
+                    p.span,
+                    format!("parameter `{}` is named twice", p.name),
+                );
+                d.label = "again".into();
+                d.related.push((first.span, "first here".into()));
+            }
+        }
+        let index = self.fns.len();
+        self.declare(name, Item::Function(index), None);
+        self.fns.push(FnInfo {
+            name: name.clone(),
+            params: params.to_vec(),
+            body: std::sync::Arc::new(body.clone()),
+            visible: self.globals.len(),
+        });
+        // Check the body once with unknown arguments: finds names and errors
+        // that do not depend on the arguments.
+        let tys = vec![Ty::Unknown; params.len()];
+        let saved = self.active_with.take();
+        self.instantiate(index, tys);
+        self.active_with = saved;
+    }
+
+    /// Checks a call of a user function with its arguments.
+    pub fn call_fn(&mut self, f: usize, call: &Call) -> Val {
+        let mut tys = Vec::new();
+        for arg in &call.args {
+            if let Some(n) = &arg.name {
+                let d = self.error(
+                    "fprog::arg",
+                    n.span,
+                    "functions take unnamed arguments only",
+                );
+                d.label = "named".into();
+            }
+            let v = self.expr(&arg.value);
+            if v.ty == Ty::Nothing {
+                self.error("fprog::kind", arg.value.span, "this gives no value")
+                    .label = "no value".into();
+            }
+            tys.push(v.ty);
+        }
+        let info = &self.fns[f];
+        if tys.len() != info.params.len() {
+            let (n, decl, fname) = (info.params.len(), info.name.span, info.name.name.clone());
+            let names: Vec<String> = info.params.iter().map(|p| p.name.clone()).collect();
+            let d = self.error(
+                "fprog::arity",
+                call.span,
+                format!("`{fname}` takes {n} argument(s), given {}", tys.len()),
+            );
+            d.label = "wrong number of arguments".into();
+            d.related.push((
+                decl,
+                format!("`{fname}({})` declared here", names.join(", ")),
+            ));
+            return Val::unknown();
+        }
+        self.instantiate(f, tys)
+    }
+
+    fn instantiate(&mut self, f: usize, tys: Vec<Ty>) -> Val {
+        let key = (f, tys, self.active_with.is_some());
+        if let Some(t) = self.memo.get(&key) {
+            return Val::of(t.clone());
+        }
+        if self.returns.len() >= MAX_CALL_DEPTH {
+            return Val::unknown();
+        }
+        self.memo.insert(key.clone(), Ty::Unknown);
+        let info = self.fns[f].clone();
+        let saved_locals = mem::take(&mut self.locals);
+        let saved_visible = mem::replace(&mut self.visible_globals, info.visible);
+        self.locals.push(Vec::new());
+        for (p, t) in info.params.iter().zip(&key.1) {
+            if !self.locals[0].iter().any(|b| b.name == p.name) {
+                self.declare(p, Item::Var(t.clone()), None);
+            }
+        }
+        self.returns.push(None);
+        for s in &info.body.stmts {
+            self.stmt(s, false);
+        }
+        let ret = self.returns.pop().flatten();
+        self.locals = saved_locals;
+        self.visible_globals = saved_visible;
+        let ty = ret.map_or(Ty::Nothing, |(t, _)| t);
+        self.memo.insert(key, ty.clone());
+        Val::of(ty)
+    }
+
+    fn with(&mut self, task: &Ident, body: &Block, span: Span) {
+        if self.module_forbids_span(span) {
+            return;
+        }
+        self.needs_robot(span, true);
+        match self.lookup(&task.name).map(|b| (b.item.clone(), b.span)) {
+            Some((Item::Task(_), _)) => {}
+            Some((item, decl)) => {
+                let d = self.error(
+                    "fprog::kind",
+                    task.span,
+                    format!("`{}` is a {}, not a task", task.name, item.word()),
+                );
+                d.label = "not a task".into();
+                d.related.push((decl, "declared here".into()));
+            }
+            None => self.unknown_task(task),
+        }
+        if let Some(outer) = self.active_with {
+            let d = self.error(
+                "fprog::with",
+                span.to(task.span),
+                "a task is already active",
+            );
+            d.label = "nested `with`".into();
+            d.related.push((outer, "this `with` is active here".into()));
+            d.help = Some("leave the outer `with` first; one task is active at a time".into());
+            self.block(body);
+            return;
+        }
+        self.active_with = Some(Span {
+            end: task.span.end,
+            ..span
+        });
+        self.block(body);
+        self.active_with = None;
+    }
+
+    fn module_forbids_span(&mut self, span: Span) -> bool {
+        if self.file.in_module && self.returns.is_empty() && self.locals.is_empty() {
+            let d = self.error("fprog::module", span, "a module cannot contain `with`");
+            d.label = "not allowed in a module".into();
+            return true;
+        }
+        false
+    }
+
+    fn unknown_task(&mut self, task: &Ident) {
+        if self
+            .later
+            .get(&task.name)
+            .is_some_and(|s| s.file == task.span.file && s.start > task.span.start)
+        {
+            self.unknown_name(task);
+            return;
+        }
+        let names: Vec<String> = self.tasks.iter().map(|t| t.name.clone()).collect();
+        let s = suggest(&task.name, names.iter().map(String::as_str)).map(str::to_string);
+        let d = self.error(
+            "fprog::name",
+            task.span,
+            format!("unknown task `{}`", task.name),
+        );
+        d.label = "not declared".into();
+        d.help = Some(match s {
+            Some(s) => format!("did you mean `{s}`?"),
+            None => "declare it: `task NAME in base { z: force(...) }`".into(),
+        });
+    }
+
+    /// Resolves `T.AXIS` to a task and axis index, reporting errors.
+    fn task_axis(&mut self, task: &Ident, axis: &Ident) -> Option<(usize, usize)> {
+        let t = match self.lookup(&task.name).map(|b| b.item.clone()) {
+            Some(Item::Task(t)) => t,
+            Some(item) => {
+                self.error(
+                    "fprog::kind",
+                    task.span,
+                    format!("`{}` is a {}, not a task", task.name, item.word()),
+                )
+                .label = "not a task".into();
+                return None;
+            }
+            None => {
+                self.unknown_task(task);
+                return None;
+            }
+        };
+        match builtins::axis_index(&axis.name) {
+            Some(a) => Some((t, a)),
+            None => {
+                self.bad_axis(axis);
+                None
+            }
+        }
+    }
+
+    fn motion(
+        &mut self,
+        kind: MoveKind,
+        target: &Expr,
+        speed: Option<&Expr>,
+        accel: Option<&Expr>,
+        until: Option<&Expr>,
+    ) {
+        let t = self.expr(target);
+        match (kind, &t.ty) {
+            (_, Ty::Unknown | Ty::Frame) | (MoveKind::Ptp, Ty::Joints) => {}
+            (MoveKind::Lin, Ty::Joints) => {
+                let d = self.error(
+                    "fprog::kind",
+                    target.span,
+                    "`move lin` needs a frame, found a joint vector",
+                );
+                d.label = "a joint vector".into();
+                d.help = Some("use `move ptp to` for a joint vector".into());
+            }
+            (_, other) => {
+                let want = if kind == MoveKind::Ptp {
+                    "a frame or a joint vector"
+                } else {
+                    "a frame"
+                };
+                let d = self.error(
+                    "fprog::kind",
+                    target.span,
+                    format!("a move target must be {want}, found {other}"),
+                );
+                d.label = format!("this is {other}");
+            }
+        }
+        let limits = [
+            (speed, "speed", Dim::VELOCITY, Dim::ANGULAR_VELOCITY),
+            (accel, "accel", Dim::ACCELERATION, Dim::ANGULAR_ACCELERATION),
+        ];
+        for (e, what, lin, joint) in limits {
+            let Some(e) = e else { continue };
+            let v = self.expr(e);
+            let Ty::Quantity(d) = v.ty else {
+                if !v.ty.is_unknown() {
+                    self.error("fprog::kind", e.span, format!("`{what}` takes a quantity"))
+                        .label = format!("this is {}", v.ty);
+                }
+                continue;
+            };
+            match kind {
+                MoveKind::Lin if d != lin => {
+                    let err = self.error(
+                        "fprog::unit",
+                        e.span,
+                        format!(
+                            "`{what}` of `move lin` expects {}, found {}",
+                            describe_dim(lin),
+                            describe_dim(d)
+                        ),
+                    );
+                    err.label = format!("this is {}", describe_dim(d));
+                    err.help = Some(format!("write it in {lin}, e.g. `{}`", example_of(lin)));
+                }
+                MoveKind::Ptp if d != joint && !d.is_none() => {
+                    let err = self.error(
+                        "fprog::unit",
+                        e.span,
+                        format!("`{what}` of `move ptp` expects a fraction of the joints' maximum (a number in (0, 1]) or {}, found {}", describe_dim(joint), describe_dim(d)),
+                    );
+                    err.label = format!("this is {}", describe_dim(d));
+                    err.help = Some(format!("write e.g. `0.5` or `{}`", example_of(joint)));
+                }
+                MoveKind::Ptp if d.is_none() => {
+                    if let Some(x) = v.konst {
+                        if !(x > 0.0 && x <= 1.0) {
+                            let err = self.error(
+                                "fprog::range",
+                                e.span,
+                                format!("a `{what}` fraction must be greater than 0 and at most 1"),
+                            );
+                            err.label = format!("this is {}", crate::units::format_number(x));
+                            err.help = Some(
+                                "allowed: greater than 0 and at most 1 (1 is the joints' maximum)"
+                                    .into(),
+                            );
+                        }
+                    }
+                }
+                _ => self.range(what, Range::Positive, &v, e.span),
+            }
+        }
+        if let Some(c) = until {
+            let v = self.expr(c);
+            self.want_bool(&v, c.span, "the condition of `until`");
+        }
+    }
+
+    fn assign(&mut self, target: &[Ident], value: &Expr, span: Span) {
+        match target {
+            [var] => {
+                let v = self.expr(value);
+                let Some(b) = self.lookup(&var.name).map(|b| (b.item.clone(), b.span)) else {
+                    if matches!(
+                        var.name.as_str(),
+                        "time" | "base" | "tool" | "force" | "pos" | "world"
+                    ) {
+                        let d = self.error(
+                            "fprog::assign",
+                            var.span,
+                            format!("`{}` is built in and cannot be assigned", var.name),
+                        );
+                        d.label = "built in".into();
+                    } else if self
+                        .later
+                        .get(&var.name)
+                        .is_some_and(|s| s.file == var.span.file && s.start > var.span.start)
+                    {
+                        self.unknown_name(var);
+                    } else {
+                        let s = suggest(&var.name, self.visible_names()).map(str::to_string);
+                        let d = self.error(
+                            "fprog::assign",
+                            var.span,
+                            format!("assignment to undeclared variable `{}`", var.name),
+                        );
+                        d.label = "not declared".into();
+                        d.help = Some(match s {
+                            Some(s) => format!("did you mean `{s}`? To declare a new variable write `let {} = ...`", var.name),
+                            None => format!("declare it first: `let {} = ...`", var.name),
+                        });
+                    }
+                    return;
+                };
+                match b.0 {
+                    Item::Var(ty) => {
+                        if ty != v.ty && !ty.is_unknown() && !v.ty.is_unknown() {
+                            let d = self.error(
+                                "fprog::unit",
+                                value.span,
+                                format!("`{}` holds {ty}, but this is {}", var.name, v.ty),
+                            );
+                            d.label = format!("this is {}", v.ty);
+                            d.related.push((b.1, "declared here".into()));
+                        }
+                        self.forget_konst(&var.name);
+                    }
+                    item => {
+                        let d = self.error(
+                            "fprog::assign",
+                            var.span,
+                            format!("`{}` is a {} and cannot be assigned", var.name, item.word()),
+                        );
+                        d.label = "not a variable".into();
+                        d.related.push((b.1, "declared here".into()));
+                    }
+                }
+            }
+            [root, field] => {
+                self.expr(value);
+                let what = match self.lookup(&root.name).map(|b| b.item.clone()) {
+                    Some(Item::Task(_)) => {
+                        let d = self.error(
+                            "fprog::assign",
+                            span,
+                            "a task axis is given a controller with `switch`",
+                        );
+                        d.label = "cannot assign".into();
+                        d.help = Some(format!("write `switch {}.{} to force(...)`, or assign a parameter: `{}.{}.setpoint = ...`", root.name, field.name, root.name, field.name));
+                        return;
+                    }
+                    Some(_) => "a field",
+                    None if matches!(root.name.as_str(), "force" | "pos") => "a reading",
+                    None => {
+                        self.unknown_name(root);
+                        return;
+                    }
+                };
+                let d = self.error("fprog::assign", span, format!("{what} cannot be assigned"));
+                d.label = format!("`{}.{}` is read only", root.name, field.name);
+            }
+            [_, _, _] => {
+                let v = self.expr(value);
+                let Some(found) = self.place(target, true) else {
+                    return;
+                };
+                let Some(PlaceParam { param, rot }) = found else {
+                    return;
+                };
+                match param.rule {
+                    ValueRule::Quantity { .. } | ValueRule::Vector3(_) => {
+                        let _ = v;
+                        self.arg_value(param, value, rot);
+                    }
+                    _ => {
+                        self.arg_value(param, value, rot);
+                    }
+                }
+            }
+            _ => {
+                self.expr(value);
+                self.error("fprog::assign", span, "this place cannot be assigned")
+                    .label = "not assignable".into();
+            }
+        }
+    }
+
+    /// Reads the dimension of `T.AXIS.PARAM` or `world.NAME.PARAM` in an
+    /// expression: `None` if the root is neither a task nor `world`.
+    pub fn param_place(&mut self, path: &[Ident; 3], _span: Span) -> Option<Option<Dim>> {
+        let found = self.place(path, false)?;
+        Some(
+            found.and_then(|PlaceParam { param, rot }| match param.rule {
+                ValueRule::Quantity {
+                    translational,
+                    rotational,
+                } => Some(if rot { rotational } else { translational }),
+                _ => {
+                    let d = self.error(
+                        "fprog::kind",
+                        path[2].span,
+                        format!("`{}` is not a quantity and cannot be read", param.name),
+                    );
+                    d.label = "not a quantity".into();
+                    None
+                }
+            }),
+        )
+    }
+
+    /// Resolves a three-part place. `None`: not a task or world place;
+    /// `Some(None)`: an error was reported.
+    fn place(&mut self, path: &[Ident], assign: bool) -> Option<Option<PlaceParam>> {
+        let [root, middle, name] = path else {
+            return None;
+        };
+        let is_task = matches!(
+            self.lookup(&root.name).map(|b| &b.item),
+            Some(Item::Task(_))
+        );
+        if is_task {
+            let (t, a) = self.task_axis(root, middle)?;
+            let sig = self.tasks[t].axes[a].controller;
+            let rot = builtins::is_rotational(a);
+            let param = if name.name == "setpoint" {
+                match sig.set_point.and_then(|p| sig.param(p)) {
+                    Some(p) => p,
+                    None => {
+                        let declared = self.tasks[t].axes[a].declared;
+                        let d = self.error(
+                            "fprog::setpoint",
+                            name.span,
+                            format!(
+                                "`{}.{}` is under `{}` control, which has no set point",
+                                root.name, middle.name, sig.name
+                            ),
+                        );
+                        d.label = "no set point".into();
+                        if let Some(decl) = declared {
+                            d.related.push((decl, "axis declared here".into()));
+                        }
+                        d.help = Some(format!("switch the axis first, e.g. `switch {}.{} to force(10 N, stiffness: 1000 N/m)`", root.name, middle.name));
+                        return Some(None);
+                    }
+                }
+            } else {
+                match sig.param(&name.name) {
+                    Some(p) => p,
+                    None => {
+                        let mut names: Vec<&str> = sig.params.iter().map(|p| p.name).collect();
+                        if sig.set_point.is_some() {
+                            names.push("setpoint");
+                        }
+                        let s = suggest(&name.name, names.iter().copied());
+                        let d = self.error(
+                            "fprog::param",
+                            name.span,
+                            format!(
+                                "`{}` control of `{}.{}` has no parameter `{}`",
+                                sig.name, root.name, middle.name, name.name
+                            ),
+                        );
+                        d.label = "unknown parameter".into();
+                        d.help = Some(match s {
+                            Some(s) => format!("did you mean `{s}`?"),
+                            None => format!("its parameters are {}", names.join(", ")),
+                        });
+                        return Some(None);
+                    }
+                }
+            };
+            if assign && !param.assignable {
+                let d = self.error(
+                    "fprog::assign",
+                    name.span,
+                    format!("`{}` cannot be changed while the program runs", param.name),
+                );
+                d.label = "fixed".into();
+                d.help = Some(format!(
+                    "switch to a new controller: `switch {}.{} to {}(...)`",
+                    root.name, middle.name, sig.name
+                ));
+                return Some(None);
+            }
+            return Some(Some(PlaceParam { param, rot }));
+        }
+        if root.name != "world" || self.lookup("world").is_some() {
+            return None;
+        }
+        let Some(world) = self.world.clone() else {
+            let d = self.error("fprog::world", root.span, "the program has no world");
+            d.label = "no world declared".into();
+            d.help = Some(
+                "declare it: `world { spring(axis: z, at: 0 mm, stiffness: 1000 N/m) }`".into(),
+            );
+            return Some(None);
+        };
+        let named = world
+            .objects
+            .iter()
+            .find(|o| o.name.as_deref() == Some(middle.name.as_str()));
+        let object = match named {
+            Some(o) => o.clone(),
+            None if builtins::find(builtins::world_objects(), &middle.name).is_some() => {
+                let unnamed: Vec<&WorldObjectInfo> = world
+                    .objects
+                    .iter()
+                    .filter(|o| o.name.is_none() && o.signature.name == middle.name)
+                    .collect();
+                match unnamed.len() {
+                    1 => unnamed[0].clone(),
+                    0 => {
+                        let d = self.error(
+                            "fprog::world",
+                            middle.span,
+                            format!("the world has no unnamed {}", middle.name),
+                        );
+                        d.label = "none".into();
+                        d.related.push((world.span, "the world".into()));
+                        return Some(None);
+                    }
+                    _ => {
+                        let spans: Vec<Span> = unnamed.iter().map(|o| o.span).collect();
+                        let d = self.error(
+                            "fprog::world",
+                            middle.span,
+                            format!("the world has several unnamed {}s: which one?", middle.name),
+                        );
+                        d.label = "ambiguous".into();
+                        for s in spans {
+                            d.related.push((s, "one of them".into()));
+                        }
+                        d.help = Some(format!(
+                            "name them: `name = {}(...)`, then write `world.name.{}`",
+                            middle.name, name.name
+                        ));
+                        return Some(None);
+                    }
+                }
+            }
+            None => {
+                let names: Vec<&str> = world
+                    .objects
+                    .iter()
+                    .filter_map(|o| o.name.as_deref())
+                    .collect();
+                let s = suggest(&middle.name, names.iter().copied());
+                let d = self.error(
+                    "fprog::world",
+                    middle.span,
+                    format!("the world has no object `{}`", middle.name),
+                );
+                d.label = "unknown".into();
+                d.help = Some(match s {
+                    Some(s) => format!("did you mean `{s}`?"),
+                    None if names.is_empty() => "only named objects (`table = plane(...)`) and a single unnamed `spring` can be reached".into(),
+                    None => format!("its named objects are {}", names.join(", ")),
+                });
+                return Some(None);
+            }
+        };
+        let sig = object.signature;
+        let Some(param) = sig.param(&name.name) else {
+            let names: Vec<&str> = sig.params.iter().map(|p| p.name).collect();
+            let s = suggest(&name.name, names.iter().copied());
+            let d = self.error(
+                "fprog::param",
+                name.span,
+                format!("a {} has no parameter `{}`", sig.name, name.name),
+            );
+            d.label = "unknown parameter".into();
+            d.help = Some(match s {
+                Some(s) => format!("did you mean `{s}`?"),
+                None => format!("its parameters are {}", names.join(", ")),
+            });
+            return Some(None);
+        };
+        if assign && !param.assignable {
+            let d = self.error(
+                "fprog::assign",
+                name.span,
+                format!(
+                    "the `{}` of a {} cannot be changed while the program runs",
+                    param.name, sig.name
+                ),
+            );
+            d.label = "fixed".into();
+            return Some(None);
+        }
+        let rot = object.axis.is_some_and(builtins::is_rotational);
+        Some(Some(PlaceParam { param, rot }))
+    }
+}
+
+/// Records the top-level declarations of a file (first declaration of each name).
+fn collect_decls(s: &Stmt, out: &mut std::collections::BTreeMap<String, Span>) {
+    let name = match &s.kind {
+        StmtKind::Sensor { name, .. }
+        | StmtKind::Frame { name, .. }
+        | StmtKind::Task { name, .. }
+        | StmtKind::Fn { name, .. }
+        | StmtKind::Let { name, .. } => name,
+        _ => return,
+    };
+    out.entry(name.name.clone()).or_insert(name.span);
+}
+
+/// Records every variable name assigned anywhere in a statement.
+fn collect_assigned(s: &Stmt, out: &mut std::collections::BTreeSet<String>) {
+    let blocks: Vec<&Block> = match &s.kind {
+        StmtKind::Assign { target, .. } => {
+            if let [one] = target.as_slice() {
+                out.insert(one.name.clone());
+            }
+            vec![]
+        }
+        StmtKind::Fn { body, .. }
+        | StmtKind::While { body, .. }
+        | StmtKind::Repeat { body, .. }
+        | StmtKind::For { body, .. }
+        | StmtKind::With { body, .. } => vec![body],
+        StmtKind::If {
+            then, otherwise, ..
+        } => std::iter::once(then).chain(otherwise.as_ref()).collect(),
+        StmtKind::WaitUntil { otherwise, .. } => otherwise.iter().collect(),
+        _ => vec![],
+    };
+    for b in blocks {
+        for s in &b.stmts {
+            collect_assigned(s, out);
+        }
+    }
+}
