@@ -39,7 +39,7 @@ impl Item {
         match self {
             Item::Var(t) => t.clone(),
             Item::Frame => Ty::Frame,
-            Item::Task(_) => Ty::Task,
+            Item::Task(i) => Ty::Task(*i),
             Item::Sensor(i) => Ty::Sensor(ctx.sensors[*i].kind),
             Item::Function(_) => Ty::Function,
         }
@@ -55,6 +55,19 @@ impl Item {
             Item::Function(_) => "function",
         }
     }
+}
+
+/// What a name is, looked up as a task.
+#[derive(Clone, Debug)]
+pub enum TaskRef {
+    /// A task: index into [`Ctx::tasks`].
+    Task(usize),
+    /// A function parameter of unknown kind (no error to report).
+    Unknown,
+    /// Something else, declared there.
+    Other(Item, Span),
+    /// Not declared.
+    Missing,
 }
 
 /// A declared name.
@@ -219,6 +232,8 @@ pub struct Ctx {
     pub file: FileState,
     /// Kinds of top-level expression statements of the last input.
     pub top_kinds: Vec<(Span, Ty)>,
+    /// The calls of user functions being checked, innermost last.
+    pub call_sites: Vec<Span>,
 }
 
 impl Ctx {
@@ -251,6 +266,7 @@ impl Ctx {
                 in_module: false,
             },
             top_kinds: Vec::new(),
+            call_sites: Vec::new(),
         }
     }
 
@@ -261,8 +277,13 @@ impl Ctx {
         span: Span,
         message: impl Into<String>,
     ) -> &mut Diag {
-        self.diags
-            .push(Diag::error(Kind::Check, code, span, message));
+        let mut diag = Diag::error(Kind::Check, code, span, message);
+        if let Some(&site) = self.call_sites.last() {
+            if site.file == span.file {
+                diag.related.push((site, "in this call".into()));
+            }
+        }
+        self.diags.push(diag);
         let last = self.diags.len() - 1;
         &mut self.diags[last]
     }
@@ -369,11 +390,15 @@ impl Ctx {
         names
     }
 
-    /// The task called `name`, if it is one.
-    pub fn task(&self, name: &str) -> Option<usize> {
-        match self.lookup(name)?.item {
-            Item::Task(i) => Some(i),
-            _ => None,
+    /// What `name` is as a task: a task declared or passed to a function.
+    pub fn task_ref(&self, name: &str) -> TaskRef {
+        match self.lookup(name) {
+            Some(b) => match &b.item {
+                Item::Task(i) | Item::Var(Ty::Task(i)) => TaskRef::Task(*i),
+                Item::Var(Ty::Unknown) => TaskRef::Unknown,
+                other => TaskRef::Other(other.clone(), b.span),
+            },
+            None => TaskRef::Missing,
         }
     }
 }

@@ -38,6 +38,7 @@ impl Ctx {
         rot: bool,
     ) -> Vec<Given> {
         let mut given: Vec<Given> = Vec::new();
+        let mut misspelled: Vec<&'static str> = Vec::new();
         let mut positional = sig.positional();
         for arg in args {
             let param = match &arg.name {
@@ -76,6 +77,9 @@ impl Ctx {
                 Some(name) => match sig.param(&name.name) {
                     Some(p) => p,
                     None => {
+                        if let Some(s) = suggest(&name.name, sig.params.iter().map(|p| p.name)) {
+                            misspelled.push(s);
+                        }
                         self.unknown_param(sig, name);
                         self.expr(&arg.value);
                         continue;
@@ -103,7 +107,7 @@ impl Ctx {
                 value_span: arg.value.span,
             });
         }
-        self.required(sig, callee, &given);
+        self.required(sig, callee, &given, &misspelled);
         if sig.group == builtins::Group::Controller {
             self.effects(sig, &given);
         }
@@ -144,19 +148,20 @@ impl Ctx {
                 let v = self.expr(e);
                 match &v.ty {
                     Ty::Quantity(d) if *d == want => {
-                        self.range(param.name, param.range, &v, e.span);
+                        self.range(&format!("`{}`", param.name), param.range, &v, e.span);
                     }
                     Ty::Unknown => {}
                     found => {
                         let found = found.clone();
+                        let what = if param.positional {
+                            format!("the set point of `{}`", sig_name(param))
+                        } else {
+                            format!("`{}`", param.name)
+                        };
                         let d = self.error(
                             "fprog::unit",
                             e.span,
-                            format!(
-                                "`{}` expects {}, found {found}",
-                                param.name,
-                                describe_dim(want)
-                            ),
+                            format!("{what} expects {}, found {found}", describe_dim(want)),
                         );
                         d.label = format!("this is {found}");
                         let mut help = unit_help(want);
@@ -331,18 +336,24 @@ impl Ctx {
             return;
         };
         if !range.contains(x) {
-            let shown = Quantity::new(x, *dim);
+            let shown = show(x, *dim);
             let d = self.error(
                 "fprog::range",
                 span,
-                format!("`{name}` must be {}", range.describe()),
+                format!("{name} must be {}", range.describe()),
             );
             d.label = format!("this is {shown}");
             d.help = Some(format!("allowed: {}", range.describe()));
         }
     }
 
-    fn required(&mut self, sig: &'static Signature, callee: &Ident, given: &[Given]) {
+    fn required(
+        &mut self,
+        sig: &'static Signature,
+        callee: &Ident,
+        given: &[Given],
+        misspelled: &[&str],
+    ) {
         let law = given
             .iter()
             .find(|g| g.param.name == "law")
@@ -363,7 +374,7 @@ impl Ctx {
                     false
                 }
             };
-            if missing {
+            if missing && !misspelled.contains(&p.name) {
                 let example = example_value(p, false);
                 let why = match p.need {
                     Need::ByLaw(_) => format!(" with `law: {law}`"),
@@ -510,6 +521,15 @@ impl Ctx {
     }
 }
 
+/// A value in SI units with its unit, as a person reads it: `10 mm`, `0/s`.
+pub fn show(x: f64, d: Dim) -> String {
+    let text = Quantity::new(x, d).to_string();
+    match text.split_once(" 1/") {
+        Some((num, rest)) => format!("{num}/{rest}"),
+        None => text,
+    }
+}
+
 /// An example value for a parameter, for help lines.
 pub fn example_value(p: &Param, rot: bool) -> String {
     match p.rule {
@@ -532,6 +552,14 @@ pub fn example_value(p: &Param, rot: bool) -> String {
             format!("(0{u}, 0{u}, 1{u})")
         }
     }
+}
+
+/// The name of the controller a positional parameter belongs to.
+fn sig_name(param: &Param) -> &'static str {
+    builtins::controllers()
+        .iter()
+        .find(|c| c.params.iter().any(|p| std::ptr::eq(p, param)))
+        .map_or("the", |c| c.name)
 }
 
 /// `1 N`, `50/s`, `1` for a dimension.

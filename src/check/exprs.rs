@@ -263,7 +263,7 @@ impl Ctx {
                 d.help = Some(format!("write `force.z` (axes {READING_AXES})"));
                 Val::unknown()
             }
-            Ty::Task => {
+            Ty::Task(_) => {
                 let d = self.error("fprog::field", span, "a task axis is not a value");
                 d.label = "a task axis".into();
                 d.help =
@@ -670,8 +670,13 @@ impl Ctx {
                 "fprog::arity",
                 call.span,
                 format!(
-                    "`{name}` takes {} argument(s), given {}",
+                    "`{name}` takes {} {}, given {}",
                     arity_text(name),
+                    if arity_text(name) == "1" {
+                        "argument"
+                    } else {
+                        "arguments"
+                    },
                     args.len()
                 ),
             );

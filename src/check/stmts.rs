@@ -7,16 +7,16 @@ use std::mem;
 
 use super::builtins::{self, Param, Range, Signature, ValueRule};
 use super::context::{
-    AxisInfo, Ctx, FnInfo, Item, RobotInfo, SensorInfo, TaskInfo, WorldInfo, WorldObjectInfo,
-    MAX_CALL_DEPTH,
+    AxisInfo, Ctx, FnInfo, Item, RobotInfo, SensorInfo, TaskInfo, TaskRef, WorldInfo,
+    WorldObjectInfo, MAX_CALL_DEPTH,
 };
-use super::decls::example_of;
+use super::decls::{example_of, show};
 use super::exprs::Val;
 use super::types::{describe_dim, Ty};
 use crate::diag::suggest;
 use crate::syntax::ast::{Block, Call, Expr, Ident, MoveKind, Stmt, StmtKind};
 use crate::syntax::span::Span;
-use crate::units::{Dim, Quantity};
+use crate::units::Dim;
 
 /// A parameter reached through a dotted place.
 pub struct PlaceParam {
@@ -67,7 +67,7 @@ impl Ctx {
     }
 
     fn module_forbids(&mut self, s: &Stmt, what: &str) -> bool {
-        if self.file.in_module {
+        if self.file.in_module && self.returns.is_empty() && self.locals.is_empty() {
             let d = self.error(
                 "fprog::module",
                 s.span,
@@ -181,7 +181,7 @@ impl Ctx {
                 let c = self.expr(count);
                 self.want(&(&c, count.span), Dim::NONE, "the count of `repeat`");
                 if c.ty == Ty::Quantity(Dim::NONE) {
-                    self.range("repeat count", Range::Whole, &c, count.span);
+                    self.range("the count of `repeat`", Range::Whole, &c, count.span);
                 }
                 self.block(body);
             }
@@ -254,7 +254,7 @@ impl Ctx {
                 let v = self.expr(duration);
                 self.want(&(&v, duration.span), Dim::TIME, "`wait` takes a time");
                 if v.ty == Ty::Quantity(Dim::TIME) {
-                    self.range("wait", Range::NonNegative, &v, duration.span);
+                    self.range("the time of `wait`", Range::NonNegative, &v, duration.span);
                 }
             }
             StmtKind::WaitUntil {
@@ -272,7 +272,7 @@ impl Ctx {
                     let v = self.expr(t);
                     self.want(&(&v, t.span), Dim::TIME, "`timeout` takes a time");
                     if v.ty == Ty::Quantity(Dim::TIME) {
-                        self.range("timeout", Range::Positive, &v, t.span);
+                        self.range("`timeout`", Range::Positive, &v, t.span);
                     }
                 }
                 if let Some(b) = otherwise {
@@ -419,11 +419,8 @@ impl Ctx {
                         period.value_span,
                         "a sensor's period must be at least the control cycle",
                     );
-                    d.label = format!("this is {}", Quantity::new(p, Dim::TIME));
-                    d.help = Some(format!(
-                        "allowed: {} or more",
-                        Quantity::new(cycle, Dim::TIME)
-                    ));
+                    d.label = format!("this is {}", show(p, Dim::TIME));
+                    d.help = Some(format!("allowed: {} or more", show(cycle, Dim::TIME)));
                     if let Some(r) = robot_span {
                         d.related.push((r, "the cycle is set here".into()));
                     }
@@ -582,7 +579,9 @@ impl Ctx {
         // that do not depend on the arguments.
         let tys = vec![Ty::Unknown; params.len()];
         let saved = self.active_with.take();
+        let sites = std::mem::take(&mut self.call_sites);
         self.instantiate(index, tys);
+        self.call_sites = sites;
         self.active_with = saved;
     }
 
@@ -612,7 +611,11 @@ impl Ctx {
             let d = self.error(
                 "fprog::arity",
                 call.span,
-                format!("`{fname}` takes {n} argument(s), given {}", tys.len()),
+                format!(
+                    "`{fname}` takes {}, given {}",
+                    plural(n, "argument"),
+                    tys.len()
+                ),
             );
             d.label = "wrong number of arguments".into();
             d.related.push((
@@ -621,7 +624,10 @@ impl Ctx {
             ));
             return Val::unknown();
         }
-        self.instantiate(f, tys)
+        self.call_sites.push(call.span);
+        let v = self.instantiate(f, tys);
+        self.call_sites.pop();
+        v
     }
 
     fn instantiate(&mut self, f: usize, tys: Vec<Ty>) -> Val {
@@ -655,13 +661,17 @@ impl Ctx {
     }
 
     fn with(&mut self, task: &Ident, body: &Block, span: Span) {
+        let span = Span {
+            end: task.span.end,
+            ..span
+        };
         if self.module_forbids_span(span) {
             return;
         }
         self.needs_robot(span, true);
-        match self.lookup(&task.name).map(|b| (b.item.clone(), b.span)) {
-            Some((Item::Task(_), _)) => {}
-            Some((item, decl)) => {
+        match self.task_ref(&task.name) {
+            TaskRef::Task(_) | TaskRef::Unknown => {}
+            TaskRef::Other(item, decl) => {
                 let d = self.error(
                     "fprog::kind",
                     task.span,
@@ -670,24 +680,17 @@ impl Ctx {
                 d.label = "not a task".into();
                 d.related.push((decl, "declared here".into()));
             }
-            None => self.unknown_task(task),
+            TaskRef::Missing => self.unknown_task(task),
         }
         if let Some(outer) = self.active_with {
-            let d = self.error(
-                "fprog::with",
-                span.to(task.span),
-                "a task is already active",
-            );
+            let d = self.error("fprog::with", span, "a task is already active");
             d.label = "nested `with`".into();
             d.related.push((outer, "this `with` is active here".into()));
             d.help = Some("leave the outer `with` first; one task is active at a time".into());
             self.block(body);
             return;
         }
-        self.active_with = Some(Span {
-            end: task.span.end,
-            ..span
-        });
+        self.active_with = Some(span);
         self.block(body);
         self.active_with = None;
     }
@@ -726,9 +729,10 @@ impl Ctx {
 
     /// Resolves `T.AXIS` to a task and axis index, reporting errors.
     fn task_axis(&mut self, task: &Ident, axis: &Ident) -> Option<(usize, usize)> {
-        let t = match self.lookup(&task.name).map(|b| b.item.clone()) {
-            Some(Item::Task(t)) => t,
-            Some(item) => {
+        let t = match self.task_ref(&task.name) {
+            TaskRef::Task(t) => t,
+            TaskRef::Unknown => return None,
+            TaskRef::Other(item, _) => {
                 self.error(
                     "fprog::kind",
                     task.span,
@@ -737,7 +741,7 @@ impl Ctx {
                 .label = "not a task".into();
                 return None;
             }
-            None => {
+            TaskRef::Missing => {
                 self.unknown_task(task);
                 return None;
             }
@@ -838,7 +842,7 @@ impl Ctx {
                         }
                     }
                 }
-                _ => self.range(what, Range::Positive, &v, e.span),
+                _ => self.range(&format!("`{what}`"), Range::Positive, &v, e.span),
             }
         }
         if let Some(c) = until {
@@ -910,7 +914,7 @@ impl Ctx {
             [root, field] => {
                 self.expr(value);
                 let what = match self.lookup(&root.name).map(|b| b.item.clone()) {
-                    Some(Item::Task(_)) => {
+                    Some(Item::Task(_) | Item::Var(Ty::Task(_))) => {
                         let d = self.error(
                             "fprog::assign",
                             span,
@@ -985,11 +989,11 @@ impl Ctx {
         let [root, middle, name] = path else {
             return None;
         };
-        let is_task = matches!(
-            self.lookup(&root.name).map(|b| &b.item),
-            Some(Item::Task(_))
-        );
-        if is_task {
+        let task = self.task_ref(&root.name);
+        if let TaskRef::Unknown = task {
+            return Some(None);
+        }
+        if let TaskRef::Task(_) = task {
             let (t, a) = self.task_axis(root, middle)?;
             let sig = self.tasks[t].axes[a].controller;
             let rot = builtins::is_rotational(a);
@@ -1160,6 +1164,15 @@ impl Ctx {
         }
         let rot = object.axis.is_some_and(builtins::is_rotational);
         Some(Some(PlaceParam { param, rot }))
+    }
+}
+
+/// `1 argument`, `2 arguments`.
+pub fn plural(n: usize, word: &str) -> String {
+    if n == 1 {
+        format!("1 {word}")
+    } else {
+        format!("{n} {word}s")
     }
 }
 

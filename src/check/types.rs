@@ -25,8 +25,8 @@ pub enum Ty {
     Frame,
     /// A joint vector (six angles).
     Joints,
-    /// A task.
-    Task,
+    /// A task: index into the context's tasks.
+    Task(usize),
     /// A sensor.
     Sensor(SensorKind),
     /// A function.
@@ -65,7 +65,7 @@ impl fmt::Display for Ty {
             }
             Ty::Frame => f.write_str("a frame"),
             Ty::Joints => f.write_str("a joint vector"),
-            Ty::Task => f.write_str("a task"),
+            Ty::Task(_) => f.write_str("a task"),
             Ty::Sensor(k) => write!(f, "a {} sensor", k.name()),
             Ty::Function => f.write_str("a function"),
             Ty::Nothing => f.write_str("no value"),

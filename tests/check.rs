@@ -1,0 +1,475 @@
+//! Checker tests: every example program passes except `bad_units.fprog`;
+//! wrong programs are snapshot-tested with their rendered diagnostics
+//! (program and report in one `.snap`, regenerate with
+//! `INSTA_UPDATE=always cargo test --test check` after review); a few key
+//! messages and spans are asserted directly.
+
+use std::path::{Path, PathBuf};
+
+use fprog::check::{check_path, check_source, Options, Rejected, Session, Ty};
+use fprog::diag::{render, Severity, Style};
+use fprog::units::Dim;
+
+const EXAMPLES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/spec/examples");
+
+fn options() -> Options {
+    Options {
+        stdlib: Path::new(env!("CARGO_MANIFEST_DIR")).join("stdlib"),
+    }
+}
+
+fn reject(program: &str) -> Rejected {
+    match check_source("test.fprog", program, &options()) {
+        Ok(_) => panic!("the program was accepted:\n{program}"),
+        Err(r) => r,
+    }
+}
+
+/// The program and its rendered diagnostics, as stored in a snapshot.
+fn report(program: &str, rejected: &Rejected) -> String {
+    let rendered = render(&rejected.diags, &rejected.sources, Style::PLAIN);
+    format!("{program}\n---- diagnostics ----\n{rendered}")
+}
+
+macro_rules! snap {
+    ($name:ident, $program:expr) => {
+        #[test]
+        fn $name() {
+            let program: &str = $program;
+            let rejected = reject(program);
+            insta::assert_snapshot!(stringify!($name), report(program, &rejected));
+        }
+    };
+}
+
+const ROBOT: &str = "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\n";
+
+fn with_robot(rest: &str) -> String {
+    format!("{ROBOT}{rest}")
+}
+
+fn leak(s: String) -> &'static str {
+    Box::leak(s.into_boxed_str())
+}
+
+// ---------------------------------------------------------------- examples
+
+fn example_paths() -> Vec<PathBuf> {
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(EXAMPLES)
+        .expect("the examples directory")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "fprog"))
+        .collect();
+    paths.sort();
+    paths
+}
+
+#[test]
+fn every_example_but_bad_units_passes() {
+    let paths = example_paths();
+    assert!(paths.len() >= 10, "examples found: {paths:?}");
+    for path in paths {
+        let result = check_path(&path, &options());
+        let bad = path.file_name().is_some_and(|n| n == "bad_units.fprog");
+        match (bad, result) {
+            (false, Ok(checked)) => {
+                assert!(!checked.stmts.is_empty(), "{}", path.display());
+            }
+            (false, Err(r)) => panic!(
+                "{} was rejected:\n{}",
+                path.display(),
+                render(&r.diags, &r.sources, Style::PLAIN)
+            ),
+            (true, Ok(_)) => panic!("bad_units.fprog was accepted"),
+            (true, Err(r)) => {
+                let errors: Vec<_> = r.diags.iter().filter(|d| d.is_error()).collect();
+                assert_eq!(errors.len(), 1, "{errors:?}");
+                assert_eq!(r.sources.snippet(errors[0].span), "10 mm");
+                assert!(
+                    errors[0]
+                        .message
+                        .contains("expects a force (N), found a length (m)"),
+                    "{}",
+                    errors[0].message
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn grinding_runs_the_module_statements_first() {
+    let checked = check_path(&Path::new(EXAMPLES).join("grinding.fprog"), &options())
+        .expect("grinding passes");
+    assert_eq!(checked.sources.len(), 2);
+    let first = &checked.stmts[0];
+    assert_eq!(
+        first.span.file,
+        fprog::syntax::span::FileId(1),
+        "module first"
+    );
+    assert!(checked.sources.snippet(first.span).contains("home"));
+}
+
+#[test]
+fn the_standard_library_passes() {
+    let program = "use std.manutec_r2\nuse std.force\nrobot = manutec_r2(cycle: 2 ms)\n\
+        task t in tool { z: force(10 N, stiffness: 12000 N/m) }\n\
+        move ptp to home\n\
+        approach(base * trans(600 mm, 0 mm, 400 mm), 20 mm/s, 2 N)\n\
+        press(t, 20 N, 1 s)\n\
+        follow(t, 10 N, base * trans(600 mm, 100 mm, 400 mm), 50 mm/s)\n\
+        wait_contact(1 N, 2 s)\n";
+    if let Err(r) = check_source("lib.fprog", program, &options()) {
+        panic!("{}", render(&r.diags, &r.sources, Style::PLAIN));
+    }
+}
+
+// ---------------------------------------------------------------- units
+
+snap!(
+    force_set_point_in_mm,
+    leak(with_robot(
+        "task press in base {\n    z: force(10 mm, stiffness: 1000 N/m)\n}\n"
+    ))
+);
+snap!(
+    stiffness_in_newtons,
+    leak(with_robot(
+        "task press in base {\n    z: force(10 N, stiffness: 1000 N)\n}\n"
+    ))
+);
+snap!(kp_with_wrong_dimension, leak(with_robot("let ks = 1000 N/m\ntask press in base {\n    z: force(0 N, stiffness: ks, law: p, kp: 0.5 / ks)\n}\n")));
+snap!(adding_mm_and_newtons, "let x = 10 mm + 2 N\n");
+snap!(
+    comparing_force_with_a_bare_zero,
+    leak(with_robot(
+        "move lin to base * trans(0 mm, 0 mm, 5 mm) speed 10 mm/s until force.z > 0\n"
+    ))
+);
+snap!(
+    rotational_force_in_newtons,
+    leak(with_robot(
+        "task t in tool {\n    rz: force(2 N, stiffness: 10 Nm/rad)\n}\n"
+    ))
+);
+snap!(unknown_unit, "let d = 10 nm\n");
+snap!(odd_square_root, "let r = sqrt(4 mm)\n");
+snap!(
+    speed_of_lin_in_rad_per_s,
+    leak(with_robot("move lin to base speed 1 rad/s\n"))
+);
+
+// ---------------------------------------------------------------- names
+
+snap!(
+    unknown_name_with_suggestion,
+    "let stiffness_z = 1000 N/m\nlet k = stifness_z * 2\n"
+);
+snap!(used_before_declared, "let a = b + 1 mm\nlet b = 2 mm\n");
+snap!(redeclared_name, "let k = 1 N/m\nlet k = 2 N/m\n");
+snap!(
+    home_needs_the_module,
+    leak(with_robot("move ptp to home\n"))
+);
+snap!(assign_to_undeclared, "count = 1\n");
+snap!(
+    assign_to_a_reading,
+    leak(with_robot("force.z = 3 N\ntime = 2 s\n"))
+);
+snap!(
+    unknown_task_in_with,
+    leak(with_robot(
+        "task press in base { z: force(1 N, stiffness: 1000 N/m) }\nwith pres {\n    wait 1 s\n}\n"
+    ))
+);
+
+// ---------------------------------------------------------------- controllers
+
+snap!(
+    unknown_controller,
+    leak(with_robot(
+        "task t in base { z: impedence(k_rel: 1, stiffness: 1000 N/m) }\n"
+    ))
+);
+snap!(
+    unknown_parameter,
+    leak(with_robot(
+        "task t in base { z: force(1 N, stifness: 1000 N/m) }\n"
+    ))
+);
+snap!(
+    unknown_axis,
+    leak(with_robot(
+        "task t in base { zz: force(1 N, stiffness: 1000 N/m) }\n"
+    ))
+);
+snap!(
+    duplicate_axis,
+    leak(with_robot(
+        "task t in base {\n    z: force(1 N, stiffness: 1000 N/m)\n    z: position\n}\n"
+    ))
+);
+snap!(
+    missing_stiffness,
+    leak(with_robot("task t in base { z: force(1 N) }\n"))
+);
+snap!(
+    impedance_with_both_k_rel_and_k_r,
+    leak(with_robot(
+        "task t in base { z: impedance(k_rel: 1, k_r: 1000 N/m, stiffness: 1000 N/m) }\n"
+    ))
+);
+snap!(
+    impedance_without_k_rel_or_k_r,
+    leak(with_robot(
+        "task t in base { z: impedance(stiffness: 1000 N/m) }\n"
+    ))
+);
+snap!(
+    law_pd_without_kd,
+    leak(with_robot(
+        "task t in base { z: force(0 N, stiffness: 1000 N/m, law: pd, kp: 0.00005 m/N/s) }\n"
+    ))
+);
+snap!(
+    bad_law_word,
+    leak(with_robot(
+        "task t in base { z: force(0 N, stiffness: 1000 N/m, law: predictve) }\n"
+    ))
+);
+snap!(
+    parameter_given_twice,
+    leak(with_robot(
+        "task t in base { z: force(0 N, stiffness: 1000 N/m, c: 20/s, c: 30/s) }\n"
+    ))
+);
+snap!(distance_with_a_force_sensor, leak(with_robot("sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s)\ntask t in base { z: distance(5 mm, sensor: ft) }\n")));
+snap!(
+    distance_on_a_rotational_axis,
+    leak(with_robot(
+        "sensor gap = distance(period: 2 ms)\ntask t in base { rz: distance(5 mm, sensor: gap) }\n"
+    ))
+);
+snap!(setpoint_on_a_position_axis, leak(with_robot("task t in base {\n    z: force(1 N, stiffness: 1000 N/m)\n    x: position\n}\nwith t {\n    t.x.setpoint = 3 N\n}\n")));
+snap!(setpoint_after_switch_to_velocity, leak(with_robot("task t in base { z: force(1 N, stiffness: 1000 N/m) }\nwith t {\n    switch t.z to velocity(2 mm/s)\n    t.z.setpoint = 3 N\n}\n")));
+
+// ---------------------------------------------------------------- kinds
+
+snap!(
+    string_where_a_quantity_is_wanted,
+    leak(with_robot(
+        "task t in base { z: force(\"ten\", stiffness: 1000 N/m) }\n"
+    ))
+);
+snap!(
+    quantity_as_a_condition,
+    leak(with_robot("if force.z {\n    print(\"contact\")\n}\n"))
+);
+snap!(
+    move_lin_to_joints,
+    leak(with_robot(
+        "move lin to joints(0 deg, 0 deg, 0 deg, 0 deg, 0 deg, 0 deg)\n"
+    ))
+);
+snap!(wait_in_millimetres, leak(with_robot("wait 5 mm\n")));
+
+// ---------------------------------------------------------------- ranges
+
+snap!(
+    negative_stiffness,
+    leak(with_robot(
+        "task t in base { z: force(1 N, stiffness: -1000 N/m) }\n"
+    ))
+);
+snap!(
+    zero_pole,
+    leak(with_robot(
+        "task t in base { z: force(1 N, stiffness: 1000 N/m, c: 0/s) }\n"
+    ))
+);
+snap!(non_positive_a_max, leak(with_robot("let a = 0.5 m/s^2\ntask t in base { z: force(1 N, stiffness: 1000 N/m, a_max: a - 1 m/s^2) }\n")));
+snap!(
+    period_shorter_than_cycle,
+    leak(with_robot(
+        "sensor ft = force_torque(period: 1 ms, delay: 10 ms, bandwidth: 120/s)\n"
+    ))
+);
+snap!(
+    nan_from_zero_over_zero,
+    leak(with_robot(
+        "let zero = 0\ntask t in base { z: force(1 N, stiffness: 1000 N/m * (zero / zero)) }\n"
+    ))
+);
+snap!(
+    cycle_not_whole_microseconds,
+    "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2.5 us)\n"
+);
+snap!(
+    ptp_speed_fraction_above_one,
+    leak(with_robot(
+        "move ptp to joints(0 deg, 0 deg, 0 deg, 0 deg, 0 deg, 0 deg) speed 1.5\n"
+    ))
+);
+snap!(repeat_a_fraction, "repeat 2.5 {\n    print(\"x\")\n}\n");
+
+// ---------------------------------------------------------------- robot, world, with
+
+snap!(
+    two_robots,
+    leak(with_robot("robot = manutec_r2(cycle: 2 ms)\n"))
+);
+snap!(
+    no_robot,
+    "task t in base { z: force(1 N, stiffness: 1000 N/m) }\nwith t {\n    wait 1 s\n}\n"
+);
+snap!(nested_with, leak(with_robot("task a in base { z: force(1 N, stiffness: 1000 N/m) }\ntask b in tool { x: velocity(1 mm/s) }\nwith a {\n    with b {\n        wait 1 s\n    }\n}\n")));
+snap!(nested_with_through_a_function, leak(with_robot("task a in base { z: force(1 N, stiffness: 1000 N/m) }\nfn hold(t) {\n    with t {\n        wait 1 s\n    }\n}\nwith a {\n    hold(a)\n}\n")));
+snap!(several_unnamed_springs, leak(with_robot("world {\n    spring(axis: z, at: 0 mm, stiffness: 1000 N/m)\n    spring(axis: x, at: 0 mm, stiffness: 1000 N/m)\n}\nworld.spring.at = 1 mm\n")));
+snap!(unknown_world_object, leak(with_robot("world {\n    table = plane(point: (600 mm, 0 mm, 400 mm), normal: (0, 0, 1), stiffness: 2260 N/m)\n}\nworld.tabel.stiffness = 2000 N/m\n")));
+
+// ---------------------------------------------------------------- functions
+
+snap!(
+    wrong_arity,
+    "fn twice(x) {\n    return 2 * x\n}\nlet y = twice(1 mm, 2 mm)\n"
+);
+snap!(
+    function_body_checked_with_arguments,
+    "fn push(f) {\n    return f + 1 N\n}\nlet ok = push(2 N)\nlet bad = push(2 mm)\n"
+);
+
+// ---------------------------------------------------------------- all at once
+
+snap!(many_errors_in_one_program, leak(with_robot("sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s)\ntask t in base {\n    z: force(10 mm, stiffness: 1000 N)\n    x: impedence(k_rel: 1, stiffness: 1000 N/m)\n}\nwith t {\n    wait 1 N\n    t.z.setpont = 2 N\n    assert(force.z > 0, 3)\n}\n")));
+
+// ---------------------------------------------------------------- warnings
+
+#[test]
+fn parameters_without_effect_are_warned_about() {
+    let program = with_robot(
+        "task t in base {\n    z: force(0 N, stiffness: 1000 N/m, kp: 0.001 m/N/s, servo_omega: 50/s)\n    x: force(0 N, stiffness: 1000 N/m, law: p, kp: 0.001 m/N/s, filter: first)\n}\n",
+    );
+    let checked = check_source("w.fprog", &program, &options()).expect("warnings only");
+    let texts: Vec<String> = checked
+        .warnings
+        .iter()
+        .map(|w| format!("{} @ {}", w.message, checked.sources.snippet(w.span)))
+        .collect();
+    assert_eq!(texts.len(), 3, "{texts:#?}");
+    assert!(
+        texts[0].starts_with("`kp` has no effect with `law: predictive`"),
+        "{texts:#?}"
+    );
+    assert!(
+        texts[1].contains("`servo_omega` has no effect with `feedback: servo_error`"),
+        "{texts:#?}"
+    );
+    assert!(
+        texts[2].starts_with("`filter` has no effect with `law: p` @ filter: first"),
+        "{texts:#?}"
+    );
+    assert!(checked
+        .warnings
+        .iter()
+        .all(|w| w.severity == Severity::Warning));
+}
+
+// ---------------------------------------------------------------- modules
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("fprog-check-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+fn render_in(dir: &Path, r: &Rejected) -> String {
+    render(&r.diags, &r.sources, Style::PLAIN).replace(&dir.display().to_string(), "<tmp>")
+}
+
+#[test]
+fn missing_module() {
+    let program = "use std.manutec\n";
+    let rejected = reject(program);
+    let d = &rejected.diags[0];
+    assert_eq!(rejected.sources.snippet(d.span), "std.manutec");
+    assert!(
+        d.help.as_deref().unwrap_or("").contains("manutec_r2"),
+        "{d:?}"
+    );
+    insta::assert_snapshot!("missing_module", report(program, &rejected));
+}
+
+#[test]
+fn import_cycle() {
+    let dir = temp_dir("cycle");
+    std::fs::write(dir.join("a.fprog"), "use b\nlet x = 1 mm\n").expect("write");
+    std::fs::write(dir.join("b.fprog"), "use a\nlet y = 2 mm\n").expect("write");
+    let main = dir.join("main.fprog");
+    std::fs::write(&main, "use a\nlet z = x + 1 mm\n").expect("write");
+    let rejected = check_path(&main, &options()).expect_err("a cycle");
+    let d = rejected
+        .diags
+        .iter()
+        .find(|d| d.message.contains("cycle"))
+        .expect("a cycle diagnostic");
+    assert_eq!(d.message, "import cycle: a -> b -> a");
+    insta::assert_snapshot!("import_cycle", render_in(&dir, &rejected));
+}
+
+#[test]
+fn module_cannot_move_or_declare_a_robot() {
+    let dir = temp_dir("module-robot");
+    std::fs::write(
+        dir.join("m.fprog"),
+        "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\nwait 1 s\nlet ok = 1\n",
+    )
+    .expect("write");
+    let main = dir.join("main.fprog");
+    std::fs::write(&main, "use m\n").expect("write");
+    let rejected = check_path(&main, &options()).expect_err("not allowed");
+    let messages: Vec<&str> = rejected.diags.iter().map(|d| d.message.as_str()).collect();
+    assert_eq!(
+        messages,
+        [
+            "a module cannot contain a robot declaration",
+            "a module cannot contain a wait"
+        ]
+    );
+    insta::assert_snapshot!("module_cannot_move", render_in(&dir, &rejected));
+}
+
+#[test]
+fn each_module_is_loaded_once_in_first_use_order() {
+    let dir = temp_dir("once");
+    std::fs::write(dir.join("a.fprog"), "use b\nlet x = y + 1 mm\n").expect("write");
+    std::fs::write(dir.join("b.fprog"), "let y = 2 mm\n").expect("write");
+    let main = dir.join("main.fprog");
+    std::fs::write(&main, "use a\nuse b\nlet z = x + y\n").expect("write");
+    let checked = check_path(&main, &options()).expect("passes");
+    let texts: Vec<&str> = checked
+        .stmts
+        .iter()
+        .map(|s| checked.sources.snippet(s.span))
+        .collect();
+    assert_eq!(texts, ["let y = 2 mm", "let x = y + 1 mm", "let z = x + y"]);
+}
+
+// ---------------------------------------------------------------- REPL session
+
+#[test]
+fn session_keeps_context_and_is_unchanged_by_a_rejected_input() {
+    let mut s = Session::new(options());
+    s.check_more("<1>", ROBOT).expect("robot");
+    s.check_more("<2>", "let k = 1000 N/m").expect("let");
+    let bad = s.check_more("<3>", "let j = k + 1 mm\nlet m = 2 N");
+    assert!(bad.is_err());
+    // `m` was not declared by the rejected input: declaring it now is fine.
+    s.check_more("<4>", "let m = k * 1 mm").expect("m is free");
+    s.check_more("<5>", "m / 2").expect("expression");
+    assert_eq!(s.expr_kinds().len(), 1);
+    assert_eq!(s.expr_kinds()[0].1, Ty::Quantity(Dim::FORCE));
+    assert!(s
+        .check_more("<6>", "robot = manutec_r2(cycle: 2 ms)")
+        .is_err());
+}
