@@ -310,9 +310,10 @@ impl Axis {
                 f_des,
                 params,
             } => self.loop_increment(&params, k_rel, f_des - f_act, p_act_sensed),
-            // eq. 1 with the stiffness replaced by -1: Δp = d_act - d_des.
+            // eq. 1 with forces replaced by distances and the stiffness by
+            // -1: Δp = (d_des - d_act) / -1.
             Mode::Distance { d_des, params } => {
-                self.loop_increment(&params, 0.0, f_act - d_des, p_act_sensed)
+                self.loop_increment(&params, 0.0, d_des - f_act, p_act_sensed)
             }
         };
         let x1 = self.settings.limiter.limit(self.x1, wanted);
@@ -356,8 +357,8 @@ impl Axis {
     }
 
     /// The increment wanted by a force, impedance or distance loop.
-    /// `force_error` is f_des - f_act (or d_act - d_des for distance, whose
-    /// stiffness is -1, so that Δp_des = force_error / k_s holds for all).
+    /// `force_error` is f_des - f_act, or d_des - d_act for distance, whose
+    /// stiffness is -1, so that Δp_des = force_error / k_s (eq. 1) for all.
     fn loop_increment(&mut self, p: &LoopParams, k_rel: f64, force_error: f64, p_act_sensed: f64) -> f64 {
         let t = self.cycle;
         let (g1, g2) = self.settings.gains;
@@ -391,9 +392,15 @@ impl Axis {
     }
 
     /// The error a section 3 baseline acts on: the force error, less the
-    /// impedance stiffness term (Fig. 12); for distance the position error.
+    /// impedance stiffness term (Fig. 12); for distance (k_s = -1) the
+    /// position error d_act - d_des, so that a positive gain closes the gap.
     fn baseline_error(&self, p: &LoopParams, k_rel: f64, force_error: f64) -> f64 {
-        force_error - k_rel * p.stiffness * (self.x2 - self.x2_switch)
+        let e = force_error - k_rel * p.stiffness * (self.x2 - self.x2_switch);
+        if p.stiffness < 0.0 {
+            -e
+        } else {
+            e
+        }
     }
 
     fn halt_for(&mut self, fault: Fault) {
