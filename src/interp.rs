@@ -57,20 +57,9 @@ impl Observer for NoObserver {
     fn event(&mut self, _: f64, _: u32, _: &str) {}
 }
 
-/// An observer that keeps every record in memory.
-#[derive(Debug, Default, Clone)]
-pub struct Recording {
-    /// `/fprog/axes`.
-    pub axes: Vec<AxesRecord>,
-    /// `/fprog/joints`.
-    pub joints: Vec<JointsRecord>,
-    /// `/fprog/wrench`.
-    pub wrench: Vec<WrenchRecord>,
-    /// `/fprog/events` as (t, line, text).
-    pub events: Vec<(f64, u32, String)>,
-}
-
-impl Observer for Recording {
+/// A trace in memory is an observer that keeps every record: what tests
+/// and golden comparisons run against.
+impl Observer for crate::trace::Trace {
     fn cycle(&mut self, axes: &AxesRecord, joints: &JointsRecord, wrench: Option<&WrenchRecord>) -> Result<(), String> {
         self.axes.push(*axes);
         self.joints.push(*joints);
@@ -80,7 +69,11 @@ impl Observer for Recording {
         Ok(())
     }
     fn event(&mut self, t: f64, line: u32, text: &str) {
-        self.events.push((t, line, text.to_string()));
+        self.events.push(crate::trace::EventRecord {
+            t,
+            line,
+            text: text.to_string(),
+        });
     }
 }
 
@@ -186,6 +179,7 @@ pub struct Interpreter<'o> {
     seed: u64,
     /// The condition that ended the last motion, if an `until` fired.
     last_until: Option<String>,
+    last_statement_event: Option<Span>,
 }
 
 impl<'o> Interpreter<'o> {
@@ -206,6 +200,7 @@ impl<'o> Interpreter<'o> {
             current: Span::default(),
             seed: 1,
             last_until: None,
+            last_statement_event: None,
         }
     }
 
@@ -279,6 +274,15 @@ impl<'o> Interpreter<'o> {
     fn event(&mut self, span: Span, text: &str) {
         let (t, line) = (self.time(), self.line(span));
         self.observer.event(t, line, text);
+    }
+
+    /// The event of a statement starting, once per run of repetitions (a
+    /// `wait` in a loop is reported when the loop first reaches it).
+    fn statement_event(&mut self, span: Span, text: &str) {
+        if self.last_statement_event != Some(span) {
+            self.last_statement_event = Some(span);
+            self.event(span, text);
+        }
     }
 
     /// Halts the robot after an error or an interrupt: the plan decelerates,

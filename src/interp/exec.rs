@@ -64,7 +64,7 @@ impl Interpreter<'_> {
         );
         if is_motion {
             let text = self.statement_text(span);
-            self.event(span, &text);
+            self.statement_event(span, &text);
         }
         match &stmt.kind {
             StmtKind::Use { .. } => Ok(()),
