@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use fprog::check;
 use fprog::interp::{run_checked, RunOptions};
 use fprog::trace::golden::check_golden;
-use fprog::trace::Trace;
+use fprog::trace::{FinalState, Outcome, Trace};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -38,8 +38,11 @@ fn run(path: &Path) -> Trace {
         .unwrap_or_else(|r| panic!("{} rejected: {:?}", path.display(), r.diags));
     let mut trace = Trace::default();
     let mut out = Vec::new();
-    run_checked(&checked, &RunOptions::default(), &mut trace, &mut out)
+    let outcome = run_checked(&checked, &RunOptions::default(), &mut trace, &mut out)
         .unwrap_or_else(|_| panic!("{} failed at run time", path.display()));
+    let last = trace.axes.last().map_or([0.0; 6], |r| r.p_act);
+    let state = FinalState { t: outcome.time, p_act: last, outcome: Outcome::Ok };
+    trace.metadata.insert(fprog::trace::meta::FINAL.to_string(), state.record());
     trace
 }
 
