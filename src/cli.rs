@@ -109,7 +109,11 @@ pub fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => {
             let _ = e.print();
-            return if e.use_stderr() { Exit::Usage.into() } else { Exit::Ok.into() };
+            return if e.use_stderr() {
+                Exit::Usage.into()
+            } else {
+                Exit::Ok.into()
+            };
         }
     };
     let mut options = check::Options::default();
@@ -118,7 +122,12 @@ pub fn main() -> ExitCode {
     }
     let exit = match cli.command {
         Command::Check { files } => check_files(&files, &options),
-        Command::Run { file, trace, target, seed } => run(&file, trace.as_deref(), &target, seed, &options),
+        Command::Run {
+            file,
+            trace,
+            target,
+            seed,
+        } => run(&file, trace.as_deref(), &target, seed, &options),
         Command::Trace { file, csv } => trace_command(&file, csv.as_deref()),
         Command::Plot { file, output, last } => plot(&file, &output, last),
     };
@@ -149,7 +158,11 @@ fn check_files(files: &[PathBuf], options: &check::Options) -> Exit {
             Err(rejected) => {
                 report(&rejected.diags, &rejected.sources);
                 let errors = rejected.diags.iter().filter(|d| d.is_error()).count();
-                eprintln!("{}: {errors} error{}", file.display(), if errors == 1 { "" } else { "s" });
+                eprintln!(
+                    "{}: {errors} error{}",
+                    file.display(),
+                    if errors == 1 { "" } else { "s" }
+                );
                 exit = Exit::Rejected;
             }
         }
@@ -166,7 +179,12 @@ struct RunObserver {
 }
 
 impl Observer for RunObserver {
-    fn cycle(&mut self, axes: &AxesRecord, joints: &JointsRecord, wrench: Option<&WrenchRecord>) -> Result<(), String> {
+    fn cycle(
+        &mut self,
+        axes: &AxesRecord,
+        joints: &JointsRecord,
+        wrench: Option<&WrenchRecord>,
+    ) -> Result<(), String> {
         if let Some(r) = &mut self.recorder {
             r.axes(axes).map_err(|e| e.to_string())?;
             r.joints(joints).map_err(|e| e.to_string())?;
@@ -191,7 +209,13 @@ impl Observer for RunObserver {
     }
 }
 
-fn run(file: &Path, trace_path: Option<&Path>, target: &str, seed: u64, options: &check::Options) -> Exit {
+fn run(
+    file: &Path,
+    trace_path: Option<&Path>,
+    target: &str,
+    seed: u64,
+    options: &check::Options,
+) -> Exit {
     if target != "sim" {
         eprintln!("error: target `{target}` is not available yet; use `--target sim`");
         return Exit::Usage;
@@ -207,11 +231,22 @@ fn run(file: &Path, trace_path: Option<&Path>, target: &str, seed: u64, options:
     report(&checked.warnings, &checked.sources);
     let recorder = match trace_path {
         Some(path) => {
-            let source = checked.sources.file(crate::syntax::span::FileId(0)).text.to_string();
+            let source = checked
+                .sources
+                .file(crate::syntax::span::FileId(0))
+                .text
+                .to_string();
             let mut meta = trace::Metadata::new(&file.display().to_string(), &source, seed);
             meta.parameters.insert("target".into(), target.into());
             meta.parameters.insert("seed".into(), seed.to_string());
-            match trace::Recorder::create_with(path, &meta, trace::RecorderOptions { on_full: trace::OnFull::Wait, ..Default::default() }) {
+            match trace::Recorder::create_with(
+                path,
+                &meta,
+                trace::RecorderOptions {
+                    on_full: trace::OnFull::Wait,
+                    ..Default::default()
+                },
+            ) {
                 Ok(r) => Some(r),
                 Err(e) => {
                     eprintln!("error: cannot record the trace {}: {e}", path.display());
@@ -226,10 +261,18 @@ fn run(file: &Path, trace_path: Option<&Path>, target: &str, seed: u64, options:
         p.enable_steady_tick(std::time::Duration::from_millis(120));
         p
     });
-    let mut observer = RunObserver { recorder, progress, cycles: 0 };
+    let mut observer = RunObserver {
+        recorder,
+        progress,
+        cycles: 0,
+    };
     let stdout = std::io::stdout();
     let (result, outcome, sources, p_act) = {
-        let mut interp = Interpreter::new(checked.sources.clone(), Box::new(&mut observer), Box::new(stdout.lock()));
+        let mut interp = Interpreter::new(
+            checked.sources.clone(),
+            Box::new(&mut observer),
+            Box::new(stdout.lock()),
+        );
         interp.set_seed(seed);
         let flag = interp.interrupt_flag();
         let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
@@ -244,16 +287,29 @@ fn run(file: &Path, trace_path: Option<&Path>, target: &str, seed: u64, options:
         Ok(_) => (Exit::Ok, trace::meta::Outcome::Ok),
         Err(Stop::Error(d)) => {
             report(std::slice::from_ref(&d), &sources);
-            (Exit::Runtime, trace::meta::Outcome::Error(d.message.clone()))
+            (
+                Exit::Runtime,
+                trace::meta::Outcome::Error(d.message.clone()),
+            )
         }
         Err(Stop::Interrupted { t, .. }) => {
             eprintln!("interrupted at t = {t:.3} s; the robot was halted");
-            (Exit::Interrupted, trace::meta::Outcome::Error(format!("interrupted at t = {t:.3} s")))
+            (
+                Exit::Interrupted,
+                trace::meta::Outcome::Error(format!("interrupted at t = {t:.3} s")),
+            )
         }
-        Err(Stop::Return(_)) => (Exit::Runtime, trace::meta::Outcome::Error("return outside a function".into())),
+        Err(Stop::Return(_)) => (
+            Exit::Runtime,
+            trace::meta::Outcome::Error("return outside a function".into()),
+        ),
     };
     if let Some(r) = observer.recorder.take() {
-        let state = trace::meta::FinalState { t: outcome.time, p_act, outcome: final_outcome };
+        let state = trace::meta::FinalState {
+            t: outcome.time,
+            p_act,
+            outcome: final_outcome,
+        };
         if let Err(e) = r.finish(&state) {
             eprintln!("error: the trace could not be finished: {e}");
             return Exit::Io;

@@ -51,7 +51,12 @@ pub trait Observer {
 pub struct NoObserver;
 
 impl Observer for NoObserver {
-    fn cycle(&mut self, _: &AxesRecord, _: &JointsRecord, _: Option<&WrenchRecord>) -> Result<(), String> {
+    fn cycle(
+        &mut self,
+        _: &AxesRecord,
+        _: &JointsRecord,
+        _: Option<&WrenchRecord>,
+    ) -> Result<(), String> {
         Ok(())
     }
     fn event(&mut self, _: f64, _: u32, _: &str) {}
@@ -60,7 +65,12 @@ impl Observer for NoObserver {
 /// A trace in memory is an observer that keeps every record: what tests
 /// and golden comparisons run against.
 impl Observer for crate::trace::Trace {
-    fn cycle(&mut self, axes: &AxesRecord, joints: &JointsRecord, wrench: Option<&WrenchRecord>) -> Result<(), String> {
+    fn cycle(
+        &mut self,
+        axes: &AxesRecord,
+        joints: &JointsRecord,
+        wrench: Option<&WrenchRecord>,
+    ) -> Result<(), String> {
         self.axes.push(*axes);
         self.joints.push(*joints);
         if let Some(w) = wrench {
@@ -78,7 +88,12 @@ impl Observer for crate::trace::Trace {
 }
 
 impl<O: Observer + ?Sized> Observer for &mut O {
-    fn cycle(&mut self, a: &AxesRecord, j: &JointsRecord, w: Option<&WrenchRecord>) -> Result<(), String> {
+    fn cycle(
+        &mut self,
+        a: &AxesRecord,
+        j: &JointsRecord,
+        w: Option<&WrenchRecord>,
+    ) -> Result<(), String> {
         (**self).cycle(a, j, w)
     }
     fn event(&mut self, t: f64, line: u32, text: &str) {
@@ -122,7 +137,12 @@ pub enum Stop {
 
 impl Stop {
     fn error(span: Span, message: impl Into<String>) -> Stop {
-        Stop::Error(Box::new(Diag::error(Kind::Runtime, "fprog::runtime", span, message)))
+        Stop::Error(Box::new(Diag::error(
+            Kind::Runtime,
+            "fprog::runtime",
+            span,
+            message,
+        )))
     }
 
     fn internal(span: Span, message: impl Into<String>) -> Stop {
@@ -185,7 +205,11 @@ pub struct Interpreter<'o> {
 impl<'o> Interpreter<'o> {
     /// An interpreter with no program state, printing to `out` and reporting
     /// cycles to `observer`.
-    pub fn new(sources: SourceMap, observer: Box<dyn Observer + 'o>, out: Box<dyn Write + 'o>) -> Interpreter<'o> {
+    pub fn new(
+        sources: SourceMap,
+        observer: Box<dyn Observer + 'o>,
+        out: Box<dyn Write + 'o>,
+    ) -> Interpreter<'o> {
         Interpreter {
             sources,
             scopes: vec![Vec::new()],
@@ -294,9 +318,13 @@ impl<'o> Interpreter<'o> {
         if let Some(machine) = &mut self.machine {
             machine.core.halt();
         }
-        let limit = self.machine.as_ref().map_or(0, |m| (10.0 / m.target.cycle()) as u64);
+        let limit = self
+            .machine
+            .as_ref()
+            .map_or(0, |m| (10.0 / m.target.cycle()) as u64);
         for _ in 0..limit {
-            let moving = self.motion.is_some() || self.machine.as_ref().is_some_and(|m| !m.core.at_rest());
+            let moving =
+                self.motion.is_some() || self.machine.as_ref().is_some_and(|m| !m.core.at_rest());
             if !moving || self.cycle_once().is_err() {
                 break;
             }
@@ -325,13 +353,24 @@ impl<'o> Interpreter<'o> {
 
 /// Checks and runs the program in `path` on the simulated target, reporting
 /// cycles to `observer` and printing to `out`.
-pub fn run_path(path: &Path, options: &RunOptions, observer: &mut dyn Observer, out: &mut dyn Write) -> Result<Outcome, Failure> {
-    let checked = check::check_path(path, &options.check).map_err(|r| Failure::Rejected(Box::new(r)))?;
+pub fn run_path(
+    path: &Path,
+    options: &RunOptions,
+    observer: &mut dyn Observer,
+    out: &mut dyn Write,
+) -> Result<Outcome, Failure> {
+    let checked =
+        check::check_path(path, &options.check).map_err(|r| Failure::Rejected(Box::new(r)))?;
     run_checked(&checked, options, observer, out)
 }
 
 /// Runs a checked program on the simulated target.
-pub fn run_checked(checked: &Checked, options: &RunOptions, observer: &mut dyn Observer, out: &mut dyn Write) -> Result<Outcome, Failure> {
+pub fn run_checked(
+    checked: &Checked,
+    options: &RunOptions,
+    observer: &mut dyn Observer,
+    out: &mut dyn Write,
+) -> Result<Outcome, Failure> {
     let mut interp = Interpreter::new(checked.sources.clone(), Box::new(observer), Box::new(out));
     if let Some(seed) = options.seed {
         interp.set_seed(seed);
@@ -347,7 +386,12 @@ pub fn run_checked(checked: &Checked, options: &RunOptions, observer: &mut dyn O
                     span,
                     format!("interrupted at t = {t:.3} s; the robot was halted"),
                 ),
-                Stop::Return(_) => Diag::error(Kind::Internal, "fprog::internal", Span::default(), "`return` outside a function"),
+                Stop::Return(_) => Diag::error(
+                    Kind::Internal,
+                    "fprog::internal",
+                    Span::default(),
+                    "`return` outside a function",
+                ),
             };
             Err(Failure::Runtime {
                 sources: interp.sources.clone(),
@@ -378,4 +422,3 @@ pub enum Failure {
 pub fn interrupted(flag: &AtomicBool) -> bool {
     flag.load(Ordering::Relaxed)
 }
-

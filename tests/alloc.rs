@@ -41,7 +41,12 @@ fn a_six_axis_cycle_allocates_nothing() {
         }
     }
     let after = ALLOCATIONS.load(Ordering::SeqCst);
-    assert_eq!(after - before, 0, "{} allocations in 2000 cycles", after - before);
+    assert_eq!(
+        after - before,
+        0,
+        "{} allocations in 2000 cycles",
+        after - before
+    );
     // and the loop did something
     let f = ls.task_measurement();
     assert!((f[0] - 1.0).abs() < 0.05, "{f:?}");

@@ -21,7 +21,10 @@ const NEEDS_ARM: &[&str] = &["grinding"];
 
 fn programs() -> Vec<PathBuf> {
     let mut files = Vec::new();
-    for dir in [root().join("programs"), root().join("../shared/spec/examples")] {
+    for dir in [
+        root().join("programs"),
+        root().join("../shared/spec/examples"),
+    ] {
         let mut here: Vec<PathBuf> = std::fs::read_dir(&dir)
             .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
             .map(|e| e.unwrap().path())
@@ -41,8 +44,14 @@ fn run(path: &Path) -> Trace {
     let outcome = run_checked(&checked, &RunOptions::default(), &mut trace, &mut out)
         .unwrap_or_else(|_| panic!("{} failed at run time", path.display()));
     let last = trace.axes.last().map_or([0.0; 6], |r| r.p_act);
-    let state = FinalState { t: outcome.time, p_act: last, outcome: Outcome::Ok };
-    trace.metadata.insert(fprog::trace::meta::FINAL.to_string(), state.record());
+    let state = FinalState {
+        t: outcome.time,
+        p_act: last,
+        outcome: Outcome::Ok,
+    };
+    trace
+        .metadata
+        .insert(fprog::trace::meta::FINAL.to_string(), state.record());
     trace
 }
 
@@ -64,7 +73,11 @@ fn every_program_matches_its_golden_trace() {
         ran += 1;
     }
     assert!(ran >= 17, "only {ran} programs ran");
-    assert!(failures.is_empty(), "golden traces differ:\n{}", failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "golden traces differ:\n{}",
+        failures.join("\n")
+    );
 }
 
 #[test]

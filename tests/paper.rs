@@ -215,7 +215,10 @@ fn unlimited_second_order_force_response_is_eq_17() {
     let expected = eq17_force(1.0, 1000.0, 50.0, n + 1 + DELAY_CYCLES);
     for (k, f) in f_act(&records).iter().enumerate() {
         let e = expected[k + 1 + DELAY_CYCLES];
-        assert!((f - e).abs() < 1e-9, "cycle {k}: simulated {f} N, eq. 17 {e} N");
+        assert!(
+            (f - e).abs() < 1e-9,
+            "cycle {k}: simulated {f} N, eq. 17 {e} N"
+        );
     }
     // The response is not trivially zero or one.
     assert!(expected[20] > 0.05 && expected[20] < 0.95);
@@ -240,13 +243,24 @@ fn predictive_set_point_never_overshoots_and_force_settles_exactly() {
         let records = run(&Setup::default(), force(1.0, p), 1000);
         let final_cor = 1.0 / 1000.0;
         let peak = records.iter().map(|r| r.p_des[Z]).fold(f64::MIN, f64::max);
-        assert!(peak <= final_cor * (1.0 + 1e-9), "{filter:?}: p_des peaks at {peak}");
+        assert!(
+            peak <= final_cor * (1.0 + 1e-9),
+            "{filter:?}: p_des peaks at {peak}"
+        );
         // monotone: never moves back
         for w in records.windows(2) {
-            assert!(w[1].p_des[Z] >= w[0].p_des[Z] - 1e-15, "{filter:?} at t={}", w[1].t);
+            assert!(
+                w[1].p_des[Z] >= w[0].p_des[Z] - 1e-15,
+                "{filter:?} at t={}",
+                w[1].t
+            );
         }
         let last = records.last().unwrap();
-        assert!((last.f_act[Z] - 1.0).abs() < 1e-9, "{filter:?}: {}", last.f_act[Z]);
+        assert!(
+            (last.f_act[Z] - 1.0).abs() < 1e-9,
+            "{filter:?}: {}",
+            last.f_act[Z]
+        );
     }
 }
 
@@ -266,8 +280,14 @@ fn acceleration_and_velocity_limits_hold_exactly_fig_8() {
         a_peak = a_peak.max(out.axes[Z].a_cor.abs());
     }
     let v_max = std::f64::consts::E * a_max / 50.0; // eq. 18
-    assert!((v_peak - v_max).abs() < 1e-12, "velocity peaks at {v_peak}, v_max {v_max}");
-    assert!((a_peak - a_max).abs() < 1e-9, "acceleration peaks at {a_peak}");
+    assert!(
+        (v_peak - v_max).abs() < 1e-12,
+        "velocity peaks at {v_peak}, v_max {v_max}"
+    );
+    assert!(
+        (a_peak - a_max).abs() < 1e-9,
+        "acceleration peaks at {a_peak}"
+    );
     assert!((v_max - 0.005_436_563_656_918).abs() < 1e-12);
 }
 
@@ -299,27 +319,55 @@ fn impedance_steady_state_and_dynamics_follow_eq_25() {
     let g = eq17_force(1.0, 1.0, 50.0, n + 1);
     for (k, fk) in f.iter().enumerate() {
         let expected = 1000.0 * 0.001 * (1.0 - g[k] / 2.0);
-        assert!((fk - expected).abs() < 1e-9, "cycle {k}: {fk} vs {expected}");
+        assert!(
+            (fk - expected).abs() < 1e-9,
+            "cycle {k}: {fk} vs {expected}"
+        );
     }
     let last = ls.record();
-    assert!((last.p_act[Z] + 0.0005).abs() < 1e-9, "moved to {}", last.p_act[Z]);
+    assert!(
+        (last.p_act[Z] + 0.0005).abs() < 1e-9,
+        "moved to {}",
+        last.p_act[Z]
+    );
     assert!((last.f_act[Z] - 0.5).abs() < 1e-9);
 }
 
 /// Cross-checks against EXPECTED.md: overshoot within half a percentage
 /// point, rise time within two cycles (orderings may differ by a cycle).
-fn cross_check(name: &str, setup: &Setup, spec: ControllerSpec, overshoot: f64, rise: f64, cor_overshoot: Option<f64>) {
+fn cross_check(
+    name: &str,
+    setup: &Setup,
+    spec: ControllerSpec,
+    overshoot: f64,
+    rise: f64,
+    cor_overshoot: Option<f64>,
+) {
     let records = run_step(setup, spec, 1500);
     let (os, r) = overshoot_and_rise(&f_act(&records), 1.0, 0.0);
     println!("{name}: force overshoot {os:.2} % (EXPECTED {overshoot} %), rise {:.0} ms (EXPECTED {:.0} ms)", r * 1e3, rise * 1e3);
-    assert!((os - overshoot).abs() < 0.5, "{name}: force overshoot {os:.2} %, expected {overshoot} %");
-    assert!((r - rise).abs() <= 2.0 * T + 1e-9, "{name}: rise {:.0} ms, expected {:.0} ms", r * 1e3, rise * 1e3);
+    assert!(
+        (os - overshoot).abs() < 0.5,
+        "{name}: force overshoot {os:.2} %, expected {overshoot} %"
+    );
+    assert!(
+        (r - rise).abs() <= 2.0 * T + 1e-9,
+        "{name}: rise {:.0} ms, expected {:.0} ms",
+        r * 1e3,
+        rise * 1e3
+    );
     if let Some(c) = cor_overshoot {
-        let cor: Vec<f64> = records.iter().map(|r| r.p_cor[Z] * setup.stiffness).collect();
+        let cor: Vec<f64> = records
+            .iter()
+            .map(|r| r.p_cor[Z] * setup.stiffness)
+            .collect();
         let peak = cor.iter().cloned().fold(f64::MIN, f64::max);
         let os = 100.0 * (peak - 1.0);
         println!("{name}: p_cor overshoot {os:.2} % (EXPECTED {c} %)");
-        assert!((os - c).abs() < 0.5, "{name}: p_cor overshoot {os:.2} %, expected {c} %");
+        assert!(
+            (os - c).abs() < 0.5,
+            "{name}: p_cor overshoot {os:.2} %, expected {c} %"
+        );
     }
 }
 
@@ -333,7 +381,14 @@ fn baseline(law: Law) -> ControllerSpec {
 fn figures_of_fig_3_5_8() {
     let s = Setup::default();
     let wr = 50.0 / 1000.0;
-    cross_check("second order", &s, force(1.0, loop_params(1000.0, 50.0)), 0.1, 0.078, Some(0.0));
+    cross_check(
+        "second order",
+        &s,
+        force(1.0, loop_params(1000.0, 50.0)),
+        0.1,
+        0.078,
+        Some(0.0),
+    );
     let mut first = loop_params(1000.0, 50.0);
     first.filter = Filter::First;
     cross_check("first order", &s, force(1.0, first), 1.1, 0.060, Some(0.0));
@@ -342,9 +397,36 @@ fn figures_of_fig_3_5_8() {
         ..force(1.0, loop_params(1000.0, 50.0))
     };
     cross_check("a_max 0.1", &s, limited, 0.0, 0.158, Some(0.0));
-    cross_check("P", &s, baseline(Law::P { kp: 0.5 * wr }), 24.8, 0.048, Some(27.4));
-    cross_check("PD", &s, baseline(Law::Pd { kp: wr, kd: 1.0 / 1000.0 }), 23.9, 0.026, Some(58.3));
-    cross_check("low-pass", &s, baseline(Law::Lowpass { kp: 0.32 * wr, pole: 50.0 }), 24.1, 0.070, Some(24.5));
+    cross_check(
+        "P",
+        &s,
+        baseline(Law::P { kp: 0.5 * wr }),
+        24.8,
+        0.048,
+        Some(27.4),
+    );
+    cross_check(
+        "PD",
+        &s,
+        baseline(Law::Pd {
+            kp: wr,
+            kd: 1.0 / 1000.0,
+        }),
+        23.9,
+        0.026,
+        Some(58.3),
+    );
+    cross_check(
+        "low-pass",
+        &s,
+        baseline(Law::Lowpass {
+            kp: 0.32 * wr,
+            pole: 50.0,
+        }),
+        24.1,
+        0.070,
+        Some(24.5),
+    );
 }
 
 #[test]
@@ -355,13 +437,34 @@ fn figures_of_fig_10_and_11() {
     };
     let mut model = loop_params(1000.0, 20.0);
     model.feedback = Feedback::Model;
-    cross_check("eq. 19, servo 25/s", &slow, force(1.0, model), 11.5, 0.142, Some(11.3));
-    cross_check("eq. 20, servo 25/s", &slow, force(1.0, loop_params(1000.0, 20.0)), 0.0, 0.184, Some(0.0));
+    cross_check(
+        "eq. 19, servo 25/s",
+        &slow,
+        force(1.0, model),
+        11.5,
+        0.142,
+        Some(11.3),
+    );
+    cross_check(
+        "eq. 20, servo 25/s",
+        &slow,
+        force(1.0, loop_params(1000.0, 20.0)),
+        0.0,
+        0.184,
+        Some(0.0),
+    );
     let stiff = Setup {
         stiffness: 2000.0,
         ..Setup::default()
     };
-    cross_check("2000 N/m", &stiff, force(1.0, loop_params(1000.0, 20.0)), 19.2, 0.070, None);
+    cross_check(
+        "2000 N/m",
+        &stiff,
+        force(1.0, loop_params(1000.0, 20.0)),
+        19.2,
+        0.070,
+        None,
+    );
 }
 
 #[test]
@@ -392,13 +495,24 @@ fn practical_step_of_fig_16() {
     }
     let before = ls.record().f_act[Z];
     assert!((before - 2.0).abs() < 0.01, "{before}");
-    ls.core.retune(Z, &ControllerSpec { a_max: Some(1.0), ..force(6.0, p) }).unwrap();
+    ls.core
+        .retune(
+            Z,
+            &ControllerSpec {
+                a_max: Some(1.0),
+                ..force(6.0, p)
+            },
+        )
+        .unwrap();
     let mut peak = 0.0f64;
     for _ in 0..400 {
         ls.cycle().unwrap();
         peak = peak.max(ls.record().f_act[Z]);
     }
     let overshoot = 100.0 * (peak - 6.0) / 4.0;
-    assert!(overshoot > 0.5 && overshoot < 4.0, "overshoot {overshoot:.2} % of the step");
+    assert!(
+        overshoot > 0.5 && overshoot < 4.0,
+        "overshoot {overshoot:.2} % of the step"
+    );
     assert!((ls.record().f_act[Z] - 6.0).abs() < 0.01);
 }

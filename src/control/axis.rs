@@ -215,9 +215,7 @@ impl Axis {
             mode: spec.mode,
             v_max,
             a_max,
-            max_correction: spec
-                .max_correction
-                .unwrap_or(self.settings.max_correction),
+            max_correction: spec.max_correction.unwrap_or(self.settings.max_correction),
             max_force: spec.max_force.unwrap_or(self.settings.max_force),
             limiter: Limiter::new(v_max, a_max, self.cycle),
             gains,
@@ -262,8 +260,7 @@ impl Axis {
             if sensor_params != self.sensor_params {
                 // Start the new model in its steady state at the current estimate.
                 let now = self.sensor.output();
-                self.sensor =
-                    SensorModel::new(sensor_params.0, sensor_params.1, self.cycle, now);
+                self.sensor = SensorModel::new(sensor_params.0, sensor_params.1, self.cycle, now);
                 self.sensor_params = sensor_params;
             }
         }
@@ -297,7 +294,11 @@ impl Axis {
         if !input.f_act.is_finite() || !input.servo_error.is_finite() {
             fault = Some(Fault::BadMeasurement);
         }
-        let f_act = if input.f_act.is_finite() { input.f_act } else { 0.0 };
+        let f_act = if input.f_act.is_finite() {
+            input.f_act
+        } else {
+            0.0
+        };
 
         let wanted = match self.settings.mode {
             Mode::Position => 0.0,
@@ -359,7 +360,13 @@ impl Axis {
     /// The increment wanted by a force, impedance or distance loop.
     /// `force_error` is f_des - f_act, or d_des - d_act for distance, whose
     /// stiffness is -1, so that Δp_des = force_error / k_s (eq. 1) for all.
-    fn loop_increment(&mut self, p: &LoopParams, k_rel: f64, force_error: f64, p_act_sensed: f64) -> f64 {
+    fn loop_increment(
+        &mut self,
+        p: &LoopParams,
+        k_rel: f64,
+        force_error: f64,
+        p_act_sensed: f64,
+    ) -> f64 {
         let t = self.cycle;
         let (g1, g2) = self.settings.gains;
         match p.law {

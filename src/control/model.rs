@@ -65,7 +65,12 @@ impl SensorModel {
     /// A sensor with `delay_cycles` of dead time (at most
     /// [`MAX_DELAY_CYCLES`]) and first-order bandwidth `bandwidth` (1/s),
     /// sampled every `cycle` seconds, starting at rest at `initial`.
-    pub fn new(delay_cycles: usize, bandwidth: Option<f64>, cycle: f64, initial: f64) -> SensorModel {
+    pub fn new(
+        delay_cycles: usize,
+        bandwidth: Option<f64>,
+        cycle: f64,
+        initial: f64,
+    ) -> SensorModel {
         let delay = delay_cycles.min(MAX_DELAY_CYCLES);
         SensorModel {
             delay,
@@ -137,7 +142,9 @@ mod tests {
     #[test]
     fn sensor_model_delays_by_whole_cycles() {
         let mut s = SensorModel::new(5, None, 0.002, 0.0);
-        let out: Vec<f64> = (0..8).map(|k| s.step(if k >= 1 { 1.0 } else { 0.0 })).collect();
+        let out: Vec<f64> = (0..8)
+            .map(|k| s.step(if k >= 1 { 1.0 } else { 0.0 }))
+            .collect();
         assert_eq!(out, [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0]);
     }
 

@@ -194,7 +194,9 @@ pub enum ParamError {
         value: f64,
     },
     /// The sensor dead time is longer than the predictor can model.
-    #[error("the sensor dead time of {cycles} cycles exceeds the {max} cycles the predictor models")]
+    #[error(
+        "the sensor dead time of {cycles} cycles exceeds the {max} cycles the predictor models"
+    )]
     DelayTooLong {
         /// The delay in cycles.
         cycles: usize,

@@ -39,7 +39,9 @@ impl Interpreter<'_> {
         match &expr.kind {
             ExprKind::Quantity { value, unit } => {
                 let (scale, dim) = match unit {
-                    Some(u) => unit_value(u).ok_or_else(|| Stop::internal(u.span, "unknown unit"))?,
+                    Some(u) => {
+                        unit_value(u).ok_or_else(|| Stop::internal(u.span, "unknown unit"))?
+                    }
                     None => (1.0, Dim::NONE),
                 };
                 Ok(Value::num(value * scale, dim))
@@ -54,7 +56,10 @@ impl Interpreter<'_> {
                 match (op, v) {
                     (UnaryOp::Neg, Value::Num(q)) => Ok(Value::num(-q.value, q.dim)),
                     (UnaryOp::Not, Value::Bool(b)) => Ok(Value::Bool(!b)),
-                    (_, v) => Err(Stop::internal(expr.span, format!("cannot apply the operator to a {}", v.kind()))),
+                    (_, v) => Err(Stop::internal(
+                        expr.span,
+                        format!("cannot apply the operator to a {}", v.kind()),
+                    )),
                 }
             }
             ExprKind::Binary { op, lhs, rhs, .. } => {
@@ -76,7 +81,12 @@ impl Interpreter<'_> {
                 for e in items {
                     match self.eval(e)? {
                         Value::Num(q) => v.push(q),
-                        other => return Err(Stop::internal(e.span, format!("a vector holds quantities, not a {}", other.kind()))),
+                        other => {
+                            return Err(Stop::internal(
+                                e.span,
+                                format!("a vector holds quantities, not a {}", other.kind()),
+                            ))
+                        }
                     }
                 }
                 Ok(Value::Vector(v.into()))
@@ -88,7 +98,10 @@ impl Interpreter<'_> {
     pub(super) fn truth(&mut self, expr: &Expr) -> Exec<bool> {
         match self.eval(expr)? {
             Value::Bool(b) => Ok(b),
-            other => Err(Stop::internal(expr.span, format!("a condition must be true or false, not a {}", other.kind()))),
+            other => Err(Stop::internal(
+                expr.span,
+                format!("a condition must be true or false, not a {}", other.kind()),
+            )),
         }
     }
 
@@ -96,7 +109,10 @@ impl Interpreter<'_> {
     pub(super) fn quantity(&mut self, expr: &Expr) -> Exec<Quantity> {
         match self.eval(expr)? {
             Value::Num(q) => Ok(q),
-            other => Err(Stop::internal(expr.span, format!("expected a quantity, found a {}", other.kind()))),
+            other => Err(Stop::internal(
+                expr.span,
+                format!("expected a quantity, found a {}", other.kind()),
+            )),
         }
     }
 
@@ -139,25 +155,41 @@ impl Interpreter<'_> {
                     let index = *index;
                     self.ensure_machine(span)?;
                     let m = self.machine.as_ref().expect("machine built");
-                    Ok(Value::num(m.target.measurement().distances[index], Dim::LENGTH))
+                    Ok(Value::num(
+                        m.target.measurement().distances[index],
+                        Dim::LENGTH,
+                    ))
                 }
-                (SensorDecl::Force(_), "value") => Err(Stop::error(span, "a force sensor is read with `force.x` ... `force.rz`")),
-                _ => Err(Stop::internal(span, format!("a sensor has no field `{field}`"))),
+                (SensorDecl::Force(_), "value") => Err(Stop::error(
+                    span,
+                    "a force sensor is read with `force.x` ... `force.rz`",
+                )),
+                _ => Err(Stop::internal(
+                    span,
+                    format!("a sensor has no field `{field}`"),
+                )),
             },
             Value::Vector(v) => {
                 let i = ["x", "y", "z"].iter().position(|a| *a == field);
                 match i.and_then(|i| v.get(i)) {
                     Some(q) => Ok(Value::Num(*q)),
-                    None => Err(Stop::internal(span, format!("a vector has no field `{field}`"))),
+                    None => Err(Stop::internal(
+                        span,
+                        format!("a vector has no field `{field}`"),
+                    )),
                 }
             }
-            other => Err(Stop::internal(span, format!("a {} has no field `{field}`", other.kind()))),
+            other => Err(Stop::internal(
+                span,
+                format!("a {} has no field `{field}`", other.kind()),
+            )),
         }
     }
 
     /// `force.x` ... `force.rz`: the measured wrench in the active task frame.
     fn force_reading(&mut self, field: &str, span: Span) -> Exec<Value> {
-        let i = axis_index(field).ok_or_else(|| Stop::internal(span, format!("`force` has no axis `{field}`")))?;
+        let i = axis_index(field)
+            .ok_or_else(|| Stop::internal(span, format!("`force` has no axis `{field}`")))?;
         self.ensure_machine(span)?;
         let m = self.machine.as_ref().expect("machine built");
         let wrench = rotate(&m.rotation.transpose(), &m.target.measurement().wrench);
@@ -167,7 +199,8 @@ impl Interpreter<'_> {
 
     /// `pos.x` ... `pos.rz`: the actual pose in the active task frame.
     fn pos_reading(&mut self, field: &str, span: Span) -> Exec<Value> {
-        let i = axis_index(field).ok_or_else(|| Stop::internal(span, format!("`pos` has no axis `{field}`")))?;
+        let i = axis_index(field)
+            .ok_or_else(|| Stop::internal(span, format!("`pos` has no axis `{field}`")))?;
         self.ensure_machine(span)?;
         let m = self.machine.as_ref().expect("machine built");
         let p = m.record().p_act;
@@ -178,7 +211,10 @@ impl Interpreter<'_> {
     fn call(&mut self, call: &Call) -> Exec<Value> {
         let name = call.callee.name.as_str();
         if let Some(Value::Func(f)) = self.lookup(name).cloned().or_else(|| {
-            self.fns.iter().position(|f| f.name == name).map(Value::Func)
+            self.fns
+                .iter()
+                .position(|f| f.name == name)
+                .map(Value::Func)
         }) {
             return self.call_fn(f, call);
         }
@@ -197,7 +233,10 @@ impl Interpreter<'_> {
             if a.dim == b.dim {
                 Ok(())
             } else {
-                Err(Stop::internal(span, format!("`{name}` of {} and {}", a.dim, b.dim)))
+                Err(Stop::internal(
+                    span,
+                    format!("`{name}` of {} and {}", a.dim, b.dim),
+                ))
             }
         };
         let number = |v: f64| Ok(Value::num(v, Dim::NONE));
@@ -222,14 +261,22 @@ impl Interpreter<'_> {
                 };
                 let detail = self.describe_condition(&call.args[0].value);
                 Err(Stop::Error(Box::new(
-                    crate::diag::Diag::error(crate::diag::Kind::Runtime, "fprog::assert", call.args[0].value.span, format!("{message} (at t = {:.3} s)", self.time()))
-                        .with_label(detail),
+                    crate::diag::Diag::error(
+                        crate::diag::Kind::Runtime,
+                        "fprog::assert",
+                        call.args[0].value.span,
+                        format!("{message} (at t = {:.3} s)", self.time()),
+                    )
+                    .with_label(detail),
                 )))
             }
             "abs" => q(0).map(|a| Value::num(a.value.abs(), a.dim)),
             "sqrt" => {
                 let a = q(0)?;
-                let dim = a.dim.sqrt().ok_or_else(|| Stop::internal(span, "sqrt of an odd dimension"))?;
+                let dim = a
+                    .dim
+                    .sqrt()
+                    .ok_or_else(|| Stop::internal(span, "sqrt of an odd dimension"))?;
                 if a.value < 0.0 {
                     return Err(Stop::error(span, format!("sqrt of a negative value ({a})")));
                 }
@@ -238,7 +285,11 @@ impl Interpreter<'_> {
             "min" | "max" => {
                 let (a, b) = (q(0)?, q(1)?);
                 same(a, b)?;
-                let v = if name == "min" { a.value.min(b.value) } else { a.value.max(b.value) };
+                let v = if name == "min" {
+                    a.value.min(b.value)
+                } else {
+                    a.value.max(b.value)
+                };
                 Ok(Value::num(v, a.dim))
             }
             "clamp" => {
@@ -257,13 +308,19 @@ impl Interpreter<'_> {
             }
             "floor" => q(0).map(|a| Value::num(a.value.floor(), a.dim)),
             "round" => q(0).map(|a| Value::num(a.value.round(), a.dim)),
-            "trans" => Ok(Value::Frame(Frame::trans(q(0)?.value, q(1)?.value, q(2)?.value))),
+            "trans" => Ok(Value::Frame(Frame::trans(
+                q(0)?.value,
+                q(1)?.value,
+                q(2)?.value,
+            ))),
             "rot_x" => Ok(Value::Frame(Frame::rot(Vector3::x(), q(0)?.value))),
             "rot_y" => Ok(Value::Frame(Frame::rot(Vector3::y(), q(0)?.value))),
             "rot_z" => Ok(Value::Frame(Frame::rot(Vector3::z(), q(0)?.value))),
             "rpy" => {
                 let (r, p, y) = (q(0)?.value, q(1)?.value, q(2)?.value);
-                let rot = Frame::rot(Vector3::z(), y).compose(&Frame::rot(Vector3::y(), p)).compose(&Frame::rot(Vector3::x(), r));
+                let rot = Frame::rot(Vector3::z(), y)
+                    .compose(&Frame::rot(Vector3::y(), p))
+                    .compose(&Frame::rot(Vector3::x(), r));
                 Ok(Value::Frame(rot))
             }
             "joints" => {
@@ -273,21 +330,30 @@ impl Interpreter<'_> {
                 }
                 Ok(Value::Joints(j))
             }
-            _ => Err(Stop::internal(call.callee.span, format!("unknown function `{name}`"))),
+            _ => Err(Stop::internal(
+                call.callee.span,
+                format!("unknown function `{name}`"),
+            )),
         }
     }
 
     fn call_fn(&mut self, f: usize, call: &Call) -> Exec<Value> {
         let def = self.fns[f].clone();
         if def.params.len() != call.args.len() {
-            return Err(Stop::internal(call.span, format!("`{}` takes {} arguments", def.name, def.params.len())));
+            return Err(Stop::internal(
+                call.span,
+                format!("`{}` takes {} arguments", def.name, def.params.len()),
+            ));
         }
         let mut frame = Vec::with_capacity(def.params.len());
         for (p, a) in def.params.iter().zip(&call.args) {
             frame.push((p.name.clone(), self.eval(&a.value)?));
         }
         if self.scopes.len() > 200 {
-            return Err(Stop::error(call.span, "functions nest too deeply (more than 200 calls)"));
+            return Err(Stop::error(
+                call.span,
+                "functions nest too deeply (more than 200 calls)",
+            ));
         }
         self.scopes.push(frame);
         let result = self.exec_block_in_scope(&def.body.stmts);
@@ -302,7 +368,9 @@ impl Interpreter<'_> {
     /// For a failed condition `a < b`, the values of both sides.
     pub(super) fn describe_condition(&mut self, expr: &Expr) -> String {
         match &expr.kind {
-            ExprKind::Binary { op, lhs, rhs, .. } if !matches!(op, BinaryOp::And | BinaryOp::Or) => {
+            ExprKind::Binary { op, lhs, rhs, .. }
+                if !matches!(op, BinaryOp::And | BinaryOp::Or) =>
+            {
                 match (self.eval(lhs), self.eval(rhs)) {
                     (Ok(l), Ok(r)) => format!("{l} {} {r} is false", op.symbol()),
                     _ => "this is false".to_string(),
@@ -323,7 +391,10 @@ fn binary(op: BinaryOp, l: Value, r: Value, span: Span) -> Exec<Value> {
                 if a.dim == b.dim {
                     Ok(())
                 } else {
-                    Err(Stop::internal(span, format!("`{}` of {} and {}", op.symbol(), a.dim, b.dim)))
+                    Err(Stop::internal(
+                        span,
+                        format!("`{}` of {} and {}", op.symbol(), a.dim, b.dim),
+                    ))
                 }
             };
             let cmp = |x: bool| Ok(Value::Bool(x));
@@ -354,11 +425,23 @@ fn binary(op: BinaryOp, l: Value, r: Value, span: Span) -> Exec<Value> {
             }
         }
         (Value::Frame(a), Value::Frame(b)) if op == B::Mul => Ok(Value::Frame(a.compose(&b))),
-        (Value::Bool(a), Value::Bool(b)) if matches!(op, B::Eq | B::Ne) => Ok(Value::Bool((a == b) == (op == B::Eq))),
-        (Value::Str(a), Value::Str(b)) if op == B::Add => Ok(Value::Str(Rc::from(format!("{a}{b}").as_str()))),
-        (Value::Num(a), Value::Vector(v)) | (Value::Vector(v), Value::Num(a)) if op == B::Mul => {
-            Ok(Value::Vector(v.iter().map(|q| Quantity::new(q.value * a.value, q.dim.mul(a.dim))).collect::<Vec<_>>().into()))
+        (Value::Bool(a), Value::Bool(b)) if matches!(op, B::Eq | B::Ne) => {
+            Ok(Value::Bool((a == b) == (op == B::Eq)))
         }
-        (l, r) => Err(Stop::internal(span, format!("`{}` of a {} and a {}", op.symbol(), l.kind(), r.kind()))),
+        (Value::Str(a), Value::Str(b)) if op == B::Add => {
+            Ok(Value::Str(Rc::from(format!("{a}{b}").as_str())))
+        }
+        (Value::Num(a), Value::Vector(v)) | (Value::Vector(v), Value::Num(a)) if op == B::Mul => {
+            Ok(Value::Vector(
+                v.iter()
+                    .map(|q| Quantity::new(q.value * a.value, q.dim.mul(a.dim)))
+                    .collect::<Vec<_>>()
+                    .into(),
+            ))
+        }
+        (l, r) => Err(Stop::internal(
+            span,
+            format!("`{}` of a {} and a {}", op.symbol(), l.kind(), r.kind()),
+        )),
     }
 }

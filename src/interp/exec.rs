@@ -42,7 +42,10 @@ impl Interpreter<'_> {
     }
 
     fn define(&mut self, name: &Ident, value: Value) {
-        self.scopes.last_mut().expect("a scope").push((name.name.clone(), value));
+        self.scopes
+            .last_mut()
+            .expect("a scope")
+            .push((name.name.clone(), value));
     }
 
     fn statement_text(&self, span: Span) -> String {
@@ -60,7 +63,11 @@ impl Interpreter<'_> {
         self.current = span;
         let is_motion = matches!(
             stmt.kind,
-            StmtKind::Move { .. } | StmtKind::Wait { .. } | StmtKind::WaitUntil { .. } | StmtKind::With { .. } | StmtKind::Switch { .. }
+            StmtKind::Move { .. }
+                | StmtKind::Wait { .. }
+                | StmtKind::WaitUntil { .. }
+                | StmtKind::With { .. }
+                | StmtKind::Switch { .. }
         );
         if is_motion {
             let text = self.statement_text(span);
@@ -76,7 +83,10 @@ impl Interpreter<'_> {
             }
             StmtKind::World { objects } => {
                 if self.machine.is_some() {
-                    return Err(Stop::error(span, "the world must be declared before the robot first moves"));
+                    return Err(Stop::error(
+                        span,
+                        "the world must be declared before the robot first moves",
+                    ));
                 }
                 for o in objects {
                     self.declare_world_object(o.name.as_ref().map(|n| n.name.as_str()), &o.call)?;
@@ -103,7 +113,11 @@ impl Interpreter<'_> {
                 Ok(())
             }
             StmtKind::Assign { target, value } => self.assign(target, value, span),
-            StmtKind::If { cond, then, otherwise } => {
+            StmtKind::If {
+                cond,
+                then,
+                otherwise,
+            } => {
                 if self.truth(cond)? {
                     self.block(then)
                 } else if let Some(b) = otherwise {
@@ -122,7 +136,10 @@ impl Interpreter<'_> {
             StmtKind::Repeat { count, body } => {
                 let n = self.quantity(count)?.value;
                 if !(n >= 0.0 && n.fract() == 0.0) {
-                    return Err(Stop::error(count.span, format!("`repeat` needs a whole number of passes, not {n}")));
+                    return Err(Stop::error(
+                        count.span,
+                        format!("`repeat` needs a whole number of passes, not {n}"),
+                    ));
                 }
                 for _ in 0..n as u64 {
                     self.check_interrupt()?;
@@ -130,13 +147,19 @@ impl Interpreter<'_> {
                 }
                 Ok(())
             }
-            StmtKind::For { var, start, end, body } => {
+            StmtKind::For {
+                var,
+                start,
+                end,
+                body,
+            } => {
                 let a = self.quantity(start)?;
                 let b = self.quantity(end)?;
                 let mut i = a.value;
                 while i < b.value {
                     self.check_interrupt()?;
-                    self.scopes.push(vec![(var.name.clone(), Value::num(i, a.dim))]);
+                    self.scopes
+                        .push(vec![(var.name.clone(), Value::num(i, a.dim))]);
                     let r = self.exec_block_in_scope(&body.stmts);
                     self.scopes.pop();
                     r?;
@@ -145,15 +168,35 @@ impl Interpreter<'_> {
                 Ok(())
             }
             StmtKind::With { task, body } => self.with_task(task, body, span),
-            StmtKind::Switch { task, axis, controller } => self.switch(task, axis, controller),
-            StmtKind::Move { kind, target, speed, accel, until, .. } => {
-                self.move_to(*kind, target, speed.as_ref(), accel.as_ref(), until.as_ref(), span)
-            }
+            StmtKind::Switch {
+                task,
+                axis,
+                controller,
+            } => self.switch(task, axis, controller),
+            StmtKind::Move {
+                kind,
+                target,
+                speed,
+                accel,
+                until,
+                ..
+            } => self.move_to(
+                *kind,
+                target,
+                speed.as_ref(),
+                accel.as_ref(),
+                until.as_ref(),
+                span,
+            ),
             StmtKind::Wait { duration } => {
                 let d = self.quantity(duration)?.value;
                 self.wait(d, span)
             }
-            StmtKind::WaitUntil { cond, timeout, otherwise } => self.wait_until(cond, timeout.as_ref(), otherwise.as_ref(), span),
+            StmtKind::WaitUntil {
+                cond,
+                timeout,
+                otherwise,
+            } => self.wait_until(cond, timeout.as_ref(), otherwise.as_ref(), span),
             StmtKind::Return { value } => {
                 let v = match value {
                     Some(e) => self.eval(e)?,
@@ -178,10 +221,21 @@ impl Interpreter<'_> {
         Ok(())
     }
 
-    fn declare_task(&mut self, name: &Ident, frame: &Expr, axes: &[crate::syntax::ast::AxisDecl], span: Span) -> Exec<()> {
+    fn declare_task(
+        &mut self,
+        name: &Ident,
+        frame: &Expr,
+        axes: &[crate::syntax::ast::AxisDecl],
+        span: Span,
+    ) -> Exec<()> {
         let frame = match self.eval(frame)? {
             Value::Frame(f) => f,
-            other => return Err(Stop::internal(span, format!("a task frame must be a frame, not a {}", other.kind()))),
+            other => {
+                return Err(Stop::internal(
+                    span,
+                    format!("a task frame must be a frame, not a {}", other.kind()),
+                ))
+            }
         };
         if self.decls.robot.is_none() {
             return Err(Stop::error(span, "declare the robot before its tasks"));
@@ -189,7 +243,8 @@ impl Interpreter<'_> {
         let mut specs = [ControllerSpec::new(crate::control::Mode::Position); 6];
         let mut distance_sensor = [None; 6];
         for a in axes {
-            let i = axis_index(&a.axis.name).ok_or_else(|| Stop::internal(a.axis.span, "unknown axis"))?;
+            let i = axis_index(&a.axis.name)
+                .ok_or_else(|| Stop::internal(a.axis.span, "unknown axis"))?;
             let (spec, sensor) = self.controller_spec(&a.controller, i)?;
             specs[i] = spec;
             distance_sensor[i] = sensor;
@@ -235,7 +290,10 @@ impl Interpreter<'_> {
     fn with_task(&mut self, task: &Ident, body: &Block, span: Span) -> Exec<()> {
         let t = self.task_index(task)?;
         if let Some(active) = self.active {
-            return Err(Stop::error(span, format!("task `{}` is already active", self.decls.tasks[active].name)));
+            return Err(Stop::error(
+                span,
+                format!("task `{}` is already active", self.decls.tasks[active].name),
+            ));
         }
         self.ensure_machine(span)?;
         // let the motion so far come to rest so the frame can change
@@ -248,7 +306,9 @@ impl Interpreter<'_> {
             m.origin = origin;
             m.distance_sensor = decl.distance_sensor;
             for (i, spec) in decl.specs.iter().enumerate() {
-                m.core.switch(i, spec).map_err(|e| Stop::error(span, format!("axis {}: {e}", AXES[i])))?;
+                m.core
+                    .switch(i, spec)
+                    .map_err(|e| Stop::error(span, format!("axis {}: {e}", AXES[i])))?;
             }
         }
         self.active = Some(t);
@@ -267,7 +327,9 @@ impl Interpreter<'_> {
             let m = self.machine.as_mut().expect("machine built");
             for i in 0..6 {
                 let keep = ControllerSpec::new(crate::control::Mode::Position);
-                m.core.switch(i, &keep).map_err(|e| Stop::internal(span, e.to_string()))?;
+                m.core
+                    .switch(i, &keep)
+                    .map_err(|e| Stop::internal(span, e.to_string()))?;
             }
         }
         self.settle(span)?;
@@ -310,23 +372,32 @@ impl Interpreter<'_> {
                         return Ok(());
                     }
                 }
-                Err(Stop::internal(name.span, format!("assignment to undeclared `{}`", name.name)))
+                Err(Stop::internal(
+                    name.span,
+                    format!("assignment to undeclared `{}`", name.name),
+                ))
             }
-            [world, object, param] if world.name == "world" => self.assign_world(object, param, &v, span),
+            [world, object, param] if world.name == "world" => {
+                self.assign_world(object, param, &v, span)
+            }
             [task, axis, param] => {
                 let t = self.task_index(task)?;
-                let i = axis_index(&axis.name).ok_or_else(|| Stop::internal(axis.span, "unknown axis"))?;
+                let i = axis_index(&axis.name)
+                    .ok_or_else(|| Stop::internal(axis.span, "unknown axis"))?;
                 let mut spec = self.decls.tasks[t].specs[i];
                 set_param(&mut spec, &param.name, &v, value.span)?;
                 if param.name == "stiffness" {
                     // k_r stays what it was: nothing to do, k_rel is relative
                 }
                 let cycle = self.decls.robot.map_or(0.002, |r| r.cycle);
-                spec.validate(cycle).map_err(|e| Stop::error(value.span, format!("axis {}: {e}", AXES[i])))?;
+                spec.validate(cycle)
+                    .map_err(|e| Stop::error(value.span, format!("axis {}: {e}", AXES[i])))?;
                 self.decls.tasks[t].specs[i] = spec;
                 if self.active == Some(t) {
                     let m = self.machine.as_mut().expect("machine built");
-                    m.core.retune(i, &spec).map_err(|e| Stop::error(value.span, format!("axis {}: {e}", AXES[i])))?;
+                    m.core
+                        .retune(i, &spec)
+                        .map_err(|e| Stop::error(value.span, format!("axis {}: {e}", AXES[i])))?;
                     let text = format!("{}.{}.{} = {v}", task.name, axis.name, param.name);
                     self.event(span, &text);
                 }
@@ -342,27 +413,41 @@ impl Interpreter<'_> {
             None => Some(&mut self.decls.world),
         }
         .ok_or_else(|| Stop::error(span, "the world can only be changed in simulation"))?;
-        let obj = world
-            .find_mut(&object.name)
-            .ok_or_else(|| Stop::error(object.span, format!("no world object `{}`", object.name)))?;
+        let obj = world.find_mut(&object.name).ok_or_else(|| {
+            Stop::error(object.span, format!("no world object `{}`", object.name))
+        })?;
         let num = match v {
             Value::Num(q) => Some(q.value),
             _ => None,
         };
         match (&mut obj.shape, param.name.as_str(), num) {
             (Shape::Spring { at, .. }, "at", Some(x)) => *at = x,
-            (Shape::Spring { stiffness, .. } | Shape::Plane { stiffness, .. }, "stiffness", Some(x)) => {
+            (
+                Shape::Spring { stiffness, .. } | Shape::Plane { stiffness, .. },
+                "stiffness",
+                Some(x),
+            ) => {
                 if !(x > 0.0) {
-                    return Err(Stop::error(span, format!("stiffness must be positive, not {v}")));
+                    return Err(Stop::error(
+                        span,
+                        format!("stiffness must be positive, not {v}"),
+                    ));
                 }
                 *stiffness = x
             }
             (Shape::Plane { friction, .. }, "friction", Some(x)) => *friction = x.max(0.0),
             (Shape::Plane { point, .. }, "point", None) => match v {
-                Value::Vector(p) if p.len() == 3 => *point = nalgebra::Vector3::new(p[0].value, p[1].value, p[2].value),
+                Value::Vector(p) if p.len() == 3 => {
+                    *point = nalgebra::Vector3::new(p[0].value, p[1].value, p[2].value)
+                }
                 _ => return Err(Stop::internal(span, "a point is a vector of three lengths")),
             },
-            _ => return Err(Stop::internal(param.span, format!("a world object has no parameter `{}`", param.name))),
+            _ => {
+                return Err(Stop::internal(
+                    param.span,
+                    format!("a world object has no parameter `{}`", param.name),
+                ))
+            }
         }
         let text = format!("world.{}.{} = {v}", object.name, param.name);
         self.event(span, &text);

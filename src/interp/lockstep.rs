@@ -66,7 +66,10 @@ impl<T: Target> Lockstep<T> {
     /// What each axis measures now, in the task frame: the wrench the robot
     /// exerts, or the distance on a distance axis.
     pub fn task_measurement(&self) -> Six {
-        let wrench = rotate(&self.rotation.transpose(), &self.target.measurement().wrench);
+        let wrench = rotate(
+            &self.rotation.transpose(),
+            &self.target.measurement().wrench,
+        );
         let distance = self.distances();
         let modes = self.core.modes();
         core::array::from_fn(|i| {

@@ -33,9 +33,19 @@ impl Profile {
         let t_acc = v / a;
         if v * t_acc >= 1.0 {
             let v = a.sqrt();
-            Profile { v, a, t_acc: v / a, t_flat: 0.0 }
+            Profile {
+                v,
+                a,
+                t_acc: v / a,
+                t_flat: 0.0,
+            }
         } else {
-            Profile { v, a, t_acc, t_flat: (1.0 - v * t_acc) / v }
+            Profile {
+                v,
+                a,
+                t_acc,
+                t_flat: (1.0 - v * t_acc) / v,
+            }
         }
     }
 
@@ -51,7 +61,10 @@ impl Profile {
         } else if t < self.t_acc {
             (0.5 * self.a * t * t, self.a * t)
         } else if t < self.t_acc + self.t_flat {
-            (0.5 * self.v * self.t_acc + self.v * (t - self.t_acc), self.v)
+            (
+                0.5 * self.v * self.t_acc + self.v * (t - self.t_acc),
+                self.v,
+            )
         } else if t < total {
             let r = total - t;
             (1.0 - 0.5 * self.a * r * r, self.a * r)
@@ -92,7 +105,11 @@ impl Motion {
             Some((s0, v0, t0)) => {
                 let a = self.profile.a;
                 let tau = (self.t - t0).min(v0 / a);
-                (s0 + v0 * tau - 0.5 * a * tau * tau, v0 - a * tau, v0 - a * tau <= 0.0)
+                (
+                    s0 + v0 * tau - 0.5 * a * tau * tau,
+                    v0 - a * tau,
+                    v0 - a * tau <= 0.0,
+                )
             }
         };
         let pose = core::array::from_fn(|i| self.from[i] + s * (self.to[i] - self.from[i]));
@@ -105,7 +122,10 @@ impl Interpreter<'_> {
     /// Runs one control cycle and reports it to the observer.
     pub(super) fn cycle_once(&mut self) -> Exec<()> {
         let span = self.current;
-        let m = self.machine.as_mut().ok_or_else(|| Stop::internal(span, "no robot"))?;
+        let m = self
+            .machine
+            .as_mut()
+            .ok_or_else(|| Stop::internal(span, "no robot"))?;
         let dt = m.target.cycle();
         if let Some(motion) = &mut self.motion {
             let (pose, vel, done) = motion.advance(dt);
@@ -116,9 +136,12 @@ impl Interpreter<'_> {
                 self.motion = None;
             }
         }
-        let out = m
-            .cycle()
-            .map_err(|e| Stop::error(span, format!("the robot stopped at t = {:.3} s: {e}", m.time())))?;
+        let out = m.cycle().map_err(|e| {
+            Stop::error(
+                span,
+                format!("the robot stopped at t = {:.3} s: {e}", m.time()),
+            )
+        })?;
         let axes = m.record();
         let meas = m.target.measurement();
         let joints = JointsRecord {
@@ -146,7 +169,9 @@ impl Interpreter<'_> {
 
     fn fault_error(&self, axis: usize, fault: Fault, span: Span) -> Stop {
         let t = self.time();
-        let task = self.active_task().map_or(String::new(), |n| format!(" of task `{n}`"));
+        let task = self
+            .active_task()
+            .map_or(String::new(), |n| format!(" of task `{n}`"));
         let (rot, name) = (axis >= 3, AXES[axis]);
         let show = |v: f64, d: Dim| Quantity::new(v, d).to_string();
         let len = if rot { Dim::ANGLE } else { Dim::LENGTH };
@@ -171,7 +196,9 @@ impl Interpreter<'_> {
 
     /// Runs cycles until the plan and every correction are at rest.
     pub(super) fn settle(&mut self, span: Span) -> Exec<()> {
-        let Some(m) = &self.machine else { return Ok(()) };
+        let Some(m) = &self.machine else {
+            return Ok(());
+        };
         let limit = (30.0 / m.target.cycle()) as u64;
         for _ in 0..limit {
             let m = self.machine.as_ref().expect("machine built");
@@ -180,7 +207,10 @@ impl Interpreter<'_> {
             }
             self.cycle_once()?;
         }
-        Err(Stop::error(span, "the robot did not come to rest within 30 s"))
+        Err(Stop::error(
+            span,
+            "the robot did not come to rest within 30 s",
+        ))
     }
 
     /// `wait D`: D rounded up to whole cycles.
@@ -195,7 +225,13 @@ impl Interpreter<'_> {
     }
 
     /// `wait until C [timeout T] [else { }]`.
-    pub(super) fn wait_until(&mut self, cond: &Expr, timeout: Option<&Expr>, otherwise: Option<&Block>, span: Span) -> Exec<()> {
+    pub(super) fn wait_until(
+        &mut self,
+        cond: &Expr,
+        timeout: Option<&Expr>,
+        otherwise: Option<&Block>,
+        span: Span,
+    ) -> Exec<()> {
         self.ensure_machine(span)?;
         let timeout = match timeout {
             Some(e) => Some(self.quantity(e)?.value),
@@ -214,9 +250,20 @@ impl Interpreter<'_> {
                     }
                     let detail = self.describe_condition(cond);
                     return Err(Stop::Error(Box::new(
-                        Diag::error(Kind::Runtime, "fprog::timeout", span, format!("timed out after {} at t = {:.3} s", Quantity::new(limit, Dim::TIME), self.time()))
-                            .with_label(detail)
-                            .with_help("add `else { ... }` to handle the timeout, or give it more time"),
+                        Diag::error(
+                            Kind::Runtime,
+                            "fprog::timeout",
+                            span,
+                            format!(
+                                "timed out after {} at t = {:.3} s",
+                                Quantity::new(limit, Dim::TIME),
+                                self.time()
+                            ),
+                        )
+                        .with_label(detail)
+                        .with_help(
+                            "add `else { ... }` to handle the timeout, or give it more time",
+                        ),
                     )));
                 }
             }
@@ -225,7 +272,15 @@ impl Interpreter<'_> {
     }
 
     /// `move ptp|lin to TARGET [speed] [accel] [until]`.
-    pub(super) fn move_to(&mut self, kind: MoveKind, target: &Expr, speed: Option<&Expr>, accel: Option<&Expr>, until: Option<&Expr>, span: Span) -> Exec<()> {
+    pub(super) fn move_to(
+        &mut self,
+        kind: MoveKind,
+        target: &Expr,
+        speed: Option<&Expr>,
+        accel: Option<&Expr>,
+        until: Option<&Expr>,
+        span: Span,
+    ) -> Exec<()> {
         self.ensure_machine(span)?;
         self.settle(span)?;
         let from = self.machine.as_ref().expect("machine built").plan;
@@ -235,19 +290,35 @@ impl Interpreter<'_> {
                 Anchor::Tool => Frame::from_six(&from).compose(&f).to_six(),
             },
             Value::Joints(_) => {
-                return Err(Stop::error(target.span, "the decoupled robot has no joints").with_help("move it to a frame: `move lin to trans(0 mm, 0 mm, 5 mm)`"))
+                return Err(
+                    Stop::error(target.span, "the decoupled robot has no joints")
+                        .with_help("move it to a frame: `move lin to trans(0 mm, 0 mm, 5 mm)`"),
+                )
             }
-            other => return Err(Stop::internal(target.span, format!("cannot move to a {}", other.kind()))),
+            other => {
+                return Err(Stop::internal(
+                    target.span,
+                    format!("cannot move to a {}", other.kind()),
+                ))
+            }
         };
         let robot = self.decls.robot.expect("robot declared");
         let (mut v, mut a) = (DEFAULT_SPEED, DEFAULT_ACCEL);
         if let Some(e) = speed {
             let q = self.quantity(e)?;
-            v = if q.dim.is_none() { q.value * robot.v_max } else { q.value };
+            v = if q.dim.is_none() {
+                q.value * robot.v_max
+            } else {
+                q.value
+            };
         }
         if let Some(e) = accel {
             let q = self.quantity(e)?;
-            a = if q.dim.is_none() { q.value * robot.a_max } else { q.value };
+            a = if q.dim.is_none() {
+                q.value * robot.a_max
+            } else {
+                q.value
+            };
         }
         let (v, a) = match kind {
             MoveKind::Lin | MoveKind::Ptp => (v.min(robot.v_max), a.min(robot.a_max)),
@@ -255,8 +326,12 @@ impl Interpreter<'_> {
         if !(v > 0.0 && a > 0.0) {
             return Err(Stop::error(span, "speed and acceleration must be positive"));
         }
-        let lt = ((to[0] - from[0]).powi(2) + (to[1] - from[1]).powi(2) + (to[2] - from[2]).powi(2)).sqrt();
-        let lr = ((to[3] - from[3]).powi(2) + (to[4] - from[4]).powi(2) + (to[5] - from[5]).powi(2)).sqrt();
+        let lt =
+            ((to[0] - from[0]).powi(2) + (to[1] - from[1]).powi(2) + (to[2] - from[2]).powi(2))
+                .sqrt();
+        let lr =
+            ((to[3] - from[3]).powi(2) + (to[4] - from[4]).powi(2) + (to[5] - from[5]).powi(2))
+                .sqrt();
         if lt == 0.0 && lr == 0.0 {
             return Ok(());
         }

@@ -77,7 +77,9 @@ impl Interpreter<'_> {
         for Arg { name, value, span } in &call.args {
             let v = match (&value.kind, name.as_ref().map(|n| n.name.as_str())) {
                 // bare words of enum-valued parameters and axis names
-                (ExprKind::Name(id), Some("filter" | "feedback" | "law" | "axis")) => Value::Word(Rc::from(id.name.as_str())),
+                (ExprKind::Name(id), Some("filter" | "feedback" | "law" | "axis")) => {
+                    Value::Word(Rc::from(id.name.as_str()))
+                }
                 _ => self.eval(value)?,
             };
             out.push((name.as_ref().map(|n| n.name.clone()), v, *span));
@@ -91,12 +93,18 @@ impl Interpreter<'_> {
             return Err(Stop::error(span, "a program has exactly one robot"));
         }
         let args = self.eval_args(call)?;
-        let get = |name: &str| args.iter().find(|(n, ..)| n.as_deref() == Some(name)).map(|(_, v, s)| (v.clone(), *s));
+        let get = |name: &str| {
+            args.iter()
+                .find(|(n, ..)| n.as_deref() == Some(name))
+                .map(|(_, v, s)| (v.clone(), *s))
+        };
         let num = |name: &str, default: Option<f64>| -> Exec<f64> {
             match get(name) {
                 Some((Value::Num(q), _)) => Ok(q.value),
                 Some((_, s)) => Err(Stop::internal(s, format!("`{name}` is not a quantity"))),
-                None => default.ok_or_else(|| Stop::internal(call.span, format!("`{name}` missing"))),
+                None => {
+                    default.ok_or_else(|| Stop::internal(call.span, format!("`{name}` missing")))
+                }
             }
         };
         let cycle = num("cycle", Some(0.002))?;
@@ -111,7 +119,11 @@ impl Interpreter<'_> {
                 num("a_max", Some(1000.0))?,
             ),
             other => {
-                return Err(Stop::error(call.callee.span, format!("the robot `{other}` is not available in this build")).with_help("use `decoupled(...)`"))
+                return Err(Stop::error(
+                    call.callee.span,
+                    format!("the robot `{other}` is not available in this build"),
+                )
+                .with_help("use `decoupled(...)`"))
             }
         };
         self.decls.robot = Some(RobotDecl {
@@ -140,7 +152,10 @@ impl Interpreter<'_> {
         let decl = match call.callee.name.as_str() {
             "force_torque" => {
                 if self.decls.force_sensor().is_some() {
-                    return Err(Stop::error(call.span, "only one force-torque sensor can be simulated"));
+                    return Err(Stop::error(
+                        call.span,
+                        "only one force-torque sensor can be simulated",
+                    ));
                 }
                 let bandwidth = num("bandwidth", f64::INFINITY);
                 SensorDecl::Force(ForceSensorSpec {
@@ -152,9 +167,17 @@ impl Interpreter<'_> {
                 })
             }
             "distance" => {
-                let index = self.decls.sensors.iter().filter(|(_, s)| matches!(s, SensorDecl::Distance(..))).count();
+                let index = self
+                    .decls
+                    .sensors
+                    .iter()
+                    .filter(|(_, s)| matches!(s, SensorDecl::Distance(..)))
+                    .count();
                 if index >= MAX_DISTANCE_SENSORS {
-                    return Err(Stop::error(call.span, format!("at most {MAX_DISTANCE_SENSORS} distance sensors are supported")));
+                    return Err(Stop::error(
+                        call.span,
+                        format!("at most {MAX_DISTANCE_SENSORS} distance sensors are supported"),
+                    ));
                 }
                 SensorDecl::Distance(
                     DistanceSensorSpec {
@@ -166,7 +189,12 @@ impl Interpreter<'_> {
                     index,
                 )
             }
-            other => return Err(Stop::internal(call.callee.span, format!("unknown sensor `{other}`"))),
+            other => {
+                return Err(Stop::internal(
+                    call.callee.span,
+                    format!("unknown sensor `{other}`"),
+                ))
+            }
         };
         self.decls.sensors.push((name.to_string(), decl));
         Ok(Value::Sensor(self.decls.sensors.len() - 1))
@@ -175,15 +203,24 @@ impl Interpreter<'_> {
     /// One object of `world { }`.
     pub(super) fn declare_world_object(&mut self, name: Option<&str>, call: &Call) -> Exec<()> {
         let args = self.eval_args(call)?;
-        let find = |key: &str| args.iter().find(|(n, ..)| n.as_deref() == Some(key)).map(|(_, v, _)| v.clone());
+        let find = |key: &str| {
+            args.iter()
+                .find(|(n, ..)| n.as_deref() == Some(key))
+                .map(|(_, v, _)| v.clone())
+        };
         let num = |key: &str, default: f64| match find(key) {
             Some(Value::Num(q)) => q.value,
             _ => default,
         };
         let vector = |key: &str| -> Exec<Vector3<f64>> {
             match find(key) {
-                Some(Value::Vector(v)) if v.len() == 3 => Ok(Vector3::new(v[0].value, v[1].value, v[2].value)),
-                _ => Err(Stop::internal(call.span, format!("`{key}` must be a vector of three"))),
+                Some(Value::Vector(v)) if v.len() == 3 => {
+                    Ok(Vector3::new(v[0].value, v[1].value, v[2].value))
+                }
+                _ => Err(Stop::internal(
+                    call.span,
+                    format!("`{key}` must be a vector of three"),
+                )),
             }
         };
         let shape = match call.callee.name.as_str() {
@@ -203,7 +240,10 @@ impl Interpreter<'_> {
                 let normal = vector("normal")?;
                 let norm = normal.norm();
                 if !(norm > 0.0) {
-                    return Err(Stop::error(call.span, "the plane's normal must not be zero"));
+                    return Err(Stop::error(
+                        call.span,
+                        "the plane's normal must not be zero",
+                    ));
                 }
                 Shape::Plane {
                     point: vector("point")?,
@@ -212,7 +252,12 @@ impl Interpreter<'_> {
                     friction: num("friction", 0.0),
                 }
             }
-            other => return Err(Stop::internal(call.callee.span, format!("unknown world object `{other}`"))),
+            other => {
+                return Err(Stop::internal(
+                    call.callee.span,
+                    format!("unknown world object `{other}`"),
+                ))
+            }
         };
         self.decls.world.objects.push(Object {
             name: name.map(str::to_string),
@@ -247,7 +292,9 @@ impl Interpreter<'_> {
             return Ok(());
         }
         let Some(robot) = self.decls.robot else {
-            return Err(Stop::error(span, "no robot is declared").with_help("declare one first: `robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)`"));
+            return Err(Stop::error(span, "no robot is declared").with_help(
+                "declare one first: `robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)`",
+            ));
         };
         let config = SimConfig {
             robot: robot.config,
@@ -283,13 +330,23 @@ impl Interpreter<'_> {
 
     /// The controller an expression names for axis `i`: a bare `position`
     /// or a call `force(...)`, `impedance(...)`, ...
-    pub(super) fn controller_spec(&mut self, expr: &Expr, axis: usize) -> Exec<(ControllerSpec, Option<usize>)> {
+    pub(super) fn controller_spec(
+        &mut self,
+        expr: &Expr,
+        axis: usize,
+    ) -> Exec<(ControllerSpec, Option<usize>)> {
         let (name, call) = match &expr.kind {
             ExprKind::Name(id) => (id.name.as_str(), None),
             ExprKind::Call(call) => (call.callee.name.as_str(), Some(call)),
-            _ => return Err(Stop::internal(expr.span, "a controller must be a name or a call")),
+            _ => {
+                return Err(Stop::internal(
+                    expr.span,
+                    "a controller must be a name or a call",
+                ))
+            }
         };
-        let kind = ModeKind::from_name(name).ok_or_else(|| Stop::internal(expr.span, format!("unknown controller `{name}`")))?;
+        let kind = ModeKind::from_name(name)
+            .ok_or_else(|| Stop::internal(expr.span, format!("unknown controller `{name}`")))?;
         let args = match call {
             Some(c) => self.eval_args(c)?,
             None => Vec::new(),
@@ -303,7 +360,11 @@ impl Interpreter<'_> {
             servo_omega: defaults.servo_omega,
             servo_zeta: defaults.servo_zeta,
             sensor_delay: if distance { 0.0 } else { defaults.sensor_delay },
-            sensor_bandwidth: if distance { None } else { defaults.sensor_bandwidth },
+            sensor_bandwidth: if distance {
+                None
+            } else {
+                defaults.sensor_bandwidth
+            },
             law: Law::Predictive,
         };
         let mode = match kind {
@@ -343,18 +404,25 @@ impl Interpreter<'_> {
                                 params.sensor_delay = d.delay;
                             }
                         }
-                        SensorDecl::Force(_) => return Err(Stop::internal(*span, "distance control needs a distance sensor")),
+                        SensorDecl::Force(_) => {
+                            return Err(Stop::internal(
+                                *span,
+                                "distance control needs a distance sensor",
+                            ))
+                        }
                     }
                 }
                 Some("k_r") => k_r = Some((value.clone(), *span)),
                 Some(other) => set_param(&mut spec, other, value, *span)?,
             }
         }
-        if let (Some((value, span)), Mode::Impedance { k_rel, params, .. }) = (k_r, &mut spec.mode) {
+        if let (Some((value, span)), Mode::Impedance { k_rel, params, .. }) = (k_r, &mut spec.mode)
+        {
             *k_rel = num(&value, span)? / params.stiffness;
         }
         let robot = self.decls.robot.expect("robot declared");
-        spec.validate(robot.cycle).map_err(|e| Stop::error(expr.span, format!("axis {}: {e}", AXES[axis])))?;
+        spec.validate(robot.cycle)
+            .map_err(|e| Stop::error(expr.span, format!("axis {}: {e}", AXES[axis])))?;
         Ok((spec, sensor))
     }
 }
@@ -362,19 +430,30 @@ impl Interpreter<'_> {
 fn num(value: &Value, span: Span) -> Exec<f64> {
     match value {
         Value::Num(q) => Ok(q.value),
-        other => Err(Stop::internal(span, format!("expected a quantity, found a {}", other.kind()))),
+        other => Err(Stop::internal(
+            span,
+            format!("expected a quantity, found a {}", other.kind()),
+        )),
     }
 }
 
 fn word(value: &Value, span: Span) -> Exec<&str> {
     match value {
         Value::Word(w) => Ok(w),
-        other => Err(Stop::internal(span, format!("expected a word, found a {}", other.kind()))),
+        other => Err(Stop::internal(
+            span,
+            format!("expected a word, found a {}", other.kind()),
+        )),
     }
 }
 
 /// Sets one parameter of a controller spec by its name in the language.
-pub(super) fn set_param(spec: &mut ControllerSpec, name: &str, value: &Value, span: Span) -> Exec<()> {
+pub(super) fn set_param(
+    spec: &mut ControllerSpec,
+    name: &str,
+    value: &Value,
+    span: Span,
+) -> Exec<()> {
     let bad = || Stop::error(span, format!("the controller has no parameter `{name}`"));
     match name {
         "a_max" => spec.a_max = Some(num(value, span)?),
@@ -461,7 +540,9 @@ fn law_gains(law: &Law) -> (f64, f64, f64) {
 
 fn loop_params_mut(mode: &mut Mode) -> Option<&mut LoopParams> {
     match mode {
-        Mode::Force { params, .. } | Mode::Impedance { params, .. } | Mode::Distance { params, .. } => Some(params),
+        Mode::Force { params, .. }
+        | Mode::Impedance { params, .. }
+        | Mode::Distance { params, .. } => Some(params),
         Mode::Position | Mode::Velocity { .. } => None,
     }
 }

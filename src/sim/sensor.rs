@@ -231,10 +231,12 @@ mod tests {
                 noise: 1.5,
                 ..ideal(1, 0).config
             });
-            (0..100).map(|_| {
-                s.tick(&[0.0; 6]);
-                s.reading()[2]
-            }).collect::<Vec<_>>()
+            (0..100)
+                .map(|_| {
+                    s.tick(&[0.0; 6]);
+                    s.reading()[2]
+                })
+                .collect::<Vec<_>>()
         };
         assert_eq!(run(), run());
         let v = run();

@@ -75,7 +75,11 @@ impl World {
                     }
                 }
                 Shape::Plane { .. } => {
-                    let f = plane_force(&o.shape, &Vector3::new(p[0], p[1], p[2]), &Vector3::new(v[0], v[1], v[2]));
+                    let f = plane_force(
+                        &o.shape,
+                        &Vector3::new(p[0], p[1], p[2]),
+                        &Vector3::new(v[0], v[1], v[2]),
+                    );
                     for i in 0..3 {
                         w[i] += f[i];
                     }
@@ -145,7 +149,11 @@ impl World {
     /// The object with this name, or the only unnamed object of this kind
     /// (`spring`, `plane`) when `name` is the kind.
     pub fn find_mut(&mut self, name: &str) -> Option<&mut Object> {
-        if let Some(i) = self.objects.iter().position(|o| o.name.as_deref() == Some(name)) {
+        if let Some(i) = self
+            .objects
+            .iter()
+            .position(|o| o.name.as_deref() == Some(name))
+        {
             return self.objects.get_mut(i);
         }
         let mut unnamed = self
@@ -217,8 +225,14 @@ mod tests {
     #[test]
     fn spring_pushes_and_never_pulls() {
         let w = spring(0.0);
-        assert_eq!(w.wrench(&[0.0, 0.0, 0.001, 0.0, 0.0, 0.0], &[0.0; 6])[2], 1.0);
-        assert_eq!(w.wrench(&[0.0, 0.0, -0.001, 0.0, 0.0, 0.0], &[0.0; 6])[2], 0.0);
+        assert_eq!(
+            w.wrench(&[0.0, 0.0, 0.001, 0.0, 0.0, 0.0], &[0.0; 6])[2],
+            1.0
+        );
+        assert_eq!(
+            w.wrench(&[0.0, 0.0, -0.001, 0.0, 0.0, 0.0], &[0.0; 6])[2],
+            0.0
+        );
     }
 
     #[test]
@@ -236,7 +250,9 @@ mod tests {
         };
         let f = w.tip_force(&Vector3::new(0.6, 0.1, 0.399), &Vector3::zeros());
         assert!((f[2] + 12.0).abs() < 1e-9);
-        let d = w.distance(&Vector3::new(0.6, 0.0, 0.41), &-Vector3::z()).unwrap();
+        let d = w
+            .distance(&Vector3::new(0.6, 0.0, 0.41), &-Vector3::z())
+            .unwrap();
         assert!((d - 0.01).abs() < 1e-12);
     }
 
@@ -245,6 +261,9 @@ mod tests {
         let w = spring(0.010);
         let d = w.distance(&Vector3::zeros(), &Vector3::z()).unwrap();
         assert!((d - 0.010).abs() < 1e-15);
-        assert_eq!(w.distance(&Vector3::new(0.0, 0.0, 0.02), &Vector3::z()), Some(0.0));
+        assert_eq!(
+            w.distance(&Vector3::new(0.0, 0.0, 0.02), &Vector3::z()),
+            Some(0.0)
+        );
     }
 }

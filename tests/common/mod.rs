@@ -39,7 +39,10 @@ pub fn six_axis_force_task() -> Lockstep<Sim> {
         range: 1e4,
     };
     let config = SimConfig {
-        robot: RobotConfig::Decoupled { omega: 50.0, zeta: 0.75 },
+        robot: RobotConfig::Decoupled {
+            omega: 50.0,
+            zeta: 0.75,
+        },
         cycle: 0.002,
         force_sensor: Some(sensor),
         distance_sensors: vec![],
@@ -47,7 +50,11 @@ pub fn six_axis_force_task() -> Lockstep<Sim> {
             objects: (0..6)
                 .map(|axis| Object {
                     name: None,
-                    shape: Shape::Spring { axis, at: 0.0, stiffness: 1000.0 },
+                    shape: Shape::Spring {
+                        axis,
+                        at: 0.0,
+                        stiffness: 1000.0,
+                    },
                 })
                 .collect(),
         },
@@ -75,7 +82,9 @@ pub fn six_axis_force_task() -> Lockstep<Sim> {
         cycles: 0,
     };
     for i in 0..6 {
-        ls.core.switch(i, &force_spec(1.0 + i as f64)).expect("valid spec");
+        ls.core
+            .switch(i, &force_spec(1.0 + i as f64))
+            .expect("valid spec");
     }
     ls
 }
