@@ -1,0 +1,255 @@
+//! Bumpless switch-over (paper, section 9), supervision and parameter
+//! validation of the controller core on the decoupled plant.
+
+mod common;
+
+use fprog::control::{
+    ControllerSpec, Fault, Feedback, Filter, Law, LoopParams, Mode, ModeKind, ParamError,
+};
+use fprog::sim::world::Shape;
+use fprog::target::Target;
+
+const T: f64 = 0.002;
+const Z: usize = 2;
+
+fn params(c: f64) -> LoopParams {
+    LoopParams {
+        stiffness: 1000.0,
+        c,
+        filter: Filter::Second,
+        feedback: Feedback::ServoError,
+        servo_omega: 50.0,
+        servo_zeta: 0.75,
+        sensor_delay: 0.010,
+        sensor_bandwidth: Some(120.0),
+        law: Law::Predictive,
+    }
+}
+
+/// A small deterministic generator for the switch sequences.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    fn uniform(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+fn random_spec(rng: &mut SplitMix) -> ControllerSpec {
+    let a_max = [None, Some(0.2), Some(0.5), Some(2.0)][(rng.next() % 4) as usize];
+    let c = 10.0 + 60.0 * rng.uniform();
+    let mode = match rng.next() % 5 {
+        0 => Mode::Position,
+        1 => Mode::Velocity {
+            v: 0.004 * (rng.uniform() - 0.5),
+        },
+        2 => Mode::Force {
+            f_des: 5.0 * rng.uniform(),
+            params: params(c),
+        },
+        3 => Mode::Impedance {
+            k_rel: 3.0 * rng.uniform(),
+            f_des: 2.0 * rng.uniform(),
+            params: params(c),
+        },
+        _ => Mode::Force {
+            f_des: 4.0 * rng.uniform(),
+            params: LoopParams {
+                filter: Filter::First,
+                ..params(c)
+            },
+        },
+    };
+    ControllerSpec {
+        a_max,
+        ..ControllerSpec::new(mode)
+    }
+}
+
+#[test]
+fn random_switch_sequences_never_jump_and_hold_the_limits() {
+    let mut rng = SplitMix(2024);
+    let mut switches = 0;
+    let mut kinds = std::collections::BTreeSet::new();
+    for _run in 0..20 {
+        let mut ls = common::six_axis_force_task();
+        let mut previous_v = 0.0f64;
+        let mut previous_p = 0.0f64;
+        for k in 0..3000 {
+            if k % 97 == 0 || rng.uniform() < 0.01 {
+                let spec = random_spec(&mut rng);
+                kinds.insert(format!("{:?}", spec.mode.kind()));
+                ls.core.switch(Z, &spec).unwrap();
+                switches += 1;
+            }
+            let settings = *ls.core.axis(Z).settings();
+            let out = ls.cycle().unwrap().axes[Z];
+            assert!(out.fault.is_none(), "cycle {k}: {:?}", out.fault);
+            // eq. 4: acceleration within the limit in force, always
+            assert!(
+                out.a_cor.abs() <= settings.a_max * (1.0 + 1e-9),
+                "cycle {k}: acceleration {} beyond {}",
+                out.a_cor,
+                settings.a_max
+            );
+            // eq. 3: velocity within the limit, or decelerating towards it
+            let v = out.v_cor;
+            assert!(
+                v.abs() <= settings.v_max * (1.0 + 1e-9) || v.abs() < previous_v.abs(),
+                "cycle {k}: velocity {v} beyond {} and not decelerating",
+                settings.v_max
+            );
+            // no jump of p_des: the change per cycle is the trapezoid of eq. 2
+            let step = out.p_cor - previous_p;
+            assert!((step - 0.5 * (previous_v + v) * T).abs() < 1e-15);
+            previous_v = v;
+            previous_p = out.p_cor;
+        }
+    }
+    assert!(switches > 500, "{switches}");
+    assert_eq!(kinds.len(), 4, "{kinds:?}"); // position, velocity, force, impedance
+}
+
+#[test]
+fn a_force_axis_that_loses_contact_faults_and_stops() {
+    let mut ls = common::six_axis_force_task();
+    for _ in 0..500 {
+        ls.cycle().unwrap();
+    }
+    // the spring on z goes away: nothing to press against
+    for o in &mut ls.target.world_mut().unwrap().objects {
+        if let Shape::Spring { axis: Z, at, .. } = &mut o.shape {
+            *at = 1.0;
+        }
+    }
+    let mut fault = None;
+    let mut cycles = 0;
+    while fault.is_none() && cycles < 20_000 {
+        let out = ls.cycle().unwrap();
+        fault = out.fault;
+        cycles += 1;
+    }
+    let (axis, fault) = fault.expect("the axis must fault, not run away");
+    assert_eq!(axis, Z);
+    let Fault::MaxCorrection { value, limit } = fault else {
+        panic!("{fault:?}");
+    };
+    assert_eq!(limit, 0.05);
+    assert!(value > 0.05 && value < 0.0501, "{value}");
+    // every axis halts within its acceleration limit and comes to rest
+    let a_max = ls.core.axis(Z).settings().a_max;
+    let v0 = ls.core.axis(Z).v_cor();
+    let mut n = 0;
+    while !ls.core.at_rest() {
+        let out = ls.cycle().unwrap();
+        assert!(out.axes[Z].a_cor.abs() <= a_max * (1.0 + 1e-9));
+        n += 1;
+        assert!(n < 10_000, "did not stop");
+    }
+    assert_eq!(ls.core.modes()[Z], ModeKind::Position);
+    let stop = ls.core.axis(Z).p_cor();
+    // the stopping distance is v0^2 / (2 a_max), at most one cycle more
+    let bound = value + v0 * v0 / (2.0 * a_max) + v0.abs() * T;
+    assert!(stop <= bound + 1e-12, "stopped at {stop}, bound {bound}");
+}
+
+#[test]
+fn bad_parameters_are_refused_before_they_take_effect() {
+    let mut ls = common::six_axis_force_task();
+    let before = ls.core.axis(Z).settings().mode;
+    let cases: Vec<(ControllerSpec, &str)> = vec![
+        (
+            ControllerSpec::new(Mode::Force {
+                f_des: 1.0,
+                params: LoopParams {
+                    stiffness: 0.0,
+                    ..params(50.0)
+                },
+            }),
+            "stiffness",
+        ),
+        (
+            ControllerSpec::new(Mode::Force {
+                f_des: 1.0,
+                params: LoopParams {
+                    stiffness: -5.0,
+                    ..params(50.0)
+                },
+            }),
+            "stiffness",
+        ),
+        (
+            ControllerSpec::new(Mode::Force {
+                f_des: 1.0,
+                params: params(0.0),
+            }),
+            "c",
+        ),
+        (
+            ControllerSpec::new(Mode::Force {
+                f_des: 1.0,
+                params: params(600.0),
+            }),
+            "c",
+        ),
+        (
+            ControllerSpec::new(Mode::Force {
+                f_des: f64::NAN,
+                params: params(50.0),
+            }),
+            "setpoint",
+        ),
+        (
+            ControllerSpec {
+                a_max: Some(0.0),
+                ..ControllerSpec::new(Mode::Position)
+            },
+            "a_max",
+        ),
+        (
+            ControllerSpec {
+                a_max: Some(-1.0),
+                ..ControllerSpec::new(Mode::Velocity { v: 0.001 })
+            },
+            "a_max",
+        ),
+        (
+            ControllerSpec::new(Mode::Impedance {
+                k_rel: -1.0,
+                f_des: 0.0,
+                params: params(50.0),
+            }),
+            "k_rel",
+        ),
+        (
+            ControllerSpec::new(Mode::Force {
+                f_des: 1.0,
+                params: LoopParams {
+                    sensor_delay: 1.0,
+                    ..params(50.0)
+                },
+            }),
+            "dead time",
+        ),
+        (ControllerSpec::new(Mode::Velocity { v: 10.0 }), "exceeds"),
+    ];
+    for (spec, word) in cases {
+        let err: ParamError = ls.core.switch(Z, &spec).expect_err(word);
+        assert!(
+            err.to_string().contains(word),
+            "{err} should mention {word}"
+        );
+        assert_eq!(
+            ls.core.axis(Z).settings().mode,
+            before,
+            "a refused spec took effect"
+        );
+    }
+}
