@@ -7,6 +7,8 @@ mod common;
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use fprog::control::TaskInput;
+use fprog::target::Target;
+use fprog::trace;
 use nalgebra::Matrix3;
 
 fn cycle(c: &mut Criterion) {
@@ -36,7 +38,32 @@ fn cycle(c: &mut Criterion) {
             }
         })
     });
+    // the same with every cycle recorded to an MCAP trace
+    let dir = std::env::temp_dir().join(format!("fprog-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bench.mcap");
+    let meta = trace::Metadata::new("bench", "", 1);
+    let options = trace::RecorderOptions {
+        on_full: trace::OnFull::Wait,
+        ..Default::default()
+    };
+    let mut recorder = trace::Recorder::create_with(&path, &meta, options).unwrap();
+    group.bench_function("core + decoupled plant + trace: 500 cycles", |b| {
+        b.iter(|| {
+            for _ in 0..500 {
+                black_box(ls.cycle().unwrap());
+                let axes = ls.record();
+                let m = ls.target.measurement();
+                let joints = trace::JointsRecord { t: axes.t, q_des: m.q_des, q_act: m.q_act };
+                recorder.axes(&axes).unwrap();
+                recorder.joints(&joints).unwrap();
+            }
+        })
+    });
     group.finish();
+    let state = trace::FinalState { t: 0.0, p_act: [0.0; 6], outcome: trace::Outcome::Ok };
+    recorder.finish(&state).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 criterion_group!(benches, cycle);
