@@ -54,14 +54,22 @@ fn cycle(c: &mut Criterion) {
                 black_box(ls.cycle().unwrap());
                 let axes = ls.record();
                 let m = ls.target.measurement();
-                let joints = trace::JointsRecord { t: axes.t, q_des: m.q_des, q_act: m.q_act };
+                let joints = trace::JointsRecord {
+                    t: axes.t,
+                    q_des: m.q_des,
+                    q_act: m.q_act,
+                };
                 recorder.axes(&axes).unwrap();
                 recorder.joints(&joints).unwrap();
             }
         })
     });
     group.finish();
-    let state = trace::FinalState { t: 0.0, p_act: [0.0; 6], outcome: trace::Outcome::Ok };
+    let state = trace::FinalState {
+        t: 0.0,
+        p_act: [0.0; 6],
+        outcome: trace::Outcome::Ok,
+    };
     recorder.finish(&state).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
 }

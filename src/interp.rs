@@ -422,3 +422,121 @@ pub enum Failure {
 pub fn interrupted(flag: &AtomicBool) -> bool {
     flag.load(Ordering::Relaxed)
 }
+
+impl<'o> Interpreter<'o> {
+    /// Runs one REPL input: its statements in order; when the input is a
+    /// single expression (not a call of `print` or `assert`), returns its
+    /// value so that the REPL can show it with its unit.
+    pub fn exec_input(
+        &mut self,
+        stmts: &[crate::syntax::ast::Stmt],
+    ) -> Result<Option<Value>, Stop> {
+        use crate::syntax::ast::{ExprKind, StmtKind};
+        self.interrupt.store(false, Ordering::SeqCst);
+        if let [stmt] = stmts {
+            if let StmtKind::Expr { expr } = &stmt.kind {
+                let effect = matches!(&expr.kind, ExprKind::Call(c) if matches!(c.callee.name.as_str(), "print" | "assert"));
+                if !effect {
+                    self.current = stmt.span;
+                    return match self.eval(expr) {
+                        Ok(Value::Unit) => Ok(None),
+                        Ok(v) => Ok(Some(v)),
+                        Err(stop) => Err(self.fail(stop)),
+                    };
+                }
+            }
+        }
+        self.exec_stmts(stmts).map(|()| None)
+    }
+
+    /// Replaces the observer (the REPL starts and stops traces).
+    pub fn set_observer(&mut self, observer: Box<dyn Observer + 'o>) -> Box<dyn Observer + 'o> {
+        std::mem::replace(&mut self.observer, observer)
+    }
+
+    /// A report of the robot's state: pose, joints, wrench, the active task
+    /// and every axis's controller with its parameters.
+    pub fn state_report(&self) -> String {
+        use std::fmt::Write as _;
+        let Some(m) = &self.machine else {
+            return match self.decls.robot {
+                Some(_) => "robot declared, not moved yet (t = 0 s)\n".to_string(),
+                None => "no robot declared\n".to_string(),
+            };
+        };
+        let meas = m.target.measurement();
+        let mut s = String::new();
+        let mm = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{:.3}", x * 1e3))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let deg = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{:.3}", x.to_degrees()))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let _ = writeln!(s, "t = {:.3} s ({} cycles)", m.time(), m.cycles);
+        let _ = writeln!(
+            s,
+            "pose (base):   x y z = ({}) mm, rx ry rz = ({}) deg",
+            mm(&meas.p_act[..3]),
+            deg(&meas.p_act[3..])
+        );
+        let _ = writeln!(s, "joints:        ({}) deg", deg(&meas.q_act));
+        let w = meas.wrench;
+        let _ = writeln!(
+            s,
+            "wrench (base): force ({:.3}, {:.3}, {:.3}) N, torque ({:.4}, {:.4}, {:.4}) Nm",
+            w[0], w[1], w[2], w[3], w[4], w[5]
+        );
+        match self.active_task() {
+            Some(name) => {
+                let _ = writeln!(s, "active task:   {name}");
+            }
+            None => {
+                let _ = writeln!(s, "active task:   none (every axis in position control)");
+            }
+        }
+        let rec = m.record();
+        for (i, axis) in crate::control::AXES.iter().enumerate() {
+            let a = m.core.axis(i);
+            let st = a.settings();
+            let _ = writeln!(
+                s,
+                "  {axis:<2} {:<9} {}  p_cor {:.4} mm  v_max {:.4}  a_max {:.4}  f_act {:.4}",
+                st.mode.kind().name(),
+                describe_mode(&st.mode),
+                rec.p_cor[i] * 1e3,
+                st.v_max,
+                st.a_max,
+                rec.f_act[i],
+            );
+        }
+        s
+    }
+}
+
+/// A controller's set point and loop parameters, for `:state`.
+fn describe_mode(mode: &crate::control::Mode) -> String {
+    use crate::control::Mode;
+    let lp = |p: &crate::control::LoopParams| {
+        format!(
+            "k_s {} c {} {:?} {:?} {:?}",
+            p.stiffness, p.c, p.filter, p.feedback, p.law
+        )
+    };
+    match mode {
+        Mode::Position => String::new(),
+        Mode::Velocity { v } => format!("v {v} m/s"),
+        Mode::Force { f_des, params } => format!("f_des {f_des} N, {}", lp(params)),
+        Mode::Impedance {
+            k_rel,
+            f_des,
+            params,
+        } => format!("k_rel {k_rel}, bias {f_des} N, {}", lp(params)),
+        Mode::Distance { d_des, params } => format!("d_des {d_des} m, {}", lp(params)),
+    }
+}
