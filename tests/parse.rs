@@ -121,17 +121,100 @@ fn every_example_program_parses() {
     }
 }
 
-#[test]
-fn statement_spans_of_the_examples_are_trimmed_to_their_tokens() {
-    for (name, src) in examples() {
-        let p = parse_ok(&src);
-        assert_eq!(p.span, Span::new(FileId(0), 0, src.len()));
-        for s in &p.stmts {
-            let t = text(&src, s.span);
-            assert_eq!(t, t.trim(), "{name}: statement span has spaces: {t:?}");
-            assert!(!t.ends_with("//"), "{name}: {t:?}");
+/// True when `gap` holds only spaces, newlines, `;` and comments.
+fn is_filler(gap: &str) -> bool {
+    let mut rest = gap;
+    loop {
+        rest = rest.trim_start_matches(|c: char| c.is_whitespace() || c == ';');
+        if rest.is_empty() {
+            return true;
+        }
+        if let Some(after) = rest.strip_prefix("//") {
+            rest = after.find('\n').map_or("", |k| &after[k..]);
+        } else if let Some(after) = rest.strip_prefix("/*") {
+            match after.find("*/") {
+                Some(k) => rest = &after[k + 2..],
+                None => return false,
+            }
+        } else {
+            return false;
         }
     }
+}
+
+/// Statement spans neither stop short nor run on: between two statements,
+/// and between the last one and the end of its block, there is only filler.
+fn check_statement_spans(src: &str, stmts: &[Stmt], from: usize, to: usize) {
+    let mut at = from;
+    for s in stmts {
+        let (start, end) = (s.span.start as usize, s.span.end as usize);
+        assert!(
+            is_filler(&src[at..start]),
+            "before {:?}: {:?}",
+            &src[start..end],
+            &src[at..start]
+        );
+        let t = &src[start..end];
+        assert_eq!(t, t.trim(), "statement span has spaces: {t:?}");
+        for block in blocks(s) {
+            let (b0, b1) = (block.span.start as usize, block.span.end as usize);
+            if let [Stmt {
+                kind: StmtKind::If { .. },
+                span,
+            }] = block.stmts.as_slice()
+            {
+                if *span == block.span {
+                    // `else if`: the block is the inner `if`
+                    check_statement_spans(src, &block.stmts, b0, b1);
+                    continue;
+                }
+            }
+            assert!(
+                src[b0..].starts_with('{') && src[..b1].ends_with('}'),
+                "{:?}",
+                &src[b0..b1]
+            );
+            check_statement_spans(src, &block.stmts, b0 + 1, b1 - 1);
+        }
+        at = end;
+    }
+    assert!(
+        is_filler(&src[at..to]),
+        "after the last statement: {:?}",
+        &src[at..to]
+    );
+}
+
+fn blocks(s: &Stmt) -> Vec<&Block> {
+    match &s.kind {
+        StmtKind::Fn { body, .. }
+        | StmtKind::While { body, .. }
+        | StmtKind::Repeat { body, .. }
+        | StmtKind::For { body, .. }
+        | StmtKind::With { body, .. } => vec![body],
+        StmtKind::If {
+            then, otherwise, ..
+        } => std::iter::once(then).chain(otherwise).collect(),
+        StmtKind::WaitUntil { otherwise, .. } => otherwise.iter().collect(),
+        _ => vec![],
+    }
+}
+
+#[test]
+fn statement_spans_of_the_examples_are_exact() {
+    for (name, src) in examples() {
+        let p = parse_ok(&src);
+        assert_eq!(p.span, Span::new(FileId(0), 0, src.len()), "{name}");
+        check_statement_spans(&src, &p.stmts, 0, src.len());
+    }
+    let src = "let a = b * c // end\nif a { wait 1 s; x = f(1) }\nelse if b { return } else { move lin to p speed 2 * v }\nwhile a < 3 N {\n  a = a + 1 N   \n}\nwait until x > 1 timeout 3 s\nreturn\n";
+    let p = parse_ok(src);
+    check_statement_spans(src, &p.stmts, 0, src.len());
+    let ends: Vec<&str> = p.stmts.iter().map(|s| text(src, s.span)).collect();
+    assert_eq!(ends[0], "let a = b * c");
+    assert!(ends[1].ends_with("speed 2 * v }"));
+    assert_eq!(ends[3], "wait until x > 1 timeout 3 s");
+    assert_eq!(ends[4], "return");
 }
 
 // ------------------------------------------------------------------ units

@@ -137,18 +137,53 @@ mod tests {
                 "unit `{name}` is not in the grammar"
             );
         }
-        let grammar = include_str!("../../grammar/fprog.pest");
-        let line = grammar
-            .lines()
-            .skip_while(|l| !l.starts_with("unit_name"))
-            .nth(1)
-            .unwrap_or_default();
-        let listed = line.matches('"').count() / 2;
-        assert_eq!(
-            listed,
-            crate::units::UNITS.len(),
-            "grammar lists other units"
-        );
+        // Every word over the letters of unit names, up to four long: the
+        // grammar takes exactly the units.
+        let letters: Vec<char> = {
+            let mut l: Vec<char> = crate::units::unit_names().flat_map(str::chars).collect();
+            l.sort_unstable();
+            l.dedup();
+            l
+        };
+        let mut words = vec![String::new()];
+        let mut accepted = 0;
+        for _ in 0..4 {
+            let mut longer = Vec::new();
+            for w in &words {
+                for &c in &letters {
+                    let word = format!("{w}{c}");
+                    let full = FprogParser::parse(Rule::unit_name, &word)
+                        .is_ok_and(|p| p.as_str() == word);
+                    if full {
+                        accepted += 1;
+                        assert!(crate::units::unit(&word).is_some(), "`{word}` is no unit");
+                    }
+                    longer.push(word);
+                }
+            }
+            words = longer;
+        }
+        assert_eq!(accepted, crate::units::UNITS.len());
+    }
+
+    /// The grammar's reserved words are those the diagnostics know.
+    #[test]
+    fn grammar_reserves_exactly_the_keywords() {
+        for word in errors::KEYWORDS {
+            let parsed = FprogParser::parse(Rule::keyword, word);
+            assert!(parsed.is_ok_and(|p| p.as_str() == *word), "`{word}`");
+            assert!(FprogParser::parse(Rule::ident, word).is_err(), "`{word}`");
+            let longer = format!("{word}x");
+            assert!(
+                FprogParser::parse(Rule::ident, &longer).is_ok(),
+                "`{longer}`"
+            );
+        }
+        for word in [
+            "robot", "world", "sensor", "speed", "accel", "timeout", "ptp", "lin",
+        ] {
+            assert!(FprogParser::parse(Rule::keyword, word).is_err(), "`{word}`");
+        }
     }
 
     #[test]
@@ -158,5 +193,35 @@ mod tests {
         let units: Vec<&str> = crate::units::unit_names().collect();
         assert_eq!(errors::best_match("nm", &units), Some("mm"));
         assert_eq!(errors::best_match("banana", &units), None);
+    }
+}
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+
+    /// `STAGE=scan|pest|lower|full` runs that stage 20 times on a 10,000-line
+    /// program; measure with `perf stat -e task-clock` (CPU time, not wall).
+    #[test]
+    #[ignore]
+    fn stage_timing() {
+        let body = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../shared/spec/examples/grinding.fprog"
+        ))
+        .unwrap();
+        let src = body.repeat(250);
+        let stage = std::env::var("STAGE").unwrap_or_default();
+        let pairs = FprogParser::parse(Rule::program, &src).unwrap();
+        let t = std::time::Instant::now();
+        for _ in 0..20 {
+            match stage.as_str() {
+                "scan" => drop(Scan::new(FileId(0), &src)),
+                "pest" => drop(FprogParser::parse(Rule::program, &src).unwrap()),
+                "lower" => drop(Lower::new(FileId(0), 0).statements(pairs.clone())),
+                _ => drop(parse(FileId(0), &src).unwrap()),
+            }
+        }
+        println!("{stage}: {:?} wall per run", t.elapsed() / 20);
     }
 }

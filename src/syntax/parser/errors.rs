@@ -26,7 +26,7 @@ const STATEMENT_WORDS: &[&str] = &[
 ];
 
 /// Reserved words (the grammar's `keyword`).
-const KEYWORDS: &[&str] = &[
+pub(super) const KEYWORDS: &[&str] = &[
     "use", "let", "fn", "frame", "task", "if", "else", "while", "repeat", "for", "in", "with",
     "switch", "to", "move", "wait", "until", "return", "and", "or", "not", "true", "false",
 ];

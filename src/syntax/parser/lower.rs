@@ -11,7 +11,7 @@
 //! expression depth. Lowering never stops at an error; it records it and goes
 //! on with a placeholder, so one run reports them all.
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::sync::LazyLock;
 
 use pest::iterators::{Pair, Pairs};
@@ -72,6 +72,9 @@ pub(super) struct Lower {
     file: FileId,
     base: usize,
     diags: RefCell<Vec<Diag>>,
+    /// End of the last token lowered: where the statement being lowered ends
+    /// so far.
+    last_end: Cell<usize>,
 }
 
 /// Children of a pair that carry meaning (punctuation rules dropped).
@@ -96,14 +99,6 @@ fn parts(pair: Pair<'_, Rule>) -> impl Iterator<Item = Pair<'_, Rule>> {
     })
 }
 
-/// End of a pair without trailing whitespace: the end of its last inner token.
-fn tight_end(pair: &Pair<'_, Rule>) -> usize {
-    match pair.clone().into_inner().last() {
-        Some(last) => tight_end(&last),
-        None => pair.as_span().end(),
-    }
-}
-
 fn is_comparison(rule: Rule) -> bool {
     matches!(
         rule,
@@ -118,6 +113,7 @@ impl Lower {
             file,
             base,
             diags: RefCell::new(Vec::new()),
+            last_end: Cell::new(base),
         }
     }
 
@@ -130,16 +126,29 @@ impl Lower {
         self.diags.borrow_mut().push(diag);
     }
 
-    /// The exact span of a pair.
-    fn span(&self, pair: &Pair<'_, Rule>) -> Span {
-        let start = pair.as_span().start();
-        Span::new(self.file, self.base + start, self.base + tight_end(pair))
+    /// The span of a pair that ends in a token of its own (an atomic rule,
+    /// or one ending in `)` or `}`), so that pest's span has no trailing
+    /// space; it is the last token lowered so far.
+    fn exact(&self, pair: &Pair<'_, Rule>) -> Span {
+        let span = pair.as_span();
+        // Operators are lowered after their operands: never move back.
+        self.last_end
+            .set(self.last_end.get().max(self.base + span.end()));
+        Span::new(self.file, self.base + span.start(), self.base + span.end())
     }
 
+    /// From the start of `pair` to the end of the last token lowered.
+    fn so_far(&self, pair: &Pair<'_, Rule>) -> Span {
+        let start = self.base + pair.as_span().start();
+        Span::new(self.file, start, self.last_end.get().max(start))
+    }
+
+    /// A name (an atomic pair).
     fn ident(&self, pair: Pair<'_, Rule>) -> Ident {
+        let span = self.exact(&pair);
         Ident {
             name: pair.as_str().to_string(),
-            span: self.span(&pair),
+            span,
         }
     }
 
@@ -152,17 +161,20 @@ impl Lower {
     }
 
     fn block(&self, pair: Pair<'_, Rule>) -> Block {
-        let span = self.span(&pair);
+        let whole = pair.clone();
+        let stmts = parts(pair).filter_map(|p| self.stmt(p)).collect();
         Block {
-            stmts: parts(pair).filter_map(|p| self.stmt(p)).collect(),
-            span,
+            stmts,
+            span: self.exact(&whole),
         }
     }
 
     /// One statement, or `None` for a pair that is not one (or is too broken
     /// to build; the error is reported).
     fn stmt(&self, pair: Pair<'_, Rule>) -> Option<Stmt> {
-        let span = self.span(&pair);
+        let whole = pair.clone();
+        let first = pair.clone().into_inner().next()?;
+        self.exact(&first);
         let rule = pair.as_rule();
         let mut it = parts(pair);
         let mut next = || it.next();
@@ -312,7 +324,7 @@ impl Lower {
             Rule::move_stmt => {
                 next()?;
                 let kind_pair = next()?;
-                let kind_span = self.span(&kind_pair);
+                let kind_span = self.exact(&kind_pair);
                 let kind = if kind_pair.as_str() == "ptp" {
                     MoveKind::Ptp
                 } else {
@@ -385,7 +397,16 @@ impl Lower {
             },
             _ => return None,
         };
-        Some(Stmt { kind, span })
+        // `task ... { }` and `world { }` end in their own `}`.
+        if let Some(close) = whole.clone().into_inner().next_back() {
+            if close.as_rule() == Rule::rbrace {
+                self.exact(&close);
+            }
+        }
+        Some(Stmt {
+            kind,
+            span: self.so_far(&whole),
+        })
     }
 
     /// Records one `speed`/`accel`/`until` clause, reporting a repeated one.
@@ -394,7 +415,7 @@ impl Lower {
         let (Some(word), Some(value)) = (it.next(), it.next()) else {
             return;
         };
-        let word_span = self.span(&word);
+        let word_span = self.exact(&word);
         let slot = match word.as_rule() {
             Rule::kw_speed => 0,
             Rule::kw_accel => 1,
@@ -416,7 +437,7 @@ impl Lower {
     }
 
     fn world_object(&self, pair: Pair<'_, Rule>) -> Option<WorldObject> {
-        let span = self.span(&pair);
+        let whole = pair.clone();
         let mut name = None;
         let mut call = None;
         for p in parts(pair) {
@@ -436,15 +457,16 @@ impl Lower {
         Some(WorldObject {
             name,
             call: call?,
-            span,
+            span: self.so_far(&whole),
         })
     }
 
     fn axis(&self, pair: Pair<'_, Rule>) -> AxisDecl {
-        let span = self.span(&pair);
+        let whole = pair.clone();
         let mut it = parts(pair);
         let axis = it.next().map(|p| self.ident(p));
         let controller = it.next().map(|p| self.expr(p));
+        let span = self.so_far(&whole);
         AxisDecl {
             axis: axis.unwrap_or_else(|| Ident {
                 name: String::new(),
@@ -463,11 +485,11 @@ impl Lower {
                 self.report(
                     errors::at(
                         value.span,
-                        format!("expected {what} as a call, such as `{example}`"),
+                        format!("expected a call that makes {what}, such as `{example}`"),
                         "not a call",
                     )
                     .with_help(format!(
-                        "{what} is made by calling its constructor with named arguments"
+                        "{what} is made by calling its constructor, with named arguments"
                     )),
                 );
                 None
@@ -481,13 +503,18 @@ impl Lower {
     }
 
     fn built(&self, pair: Pair<'_, Rule>) -> Built {
-        let span = self.span(&pair);
+        let mut inner = pair.clone().into_inner();
+        if let (Some(only), None) = (inner.next(), inner.next()) {
+            // A lone value, the most common case: no operators to order.
+            return self.primary(only);
+        }
         let chain = pair
             .clone()
             .into_inner()
             .filter(|p| matches!(p.as_rule(), Rule::op_neg | Rule::op_not | Rule::op_pow))
             .count();
         if chain > MAX_CHAIN {
+            let span = self.so_far(&pair);
             self.report(errors::at(
                 span,
                 "this expression is too long",
@@ -498,7 +525,7 @@ impl Lower {
         let built = PRATT
             .map_primary(|p| self.primary(p))
             .map_prefix(|op, rhs| {
-                let op_span = self.span(&op);
+                let op_span = self.exact(&op);
                 let op = if op.as_rule() == Rule::op_neg {
                     UnaryOp::Neg
                 } else {
@@ -564,7 +591,7 @@ impl Lower {
     }
 
     fn binary(&self, lhs: Built, op: Pair<'_, Rule>, rhs: Built) -> Built {
-        let op_span = self.span(&op);
+        let op_span = self.exact(&op);
         let rule = op.as_rule();
         let comparison = is_comparison(rule);
         if comparison && (lhs.bare_comparison || rhs.bare_comparison) {
@@ -609,43 +636,30 @@ impl Lower {
     }
 
     fn primary(&self, pair: Pair<'_, Rule>) -> Built {
-        let span = self.span(&pair);
         match pair.as_rule() {
-            Rule::quantity => Built::leaf(self.quantity(pair, span)),
+            Rule::quantity => Built::leaf(self.quantity(pair)),
             Rule::string => Built::leaf(Expr {
+                span: self.exact(&pair),
                 kind: ExprKind::Str(unescape(pair.as_str())),
-                span,
             }),
             Rule::bool_lit => Built::leaf(Expr {
+                span: self.exact(&pair),
                 kind: ExprKind::Bool(pair.as_str() == "true"),
-                span,
             }),
-            Rule::ident => Built::leaf(Expr {
-                kind: ExprKind::Name(self.ident(pair)),
-                span,
-            }),
-            Rule::call => {
-                let (call, depth) = self.call(pair);
-                Built {
-                    expr: Expr {
-                        kind: ExprKind::Call(call),
-                        span,
-                    },
-                    depth,
-                    bare_comparison: false,
-                }
-            }
-            Rule::paren => self.paren(pair, span),
-            _ => Built::leaf(placeholder(span)),
+            Rule::call => self.call_or_name(pair),
+            Rule::paren => self.paren(pair),
+            _ => Built::leaf(placeholder(self.exact(&pair))),
         }
     }
 
-    fn paren(&self, pair: Pair<'_, Rule>, span: Span) -> Built {
+    fn paren(&self, pair: Pair<'_, Rule>) -> Built {
+        let whole = pair.clone();
         let has_comma = pair
             .clone()
             .into_inner()
             .any(|p| p.as_rule() == Rule::comma);
         let mut items: Vec<Built> = parts(pair).map(|p| self.built(p)).collect();
+        let span = self.exact(&whole);
         if items.len() == 1 && !has_comma {
             let mut inner = items.remove(0);
             inner.expr.span = span;
@@ -667,31 +681,41 @@ impl Lower {
         self.node(ExprKind::Tuple(items), span, depth, false)
     }
 
-    /// A `call` pair: the call and the depth of its deepest argument plus one.
-    fn call(&self, pair: Pair<'_, Rule>) -> (Call, u32) {
-        let span = self.span(&pair);
-        let mut it = parts(pair);
-        let callee = match it.next() {
+    /// A `call` pair: a name alone, or a call when arguments follow.
+    fn call_or_name(&self, pair: Pair<'_, Rule>) -> Built {
+        let start = self.base + pair.as_span().start();
+        let mut inner = pair.into_inner();
+        let callee = match inner.next() {
             Some(p) => self.ident(p),
             None => Ident {
                 name: String::new(),
-                span,
+                span: Span::new(self.file, start, start),
             },
         };
+        let Some(close) = inner.next_back() else {
+            return Built::leaf(Expr {
+                span: callee.span,
+                kind: ExprKind::Name(callee),
+            });
+        };
+        let close_end = self.base + close.as_span().end();
+        let span = Span::new(self.file, start, close_end);
         let mut args = Vec::new();
         let mut depth = 1;
         let mut first_named: Option<Span> = None;
-        for arg in it {
-            let arg_span = self.span(&arg);
+        let arg_pairs = inner.filter(|p| matches!(p.as_rule(), Rule::named_arg | Rule::pos_arg));
+        for arg in arg_pairs {
+            let arg_start = self.base + arg.as_span().start();
             let named = arg.as_rule() == Rule::named_arg;
-            let mut inner = parts(arg);
+            let mut parts = parts(arg);
             let name = if named {
-                inner.next().map(|p| self.ident(p))
+                parts.next().map(|p| self.ident(p))
             } else {
                 None
             };
-            let Some(value) = inner.next() else { continue };
+            let Some(value) = parts.next() else { continue };
             let value = self.built(value);
+            let arg_span = Span::new(self.file, arg_start, value.expr.span.end as usize);
             depth = depth.max(value.depth + 1);
             match (named, first_named) {
                 (true, None) => first_named = Some(arg_span),
@@ -712,21 +736,35 @@ impl Lower {
                 span: arg_span,
             });
         }
-        (Call { callee, args, span }, depth)
+        self.last_end.set(self.last_end.get().max(close_end));
+        Built {
+            expr: Expr {
+                kind: ExprKind::Call(Call { callee, args, span }),
+                span,
+            },
+            depth,
+            bare_comparison: false,
+        }
     }
 
-    fn quantity(&self, pair: Pair<'_, Rule>, span: Span) -> Expr {
+    fn quantity(&self, pair: Pair<'_, Rule>) -> Expr {
+        let start = self.base + pair.as_span().start();
+        let mut end = start;
         let mut it = pair.into_inner();
         let mut value = 0.0;
         if let Some(number) = it.next() {
-            let start = self.base + number.as_span().start();
+            end = self.base + number.as_span().end();
             match errors::number_value(self.file, number.as_str(), start) {
                 Ok(v) => value = v,
                 Err(d) => self.report(d),
             }
         }
         let unit = match it.next() {
-            Some(p) if p.as_rule() == Rule::unit => Some(self.unit(p)),
+            Some(p) if p.as_rule() == Rule::unit => {
+                let unit = self.unit(p);
+                end = unit.span.end as usize;
+                Some(unit)
+            }
             Some(p) => {
                 let start = self.base + p.as_span().start();
                 if let Some(d) = errors::check_unit_word(self.file, p.as_str(), start) {
@@ -736,17 +774,20 @@ impl Lower {
             }
             None => None,
         };
+        self.last_end.set(self.last_end.get().max(end));
         Expr {
             kind: ExprKind::Quantity { value, unit },
-            span,
+            span: Span::new(self.file, start, end),
         }
     }
 
     fn unit(&self, pair: Pair<'_, Rule>) -> UnitExpr {
-        let span = self.span(&pair);
+        let start = self.base + pair.as_span().start();
+        let mut end = start;
         let mut factors = Vec::new();
         let mut sign = 1i32;
         for p in pair.into_inner() {
+            end = self.base + p.as_span().end();
             match p.as_rule() {
                 Rule::unit_div => sign = -1,
                 Rule::unit_mul => sign = 1,
@@ -756,7 +797,7 @@ impl Lower {
                     let name = self.ident(name);
                     let power = match inner.next() {
                         Some(k) => {
-                            let k_span = self.span(&k);
+                            let k_span = self.exact(&k);
                             match k.as_str().parse::<i32>().ok().map(|k| k * sign) {
                                 Some(k) if i8::try_from(k).is_ok() => k as i8,
                                 _ => {
@@ -772,7 +813,10 @@ impl Lower {
                 _ => {}
             }
         }
-        UnitExpr { factors, span }
+        UnitExpr {
+            factors,
+            span: Span::new(self.file, start, end),
+        }
     }
 }
 
