@@ -210,7 +210,14 @@ mod timing {
             "/../shared/spec/examples/grinding.fprog"
         ))
         .unwrap();
-        let src = body.repeat(250);
+        let mut src = body.repeat(250);
+        if std::env::var("NOCOMMENT").is_ok() {
+            src = src
+                .lines()
+                .map(|l| l.split("//").next().unwrap_or(""))
+                .collect::<Vec<_>>()
+                .join("\n");
+        }
         let stage = std::env::var("STAGE").unwrap_or_default();
         let pairs = FprogParser::parse(Rule::program, &src).unwrap();
         let t = std::time::Instant::now();

@@ -227,13 +227,17 @@ fn is_statement_start(rule: Rule) -> bool {
             | return_stmt
             | assign_stmt
             | expr_stmt
+            | a_statement
     )
 }
 
 /// Rules tried only where a value may begin.
 fn is_value_start(rule: Rule) -> bool {
     use Rule::*;
-    matches!(rule, number | quantity | string | bool_lit | expr | pos_arg)
+    matches!(
+        rule,
+        number | quantity | string | bool_lit | expr | pos_arg | a_value
+    )
 }
 
 /// Rules that may begin a value (a name and `(` among them).
@@ -250,7 +254,7 @@ fn expected(rule: Rule) -> Option<(u8, &'static str)> {
         task_lbrace => (5, "`{` to open the task's axes"),
         move_kind => (5, "`ptp` or `lin` after `move`"),
         switch_dot => (5, "`.` and an axis, as in `press.z`"),
-        expr | pos_arg | number | quantity | string | bool_lit => (4, VALUE),
+        expr | pos_arg | number | quantity | string | bool_lit | a_value => (4, VALUE),
         ident => (4, "a name"),
         lbrace => (4, "`{`"),
         kw_if => (4, "`if`"),
@@ -270,7 +274,7 @@ fn expected(rule: Rule) -> Option<(u8, &'static str)> {
         use_stmt | robot_decl | sensor_decl | world_decl | frame_decl | task_decl | fn_decl
         | let_stmt | if_stmt | while_stmt | repeat_stmt | for_stmt | with_stmt | switch_stmt
         | move_stmt | wait_until_stmt | wait_stmt | return_stmt | assign_stmt | expr_stmt
-        | world_obj | axis_decl | named_arg => (1, "a statement"),
+        | world_obj | axis_decl | named_arg | a_statement => (1, "a statement"),
         EOI => (1, "the end of the file"),
         kw_else => (0, "`else`"),
         op_or | op_and | op_eq | op_ne | op_le | op_lt | op_ge | op_gt | op_add | op_sub
