@@ -210,14 +210,7 @@ mod timing {
             "/../shared/spec/examples/grinding.fprog"
         ))
         .unwrap();
-        let mut src = body.repeat(250);
-        if std::env::var("NOCOMMENT").is_ok() {
-            src = src
-                .lines()
-                .map(|l| l.split("//").next().unwrap_or(""))
-                .collect::<Vec<_>>()
-                .join("\n");
-        }
+        let src = body.repeat(250);
         let stage = std::env::var("STAGE").unwrap_or_default();
         let pairs = FprogParser::parse(Rule::program, &src).unwrap();
         let t = std::time::Instant::now();

@@ -125,22 +125,21 @@ pub(super) fn bad_escape(file: FileId, pos: usize, c: char) -> Diag {
     .with_help("the escapes are `\\n`, `\\t`, `\\\"` and `\\\\`")
 }
 
-/// The value of a number as written, or "number too large" if it is not finite.
-pub(super) fn number_value(file: FileId, text: &str, start: usize) -> Result<f64, Diag> {
-    match text.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
-        _ => Err(error(
+/// The value of a number as written, `None` if it is too large for an `f64`.
+pub(super) fn number_value(text: &str) -> Option<f64> {
+    text.parse::<f64>().ok().filter(|v| v.is_finite())
+}
+
+/// "number too large" for the number `text` written at `start`, if it is.
+pub(super) fn check_number(file: FileId, text: &str, start: usize) -> Option<Diag> {
+    number_value(text).is_none().then(|| {
+        error(
             Span::new(file, start, start + text.len()),
             "number too large",
         )
         .with_label("this number does not fit in a 64-bit float")
-        .with_help("write it with a smaller unit or exponent")),
-    }
-}
-
-/// The number diagnostic, if the number written at `start` is invalid.
-pub(super) fn check_number(file: FileId, text: &str, start: usize) -> Option<Diag> {
-    number_value(file, text, start).err()
+        .with_help("write it with a smaller unit or exponent")
+    })
 }
 
 /// The diagnostic for a word written right after a number, if the word is

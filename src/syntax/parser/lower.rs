@@ -754,9 +754,12 @@ impl Lower {
         let mut value = 0.0;
         if let Some(number) = it.next() {
             end = self.base + number.as_span().end();
-            match errors::number_value(self.file, number.as_str(), start) {
-                Ok(v) => value = v,
-                Err(d) => self.report(d),
+            match errors::number_value(number.as_str()) {
+                Some(v) => value = v,
+                None => {
+                    let diag = errors::check_number(self.file, number.as_str(), start);
+                    self.diags.borrow_mut().extend(diag);
+                }
             }
         }
         let unit = match it.next() {
