@@ -26,7 +26,7 @@ const STATEMENT_WORDS: &[&str] = &[
 ];
 
 /// Reserved words (the grammar's `keyword`).
-const KEYWORDS: &[&str] = &[
+pub(super) const KEYWORDS: &[&str] = &[
     "use", "let", "fn", "frame", "task", "if", "else", "while", "repeat", "for", "in", "with",
     "switch", "to", "move", "wait", "until", "return", "and", "or", "not", "true", "false",
 ];
@@ -125,22 +125,21 @@ pub(super) fn bad_escape(file: FileId, pos: usize, c: char) -> Diag {
     .with_help("the escapes are `\\n`, `\\t`, `\\\"` and `\\\\`")
 }
 
-/// The value of a number as written, or "number too large" if it is not finite.
-pub(super) fn number_value(file: FileId, text: &str, start: usize) -> Result<f64, Diag> {
-    match text.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
-        _ => Err(error(
+/// The value of a number as written, `None` if it is too large for an `f64`.
+pub(super) fn number_value(text: &str) -> Option<f64> {
+    text.parse::<f64>().ok().filter(|v| v.is_finite())
+}
+
+/// "number too large" for the number `text` written at `start`, if it is.
+pub(super) fn check_number(file: FileId, text: &str, start: usize) -> Option<Diag> {
+    number_value(text).is_none().then(|| {
+        error(
             Span::new(file, start, start + text.len()),
             "number too large",
         )
         .with_label("this number does not fit in a 64-bit float")
-        .with_help("write it with a smaller unit or exponent")),
-    }
-}
-
-/// The number diagnostic, if the number written at `start` is invalid.
-pub(super) fn check_number(file: FileId, text: &str, start: usize) -> Option<Diag> {
-    number_value(file, text, start).err()
+        .with_help("write it with a smaller unit or exponent")
+    })
 }
 
 /// The diagnostic for a word written right after a number, if the word is
@@ -227,13 +226,17 @@ fn is_statement_start(rule: Rule) -> bool {
             | return_stmt
             | assign_stmt
             | expr_stmt
+            | a_statement
     )
 }
 
 /// Rules tried only where a value may begin.
 fn is_value_start(rule: Rule) -> bool {
     use Rule::*;
-    matches!(rule, number | quantity | string | bool_lit | expr | pos_arg)
+    matches!(
+        rule,
+        number | quantity | string | bool_lit | expr | pos_arg | a_value
+    )
 }
 
 /// Rules that may begin a value (a name and `(` among them).
@@ -250,7 +253,7 @@ fn expected(rule: Rule) -> Option<(u8, &'static str)> {
         task_lbrace => (5, "`{` to open the task's axes"),
         move_kind => (5, "`ptp` or `lin` after `move`"),
         switch_dot => (5, "`.` and an axis, as in `press.z`"),
-        expr | pos_arg | number | quantity | string | bool_lit => (4, VALUE),
+        expr | pos_arg | number | quantity | string | bool_lit | a_value => (4, VALUE),
         ident => (4, "a name"),
         lbrace => (4, "`{`"),
         kw_if => (4, "`if`"),
@@ -270,7 +273,7 @@ fn expected(rule: Rule) -> Option<(u8, &'static str)> {
         use_stmt | robot_decl | sensor_decl | world_decl | frame_decl | task_decl | fn_decl
         | let_stmt | if_stmt | while_stmt | repeat_stmt | for_stmt | with_stmt | switch_stmt
         | move_stmt | wait_until_stmt | wait_stmt | return_stmt | assign_stmt | expr_stmt
-        | world_obj | axis_decl | named_arg => (1, "a statement"),
+        | world_obj | axis_decl | named_arg | a_statement => (1, "a statement"),
         EOI => (1, "the end of the file"),
         kw_else => (0, "`else`"),
         op_or | op_and | op_eq | op_ne | op_le | op_lt | op_ge | op_gt | op_add | op_sub
