@@ -1,0 +1,71 @@
+//! Benchmark: parsing and checking a 10,000-line program built from a
+//! realistic block (frames, a task, a function, motions, a `with`) repeated
+//! with fresh names. The contract is < 100 ms per run.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use fprog::check::{check_source, Options};
+
+/// One block of a realistic program, its names suffixed with `i`.
+fn block(i: usize) -> String {
+    format!(
+        "let k_{i} = 1000 N/m
+let depth_{i} = 2 mm + {i} um
+frame f_{i} = base * trans(600 mm, {i} mm, 400 mm) * rot_x(180 deg)
+task t_{i} in tool {{
+    z: force(10 N, stiffness: k_{i}, c: 20/s, a_max: 1 m/s^2)
+    x: velocity(0 mm/s)
+}}
+fn step_{i}(f) {{
+    t_{i}.z.setpoint = f
+    wait 10 ms
+}}
+move ptp to f_{i} * trans(0 mm, 0 mm, -5 mm)
+move lin to f_{i} * trans(0 mm, 0 mm, depth_{i}) speed 20 mm/s until force.z < -2 N
+with t_{i} {{
+    step_{i}(20 N)
+    repeat 2 {{
+        move lin to f_{i} * trans(0 mm, 10 mm, 0 mm) speed 50 mm/s
+    }}
+    switch t_{i}.z to impedance(k_rel: 1, stiffness: k_{i})
+    assert(abs(force.z - 10 N) < 0.5 N, \"not reached\")
+}}
+"
+    )
+}
+
+/// A program of at least `lines` lines.
+pub fn program(lines: usize) -> String {
+    let mut text = String::from("robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\n");
+    let mut i = 0;
+    while text.lines().count() < lines {
+        text.push_str(&block(i));
+        i += 1;
+    }
+    text
+}
+
+fn bench(c: &mut Criterion) {
+    let text = program(10_000);
+    let options = Options::default();
+    assert!(
+        check_source("bench.fprog", &text, &options).is_ok(),
+        "the benchmark program passes"
+    );
+    c.bench_function("parse 10,000 lines", |b| {
+        b.iter(|| fprog::syntax::parse(fprog::syntax::span::FileId(0), &text).is_ok())
+    });
+    let parsed = fprog::syntax::parse(fprog::syntax::span::FileId(0), &text).expect("parses");
+    c.bench_function("check 10,000 lines (parsed once)", |b| {
+        b.iter(|| {
+            let mut ctx = fprog::check::Ctx::new(options.clone());
+            ctx.sources.add("bench.fprog", text.as_str());
+            ctx.file_stmts(&parsed.stmts).len()
+        })
+    });
+    c.bench_function("parse and check 10,000 lines", |b| {
+        b.iter(|| check_source("bench.fprog", &text, &options).is_ok())
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
