@@ -18,6 +18,7 @@ pub mod context;
 pub mod decls;
 pub mod exprs;
 pub mod modules;
+pub mod places;
 pub mod stmts;
 pub mod types;
 

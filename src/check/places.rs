@@ -1,0 +1,337 @@
+//! Places: assignments to variables, `T.AXIS.PARAM` (the parameters of the
+//! controller an axis has at that point of the program, `setpoint` naming
+//! its set point) and `world.NAME.PARAM` (a world object's parameters, the
+//! single unnamed spring as `world.spring`).
+
+use super::builtins::{self, Param, ValueRule};
+use super::context::{Ctx, Item, TaskRef, WorldObjectInfo};
+use super::types::Ty;
+use crate::diag::suggest;
+use crate::syntax::ast::{Expr, Ident};
+use crate::syntax::span::Span;
+use crate::units::Dim;
+
+/// A parameter reached through a dotted place.
+pub struct PlaceParam {
+    /// The parameter.
+    pub param: &'static Param,
+    /// True on a rotational axis.
+    pub rot: bool,
+}
+
+impl Ctx {
+    pub fn assign(&mut self, target: &[Ident], value: &Expr, span: Span) {
+        match target {
+            [var] => {
+                let v = self.expr(value);
+                let Some(b) = self.lookup(&var.name).map(|b| (b.item.clone(), b.span)) else {
+                    if matches!(
+                        var.name.as_str(),
+                        "time" | "base" | "tool" | "force" | "pos" | "world"
+                    ) {
+                        let d = self.error(
+                            "fprog::assign",
+                            var.span,
+                            format!("`{}` is built in and cannot be assigned", var.name),
+                        );
+                        d.label = "built in".into();
+                    } else if self
+                        .later
+                        .get(&var.name)
+                        .is_some_and(|s| s.file == var.span.file && s.start > var.span.start)
+                    {
+                        self.unknown_name(var);
+                    } else {
+                        let s = suggest(&var.name, self.visible_names()).map(str::to_string);
+                        let d = self.error(
+                            "fprog::assign",
+                            var.span,
+                            format!("assignment to undeclared variable `{}`", var.name),
+                        );
+                        d.label = "not declared".into();
+                        d.help = Some(match s {
+                            Some(s) => format!("did you mean `{s}`? To declare a new variable write `let {} = ...`", var.name),
+                            None => format!("declare it first: `let {} = ...`", var.name),
+                        });
+                    }
+                    return;
+                };
+                match b.0 {
+                    Item::Var(ty) => {
+                        if ty != v.ty && !ty.is_unknown() && !v.ty.is_unknown() {
+                            let d = self.error(
+                                "fprog::unit",
+                                value.span,
+                                format!("`{}` holds {ty}, but this is {}", var.name, v.ty),
+                            );
+                            d.label = format!("this is {}", v.ty);
+                            d.related.push((b.1, "declared here".into()));
+                        }
+                        self.forget_konst(&var.name);
+                    }
+                    item => {
+                        let d = self.error(
+                            "fprog::assign",
+                            var.span,
+                            format!("`{}` is a {} and cannot be assigned", var.name, item.word()),
+                        );
+                        d.label = "not a variable".into();
+                        d.related.push((b.1, "declared here".into()));
+                    }
+                }
+            }
+            [root, field] => {
+                self.expr(value);
+                let what = match self.lookup(&root.name).map(|b| b.item.clone()) {
+                    Some(Item::Task(_) | Item::Var(Ty::Task(_))) => {
+                        let d = self.error(
+                            "fprog::assign",
+                            span,
+                            "a task axis is given a controller with `switch`",
+                        );
+                        d.label = "cannot assign".into();
+                        d.help = Some(format!("write `switch {}.{} to force(...)`, or assign a parameter: `{}.{}.setpoint = ...`", root.name, field.name, root.name, field.name));
+                        return;
+                    }
+                    Some(_) => "a field",
+                    None if matches!(root.name.as_str(), "force" | "pos") => "a reading",
+                    None => {
+                        self.unknown_name(root);
+                        return;
+                    }
+                };
+                let d = self.error("fprog::assign", span, format!("{what} cannot be assigned"));
+                d.label = format!("`{}.{}` is read only", root.name, field.name);
+            }
+            [_, _, _] => {
+                let v = self.expr(value);
+                let Some(found) = self.place(target, true) else {
+                    return;
+                };
+                let Some(PlaceParam { param, rot }) = found else {
+                    return;
+                };
+                match param.rule {
+                    ValueRule::Quantity { .. } | ValueRule::Vector3(_) => {
+                        let _ = v;
+                        self.arg_value(param, value, rot);
+                    }
+                    _ => {
+                        self.arg_value(param, value, rot);
+                    }
+                }
+            }
+            _ => {
+                self.expr(value);
+                self.error("fprog::assign", span, "this place cannot be assigned")
+                    .label = "not assignable".into();
+            }
+        }
+    }
+
+    /// Reads the dimension of `T.AXIS.PARAM` or `world.NAME.PARAM` in an
+    /// expression: `None` if the root is neither a task nor `world`.
+    pub fn param_place(&mut self, path: &[Ident; 3], _span: Span) -> Option<Option<Dim>> {
+        let found = self.place(path, false)?;
+        Some(
+            found.and_then(|PlaceParam { param, rot }| match param.rule {
+                ValueRule::Quantity {
+                    translational,
+                    rotational,
+                } => Some(if rot { rotational } else { translational }),
+                _ => {
+                    let d = self.error(
+                        "fprog::kind",
+                        path[2].span,
+                        format!("`{}` is not a quantity and cannot be read", param.name),
+                    );
+                    d.label = "not a quantity".into();
+                    None
+                }
+            }),
+        )
+    }
+
+    /// Resolves a three-part place. `None`: not a task or world place;
+    /// `Some(None)`: an error was reported.
+    fn place(&mut self, path: &[Ident], assign: bool) -> Option<Option<PlaceParam>> {
+        let [root, middle, name] = path else {
+            return None;
+        };
+        let task = self.task_ref(&root.name);
+        if let TaskRef::Unknown = task {
+            return Some(None);
+        }
+        if let TaskRef::Task(_) = task {
+            let (t, a) = self.task_axis(root, middle)?;
+            let sig = self.tasks[t].axes[a].controller;
+            let rot = builtins::is_rotational(a);
+            let param = if name.name == "setpoint" {
+                match sig.set_point.and_then(|p| sig.param(p)) {
+                    Some(p) => p,
+                    None => {
+                        let declared = self.tasks[t].axes[a].declared;
+                        let d = self.error(
+                            "fprog::setpoint",
+                            name.span,
+                            format!(
+                                "`{}.{}` is under `{}` control, which has no set point",
+                                root.name, middle.name, sig.name
+                            ),
+                        );
+                        d.label = "no set point".into();
+                        if let Some(decl) = declared {
+                            d.related.push((decl, "axis declared here".into()));
+                        }
+                        d.help = Some(format!("switch the axis first, e.g. `switch {}.{} to force(10 N, stiffness: 1000 N/m)`", root.name, middle.name));
+                        return Some(None);
+                    }
+                }
+            } else {
+                match sig.param(&name.name) {
+                    Some(p) => p,
+                    None => {
+                        let mut names: Vec<&str> = sig.params.iter().map(|p| p.name).collect();
+                        if sig.set_point.is_some() {
+                            names.push("setpoint");
+                        }
+                        let s = suggest(&name.name, names.iter().copied());
+                        let d = self.error(
+                            "fprog::param",
+                            name.span,
+                            format!(
+                                "`{}` control of `{}.{}` has no parameter `{}`",
+                                sig.name, root.name, middle.name, name.name
+                            ),
+                        );
+                        d.label = "unknown parameter".into();
+                        d.help = Some(match s {
+                            Some(s) => format!("did you mean `{s}`?"),
+                            None => format!("its parameters are {}", names.join(", ")),
+                        });
+                        return Some(None);
+                    }
+                }
+            };
+            if assign && !param.assignable {
+                let d = self.error(
+                    "fprog::assign",
+                    name.span,
+                    format!("`{}` cannot be changed while the program runs", param.name),
+                );
+                d.label = "fixed".into();
+                d.help = Some(format!(
+                    "switch to a new controller: `switch {}.{} to {}(...)`",
+                    root.name, middle.name, sig.name
+                ));
+                return Some(None);
+            }
+            return Some(Some(PlaceParam { param, rot }));
+        }
+        if root.name != "world" || self.lookup("world").is_some() {
+            return None;
+        }
+        let Some(world) = self.world.clone() else {
+            let d = self.error("fprog::world", root.span, "the program has no world");
+            d.label = "no world declared".into();
+            d.help = Some(
+                "declare it: `world { spring(axis: z, at: 0 mm, stiffness: 1000 N/m) }`".into(),
+            );
+            return Some(None);
+        };
+        let named = world
+            .objects
+            .iter()
+            .find(|o| o.name.as_deref() == Some(middle.name.as_str()));
+        let object = match named {
+            Some(o) => o.clone(),
+            None if builtins::find(builtins::world_objects(), &middle.name).is_some() => {
+                let unnamed: Vec<&WorldObjectInfo> = world
+                    .objects
+                    .iter()
+                    .filter(|o| o.name.is_none() && o.signature.name == middle.name)
+                    .collect();
+                match unnamed.len() {
+                    1 => unnamed[0].clone(),
+                    0 => {
+                        let d = self.error(
+                            "fprog::world",
+                            middle.span,
+                            format!("the world has no unnamed {}", middle.name),
+                        );
+                        d.label = "none".into();
+                        d.related.push((world.span, "the world".into()));
+                        return Some(None);
+                    }
+                    _ => {
+                        let spans: Vec<Span> = unnamed.iter().map(|o| o.span).collect();
+                        let d = self.error(
+                            "fprog::world",
+                            middle.span,
+                            format!("the world has several unnamed {}s: which one?", middle.name),
+                        );
+                        d.label = "ambiguous".into();
+                        for s in spans {
+                            d.related.push((s, "one of them".into()));
+                        }
+                        d.help = Some(format!(
+                            "name them: `name = {}(...)`, then write `world.name.{}`",
+                            middle.name, name.name
+                        ));
+                        return Some(None);
+                    }
+                }
+            }
+            None => {
+                let names: Vec<&str> = world
+                    .objects
+                    .iter()
+                    .filter_map(|o| o.name.as_deref())
+                    .collect();
+                let s = suggest(&middle.name, names.iter().copied());
+                let d = self.error(
+                    "fprog::world",
+                    middle.span,
+                    format!("the world has no object `{}`", middle.name),
+                );
+                d.label = "unknown".into();
+                d.help = Some(match s {
+                    Some(s) => format!("did you mean `{s}`?"),
+                    None if names.is_empty() => "only named objects (`table = plane(...)`) and a single unnamed `spring` can be reached".into(),
+                    None => format!("its named objects are {}", names.join(", ")),
+                });
+                return Some(None);
+            }
+        };
+        let sig = object.signature;
+        let Some(param) = sig.param(&name.name) else {
+            let names: Vec<&str> = sig.params.iter().map(|p| p.name).collect();
+            let s = suggest(&name.name, names.iter().copied());
+            let d = self.error(
+                "fprog::param",
+                name.span,
+                format!("a {} has no parameter `{}`", sig.name, name.name),
+            );
+            d.label = "unknown parameter".into();
+            d.help = Some(match s {
+                Some(s) => format!("did you mean `{s}`?"),
+                None => format!("its parameters are {}", names.join(", ")),
+            });
+            return Some(None);
+        };
+        if assign && !param.assignable {
+            let d = self.error(
+                "fprog::assign",
+                name.span,
+                format!(
+                    "the `{}` of a {} cannot be changed while the program runs",
+                    param.name, sig.name
+                ),
+            );
+            d.label = "fixed".into();
+            return Some(None);
+        }
+        let rot = object.axis.is_some_and(builtins::is_rotational);
+        Some(Some(PlaceParam { param, rot }))
+    }
+}
