@@ -328,6 +328,30 @@ snap!(nested_with_through_a_function, leak(with_robot("task a in base { z: force
 snap!(several_unnamed_springs, leak(with_robot("world {\n    spring(axis: z, at: 0 mm, stiffness: 1000 N/m)\n    spring(axis: x, at: 0 mm, stiffness: 1000 N/m)\n}\nworld.spring.at = 1 mm\n")));
 snap!(unknown_world_object, leak(with_robot("world {\n    table = plane(point: (600 mm, 0 mm, 400 mm), normal: (0, 0, 1), stiffness: 2260 N/m)\n}\nworld.tabel.stiffness = 2000 N/m\n")));
 
+snap!(robot_declared_after_a_task, "task t in base { z: force(1 N, stiffness: 1000 N/m) }\nrobot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\n");
+snap!(
+    world_without_robot,
+    "world {\n    spring(axis: z, at: 0 mm, stiffness: 1000 N/m)\n}\n"
+);
+snap!(
+    task_in_a_length,
+    leak(with_robot(
+        "task t in 5 mm { z: force(1 N, stiffness: 1000 N/m) }\n"
+    ))
+);
+snap!(
+    with_a_frame,
+    leak(with_robot(
+        "frame work = base * trans(0 mm, 0 mm, 5 mm)\nwith work {\n    wait 1 s\n}\n"
+    ))
+);
+snap!(switch_with_wrong_unit_on_rotational_axis, leak(with_robot("task t in tool { rz: velocity(0 rad/s) }\nwith t {\n    switch t.rz to force(1 N, stiffness: 10 Nm/rad)\n}\n")));
+snap!(
+    negative_timeout,
+    leak(with_robot("wait until force.z > 1 N timeout -1 s\n"))
+);
+snap!(max_force_on_distance, leak(with_robot("sensor gap = distance(period: 2 ms)\ntask t in base { z: distance(5 mm, sensor: gap, max_force: 10 N) }\n")));
+
 // ---------------------------------------------------------------- functions
 
 snap!(
@@ -342,6 +366,61 @@ snap!(
 // ---------------------------------------------------------------- all at once
 
 snap!(many_errors_in_one_program, leak(with_robot("sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s)\ntask t in base {\n    z: force(10 mm, stiffness: 1000 N)\n    x: impedence(k_rel: 1, stiffness: 1000 N/m)\n}\nwith t {\n    wait 1 N\n    t.z.setpont = 2 N\n    assert(force.z > 0, 3)\n}\n")));
+
+// ---------------------------------------------------------------- plain assertions
+
+#[test]
+fn unknown_controller_suggests_the_right_one() {
+    let r = reject(&with_robot(
+        "task t in base { z: impedence(k_rel: 1, stiffness: 1000 N/m) }\n",
+    ));
+    let d = &r.diags[0];
+    assert_eq!(d.message, "unknown controller `impedence`");
+    assert_eq!(r.sources.snippet(d.span), "impedence");
+    assert_eq!(d.help.as_deref(), Some("did you mean `impedance`?"));
+}
+
+#[test]
+fn nested_with_points_at_both_heads() {
+    let r = reject(&with_robot(
+        "task a in base { z: force(1 N, stiffness: 1000 N/m) }\nwith a {\n    with a {\n        wait 1 s\n    }\n}\n",
+    ));
+    let d = r
+        .diags
+        .iter()
+        .find(|d| d.code == "fprog::with")
+        .expect("nested with");
+    assert_eq!(d.message, "a task is already active");
+    assert_eq!(r.sources.snippet(d.span), "with a");
+    assert_eq!(d.related.len(), 1);
+    assert!(d.related[0].0.start < d.span.start);
+}
+
+#[test]
+fn every_error_of_a_program_is_reported_in_order() {
+    let r = reject(&with_robot(
+        "let a = 1 mm + 1 N\nlet b = 1 s + 1 N\nlet c = undefined_name\n",
+    ));
+    let lines: Vec<usize> = r
+        .diags
+        .iter()
+        .map(|d| r.sources.line_col(d.span).0)
+        .collect();
+    assert_eq!(lines, [2, 3, 4]);
+}
+
+#[test]
+fn stiffness_in_newtons_names_both_dimensions() {
+    let r = reject(&with_robot(
+        "task t in base { z: force(1 N, stiffness: 1000 N) }\n",
+    ));
+    let d = &r.diags[0];
+    assert_eq!(
+        d.message,
+        "`stiffness` expects a stiffness (N/m), found a force (N)"
+    );
+    assert_eq!(r.sources.snippet(d.span), "1000 N");
+}
 
 // ---------------------------------------------------------------- warnings
 

@@ -428,6 +428,11 @@ impl Ctx {
     }
 
     fn world_decl(&mut self, objects: &[crate::syntax::ast::WorldObject], span: Span) {
+        // Point at the keyword `world`, not the whole block.
+        let span = Span {
+            end: (span.start + 5).min(span.end),
+            ..span
+        };
         if let Some(w) = &self.world {
             let first = w.span;
             let d = self.error(
