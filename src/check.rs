@@ -111,6 +111,9 @@ impl Session {
         ctx.top_kinds.clear();
         ctx.module_stmts.clear();
         ctx.robotless = None;
+        // The robot must come before its users within one input; a REPL may
+        // declare it after earlier inputs declared tasks.
+        ctx.first_robot_user = None;
         ctx.file = context::FileState {
             dir,
             in_module: false,

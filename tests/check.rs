@@ -552,3 +552,28 @@ fn session_keeps_context_and_is_unchanged_by_a_rejected_input() {
         .check_more("<6>", "robot = manutec_r2(cycle: 2 ms)")
         .is_err());
 }
+
+#[test]
+fn session_loads_a_module_once_and_returns_its_statements() {
+    let mut s = Session::new(options());
+    let first = s.check_more("<1>", "use std.manutec_r2").expect("module");
+    assert!(first
+        .iter()
+        .any(|st| s.sources().snippet(st.span).starts_with("let home")));
+    let again = s.check_more("<2>", "use std.manutec_r2").expect("again");
+    assert!(again.is_empty(), "loaded once");
+    s.check_more("<3>", "robot = manutec_r2(cycle: 2 ms)")
+        .expect("robot");
+    s.check_more(
+        "<4>",
+        "task t in tool { z: force(5 N, stiffness: 1000 N/m) }",
+    )
+    .expect("task");
+    s.check_more(
+        "<5>",
+        "with t {\n    t.z.setpoint = 10 N\n    move ptp to home\n}",
+    )
+    .expect("with");
+    s.check_more("<6>", "t.z.setpoint").expect("a reading");
+    assert_eq!(s.expr_kinds()[0].1, Ty::Quantity(Dim::FORCE));
+}
