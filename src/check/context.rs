@@ -183,6 +183,10 @@ pub struct FileState {
 /// How deep function calls are checked before giving up (recursion).
 pub const MAX_CALL_DEPTH: usize = 8;
 
+/// How many function instantiations one program may need before the rest
+/// are taken as unknown (a guard against recursion that fans out).
+pub const MAX_INSTANTIATIONS: usize = 20_000;
+
 /// The whole state of the checker.
 #[derive(Clone, Debug)]
 pub struct Ctx {
@@ -234,6 +238,8 @@ pub struct Ctx {
     pub top_kinds: Vec<(Span, Ty)>,
     /// The calls of user functions being checked, innermost last.
     pub call_sites: Vec<Span>,
+    /// Function instantiations checked so far (bounded by [`MAX_INSTANTIATIONS`]).
+    pub instantiations: usize,
 }
 
 impl Ctx {
@@ -267,6 +273,7 @@ impl Ctx {
             },
             top_kinds: Vec::new(),
             call_sites: Vec::new(),
+            instantiations: 0,
         }
     }
 

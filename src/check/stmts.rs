@@ -7,7 +7,7 @@ use std::mem;
 use super::builtins::{self, Range, Signature};
 use super::context::{
     AxisInfo, Ctx, FnInfo, Item, RobotInfo, SensorInfo, TaskInfo, TaskRef, WorldInfo,
-    WorldObjectInfo, MAX_CALL_DEPTH,
+    WorldObjectInfo, MAX_CALL_DEPTH, MAX_INSTANTIATIONS,
 };
 use super::decls::{example_of, show};
 use super::exprs::Val;
@@ -631,9 +631,10 @@ impl Ctx {
         if let Some(t) = self.memo.get(&key) {
             return Val::of(t.clone());
         }
-        if self.returns.len() >= MAX_CALL_DEPTH {
+        if self.returns.len() >= MAX_CALL_DEPTH || self.instantiations >= MAX_INSTANTIATIONS {
             return Val::unknown();
         }
+        self.instantiations += 1;
         self.memo.insert(key.clone(), Ty::Unknown);
         let info = self.fns[f].clone();
         let saved_locals = mem::take(&mut self.locals);
