@@ -143,7 +143,7 @@ impl Ctx {
                     "infinite"
                 };
                 let d = self.error("fprog::range", span, format!("this value is {what}"));
-                d.label = format!("{what}");
+                d.label = what.to_string();
                 d.help = Some(
                     "every value must be a finite number; is there a division by zero?".into(),
                 );
@@ -231,7 +231,7 @@ impl Ctx {
         {
             if let ExprKind::Name(root) = &inner.kind {
                 let path = [root.clone(), middle.clone(), field.clone()];
-                if let Some(rule) = self.param_place(&path, span) {
+                if let Some(rule) = self.param_place(&path) {
                     return match rule {
                         Some(d) => Val::quantity(d),
                         None => Val::unknown(),

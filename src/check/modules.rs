@@ -17,7 +17,7 @@ use crate::syntax::span::Span;
 
 impl Ctx {
     /// Loads and checks the module named by `path` (once).
-    pub fn use_module(&mut self, path: &[Ident], span: Span) {
+    pub fn use_module(&mut self, path: &[Ident]) {
         let Some(first) = path.first() else { return };
         let path_span = path.iter().skip(1).fold(first.span, |s, p| s.to(p.span));
         let dotted: Vec<&str> = path.iter().map(|p| p.name.as_str()).collect();
@@ -78,7 +78,6 @@ impl Ctx {
                 return;
             }
         };
-        let _ = span;
         self.modules.push(ModuleInfo {
             path: canonical.clone(),
             name: dotted,

@@ -131,7 +131,7 @@ impl Ctx {
 
     /// Reads the dimension of `T.AXIS.PARAM` or `world.NAME.PARAM` in an
     /// expression: `None` if the root is neither a task nor `world`.
-    pub fn param_place(&mut self, path: &[Ident; 3], _span: Span) -> Option<Option<Dim>> {
+    pub fn param_place(&mut self, path: &[Ident; 3]) -> Option<Option<Dim>> {
         let found = self.place(path, false)?;
         Some(
             found.and_then(|PlaceParam { param, rot }| match param.rule {

@@ -90,7 +90,7 @@ impl Ctx {
         match &s.kind {
             StmtKind::Use { path } => {
                 if self.top_only(s, top, "`use`") {
-                    self.use_module(path, s.span);
+                    self.use_module(path);
                 }
             }
             StmtKind::Robot { call } => {
