@@ -4,7 +4,7 @@
 //! Names of the records (each a string-to-string map, as MCAP wants):
 //! `fprog.program` (`path`, `source`), `fprog.parameters` (one entry per
 //! parameter, the value as the program wrote it), `fprog.run` (`seed`,
-//! `fprog_version`, `cycle_s`), and `fprog.final` (`t`, `p_act` as a JSON array,
+//! `fprog_version`), and `fprog.final` (`t`, `p_act` as a JSON array,
 //! `outcome` = `ok`, `error` or `aborted`, `message`). Maps are `BTreeMap`s, so
 //! their order never depends on hashing.
 

@@ -22,6 +22,7 @@
 
 use std::collections::BTreeMap;
 use std::fs::File;
+use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TryRecvError, TrySendError};
 use std::thread::JoinHandle;
@@ -62,7 +63,9 @@ pub enum Compression {
 pub struct RecorderOptions {
     /// Capacity of the queue to the writer thread, in messages (default 8192).
     pub queue_capacity: usize,
-    /// Target size of a chunk before compression, in bytes (default 256 KiB).
+    /// Target size of a chunk before compression, in bytes (default 256 KiB);
+    /// the writer thread closes a chunk and flushes it to the file when it is
+    /// full.
     pub chunk_size: u64,
     /// Chunk compression (default zstd).
     pub compression: Compression,
@@ -159,7 +162,9 @@ impl Recorder {
             path: path.to_owned(),
             source,
         };
-        let file = File::create(path).map_err(io)?;
+        // Buffered: mcap writes the message indexes after each chunk in many
+        // small pieces. The writer thread flushes after every chunk.
+        let file = BufWriter::with_capacity(64 * 1024, File::create(path).map_err(io)?);
         let compression = match options.compression {
             Compression::Zstd => Some(mcap::Compression::Zstd),
             Compression::Lz4 => Some(mcap::Compression::Lz4),
@@ -171,7 +176,8 @@ impl Recorder {
             .compression(compression)
             .compression_level(options.compression_level)
             .compression_threads(0)
-            .chunk_size(Some(options.chunk_size))
+            // Chunks are closed by the writer thread (`WriterState::write`).
+            .chunk_size(None)
             .disable_seeking(true)
             .create(file)?;
         let mut ids = [0u16; 4];
@@ -191,6 +197,8 @@ impl Recorder {
             ids,
             sequence: [0; 4],
             buffer: Vec::with_capacity(1024),
+            chunk_size: options.chunk_size,
+            chunk_bytes: 0,
         };
         let gate = options.start_gate;
         let writer = std::thread::Builder::new()
@@ -224,7 +232,24 @@ impl Recorder {
                 }),
                 Err(TrySendError::Disconnected(_)) => Err(TraceError::WriterStopped),
             },
-            OnFull::Wait => sender.send(item).map_err(|_| TraceError::WriterStopped),
+            OnFull::Wait => {
+                // Retry after a pause rather than block in `send`: a sender
+                // parked in the channel would make the writer's every receive
+                // a wake-up system call, which costs more than the message.
+                let mut item = item;
+                loop {
+                    match sender.try_send(item) {
+                        Ok(()) => return Ok(()),
+                        Err(TrySendError::Full(back)) => {
+                            item = back;
+                            std::thread::sleep(Duration::from_micros(200));
+                        }
+                        Err(TrySendError::Disconnected(_)) => {
+                            return Err(TraceError::WriterStopped)
+                        }
+                    }
+                }
+            }
         }
     }
 
@@ -310,11 +335,15 @@ impl Drop for Recorder {
 
 /// The writer thread's side.
 struct WriterState {
-    mcap: mcap::Writer<File>,
+    mcap: mcap::Writer<BufWriter<File>>,
     path: PathBuf,
     ids: [u16; 4],
     sequence: [u32; 4],
     buffer: Vec<u8>,
+    /// Target uncompressed size of a chunk.
+    chunk_size: u64,
+    /// Uncompressed bytes in the current chunk.
+    chunk_bytes: u64,
 }
 
 impl WriterState {
@@ -345,7 +374,16 @@ impl WriterState {
                 .copied()
                 .unwrap_or(0)
         };
-        let bytes = std::fs::metadata(&self.path).map(|m| m.len()).unwrap_or(0);
+        let io = |source| TraceError::Io {
+            path: self.path.clone(),
+            source,
+        };
+        let file = self
+            .mcap
+            .into_inner()
+            .into_inner()
+            .map_err(|e| io(e.into_error()))?;
+        let bytes = file.metadata().map(|m| m.len()).unwrap_or(0);
         Ok(TraceStats {
             path: self.path.clone(),
             axes: count(0),
@@ -386,6 +424,13 @@ impl WriterState {
         };
         self.sequence[index] = self.sequence[index].wrapping_add(1);
         self.mcap.write_to_known_channel(&header, &self.buffer)?;
+        // Message record: opcode, length, 22 header bytes, the data.
+        self.chunk_bytes += 31 + self.buffer.len() as u64;
+        if self.chunk_bytes >= self.chunk_size {
+            // Close the chunk and push it to the file, so that it survives a kill.
+            self.mcap.flush()?;
+            self.chunk_bytes = 0;
+        }
         Ok(())
     }
 }
