@@ -100,7 +100,7 @@ pub struct CountMismatch {
 pub struct Mismatch {
     /// The earliest differing value (ties go to the channel order of the
     /// contract, then to the signal order of the message).
-    pub first: Option<ValueMismatch>,
+    pub first: Option<Box<ValueMismatch>>,
     /// How many values differ in all.
     pub values: usize,
     /// Channels whose message counts differ.
@@ -162,44 +162,47 @@ fn float_text(v: f64) -> String {
     ryu::Buffer::new().format(v).to_owned()
 }
 
-/// Compares the float signals of two equally long lists of messages.
-fn compare_floats<R>(
+/// The float signals of one channel's records.
+struct Signals<R> {
     channel: &'static str,
-    names: &[&str],
+    names: &'static [&'static str],
+    time: fn(&R) -> f64,
+    values: fn(&R) -> Vec<f64>,
+}
+
+/// Compares the float signals of two lists of messages over their common
+/// length, counting differences into `out`; returns the first.
+fn compare_floats<R>(
+    signals: &Signals<R>,
     actual: &[R],
     golden: &[R],
-    time: fn(&R) -> f64,
-    values: &dyn Fn(&R) -> Vec<f64>,
     tol: &Tolerance,
     out: &mut Mismatch,
-    first: &mut Vec<ValueMismatch>,
-) {
+) -> Option<ValueMismatch> {
     let mut found = None;
     for (index, (a, g)) in actual.iter().zip(golden).enumerate() {
-        let pairs = std::iter::once((time(a), time(g))).chain(values(a).into_iter().zip(values(g)));
-        for (k, (va, vg)) in pairs.enumerate() {
+        let (ta, tg) = ((signals.time)(a), (signals.time)(g));
+        let values = (signals.values)(a).into_iter().zip((signals.values)(g));
+        for (k, (va, vg)) in std::iter::once((ta, tg)).chain(values).enumerate() {
             if tol.accepts(va, vg) {
                 continue;
             }
             out.values += 1;
-            if found.is_none() {
-                found = Some(ValueMismatch {
-                    channel,
-                    signal: if k == 0 {
-                        "t".to_owned()
-                    } else {
-                        names[k - 1].to_owned()
-                    },
-                    index,
-                    t: time(g),
-                    actual: float_text(va),
-                    golden: float_text(vg),
-                    bound: Some(tol.bound(vg)),
-                });
-            }
+            found.get_or_insert_with(|| ValueMismatch {
+                channel: signals.channel,
+                signal: match k {
+                    0 => "t".to_owned(),
+                    _ => signals.names[k - 1].to_owned(),
+                },
+                index,
+                t: tg,
+                actual: float_text(va),
+                golden: float_text(vg),
+                bound: Some(tol.bound(vg)),
+            });
         }
     }
-    first.extend(found);
+    found
 }
 
 fn count(out: &mut Mismatch, channel: &'static str, actual: usize, golden: usize) {
@@ -241,50 +244,58 @@ pub fn compare(actual: &Trace, golden: &Trace, tol: &Tolerance) -> Result<(), Mi
         }
     }
     first.extend(mode_found);
-    compare_floats(
-        AXES,
-        &channels::AXES_SIGNALS,
+    let axes = Signals {
+        channel: AXES,
+        names: &channels::AXES_SIGNALS,
+        time: |r: &super::AxesRecord| r.t,
+        values: |r| channels::axes_values(r).to_vec(),
+    };
+    let joints = Signals {
+        channel: JOINTS,
+        names: &channels::JOINTS_SIGNALS,
+        time: |r: &super::JointsRecord| r.t,
+        values: |r| channels::joints_values(r).to_vec(),
+    };
+    let wrench = Signals {
+        channel: WRENCH,
+        names: &channels::WRENCH_SIGNALS,
+        time: |r: &super::WrenchRecord| r.t,
+        values: |r| channels::wrench_values(r).to_vec(),
+    };
+    let events = Signals {
+        channel: EVENTS,
+        names: &[],
+        time: |r: &super::EventRecord| r.t,
+        values: |_| Vec::new(),
+    };
+    first.extend(compare_floats(
+        &axes,
         &actual.axes,
         &golden.axes,
-        |r| r.t,
-        &|r| channels::axes_values(r).to_vec(),
         tol,
         &mut out,
-        &mut first,
-    );
-    compare_floats(
-        JOINTS,
-        &channels::JOINTS_SIGNALS,
+    ));
+    first.extend(compare_floats(
+        &joints,
         &actual.joints,
         &golden.joints,
-        |r| r.t,
-        &|r| channels::joints_values(r).to_vec(),
         tol,
         &mut out,
-        &mut first,
-    );
-    compare_floats(
-        WRENCH,
-        &channels::WRENCH_SIGNALS,
+    ));
+    first.extend(compare_floats(
+        &wrench,
         &actual.wrench,
         &golden.wrench,
-        |r| r.t,
-        &|r| channels::wrench_values(r).to_vec(),
         tol,
         &mut out,
-        &mut first,
-    );
-    compare_floats(
-        EVENTS,
-        &[],
+    ));
+    first.extend(compare_floats(
+        &events,
         &actual.events,
         &golden.events,
-        |r| r.t,
-        &|_| Vec::new(),
         tol,
         &mut out,
-        &mut first,
-    );
+    ));
     let mut event_found = None;
     for (index, (a, g)) in actual.events.iter().zip(&golden.events).enumerate() {
         let differing = [
@@ -310,7 +321,7 @@ pub fn compare(actual: &Trace, golden: &Trace, tol: &Tolerance) -> Result<(), Mi
     compare_final(actual, golden, tol, &mut out);
     // Earliest in time; a stable sort keeps channel order for ties.
     first.sort_by(|a, b| a.t.total_cmp(&b.t));
-    out.first = first.into_iter().next();
+    out.first = first.into_iter().next().map(Box::new);
     if out.first.is_none() && out.counts.is_empty() && out.outcome.is_empty() {
         Ok(())
     } else {
