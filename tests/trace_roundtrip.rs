@@ -296,3 +296,49 @@ fn not_a_trace_is_a_clear_error() {
     let missing = trace::read(&temp("missing.mcap")).expect_err("missing");
     assert!(matches!(missing, TraceError::Io { .. }), "{missing:?}");
 }
+
+#[test]
+fn extreme_values_and_odd_text_read_back_exactly() {
+    use fprog::control::ModeKind;
+    use fprog::trace::{AxesRecord, EventRecord};
+    let mut trace = synthetic::trace(3);
+    let odd = [
+        -0.0,
+        f64::MIN_POSITIVE,
+        5e-324,
+        f64::MAX,
+        -f64::MAX,
+        0.1 + 0.2,
+        1e21,
+        -123456789.000001,
+    ];
+    let mut a = AxesRecord {
+        t: 1e-9,
+        ..AxesRecord::default()
+    };
+    for (k, v) in odd.iter().enumerate() {
+        a.p_act[k % 6] = *v;
+        a.f_des[(k + 1) % 6] = -*v;
+    }
+    a.mode = [
+        ModeKind::Position,
+        ModeKind::Velocity,
+        ModeKind::Force,
+        ModeKind::Impedance,
+        ModeKind::Distance,
+        ModeKind::Force,
+    ];
+    trace.axes.push(a);
+    trace.events.push(EventRecord {
+        t: 0.004,
+        line: u32::MAX,
+        text: "print \"ü\\n\tß\" \u{1F916} \u{0001}".to_owned(),
+    });
+    let path = temp("extreme.mcap");
+    trace::write_trace(&trace, &path, RecorderOptions::default()).expect("write");
+    let back = trace::read(&path).expect("read");
+    assert_eq!(back, trace);
+    let last = back.axes.last().expect("axes");
+    assert_eq!(last.p_act.map(f64::to_bits), a.p_act.map(f64::to_bits));
+    assert_eq!(last.f_des.map(f64::to_bits), a.f_des.map(f64::to_bits));
+}
