@@ -342,3 +342,16 @@ fn extreme_values_and_odd_text_read_back_exactly() {
     assert_eq!(last.p_act.map(f64::to_bits), a.p_act.map(f64::to_bits));
     assert_eq!(last.f_des.map(f64::to_bits), a.f_des.map(f64::to_bits));
 }
+
+#[test]
+fn an_interrupted_run_says_so() {
+    let path = temp("interrupted.mcap");
+    let mut recorder = Recorder::create(&path, &synthetic::metadata()).expect("create");
+    recorder.axes(&synthetic::axes_at(0)).expect("axes");
+    let mut state = synthetic::final_state(1);
+    state.outcome = trace::Outcome::Interrupted;
+    recorder.finish(&state).expect("finish");
+    let back = trace::read(&path).expect("read");
+    assert_eq!(back.meta("fprog.final", "outcome"), Some("interrupted"));
+    assert!(trace::summary(&back).contains("final:      interrupted at t = 0.0 s"));
+}

@@ -5,7 +5,7 @@
 //! `fprog.program` (`path`, `source`), `fprog.parameters` (one entry per
 //! parameter, the value as the program wrote it), `fprog.run` (`seed`,
 //! `fprog_version`), and `fprog.final` (`t`, `p_act` as a JSON array,
-//! `outcome` = `ok`, `error` or `aborted`, `message`). Maps are `BTreeMap`s, so
+//! `outcome` = `ok`, `error`, `interrupted` or `aborted`, `message`). Maps are `BTreeMap`s, so
 //! their order never depends on hashing.
 
 use std::collections::BTreeMap;
@@ -73,6 +73,8 @@ pub enum Outcome {
     Ok,
     /// The program stopped with a runtime error (the rendered message).
     Error(String),
+    /// The run was stopped from outside (Ctrl-C) before the program's end.
+    Interrupted,
 }
 
 /// The state at the end of a run, stored as the `fprog.final` metadata.
@@ -92,6 +94,7 @@ impl FinalState {
         let (outcome, message) = match &self.outcome {
             Outcome::Ok => ("ok", String::new()),
             Outcome::Error(m) => ("error", m.clone()),
+            Outcome::Interrupted => ("interrupted", "stopped by an interrupt (Ctrl-C)".to_owned()),
         };
         let p_act: Vec<String> = self.p_act.iter().map(|v| float_text(*v)).collect();
         BTreeMap::from([
