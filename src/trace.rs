@@ -5,7 +5,7 @@
 //! does I/O or allocates on the calling thread for per-cycle records (a bounded
 //! queue to a writer thread), and a full queue is an error, never a silent
 //! drop. [`read`] reads a trace back (also a truncated one); [`summary`],
-//! [`write_csv`] and [`plot`] serve `fprog trace`; [`golden`] compares runs
+//! [`write_csv`] and [`plot()`] serve `fprog trace`; [`golden`] compares runs
 //! against stored golden traces.
 
 pub mod channels;
