@@ -1,0 +1,396 @@
+//! The simulated Manutec r2's six joints: drives, gears, links and the joint
+//! position servos that fprog's target drives every control cycle.
+//!
+//! Built on the DFVLR figures of the Manutec r3 (see [`params`] and
+//! `/work/shared/robot/MANUTEC.md`); the r2's own are not public. Per joint:
+//! the axis cascade of MSL's RobotR3 in motor coordinates (position P, velocity
+//! PI, with velocity and acceleration feed-forward), an exactly discretised
+//! current loop with the current limited to 9 A, a motor of torque constant k,
+//! Coulomb and viscous friction with stiction (Karnopp-style projection), and
+//! for axes 1-3 an elastic, damped gear (motor -> friction -> spring-damper ->
+//! gear -> link), for axes 4-6 a rigid one (motor -> gear -> friction -> link).
+//! The links move by the full rigid-body dynamics `M(q) qdd + b(q, qd) = tau`
+//! (mass matrix, gravity, Coriolis; see `rigid_body`), with the rigid drives'
+//! rotor inertias reflected onto the diagonal and the external wrench mapped
+//! through `J^T`.
+//!
+//! Timing: one [`Arm::step`] is one control cycle (`ArmParams::cycle`, 2 ms)
+//! of `ArmParams::substeps` equal sub-steps (0.25 ms), semi-implicit Euler for
+//! the mechanics. The servo runs every sub-step (a drive's velocity loop is
+//! faster than the 2 ms path cycle), its position reference interpolated
+//! linearly from the previous cycle's `q_des` to this one's, which it reaches at
+//! the end of the cycle. `M`, `b` and `J^T w` are evaluated once per cycle at its
+//! start; the gear springs, friction, currents and servos every sub-step.
+//!
+//! Invariants: `step` allocates nothing and is deterministic; every state stays
+//! finite for any input (non-finite inputs are replaced and reported); a joint
+//! reaching its range is stopped there and reported as [`ArmFault::JointLimit`].
+//! The servo sees only the motor angles (as the r2's encoders do), so the link
+//! angles `q()` differ from the measured ones by the gear deflection.
+
+pub mod params;
+
+mod drive;
+mod rigid_body;
+
+pub use params::{ArmParams, Body, DriveParams, Friction, GearSpring, ServoGains};
+
+use crate::robot::manutec::{jacobian_of, Kinematics};
+use drive::{friction_torque, CurrentLoop};
+use nalgebra::{Isometry3, Matrix6, Vector2, Vector6};
+
+/// The joint-space set point of one control cycle (paper, Fig. 1: `q_des`
+/// with its feed-forward terms). Radians, rad/s, rad/s², link side.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointCommand {
+    /// Position set point, reached at the end of the cycle.
+    pub q_des: Vector6<f64>,
+    /// Velocity feed-forward.
+    pub qd_des: Vector6<f64>,
+    /// Acceleration feed-forward.
+    pub qdd_des: Vector6<f64>,
+}
+
+impl JointCommand {
+    /// Hold still at `q_des` (no feed-forward).
+    pub fn hold(q_des: Vector6<f64>) -> Self {
+        Self {
+            q_des,
+            qd_des: Vector6::zeros(),
+            qdd_des: Vector6::zeros(),
+        }
+    }
+
+    fn is_finite(&self) -> bool {
+        self.q_des
+            .iter()
+            .chain(self.qd_des.iter())
+            .chain(self.qdd_des.iter())
+            .all(|x| x.is_finite())
+    }
+}
+
+/// Something that went wrong in a cycle; the cycle was still simulated.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum ArmFault {
+    /// Joint `joint` (0-based) hit the end of its range at `q` (rad) and was stopped there.
+    #[error("joint {} reached its limit at {q} rad", joint + 1)]
+    JointLimit {
+        /// Index of the joint, 0 to 5.
+        joint: usize,
+        /// Its angle, at the limit (rad).
+        q: f64,
+    },
+    /// The command or the wrench held a NaN or infinity; the previous set point
+    /// (without feed-forward) and a zero wrench were used instead.
+    #[error("command or external wrench not finite")]
+    NonFiniteInput,
+    /// The state would have become non-finite; the cycle was undone.
+    #[error("simulation diverged; cycle undone")]
+    Diverged,
+}
+
+/// The state that evolves: link, motor, current loop and servo integrator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct State {
+    /// Link angles (rad).
+    q: Vector6<f64>,
+    /// Link speeds (rad/s).
+    qd: Vector6<f64>,
+    /// Motor angles (rad).
+    motor_angle: Vector6<f64>,
+    /// Motor speeds (rad/s).
+    motor_speed: Vector6<f64>,
+    /// Current loop states `[i, di/dt]` (A, A/s).
+    current: [Vector2<f64>; 6],
+    /// Integral of the velocity error v of each servo (rad, motor side).
+    integral: Vector6<f64>,
+}
+
+/// The simulated arm: six joints under their position servos.
+#[derive(Clone, Debug)]
+pub struct Arm {
+    params: ArmParams,
+    current_loops: [CurrentLoop; 6],
+    /// Rotor inertia of the rigid drives reflected to the link (i² J_m), 0 for elastic ones.
+    reflected: Vector6<f64>,
+    /// Sub-step (s).
+    h: f64,
+    state: State,
+    /// The last cycle's command (its `q_des` is where the next cycle's reference starts).
+    command: JointCommand,
+    cycles: u64,
+}
+
+impl Arm {
+    /// An arm at rest at `params.q_initial` (as measured by the motor
+    /// encoders), balanced against gravity: gear springs pre-deflected,
+    /// currents and servo integrators at their steady values.
+    pub fn new(params: &ArmParams) -> Arm {
+        let mut params = *params;
+        params.substeps = params.substeps.max(1);
+        if !(params.cycle > 0.0 && params.cycle.is_finite()) {
+            params.cycle = 0.002;
+        }
+        let h = params.cycle / params.substeps as f64;
+        let current_loops = params
+            .drives
+            .map(|d| CurrentLoop::new(d.current_omega, d.current_damping, h));
+        let reflected = Vector6::from_fn(|j, _| {
+            let d = &params.drives[j];
+            if d.spring.is_some() {
+                0.0
+            } else {
+                d.gear_ratio * d.gear_ratio * d.motor_inertia
+            }
+        });
+        let q0 = params.q_initial;
+        let mut arm = Arm {
+            params,
+            current_loops,
+            reflected,
+            h,
+            state: State {
+                q: q0,
+                qd: Vector6::zeros(),
+                motor_angle: Vector6::from_fn(|j, _| params.drives[j].gear_ratio * q0[j]),
+                motor_speed: Vector6::zeros(),
+                current: [Vector2::zeros(); 6],
+                integral: Vector6::zeros(),
+            },
+            command: JointCommand::hold(q0),
+            cycles: 0,
+        };
+        arm.balance();
+        arm
+    }
+
+    /// Put the links where gravity deflects the gear springs to, and the
+    /// currents and integrators where they hold them, for the present motor angles.
+    fn balance(&mut self) {
+        let p = &self.params;
+        let mut motor_torque = Vector6::zeros();
+        for _ in 0..4 {
+            let chain = p.kinematics.chain(&self.state.q);
+            let gravity =
+                rigid_body::bias(&chain, &p.bodies, p.load(), &Vector6::zeros(), p.gravity);
+            for (j, d) in p.drives.iter().enumerate() {
+                motor_torque[j] = gravity[j] / d.gear_ratio;
+                let measured = self.state.motor_angle[j] / d.gear_ratio;
+                self.state.q[j] = match d.spring {
+                    Some(spring) => measured - motor_torque[j] / (spring.stiffness * d.gear_ratio),
+                    None => measured,
+                };
+            }
+        }
+        for (j, d) in p.drives.iter().enumerate() {
+            let current =
+                (motor_torque[j] / d.torque_constant).clamp(-d.max_current, d.max_current);
+            self.state.current[j] = Vector2::new(current, 0.0);
+            self.state.integral[j] = current * p.gains[j].ts / p.gains[j].ks;
+        }
+    }
+
+    /// Advance one control cycle towards `cmd`, with `wrench_ext` `[force;
+    /// torque]` (N, Nm, in base, at the tool tip) exerted by the world on the
+    /// tool. The cycle is always simulated; a fault says what was clamped.
+    pub fn step(&mut self, cmd: &JointCommand, wrench_ext: &Vector6<f64>) -> Result<(), ArmFault> {
+        let mut fault = None;
+        let cmd = if cmd.is_finite() {
+            *cmd
+        } else {
+            fault = Some(ArmFault::NonFiniteInput);
+            JointCommand::hold(self.command.q_des)
+        };
+        let wrench = if wrench_ext.iter().all(|x| x.is_finite()) {
+            *wrench_ext
+        } else {
+            fault = Some(ArmFault::NonFiniteInput);
+            Vector6::zeros()
+        };
+        let saved = self.state;
+        let limit = self.advance(&cmd, &wrench);
+        let finite = self
+            .state
+            .q
+            .iter()
+            .chain(self.state.qd.iter())
+            .chain(self.state.motor_speed.iter())
+            .all(|x| x.is_finite());
+        self.cycles += 1;
+        if !finite {
+            self.state = saved;
+            return Err(ArmFault::Diverged);
+        }
+        self.command = cmd;
+        match limit.or(fault) {
+            Some(fault) => Err(fault),
+            None => Ok(()),
+        }
+    }
+
+    /// The sub-steps of one cycle; the first joint-limit fault met, if any.
+    fn advance(&mut self, cmd: &JointCommand, wrench: &Vector6<f64>) -> Option<ArmFault> {
+        let p = &self.params;
+        let h = self.h;
+        let n = p.substeps;
+        let chain = p.kinematics.chain(&self.state.q);
+        let mass = rigid_body::mass_matrix(&chain, &p.bodies, p.load(), &self.reflected);
+        let mass_inverse = mass.cholesky().map_or_else(
+            || Matrix6::from_diagonal(&mass.diagonal().map(|m| 1.0 / m.max(1e-9))),
+            |cholesky| cholesky.inverse(),
+        );
+        let bias = rigid_body::bias(&chain, &p.bodies, p.load(), &self.state.qd, p.gravity);
+        let external = jacobian_of(&chain).transpose() * wrench;
+        let q_from = self.command.q_des;
+        let mut fault = None;
+
+        for s in 0..n {
+            let fraction = (s + 1) as f64 / n as f64;
+            let state = &mut self.state;
+            let mut link_torque = Vector6::zeros();
+            for (j, d) in p.drives.iter().enumerate() {
+                let gains = &p.gains[j];
+                let ratio = d.gear_ratio;
+                // Servo: the MSL cascade in motor coordinates.
+                let q_ref = q_from[j] + (cmd.q_des[j] - q_from[j]) * fraction;
+                let error = ratio * q_ref - state.motor_angle[j];
+                let v = gains.kp * error + ratio * cmd.qd_des[j] - state.motor_speed[j];
+                let inertia =
+                    d.motor_inertia + (mass[(j, j)] - self.reflected[j]) / (ratio * ratio);
+                let feed_forward = inertia * ratio * cmd.qdd_des[j] / d.torque_constant;
+                let unlimited = gains.ks * (v + state.integral[j] / gains.ts) + feed_forward;
+                let reference = unlimited.clamp(-d.max_current, d.max_current);
+                if reference == unlimited || reference.signum() != v.signum() {
+                    state.integral[j] += v * h;
+                }
+                let current = state.current[j][0].clamp(-d.max_current, d.max_current);
+                state.current[j] = self.current_loops[j].step(&state.current[j], reference);
+                let motor_torque = d.torque_constant * current;
+                link_torque[j] = match d.spring {
+                    Some(spring) => {
+                        // Motor -> friction -> spring-damper -> gear -> link.
+                        let spring_torque = spring.stiffness
+                            * (state.motor_angle[j] - ratio * state.q[j])
+                            + spring.damping * (state.motor_speed[j] - ratio * state.qd[j]);
+                        let driving = motor_torque - spring_torque;
+                        let speed = state.motor_speed[j];
+                        let (friction, stuck) =
+                            friction_torque(&d.friction, d.motor_inertia, speed, driving, h);
+                        let new_speed = if stuck {
+                            0.0
+                        } else {
+                            speed + h * (driving - friction) / d.motor_inertia
+                        };
+                        state.motor_speed[j] = if new_speed * speed < 0.0 {
+                            0.0
+                        } else {
+                            new_speed
+                        };
+                        state.motor_angle[j] += h * state.motor_speed[j];
+                        ratio * spring_torque
+                    }
+                    None => ratio * motor_torque,
+                };
+            }
+            let free = mass_inverse * (link_torque - bias + external);
+            let mut friction = Vector6::zeros();
+            let mut stuck = [false; 6];
+            for (j, d) in p.drives.iter().enumerate() {
+                if d.spring.is_none() {
+                    let effective = 1.0 / mass_inverse[(j, j)];
+                    let (torque, sticks) = friction_torque(
+                        &d.friction,
+                        effective,
+                        state.qd[j],
+                        effective * free[j],
+                        h,
+                    );
+                    friction[j] = torque;
+                    stuck[j] = sticks;
+                }
+            }
+            let acceleration = free - mass_inverse * friction;
+            for (j, d) in p.drives.iter().enumerate() {
+                let speed = state.qd[j];
+                let new_speed = speed + h * acceleration[j];
+                let reverses = d.spring.is_none() && new_speed * speed < 0.0;
+                state.qd[j] = if stuck[j] || reverses { 0.0 } else { new_speed };
+                state.q[j] += h * state.qd[j];
+                let range = p.kinematics.geometry.limits[j];
+                if !range.contains(state.q[j]) {
+                    state.q[j] = state.q[j].clamp(range.min, range.max);
+                    state.qd[j] = 0.0;
+                    fault.get_or_insert(ArmFault::JointLimit {
+                        joint: j,
+                        q: state.q[j],
+                    });
+                }
+                if d.spring.is_none() {
+                    state.motor_angle[j] = d.gear_ratio * state.q[j];
+                    state.motor_speed[j] = d.gear_ratio * state.qd[j];
+                }
+            }
+        }
+        fault
+    }
+
+    /// Link angles (rad), including the gear deflection of axes 1-3.
+    pub fn q(&self) -> Vector6<f64> {
+        self.state.q
+    }
+
+    /// Link speeds (rad/s).
+    pub fn qd(&self) -> Vector6<f64> {
+        self.state.qd
+    }
+
+    /// Joint angles as the servo measures them: motor angle / gear ratio (rad).
+    pub fn q_measured(&self) -> Vector6<f64> {
+        Vector6::from_fn(|j, _| self.state.motor_angle[j] / self.params.drives[j].gear_ratio)
+    }
+
+    /// Motor angles (rad, motor side; `gear_ratio * q` for rigid axes).
+    pub fn motor_angles(&self) -> Vector6<f64> {
+        self.state.motor_angle
+    }
+
+    /// Motor speeds (rad/s, motor side).
+    pub fn motor_speeds(&self) -> Vector6<f64> {
+        self.state.motor_speed
+    }
+
+    /// Motor currents delivered (A): the current loop's output within the limit.
+    pub fn currents(&self) -> Vector6<f64> {
+        Vector6::from_fn(|j, _| {
+            let limit = self.params.drives[j].max_current;
+            self.state.current[j][0].clamp(-limit, limit)
+        })
+    }
+
+    /// The position loop error the servo sees, `q_des - q_measured` per joint
+    /// (rad), with the last cycle's `q_des` (paper, section 7: Δp in joint space).
+    pub fn servo_error(&self) -> Vector6<f64> {
+        self.command.q_des - self.q_measured()
+    }
+
+    /// Pose of the tool tip in base, from the link angles.
+    pub fn tool_pose(&self) -> Isometry3<f64> {
+        self.params.kinematics.fk(&self.state.q)
+    }
+
+    /// The arm's kinematics.
+    pub fn kinematics(&self) -> &Kinematics {
+        &self.params.kinematics
+    }
+
+    /// The parameters the arm was built with (sub-steps at least 1).
+    pub fn params(&self) -> &ArmParams {
+        &self.params
+    }
+
+    /// Cycles simulated since `new`.
+    pub fn cycles(&self) -> u64 {
+        self.cycles
+    }
+}

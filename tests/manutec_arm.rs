@@ -1,0 +1,360 @@
+//! The simulated Manutec r2's joint dynamics under its position servos:
+//! holding against gravity, following steps, friction's slowing of small
+//! moves, the tool tip's response against the paper's model (eq. 5),
+//! deflection under an external force, faults, and no allocation per cycle.
+
+use fprog::robot::manutec::home;
+use fprog::sim::manutec::{Arm, ArmFault, ArmParams, Friction, JointCommand};
+use nalgebra::{Matrix6, Vector6};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+/// Counts the allocations made by the current thread.
+struct CountingAllocator;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|count| count.set(count.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|count| count.set(count.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: CountingAllocator = CountingAllocator;
+
+const CYCLE: f64 = 0.002;
+
+fn cycles(seconds: f64) -> usize {
+    (seconds / CYCLE).round() as usize
+}
+
+/// Step-response figures of a signal normalised to 0 before and 1 at the target.
+#[derive(Debug)]
+struct Response {
+    /// 10 % to 90 % (s).
+    rise_time: f64,
+    /// Peak above 1.
+    overshoot: f64,
+}
+
+fn figures(samples: &[f64]) -> Response {
+    let first = |level: f64| {
+        samples
+            .iter()
+            .position(|&x| x >= level)
+            .unwrap_or(samples.len()) as f64
+            * CYCLE
+    };
+    let peak = samples.iter().cloned().fold(f64::MIN, f64::max);
+    Response {
+        rise_time: first(0.9) - first(0.1),
+        overshoot: (peak - 1.0).max(0.0),
+    }
+}
+
+/// The paper's position-loop model G_r (eq. 5, omega 50/s, zeta 0.75) sampled every cycle.
+fn paper_model(seconds: f64) -> Vec<f64> {
+    let (omega, zeta, h) = (50.0f64, 0.75f64, 1e-5);
+    let (mut x, mut v) = (0.0, 0.0);
+    let per_cycle = (CYCLE / h).round() as usize;
+    (0..cycles(seconds))
+        .map(|_| {
+            for _ in 0..per_cycle {
+                v += h * (omega * omega * (1.0 - x) - 2.0 * zeta * omega * v);
+                x += h * v;
+            }
+            x
+        })
+        .collect()
+}
+
+/// Normalised response of the measured angle of `joint` to a step of `size` rad from home.
+fn joint_step(params: &ArmParams, joint: usize, size: f64, seconds: f64) -> (Vec<f64>, Arm) {
+    let mut arm = Arm::new(params);
+    let start = arm.q_measured();
+    let mut target = start;
+    target[joint] += size;
+    let cmd = JointCommand::hold(target);
+    let mut out = Vec::new();
+    for _ in 0..cycles(seconds) {
+        arm.step(&cmd, &Vector6::zeros()).expect("no fault");
+        out.push((arm.q_measured()[joint] - start[joint]) / size);
+    }
+    (out, arm)
+}
+
+#[test]
+fn holds_still_at_home_under_gravity() {
+    for load in [0.0, 15.0] {
+        let params = ArmParams::r3().with_load(load);
+        let mut arm = Arm::new(&params);
+        let (q0, measured0) = (arm.q(), arm.q_measured());
+        assert!((measured0 - home()).amax() < 1e-12);
+        // The gear springs of axes 1-3 carry gravity: the links sag below the encoders' reading.
+        assert!(
+            (q0 - measured0).amax() > 1e-5,
+            "no gravity deflection with load {load}"
+        );
+        let hold = JointCommand::hold(home());
+        for _ in 0..cycles(2.0) {
+            arm.step(&hold, &Vector6::zeros()).expect("no fault");
+        }
+        let drift = (arm.q() - q0).amax();
+        assert!(drift < 1e-5, "drift {drift} rad with load {load} kg");
+        assert!(
+            arm.currents().amax() > 0.1,
+            "gravity must be held by motor current"
+        );
+    }
+}
+
+#[test]
+fn follows_a_joint_step_with_no_steady_state_error() {
+    let params = ArmParams::r3();
+    for joint in 0..6 {
+        let (response, arm) = joint_step(&params, joint, 0.05, 3.0);
+        let r = figures(&response);
+        println!(
+            "joint {} 0.05 rad step: {r:?}, servo error at 3 s {:e} rad",
+            joint + 1,
+            arm.servo_error()[joint]
+        );
+        assert!(
+            arm.servo_error().amax() < 1e-4,
+            "joint {}: steady-state error {}",
+            joint + 1,
+            arm.servo_error()
+        );
+        assert!(
+            r.rise_time > 0.02 && r.rise_time < 0.12,
+            "joint {}: rise time {}",
+            joint + 1,
+            r.rise_time
+        );
+        assert!(
+            r.overshoot < 0.1,
+            "joint {}: overshoot {}",
+            joint + 1,
+            r.overshoot
+        );
+    }
+}
+
+#[test]
+fn friction_slows_small_steps() {
+    let params = ArmParams::r3();
+    let mut frictionless = params;
+    for drive in frictionless.drives.iter_mut() {
+        drive.friction = Friction::new(0.0, 0.0, 1.0);
+    }
+    for joint in [1, 2, 4] {
+        let (small, _) = joint_step(&params, joint, 1e-4, 0.5);
+        // 2 mrad: large against friction, small enough not to saturate the current.
+        let (large, _) = joint_step(&params, joint, 2e-3, 0.5);
+        let t = cycles(0.04);
+        println!(
+            "joint {}: at 40 ms small {:.3}, large {:.3}",
+            joint + 1,
+            small[t],
+            large[t]
+        );
+        assert!(
+            small[t] < 0.8 * large[t],
+            "joint {}: small {} vs large {}",
+            joint + 1,
+            small[t],
+            large[t]
+        );
+        // Without friction the servo is linear: both normalised responses coincide.
+        let (small, _) = joint_step(&frictionless, joint, 1e-4, 0.1);
+        let (large, _) = joint_step(&frictionless, joint, 2e-3, 0.1);
+        assert!(
+            (small[t] - large[t]).abs() < 0.02,
+            "joint {}: frictionless {} vs {}",
+            joint + 1,
+            small[t],
+            large[t]
+        );
+    }
+}
+
+/// Normalised z response of the tool tip to a Cartesian step of `size` m (through J^-1).
+fn cartesian_z_step(size: f64, seconds: f64) -> Vec<f64> {
+    let mut arm = Arm::new(&ArmParams::r3());
+    let q0 = arm.q_measured();
+    let z0 = arm.tool_pose().translation.z;
+    let twist = Vector6::new(0.0, 0.0, size, 0.0, 0.0, 0.0);
+    let dq = arm
+        .kinematics()
+        .twist_to_joint(&q0, &twist)
+        .expect("home is regular");
+    let cmd = JointCommand::hold(q0 + dq);
+    (0..cycles(seconds))
+        .map(|_| {
+            arm.step(&cmd, &Vector6::zeros()).expect("no fault");
+            (arm.tool_pose().translation.z - z0) / size
+        })
+        .collect()
+}
+
+#[test]
+fn tool_z_step_resembles_the_papers_model() {
+    let model = figures(&paper_model(0.5));
+    let one_mm = cartesian_z_step(1e-3, 0.5);
+    let arm = figures(&one_mm);
+    let small = figures(&cartesian_z_step(1e-4, 0.5));
+    println!("paper model: {model:?}\n1 mm z step: {arm:?}\n0.1 mm z step: {small:?}");
+    assert!(
+        (arm.rise_time / model.rise_time - 1.0).abs() < 0.6,
+        "rise time {} vs {}",
+        arm.rise_time,
+        model.rise_time
+    );
+    assert!(arm.overshoot < 0.1, "overshoot {}", arm.overshoot);
+    assert!(
+        (one_mm[cycles(0.3)] - 1.0).abs() < 0.05,
+        "at 300 ms {}",
+        one_mm[cycles(0.3)]
+    );
+    assert!(
+        small.rise_time > arm.rise_time,
+        "friction must slow the 0.1 mm step"
+    );
+}
+
+#[test]
+fn external_force_deflects_the_tool_along_the_force() {
+    let params = ArmParams::r3();
+    let mut arm = Arm::new(&params);
+    let hold = JointCommand::hold(home());
+    let before = arm.tool_pose().translation.vector;
+    let force = Vector6::new(30.0, -40.0, -200.0, 0.0, 0.0, 0.0);
+    for _ in 0..cycles(3.0) {
+        arm.step(&hold, &force).expect("no fault");
+    }
+    let deflection = arm.tool_pose().translation.vector - before;
+    // Static prediction: the gears of axes 1-3 yield by (c i²)^-1 J^T F; the servos hold the motors.
+    let kin = arm.kinematics();
+    let jacobian = kin.jacobian(&arm.q());
+    let compliance = Matrix6::from_diagonal(&Vector6::from_fn(|j, _| {
+        params.drives[j].spring.map_or(0.0, |s| {
+            1.0 / (s.stiffness * params.drives[j].gear_ratio.powi(2))
+        })
+    }));
+    let predicted = (jacobian * compliance * jacobian.transpose() * force)
+        .fixed_rows::<3>(0)
+        .into_owned();
+    println!(
+        "deflection {deflection:?}, predicted {predicted:?}, servo error {:?}",
+        arm.servo_error()
+    );
+    assert!(
+        deflection.dot(&force.fixed_rows::<3>(0)) > 0.0,
+        "the tool gives way against the force"
+    );
+    assert!(
+        (deflection - predicted).norm() < 0.15 * predicted.norm(),
+        "deflection {deflection} vs {predicted}"
+    );
+    assert!(
+        arm.servo_error().fixed_rows::<3>(0).amax() < 1e-4,
+        "integral action restores the motor angles"
+    );
+}
+
+#[test]
+fn faults_are_typed_and_states_stay_finite() {
+    let params = ArmParams::r3();
+    let mut arm = Arm::new(&params);
+    let mut bad = JointCommand::hold(home());
+    bad.q_des[2] = f64::NAN;
+    assert_eq!(
+        arm.step(&bad, &Vector6::zeros()),
+        Err(ArmFault::NonFiniteInput)
+    );
+    let infinite = Vector6::new(f64::INFINITY, 0.0, 0.0, 0.0, 0.0, 0.0);
+    assert_eq!(
+        arm.step(&JointCommand::hold(home()), &infinite),
+        Err(ArmFault::NonFiniteInput)
+    );
+    assert!(arm.q().iter().all(|x| x.is_finite()));
+
+    // Joint 1 commanded beyond its 170° range is stopped at the range.
+    let mut beyond = home();
+    beyond[0] = 3.1;
+    let mut fault = None;
+    for _ in 0..cycles(3.0) {
+        if let Err(f) = arm.step(&JointCommand::hold(beyond), &Vector6::zeros()) {
+            fault = Some(f);
+            break;
+        }
+    }
+    match fault {
+        Some(ArmFault::JointLimit { joint: 0, q }) => {
+            assert!((q - 170f64.to_radians()).abs() < 1e-12)
+        }
+        other => panic!("expected a joint 1 limit, got {other:?}"),
+    }
+    // A huge finite command and wrench keep every state finite.
+    let mut arm = Arm::new(&params);
+    let wild = JointCommand {
+        q_des: Vector6::repeat(1e6),
+        qd_des: Vector6::repeat(-1e9),
+        qdd_des: Vector6::repeat(1e12),
+    };
+    for _ in 0..cycles(0.5) {
+        let _ = arm.step(&wild, &Vector6::repeat(1e7));
+        assert!(arm
+            .q()
+            .iter()
+            .chain(arm.qd().iter())
+            .chain(arm.currents().iter())
+            .all(|x| x.is_finite()));
+    }
+    assert!(
+        arm.currents().amax() <= 9.0,
+        "current beyond its limit: {}",
+        arm.currents()
+    );
+}
+
+#[test]
+fn step_is_deterministic_and_allocates_nothing() {
+    let params = ArmParams::r3().with_load(5.0);
+    let mut a = Arm::new(&params);
+    let mut b = Arm::new(&params);
+    let mut target = home();
+    target[1] += 0.01;
+    let cmd = JointCommand {
+        q_des: target,
+        qd_des: Vector6::repeat(0.01),
+        qdd_des: Vector6::repeat(0.1),
+    };
+    let wrench = Vector6::new(1.0, 2.0, -3.0, 0.1, 0.0, 0.2);
+    let before = ALLOCATIONS.with(Cell::get);
+    for _ in 0..500 {
+        let _ = a.step(&cmd, &wrench);
+        let _ = a.servo_error();
+        let _ = a.tool_pose();
+    }
+    let allocations = ALLOCATIONS.with(Cell::get) - before;
+    assert_eq!(allocations, 0, "step allocated {allocations} times");
+    for _ in 0..500 {
+        let _ = b.step(&cmd, &wrench);
+    }
+    assert_eq!(a.q(), b.q());
+    assert_eq!(a.motor_angles(), b.motor_angles());
+}
