@@ -358,3 +358,90 @@ fn step_is_deterministic_and_allocates_nothing() {
     assert_eq!(a.q(), b.q());
     assert_eq!(a.motor_angles(), b.motor_angles());
 }
+
+#[test]
+fn pressing_a_stiff_surface_settles() {
+    use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+    let mut params = ArmParams::r3();
+    let down = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    let grinding = Isometry3::from_parts(Translation3::new(0.6, -0.1, 0.4), down);
+    params.q_initial = params
+        .kinematics
+        .ik(&grinding, &home())
+        .expect("grinding pose");
+    params.tune();
+    let mut arm = Arm::new(&params);
+    let kin = *arm.kinematics();
+    // Surface at the tool tip's start height; the set point 2 mm below it.
+    let surface = arm.tool_pose().translation.z;
+    let stiffness = 12_000.0;
+    let pressed = grinding * Isometry3::translation(0.0, 0.0, 0.002);
+    let target = kin.ik(&pressed, &params.q_initial).expect("2 mm below");
+    let command = JointCommand::hold(target);
+    let mut forces = Vec::new();
+    for _ in 0..cycles(2.0) {
+        let depth = (surface - arm.tool_pose().translation.z).max(0.0);
+        let wrench = Vector6::new(0.0, 0.0, stiffness * depth, 0.0, 0.0, 0.0);
+        arm.step(&command, &wrench).expect("no fault");
+        forces.push(wrench[2]);
+    }
+    let last = &forces[forces.len() - cycles(0.2)..];
+    let (low, high) = last
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(l, h), &f| (l.min(f), h.max(f)));
+    println!("contact force settles between {low:.3} and {high:.3} N");
+    assert!(
+        low > 0.5 * stiffness * 0.002 && high <= stiffness * 0.002,
+        "force {low}..{high} N"
+    );
+    assert!(
+        high - low < 0.01 * high,
+        "force still varying: {low}..{high} N"
+    );
+}
+
+/// The figures of the report: `cargo test --test manutec_arm -- --ignored --nocapture`.
+#[test]
+#[ignore = "prints the step-response table"]
+fn step_response_table() {
+    let params = ArmParams::r3();
+    for (j, g) in params.gains.iter().enumerate() {
+        println!(
+            "joint {}: kp {:.1}/s, ks {:.4} A s/rad, Ts {:.4} s",
+            j + 1,
+            g.kp,
+            g.ks,
+            g.ts
+        );
+    }
+    for joint in 0..6 {
+        for size in [1e-2, 1e-3, 1e-4] {
+            let (response, arm) = joint_step(&params, joint, size, 1.0);
+            let r = figures(&response);
+            println!(
+                "joint {} step {size:e} rad: rise {:.0} ms, overshoot {:.1} %, error at 1 s {:.1} %",
+                joint + 1,
+                r.rise_time * 1e3,
+                r.overshoot * 100.0,
+                arm.servo_error()[joint] / size * 100.0
+            );
+        }
+    }
+    let model = figures(&paper_model(0.5));
+    println!(
+        "paper model: rise {:.0} ms, overshoot {:.1} %",
+        model.rise_time * 1e3,
+        model.overshoot * 100.0
+    );
+    for size in [1e-3, 1e-4] {
+        let z = cartesian_z_step(size, 0.5);
+        let r = figures(&z);
+        println!(
+            "tool z step {size:e} m: rise {:.0} ms, overshoot {:.1} %, at 100 ms {:.3}, at 300 ms {:.3}",
+            r.rise_time * 1e3,
+            r.overshoot * 100.0,
+            z[cycles(0.1)],
+            z[cycles(0.3)]
+        );
+    }
+}
