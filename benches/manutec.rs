@@ -11,7 +11,11 @@ fn arm_cycle(c: &mut Criterion) {
     let mut arm = Arm::new(&ArmParams::r3().with_load(5.0));
     let mut target = home();
     target[1] += 0.01;
-    let cmd = JointCommand { q_des: target, qd_des: Vector6::zeros(), qdd_des: Vector6::zeros() };
+    let cmd = JointCommand {
+        q_des: target,
+        qd_des: Vector6::zeros(),
+        qdd_des: Vector6::zeros(),
+    };
     let wrench = Vector6::new(0.0, 0.0, -10.0, 0.0, 0.0, 0.0);
     c.bench_function("manutec arm: one 2 ms cycle", |b| {
         b.iter(|| {
@@ -27,8 +31,12 @@ fn kinematics(c: &mut Criterion) {
     let pose = kin.fk(&q);
     let twist = Vector6::new(1e-4, 0.0, -1e-4, 0.0, 1e-4, 0.0);
     c.bench_function("kinematics: fk", |b| b.iter(|| kin.fk(black_box(&q))));
-    c.bench_function("kinematics: jacobian", |b| b.iter(|| kin.jacobian(black_box(&q))));
-    c.bench_function("kinematics: ik", |b| b.iter(|| kin.ik(black_box(&pose), black_box(&q))));
+    c.bench_function("kinematics: jacobian", |b| {
+        b.iter(|| kin.jacobian(black_box(&q)))
+    });
+    c.bench_function("kinematics: ik", |b| {
+        b.iter(|| kin.ik(black_box(&pose), black_box(&q)))
+    });
     c.bench_function("kinematics: twist_to_joint", |b| {
         b.iter(|| kin.twist_to_joint(black_box(&q), black_box(&twist)))
     });

@@ -128,6 +128,28 @@ impl Body {
     }
 }
 
+/// A drive of the r3 table, its current limited to 9 A.
+fn drive(
+    torque_constant: f64,
+    current_omega: f64,
+    current_damping: f64,
+    motor_inertia: f64,
+    gear_ratio: f64,
+    spring: Option<GearSpring>,
+    friction: Friction,
+) -> DriveParams {
+    DriveParams {
+        torque_constant,
+        current_omega,
+        current_damping,
+        max_current: 9.0,
+        motor_inertia,
+        gear_ratio,
+        spring,
+        friction,
+    }
+}
+
 /// Everything needed to build an [`super::Arm`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ArmParams {
@@ -160,9 +182,11 @@ pub const VELOCITY_BANDWIDTH: f64 = 250.0;
 /// Bandwidth of the tuned velocity loops of the rigid axes 4-6 (1/s): no gear
 /// mode limits them, and their joint-side friction is large.
 pub const VELOCITY_BANDWIDTH_RIGID: f64 = 1000.0;
-/// Position gain of the tuned servos (1/s): with [`VELOCITY_BANDWIDTH`] and
-/// [`INTEGRAL_TIME`] a frictionless rigid axis rises (10-90 %) in 47 ms, as
-/// the paper's model (eq. 5, omega_r = 50/s, zeta_r = 0.75) does.
+/// Position gain of the tuned servos (1/s): with the velocity loops above and
+/// [`INTEGRAL_TIME`] a joint step large against friction rises (10-90 %) in
+/// 48-66 ms with under 1 % overshoot, near the paper's model (eq. 5,
+/// omega_r = 50/s, zeta_r = 0.75: 44 ms, 2.8 %); see the test
+/// `step_response_table` in `tests/manutec_arm.rs`.
 pub const POSITION_GAIN: f64 = 38.0;
 /// Integral time of the tuned velocity PI (s).
 pub const INTEGRAL_TIME: f64 = 1.0 / 15.0;
@@ -172,91 +196,17 @@ impl ArmParams {
     /// sub-steps, starting at home, the servos tuned (see [`ArmParams::tune`])
     /// towards the paper's model (omega 50/s, zeta 0.75).
     pub fn r3() -> Self {
-        let elastic = |k: f64,
-                       w: f64,
-                       d: f64,
-                       jm: f64,
-                       ratio: f64,
-                       c: f64,
-                       damping: f64,
-                       friction: Friction| DriveParams {
-            torque_constant: k,
-            current_omega: w,
-            current_damping: d,
-            max_current: 9.0,
-            motor_inertia: jm,
-            gear_ratio: ratio,
-            spring: Some(GearSpring {
-                stiffness: c,
-                damping,
-            }),
-            friction,
-        };
-        let rigid = |k: f64, w: f64, d: f64, jm: f64, ratio: f64, friction: Friction| DriveParams {
-            torque_constant: k,
-            current_omega: w,
-            current_damping: d,
-            max_current: 9.0,
-            motor_inertia: jm,
-            gear_ratio: ratio,
-            spring: None,
-            friction,
-        };
+        let spring = |stiffness, damping| Some(GearSpring { stiffness, damping });
+        // k (Nm/A), current loop w (rad/s) and D, J_motor (kg m²), gear ratio,
+        // gear spring (motor side), friction Rv0, Rv1, peak / Rv0.
+        #[rustfmt::skip]
         let drives = [
-            elastic(
-                1.1616,
-                4590.0,
-                0.6,
-                0.0013,
-                -105.0,
-                43.0,
-                0.005,
-                Friction::new(0.4, 0.13 / 160.0, 1.0),
-            ),
-            elastic(
-                1.1616,
-                5500.0,
-                0.6,
-                0.0013,
-                210.0,
-                8.0,
-                0.01,
-                Friction::new(0.5, 0.1 / 130.0, 1.0),
-            ),
-            elastic(
-                1.1616,
-                5500.0,
-                0.6,
-                0.0013,
-                60.0,
-                58.0,
-                0.04,
-                Friction::new(0.7, 0.2 / 130.0, 1.0),
-            ),
-            rigid(
-                0.2365,
-                6250.0,
-                0.55,
-                1.6e-4,
-                -99.0,
-                Friction::new(21.8, 9.8, 26.7 / 21.8),
-            ),
-            rigid(
-                0.2608,
-                6250.0,
-                0.55,
-                1.8e-4,
-                79.2,
-                Friction::new(30.1, 0.03, 39.6 / 30.1),
-            ),
-            rigid(
-                0.0842,
-                7400.0,
-                0.27,
-                4.3e-5,
-                -99.0,
-                Friction::new(10.9, 3.92, 16.8 / 10.9),
-            ),
+            drive(1.1616, 4590.0, 0.6, 0.0013, -105.0, spring(43.0, 0.005), Friction::new(0.4, 0.13 / 160.0, 1.0)),
+            drive(1.1616, 5500.0, 0.6, 0.0013, 210.0, spring(8.0, 0.01), Friction::new(0.5, 0.1 / 130.0, 1.0)),
+            drive(1.1616, 5500.0, 0.6, 0.0013, 60.0, spring(58.0, 0.04), Friction::new(0.7, 0.2 / 130.0, 1.0)),
+            drive(0.2365, 6250.0, 0.55, 1.6e-4, -99.0, None, Friction::new(21.8, 9.8, 26.7 / 21.8)),
+            drive(0.2608, 6250.0, 0.55, 1.8e-4, 79.2, None, Friction::new(30.1, 0.03, 39.6 / 30.1)),
+            drive(0.0842, 7400.0, 0.27, 4.3e-5, -99.0, None, Friction::new(10.9, 3.92, 16.8 / 10.9)),
         ];
         let bodies = [
             Body::modelica(0.0, [0.0, 0.0, 0.0], 0.0, 1.16, 0.0, 0.0),
