@@ -282,7 +282,9 @@ impl Arm {
                         } else {
                             speed + h * (driving - friction) / d.motor_inertia
                         };
-                        state.motor_speed[j] = if new_speed * speed < 0.0 {
+                        // Sliding friction that alone would stop the motor within the step stops it.
+                        let friction_stops = (h * friction / d.motor_inertia).abs() >= speed.abs();
+                        state.motor_speed[j] = if new_speed * speed < 0.0 && friction_stops {
                             0.0
                         } else {
                             new_speed
@@ -314,7 +316,9 @@ impl Arm {
             for (j, d) in p.drives.iter().enumerate() {
                 let speed = state.qd[j];
                 let new_speed = speed + h * acceleration[j];
-                let reverses = d.spring.is_none() && new_speed * speed < 0.0;
+                // As for the motors: sliding friction must not reverse the link by itself.
+                let friction_stops = (h * friction[j] * mass_inverse[(j, j)]).abs() >= speed.abs();
+                let reverses = friction[j] != 0.0 && new_speed * speed < 0.0 && friction_stops;
                 state.qd[j] = if stuck[j] || reverses { 0.0 } else { new_speed };
                 state.q[j] += h * state.qd[j];
                 let range = p.kinematics.geometry.limits[j];
