@@ -59,7 +59,7 @@ fn fk_ik_round_trip_over_random_joints() {
             worst_position.max((back.translation.vector - pose.translation.vector).norm());
         worst_orientation = worst_orientation.max(rotation_error(&back, &pose));
         assert!(
-            (solved - q).amax() < 1e-7,
+            (solved - q).amax() < 1e-9,
             "ik(fk(q)) = {solved} differs from q = {q}"
         );
     }
