@@ -2,5 +2,6 @@
 //! and their sensors.
 
 pub mod decoupled;
+pub mod manutec;
 pub mod sensor;
 pub mod world;
