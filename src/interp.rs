@@ -111,8 +111,17 @@ impl<T: Target + ?Sized> Target for Box<T> {
     fn measurement(&self) -> &crate::target::Measurement {
         (**self).measurement()
     }
-    fn fold_correction(&mut self) -> crate::control::Six {
+    fn fold_correction(&mut self) -> crate::target::Folded {
         (**self).fold_correction()
+    }
+    fn joints_to_pose(&self, q: &[f64; 6]) -> Option<crate::control::Six> {
+        (**self).joints_to_pose(q)
+    }
+    fn pose_to_joints(&self, pose: &crate::control::Six, near: &[f64; 6]) -> Result<[f64; 6], TargetFault> {
+        (**self).pose_to_joints(pose, near)
+    }
+    fn planned_joints(&self) -> Option<[f64; 6]> {
+        (**self).planned_joints()
     }
     fn world_mut(&mut self) -> Option<&mut crate::sim::world::World> {
         (**self).world_mut()

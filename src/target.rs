@@ -4,6 +4,7 @@
 //! core's correction increments (base coordinates, paper Fig. 1) and returns
 //! the measurements at the end of the cycle.
 
+pub mod arm;
 pub mod sim;
 
 use crate::control::Six;
@@ -52,6 +53,15 @@ pub struct Measurement {
     pub q_act: [f64; 6],
 }
 
+/// The plan after the correction was taken into it.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub struct Folded {
+    /// The planned pose (base).
+    pub plan: Six,
+    /// The planned joints, for a robot with joints.
+    pub joints: Option<[f64; 6]>,
+}
+
 /// Why a target could not complete a cycle.
 #[derive(Clone, Copy, PartialEq, Debug, thiserror::Error)]
 pub enum TargetFault {
@@ -64,8 +74,11 @@ pub enum TargetFault {
         value: f64,
     },
     /// The commanded pose cannot be reached.
-    #[error("the commanded pose is out of reach")]
+    #[error("the commanded pose is out of reach of the arm or its joint ranges")]
     Unreachable,
+    /// The robot has no joints (the decoupled plant).
+    #[error("the decoupled robot has no joints")]
+    NoJoints,
     /// The arm is at a singular configuration.
     #[error("the arm is singular ({0})")]
     Singular(&'static str),
@@ -82,9 +95,15 @@ pub trait Target {
     fn step(&mut self, command: &Command) -> Result<(), TargetFault>;
     /// The measurements at the end of the last cycle.
     fn measurement(&self) -> &Measurement;
-    /// Takes the correction summed so far out of the target and returns it
-    /// (base): the caller adds it to the plan, so the set point stays put.
-    fn fold_correction(&mut self) -> Six;
+    /// Takes the correction summed so far into the plan and returns the new
+    /// planned pose (and joints, for an arm): the set point stays put.
+    fn fold_correction(&mut self) -> Folded;
+    /// The tool pose of a joint vector, for a robot with joints.
+    fn joints_to_pose(&self, q: &[f64; 6]) -> Option<Six>;
+    /// The joint vector that puts the tool at `pose`, closest to `near`.
+    fn pose_to_joints(&self, pose: &Six, near: &[f64; 6]) -> Result<[f64; 6], TargetFault>;
+    /// The robot's joints now (its planned joints), `None` without joints.
+    fn planned_joints(&self) -> Option<[f64; 6]>;
     /// The simulated world, for disturbances; `None` on a real robot.
     fn world_mut(&mut self) -> Option<&mut crate::sim::world::World>;
 }

@@ -336,9 +336,8 @@ impl Interpreter<'_> {
         let m = self.machine.as_mut().expect("machine built");
         m.core.rebase();
         let folded = m.target.fold_correction();
-        for (p, c) in m.plan.iter_mut().zip(folded) {
-            *p += c;
-        }
+        m.plan = folded.plan;
+        m.plan_joints = folded.joints;
         m.rotation = nalgebra::Matrix3::identity();
         m.origin = [0.0; 6];
         m.distance_sensor = [None; 6];

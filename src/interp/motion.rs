@@ -2,7 +2,11 @@
 //! all coordinates synchronised), `move`, `wait`, `wait until`, and the one
 //! place where a control cycle is run and observed.
 
+use nalgebra::{Isometry3, Translation3};
+
+use super::setup::{JOINT_ACCEL, JOINT_SPEED};
 use super::value::{Anchor, Frame, Value};
+use crate::robot::{pose_of, six_of};
 use super::{Exec, Interpreter, Stop};
 use crate::control::{Fault, AXES};
 use crate::diag::{Diag, Kind};
@@ -74,11 +78,29 @@ impl Profile {
     }
 }
 
+/// What a motion interpolates.
+#[derive(Clone, Debug, PartialEq)]
+enum Path {
+    /// The decoupled plant's six coordinates, each linearly.
+    Coordinates { from: [f64; 6], to: [f64; 6] },
+    /// Joint angles, each linearly (`move ptp` on an arm).
+    Joints { from: [f64; 6], to: [f64; 6] },
+    /// The tool pose: position linearly, orientation by slerp (`move lin`).
+    Cartesian { from: Isometry3<f64>, to: Isometry3<f64> },
+}
+
+/// One sample of a motion.
+struct Sample {
+    pose: Option<[f64; 6]>,
+    joints: Option<[f64; 6]>,
+    velocity: [f64; 6],
+    done: bool,
+}
+
 /// A motion in progress from one pose to another.
 #[derive(Clone, Debug, PartialEq)]
 pub(super) struct Motion {
-    from: [f64; 6],
-    to: [f64; 6],
+    path: Path,
     profile: Profile,
     t: f64,
     /// (s, ds/dt, t) when a stop began.
@@ -94,8 +116,8 @@ impl Motion {
         }
     }
 
-    /// Advances by `dt`; returns (pose, velocity, done).
-    fn advance(&mut self, dt: f64) -> ([f64; 6], [f64; 6], bool) {
+    /// Advances by `dt`.
+    fn advance(&mut self, dt: f64) -> Sample {
         self.t += dt;
         let (s, v, done) = match self.stopping {
             None => {
@@ -105,16 +127,34 @@ impl Motion {
             Some((s0, v0, t0)) => {
                 let a = self.profile.a;
                 let tau = (self.t - t0).min(v0 / a);
-                (
-                    s0 + v0 * tau - 0.5 * a * tau * tau,
-                    v0 - a * tau,
-                    v0 - a * tau <= 0.0,
-                )
+                (s0 + v0 * tau - 0.5 * a * tau * tau, v0 - a * tau, v0 - a * tau <= 0.0)
             }
         };
-        let pose = core::array::from_fn(|i| self.from[i] + s * (self.to[i] - self.from[i]));
-        let vel = core::array::from_fn(|i| v * (self.to[i] - self.from[i]));
-        (pose, vel, done)
+        let lerp = |from: &[f64; 6], to: &[f64; 6]| -> ([f64; 6], [f64; 6]) {
+            (
+                core::array::from_fn(|i| from[i] + s * (to[i] - from[i])),
+                core::array::from_fn(|i| v * (to[i] - from[i])),
+            )
+        };
+        match &self.path {
+            Path::Coordinates { from, to } => {
+                let (pose, velocity) = lerp(from, to);
+                Sample { pose: Some(pose), joints: None, velocity, done }
+            }
+            Path::Joints { from, to } => {
+                let (joints, _) = lerp(from, to);
+                Sample { pose: None, joints: Some(joints), velocity: [0.0; 6], done }
+            }
+            Path::Cartesian { from, to } => {
+                let t = from.translation.vector.lerp(&to.translation.vector, s);
+                let r = from.rotation.slerp(&to.rotation, s);
+                let pose = six_of(&Isometry3::from_parts(Translation3::from(t), r));
+                let dt = (to.translation.vector - from.translation.vector) * v;
+                let dr = (from.rotation.inverse() * to.rotation).scaled_axis() * v;
+                let velocity = [dt[0], dt[1], dt[2], dr[0], dr[1], dr[2]];
+                Sample { pose: Some(pose), joints: None, velocity, done }
+            }
+        }
     }
 }
 
@@ -128,12 +168,24 @@ impl Interpreter<'_> {
             .ok_or_else(|| Stop::internal(span, "no robot"))?;
         let dt = m.target.cycle();
         if let Some(motion) = &mut self.motion {
-            let (pose, vel, done) = motion.advance(dt);
-            m.plan = pose;
-            m.plan_velocity = vel;
-            if done {
+            let sample = motion.advance(dt);
+            m.plan_joints = sample.joints;
+            m.plan = match (sample.pose, sample.joints) {
+                (Some(pose), _) => pose,
+                (None, Some(q)) => m.target.joints_to_pose(&q).unwrap_or(m.plan),
+                (None, None) => m.plan,
+            };
+            m.plan_velocity = sample.velocity;
+            if sample.done {
                 m.plan_velocity = [0.0; 6];
                 self.motion = None;
+            }
+        }
+        // a task frame that moves with the tool turns with the plan
+        if let Some(frame) = self.active.map(|t| self.decls.tasks[t].frame) {
+            if frame.anchor == Anchor::Tool {
+                let tool = Frame::from_six(&m.plan).compose(&frame);
+                m.rotation = tool.iso.rotation.to_rotation_matrix().into_inner();
             }
         }
         let out = m.cycle().map_err(|e| {
@@ -283,65 +335,83 @@ impl Interpreter<'_> {
     ) -> Exec<()> {
         self.ensure_machine(span)?;
         self.settle(span)?;
-        let from = self.machine.as_ref().expect("machine built").plan;
-        let to = match self.eval(target)? {
-            Value::Frame(f) => match f.anchor {
-                Anchor::Base => f.to_six(),
-                Anchor::Tool => Frame::from_six(&from).compose(&f).to_six(),
-            },
-            Value::Joints(_) => {
-                return Err(
-                    Stop::error(target.span, "the decoupled robot has no joints")
-                        .with_help("move it to a frame: `move lin to trans(0 mm, 0 mm, 5 mm)`"),
-                )
-            }
-            other => {
-                return Err(Stop::internal(
-                    target.span,
-                    format!("cannot move to a {}", other.kind()),
-                ))
-            }
+        let (from, from_joints, arm) = {
+            let m = self.machine.as_ref().expect("machine built");
+            let joints = m.plan_joints.or_else(|| m.target.planned_joints());
+            (m.plan, joints, m.target.planned_joints().is_some())
+        };
+        let target_value = self.eval(target)?;
+        let to_pose = |f: Frame| match f.anchor {
+            Anchor::Base => f.iso,
+            Anchor::Tool => Frame::from_six(&from).compose(&f).iso,
         };
         let robot = self.decls.robot.expect("robot declared");
-        let (mut v, mut a) = (DEFAULT_SPEED, DEFAULT_ACCEL);
-        if let Some(e) = speed {
-            let q = self.quantity(e)?;
-            v = if q.dim.is_none() {
-                q.value * robot.v_max
-            } else {
-                q.value
-            };
-        }
-        if let Some(e) = accel {
-            let q = self.quantity(e)?;
-            a = if q.dim.is_none() {
-                q.value * robot.a_max
-            } else {
-                q.value
-            };
-        }
-        let (v, a) = match kind {
-            MoveKind::Lin | MoveKind::Ptp => (v.min(robot.v_max), a.min(robot.a_max)),
+        let speed = match speed {
+            Some(e) => Some(self.quantity(e)?),
+            None => None,
         };
-        if !(v > 0.0 && a > 0.0) {
+        let accel = match accel {
+            Some(e) => Some(self.quantity(e)?),
+            None => None,
+        };
+        let path = match (target_value, kind, arm) {
+            (Value::Frame(f), _, false) => Path::Coordinates { from, to: six_of(&to_pose(f)) },
+            (Value::Joints(_), _, false) => {
+                return Err(Stop::error(target.span, "the decoupled robot has no joints").with_help("move it to a frame: `move lin to trans(0 mm, 0 mm, 5 mm)`"))
+            }
+            (Value::Joints(q), MoveKind::Ptp, true) => Path::Joints { from: from_joints.unwrap_or(q), to: q },
+            (Value::Frame(f), MoveKind::Ptp, true) => {
+                let near = from_joints.unwrap_or([0.0; 6]);
+                let m = self.machine.as_ref().expect("machine built");
+                let q = m
+                    .target
+                    .pose_to_joints(&six_of(&to_pose(f)), &near)
+                    .map_err(|e| Stop::error(target.span, format!("cannot move there: {e}")))?;
+                Path::Joints { from: near, to: q }
+            }
+            (Value::Joints(q), MoveKind::Lin, true) => {
+                let m = self.machine.as_ref().expect("machine built");
+                let to = m.target.joints_to_pose(&q).ok_or_else(|| Stop::internal(target.span, "no kinematics"))?;
+                Path::Cartesian { from: pose_of(&from), to: pose_of(&to) }
+            }
+            (Value::Frame(f), MoveKind::Lin, true) => Path::Cartesian { from: pose_of(&from), to: to_pose(f) },
+            (other, ..) => return Err(Stop::internal(target.span, format!("cannot move to a {}", other.kind()))),
+        };
+        let profile = match &path {
+            Path::Joints { from, to } => {
+                let fraction = |q: Option<Quantity>| q.map_or(1.0, |q| if q.dim.is_none() { q.value } else { f64::NAN });
+                let (fv, fa) = (fraction(speed), fraction(accel));
+                let mut vn = f64::INFINITY;
+                let mut an = f64::INFINITY;
+                for i in 0..6 {
+                    let d = (to[i] - from[i]).abs();
+                    if d > 0.0 {
+                        let v = if fv.is_nan() { speed.map_or(JOINT_SPEED[i], |q| q.value.min(JOINT_SPEED[i])) } else { fv * JOINT_SPEED[i] };
+                        let a = if fa.is_nan() { accel.map_or(JOINT_ACCEL[i], |q| q.value.min(JOINT_ACCEL[i])) } else { fa * JOINT_ACCEL[i] };
+                        vn = vn.min(v / d);
+                        an = an.min(a / d);
+                    }
+                }
+                if !vn.is_finite() {
+                    return Ok(());
+                }
+                Profile::new(vn, an)
+            }
+            Path::Coordinates { from, to } => match cartesian_profile(from, to, speed, accel, robot.v_max, robot.a_max) {
+                Some(p) => p,
+                None => return Ok(()),
+            },
+            Path::Cartesian { from, to } => match cartesian_profile(&six_of(from), &six_of(to), speed, accel, robot.v_max, robot.a_max) {
+                Some(p) => p,
+                None => return Ok(()),
+            },
+        };
+        if !(profile.v > 0.0 && profile.a > 0.0) {
             return Err(Stop::error(span, "speed and acceleration must be positive"));
         }
-        let lt =
-            ((to[0] - from[0]).powi(2) + (to[1] - from[1]).powi(2) + (to[2] - from[2]).powi(2))
-                .sqrt();
-        let lr =
-            ((to[3] - from[3]).powi(2) + (to[4] - from[4]).powi(2) + (to[5] - from[5]).powi(2))
-                .sqrt();
-        if lt == 0.0 && lr == 0.0 {
-            return Ok(());
-        }
-        let ratio = |x: f64, l: f64| if l > 0.0 { x / l } else { f64::INFINITY };
-        let vn = ratio(v, lt).min(ratio(ROT_SPEED, lr));
-        let an = ratio(a, lt).min(ratio(ROT_ACCEL, lr));
         self.motion = Some(Motion {
-            from,
-            to,
-            profile: Profile::new(vn, an),
+            path,
+            profile,
             t: 0.0,
             stopping: None,
         });
@@ -372,6 +442,26 @@ impl Interpreter<'_> {
         let values = self.describe_condition(cond).replace(" is false", "");
         format!("{written} ({values}) at t = {:.3} s", self.time())
     }
+}
+
+/// The profile of a Cartesian move: speed and acceleration (m/s, m/s², or a
+/// fraction of the robot's limits), rotation at most ROT_SPEED and ROT_ACCEL.
+/// `None` when there is nothing to move.
+fn cartesian_profile(from: &[f64; 6], to: &[f64; 6], speed: Option<Quantity>, accel: Option<Quantity>, v_max: f64, a_max: f64) -> Option<Profile> {
+    let pick = |q: Option<Quantity>, default: f64, limit: f64| {
+        q.map_or(default, |q| if q.dim.is_none() { q.value * limit } else { q.value })
+            .min(limit)
+    };
+    let v = pick(speed, DEFAULT_SPEED, v_max);
+    let a = pick(accel, DEFAULT_ACCEL, a_max);
+    let lt = ((to[0] - from[0]).powi(2) + (to[1] - from[1]).powi(2) + (to[2] - from[2]).powi(2)).sqrt();
+    let rotation = pose_of(from).rotation.inverse() * pose_of(to).rotation;
+    let lr = rotation.angle();
+    if lt < 1e-12 && lr < 1e-12 {
+        return None;
+    }
+    let ratio = |x: f64, l: f64| if l > 1e-12 { x / l } else { f64::INFINITY };
+    Some(Profile::new(ratio(v, lt).min(ratio(ROT_SPEED, lr)), ratio(a, lt).min(ratio(ROT_ACCEL, lr))))
 }
 
 impl Stop {

@@ -16,7 +16,7 @@ use crate::sim::world::{Object, Shape, World};
 use crate::syntax::ast::{Arg, Call, Expr, ExprKind};
 use crate::syntax::span::Span;
 use crate::target::sim::{DistanceSensorSpec, ForceSensorSpec, RobotConfig, Sim, SimConfig};
-use crate::target::MAX_DISTANCE_SENSORS;
+use crate::target::{Target, MAX_DISTANCE_SENSORS};
 
 /// The robot as declared.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,6 +28,19 @@ pub(super) struct RobotDecl {
     pub seed: Option<u64>,
     pub span: Span,
 }
+
+/// The Manutec r2's corrective limits in task space: translational (m/s,
+/// m/s²) and rotational (rad/s, rad/s²). Chosen well inside the r3's joint
+/// reference limits (MANUTEC.md) at the arm's usual reach of about 1 m.
+const ARM_V_MAX: f64 = 0.25;
+const ARM_A_MAX: f64 = 2.0;
+const ARM_ROT_V_MAX: f64 = 0.5;
+const ARM_ROT_A_MAX: f64 = 5.0;
+
+/// Joint reference limits for path planning (MANUTEC.md): speed (rad/s)
+/// and acceleration (rad/s²) of joints 1-6.
+pub(super) const JOINT_SPEED: [f64; 6] = [3.0, 1.5, 5.0, 3.1, 3.1, 4.1];
+pub(super) const JOINT_ACCEL: [f64; 6] = [15.0, 15.0, 15.0, 60.0, 60.0, 60.0];
 
 /// A declared sensor.
 #[derive(Clone, Debug, PartialEq)]
@@ -118,13 +131,14 @@ impl Interpreter<'_> {
                 num("v_max", Some(1.0))?,
                 num("a_max", Some(1000.0))?,
             ),
-            other => {
-                return Err(Stop::error(
-                    call.callee.span,
-                    format!("the robot `{other}` is not available in this build"),
-                )
-                .with_help("use `decoupled(...)`"))
-            }
+            "manutec_r2" => (
+                RobotConfig::ManutecR2 {
+                    load: num("load", Some(0.0))?,
+                },
+                ARM_V_MAX,
+                ARM_A_MAX,
+            ),
+            other => return Err(Stop::internal(call.callee.span, format!("unknown robot `{other}`"))),
         };
         self.decls.robot = Some(RobotDecl {
             config,
@@ -271,12 +285,15 @@ impl Interpreter<'_> {
         let robot = self.decls.robot.expect("robot declared");
         let (omega, zeta) = match robot.config {
             RobotConfig::Decoupled { omega, zeta } => (omega, zeta),
+            // the tuned joint servos of sim::manutec resemble the paper's model
+            RobotConfig::ManutecR2 { .. } => (50.0, 0.75),
         };
         let sensor = self.decls.force_sensor();
         let rot = is_rotational(i);
+        let arm = matches!(robot.config, RobotConfig::ManutecR2 { .. });
         AxisDefaults {
-            v_max: robot.v_max,
-            a_max: robot.a_max,
+            v_max: if arm && rot { ARM_ROT_V_MAX } else { robot.v_max },
+            a_max: if arm && rot { ARM_ROT_A_MAX } else { robot.a_max },
             max_correction: if rot { 0.5 } else { 0.05 },
             max_force: if rot { 100.0 } else { 1000.0 },
             servo_omega: omega,
@@ -314,12 +331,14 @@ impl Interpreter<'_> {
         };
         let sim = Sim::new(&config).map_err(|e| Stop::error(robot.span, e.to_string()))?;
         let defaults: Vec<AxisDefaults> = (0..6).map(|i| self.axis_defaults(i)).collect();
+        let plan_joints = sim.planned_joints();
+        let plan = plan_joints.and_then(|q| sim.joints_to_pose(&q)).unwrap_or([0.0; 6]);
         self.machine = Some(super::Lockstep {
             core: TaskCore::new(robot.cycle, |i| defaults[i]),
             target: Box::new(sim),
-            plan: [0.0; 6],
+            plan,
             plan_velocity: [0.0; 6],
-            plan_joints: None,
+            plan_joints,
             rotation: nalgebra::Matrix3::identity(),
             origin: [0.0; 6],
             distance_sensor: [None; 6],

@@ -67,19 +67,14 @@ impl Frame {
 
     /// The pose as six coordinates: translation and rotation vector.
     pub fn to_six(&self) -> [f64; 6] {
-        let t = self.iso.translation.vector;
-        let r = self.iso.rotation.scaled_axis();
-        [t[0], t[1], t[2], r[0], r[1], r[2]]
+        crate::robot::six_of(&self.iso)
     }
 
     /// The frame of six coordinates (translation, rotation vector).
     pub fn from_six(p: &[f64; 6]) -> Frame {
         Frame {
             anchor: Anchor::Base,
-            iso: Isometry3::from_parts(
-                Translation3::new(p[0], p[1], p[2]),
-                UnitQuaternion::from_scaled_axis(Vector3::new(p[3], p[4], p[5])),
-            ),
+            iso: crate::robot::pose_of(p),
         }
     }
 }

@@ -1,0 +1,357 @@
+//! The simulated target: a plant (the paper's decoupled axes), the world it
+//! touches and its sensors, advanced in lockstep with the interpreter on a
+//! fine tick that divides the cycle and every sensor period and delay.
+//!
+//! Everything is sized in [`Sim::new`]; [`Target::step`] allocates nothing.
+
+use nalgebra::Vector3;
+
+use super::arm::ArmPlant;
+use super::{Command, Folded, Measurement, Target, TargetFault, MAX_DISTANCE_SENSORS};
+use crate::control::Six;
+use crate::sim::decoupled::Decoupled;
+use crate::sim::sensor::{DistanceSensor, DistanceSensorConfig, ForceSensor, ForceSensorConfig};
+use crate::sim::world::World;
+
+/// The simulated robot.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub enum RobotConfig {
+    /// `decoupled(omega, zeta)`.
+    Decoupled {
+        /// omega_r (1/s).
+        omega: f64,
+        /// zeta_r.
+        zeta: f64,
+    },
+    /// `manutec_r2(load)`: the six-joint arm.
+    ManutecR2 {
+        /// Load mass (kg).
+        load: f64,
+    },
+}
+
+/// The simulated robot's dynamics.
+#[derive(Clone, Debug)]
+enum Plant {
+    Decoupled(Decoupled),
+    Arm(Box<ArmPlant>),
+}
+
+/// A force-torque sensor as declared, in seconds.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub struct ForceSensorSpec {
+    /// Sample period (s).
+    pub period: f64,
+    /// Dead time (s).
+    pub delay: f64,
+    /// Bandwidth a_s (1/s).
+    pub bandwidth: Option<f64>,
+    /// Noise standard deviation (N).
+    pub noise: f64,
+    /// Range (N).
+    pub range: f64,
+}
+
+/// A distance sensor as declared, in seconds and metres.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub struct DistanceSensorSpec {
+    /// Sample period (s).
+    pub period: f64,
+    /// Dead time (s).
+    pub delay: f64,
+    /// Range (m).
+    pub range: f64,
+    /// Noise standard deviation (m).
+    pub noise: f64,
+}
+
+/// Everything a simulation is built from.
+#[derive(Clone, PartialEq, Debug)]
+pub struct SimConfig {
+    /// The robot.
+    pub robot: RobotConfig,
+    /// Control cycle (s).
+    pub cycle: f64,
+    /// The wrist sensor, if declared.
+    pub force_sensor: Option<ForceSensorSpec>,
+    /// Distance sensors in declaration order.
+    pub distance_sensors: Vec<DistanceSensorSpec>,
+    /// The world.
+    pub world: World,
+    /// Seed of every noise generator.
+    pub seed: u64,
+}
+
+/// Why a simulation cannot be built.
+#[derive(Clone, PartialEq, Debug, thiserror::Error)]
+pub enum SimError {
+    /// Times that share no tick of at least 10 µs.
+    #[error("{what} of {value_ms} ms and the cycle of {cycle_ms} ms share no common tick of at least 10 us; use multiples of a common step")]
+    NoCommonTick {
+        /// Which time.
+        what: &'static str,
+        /// Its value (ms).
+        value_ms: f64,
+        /// The cycle (ms).
+        cycle_ms: f64,
+    },
+    /// Too many distance sensors.
+    #[error("at most {MAX_DISTANCE_SENSORS} distance sensors are supported")]
+    TooManySensors,
+}
+
+const MIN_TICK_NS: u64 = 10_000;
+
+fn nanos(s: f64) -> u64 {
+    (s * 1e9).round() as u64
+}
+
+fn gcd(a: u64, b: u64) -> u64 {
+    if b == 0 {
+        a
+    } else {
+        gcd(b, a % b)
+    }
+}
+
+/// The simulated target.
+#[derive(Clone, Debug)]
+pub struct Sim {
+    cycle: f64,
+    ticks_per_cycle: u32,
+    plant: Plant,
+    world: World,
+    force_sensor: Option<ForceSensor>,
+    distance_sensors: Vec<DistanceSensor>,
+    p_cor: Six,
+    measurement: Measurement,
+}
+
+impl Sim {
+    /// Builds the simulation at rest, every coordinate 0.
+    pub fn new(config: &SimConfig) -> Result<Sim, SimError> {
+        if config.distance_sensors.len() > MAX_DISTANCE_SENSORS {
+            return Err(SimError::TooManySensors);
+        }
+        let cycle_ns = nanos(config.cycle);
+        let mut tick_ns = cycle_ns;
+        let mut times: Vec<(&'static str, f64)> = Vec::new();
+        if let Some(s) = &config.force_sensor {
+            times.push(("the force sensor's period", s.period));
+            times.push(("the force sensor's delay", s.delay));
+        }
+        for s in &config.distance_sensors {
+            times.push(("the distance sensor's period", s.period));
+            times.push(("the distance sensor's delay", s.delay));
+        }
+        for (what, value) in times {
+            let g = gcd(tick_ns, nanos(value));
+            if g < MIN_TICK_NS {
+                return Err(SimError::NoCommonTick {
+                    what,
+                    value_ms: value * 1e3,
+                    cycle_ms: config.cycle * 1e3,
+                });
+            }
+            tick_ns = g;
+        }
+        let tick = tick_ns as f64 * 1e-9;
+        let ticks = |s: f64| (nanos(s) / tick_ns) as u32;
+        let force_sensor = config.force_sensor.map(|s| {
+            ForceSensor::new(ForceSensorConfig {
+                period_ticks: ticks(s.period),
+                delay_ticks: ticks(s.delay),
+                tick,
+                bandwidth: s.bandwidth,
+                noise: s.noise,
+                torque_noise_ratio: 0.05,
+                range: s.range,
+                torque_range: s.range * 0.1,
+                seed: config.seed,
+            })
+        });
+        let distance_sensors = config
+            .distance_sensors
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                DistanceSensor::new(DistanceSensorConfig {
+                    period_ticks: ticks(s.period),
+                    delay_ticks: ticks(s.delay),
+                    range: s.range,
+                    noise: s.noise,
+                    seed: config.seed.wrapping_add(1 + i as u64),
+                })
+            })
+            .collect();
+        let mut sim = Sim {
+            cycle: config.cycle,
+            ticks_per_cycle: (cycle_ns / tick_ns) as u32,
+            plant: match config.robot {
+                RobotConfig::Decoupled { omega, zeta } => Plant::Decoupled(Decoupled::new(omega, zeta, tick)),
+                RobotConfig::ManutecR2 { load } => Plant::Arm(Box::new(ArmPlant::new(config.cycle, load))),
+            },
+            world: config.world.clone(),
+            force_sensor,
+            distance_sensors,
+            p_cor: [0.0; 6],
+            measurement: Measurement::default(),
+        };
+        sim.measure(&[0.0; 6]);
+        Ok(sim)
+    }
+
+    /// The true wrench the tool exerts on the world now, at the tool tip.
+    fn true_wrench(&self) -> Six {
+        match &self.plant {
+            Plant::Decoupled(p) => self.world.wrench(&p.position(), &p.velocity()),
+            Plant::Arm(a) => a.wrench(),
+        }
+    }
+
+    /// The tool tip and the direction of its z axis.
+    fn tool_ray(&self) -> (Vector3<f64>, Vector3<f64>) {
+        match &self.plant {
+            Plant::Decoupled(p) => {
+                let x = p.position();
+                (Vector3::new(x[0], x[1], x[2]), Vector3::z())
+            }
+            Plant::Arm(a) => a.tool_ray(),
+        }
+    }
+
+    /// Ticks the sensors once with the plant as it is.
+    fn tick_sensors(&mut self) {
+        if self.force_sensor.is_some() {
+            let w = self.true_wrench();
+            if let Some(s) = &mut self.force_sensor {
+                s.tick(&w);
+            }
+        }
+        if !self.distance_sensors.is_empty() {
+            let (tip, dir) = self.tool_ray();
+            let d = self.world.distance(&tip, &dir);
+            for s in &mut self.distance_sensors {
+                s.tick(d);
+            }
+        }
+    }
+
+    fn measure(&mut self, p_des: &Six) {
+        let m = &mut self.measurement;
+        match &self.plant {
+            Plant::Decoupled(p) => {
+                let p_act = p.position();
+                m.p_act = p_act;
+                m.p_des = *p_des;
+                m.servo_error = core::array::from_fn(|i| p_des[i] - p_act[i]);
+                m.q_des = *p_des;
+                m.q_act = p_act;
+            }
+            Plant::Arm(a) => {
+                (m.p_act, m.p_des, m.servo_error) = a.poses();
+                (m.q_des, m.q_act) = a.joints();
+            }
+        }
+        m.wrench_sample = None;
+        let truth = match &self.plant {
+            Plant::Decoupled(p) => self.world.wrench(&p.position(), &p.velocity()),
+            Plant::Arm(a) => a.wrench(),
+        };
+        let m = &mut self.measurement;
+        match &mut self.force_sensor {
+            Some(s) => {
+                m.wrench = s.reading();
+                if s.take_fresh() {
+                    m.wrench_sample = Some(m.wrench);
+                }
+            }
+            None => m.wrench = truth,
+        }
+        for (slot, s) in m.distances.iter_mut().zip(&self.distance_sensors) {
+            *slot = s.reading();
+        }
+    }
+}
+
+impl Target for Sim {
+    fn cycle(&self) -> f64 {
+        self.cycle
+    }
+
+    fn step(&mut self, command: &Command) -> Result<(), TargetFault> {
+        let p_des: Six = if let Plant::Arm(arm) = &mut self.plant {
+            arm.step(&command.plan, command.plan_joints.as_ref(), &command.increment, &self.world)?;
+            for _ in 0..self.ticks_per_cycle {
+                self.tick_sensors();
+            }
+            [0.0; 6]
+        } else {
+            for (c, d) in self.p_cor.iter_mut().zip(&command.increment) {
+                *c += d;
+            }
+            let p_des: Six = core::array::from_fn(|i| command.plan[i] + self.p_cor[i]);
+            for _ in 0..self.ticks_per_cycle {
+                if let Plant::Decoupled(p) = &mut self.plant {
+                    p.tick(&p_des);
+                }
+                self.tick_sensors();
+            }
+            if let Plant::Decoupled(p) = &self.plant {
+                if p.position().iter().any(|v| !v.is_finite()) {
+                    return Err(TargetFault::Diverged);
+                }
+            }
+            p_des
+        };
+        self.measurement.cycles += 1;
+        self.measure(&p_des);
+        Ok(())
+    }
+
+    fn measurement(&self) -> &Measurement {
+        &self.measurement
+    }
+
+    fn fold_correction(&mut self) -> Folded {
+        match &mut self.plant {
+            Plant::Decoupled(_) => {
+                self.p_cor = [0.0; 6];
+                Folded { plan: self.measurement.p_des, joints: None }
+            }
+            Plant::Arm(a) => {
+                let (plan, joints) = a.fold();
+                Folded { plan, joints: Some(joints) }
+            }
+        }
+    }
+
+    fn joints_to_pose(&self, q: &[f64; 6]) -> Option<Six> {
+        match &self.plant {
+            Plant::Decoupled(_) => None,
+            Plant::Arm(a) => Some(crate::robot::six_of(&a.kinematics().fk(&nalgebra::Vector6::from_column_slice(q)))),
+        }
+    }
+
+    fn pose_to_joints(&self, pose: &Six, near: &[f64; 6]) -> Result<[f64; 6], TargetFault> {
+        match &self.plant {
+            Plant::Decoupled(_) => Err(TargetFault::NoJoints),
+            Plant::Arm(a) => a
+                .kinematics()
+                .ik(&crate::robot::pose_of(pose), &nalgebra::Vector6::from_column_slice(near))
+                .map(|q| core::array::from_fn(|i| q[i]))
+                .map_err(|_| TargetFault::Unreachable),
+        }
+    }
+
+    fn planned_joints(&self) -> Option<[f64; 6]> {
+        match &self.plant {
+            Plant::Decoupled(_) => None,
+            Plant::Arm(a) => Some(a.q_pln()),
+        }
+    }
+
+    fn world_mut(&mut self) -> Option<&mut World> {
+        Some(&mut self.world)
+    }
+}
