@@ -117,7 +117,11 @@ impl<T: Target + ?Sized> Target for Box<T> {
     fn joints_to_pose(&self, q: &[f64; 6]) -> Option<crate::control::Six> {
         (**self).joints_to_pose(q)
     }
-    fn pose_to_joints(&self, pose: &crate::control::Six, near: &[f64; 6]) -> Result<[f64; 6], TargetFault> {
+    fn pose_to_joints(
+        &self,
+        pose: &crate::control::Six,
+        near: &[f64; 6],
+    ) -> Result<[f64; 6], TargetFault> {
         (**self).pose_to_joints(pose, near)
     }
     fn planned_joints(&self) -> Option<[f64; 6]> {

@@ -17,7 +17,7 @@ fn root() -> PathBuf {
 }
 
 /// Programs that need a robot this build does not simulate yet.
-const NEEDS_ARM: &[&str] = &["grinding"];
+const NEEDS_ARM: &[&str] = &[];
 
 fn programs() -> Vec<PathBuf> {
     let mut files = Vec::new();
@@ -72,7 +72,7 @@ fn every_program_matches_its_golden_trace() {
         }
         ran += 1;
     }
-    assert!(ran >= 18, "only {ran} programs ran");
+    assert!(ran >= 19, "only {ran} programs ran");
     assert!(
         failures.is_empty(),
         "golden traces differ:\n{}",

@@ -6,10 +6,10 @@ use nalgebra::{Isometry3, Translation3};
 
 use super::setup::{JOINT_ACCEL, JOINT_SPEED};
 use super::value::{Anchor, Frame, Value};
-use crate::robot::{pose_of, six_of};
 use super::{Exec, Interpreter, Stop};
 use crate::control::{Fault, AXES};
 use crate::diag::{Diag, Kind};
+use crate::robot::{pose_of, six_of};
 use crate::syntax::ast::{Block, Expr, MoveKind};
 use crate::syntax::span::Span;
 use crate::trace::{JointsRecord, WrenchRecord};
@@ -86,7 +86,10 @@ enum Path {
     /// Joint angles, each linearly (`move ptp` on an arm).
     Joints { from: [f64; 6], to: [f64; 6] },
     /// The tool pose: position linearly, orientation by slerp (`move lin`).
-    Cartesian { from: Isometry3<f64>, to: Isometry3<f64> },
+    Cartesian {
+        from: Isometry3<f64>,
+        to: Isometry3<f64>,
+    },
 }
 
 /// One sample of a motion.
@@ -127,7 +130,11 @@ impl Motion {
             Some((s0, v0, t0)) => {
                 let a = self.profile.a;
                 let tau = (self.t - t0).min(v0 / a);
-                (s0 + v0 * tau - 0.5 * a * tau * tau, v0 - a * tau, v0 - a * tau <= 0.0)
+                (
+                    s0 + v0 * tau - 0.5 * a * tau * tau,
+                    v0 - a * tau,
+                    v0 - a * tau <= 0.0,
+                )
             }
         };
         let lerp = |from: &[f64; 6], to: &[f64; 6]| -> ([f64; 6], [f64; 6]) {
@@ -139,11 +146,21 @@ impl Motion {
         match &self.path {
             Path::Coordinates { from, to } => {
                 let (pose, velocity) = lerp(from, to);
-                Sample { pose: Some(pose), joints: None, velocity, done }
+                Sample {
+                    pose: Some(pose),
+                    joints: None,
+                    velocity,
+                    done,
+                }
             }
             Path::Joints { from, to } => {
                 let (joints, _) = lerp(from, to);
-                Sample { pose: None, joints: Some(joints), velocity: [0.0; 6], done }
+                Sample {
+                    pose: None,
+                    joints: Some(joints),
+                    velocity: [0.0; 6],
+                    done,
+                }
             }
             Path::Cartesian { from, to } => {
                 let t = from.translation.vector.lerp(&to.translation.vector, s);
@@ -152,7 +169,12 @@ impl Motion {
                 let dt = (to.translation.vector - from.translation.vector) * v;
                 let dr = (from.rotation.inverse() * to.rotation).scaled_axis() * v;
                 let velocity = [dt[0], dt[1], dt[2], dr[0], dr[1], dr[2]];
-                Sample { pose: Some(pose), joints: None, velocity, done }
+                Sample {
+                    pose: Some(pose),
+                    joints: None,
+                    velocity,
+                    done,
+                }
             }
         }
     }
@@ -334,7 +356,6 @@ impl Interpreter<'_> {
         span: Span,
     ) -> Exec<()> {
         self.ensure_machine(span)?;
-        self.settle(span)?;
         let (from, from_joints, arm) = {
             let m = self.machine.as_ref().expect("machine built");
             let joints = m.plan_joints.or_else(|| m.target.planned_joints());
@@ -355,11 +376,20 @@ impl Interpreter<'_> {
             None => None,
         };
         let path = match (target_value, kind, arm) {
-            (Value::Frame(f), _, false) => Path::Coordinates { from, to: six_of(&to_pose(f)) },
+            (Value::Frame(f), _, false) => Path::Coordinates {
+                from,
+                to: six_of(&to_pose(f)),
+            },
             (Value::Joints(_), _, false) => {
-                return Err(Stop::error(target.span, "the decoupled robot has no joints").with_help("move it to a frame: `move lin to trans(0 mm, 0 mm, 5 mm)`"))
+                return Err(
+                    Stop::error(target.span, "the decoupled robot has no joints")
+                        .with_help("move it to a frame: `move lin to trans(0 mm, 0 mm, 5 mm)`"),
+                )
             }
-            (Value::Joints(q), MoveKind::Ptp, true) => Path::Joints { from: from_joints.unwrap_or(q), to: q },
+            (Value::Joints(q), MoveKind::Ptp, true) => Path::Joints {
+                from: from_joints.unwrap_or(q),
+                to: q,
+            },
             (Value::Frame(f), MoveKind::Ptp, true) => {
                 let near = from_joints.unwrap_or([0.0; 6]);
                 let m = self.machine.as_ref().expect("machine built");
@@ -371,23 +401,47 @@ impl Interpreter<'_> {
             }
             (Value::Joints(q), MoveKind::Lin, true) => {
                 let m = self.machine.as_ref().expect("machine built");
-                let to = m.target.joints_to_pose(&q).ok_or_else(|| Stop::internal(target.span, "no kinematics"))?;
-                Path::Cartesian { from: pose_of(&from), to: pose_of(&to) }
+                let to = m
+                    .target
+                    .joints_to_pose(&q)
+                    .ok_or_else(|| Stop::internal(target.span, "no kinematics"))?;
+                Path::Cartesian {
+                    from: pose_of(&from),
+                    to: pose_of(&to),
+                }
             }
-            (Value::Frame(f), MoveKind::Lin, true) => Path::Cartesian { from: pose_of(&from), to: to_pose(f) },
-            (other, ..) => return Err(Stop::internal(target.span, format!("cannot move to a {}", other.kind()))),
+            (Value::Frame(f), MoveKind::Lin, true) => Path::Cartesian {
+                from: pose_of(&from),
+                to: to_pose(f),
+            },
+            (other, ..) => {
+                return Err(Stop::internal(
+                    target.span,
+                    format!("cannot move to a {}", other.kind()),
+                ))
+            }
         };
         let profile = match &path {
             Path::Joints { from, to } => {
-                let fraction = |q: Option<Quantity>| q.map_or(1.0, |q| if q.dim.is_none() { q.value } else { f64::NAN });
+                let fraction = |q: Option<Quantity>| {
+                    q.map_or(1.0, |q| if q.dim.is_none() { q.value } else { f64::NAN })
+                };
                 let (fv, fa) = (fraction(speed), fraction(accel));
                 let mut vn = f64::INFINITY;
                 let mut an = f64::INFINITY;
                 for i in 0..6 {
                     let d = (to[i] - from[i]).abs();
                     if d > 0.0 {
-                        let v = if fv.is_nan() { speed.map_or(JOINT_SPEED[i], |q| q.value.min(JOINT_SPEED[i])) } else { fv * JOINT_SPEED[i] };
-                        let a = if fa.is_nan() { accel.map_or(JOINT_ACCEL[i], |q| q.value.min(JOINT_ACCEL[i])) } else { fa * JOINT_ACCEL[i] };
+                        let v = if fv.is_nan() {
+                            speed.map_or(JOINT_SPEED[i], |q| q.value.min(JOINT_SPEED[i]))
+                        } else {
+                            fv * JOINT_SPEED[i]
+                        };
+                        let a = if fa.is_nan() {
+                            accel.map_or(JOINT_ACCEL[i], |q| q.value.min(JOINT_ACCEL[i]))
+                        } else {
+                            fa * JOINT_ACCEL[i]
+                        };
                         vn = vn.min(v / d);
                         an = an.min(a / d);
                     }
@@ -397,11 +451,20 @@ impl Interpreter<'_> {
                 }
                 Profile::new(vn, an)
             }
-            Path::Coordinates { from, to } => match cartesian_profile(from, to, speed, accel, robot.v_max, robot.a_max) {
-                Some(p) => p,
-                None => return Ok(()),
-            },
-            Path::Cartesian { from, to } => match cartesian_profile(&six_of(from), &six_of(to), speed, accel, robot.v_max, robot.a_max) {
+            Path::Coordinates { from, to } => {
+                match cartesian_profile(from, to, speed, accel, robot.v_max, robot.a_max) {
+                    Some(p) => p,
+                    None => return Ok(()),
+                }
+            }
+            Path::Cartesian { from, to } => match cartesian_profile(
+                &six_of(from),
+                &six_of(to),
+                speed,
+                accel,
+                robot.v_max,
+                robot.a_max,
+            ) {
                 Some(p) => p,
                 None => return Ok(()),
             },
@@ -447,21 +510,38 @@ impl Interpreter<'_> {
 /// The profile of a Cartesian move: speed and acceleration (m/s, m/s², or a
 /// fraction of the robot's limits), rotation at most ROT_SPEED and ROT_ACCEL.
 /// `None` when there is nothing to move.
-fn cartesian_profile(from: &[f64; 6], to: &[f64; 6], speed: Option<Quantity>, accel: Option<Quantity>, v_max: f64, a_max: f64) -> Option<Profile> {
+fn cartesian_profile(
+    from: &[f64; 6],
+    to: &[f64; 6],
+    speed: Option<Quantity>,
+    accel: Option<Quantity>,
+    v_max: f64,
+    a_max: f64,
+) -> Option<Profile> {
     let pick = |q: Option<Quantity>, default: f64, limit: f64| {
-        q.map_or(default, |q| if q.dim.is_none() { q.value * limit } else { q.value })
-            .min(limit)
+        q.map_or(default, |q| {
+            if q.dim.is_none() {
+                q.value * limit
+            } else {
+                q.value
+            }
+        })
+        .min(limit)
     };
     let v = pick(speed, DEFAULT_SPEED, v_max);
     let a = pick(accel, DEFAULT_ACCEL, a_max);
-    let lt = ((to[0] - from[0]).powi(2) + (to[1] - from[1]).powi(2) + (to[2] - from[2]).powi(2)).sqrt();
+    let lt =
+        ((to[0] - from[0]).powi(2) + (to[1] - from[1]).powi(2) + (to[2] - from[2]).powi(2)).sqrt();
     let rotation = pose_of(from).rotation.inverse() * pose_of(to).rotation;
     let lr = rotation.angle();
     if lt < 1e-12 && lr < 1e-12 {
         return None;
     }
     let ratio = |x: f64, l: f64| if l > 1e-12 { x / l } else { f64::INFINITY };
-    Some(Profile::new(ratio(v, lt).min(ratio(ROT_SPEED, lr)), ratio(a, lt).min(ratio(ROT_ACCEL, lr))))
+    Some(Profile::new(
+        ratio(v, lt).min(ratio(ROT_SPEED, lr)),
+        ratio(a, lt).min(ratio(ROT_ACCEL, lr)),
+    ))
 }
 
 impl Stop {

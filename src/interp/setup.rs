@@ -138,7 +138,12 @@ impl Interpreter<'_> {
                 ARM_V_MAX,
                 ARM_A_MAX,
             ),
-            other => return Err(Stop::internal(call.callee.span, format!("unknown robot `{other}`"))),
+            other => {
+                return Err(Stop::internal(
+                    call.callee.span,
+                    format!("unknown robot `{other}`"),
+                ))
+            }
         };
         self.decls.robot = Some(RobotDecl {
             config,
@@ -292,8 +297,16 @@ impl Interpreter<'_> {
         let rot = is_rotational(i);
         let arm = matches!(robot.config, RobotConfig::ManutecR2 { .. });
         AxisDefaults {
-            v_max: if arm && rot { ARM_ROT_V_MAX } else { robot.v_max },
-            a_max: if arm && rot { ARM_ROT_A_MAX } else { robot.a_max },
+            v_max: if arm && rot {
+                ARM_ROT_V_MAX
+            } else {
+                robot.v_max
+            },
+            a_max: if arm && rot {
+                ARM_ROT_A_MAX
+            } else {
+                robot.a_max
+            },
             max_correction: if rot { 0.5 } else { 0.05 },
             max_force: if rot { 100.0 } else { 1000.0 },
             servo_omega: omega,
@@ -332,7 +345,9 @@ impl Interpreter<'_> {
         let sim = Sim::new(&config).map_err(|e| Stop::error(robot.span, e.to_string()))?;
         let defaults: Vec<AxisDefaults> = (0..6).map(|i| self.axis_defaults(i)).collect();
         let plan_joints = sim.planned_joints();
-        let plan = plan_joints.and_then(|q| sim.joints_to_pose(&q)).unwrap_or([0.0; 6]);
+        let plan = plan_joints
+            .and_then(|q| sim.joints_to_pose(&q))
+            .unwrap_or([0.0; 6]);
         self.machine = Some(super::Lockstep {
             core: TaskCore::new(robot.cycle, |i| defaults[i]),
             target: Box::new(sim),

@@ -23,8 +23,10 @@ pub struct ForceSensorConfig {
     pub tick: f64,
     /// First-order bandwidth a_s (1/s); `None` for no lag.
     pub bandwidth: Option<f64>,
-    /// Standard deviation of the noise on each force component (N); torques
-    /// get the same figure in Nm scaled by `torque_noise_ratio`.
+    /// Standard deviation of the noise on each force component (N) while
+    /// the tool is in contact: the process noise of grinding or machining
+    /// (paper, section 10 and Fig. 18). Out of contact the sensor is quiet.
+    /// Torques get the same figure in Nm scaled by `torque_noise_ratio`.
     pub noise: f64,
     /// Noise on torques relative to forces (Nm per N).
     pub torque_noise_ratio: f64,
@@ -99,6 +101,7 @@ impl ForceSensor {
     pub fn tick(&mut self, w: &Six) {
         let delayed = self.channel.tick(w);
         if self.ticks % u64::from(self.config.period_ticks.max(1)) == 0 {
+            let in_contact = delayed.iter().any(|v| *v != 0.0);
             let c = &self.config;
             for (i, v) in delayed.iter().enumerate() {
                 let (sigma, range) = if i < 3 {
@@ -106,12 +109,10 @@ impl ForceSensor {
                 } else {
                     (c.noise * c.torque_noise_ratio, c.torque_range)
                 };
-                let noise = if sigma > 0.0 {
-                    let z: f64 = StandardNormal.sample(&mut self.rng);
-                    sigma * z
-                } else {
-                    0.0
-                };
+                // draw every sample, so that the noise sequence does not
+                // depend on when contact begins
+                let z: f64 = StandardNormal.sample(&mut self.rng);
+                let noise = if in_contact { sigma * z } else { 0.0 };
                 self.channel.held[i] = (v + noise).clamp(-range, range);
             }
             self.fresh = true;
@@ -233,8 +234,8 @@ mod tests {
             });
             (0..100)
                 .map(|_| {
-                    s.tick(&[0.0; 6]);
-                    s.reading()[2]
+                    s.tick(&[0.0, 0.0, 10.0, 0.0, 0.0, 0.0]);
+                    s.reading()[2] - 10.0
                 })
                 .collect::<Vec<_>>()
         };
@@ -242,5 +243,17 @@ mod tests {
         let v = run();
         let sd = (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
         assert!(sd > 1.0 && sd < 2.0, "{sd}");
+    }
+
+    #[test]
+    fn quiet_out_of_contact() {
+        let mut s = ForceSensor::new(ForceSensorConfig {
+            noise: 1.5,
+            ..ideal(1, 0).config
+        });
+        for _ in 0..100 {
+            s.tick(&[0.0; 6]);
+            assert_eq!(s.reading(), [0.0; 6]);
+        }
     }
 }

@@ -11,8 +11,8 @@ use nalgebra::{Vector3, Vector6};
 
 use super::TargetFault;
 use crate::control::Six;
-use crate::robot::{pose_of, six_of};
 use crate::robot::manutec::{IkError, Kinematics, Singularity};
+use crate::robot::{pose_of, six_of};
 use crate::sim::manutec::{Arm, ArmFault, ArmParams, JointCommand};
 use crate::sim::world::World;
 
@@ -65,10 +65,19 @@ impl ArmPlant {
 
     /// Advances one cycle towards the plan (joints, or a pose solved by
     /// inverse kinematics near the last plan) plus the summed correction.
-    pub fn step(&mut self, plan: &Six, plan_joints: Option<&[f64; 6]>, increment: &Six, world: &World) -> Result<(), TargetFault> {
+    pub fn step(
+        &mut self,
+        plan: &Six,
+        plan_joints: Option<&[f64; 6]>,
+        increment: &Six,
+        world: &World,
+    ) -> Result<(), TargetFault> {
         self.q_pln = match plan_joints {
             Some(q) => Vector6::from_column_slice(q),
-            None => self.kinematics.ik(&pose_of(plan), &self.q_pln).map_err(ik_fault)?,
+            None => self
+                .kinematics
+                .ik(&pose_of(plan), &self.q_pln)
+                .map_err(ik_fault)?,
         };
         let twist = Vector6::from_column_slice(increment);
         if twist.iter().any(|v| *v != 0.0) {
@@ -83,11 +92,28 @@ impl ArmPlant {
         let qdd_des = (qd_des - self.qd_des) / self.cycle;
         self.q_des = q_des;
         self.qd_des = qd_des;
-        let wrench_on_tool = Vector6::new(-self.tip_force[0], -self.tip_force[1], -self.tip_force[2], 0.0, 0.0, 0.0);
+        let wrench_on_tool = Vector6::new(
+            -self.tip_force[0],
+            -self.tip_force[1],
+            -self.tip_force[2],
+            0.0,
+            0.0,
+            0.0,
+        );
         self.arm
-            .step(&JointCommand { q_des, qd_des, qdd_des }, &wrench_on_tool)
+            .step(
+                &JointCommand {
+                    q_des,
+                    qd_des,
+                    qdd_des,
+                },
+                &wrench_on_tool,
+            )
             .map_err(|f| match f {
-                ArmFault::JointLimit { joint, q } => TargetFault::JointLimit { joint: joint + 1, value: q },
+                ArmFault::JointLimit { joint, q } => TargetFault::JointLimit {
+                    joint: joint + 1,
+                    value: q,
+                },
                 ArmFault::NonFiniteInput | ArmFault::Diverged => TargetFault::Diverged,
             })?;
         let tip = self.arm.tool_pose().translation.vector;
@@ -103,7 +129,14 @@ impl ArmPlant {
 
     /// The wrench the tool exerts on the world, at the tool tip, in base.
     pub fn wrench(&self) -> Six {
-        [self.tip_force[0], self.tip_force[1], self.tip_force[2], 0.0, 0.0, 0.0]
+        [
+            self.tip_force[0],
+            self.tip_force[1],
+            self.tip_force[2],
+            0.0,
+            0.0,
+            0.0,
+        ]
     }
 
     /// The tool tip and its z axis, for the distance sensor.
@@ -117,7 +150,11 @@ impl ArmPlant {
     pub fn poses(&self) -> (Six, Six, Six) {
         let q = self.arm.q();
         let error = self.kinematics.jacobian(&q) * self.arm.servo_error();
-        (six_of(&self.arm.tool_pose()), six_of(&self.kinematics.fk(&self.q_des)), six(&error))
+        (
+            six_of(&self.arm.tool_pose()),
+            six_of(&self.kinematics.fk(&self.q_des)),
+            six(&error),
+        )
     }
 
     /// Joint set points and measured joint angles.
@@ -135,7 +172,9 @@ impl ArmPlant {
 
 fn ik_fault(e: IkError) -> TargetFault {
     match e {
-        IkError::Unreachable | IkError::OutOfLimits | IkError::NotFinite => TargetFault::Unreachable,
+        IkError::Unreachable | IkError::OutOfLimits | IkError::NotFinite => {
+            TargetFault::Unreachable
+        }
         IkError::Singular(s) => TargetFault::Singular(singular_name(s)),
     }
 }

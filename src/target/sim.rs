@@ -188,8 +188,12 @@ impl Sim {
             cycle: config.cycle,
             ticks_per_cycle: (cycle_ns / tick_ns) as u32,
             plant: match config.robot {
-                RobotConfig::Decoupled { omega, zeta } => Plant::Decoupled(Decoupled::new(omega, zeta, tick)),
-                RobotConfig::ManutecR2 { load } => Plant::Arm(Box::new(ArmPlant::new(config.cycle, load))),
+                RobotConfig::Decoupled { omega, zeta } => {
+                    Plant::Decoupled(Decoupled::new(omega, zeta, tick))
+                }
+                RobotConfig::ManutecR2 { load } => {
+                    Plant::Arm(Box::new(ArmPlant::new(config.cycle, load)))
+                }
             },
             world: config.world.clone(),
             force_sensor,
@@ -281,7 +285,12 @@ impl Target for Sim {
 
     fn step(&mut self, command: &Command) -> Result<(), TargetFault> {
         let p_des: Six = if let Plant::Arm(arm) = &mut self.plant {
-            arm.step(&command.plan, command.plan_joints.as_ref(), &command.increment, &self.world)?;
+            arm.step(
+                &command.plan,
+                command.plan_joints.as_ref(),
+                &command.increment,
+                &self.world,
+            )?;
             for _ in 0..self.ticks_per_cycle {
                 self.tick_sensors();
             }
@@ -317,11 +326,17 @@ impl Target for Sim {
         match &mut self.plant {
             Plant::Decoupled(_) => {
                 self.p_cor = [0.0; 6];
-                Folded { plan: self.measurement.p_des, joints: None }
+                Folded {
+                    plan: self.measurement.p_des,
+                    joints: None,
+                }
             }
             Plant::Arm(a) => {
                 let (plan, joints) = a.fold();
-                Folded { plan, joints: Some(joints) }
+                Folded {
+                    plan,
+                    joints: Some(joints),
+                }
             }
         }
     }
@@ -329,7 +344,9 @@ impl Target for Sim {
     fn joints_to_pose(&self, q: &[f64; 6]) -> Option<Six> {
         match &self.plant {
             Plant::Decoupled(_) => None,
-            Plant::Arm(a) => Some(crate::robot::six_of(&a.kinematics().fk(&nalgebra::Vector6::from_column_slice(q)))),
+            Plant::Arm(a) => Some(crate::robot::six_of(
+                &a.kinematics().fk(&nalgebra::Vector6::from_column_slice(q)),
+            )),
         }
     }
 
@@ -338,7 +355,10 @@ impl Target for Sim {
             Plant::Decoupled(_) => Err(TargetFault::NoJoints),
             Plant::Arm(a) => a
                 .kinematics()
-                .ik(&crate::robot::pose_of(pose), &nalgebra::Vector6::from_column_slice(near))
+                .ik(
+                    &crate::robot::pose_of(pose),
+                    &nalgebra::Vector6::from_column_slice(near),
+                )
                 .map(|q| core::array::from_fn(|i| q[i]))
                 .map_err(|_| TargetFault::Unreachable),
         }

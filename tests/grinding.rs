@@ -1,0 +1,73 @@
+//! Paper, section 10 and Fig. 18: `../shared/spec/examples/grinding.fprog` on
+//! the simulated Manutec r2. During each pass the normal force's mean, after
+//! settling, is within 1 N of the set point (10 N or 30 N), and the tool never
+//! leaves the surface.
+
+use std::path::PathBuf;
+
+use fprog::check;
+use fprog::control::ModeKind;
+use fprog::interp::{run_checked, RunOptions};
+use fprog::trace::Trace;
+
+const Z: usize = 2;
+const SETTLE: f64 = 0.5;
+
+#[test]
+fn grinding_holds_the_normal_force_on_every_pass() {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/spec/examples/grinding.fprog");
+    let checked =
+        check::check_path(&path, &check::Options::default()).expect("grinding.fprog checks");
+    let mut trace = Trace::default();
+    run_checked(
+        &checked,
+        &RunOptions::default(),
+        &mut trace,
+        &mut Vec::new(),
+    )
+    .expect("grinding runs");
+
+    // Passes: stretches of force control with one set point.
+    let mut passes: Vec<(f64, Vec<(f64, f64)>)> = Vec::new();
+    for r in &trace.axes {
+        if r.mode[Z] != ModeKind::Force {
+            continue;
+        }
+        match passes.last_mut() {
+            Some((set, samples)) if *set == r.f_des[Z] => samples.push((r.t, r.f_act[Z])),
+            _ => passes.push((r.f_des[Z], vec![(r.t, r.f_act[Z])])),
+        }
+    }
+    let setpoints: Vec<f64> = passes.iter().map(|(s, _)| *s).collect();
+    assert_eq!(
+        setpoints,
+        [10.0, 30.0, 10.0, 30.0, 10.0],
+        "passes {setpoints:?}"
+    );
+    // The first stretch is the 500 ms press before the first pass.
+    for (k, (set, samples)) in passes.iter().enumerate().skip(1) {
+        let start = samples[0].0 + SETTLE;
+        let settled: Vec<f64> = samples
+            .iter()
+            .filter(|(t, _)| *t >= start)
+            .map(|(_, f)| *f)
+            .collect();
+        assert!(
+            settled.len() > 100,
+            "pass {k} too short: {} cycles",
+            settled.len()
+        );
+        let mean = settled.iter().sum::<f64>() / settled.len() as f64;
+        let min = settled.iter().cloned().fold(f64::INFINITY, f64::min);
+        println!(
+            "pass {k}: set point {set} N, mean {mean:.3} N, min {min:.2} N over {} cycles",
+            settled.len()
+        );
+        assert!(
+            (mean - set).abs() < 1.0,
+            "pass {k}: mean {mean} N, set point {set} N"
+        );
+        assert!(min > 0.0, "pass {k}: contact lost (force {min} N)");
+    }
+}
