@@ -14,8 +14,13 @@ use proptest::prelude::*;
 const EXAMPLES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/spec/examples");
 
 fn examples() -> Vec<(String, String)> {
-    let mut files: Vec<(String, String)> = std::fs::read_dir(EXAMPLES)
-        .expect("the examples directory ../shared/spec/examples")
+    fprog_files(EXAMPLES)
+}
+
+/// The `.fprog` files of a directory, sorted by name.
+fn fprog_files(dir: &str) -> Vec<(String, String)> {
+    let mut files: Vec<(String, String)> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{dir}: {e}"))
         .map(|e| e.expect("a directory entry").path())
         .filter(|p| p.extension().is_some_and(|x| x == "fprog"))
         .map(|p| {
@@ -112,7 +117,17 @@ fn assigned(src: &str) -> Expr {
 fn every_example_program_parses() {
     let files = examples();
     assert!(files.len() >= 10, "examples not found in {EXAMPLES}");
-    for (name, src) in files {
+    let ours = ["programs", "stdlib"]
+        .iter()
+        .map(|d| format!("{}/{d}", env!("CARGO_MANIFEST_DIR")))
+        .filter(|d| std::path::Path::new(d).is_dir())
+        .flat_map(|d| fprog_files(&d));
+    for (name, src) in files.into_iter().chain(ours) {
+        // Windows line ends parse the same.
+        assert!(
+            parse(FileId(0), &src.replace('\n', "\r\n")).is_ok(),
+            "{name} with CRLF"
+        );
         let mut sources = SourceMap::new();
         let file = sources.add(name.clone(), src.as_str());
         if let Err(diags) = parse(file, &src) {
