@@ -1,9 +1,11 @@
 //! Lowering: pest pairs into the typed AST.
 //!
 //! Every node gets the exact byte range of its source. pest extends a pair
-//! over trailing spaces when the rule ends in an optional part, so the end
-//! of a node is taken from its last inner token ([`Lower::span`]), never from
-//! the pair alone. Expressions are flat in the grammar and put together here
+//! over trailing spaces (and comments) when the rule ends in an optional part,
+//! so a node's end is never taken from such a pair: tokens are lowered in
+//! source order and the end of the last one lowered is remembered
+//! ([`Lower::so_far`]); only atomic pairs and pairs ending in `)` or `}` are
+//! taken as pest gives them ([`Lower::exact`]). Expressions are flat in the grammar and put together here
 //! by a Pratt parser (precedence as in LANGUAGE.md). The checks the grammar
 //! cannot make are made here and reported as parse diagnostics: calls where
 //! a declaration needs one, positional arguments after named ones, chained
@@ -79,7 +81,12 @@ pub(super) struct Lower {
 
 /// Children of a pair that carry meaning (punctuation rules dropped).
 fn parts(pair: Pair<'_, Rule>) -> impl Iterator<Item = Pair<'_, Rule>> {
-    pair.into_inner().filter(|p| {
+    meaningful(pair.into_inner())
+}
+
+/// The pairs that carry meaning among `pairs` (punctuation rules dropped).
+fn meaningful(pairs: Pairs<'_, Rule>) -> impl Iterator<Item = Pair<'_, Rule>> {
+    pairs.filter(|p| {
         !matches!(
             p.as_rule(),
             Rule::dot
@@ -173,10 +180,12 @@ impl Lower {
     /// to build; the error is reported).
     fn stmt(&self, pair: Pair<'_, Rule>) -> Option<Stmt> {
         let whole = pair.clone();
-        let first = pair.clone().into_inner().next()?;
+        let children = pair.into_inner();
+        let first = children.clone().next()?;
         self.exact(&first);
-        let rule = pair.as_rule();
-        let mut it = parts(pair);
+        let last = children.clone().next_back();
+        let rule = whole.as_rule();
+        let mut it = meaningful(children);
         let mut next = || it.next();
         let kind = match rule {
             Rule::use_stmt => StmtKind::Use {
@@ -398,7 +407,7 @@ impl Lower {
             _ => return None,
         };
         // `task ... { }` and `world { }` end in their own `}`.
-        if let Some(close) = whole.clone().into_inner().next_back() {
+        if let Some(close) = last {
             if close.as_rule() == Rule::rbrace {
                 self.exact(&close);
             }
@@ -503,18 +512,20 @@ impl Lower {
     }
 
     fn built(&self, pair: Pair<'_, Rule>) -> Built {
-        let mut inner = pair.clone().into_inner();
-        if let (Some(only), None) = (inner.next(), inner.next()) {
-            // A lone value, the most common case: no operators to order.
-            return self.primary(only);
+        let whole = pair.clone();
+        let inner = pair.into_inner();
+        if inner.len() == 1 {
+            if let Some(only) = inner.clone().next() {
+                // A lone value, the most common case: no operators to order.
+                return self.primary(only);
+            }
         }
-        let chain = pair
+        let chain = inner
             .clone()
-            .into_inner()
             .filter(|p| matches!(p.as_rule(), Rule::op_neg | Rule::op_not | Rule::op_pow))
             .count();
         if chain > MAX_CHAIN {
-            let span = self.so_far(&pair);
+            let span = self.so_far(&whole);
             self.report(errors::at(
                 span,
                 "this expression is too long",
@@ -562,7 +573,7 @@ impl Lower {
                 )
             })
             .map_infix(|lhs, op, rhs| self.binary(lhs, op, rhs))
-            .parse(pair.into_inner());
+            .parse(inner);
         built
     }
 
@@ -654,11 +665,9 @@ impl Lower {
 
     fn paren(&self, pair: Pair<'_, Rule>) -> Built {
         let whole = pair.clone();
-        let has_comma = pair
-            .clone()
-            .into_inner()
-            .any(|p| p.as_rule() == Rule::comma);
-        let mut items: Vec<Built> = parts(pair).map(|p| self.built(p)).collect();
+        let children = pair.into_inner();
+        let has_comma = children.clone().any(|p| p.as_rule() == Rule::comma);
+        let mut items: Vec<Built> = meaningful(children).map(|p| self.built(p)).collect();
         let span = self.exact(&whole);
         if items.len() == 1 && !has_comma {
             let mut inner = items.remove(0);
