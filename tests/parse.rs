@@ -680,6 +680,12 @@ wrong! {
     assign_to_call: "f(x) = 3\n";
     move_without_to: "move ptp home\n";
     error_inside_task_then_more: "task t in base {\n    z force(1 N)\n    x: position\n}\nwiat 1 s\n";
+    world_object_not_a_call: "world {\n    table = 5 mm\n}\n";
+    let_without_equals: "let k 1000 N/m\n";
+    with_without_brace: "with press\n    wait 1 s\n}\n";
+    name_after_number: "repeat 3 times {\n    wait 1 s\n}\n";
+    axis_in_a_statement: "z: force(10 N)\n";
+    misspelt_until: "move lin to p speed 5 mm/s untl force.z > 1 N\n";
 }
 
 // ------------------------------------------------------------------ robustness
@@ -751,6 +757,14 @@ fn check_no_panic(src: &str) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// Cases per property: `PROPTEST_CASES`, else 300.
+fn cases() -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(300)
+}
+
 const TOKENS: &[&str] = &[
     "{", "}", "(", ")", ",", ":", ";", "=", "==", "\n", "/", "*", "^", "-", "+", "..", ".", "\"",
     "/*", "*/", "//", "\\", "move", "lin", "ptp", "to", "wait", "until", "timeout", "else", "if",
@@ -813,7 +827,7 @@ fn edit() -> impl Strategy<Value = Edit> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(300))]
+    #![proptest_config(ProptestConfig::with_cases(cases()))]
 
     #[test]
     fn random_text_never_panics(src in "[ -~\\n\\té]{0,200}") {

@@ -267,7 +267,7 @@ fn expected(rule: Rule) -> Option<(u8, &'static str)> {
         rparen => (2, "`)`"),
         colon => (2, "`:`"),
         rbrace => (2, "`}`"),
-        move_clause | kw_speed | kw_accel => (2, "`speed`, `accel` or `until`"),
+        move_clause | kw_speed | kw_accel => (2, "`speed`, `accel`, `until`"),
         kw_timeout => (2, "`timeout`"),
         stmt_end => (2, "the end of the statement (a new line or `;`)"),
         use_stmt | robot_decl | sensor_decl | world_decl | frame_decl | task_decl | fn_decl
@@ -451,12 +451,15 @@ fn describe(file: FileId, text: &str, pos: usize, positives: &[Rule], scan: &Sca
     let mut diag = if best.is_empty() {
         at(span, format!("unexpected {found}"), "not expected here")
     } else {
+        // "the end of ..." reads best last.
+        best.sort_by_key(|w| w.starts_with("the end"));
         let what = join_or(&best);
-        at(
-            span,
-            format!("expected {what}, found {found}"),
-            format!("expected {what}"),
-        )
+        let label = if what.len() <= 48 {
+            format!("expected {what}")
+        } else {
+            "not expected here".to_string()
+        };
+        at(span, format!("expected {what}, found {found}"), label)
     };
     if wants(Rule::rparen) {
         if let Some(open) = scan.unclosed_before(pos, b'(') {
