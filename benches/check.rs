@@ -59,7 +59,8 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let mut ctx = fprog::check::Ctx::new(options.clone());
             ctx.sources.add("bench.fprog", text.as_str());
-            ctx.file_stmts(&parsed.stmts).len()
+            ctx.check_stmts(&parsed.stmts);
+            ctx.diags.len()
         })
     });
     c.bench_function("parse and check 10,000 lines", |b| {

@@ -120,7 +120,7 @@ impl Session {
         };
         let id = ctx.sources.add(name, text);
         let mut stmts = match parse(id, text) {
-            Ok(program) => ctx.file_stmts(&program.stmts),
+            Ok(program) => ctx.file_stmts(program.stmts),
             Err(diags) => {
                 ctx.diags.extend(diags);
                 Vec::new()

@@ -102,7 +102,7 @@ impl Ctx {
                 );
                 let saved_locals = std::mem::take(&mut self.locals);
                 let saved_kinds = std::mem::take(&mut self.top_kinds);
-                let stmts = self.file_stmts(&program.stmts);
+                let stmts = self.file_stmts(program.stmts);
                 self.top_kinds = saved_kinds;
                 self.locals = saved_locals;
                 self.file = saved;

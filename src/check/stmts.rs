@@ -19,19 +19,21 @@ use crate::units::Dim;
 
 impl Ctx {
     /// Checks the top-level statements of one file; returns those to run.
-    pub fn file_stmts(&mut self, stmts: &[Stmt]) -> Vec<Stmt> {
+    pub fn file_stmts(&mut self, mut stmts: Vec<Stmt>) -> Vec<Stmt> {
+        self.check_stmts(&stmts);
+        stmts.retain(|s| !matches!(s.kind, StmtKind::Use { .. }));
+        stmts
+    }
+
+    /// Checks the top-level statements of one file.
+    pub fn check_stmts(&mut self, stmts: &[Stmt]) {
         for s in stmts {
             collect_decls(s, &mut self.later);
             collect_assigned(s, &mut self.reassigned);
         }
-        let mut out = Vec::new();
         for s in stmts {
             self.stmt(s, true);
-            if !matches!(s.kind, StmtKind::Use { .. }) {
-                out.push(s.clone());
-            }
         }
-        out
     }
 
     /// Checks the statements of a block in a new scope.
