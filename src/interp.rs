@@ -51,27 +51,26 @@ pub trait Observer {
 pub struct NoObserver;
 
 impl Observer for NoObserver {
-    fn cycle(&mut self, _: &AxesRecord, _: &JointsRecord, _: Option<&WrenchRecord>) -> Result<(), String> {
+    fn cycle(
+        &mut self,
+        _: &AxesRecord,
+        _: &JointsRecord,
+        _: Option<&WrenchRecord>,
+    ) -> Result<(), String> {
         Ok(())
     }
     fn event(&mut self, _: f64, _: u32, _: &str) {}
 }
 
-/// An observer that keeps every record in memory.
-#[derive(Debug, Default, Clone)]
-pub struct Recording {
-    /// `/fprog/axes`.
-    pub axes: Vec<AxesRecord>,
-    /// `/fprog/joints`.
-    pub joints: Vec<JointsRecord>,
-    /// `/fprog/wrench`.
-    pub wrench: Vec<WrenchRecord>,
-    /// `/fprog/events` as (t, line, text).
-    pub events: Vec<(f64, u32, String)>,
-}
-
-impl Observer for Recording {
-    fn cycle(&mut self, axes: &AxesRecord, joints: &JointsRecord, wrench: Option<&WrenchRecord>) -> Result<(), String> {
+/// A trace in memory is an observer that keeps every record: what tests
+/// and golden comparisons run against.
+impl Observer for crate::trace::Trace {
+    fn cycle(
+        &mut self,
+        axes: &AxesRecord,
+        joints: &JointsRecord,
+        wrench: Option<&WrenchRecord>,
+    ) -> Result<(), String> {
         self.axes.push(*axes);
         self.joints.push(*joints);
         if let Some(w) = wrench {
@@ -80,12 +79,21 @@ impl Observer for Recording {
         Ok(())
     }
     fn event(&mut self, t: f64, line: u32, text: &str) {
-        self.events.push((t, line, text.to_string()));
+        self.events.push(crate::trace::EventRecord {
+            t,
+            line,
+            text: text.to_string(),
+        });
     }
 }
 
 impl<O: Observer + ?Sized> Observer for &mut O {
-    fn cycle(&mut self, a: &AxesRecord, j: &JointsRecord, w: Option<&WrenchRecord>) -> Result<(), String> {
+    fn cycle(
+        &mut self,
+        a: &AxesRecord,
+        j: &JointsRecord,
+        w: Option<&WrenchRecord>,
+    ) -> Result<(), String> {
         (**self).cycle(a, j, w)
     }
     fn event(&mut self, t: f64, line: u32, text: &str) {
@@ -129,7 +137,12 @@ pub enum Stop {
 
 impl Stop {
     fn error(span: Span, message: impl Into<String>) -> Stop {
-        Stop::Error(Box::new(Diag::error(Kind::Runtime, "fprog::runtime", span, message)))
+        Stop::Error(Box::new(Diag::error(
+            Kind::Runtime,
+            "fprog::runtime",
+            span,
+            message,
+        )))
     }
 
     fn internal(span: Span, message: impl Into<String>) -> Stop {
@@ -186,12 +199,17 @@ pub struct Interpreter<'o> {
     seed: u64,
     /// The condition that ended the last motion, if an `until` fired.
     last_until: Option<String>,
+    last_statement_event: Option<Span>,
 }
 
 impl<'o> Interpreter<'o> {
     /// An interpreter with no program state, printing to `out` and reporting
     /// cycles to `observer`.
-    pub fn new(sources: SourceMap, observer: Box<dyn Observer + 'o>, out: Box<dyn Write + 'o>) -> Interpreter<'o> {
+    pub fn new(
+        sources: SourceMap,
+        observer: Box<dyn Observer + 'o>,
+        out: Box<dyn Write + 'o>,
+    ) -> Interpreter<'o> {
         Interpreter {
             sources,
             scopes: vec![Vec::new()],
@@ -206,6 +224,7 @@ impl<'o> Interpreter<'o> {
             current: Span::default(),
             seed: 1,
             last_until: None,
+            last_statement_event: None,
         }
     }
 
@@ -281,6 +300,15 @@ impl<'o> Interpreter<'o> {
         self.observer.event(t, line, text);
     }
 
+    /// The event of a statement starting, once per run of repetitions (a
+    /// `wait` in a loop is reported when the loop first reaches it).
+    fn statement_event(&mut self, span: Span, text: &str) {
+        if self.last_statement_event != Some(span) {
+            self.last_statement_event = Some(span);
+            self.event(span, text);
+        }
+    }
+
     /// Halts the robot after an error or an interrupt: the plan decelerates,
     /// every axis halts within its limits; the correction stays in place.
     fn halt_robot(&mut self) {
@@ -290,9 +318,13 @@ impl<'o> Interpreter<'o> {
         if let Some(machine) = &mut self.machine {
             machine.core.halt();
         }
-        let limit = self.machine.as_ref().map_or(0, |m| (10.0 / m.target.cycle()) as u64);
+        let limit = self
+            .machine
+            .as_ref()
+            .map_or(0, |m| (10.0 / m.target.cycle()) as u64);
         for _ in 0..limit {
-            let moving = self.motion.is_some() || self.machine.as_ref().is_some_and(|m| !m.core.at_rest());
+            let moving =
+                self.motion.is_some() || self.machine.as_ref().is_some_and(|m| !m.core.at_rest());
             if !moving || self.cycle_once().is_err() {
                 break;
             }
@@ -321,13 +353,24 @@ impl<'o> Interpreter<'o> {
 
 /// Checks and runs the program in `path` on the simulated target, reporting
 /// cycles to `observer` and printing to `out`.
-pub fn run_path(path: &Path, options: &RunOptions, observer: &mut dyn Observer, out: &mut dyn Write) -> Result<Outcome, Failure> {
-    let checked = check::check_path(path, &options.check).map_err(|r| Failure::Rejected(Box::new(r)))?;
+pub fn run_path(
+    path: &Path,
+    options: &RunOptions,
+    observer: &mut dyn Observer,
+    out: &mut dyn Write,
+) -> Result<Outcome, Failure> {
+    let checked =
+        check::check_path(path, &options.check).map_err(|r| Failure::Rejected(Box::new(r)))?;
     run_checked(&checked, options, observer, out)
 }
 
 /// Runs a checked program on the simulated target.
-pub fn run_checked(checked: &Checked, options: &RunOptions, observer: &mut dyn Observer, out: &mut dyn Write) -> Result<Outcome, Failure> {
+pub fn run_checked(
+    checked: &Checked,
+    options: &RunOptions,
+    observer: &mut dyn Observer,
+    out: &mut dyn Write,
+) -> Result<Outcome, Failure> {
     let mut interp = Interpreter::new(checked.sources.clone(), Box::new(observer), Box::new(out));
     if let Some(seed) = options.seed {
         interp.set_seed(seed);
@@ -343,7 +386,12 @@ pub fn run_checked(checked: &Checked, options: &RunOptions, observer: &mut dyn O
                     span,
                     format!("interrupted at t = {t:.3} s; the robot was halted"),
                 ),
-                Stop::Return(_) => Diag::error(Kind::Internal, "fprog::internal", Span::default(), "`return` outside a function"),
+                Stop::Return(_) => Diag::error(
+                    Kind::Internal,
+                    "fprog::internal",
+                    Span::default(),
+                    "`return` outside a function",
+                ),
             };
             Err(Failure::Runtime {
                 sources: interp.sources.clone(),
@@ -375,3 +423,120 @@ pub fn interrupted(flag: &AtomicBool) -> bool {
     flag.load(Ordering::Relaxed)
 }
 
+impl<'o> Interpreter<'o> {
+    /// Runs one REPL input: its statements in order; when the input is a
+    /// single expression (not a call of `print` or `assert`), returns its
+    /// value so that the REPL can show it with its unit.
+    pub fn exec_input(
+        &mut self,
+        stmts: &[crate::syntax::ast::Stmt],
+    ) -> Result<Option<Value>, Stop> {
+        use crate::syntax::ast::{ExprKind, StmtKind};
+        self.interrupt.store(false, Ordering::SeqCst);
+        if let [stmt] = stmts {
+            if let StmtKind::Expr { expr } = &stmt.kind {
+                let effect = matches!(&expr.kind, ExprKind::Call(c) if matches!(c.callee.name.as_str(), "print" | "assert"));
+                if !effect {
+                    self.current = stmt.span;
+                    return match self.eval(expr) {
+                        Ok(Value::Unit) => Ok(None),
+                        Ok(v) => Ok(Some(v)),
+                        Err(stop) => Err(self.fail(stop)),
+                    };
+                }
+            }
+        }
+        self.exec_stmts(stmts).map(|()| None)
+    }
+
+    /// Replaces the observer (the REPL starts and stops traces).
+    pub fn set_observer(&mut self, observer: Box<dyn Observer + 'o>) -> Box<dyn Observer + 'o> {
+        std::mem::replace(&mut self.observer, observer)
+    }
+
+    /// A report of the robot's state: pose, joints, wrench, the active task
+    /// and every axis's controller with its parameters.
+    pub fn state_report(&self) -> String {
+        use std::fmt::Write as _;
+        let Some(m) = &self.machine else {
+            return match self.decls.robot {
+                Some(_) => "robot declared, not moved yet (t = 0 s)\n".to_string(),
+                None => "no robot declared\n".to_string(),
+            };
+        };
+        let meas = m.target.measurement();
+        let mut s = String::new();
+        let mm = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{:.3}", x * 1e3))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let deg = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{:.3}", x.to_degrees()))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let _ = writeln!(s, "t = {:.3} s ({} cycles)", m.time(), m.cycles);
+        let _ = writeln!(
+            s,
+            "pose (base):   x y z = ({}) mm, rx ry rz = ({}) deg",
+            mm(&meas.p_act[..3]),
+            deg(&meas.p_act[3..])
+        );
+        let _ = writeln!(s, "joints:        ({}) deg", deg(&meas.q_act));
+        let w = meas.wrench;
+        let _ = writeln!(
+            s,
+            "wrench (base): force ({:.3}, {:.3}, {:.3}) N, torque ({:.4}, {:.4}, {:.4}) Nm",
+            w[0], w[1], w[2], w[3], w[4], w[5]
+        );
+        match self.active_task() {
+            Some(name) => {
+                let _ = writeln!(s, "active task:   {name}");
+            }
+            None => {
+                let _ = writeln!(s, "active task:   none (every axis in position control)");
+            }
+        }
+        let rec = m.record();
+        for (i, axis) in crate::control::AXES.iter().enumerate() {
+            let a = m.core.axis(i);
+            let st = a.settings();
+            let _ = writeln!(
+                s,
+                "  {axis:<2} {:<9} {}  p_cor {:.4} mm  v_max {:.4}  a_max {:.4}  f_act {:.4}",
+                st.mode.kind().name(),
+                describe_mode(&st.mode),
+                rec.p_cor[i] * 1e3,
+                st.v_max,
+                st.a_max,
+                rec.f_act[i],
+            );
+        }
+        s
+    }
+}
+
+/// A controller's set point and loop parameters, for `:state`.
+fn describe_mode(mode: &crate::control::Mode) -> String {
+    use crate::control::Mode;
+    let lp = |p: &crate::control::LoopParams| {
+        format!(
+            "k_s {} c {} {:?} {:?} {:?}",
+            p.stiffness, p.c, p.filter, p.feedback, p.law
+        )
+    };
+    match mode {
+        Mode::Position => String::new(),
+        Mode::Velocity { v } => format!("v {v} m/s"),
+        Mode::Force { f_des, params } => format!("f_des {f_des} N, {}", lp(params)),
+        Mode::Impedance {
+            k_rel,
+            f_des,
+            params,
+        } => format!("k_rel {k_rel}, bias {f_des} N, {}", lp(params)),
+        Mode::Distance { d_des, params } => format!("d_des {d_des} m, {}", lp(params)),
+    }
+}

@@ -215,9 +215,7 @@ impl Axis {
             mode: spec.mode,
             v_max,
             a_max,
-            max_correction: spec
-                .max_correction
-                .unwrap_or(self.settings.max_correction),
+            max_correction: spec.max_correction.unwrap_or(self.settings.max_correction),
             max_force: spec.max_force.unwrap_or(self.settings.max_force),
             limiter: Limiter::new(v_max, a_max, self.cycle),
             gains,
@@ -262,8 +260,7 @@ impl Axis {
             if sensor_params != self.sensor_params {
                 // Start the new model in its steady state at the current estimate.
                 let now = self.sensor.output();
-                self.sensor =
-                    SensorModel::new(sensor_params.0, sensor_params.1, self.cycle, now);
+                self.sensor = SensorModel::new(sensor_params.0, sensor_params.1, self.cycle, now);
                 self.sensor_params = sensor_params;
             }
         }
@@ -297,7 +294,11 @@ impl Axis {
         if !input.f_act.is_finite() || !input.servo_error.is_finite() {
             fault = Some(Fault::BadMeasurement);
         }
-        let f_act = if input.f_act.is_finite() { input.f_act } else { 0.0 };
+        let f_act = if input.f_act.is_finite() {
+            input.f_act
+        } else {
+            0.0
+        };
 
         let wanted = match self.settings.mode {
             Mode::Position => 0.0,
@@ -310,9 +311,10 @@ impl Axis {
                 f_des,
                 params,
             } => self.loop_increment(&params, k_rel, f_des - f_act, p_act_sensed),
-            // eq. 1 with the stiffness replaced by -1: Δp = d_act - d_des.
+            // eq. 1 with forces replaced by distances and the stiffness by
+            // -1: Δp = (d_des - d_act) / -1.
             Mode::Distance { d_des, params } => {
-                self.loop_increment(&params, 0.0, f_act - d_des, p_act_sensed)
+                self.loop_increment(&params, 0.0, d_des - f_act, p_act_sensed)
             }
         };
         let x1 = self.settings.limiter.limit(self.x1, wanted);
@@ -356,9 +358,15 @@ impl Axis {
     }
 
     /// The increment wanted by a force, impedance or distance loop.
-    /// `force_error` is f_des - f_act (or d_act - d_des for distance, whose
-    /// stiffness is -1, so that Δp_des = force_error / k_s holds for all).
-    fn loop_increment(&mut self, p: &LoopParams, k_rel: f64, force_error: f64, p_act_sensed: f64) -> f64 {
+    /// `force_error` is f_des - f_act, or d_des - d_act for distance, whose
+    /// stiffness is -1, so that Δp_des = force_error / k_s (eq. 1) for all.
+    fn loop_increment(
+        &mut self,
+        p: &LoopParams,
+        k_rel: f64,
+        force_error: f64,
+        p_act_sensed: f64,
+    ) -> f64 {
         let t = self.cycle;
         let (g1, g2) = self.settings.gains;
         match p.law {
@@ -391,9 +399,15 @@ impl Axis {
     }
 
     /// The error a section 3 baseline acts on: the force error, less the
-    /// impedance stiffness term (Fig. 12); for distance the position error.
+    /// impedance stiffness term (Fig. 12); for distance (k_s = -1) the
+    /// position error d_act - d_des, so that a positive gain closes the gap.
     fn baseline_error(&self, p: &LoopParams, k_rel: f64, force_error: f64) -> f64 {
-        force_error - k_rel * p.stiffness * (self.x2 - self.x2_switch)
+        let e = force_error - k_rel * p.stiffness * (self.x2 - self.x2_switch);
+        if p.stiffness < 0.0 {
+            -e
+        } else {
+            e
+        }
     }
 
     fn halt_for(&mut self, fault: Fault) {
