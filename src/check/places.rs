@@ -20,6 +20,8 @@ pub struct PlaceParam {
 }
 
 impl Ctx {
+    /// Checks `target = value`: a variable (same kind as declared), or a
+    /// parameter place `T.AXIS.PARAM` / `world.NAME.PARAM`.
     pub fn assign(&mut self, target: &[Ident], value: &Expr, span: Span) {
         match target {
             [var] => {
