@@ -99,7 +99,6 @@ impl<T: Target> Lockstep<T> {
         let p_pln = rel(&self.plan);
         let p_cor = self.core.p_cor();
         let p_des: Six = core::array::from_fn(|i| p_pln[i] + p_cor[i]);
-        let err = rotate(&rt, &m.servo_error);
         let modes = self.core.modes();
         AxesRecord {
             t: self.time(),
@@ -112,7 +111,7 @@ impl<T: Target> Lockstep<T> {
             p_pln,
             p_cor,
             p_des,
-            p_act: core::array::from_fn(|i| p_des[i] - err[i]),
+            p_act: rel(&m.p_act),
         }
     }
 }
