@@ -64,6 +64,14 @@ fn cycle(c: &mut Criterion) {
             }
         })
     });
+    let mut arm = common::r2_hybrid_task();
+    group.bench_function("core + Manutec r2, six-axis hybrid task: 500 cycles", |b| {
+        b.iter(|| {
+            for _ in 0..500 {
+                black_box(arm.cycle().unwrap());
+            }
+        })
+    });
     group.finish();
     let state = trace::FinalState {
         t: 0.0,

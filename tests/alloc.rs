@@ -4,22 +4,29 @@
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Allocations made by this thread (tests run on threads of their own).
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -31,7 +38,7 @@ static GLOBAL: Counting = Counting;
 fn a_six_axis_cycle_allocates_nothing() {
     let mut ls = common::six_axis_force_task();
     // switch-overs happen outside the cycle, but must not allocate either
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     for k in 0..2000 {
         let out = ls.cycle().expect("cycle");
         assert!(out.fault.is_none());
@@ -40,7 +47,7 @@ fn a_six_axis_cycle_allocates_nothing() {
             ls.core.switch(2, &common::force_spec(4.0)).expect("switch");
         }
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
     assert_eq!(
         after - before,
         0,
@@ -50,4 +57,23 @@ fn a_six_axis_cycle_allocates_nothing() {
     // and the loop did something
     let f = ls.task_measurement();
     assert!((f[0] - 1.0).abs() < 0.05, "{f:?}");
+}
+
+#[test]
+fn the_r2_hybrid_task_holds_its_force_and_allocates_nothing() {
+    let mut ls = common::r2_hybrid_task();
+    let before = allocations();
+    for _ in 0..1500 {
+        let out = ls.cycle().expect("cycle");
+        assert!(out.fault.is_none(), "{:?}", out.fault);
+    }
+    let after = allocations();
+    assert_eq!(
+        after - before,
+        0,
+        "{} allocations in 1500 cycles",
+        after - before
+    );
+    let f = ls.task_measurement();
+    assert!((f[2] + 5.0).abs() < 0.05, "{f:?}");
 }

@@ -88,3 +88,99 @@ pub fn six_axis_force_task() -> Lockstep<Sim> {
     }
     ls
 }
+
+/// The simulated Manutec r2 with its tool pointing down onto a table
+/// (2260 N/m) at the grinding pose (600 mm, 0 mm, 400 mm), reached from home
+/// by a joint ramp, and a hybrid six-axis task in base: z in force control
+/// (pressing down, -5 N in base), x and y in velocity control (at rest),
+/// rx ry rz in impedance control.
+pub fn r2_hybrid_task() -> Lockstep<Sim> {
+    use fprog::target::Target;
+    let table = Object {
+        name: None,
+        shape: Shape::Plane {
+            point: nalgebra::Vector3::new(0.6, 0.0, 0.4),
+            normal: nalgebra::Vector3::z(),
+            stiffness: 2260.0,
+            friction: 0.0,
+        },
+    };
+    let config = SimConfig {
+        robot: RobotConfig::ManutecR2 { load: 0.0 },
+        cycle: 0.002,
+        force_sensor: Some(ForceSensorSpec {
+            period: 0.007,
+            delay: 0.010,
+            bandwidth: Some(120.0),
+            noise: 0.0,
+            range: 1e4,
+        }),
+        distance_sensors: vec![],
+        world: World {
+            objects: vec![table],
+        },
+        seed: 7,
+    };
+    let sim = Sim::new(&config).expect("valid config");
+    let home = sim.planned_joints().expect("an arm has joints");
+    let down = fprog::robot::six_of(&nalgebra::Isometry3::from_parts(
+        nalgebra::Translation3::new(0.6, 0.0, 0.4),
+        nalgebra::UnitQuaternion::from_axis_angle(
+            &nalgebra::Vector3::x_axis(),
+            std::f64::consts::PI,
+        ),
+    ));
+    let target = sim.pose_to_joints(&down, &home).expect("reachable");
+    let defaults = |i: usize| AxisDefaults {
+        v_max: if i < 3 { 0.25 } else { 0.5 },
+        a_max: if i < 3 { 2.0 } else { 5.0 },
+        max_correction: if i < 3 { 0.05 } else { 0.5 },
+        max_force: 1000.0,
+        servo_omega: 50.0,
+        servo_zeta: 0.75,
+        sensor_delay: 0.010,
+        sensor_bandwidth: Some(120.0),
+    };
+    let mut ls = Lockstep {
+        core: TaskCore::new(0.002, defaults),
+        target: sim,
+        plan: down,
+        plan_velocity: [0.0; 6],
+        plan_joints: Some(home),
+        rotation: Matrix3::identity(),
+        origin: [0.0; 6],
+        distance_sensor: [None; 6],
+        cycles: 0,
+    };
+    // a smooth joint ramp from home down to the table, then a rest
+    let n = 1500;
+    for k in 0..=n + 250 {
+        let s = (k.min(n) as f64 / n as f64 * std::f64::consts::PI).cos() * -0.5 + 0.5;
+        ls.plan_joints = Some(core::array::from_fn(|i| {
+            home[i] + s * (target[i] - home[i])
+        }));
+        ls.cycle().expect("reaching the table");
+    }
+    let velocity = ControllerSpec::new(Mode::Velocity { v: 0.0 });
+    ls.core.switch(0, &velocity).expect("valid");
+    ls.core.switch(1, &velocity).expect("valid");
+    ls.core.switch(2, &force_spec(-5.0)).expect("valid");
+    for i in 3..6 {
+        let mut params = match force_spec(0.0).mode {
+            Mode::Force { params, .. } => params,
+            _ => unreachable!(),
+        };
+        params.stiffness = 50.0;
+        ls.core
+            .switch(
+                i,
+                &ControllerSpec::new(Mode::Impedance {
+                    k_rel: 1.0,
+                    f_des: 0.0,
+                    params,
+                }),
+            )
+            .expect("valid");
+    }
+    ls
+}
