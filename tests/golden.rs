@@ -72,7 +72,7 @@ fn every_program_matches_its_golden_trace() {
         }
         ran += 1;
     }
-    assert!(ran >= 22, "only {ran} programs ran");
+    assert!(ran >= 23, "only {ran} programs ran");
     assert!(
         failures.is_empty(),
         "golden traces differ:\n{}",

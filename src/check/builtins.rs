@@ -25,7 +25,16 @@ pub fn is_rotational(axis: usize) -> bool {
 }
 
 /// Names that are built in and cannot be declared again.
-pub const RESERVED: &[&str] = &["base", "tool", "time", "force", "pos", "world", "robot"];
+pub const RESERVED: &[&str] = &[
+    "base",
+    "tool",
+    "time",
+    "until_fired",
+    "force",
+    "pos",
+    "world",
+    "robot",
+];
 
 /// Built-in functions with their signature as documentation. The checker
 /// knows the rule of each by name.

@@ -392,7 +392,15 @@ impl Ctx {
                 .iter()
                 .map(|b| b.name.as_str()),
         );
-        names.extend(["base", "tool", "time", "force", "pos", "world"]);
+        names.extend([
+            "base",
+            "tool",
+            "time",
+            "until_fired",
+            "force",
+            "pos",
+            "world",
+        ]);
         names.extend(builtins::FUNCTIONS.iter().map(|(f, _)| *f));
         names
     }

@@ -162,6 +162,7 @@ impl Ctx {
         match id.name.as_str() {
             "base" | "tool" => Val::of(Ty::Frame),
             "time" => Val::quantity(Dim::TIME),
+            "until_fired" => Val::of(Ty::Bool),
             "force" | "pos" => {
                 let d = self.error(
                     "fprog::kind",

@@ -29,7 +29,7 @@ impl Ctx {
                 let Some(b) = self.lookup(&var.name).map(|b| (b.item.clone(), b.span)) else {
                     if matches!(
                         var.name.as_str(),
-                        "time" | "base" | "tool" | "force" | "pos" | "world"
+                        "time" | "until_fired" | "base" | "tool" | "force" | "pos" | "world"
                     ) {
                         let d = self.error(
                             "fprog::assign",

@@ -124,6 +124,8 @@ impl Interpreter<'_> {
             "base" => Ok(Value::Frame(Frame::identity(Anchor::Base))),
             "tool" => Ok(Value::Frame(Frame::identity(Anchor::Tool))),
             "time" => Ok(Value::num(self.time(), Dim::TIME)),
+            // true when the last motion was ended by its `until`
+            "until_fired" => Ok(Value::Bool(self.last_until.is_some())),
             _ => {
                 if let Some(i) = self.decls.tasks.iter().position(|t| t.name == name) {
                     return Ok(Value::Task(i));
