@@ -5,12 +5,11 @@
 //! rel 1e-6 in SI units). `FPROG_BLESS=1 cargo test --test golden` rewrites the
 //! golden files after a reviewed change.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use fprog::check;
-use fprog::interp::{run_checked, RunOptions};
+mod common;
+
 use fprog::trace::golden::check_golden;
-use fprog::trace::{FinalState, Outcome, Trace};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -36,25 +35,6 @@ fn programs() -> Vec<PathBuf> {
     files
 }
 
-fn run(path: &Path) -> Trace {
-    let checked = check::check_path(path, &check::Options::default())
-        .unwrap_or_else(|r| panic!("{} rejected: {:?}", path.display(), r.diags));
-    let mut trace = Trace::default();
-    let mut out = Vec::new();
-    let outcome = run_checked(&checked, &RunOptions::default(), &mut trace, &mut out)
-        .unwrap_or_else(|_| panic!("{} failed at run time", path.display()));
-    let last = trace.axes.last().map_or([0.0; 6], |r| r.p_act);
-    let state = FinalState {
-        t: outcome.time,
-        p_act: last,
-        outcome: Outcome::Ok,
-    };
-    trace
-        .metadata
-        .insert(fprog::trace::meta::FINAL.to_string(), state.record());
-    trace
-}
-
 #[test]
 fn every_program_matches_its_golden_trace() {
     let mut failures = Vec::new();
@@ -64,7 +44,7 @@ fn every_program_matches_its_golden_trace() {
         if stem == "bad_units" || NEEDS_ARM.contains(&stem.as_str()) {
             continue;
         }
-        let trace = run(&path);
+        let trace = common::run_program(&path);
         assert!(!trace.axes.is_empty(), "{stem}: no cycles");
         let golden = root().join("tests/golden").join(format!("{stem}.mcap"));
         if let Err(e) = check_golden(&trace, &golden) {
@@ -83,7 +63,7 @@ fn every_program_matches_its_golden_trace() {
 #[test]
 fn runs_are_identical_bit_for_bit() {
     let path = root().join("programs/fig16_practical_step.fprog");
-    let a = run(&path);
-    let b = run(&path);
+    let a = common::run_program(&path);
+    let b = common::run_program(&path);
     assert_eq!(a, b);
 }

@@ -3,30 +3,16 @@
 //! settling, is within 1 N of the set point (10 N or 30 N), and the tool never
 //! leaves the surface.
 
-use std::path::PathBuf;
+mod common;
 
-use fprog::check;
 use fprog::control::ModeKind;
-use fprog::interp::{run_checked, RunOptions};
-use fprog::trace::Trace;
 
 const Z: usize = 2;
 const SETTLE: f64 = 0.5;
 
 #[test]
 fn grinding_holds_the_normal_force_on_every_pass() {
-    let path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/spec/examples/grinding.fprog");
-    let checked =
-        check::check_path(&path, &check::Options::default()).expect("grinding.fprog checks");
-    let mut trace = Trace::default();
-    run_checked(
-        &checked,
-        &RunOptions::default(),
-        &mut trace,
-        &mut Vec::new(),
-    )
-    .expect("grinding runs");
+    let trace = common::run_program(&common::source("../shared/spec/examples/grinding.fprog"));
 
     // Passes: stretches of force control with one set point.
     let mut passes: Vec<(f64, Vec<(f64, f64)>)> = Vec::new();

@@ -11,30 +11,14 @@
 //! 2 ms cycle, and its output is compared with every sensor sample at the
 //! sensor's own sampling instants (every 7 ms).
 
-use std::path::PathBuf;
+mod common;
 
-use fprog::check;
-use fprog::interp::{run_checked, RunOptions};
 use fprog::trace::Trace;
 
 const Z: usize = 2;
 const CYCLE: f64 = 0.002;
 const PERIOD: f64 = 0.007;
 const TICK: f64 = 0.001;
-
-fn record() -> Trace {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("programs/fig15_test_movement.fprog");
-    let checked = check::check_path(&path, &check::Options::default()).expect("checks");
-    let mut trace = Trace::default();
-    run_checked(
-        &checked,
-        &RunOptions::default(),
-        &mut trace,
-        &mut Vec::new(),
-    )
-    .expect("runs");
-    trace
-}
 
 /// Mean of (z, f_z) over [t0, t1).
 fn rest(trace: &Trace, t0: f64, t1: f64) -> (f64, f64) {
@@ -92,7 +76,7 @@ fn error(trace: &Trace, k: f64, reference: (f64, f64), tau: f64, a: f64, t0: f64
 
 #[test]
 fn stiffness_dead_time_and_bandwidth_are_identified_within_5_percent() {
-    let trace = record();
+    let trace = common::run_program(&common::source("programs/fig15_test_movement.fprog"));
     // the second, 1.7 mm move starts after the 500 ms rest
     let moves: Vec<f64> = trace
         .events

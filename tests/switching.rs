@@ -3,9 +3,7 @@
 
 mod common;
 
-use fprog::control::{
-    ControllerSpec, Fault, Feedback, Filter, Law, LoopParams, Mode, ModeKind, ParamError,
-};
+use fprog::control::{ControllerSpec, Fault, Filter, LoopParams, Mode, ModeKind, ParamError};
 use fprog::sim::world::Shape;
 use fprog::target::Target;
 
@@ -13,16 +11,9 @@ const T: f64 = 0.002;
 const Z: usize = 2;
 
 fn params(c: f64) -> LoopParams {
-    LoopParams {
-        stiffness: 1000.0,
-        c,
-        filter: Filter::Second,
-        feedback: Feedback::ServoError,
-        servo_omega: 50.0,
-        servo_zeta: 0.75,
-        sensor_delay: 0.010,
-        sensor_bandwidth: Some(120.0),
-        law: Law::Predictive,
+    match common::force_spec(0.0).mode {
+        Mode::Force { params, .. } => LoopParams { c, ..params },
+        _ => unreachable!("force_spec is a force controller"),
     }
 }
 

@@ -11,18 +11,8 @@ use std::sync::OnceLock;
 
 use crate::units::Dim;
 
-/// The six axes of a task frame, in trace order: translations then rotations.
-pub const AXES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
-
-/// The index of an axis name in [`AXES`].
-pub fn axis_index(name: &str) -> Option<usize> {
-    AXES.iter().position(|a| *a == name)
-}
-
-/// True for the rotational axes `rx ry rz` (index 3 to 5).
-pub fn is_rotational(axis: usize) -> bool {
-    axis >= 3
-}
+/// The six axes of a task frame and their classification: the core's own.
+pub use crate::control::task::{axis_index, is_rotational, AXES};
 
 /// Names that are built in and cannot be declared again.
 pub const RESERVED: &[&str] = &[

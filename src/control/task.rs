@@ -17,6 +17,11 @@ pub type Six = [f64; 6];
 /// The axes' names in order.
 pub const AXES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
 
+/// The index of an axis name in [`AXES`].
+pub fn axis_index(name: &str) -> Option<usize> {
+    AXES.iter().position(|a| *a == name)
+}
+
 /// True for the rotational axes rx, ry, rz.
 pub const fn is_rotational(axis: usize) -> bool {
     axis >= 3

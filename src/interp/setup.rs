@@ -78,10 +78,7 @@ impl Declarations {
     }
 }
 
-/// The index of an axis name.
-pub(super) fn axis_index(name: &str) -> Option<usize> {
-    AXES.iter().position(|a| *a == name)
-}
+pub(super) use crate::control::task::axis_index;
 
 impl Interpreter<'_> {
     /// Named and positional arguments of a declaration call, evaluated.

@@ -3,7 +3,7 @@
 use crate::control::ModeKind;
 
 /// The six axes of a task frame, in the order of every 6-array in a trace.
-pub const AXIS_NAMES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
+pub const AXIS_NAMES: [&str; 6] = crate::control::AXES;
 
 /// `/fprog/axes`: one per control cycle, in the active task frame (in base
 /// without one). Lengths in m, angles in rad, forces in N, torques in Nm.

@@ -184,3 +184,34 @@ pub fn r2_hybrid_task() -> Lockstep<Sim> {
     }
     ls
 }
+
+/// Checks and runs a program from this source tree (or `../shared`), and
+/// returns its trace, with the final state as the recorder would store it.
+pub fn run_program(path: &std::path::Path) -> fprog::trace::Trace {
+    use fprog::trace::{FinalState, Outcome, Trace};
+    let checked = fprog::check::check_path(path, &fprog::check::Options::default())
+        .unwrap_or_else(|r| panic!("{} rejected: {:?}", path.display(), r.diags));
+    let mut trace = Trace::default();
+    let outcome = fprog::interp::run_checked(
+        &checked,
+        &fprog::interp::RunOptions::default(),
+        &mut trace,
+        &mut Vec::new(),
+    )
+    .unwrap_or_else(|_| panic!("{} failed at run time", path.display()));
+    let last = trace.axes.last().map_or([0.0; 6], |r| r.p_act);
+    let state = FinalState {
+        t: outcome.time,
+        p_act: last,
+        outcome: Outcome::Ok,
+    };
+    trace
+        .metadata
+        .insert(fprog::trace::meta::FINAL.to_string(), state.record());
+    trace
+}
+
+/// A path below the crate's root.
+pub fn source(relative: &str) -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(relative)
+}
