@@ -14,6 +14,7 @@ use std::sync::OnceLock;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::reader::Trace;
 use super::record::{AxesRecord, AXIS_NAMES};
@@ -350,12 +351,17 @@ fn panel<DB: DrawingBackend>(
                 MARKER.stroke_width(1),
             )))
             .map_err(e)?;
+        // Near the right edge the label goes left of its line, not off the panel.
+        let near_end = t > t0 + 0.85 * (t1 - t0);
+        let (anchor, label) = match near_end {
+            true => (HPos::Right, format!("{mode} ")),
+            false => (HPos::Left, format!(" {mode}")),
+        };
+        let style = TextStyle::from(("sans-serif", 13).into_font())
+            .color(&MARKER)
+            .pos(Pos::new(anchor, VPos::Top));
         chart
-            .draw_series(std::iter::once(Text::new(
-                format!(" {mode}"),
-                (t, y1),
-                ("sans-serif", 13).into_font().color(&MARKER),
-            )))
+            .draw_series(std::iter::once(Text::new(label, (t, y1), style)))
             .map_err(e)?;
     }
     // The measured line first, the set point thinner on top of it.
