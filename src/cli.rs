@@ -294,10 +294,7 @@ fn run(
         }
         Err(Stop::Interrupted { t, .. }) => {
             eprintln!("interrupted at t = {t:.3} s; the robot was halted");
-            (
-                Exit::Interrupted,
-                trace::meta::Outcome::Error(format!("interrupted at t = {t:.3} s")),
-            )
+            (Exit::Interrupted, trace::meta::Outcome::Interrupted)
         }
         Err(Stop::Return(_)) => (
             Exit::Runtime,
