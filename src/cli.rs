@@ -150,6 +150,11 @@ fn report(diags: &[Diag], sources: &crate::syntax::span::SourceMap) {
 fn check_files(files: &[PathBuf], options: &check::Options) -> Exit {
     let mut exit = Exit::Ok;
     for file in files {
+        if let Err(e) = std::fs::metadata(file) {
+            eprintln!("error: cannot read {}: {e}", file.display());
+            exit = Exit::Io;
+            continue;
+        }
         match check::check_path(file, options) {
             Ok(checked) => {
                 report(&checked.warnings, &checked.sources);
@@ -163,7 +168,9 @@ fn check_files(files: &[PathBuf], options: &check::Options) -> Exit {
                     file.display(),
                     if errors == 1 { "" } else { "s" }
                 );
-                exit = Exit::Rejected;
+                if exit == Exit::Ok {
+                    exit = Exit::Rejected;
+                }
             }
         }
     }
@@ -219,6 +226,10 @@ fn run(
     if target != "sim" {
         eprintln!("error: target `{target}` is not available yet; use `--target sim`");
         return Exit::Usage;
+    }
+    if let Err(e) = std::fs::metadata(file) {
+        eprintln!("error: cannot read {}: {e}", file.display());
+        return Exit::Io;
     }
     let checked: Checked = match check::check_path(file, options) {
         Ok(c) => c,

@@ -1,0 +1,156 @@
+//! The command line as a user meets it: exit codes, diagnostics on stderr,
+//! and traces that stay readable when a run is interrupted or killed.
+
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn fprog() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_fprog"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("fprog-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+const LONG: &str = "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)
+world {
+    spring(axis: z, at: 0 mm, stiffness: 1000 N/m)
+}
+task press in base {
+    z: force(1 N, stiffness: 1000 N/m)
+}
+with press {
+    wait 3000 s
+}
+";
+
+#[test]
+fn exit_codes() {
+    let status = |args: &[&str]| fprog().args(args).output().unwrap().status.code();
+    assert_eq!(
+        status(&["check", "programs/fig08_second_order.fprog"]),
+        Some(0)
+    );
+    assert_eq!(
+        status(&["run", "programs/fig08_second_order.fprog"]),
+        Some(0)
+    );
+    assert_eq!(
+        status(&["check", "../shared/spec/examples/bad_units.fprog"]),
+        Some(1)
+    );
+    assert_eq!(
+        status(&["run", "../shared/spec/examples/bad_units.fprog"]),
+        Some(1)
+    );
+    assert_eq!(status(&["run", "no/such/file.fprog"]), Some(4));
+    assert_eq!(status(&["check", "no/such/file.fprog"]), Some(4));
+    assert_eq!(status(&["frobnicate"]), Some(2));
+    assert_eq!(status(&["trace", "no/such/trace.mcap"]), Some(4));
+    let failing = temp("failing.fprog");
+    std::fs::write(&failing, "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\nwait 10 ms\nassert(time > 1 s, \"too early\")\n").unwrap();
+    let out = fprog()
+        .args(["run", failing.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(3));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("assertion failed: too early (at t = 0.010 s)"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_rejected_program_names_the_place() {
+    let out = fprog()
+        .args(["check", "../shared/spec/examples/bad_units.fprog"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("bad_units.fprog:5:14"), "{stderr}");
+    assert!(
+        stderr.contains("10 mm") || stderr.contains("length"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn ctrl_c_halts_the_robot_and_finishes_the_trace() {
+    let program = temp("long.fprog");
+    std::fs::write(&program, LONG).unwrap();
+    let trace = temp("interrupted.mcap");
+    let mut child = fprog()
+        .args([
+            "run",
+            program.to_str().unwrap(),
+            "--trace",
+            trace.to_str().unwrap(),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(700));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let start = Instant::now();
+    let out = child.wait_with_output().unwrap();
+    assert!(start.elapsed() < Duration::from_secs(20));
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let t = fprog::trace::read(&trace).expect("the trace is readable");
+    assert!(t.truncated.is_none(), "{:?}", t.truncated);
+    assert_eq!(
+        t.meta(fprog::trace::meta::FINAL, "outcome"),
+        Some("interrupted")
+    );
+    assert!(t.axes.len() > 100, "{} cycles", t.axes.len());
+    assert!(t.axes.last().unwrap().t < 3000.0, "it did not stop early");
+}
+
+#[test]
+fn a_killed_run_leaves_every_completed_chunk_readable() {
+    let program = temp("long2.fprog");
+    std::fs::write(&program, LONG).unwrap();
+    let trace = temp("killed.mcap");
+    let mut child = fprog()
+        .args([
+            "run",
+            program.to_str().unwrap(),
+            "--trace",
+            trace.to_str().unwrap(),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    child.kill().unwrap(); // SIGKILL: no chance to finish the file
+    child.wait().unwrap();
+    let t = fprog::trace::read(&trace).expect("readable up to the last complete chunk");
+    assert!(
+        t.truncated.is_some(),
+        "a killed run cannot have finished its file"
+    );
+    assert!(t.axes.len() > 100, "{} cycles recovered", t.axes.len());
+    for w in t.axes.windows(2) {
+        assert!(
+            (w[1].t - w[0].t - 0.002).abs() < 1e-9,
+            "a gap at {}",
+            w[0].t
+        );
+    }
+}
