@@ -13,6 +13,7 @@ pub mod cli;
 pub mod control;
 pub mod diag;
 pub mod interp;
+pub mod repl;
 pub mod robot;
 pub mod sim;
 pub mod syntax;
