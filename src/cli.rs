@@ -101,6 +101,11 @@ enum Command {
         #[arg(long, value_name = "SECONDS")]
         last: Option<f64>,
     },
+    /// Try statements out one at a time on the simulated robot.
+    Repl {
+        /// A program whose declarations and statements are run first.
+        file: Option<PathBuf>,
+    },
 }
 
 /// Runs the `fprog` command line.
@@ -130,6 +135,13 @@ pub fn main() -> ExitCode {
         } => run(&file, trace.as_deref(), &target, seed, &options),
         Command::Trace { file, csv } => trace_command(&file, csv.as_deref()),
         Command::Plot { file, output, last } => plot(&file, &output, last),
+        Command::Repl { file } => match crate::repl::run(file.as_deref(), &options) {
+            Ok(()) => Exit::Ok,
+            Err(e) => {
+                eprintln!("error: {e}");
+                Exit::Io
+            }
+        },
     };
     exit.into()
 }
