@@ -10,6 +10,10 @@
 //! input is not a terminal, lines are read as they come, without prompts or
 //! editing, so that `echo ':state' | fprog repl` works.
 //!
+//! At a terminal the simulation runs no faster than the wall clock (a
+//! `wait 2 s` takes two seconds, and Ctrl-C can stop it); piped, it runs as
+//! fast as it can.
+//!
 //! The Ctrl-C handler is installed once per process and sets the flag of
 //! whichever interpreter is current ([`engine::InterruptSlot`]).
 
@@ -65,10 +69,12 @@ pub fn run(file: Option<&Path>, options: &check::Options) -> Result<(), ReplErro
     let style = Style { color, width: 100 };
     let mut engine = Engine::new(options.clone(), style, Sink::Stdout, Sink::Stderr);
     install_interrupt(engine.interrupt_slot());
+    let terminal = std::io::stdin().is_terminal();
+    engine.set_real_time(terminal);
     if let Some(path) = file {
         engine.load(path);
     }
-    let result = if std::io::stdin().is_terminal() {
+    let result = if terminal {
         interactive(&mut engine, color)
     } else {
         piped(&mut engine)

@@ -117,6 +117,12 @@ impl Engine {
         }
     }
 
+    /// Runs the simulation no faster than the wall clock (interactive use)
+    /// or as fast as it goes (scripts, tests).
+    pub fn set_real_time(&mut self, on: bool) {
+        self.recent.borrow_mut().real_time = on;
+    }
+
     /// The slot a Ctrl-C handler sets the running interpreter's flag through.
     pub fn interrupt_slot(&self) -> InterruptSlot {
         self.slot.clone()
@@ -194,6 +200,7 @@ impl Engine {
         let sources = self.session.sources().clone();
         self.report(&warnings, &sources);
         self.interp.set_sources(sources);
+        self.recent.borrow_mut().start_input();
         let result = self.interp.exec_input(&stmts);
         let _ = self.out.flush();
         match result {
@@ -349,7 +356,9 @@ impl Engine {
             self.err.clone(),
         );
         let slot = self.slot.clone();
+        let real_time = self.recent.borrow().real_time;
         *self = Engine { slot, ..fresh };
+        self.set_real_time(real_time);
         let flag = self.interp.interrupt_flag();
         if let Ok(mut current) = self.slot.lock() {
             *current = flag;

@@ -1,0 +1,226 @@
+//! The REPL driven as a person would, through a pseudo-terminal: declare a
+//! robot, a world and a task, run a step, read `:state`, make an error and
+//! see the diagnostic, go on with the state kept, interrupt a long `wait`
+//! with Ctrl-C, quit; and the history file written.
+
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use rexpect::session::{spawn_command, PtySession};
+
+const TIMEOUT_MS: u64 = 30_000;
+
+const ROBOT: &str = "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)";
+const WORLD: &str = "world { spring(axis: z, at: 0 mm, stiffness: 2260 N/m) }";
+const TASK: &str = "task press in base { z: force(2 N, stiffness: 2260 N/m) }";
+
+/// A fresh directory for one test's history file.
+fn temp_dir(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("fprog-repl-{test}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("a temporary directory");
+    dir
+}
+
+fn command(history: &PathBuf, args: &[&str]) -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_fprog"));
+    cmd.arg("repl")
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("FPROG_HISTORY", history)
+        .env("NO_COLOR", "1")
+        .env("TERM", "xterm");
+    cmd
+}
+
+fn spawn(history: &PathBuf, args: &[&str]) -> PtySession {
+    let mut p = spawn_command(command(history, args), Some(TIMEOUT_MS)).expect("fprog repl starts");
+    p.exp_string("fprog> ").expect("the first prompt");
+    p
+}
+
+/// Sends one line and waits for `prompt` after it; returns what came
+/// between. (While a line is typed, the editor redraws it after a carriage
+/// return, prompt included; the first line feed is the line's end.)
+fn enter_until(p: &mut PtySession, line: &str, prompt: &str) -> String {
+    p.send_line(line).expect("the line is sent");
+    p.exp_string("\n")
+        .unwrap_or_else(|e| panic!("`{line}` was not taken: {e}"));
+    p.exp_string(prompt)
+        .unwrap_or_else(|e| panic!("no prompt after `{line}`: {e}"))
+}
+
+/// Sends one line and waits for the next prompt; returns what came between.
+fn enter(p: &mut PtySession, line: &str) -> String {
+    enter_until(p, line, "fprog> ")
+}
+
+/// The number before ` N` on a line of its own in `text`.
+fn newtons(text: &str) -> f64 {
+    text.lines()
+        .filter_map(|l| l.trim().strip_suffix(" N"))
+        .find_map(|n| n.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no force in {text:?}"))
+}
+
+#[test]
+fn a_session_step_state_error_and_on() {
+    let dir = temp_dir("session");
+    let history = dir.join("history");
+    let mut p = spawn(&history, &[]);
+    enter(&mut p, ROBOT);
+    enter(&mut p, WORLD);
+    enter(&mut p, TASK);
+    enter(&mut p, "let k = 3 N");
+    let out = enter(&mut p, "with press { wait 300 ms }");
+    assert!(!out.contains("error"), "{out}");
+
+    let out = enter(&mut p, "force.z");
+    let f = newtons(&out);
+    assert!((f - 2.0).abs() < 0.2, "force after 300 ms: {f} N");
+
+    let out = enter(&mut p, ":state");
+    assert!(out.contains("t = 0.30"), "{out}");
+    assert!(
+        out.contains("wrench (base): force (0.000, 0.000, "),
+        "{out}"
+    );
+    assert!(out.contains("z  position"), "{out}");
+
+    // a unit error: the diagnostic points into the input, nothing runs
+    let out = enter(&mut p, "k + 2 mm");
+    assert!(
+        out.contains("cannot add a force (N) and a length (m)"),
+        "{out}"
+    );
+    assert!(out.contains("<input 7>:1:"), "{out}");
+    assert!(out.contains("k + 2 mm"), "{out}");
+
+    // the state is kept: the variable, the time and the task
+    let out = enter(&mut p, "k * 2");
+    assert!((newtons(&out) - 6.0).abs() < 1e-9, "{out}");
+    let out = enter(&mut p, ":state");
+    assert!(out.contains("t = 0.30"), "the error moved the robot: {out}");
+
+    // an input over several lines, then a set point change and a switch
+    enter_until(&mut p, "with press {", "...> ");
+    enter_until(&mut p, "press.z.setpoint = 4 N", "...> ");
+    enter_until(&mut p, "wait 500 ms", "...> ");
+    let out = enter(&mut p, "}");
+    assert!(!out.contains("error"), "{out}");
+    let f = newtons(&enter(&mut p, "force.z"));
+    assert!(
+        (f - 4.0).abs() < 0.3,
+        "force after the set point change: {f} N"
+    );
+    let out = enter(
+        &mut p,
+        "switch press.z to impedance(k_rel: 1, bias: 4 N, stiffness: 2260 N/m)",
+    );
+    assert!(!out.contains("error"), "{out}");
+    let out = enter(&mut p, "with press { wait 200 ms }");
+    assert!(!out.contains("error"), "{out}");
+    let out = enter(&mut p, ":state");
+    assert!(out.contains("t = 1.00"), "{out}");
+
+    p.send_line(":quit").expect("sent");
+    p.exp_eof().expect("the REPL leaves");
+    let written = std::fs::read_to_string(&history).expect("the history file is written");
+    assert!(written.contains("k * 2"), "{written}");
+    assert!(written.contains(":state"), "{written}");
+    assert!(written.contains("press.z.setpoint = 4 N"), "{written}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn ctrl_c_halts_a_long_wait_and_the_prompt_comes_back() {
+    let dir = temp_dir("interrupt");
+    let history = dir.join("history");
+    let mut p = spawn(&history, &[]);
+    enter(&mut p, ROBOT);
+    enter(&mut p, WORLD);
+    enter(&mut p, TASK);
+    p.send_line("with press { wait 60 s }").expect("sent");
+    std::thread::sleep(Duration::from_millis(500));
+    let start = Instant::now();
+    p.send_control('c').expect("Ctrl-C is sent");
+    let (_, line) = p
+        .exp_regex(r"interrupted at t = [0-9.]+ s; the robot was halted")
+        .expect("the interrupt is reported");
+    p.exp_string("fprog> ").expect("the prompt is back");
+    let took = start.elapsed();
+    assert!(took < Duration::from_secs(5), "took {took:?}");
+    let t: f64 = line
+        .trim_start_matches("interrupted at t = ")
+        .split(' ')
+        .next()
+        .and_then(|n| n.parse().ok())
+        .expect("a time");
+    // simulated time follows the wall clock at a terminal
+    assert!(t > 0.2 && t < 5.0, "interrupted at {t} s");
+
+    // the REPL goes on, the robot at rest where it was
+    let out = enter(&mut p, ":state");
+    assert!(out.contains("wrench (base): force"), "{out}");
+    let out = enter(&mut p, "time");
+    assert!(out.contains(" ms\r") || out.contains(" s\r"), "{out}");
+
+    // Ctrl-C at the prompt discards the line; Ctrl-D leaves
+    p.send("let unfinished = (").expect("sent");
+    p.send_control('c').expect("sent");
+    p.exp_string("fprog> ").expect("a fresh prompt");
+    p.send_control('d').expect("sent");
+    p.exp_eof().expect("Ctrl-D leaves");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_program_loaded_first() {
+    let dir = temp_dir("load");
+    let history = dir.join("history");
+    let mut p = spawn(&history, &["programs/press_and_comply.fprog"]);
+    let f = newtons(&enter(&mut p, "force.z"));
+    assert!((f - 6.0).abs() < 0.1, "force after the program: {f} N");
+    let out = enter(&mut p, ":state");
+    assert!(out.contains("active task:   none"), "{out}");
+    assert!(
+        out.contains("wrench (base): force (0.000, 0.000, 6.0"),
+        "{out}"
+    );
+    p.send_line(":quit").expect("sent");
+    p.exp_eof().expect("the REPL leaves");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn works_without_a_terminal() {
+    let dir = temp_dir("piped");
+    let history = dir.join("history");
+    let mut child = command(&history, &[])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("fprog repl starts");
+    {
+        use std::io::Write;
+        let mut stdin = child.stdin.take().expect("stdin");
+        writeln!(stdin, ":state\nlet d = 2 mm\nd * 3\nd + 1 N").expect("written");
+    }
+    let out = child.wait_with_output().expect("it ends");
+    assert!(out.status.success());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stdout.contains("no robot declared"), "{stdout}");
+    assert!(stdout.contains("6 mm"), "{stdout}");
+    assert!(
+        stderr.contains("cannot add a length (m) and a force (N)"),
+        "{stderr}"
+    );
+    assert!(
+        !stdout.contains("fprog> "),
+        "prompts without a terminal: {stdout}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
