@@ -168,7 +168,9 @@ fn ctrl_c_halts_a_long_wait_and_the_prompt_comes_back() {
 
     // Ctrl-C at the prompt discards the line; Ctrl-D leaves
     p.send("let unfinished = (").expect("sent");
+    p.flush().expect("sent");
     p.send_control('c').expect("sent");
+    p.exp_string("\n").expect("the line is dropped");
     p.exp_string("fprog> ").expect("a fresh prompt");
     p.send_control('d').expect("sent");
     p.exp_eof().expect("Ctrl-D leaves");
@@ -222,5 +224,64 @@ fn works_without_a_terminal() {
         !stdout.contains("fprog> "),
         "prompts without a terminal: {stdout}"
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn tab_completes_declared_names_and_axes() {
+    let dir = temp_dir("complete");
+    let history = dir.join("history");
+    let mut p = spawn(&history, &[]);
+    enter(&mut p, ROBOT);
+    enter(&mut p, TASK);
+    enter(&mut p, "let depth_limit = 3 mm");
+    // `dep` + Tab completes to the declared name
+    p.send("dep\t").expect("sent");
+    p.flush().expect("sent");
+    p.exp_string("depth_limit").expect("the name completed");
+    let out = enter(&mut p, "");
+    assert!(out.contains("3 mm"), "{out}");
+    // `press.r` + Tab lists the rotational axes
+    p.send("press.r\t\t").expect("sent");
+    p.flush().expect("sent");
+    p.exp_regex(r"rx\s+ry\s+rz").expect("the axes listed");
+    p.send_control('c').expect("sent");
+    p.exp_string("\n").expect("the line is dropped");
+    p.exp_string("fprog> ").expect("a fresh prompt");
+    p.send_line(":quit").expect("sent");
+    p.exp_eof().expect("the REPL leaves");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_trace_recorded_and_a_plot_drawn() {
+    let dir = temp_dir("trace");
+    let history = dir.join("history");
+    let mcap = dir.join("run.mcap");
+    let png = dir.join("last.png");
+    let mut p = spawn(&history, &[]);
+    enter(&mut p, ROBOT);
+    enter(&mut p, WORLD);
+    enter(&mut p, TASK);
+    let out = enter(&mut p, &format!(":trace start {}", mcap.display()));
+    assert!(out.contains("tracing to"), "{out}");
+    enter(&mut p, "with press { wait 200 ms }");
+    let out = enter(&mut p, ":trace stop");
+    assert!(out.contains("cycles)"), "{out}");
+    let out = enter(&mut p, &format!(":plot {}", png.display()));
+    assert!(out.contains("wrote"), "{out}");
+    p.send_line(":quit").expect("sent");
+    p.exp_eof().expect("the REPL leaves");
+
+    let summary = Command::new(env!("CARGO_BIN_EXE_fprog"))
+        .arg("trace")
+        .arg(&mcap)
+        .output()
+        .expect("fprog trace runs");
+    assert!(summary.status.success(), "{summary:?}");
+    let text = String::from_utf8_lossy(&summary.stdout);
+    assert!(text.contains("/fprog/axes"), "{text}");
+    let picture = std::fs::metadata(&png).expect("the plot is written");
+    assert!(picture.len() > 1000, "a plot of {} bytes", picture.len());
     let _ = std::fs::remove_dir_all(&dir);
 }
