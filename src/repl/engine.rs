@@ -403,7 +403,9 @@ pub fn help() -> String {
 mod tests {
     use super::*;
 
-    fn engine() -> (Engine, Rc<RefCell<Vec<u8>>>, Rc<RefCell<Vec<u8>>>) {
+    type Buffer = Rc<RefCell<Vec<u8>>>;
+
+    fn engine() -> (Engine, Buffer, Buffer) {
         let out = Rc::new(RefCell::new(Vec::new()));
         let err = Rc::new(RefCell::new(Vec::new()));
         let style = Style {
@@ -419,7 +421,7 @@ mod tests {
         (e, out, err)
     }
 
-    fn take(buf: &Rc<RefCell<Vec<u8>>>) -> String {
+    fn take(buf: &Buffer) -> String {
         String::from_utf8_lossy(&std::mem::take(&mut *buf.borrow_mut())).into_owned()
     }
 
