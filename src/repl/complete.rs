@@ -305,10 +305,8 @@ pub fn hint(vocab: &Vocabulary, line: &str, pos: usize) -> Option<String> {
     }
     let trimmed = line.trim_start();
     if trimmed.starts_with(':') {
-        if let Some((c, args, _)) = COMMANDS.iter().find(|(c, _, _)| *c == trimmed) {
-            return (!args.is_empty())
-                .then(|| args.to_string())
-                .filter(|_| !c.is_empty());
+        if let Some((_, args, _)) = COMMANDS.iter().find(|(c, _, _)| *c == trimmed) {
+            return (!args.is_empty()).then(|| args.to_string());
         }
         let (_, found) = complete(vocab, line, pos);
         return match found.as_slice() {
