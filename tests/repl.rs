@@ -245,6 +245,8 @@ fn tab_completes_declared_names_and_axes() {
     p.send("press.r\t\t").expect("sent");
     p.flush().expect("sent");
     p.exp_regex(r"rx\s+ry\s+rz").expect("the axes listed");
+    // the line is drawn again under the list; Ctrl-C then drops it
+    p.exp_string("fprog> press.r").expect("the line again");
     p.send_control('c').expect("sent");
     p.exp_string("\n").expect("the line is dropped");
     p.exp_string("fprog> ").expect("a fresh prompt");
@@ -283,5 +285,29 @@ fn a_trace_recorded_and_a_plot_drawn() {
     assert!(text.contains("/fprog/axes"), "{text}");
     let picture = std::fs::metadata(&png).expect("the plot is written");
     assert!(picture.len() > 1000, "a plot of {} bytes", picture.len());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn history_is_kept_across_sessions() {
+    let dir = temp_dir("history");
+    let history = dir.join("history");
+    let mut p = spawn(&history, &[]);
+    enter(&mut p, "let remembered = 42 mm");
+    p.send_line(":quit").expect("sent");
+    p.exp_eof().expect("the REPL leaves");
+
+    let mut p = spawn(&history, &[]);
+    // Up arrow twice: `:quit`, then the `let` of the last session
+    p.send("\x1b[A\x1b[A").expect("sent");
+    p.flush().expect("sent");
+    p.exp_string("let remembered = 42 mm")
+        .expect("the last session's input comes back");
+    let out = enter(&mut p, "");
+    assert!(!out.contains("error"), "{out}");
+    let out = enter(&mut p, "remembered * 2");
+    assert!(out.contains("84 mm"), "{out}");
+    p.send_control('d').expect("sent");
+    p.exp_eof().expect("Ctrl-D leaves");
     let _ = std::fs::remove_dir_all(&dir);
 }
