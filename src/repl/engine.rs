@@ -394,7 +394,7 @@ pub fn help() -> String {
          Commands:\n",
     );
     for (c, args, what) in COMMANDS {
-        let _ = writeln!(s, "  {:<28} {what}", format!("{c}{args}"));
+        let _ = writeln!(s, "  {:<30} {what}", format!("{c}{args}"));
     }
     s.trim_end().to_string()
 }
