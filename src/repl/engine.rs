@@ -452,6 +452,25 @@ mod tests {
     }
 
     #[test]
+    fn a_runtime_error_halts_and_keeps_the_state() {
+        let (mut e, out, err) = engine();
+        e.input("robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)");
+        e.input("world { spring(axis: z, at: 0 mm, stiffness: 2260 N/m) }");
+        e.input("task press in base { z: force(2 N, stiffness: 2260 N/m) }");
+        e.input("let before = 5 mm");
+        e.input("with press { wait until force.z > 50 N timeout 200 ms }");
+        let diag = take(&err);
+        assert!(diag.contains("<input 5>"), "{diag}");
+        let t = e.interpreter().outcome().time;
+        assert!(t >= 0.2, "t = {t}");
+        e.input("before");
+        assert_eq!(take(&out).trim(), "5 mm");
+        e.input("with press { wait 100 ms }");
+        assert_eq!(take(&err), "");
+        assert!(e.interpreter().outcome().time > t + 0.09);
+    }
+
+    #[test]
     fn commands() {
         let (mut e, out, err) = engine();
         assert_eq!(e.input(":help"), Flow::Continue);
