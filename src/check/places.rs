@@ -20,6 +20,8 @@ pub struct PlaceParam {
 }
 
 impl Ctx {
+    /// Checks `target = value`: a variable (same kind as declared), or a
+    /// parameter place `T.AXIS.PARAM` / `world.NAME.PARAM`.
     pub fn assign(&mut self, target: &[Ident], value: &Expr, span: Span) {
         match target {
             [var] => {
@@ -27,7 +29,7 @@ impl Ctx {
                 let Some(b) = self.lookup(&var.name).map(|b| (b.item.clone(), b.span)) else {
                     if matches!(
                         var.name.as_str(),
-                        "time" | "base" | "tool" | "force" | "pos" | "world"
+                        "time" | "until_fired" | "base" | "tool" | "force" | "pos" | "world"
                     ) {
                         let d = self.error(
                             "fprog::assign",
