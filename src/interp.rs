@@ -498,7 +498,14 @@ impl<'o> Interpreter<'o> {
             mm(&meas.p_act[..3]),
             deg(&meas.p_act[3..])
         );
-        let _ = writeln!(s, "joints:        ({}) deg", deg(&meas.q_act));
+        if m.target.planned_joints().is_some() {
+            let _ = writeln!(s, "joints:        ({}) deg", deg(&meas.q_act));
+        } else {
+            let _ = writeln!(
+                s,
+                "joints:        none (the decoupled plant has six coordinates, no joints)"
+            );
+        }
         let w = meas.wrench;
         let _ = writeln!(
             s,

@@ -289,6 +289,18 @@ impl Interpreter<'_> {
 
     fn with_task(&mut self, task: &Ident, body: &Block, span: Span) -> Exec<()> {
         let t = self.task_index(task)?;
+        self.activate(t, span)?;
+        let result = self.block(body);
+        if result.is_ok() {
+            self.leave_task(span)?;
+        }
+        self.active = None;
+        result
+    }
+
+    /// Makes task `t` the active one: its frame, and every axis switched to
+    /// its controller, bumplessly.
+    fn activate(&mut self, t: usize, span: Span) -> Exec<()> {
         if let Some(active) = self.active {
             return Err(Stop::error(
                 span,
@@ -312,10 +324,31 @@ impl Interpreter<'_> {
             }
         }
         self.active = Some(t);
-        let result = self.block(body);
-        if result.is_ok() {
-            self.leave_task(span)?;
+        Ok(())
+    }
+
+    /// Activates the task called `name` until [`Interpreter::end_task`]: what
+    /// a `with` block does on entry, for the REPL, where a task stays active
+    /// across inputs.
+    pub fn begin_task(&mut self, name: &str) -> Result<(), Stop> {
+        let span = self.current;
+        let Some(t) = self.decls.tasks.iter().position(|d| d.name == name) else {
+            return Err(Stop::error(span, format!("there is no task `{name}`")));
+        };
+        self.activate(t, span).map_err(|e| self.fail(e))?;
+        self.event(span, &format!("task {name} active"));
+        Ok(())
+    }
+
+    /// Leaves the active task as a `with` block does on exit: every axis
+    /// switches to position, bumplessly, and the correction is taken into
+    /// the plan.
+    pub fn end_task(&mut self) -> Result<(), Stop> {
+        let span = self.current;
+        if self.active.is_none() {
+            return Err(Stop::error(span, "no task is active"));
         }
+        let result = self.leave_task(span).map_err(|e| self.fail(e));
         self.active = None;
         result
     }

@@ -43,6 +43,16 @@ pub const COMMANDS: &[(&str, &str, &str)] = &[
     ),
     (":plot", " OUT.png", "plot the last seconds of motion"),
     (
+        ":with",
+        " TASK",
+        "activate a task until `:end` (a `with` block across inputs)",
+    ),
+    (
+        ":end",
+        "",
+        "leave the active task: bumpless, the correction taken into the plan",
+    ),
+    (
         ":reset",
         "",
         "forget everything: a new robot, no declarations",

@@ -225,6 +225,18 @@ impl Engine {
         }
     }
 
+    /// Reports what a task command ended with.
+    fn report_stop(&mut self, result: Result<(), Stop>) {
+        match result {
+            Ok(()) => {}
+            Err(Stop::Error(d)) => self.say_err(&format!("error: {}", d.message)),
+            Err(Stop::Interrupted { t, .. }) => self.say_err(&format!(
+                "interrupted at t = {t:.3} s; the robot was halted"
+            )),
+            Err(Stop::Return(_)) => {}
+        }
+    }
+
     fn command(&mut self, command: &str) -> Flow {
         let mut words = command.split_whitespace();
         let name = words.next().unwrap_or("");
@@ -251,6 +263,14 @@ impl Engine {
                 }
             }
             ("plot", [path]) => self.plot(Path::new(path)),
+            ("with", [task]) => {
+                let result = self.interp.begin_task(task);
+                self.report_stop(result);
+            }
+            ("end", []) => {
+                let result = self.interp.end_task();
+                self.report_stop(result);
+            }
             ("reset", []) => self.reset(),
             ("load", [path]) => self.load(Path::new(path)),
             _ => {
