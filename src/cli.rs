@@ -205,11 +205,7 @@ impl Observer for RunObserver {
         wrench: Option<&WrenchRecord>,
     ) -> Result<(), String> {
         if let Some(r) = &mut self.recorder {
-            r.axes(axes).map_err(|e| e.to_string())?;
-            r.joints(joints).map_err(|e| e.to_string())?;
-            if let Some(w) = wrench {
-                r.wrench(w).map_err(|e| e.to_string())?;
-            }
+            r.cycle(axes, joints, wrench).map_err(|e| e.to_string())?;
         }
         self.cycles += 1;
         if self.cycles % 500 == 0 {

@@ -115,14 +115,10 @@ impl Recent {
         joints: &JointsRecord,
         wrench: Option<&WrenchRecord>,
     ) -> Result<(), trace::TraceError> {
-        if let Some(r) = &mut self.recorder {
-            r.axes(axes)?;
-            r.joints(joints)?;
-            if let Some(w) = wrench {
-                r.wrench(w)?;
-            }
+        match &mut self.recorder {
+            Some(r) => r.cycle(axes, joints, wrench),
+            None => Ok(()),
         }
-        Ok(())
     }
 }
 

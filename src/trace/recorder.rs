@@ -265,6 +265,23 @@ impl Recorder {
         self.push(Item::Joints(*r), channels::JOINTS, r.t)
     }
 
+    /// One control cycle's records: axes, joints and, when the sensor
+    /// delivered one, a wrench sample. Like [`Recorder::axes`]: no I/O, no
+    /// allocation on the calling thread.
+    pub fn cycle(
+        &mut self,
+        axes: &AxesRecord,
+        joints: &JointsRecord,
+        wrench: Option<&WrenchRecord>,
+    ) -> Result<(), TraceError> {
+        self.axes(axes)?;
+        self.joints(joints)?;
+        if let Some(w) = wrench {
+            self.wrench(w)?;
+        }
+        Ok(())
+    }
+
     /// Queues one `/fprog/wrench` message (per sensor sample; no I/O, no allocation).
     pub fn wrench(&mut self, r: &WrenchRecord) -> Result<(), TraceError> {
         channels::check_wrench(r)?;
