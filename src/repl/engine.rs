@@ -508,4 +508,33 @@ mod tests {
         assert!(take(&err).contains('a'), "a survived :reset");
         assert_eq!(e.input(":quit"), Flow::Quit);
     }
+
+    #[test]
+    fn a_task_stays_active_across_inputs_until_end() {
+        let (mut e, out, err) = engine();
+        for line in [
+            "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)",
+            "world { spring(axis: z, at: 0 mm, stiffness: 2260 N/m) }",
+            "task press in base { z: force(2 N, stiffness: 2260 N/m, a_max: 1 m/s^2) }",
+            ":with press",
+            "wait 300 ms",
+        ] {
+            e.input(line);
+        }
+        assert_eq!(take(&err), "");
+        e.input(":state");
+        assert!(take(&out).contains("active task:   press"));
+        e.input("press.z.setpoint = 6 N");
+        e.input("wait 500 ms");
+        e.input("force.z");
+        let f: f64 = take(&out).trim().trim_end_matches(" N").parse().unwrap();
+        assert!((f - 6.0).abs() < 0.01, "{f}");
+        e.input(":with press");
+        assert!(take(&err).contains("already active"));
+        e.input(":end");
+        e.input(":state");
+        assert!(take(&out).contains("active task:   none"));
+        e.input(":end");
+        assert!(take(&err).contains("no task is active"));
+    }
 }
