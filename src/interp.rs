@@ -213,6 +213,8 @@ pub struct Interpreter<'o> {
     /// The condition that ended the last motion, if an `until` fired.
     last_until: Option<String>,
     last_statement_event: Option<Span>,
+    /// True while the robot is brought to rest after an error.
+    halting: bool,
 }
 
 impl<'o> Interpreter<'o> {
@@ -238,6 +240,7 @@ impl<'o> Interpreter<'o> {
             seed: 1,
             last_until: None,
             last_statement_event: None,
+            halting: false,
         }
     }
 
@@ -335,6 +338,9 @@ impl<'o> Interpreter<'o> {
             .machine
             .as_ref()
             .map_or(0, |m| (10.0 / m.target.cycle()) as u64);
+        // faults and interrupts are being handled: only the target itself
+        // failing ends the halt early
+        self.halting = true;
         for _ in 0..limit {
             let moving =
                 self.motion.is_some() || self.machine.as_ref().is_some_and(|m| !m.core.at_rest());
@@ -342,6 +348,7 @@ impl<'o> Interpreter<'o> {
                 break;
             }
         }
+        self.halting = false;
     }
 
     /// Turns a stop into a diagnostic after halting the robot.

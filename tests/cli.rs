@@ -154,3 +154,62 @@ fn a_killed_run_leaves_every_completed_chunk_readable() {
         );
     }
 }
+
+#[test]
+fn a_fault_halts_the_robot_to_rest_within_its_limits() {
+    // the spring is out of reach: the force axis runs after its set point
+    // until max_correction, faults, and must then come to rest bumplessly
+    let program = temp("runaway.fprog");
+    std::fs::write(
+        &program,
+        "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)
+world {
+    spring(axis: z, at: 500 mm, stiffness: 1000 N/m)
+}
+task press in base {
+    z: force(5 N, stiffness: 1000 N/m, a_max: 0.5 m/s^2, max_correction: 20 mm)
+}
+with press {
+    wait 10 s
+}
+",
+    )
+    .unwrap();
+    let trace = temp("runaway.mcap");
+    let out = fprog()
+        .args([
+            "run",
+            program.to_str().unwrap(),
+            "--trace",
+            trace.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(3));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("axis z of task `press` faulted"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("max_correction 20 mm"), "{stderr}");
+    let t = fprog::trace::read(&trace).unwrap();
+    let last = t.axes.last().unwrap();
+    let before = &t.axes[t.axes.len() - 2];
+    // the last cycle is the one in which the corrective velocity reached 0:
+    // its increment is half the last one, at most a_max T^2 / 2
+    let last_step = (last.p_cor[2] - before.p_cor[2]).abs();
+    assert!(
+        last_step <= 0.5 * 0.5 * 0.002 * 0.002 + 1e-12,
+        "still moving: {last_step}"
+    );
+    for w in t.axes.windows(3) {
+        let a = (w[2].p_cor[2] - 2.0 * w[1].p_cor[2] + w[0].p_cor[2]) / (0.002 * 0.002);
+        assert!(
+            a.abs() <= 0.5 * 1.0001 + 1e-6,
+            "acceleration {a} at {}",
+            w[1].t
+        );
+    }
+    let stop = last.p_cor[2];
+    assert!(stop > 0.020 && stop < 0.022, "stopped at {stop}");
+}

@@ -232,6 +232,11 @@ impl Interpreter<'_> {
         self.observer
             .cycle(&axes, &joints, wrench.as_ref())
             .map_err(|e| Stop::error(span, format!("the trace failed at t = {time:.3} s: {e}")))?;
+        if self.halting {
+            // bringing the robot to rest after an error: faults and
+            // interrupts are already being handled
+            return Ok(());
+        }
         if let Some((axis, fault)) = out.fault {
             return Err(self.fault_error(axis, fault, span));
         }
