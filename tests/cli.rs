@@ -17,6 +17,25 @@ fn temp(name: &str) -> PathBuf {
     dir.join(name)
 }
 
+/// Starts `fprog run PROGRAM --trace TRACE` in the background.
+fn spawn_long_run(
+    program: &std::path::Path,
+    trace: &std::path::Path,
+    stderr: Stdio,
+) -> std::process::Child {
+    fprog()
+        .args([
+            "run",
+            program.to_str().unwrap(),
+            "--trace",
+            trace.to_str().unwrap(),
+        ])
+        .stdout(Stdio::null())
+        .stderr(stderr)
+        .spawn()
+        .unwrap()
+}
+
 const LONG: &str = "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)
 world {
     spring(axis: z, at: 0 mm, stiffness: 1000 N/m)
@@ -75,7 +94,7 @@ fn a_rejected_program_names_the_place() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("bad_units.fprog:5:14"), "{stderr}");
     assert!(
-        stderr.contains("10 mm") || stderr.contains("length"),
+        stderr.contains("expects a force (N), found a length (m)"),
         "{stderr}"
     );
 }
@@ -85,17 +104,7 @@ fn ctrl_c_halts_the_robot_and_finishes_the_trace() {
     let program = temp("long.fprog");
     std::fs::write(&program, LONG).unwrap();
     let trace = temp("interrupted.mcap");
-    let mut child = fprog()
-        .args([
-            "run",
-            program.to_str().unwrap(),
-            "--trace",
-            trace.to_str().unwrap(),
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_long_run(&program, &trace, Stdio::piped());
     std::thread::sleep(Duration::from_millis(700));
     let kill = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
@@ -126,17 +135,7 @@ fn a_killed_run_leaves_every_completed_chunk_readable() {
     let program = temp("long2.fprog");
     std::fs::write(&program, LONG).unwrap();
     let trace = temp("killed.mcap");
-    let mut child = fprog()
-        .args([
-            "run",
-            program.to_str().unwrap(),
-            "--trace",
-            trace.to_str().unwrap(),
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_long_run(&program, &trace, Stdio::null());
     std::thread::sleep(Duration::from_millis(1500));
     child.kill().unwrap(); // SIGKILL: no chance to finish the file
     child.wait().unwrap();

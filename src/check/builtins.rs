@@ -26,6 +26,12 @@ pub const RESERVED: &[&str] = &[
     "robot",
 ];
 
+/// The built-in names that stand for a value or a reading (all of
+/// [`RESERVED`] but `robot`, which only declares).
+pub fn builtin_values() -> impl Iterator<Item = &'static str> {
+    RESERVED.iter().copied().filter(|n| *n != "robot")
+}
+
 /// Built-in functions with their signature as documentation. The checker
 /// knows the rule of each by name.
 pub const FUNCTIONS: &[(&str, &str)] = &[

@@ -392,15 +392,9 @@ impl Ctx {
                 .iter()
                 .map(|b| b.name.as_str()),
         );
-        names.extend([
-            "base",
-            "tool",
-            "time",
-            "until_fired",
-            "force",
-            "pos",
-            "world",
-        ]);
+        for name in builtins::builtin_values() {
+            names.push(name);
+        }
         names.extend(builtins::FUNCTIONS.iter().map(|(f, _)| *f));
         names
     }

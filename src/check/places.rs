@@ -27,10 +27,7 @@ impl Ctx {
             [var] => {
                 let v = self.expr(value);
                 let Some(b) = self.lookup(&var.name).map(|b| (b.item.clone(), b.span)) else {
-                    if matches!(
-                        var.name.as_str(),
-                        "time" | "until_fired" | "base" | "tool" | "force" | "pos" | "world"
-                    ) {
+                    if builtins::builtin_values().any(|n| n == var.name) {
                         let d = self.error(
                             "fprog::assign",
                             var.span,

@@ -76,11 +76,7 @@ impl Interpreter<'_> {
         match &stmt.kind {
             StmtKind::Use { .. } => Ok(()),
             StmtKind::Robot { call } => self.declare_robot(call, span),
-            StmtKind::Sensor { name, call } => {
-                let v = self.declare_sensor(&name.name, call)?;
-                let _ = v;
-                Ok(())
-            }
+            StmtKind::Sensor { name, call } => self.declare_sensor(&name.name, call),
             StmtKind::World { objects } => {
                 if self.machine.is_some() {
                     return Err(Stop::error(
@@ -418,9 +414,6 @@ impl Interpreter<'_> {
                     .ok_or_else(|| Stop::internal(axis.span, "unknown axis"))?;
                 let mut spec = self.decls.tasks[t].specs[i];
                 set_param(&mut spec, &param.name, &v, value.span)?;
-                if param.name == "stiffness" {
-                    // k_r stays what it was: nothing to do, k_rel is relative
-                }
                 let cycle = self.decls.robot.map_or(0.002, |r| r.cycle);
                 spec.validate(cycle)
                     .map_err(|e| Stop::error(value.span, format!("axis {}: {e}", AXES[i])))?;

@@ -154,7 +154,7 @@ impl Interpreter<'_> {
     }
 
     /// `sensor NAME = force_torque(...)` or `distance(...)`.
-    pub(super) fn declare_sensor(&mut self, name: &str, call: &Call) -> Exec<Value> {
+    pub(super) fn declare_sensor(&mut self, name: &str, call: &Call) -> Exec<()> {
         let args = self.eval_args(call)?;
         let num = |key: &str, default: f64| -> f64 {
             args.iter()
@@ -213,7 +213,7 @@ impl Interpreter<'_> {
             }
         };
         self.decls.sensors.push((name.to_string(), decl));
-        Ok(Value::Sensor(self.decls.sensors.len() - 1))
+        Ok(())
     }
 
     /// One object of `world { }`.
