@@ -8,6 +8,7 @@
 //! [`write_csv`] and [`plot()`] serve `fprog trace`; [`golden`] compares runs
 //! against stored golden traces.
 
+pub mod cdr;
 pub mod channels;
 pub mod error;
 pub mod export;

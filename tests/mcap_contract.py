@@ -1,17 +1,18 @@
 #!/usr/bin/env python3
 """Checks an fprog trace against the Trace (MCAP) contract of LANGUAGE.md
-using only the official `mcap` Python package and the standard library
-(json.loads is the stock decoder of the `json` message encoding).
+using only the official `mcap` and `mcap-ros2-support` Python packages (the
+stock decoder of the `cdr` message encoding with `ros2msg` schemas) and the
+standard library.
 
 Usage: python3 tests/mcap_contract.py FILE.mcap
 Exits 0 when the file conforms, 1 with a message naming what does not.
 """
 
-import json
 import math
 import sys
 
 from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
 
 MODES = {"position", "velocity", "force", "impedance", "distance"}
 CONTRACT = {
@@ -29,6 +30,8 @@ CONTRACT = {
     "/fprog/wrench": {"t": "number", "force": ("number", 3), "torque": ("number", 3)},
     "/fprog/events": {"t": "number", "line": "integer", "text": "string"},
 }
+# The ros2msg type each contract field must be declared with.
+ROS2_TYPES = {"number": "float64", "integer": "uint32", "string": "string"}
 METADATA = {
     "fprog.program": {"path", "source"},
     "fprog.parameters": set(),
@@ -49,7 +52,7 @@ def check_value(topic, index, field, kind, value):
     where = f"{topic} message #{index} field {field!r}"
     if isinstance(kind, tuple):
         item, length = kind
-        if not isinstance(value, list) or len(value) != length:
+        if not isinstance(value, (list, tuple)) or len(value) != length:
             raise ContractError(f"{where}: expected an array of {length}, got {value!r}")
         for v in value:
             check_value(topic, index, field + "[]", item, v)
@@ -62,45 +65,57 @@ def check_value(topic, index, field, kind, value):
         raise ContractError(f"{where}: expected a string, got {value!r}")
 
 
+def declared_fields(msgdef):
+    """Field name -> type of a ros2msg definition (comments dropped)."""
+    fields = {}
+    for line in msgdef.splitlines():
+        words = line.split("#", 1)[0].split()
+        if len(words) >= 2:
+            fields[words[1]] = words[0]
+    return fields
+
+
 def check(path):
     with open(path, "rb") as stream:
-        reader = make_reader(stream, validate_crcs=True)
+        reader = make_reader(stream, validate_crcs=True, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()
         if summary is None:
             raise ContractError("the file has no summary section (not finished)")
         topics = {c.topic: c for c in summary.channels.values()}
-        for topic in CONTRACT:
+        for topic, fields in CONTRACT.items():
             channel = topics.get(topic)
             if channel is None:
                 raise ContractError(f"channel {topic} is missing (has: {sorted(topics)})")
-            if channel.message_encoding != "json":
-                raise ContractError(f"{topic}: message encoding {channel.message_encoding!r}, not 'json'")
+            if channel.message_encoding != "cdr":
+                raise ContractError(f"{topic}: message encoding {channel.message_encoding!r}, not 'cdr'")
             schema = summary.schemas.get(channel.schema_id)
-            if schema is None or schema.encoding != "jsonschema":
-                raise ContractError(f"{topic}: schema encoding is not 'jsonschema'")
-            properties = json.loads(schema.data).get("properties", {})
-            missing = set(CONTRACT[topic]) - set(properties)
-            if missing:
-                raise ContractError(f"{topic}: schema lacks {sorted(missing)}")
+            if schema is None or schema.encoding != "ros2msg":
+                raise ContractError(f"{topic}: schema encoding is not 'ros2msg'")
+            declared = declared_fields(schema.data.decode())
+            for field, kind in fields.items():
+                item, length = kind if isinstance(kind, tuple) else (kind, None)
+                expected = ROS2_TYPES[item] + (f"[{length}]" if length else "")
+                if declared.get(field) != expected:
+                    raise ContractError(
+                        f"{topic}: schema declares {field!r} as {declared.get(field)!r}, expected {expected!r}"
+                    )
         counts = {topic: 0 for topic in CONTRACT}
         last_t = {topic: -math.inf for topic in CONTRACT}
-        for _schema, channel, message in reader.iter_messages():
+        for _schema, channel, _message, data in reader.iter_decoded_messages(topics=list(CONTRACT)):
             topic = channel.topic
-            if topic not in CONTRACT:
-                continue
             index = counts[topic]
             counts[topic] += 1
-            data = json.loads(message.data)
             fields = CONTRACT[topic]
-            if set(data) != set(fields):
-                raise ContractError(f"{topic} message #{index}: fields {sorted(data)}, expected {sorted(fields)}")
+            present = set(data.__slots__)
+            if present != set(fields):
+                raise ContractError(f"{topic} message #{index}: fields {sorted(present)}, expected {sorted(fields)}")
             for field, kind in fields.items():
-                check_value(topic, index, field, kind, data[field])
-            if topic == "/fprog/axes" and not set(data["mode"]) <= MODES:
-                raise ContractError(f"{topic} message #{index}: unknown mode in {data['mode']}")
-            if data["t"] < last_t[topic]:
-                raise ContractError(f"{topic} message #{index}: t goes back ({data['t']} < {last_t[topic]})")
-            last_t[topic] = data["t"]
+                check_value(topic, index, field, kind, getattr(data, field))
+            if topic == "/fprog/axes" and not set(data.mode) <= MODES:
+                raise ContractError(f"{topic} message #{index}: unknown mode in {data.mode}")
+            if data.t < last_t[topic]:
+                raise ContractError(f"{topic} message #{index}: t goes back ({data.t} < {last_t[topic]})")
+            last_t[topic] = data.t
         if counts["/fprog/axes"] == 0:
             raise ContractError("/fprog/axes has no message")
         metadata = {m.name: m.metadata for m in reader.iter_metadata()}

@@ -154,7 +154,8 @@ fn bless_writes_a_small_file_that_then_compares() {
     let path = temp("blessed/synthetic.mcap");
     golden::bless(&run, &path).expect("bless");
     let size = std::fs::metadata(&path).expect("golden exists").len();
-    assert!(size < 60_000, "golden file is {size} bytes");
+    // 250 kept messages per channel, binary CDR, zstd 19: about 64 kB.
+    assert!(size < 80_000, "golden file is {size} bytes");
     eprintln!("golden file of a 5 s run: {size} bytes");
     golden::check_golden_with(&run, &path, &Tolerance::default()).expect("the blessed run passes");
 

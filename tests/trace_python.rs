@@ -1,6 +1,6 @@
 //! The trace contract as the official Python `mcap` reader sees it: runs
 //! `tests/mcap_contract.py` on a synthetic trace when FPROG_PYTHON names a
-//! python with the `mcap` package (skipped with a note otherwise).
+//! python with the `mcap` and `mcap-ros2-support` packages (skipped with a note otherwise).
 
 use fprog::trace::{self, synthetic, RecorderOptions};
 
@@ -10,7 +10,7 @@ fn python() -> Option<String> {
         _ => {
             eprintln!(
                 "note: FPROG_PYTHON not set: skipping the Python mcap contract check \
-                 (python3 -m venv /tmp/mcapvenv && /tmp/mcapvenv/bin/pip install mcap; \
+                 (python3 -m venv /tmp/mcapvenv && /tmp/mcapvenv/bin/pip install mcap mcap-ros2-support; \
                  FPROG_PYTHON=/tmp/mcapvenv/bin/python)"
             );
             None

@@ -4,7 +4,9 @@
 use std::path::PathBuf;
 use std::sync::mpsc::sync_channel;
 
-use fprog::trace::{self, synthetic, Recorder, RecorderOptions, Trace, TraceError};
+use fprog::trace::{self, golden, synthetic, Recorder, RecorderOptions, Trace, TraceError};
+
+mod common;
 
 fn temp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("fprog-trace-test-{}", std::process::id()));
@@ -354,4 +356,21 @@ fn an_interrupted_run_says_so() {
     let back = trace::read(&path).expect("read");
     assert_eq!(back.meta("fprog.final", "outcome"), Some("interrupted"));
     assert!(trace::summary(&back).contains("final:      interrupted at t = 0.0 s"));
+}
+
+/// Traces recorded before the CDR encoding (JSON messages, `jsonschema`
+/// schemas) still read: a golden trace of Fig. 8 stored that way holds the
+/// same signals as the current recording of the program.
+#[test]
+fn json_traces_of_earlier_versions_still_read() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let old =
+        trace::read(&root.join("tests/fixtures/fig08_json_v0.mcap")).expect("read json trace");
+    assert!(old.truncated.is_none());
+    assert_eq!(old.axes.len(), old.joints.len());
+    assert!(old.axes.len() > 100, "{} axes messages", old.axes.len());
+    let run = common::run_program(&root.join("programs/fig08_second_order.fprog"));
+    let path = root.join("tests/fixtures/fig08_json_v0.mcap");
+    golden::check_golden_with(&run, &path, &golden::Tolerance::default())
+        .expect("the JSON trace holds what the program records today");
 }

@@ -1,15 +1,16 @@
-//! The channels of the trace contract: topics, JSON schemas, the per-message
-//! JSON encoding (written on the writer thread into a reused buffer) and
-//! decoding, and the flat signal tables that CSV export, golden comparison and
-//! plots share.
+//! The channels of the trace contract: topics, `ros2msg` schemas, the
+//! per-message CDR encoding (written on the writer thread into a reused
+//! buffer) and decoding, and the flat signal tables that CSV export, golden
+//! comparison and plots share.
 //!
-//! Invariants: floats are written with `ryu` (shortest text that reads back to
-//! the same `f64`) and read back with serde_json's `float_roundtrip`, so a
-//! trace reads back bit-for-bit; no NaN or infinity is ever written
-//! ([`check_axes`] and friends refuse them before a record is queued).
+//! Invariants: floats are stored as their IEEE bits, so a trace reads back
+//! bit-for-bit; no NaN or infinity is ever written ([`check_axes`] and
+//! friends refuse them before a record is queued). Traces written in JSON by
+//! earlier versions are still read (serde_json with `float_roundtrip`).
 
 use serde::Deserialize;
 
+use super::cdr;
 use super::record::{AxesRecord, JointsRecord, WrenchRecord};
 use super::TraceError;
 use crate::control::ModeKind;
@@ -116,198 +117,133 @@ pub fn check_wrench(r: &WrenchRecord) -> Result<(), TraceError> {
     check_values(WRENCH, r.t, &wrench_values(r), &WRENCH_SIGNALS)
 }
 
-fn array_schema(description: &str, len: usize, item: &str) -> String {
-    format!(
-        r#"{{"type":"array","description":"{description}","items":{item},"minItems":{len},"maxItems":{len}}}"#
-    )
+/// The message encoding traces are written in (ROS 2 CDR, see [`super::cdr`]).
+pub const MESSAGE_ENCODING: &str = "cdr";
+/// The encoding of the schemas of [`schemas`].
+pub const SCHEMA_ENCODING: &str = "ros2msg";
+
+/// A message encoding the reader understands: `cdr` (what fprog writes) and
+/// `json` (what fprog wrote before, so older traces stay readable).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Encoding {
+    /// ROS 2 CDR with the `ros2msg` schemas of [`schemas`].
+    Cdr,
+    /// JSON with `jsonschema` schemas.
+    Json,
 }
 
-const NUMBER: &str = r#"{"type":"number"}"#;
-
-fn object_schema(title: &str, properties: &[(&str, String)]) -> String {
-    let props: Vec<String> = properties
-        .iter()
-        .map(|(name, schema)| format!(r#""{name}":{schema}"#))
-        .collect();
-    let required: Vec<String> = properties
-        .iter()
-        .map(|(n, _)| format!(r#""{n}""#))
-        .collect();
-    format!(
-        r#"{{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"{title}","type":"object","properties":{{{}}},"required":[{}]}}"#,
-        props.join(","),
-        required.join(",")
-    )
-}
-
-/// The `jsonschema` schema (name, text) of each topic in [`ALL`].
-pub fn schemas() -> [(&'static str, String); 4] {
-    let t = (
-        "t",
-        r#"{"type":"number","description":"seconds since the start of the run"}"#.to_owned(),
-    );
-    let modes: Vec<String> = ModeKind::ALL
-        .iter()
-        .map(|m| format!(r#""{}""#, m.name()))
-        .collect();
-    let mode_item = format!(r#"{{"type":"string","enum":[{}]}}"#, modes.join(","));
-    let mut axes = vec![
-        t.clone(),
-        (
-            "mode",
-            array_schema("controller of x y z rx ry rz", 6, &mode_item),
-        ),
-    ];
-    let axes_doc = [
-        "force set point (N, Nm; distance set point m)",
-        "measured force (N, Nm; measured distance m)",
-        "planned position p_pln (m, rad)",
-        "correction p_cor (m, rad)",
-        "position set point p_des (m, rad)",
-        "actual position p_act (m, rad)",
-    ];
-    for (name, doc) in AXES_ARRAYS.iter().zip(axes_doc) {
-        axes.push((name, array_schema(doc, 6, NUMBER)));
+impl Encoding {
+    /// The encoding named by a channel's `message_encoding`, if supported.
+    pub fn of(message_encoding: &str) -> Option<Encoding> {
+        match message_encoding {
+            "cdr" => Some(Encoding::Cdr),
+            "json" => Some(Encoding::Json),
+            _ => None,
+        }
     }
-    let joints = [
-        t.clone(),
-        ("q_des", array_schema("joint set points (rad)", 6, NUMBER)),
-        (
-            "q_act",
-            array_schema("actual joint angles (rad)", 6, NUMBER),
-        ),
-    ];
-    let wrench = [
-        t.clone(),
-        (
-            "force",
-            array_schema("force in the sensor frame (N)", 3, NUMBER),
-        ),
-        (
-            "torque",
-            array_schema("torque in the sensor frame (Nm)", 3, NUMBER),
-        ),
-    ];
-    let events = [
-        t,
-        (
-            "line",
-            r#"{"type":"integer","minimum":0,"description":"1-based source line"}"#.to_owned(),
-        ),
-        ("text", r#"{"type":"string"}"#.to_owned()),
-    ];
+}
+
+/// The `ros2msg` schema (name, text) of each topic in [`ALL`]; the field
+/// order is the order of the encoders below.
+pub fn schemas() -> [(&'static str, String); 4] {
+    let t = "float64 t  # seconds since the start of the run";
+    let modes: Vec<&str> = ModeKind::ALL.iter().map(|m| m.name()).collect();
+    let axes = format!(
+        "# One control cycle in the active task frame (in base without one);\n\
+         # arrays are x y z rx ry rz.\n\
+         {t}\n\
+         string[6] mode  # controller: {}\n\
+         float64[6] f_des  # force set point (N, Nm; distance set point m)\n\
+         float64[6] f_act  # measured force (N, Nm; measured distance m)\n\
+         float64[6] p_pln  # planned position (m, rad)\n\
+         float64[6] p_cor  # correction (m, rad)\n\
+         float64[6] p_des  # position set point p_pln + p_cor (m, rad)\n\
+         float64[6] p_act  # actual position (m, rad)\n",
+        modes.join(" ")
+    );
+    let joints = format!(
+        "# One control cycle of the joints, 1 to 6.\n\
+         {t}\n\
+         float64[6] q_des  # joint set points (rad)\n\
+         float64[6] q_act  # actual joint angles (rad)\n"
+    );
+    let wrench = format!(
+        "# One force sensor sample in the sensor frame.\n\
+         {t}\n\
+         float64[3] force  # N\n\
+         float64[3] torque  # Nm\n"
+    );
+    let event = format!(
+        "# A program event: a statement started, a switch-over, a print, an error.\n\
+         {t}\n\
+         uint32 line  # 1-based source line\n\
+         string text\n"
+    );
     [
-        ("fprog.Axes", object_schema("fprog.Axes", &axes)),
-        ("fprog.Joints", object_schema("fprog.Joints", &joints)),
-        ("fprog.Wrench", object_schema("fprog.Wrench", &wrench)),
-        ("fprog.Event", object_schema("fprog.Event", &events)),
+        ("fprog/msg/Axes", axes),
+        ("fprog/msg/Joints", joints),
+        ("fprog/msg/Wrench", wrench),
+        ("fprog/msg/Event", event),
     ]
 }
 
-/// Appends JSON text to a reused buffer; floats must be finite (checked at push).
-struct Json<'a> {
-    out: &'a mut Vec<u8>,
-    floats: ryu::Buffer,
-}
-
-impl Json<'_> {
-    fn raw(&mut self, s: &str) {
-        self.out.extend_from_slice(s.as_bytes());
-    }
-
-    fn float(&mut self, v: f64) {
-        // Finite by the push-side check; `null` keeps the JSON valid regardless.
-        if v.is_finite() {
-            let text = self.floats.format_finite(v);
-            self.out.extend_from_slice(text.as_bytes());
-        } else {
-            self.raw("null");
-        }
-    }
-
-    fn floats(&mut self, key: &str, values: &[f64]) {
-        self.raw(",\"");
-        self.raw(key);
-        self.raw("\":[");
-        for (i, v) in values.iter().enumerate() {
-            if i > 0 {
-                self.raw(",");
-            }
-            self.float(*v);
-        }
-        self.raw("]");
-    }
-
-    fn time(&mut self, t: f64) {
-        self.raw("{\"t\":");
-        self.float(t);
-    }
-}
-
-/// Writes the JSON message of an axes record into `out` (cleared first).
+/// Writes the CDR message of an axes record into `out` (cleared first).
 pub fn encode_axes(r: &AxesRecord, out: &mut Vec<u8>) {
-    out.clear();
-    let mut j = Json {
-        out,
-        floats: ryu::Buffer::new(),
-    };
-    j.time(r.t);
-    j.raw(",\"mode\":[");
-    for (i, m) in r.mode.iter().enumerate() {
-        j.raw(if i > 0 { ",\"" } else { "\"" });
-        j.raw(m.name());
-        j.raw("\"");
+    let mut w = cdr::Writer::new(out);
+    w.f64(r.t);
+    for m in &r.mode {
+        w.string(m.name());
     }
-    j.raw("]");
-    for (name, values) in AXES_ARRAYS
-        .iter()
-        .zip([&r.f_des, &r.f_act, &r.p_pln, &r.p_cor, &r.p_des, &r.p_act])
-    {
-        j.floats(name, values);
+    for values in [&r.f_des, &r.f_act, &r.p_pln, &r.p_cor, &r.p_des, &r.p_act] {
+        w.f64s(values);
     }
-    j.raw("}");
 }
 
-/// Writes the JSON message of a joints record into `out` (cleared first).
+/// Writes the CDR message of a joints record into `out` (cleared first).
 pub fn encode_joints(r: &JointsRecord, out: &mut Vec<u8>) {
-    out.clear();
-    let mut j = Json {
-        out,
-        floats: ryu::Buffer::new(),
-    };
-    j.time(r.t);
-    j.floats("q_des", &r.q_des);
-    j.floats("q_act", &r.q_act);
-    j.raw("}");
+    let mut w = cdr::Writer::new(out);
+    w.f64(r.t);
+    w.f64s(&r.q_des);
+    w.f64s(&r.q_act);
 }
 
-/// Writes the JSON message of a wrench record into `out` (cleared first).
+/// Writes the CDR message of a wrench record into `out` (cleared first).
 pub fn encode_wrench(r: &WrenchRecord, out: &mut Vec<u8>) {
-    out.clear();
-    let mut j = Json {
-        out,
-        floats: ryu::Buffer::new(),
-    };
-    j.time(r.t);
-    j.floats("force", &r.force);
-    j.floats("torque", &r.torque);
-    j.raw("}");
+    let mut w = cdr::Writer::new(out);
+    w.f64(r.t);
+    w.f64s(&r.force);
+    w.f64s(&r.torque);
 }
 
-/// Writes the JSON message of an event into `out` (cleared first).
+/// Writes the CDR message of an event into `out` (cleared first).
 pub fn encode_event(t: f64, line: u32, text: &str, out: &mut Vec<u8>) {
-    out.clear();
-    let mut j = Json {
-        out,
-        floats: ryu::Buffer::new(),
-    };
-    j.time(t);
-    j.raw(",\"line\":");
-    j.raw(&line.to_string());
-    j.raw(",\"text\":");
-    // serde_json escapes the string; writing a &str into a Vec cannot fail.
-    let _ = serde_json::to_writer(&mut *j.out, text);
-    j.raw("}");
+    let mut w = cdr::Writer::new(out);
+    w.f64(t);
+    w.u32(line);
+    w.string(text);
+}
+
+fn mode_named(name: &str) -> Result<ModeKind, String> {
+    ModeKind::from_name(name).ok_or_else(|| format!("unknown mode `{name}`"))
+}
+
+fn decode_axes_cdr(data: &[u8]) -> Result<AxesRecord, String> {
+    let mut r = cdr::Reader::new(data)?;
+    let t = r.f64()?;
+    let mut mode = [ModeKind::Position; 6];
+    for m in &mut mode {
+        *m = mode_named(r.string()?)?;
+    }
+    Ok(AxesRecord {
+        t,
+        mode,
+        f_des: r.f64s()?,
+        f_act: r.f64s()?,
+        p_pln: r.f64s()?,
+        p_cor: r.f64s()?,
+        p_des: r.f64s()?,
+        p_act: r.f64s()?,
+    })
 }
 
 #[derive(Deserialize)]
@@ -344,11 +280,14 @@ struct EventJson {
 }
 
 /// Reads an axes message.
-pub fn decode_axes(data: &[u8]) -> Result<AxesRecord, String> {
+pub fn decode_axes(data: &[u8], encoding: Encoding) -> Result<AxesRecord, String> {
+    if encoding == Encoding::Cdr {
+        return decode_axes_cdr(data);
+    }
     let j: AxesJson = serde_json::from_slice(data).map_err(|e| e.to_string())?;
     let mut mode = [ModeKind::Position; 6];
     for (m, name) in mode.iter_mut().zip(&j.mode) {
-        *m = ModeKind::from_name(name).ok_or_else(|| format!("unknown mode `{name}`"))?;
+        *m = mode_named(name)?;
     }
     Ok(AxesRecord {
         t: j.t,
@@ -363,7 +302,15 @@ pub fn decode_axes(data: &[u8]) -> Result<AxesRecord, String> {
 }
 
 /// Reads a joints message.
-pub fn decode_joints(data: &[u8]) -> Result<JointsRecord, String> {
+pub fn decode_joints(data: &[u8], encoding: Encoding) -> Result<JointsRecord, String> {
+    if encoding == Encoding::Cdr {
+        let mut r = cdr::Reader::new(data)?;
+        return Ok(JointsRecord {
+            t: r.f64()?,
+            q_des: r.f64s()?,
+            q_act: r.f64s()?,
+        });
+    }
     let j: JointsJson = serde_json::from_slice(data).map_err(|e| e.to_string())?;
     Ok(JointsRecord {
         t: j.t,
@@ -373,7 +320,15 @@ pub fn decode_joints(data: &[u8]) -> Result<JointsRecord, String> {
 }
 
 /// Reads a wrench message.
-pub fn decode_wrench(data: &[u8]) -> Result<WrenchRecord, String> {
+pub fn decode_wrench(data: &[u8], encoding: Encoding) -> Result<WrenchRecord, String> {
+    if encoding == Encoding::Cdr {
+        let mut r = cdr::Reader::new(data)?;
+        return Ok(WrenchRecord {
+            t: r.f64()?,
+            force: r.f64s()?,
+            torque: r.f64s()?,
+        });
+    }
     let j: WrenchJson = serde_json::from_slice(data).map_err(|e| e.to_string())?;
     Ok(WrenchRecord {
         t: j.t,
@@ -383,7 +338,15 @@ pub fn decode_wrench(data: &[u8]) -> Result<WrenchRecord, String> {
 }
 
 /// Reads an event message.
-pub fn decode_event(data: &[u8]) -> Result<super::EventRecord, String> {
+pub fn decode_event(data: &[u8], encoding: Encoding) -> Result<super::EventRecord, String> {
+    if encoding == Encoding::Cdr {
+        let mut r = cdr::Reader::new(data)?;
+        return Ok(super::EventRecord {
+            t: r.f64()?,
+            line: r.u32()?,
+            text: r.string()?.to_owned(),
+        });
+    }
     let j: EventJson = serde_json::from_slice(data).map_err(|e| e.to_string())?;
     Ok(super::EventRecord {
         t: j.t,

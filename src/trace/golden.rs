@@ -478,12 +478,12 @@ pub fn bless(actual: &Trace, golden_path: &Path) -> Result<(), GoldenError> {
             })
         })?;
     }
-    write_trace(
-        &reduce(actual, every, false),
-        golden_path,
-        RecorderOptions::default(),
-    )
-    .map_err(err)?;
+    // Checked in: compressed hard (zstd 19), once per bless.
+    let options = RecorderOptions {
+        compression_level: 19,
+        ..RecorderOptions::default()
+    };
+    write_trace(&reduce(actual, every, false), golden_path, options).map_err(err)?;
     Ok(())
 }
 

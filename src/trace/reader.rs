@@ -12,7 +12,7 @@ use std::path::Path;
 use mcap::read::{ChunkFlattener, Options};
 use mcap::records::Record;
 
-use super::channels::{self, AXES, EVENTS, JOINTS, WRENCH};
+use super::channels::{self, Encoding, AXES, EVENTS, JOINTS, WRENCH};
 use super::record::{AxesRecord, EventRecord, JointsRecord, WrenchRecord};
 use super::TraceError;
 
@@ -84,7 +84,7 @@ fn read_bytes(bytes: &[u8]) -> Result<Trace, ReadError> {
     let records = ChunkFlattener::new_with_options(bytes, Options::IgnoreEndMagic.into())
         .map_err(|e| ReadError::NotATrace(e.to_string()))?;
     let mut trace = Trace::default();
-    let mut topics: HashMap<u16, String> = HashMap::new();
+    let mut topics: HashMap<u16, (String, Encoding)> = HashMap::new();
     let mut data_end = false;
     for record in records {
         let record = match record {
@@ -98,19 +98,22 @@ fn read_bytes(bytes: &[u8]) -> Result<Trace, ReadError> {
         };
         match record {
             Record::Channel(c) => {
-                if channels::ALL.contains(&c.topic.as_str()) && c.message_encoding != "json" {
-                    return Err(ReadError::NotATrace(format!(
-                        "channel {} has message encoding `{}`, not json",
-                        c.topic, c.message_encoding
-                    )));
-                }
-                topics.insert(c.id, c.topic);
-            }
-            Record::Message { header, data } => {
-                let Some(topic) = topics.get(&header.channel_id) else {
+                let Some(encoding) = Encoding::of(&c.message_encoding) else {
+                    if channels::ALL.contains(&c.topic.as_str()) {
+                        return Err(ReadError::NotATrace(format!(
+                            "channel {} has message encoding `{}`, not cdr or json",
+                            c.topic, c.message_encoding
+                        )));
+                    }
                     continue;
                 };
-                add_message(&mut trace, topic, &data)?;
+                topics.insert(c.id, (c.topic, encoding));
+            }
+            Record::Message { header, data } => {
+                let Some((topic, encoding)) = topics.get(&header.channel_id) else {
+                    continue;
+                };
+                add_message(&mut trace, topic, *encoding, &data)?;
             }
             Record::Metadata(m) => {
                 trace.metadata.insert(m.name, m.metadata);
@@ -128,7 +131,7 @@ fn read_bytes(bytes: &[u8]) -> Result<Trace, ReadError> {
     }
     if topics
         .values()
-        .all(|t| !channels::ALL.contains(&t.as_str()))
+        .all(|(t, _)| !channels::ALL.contains(&t.as_str()))
     {
         return Err(ReadError::NotATrace(
             "none of the /fprog channels is in it".into(),
@@ -137,24 +140,31 @@ fn read_bytes(bytes: &[u8]) -> Result<Trace, ReadError> {
     Ok(trace)
 }
 
-fn add_message(trace: &mut Trace, topic: &str, data: &[u8]) -> Result<(), ReadError> {
+fn add_message(
+    trace: &mut Trace,
+    topic: &str,
+    encoding: Encoding,
+    data: &[u8],
+) -> Result<(), ReadError> {
     match topic {
         AXES => {
-            let r = channels::decode_axes(data).map_err(|e| bad(AXES, trace.axes.len(), e))?;
+            let r = channels::decode_axes(data, encoding)
+                .map_err(|e| bad(AXES, trace.axes.len(), e))?;
             trace.axes.push(r);
         }
         JOINTS => {
-            let r =
-                channels::decode_joints(data).map_err(|e| bad(JOINTS, trace.joints.len(), e))?;
+            let r = channels::decode_joints(data, encoding)
+                .map_err(|e| bad(JOINTS, trace.joints.len(), e))?;
             trace.joints.push(r);
         }
         WRENCH => {
-            let r =
-                channels::decode_wrench(data).map_err(|e| bad(WRENCH, trace.wrench.len(), e))?;
+            let r = channels::decode_wrench(data, encoding)
+                .map_err(|e| bad(WRENCH, trace.wrench.len(), e))?;
             trace.wrench.push(r);
         }
         EVENTS => {
-            let r = channels::decode_event(data).map_err(|e| bad(EVENTS, trace.events.len(), e))?;
+            let r = channels::decode_event(data, encoding)
+                .map_err(|e| bad(EVENTS, trace.events.len(), e))?;
             trace.events.push(r);
         }
         _ => {}

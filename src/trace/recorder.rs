@@ -1,5 +1,5 @@
 //! The recorder: records handed in by the control loop go through a bounded
-//! queue to a writer thread that encodes them as JSON and writes a chunked,
+//! queue to a writer thread that encodes them as ROS 2 CDR and writes a chunked,
 //! compressed MCAP file.
 //!
 //! Invariants:
@@ -13,8 +13,7 @@
 //!   robot, where the cycle must not wait), or waits with [`OnFull::Wait`] (a
 //!   simulated target, which has no deadline); a record is never dropped.
 //! - Chunks are built in memory and written whole (mcap's buffered chunk mode),
-//!   and are small (256 KiB of JSON by default, about a third of a second of
-//!   cycles), so a writer killed at any byte leaves every completed chunk
+//!   and are small (256 KiB by default, about half a second of cycles), so a writer killed at any byte leaves every completed chunk
 //!   readable ([`super::read`] recovers them).
 //! - [`Recorder::finish`] writes the final state and the summary; dropping a
 //!   recorder without it (a runtime error, a panic unwinding, an interrupt)
@@ -182,8 +181,13 @@ impl Recorder {
             .create(file)?;
         let mut ids = [0u16; 4];
         for ((topic, (name, schema)), id) in ALL.iter().zip(channels::schemas()).zip(&mut ids) {
-            let schema_id = mcap.add_schema(name, "jsonschema", schema.as_bytes())?;
-            *id = mcap.add_channel(schema_id, topic, "json", &BTreeMap::new())?;
+            let schema_id = mcap.add_schema(name, channels::SCHEMA_ENCODING, schema.as_bytes())?;
+            *id = mcap.add_channel(
+                schema_id,
+                topic,
+                channels::MESSAGE_ENCODING,
+                &BTreeMap::new(),
+            )?;
         }
         for (name, metadata) in metadata {
             mcap.write_metadata(&mcap::records::Metadata { name, metadata })?;
