@@ -1,6 +1,7 @@
 //! Costs of recording: the push on the calling (control) thread per cycle
-//! (one AxesRecord and one JointsRecord), the JSON encoding, and the writer
-//! thread's throughput end to end (encode, compress, write), per compression.
+//! (one AxesRecord and one JointsRecord), the CDR encoding, and the writer
+//! thread's throughput end to end (encode, compress, write), per compression,
+//! and the file writers alone: the `mcap` crate's against fprog's chunk writer.
 //!
 //! Run: `cargo bench --bench trace`.
 
@@ -9,6 +10,7 @@ use std::time::{Duration, Instant};
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use fprog::trace::channels::{encode_axes, encode_joints};
+use fprog::trace::writer::{ChunkCompression, ChunkedWriter};
 use fprog::trace::{synthetic, Compression, OnFull, Recorder, RecorderOptions};
 
 fn temp(name: &str) -> std::path::PathBuf {
@@ -17,13 +19,13 @@ fn temp(name: &str) -> std::path::PathBuf {
 
 /// Pushes only: the writer is held at its start gate, so it never competes.
 fn push(c: &mut Criterion) {
-    let block = 4000u64; // 8000 messages: fits the default 8192 queue
+    let block = 8000u64; // one entry per cycle: fits the default 8192 queue
     let records: Vec<_> = (0..block)
         .map(|k| (synthetic::axes_at(k), synthetic::joints_at(k)))
         .collect();
     let mut group = c.benchmark_group("push");
     group.throughput(Throughput::Elements(1));
-    group.bench_function("axes+joints per cycle", |b| {
+    group.bench_function("cycle (axes+joints)", |b| {
         b.iter_custom(|iters| {
             let mut spent = Duration::ZERO;
             let mut left = iters;
@@ -39,8 +41,9 @@ fn push(c: &mut Criterion) {
                         .expect("create");
                 let start = Instant::now();
                 for (a, j) in &records[..n as usize] {
-                    recorder.axes(black_box(a)).expect("axes");
-                    recorder.joints(black_box(j)).expect("joints");
+                    recorder
+                        .cycle(black_box(a), black_box(j), None)
+                        .expect("cycle");
                 }
                 spent += start.elapsed();
                 let _ = open.send(());
@@ -59,10 +62,10 @@ fn encode(c: &mut Criterion) {
     let mut buffer = Vec::with_capacity(2048);
     let mut group = c.benchmark_group("encode");
     group.throughput(Throughput::Elements(1));
-    group.bench_function("axes json", |b| {
+    group.bench_function("axes cdr", |b| {
         b.iter(|| encode_axes(black_box(&a), &mut buffer))
     });
-    group.bench_function("joints json", |b| {
+    group.bench_function("joints cdr", |b| {
         b.iter(|| encode_joints(black_box(&j), &mut buffer))
     });
     group.finish();
@@ -98,8 +101,7 @@ fn writer(c: &mut Criterion) {
                         Recorder::create_with(&path, &synthetic::metadata(), options)
                             .expect("create");
                     for (a, j) in &records {
-                        recorder.axes(a).expect("axes");
-                        recorder.joints(j).expect("joints");
+                        recorder.cycle(a, j, None).expect("cycle");
                     }
                     let stats = recorder
                         .finish(&synthetic::final_state(cycles))
@@ -112,49 +114,50 @@ fn writer(c: &mut Criterion) {
     group.finish();
 }
 
-/// The MCAP library alone, on this thread: encode and write `cycles` cycles.
-fn mcap_only(c: &mut Criterion) {
+/// Encoding and writing `cycles` cycles on this thread, without the queue:
+/// the `mcap` crate's writer against fprog's chunk writer, same messages.
+fn file_writers(c: &mut Criterion) {
     let cycles = 20_000u64;
     let records: Vec<_> = (0..cycles)
         .map(|k| (synthetic::axes_at(k), synthetic::joints_at(k)))
         .collect();
-    let mut group = c.benchmark_group("mcap-only");
+    let encode = |k: usize, i: usize, buffer: &mut Vec<u8>| {
+        let (a, j) = &records[k];
+        if i == 0 {
+            encode_axes(a, buffer)
+        } else {
+            encode_joints(j, buffer)
+        }
+    };
+    let mut group = c.benchmark_group("file-writer");
     group.sample_size(10);
     group.throughput(Throughput::Elements(cycles));
-    let variants = [
-        ("zstd", Some(mcap::Compression::Zstd), true),
-        ("none", None, true),
-        ("none-no-crc", None, false),
-    ];
-    for (name, compression, crcs) in variants {
+    for (name, compression) in [
+        ("mcap-crate/zstd", Some(mcap::Compression::Zstd)),
+        ("mcap-crate/none", None),
+    ] {
         group.bench_function(name, |b| {
             b.iter(|| {
-                let file = std::fs::File::create(temp("mcap-only.mcap")).expect("file");
+                let file = std::fs::File::create(temp("mcap-crate.mcap")).expect("file");
                 let mut w = mcap::WriteOptions::new()
                     .compression(compression)
                     .compression_level(1)
                     .compression_threads(0)
                     .chunk_size(Some(256 * 1024))
                     .disable_seeking(true)
-                    .calculate_chunk_crcs(crcs)
-                    .calculate_data_section_crc(crcs)
-                    .create(file)
+                    .create(std::io::BufWriter::new(file))
                     .expect("writer");
-                let schema = w.add_schema("s", "jsonschema", b"{}").expect("schema");
+                let schema = w.add_schema("s", "ros2msg", b"float64 t").expect("schema");
                 let ids = [
-                    w.add_channel(schema, "/a", "json", &Default::default())
+                    w.add_channel(schema, "/a", "cdr", &Default::default())
                         .expect("a"),
-                    w.add_channel(schema, "/j", "json", &Default::default())
+                    w.add_channel(schema, "/j", "cdr", &Default::default())
                         .expect("j"),
                 ];
                 let mut buffer = Vec::with_capacity(2048);
-                for (k, (a, j)) in records.iter().enumerate() {
+                for k in 0..records.len() {
                     for (i, id) in ids.iter().enumerate() {
-                        if i == 0 {
-                            encode_axes(a, &mut buffer)
-                        } else {
-                            encode_joints(j, &mut buffer)
-                        }
+                        encode(k, i, &mut buffer);
                         let header = mcap::records::MessageHeader {
                             channel_id: *id,
                             sequence: k as u32,
@@ -168,8 +171,90 @@ fn mcap_only(c: &mut Criterion) {
             })
         });
     }
+    for (name, compression) in [
+        ("chunked/zstd", ChunkCompression::Zstd(1)),
+        ("chunked/zstd-fast3", ChunkCompression::Zstd(-3)),
+        ("chunked/lz4", ChunkCompression::Lz4(0)),
+        ("chunked/none", ChunkCompression::None),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let file = std::fs::File::create(temp("chunked.mcap")).expect("file");
+                let out = std::io::BufWriter::new(file);
+                let mut w = ChunkedWriter::new(out, "", "bench", compression).expect("writer");
+                let schema = w.add_schema("s", "ros2msg", b"float64 t").expect("schema");
+                let ids = [
+                    w.add_channel(schema, "/a", "cdr").expect("a"),
+                    w.add_channel(schema, "/j", "cdr").expect("j"),
+                ];
+                let mut buffer = Vec::with_capacity(2048);
+                for k in 0..records.len() {
+                    for (i, id) in ids.iter().enumerate() {
+                        encode(k, i, &mut buffer);
+                        w.message(*id, k as u32, k as u64 * 2_000_000, &buffer);
+                    }
+                    if w.chunk_len() >= 256 * 1024 {
+                        w.close_chunk().expect("chunk");
+                    }
+                }
+                black_box(w.finish().expect("finish").1.bytes)
+            })
+        });
+    }
     group.finish();
 }
 
-criterion_group!(benches, push, encode, writer, mcap_only);
+/// Whole programs as `fprog run` runs them, once without a trace and once
+/// recording one (recorder start, every cycle, finish): the cost of recording
+/// is the ratio of the two.
+fn programs(c: &mut Criterion) {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let options = fprog::check::Options::default();
+    let mut group = c.benchmark_group("program");
+    group.sample_size(10);
+    for (name, file) in [
+        (
+            "grinding (r2, 10.6 s)",
+            "../shared/spec/examples/grinding.fprog",
+        ),
+        (
+            "switch_over (decoupled, 1.7 s)",
+            "../shared/spec/examples/switch_over.fprog",
+        ),
+    ] {
+        let checked = fprog::check::check_path(&root.join(file), &options).expect("checks");
+        let run = fprog::interp::RunOptions::default();
+        group.bench_function(BenchmarkId::new(name, "no trace"), |b| {
+            b.iter(|| {
+                let mut observer = fprog::interp::NoObserver;
+                fprog::interp::run_checked(&checked, &run, &mut observer, &mut std::io::sink())
+                    .expect("runs")
+            })
+        });
+        group.bench_function(BenchmarkId::new(name, "trace"), |b| {
+            b.iter(|| {
+                let meta = fprog::trace::Metadata::new(file, "", 1);
+                let recorder_options = RecorderOptions {
+                    on_full: OnFull::Wait,
+                    ..RecorderOptions::default()
+                };
+                let mut recorder =
+                    Recorder::create_with(&temp("program.mcap"), &meta, recorder_options)
+                        .expect("recorder");
+                let outcome =
+                    fprog::interp::run_checked(&checked, &run, &mut recorder, &mut std::io::sink())
+                        .expect("runs");
+                let state = fprog::trace::FinalState {
+                    t: outcome.time,
+                    p_act: [0.0; 6],
+                    outcome: fprog::trace::Outcome::Ok,
+                };
+                black_box(recorder.finish(&state).expect("finish").bytes)
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, push, encode, writer, file_writers, programs);
 criterion_main!(benches);

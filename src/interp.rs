@@ -87,6 +87,23 @@ impl Observer for crate::trace::Trace {
     }
 }
 
+/// A trace recorder is an observer that queues every record for its writer
+/// thread (no I/O, no allocation per cycle).
+impl Observer for crate::trace::Recorder {
+    fn cycle(
+        &mut self,
+        axes: &AxesRecord,
+        joints: &JointsRecord,
+        wrench: Option<&WrenchRecord>,
+    ) -> Result<(), String> {
+        crate::trace::Recorder::cycle(self, axes, joints, wrench).map_err(|e| e.to_string())
+    }
+    fn event(&mut self, t: f64, line: u32, text: &str) {
+        // An event that cannot be queued shows up as a trace error at the next cycle.
+        let _ = crate::trace::Recorder::event(self, t, line, text);
+    }
+}
+
 impl<O: Observer + ?Sized> Observer for &mut O {
     fn cycle(
         &mut self,

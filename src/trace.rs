@@ -19,6 +19,7 @@ pub mod reader;
 pub mod record;
 pub mod recorder;
 pub mod synthetic;
+pub mod writer;
 
 pub use error::TraceError;
 pub use export::{summary, write_csv};

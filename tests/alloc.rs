@@ -77,3 +77,48 @@ fn the_r2_hybrid_task_holds_its_force_and_allocates_nothing() {
     let f = ls.task_measurement();
     assert!((f[2] + 5.0).abs() < 0.05, "{f:?}");
 }
+
+/// Recording every cycle (axes, joints and a wrench sample) to a live trace
+/// allocates nothing on the control thread; the writer thread does the rest.
+#[test]
+fn recording_a_cycle_allocates_nothing_on_the_control_thread() {
+    use fprog::trace::{synthetic, JointsRecord, OnFull, Recorder, RecorderOptions, WrenchRecord};
+    let path = std::env::temp_dir().join(format!("fprog-alloc-{}.mcap", std::process::id()));
+    let options = RecorderOptions {
+        on_full: OnFull::Wait,
+        ..RecorderOptions::default()
+    };
+    let mut recorder =
+        Recorder::create_with(&path, &synthetic::metadata(), options).expect("create");
+    let mut ls = common::six_axis_force_task();
+    let before = allocations();
+    for _ in 0..2000 {
+        ls.cycle().expect("cycle");
+        let axes = ls.record();
+        let joints = JointsRecord {
+            t: axes.t,
+            ..JointsRecord::default()
+        };
+        let wrench = WrenchRecord {
+            t: axes.t,
+            force: [axes.f_act[0], axes.f_act[1], axes.f_act[2]],
+            torque: [0.0; 3],
+        };
+        recorder
+            .cycle(&axes, &joints, Some(&wrench))
+            .expect("record");
+    }
+    let after = allocations();
+    let stats = recorder
+        .finish(&synthetic::final_state(2000))
+        .expect("finish");
+    assert_eq!(stats.axes, 2000);
+    assert_eq!(stats.wrench, 2000);
+    assert_eq!(
+        after - before,
+        0,
+        "{} allocations in 2000 recorded cycles",
+        after - before
+    );
+    let _ = std::fs::remove_file(&path);
+}

@@ -69,6 +69,76 @@ fn three_seconds_read_back_exactly() {
     }
 }
 
+/// The summary section and its indexes, as the `mcap` crate's indexed
+/// reader uses them (Foxglove seeks the same way): statistics, the chunk
+/// indexes with each chunk's messages, and every metadata index pointing at
+/// its record; for zstd, lz4 and uncompressed chunks.
+#[test]
+fn summary_and_indexes_agree_with_the_data() {
+    let cycles = 1500;
+    for compression in [
+        trace::Compression::Zstd,
+        trace::Compression::Lz4,
+        trace::Compression::None,
+    ] {
+        let path = temp(&format!("indexed-{compression:?}.mcap"));
+        let options = RecorderOptions {
+            compression,
+            ..waiting(64 * 1024)
+        };
+        let mut recorder =
+            Recorder::create_with(&path, &synthetic::metadata(), options).expect("create");
+        record(&mut recorder, cycles);
+        let stats = recorder
+            .finish(&synthetic::final_state(cycles))
+            .expect("finish");
+        let bytes = std::fs::read(&path).expect("read file");
+        assert_eq!(stats.bytes, bytes.len() as u64);
+        let summary = mcap::Summary::read(&bytes)
+            .expect("summary")
+            .expect("a summary section");
+        let st = summary.stats.as_ref().expect("statistics");
+        assert_eq!(st.message_count, 3 * cycles + 3, "{compression:?}");
+        assert_eq!(st.chunk_count as usize, summary.chunk_indexes.len());
+        assert_eq!(st.chunk_count, stats.chunks);
+        assert!(stats.chunks > 3, "{} chunks", stats.chunks);
+        assert_eq!(summary.channels.len(), 4);
+        assert_eq!(summary.schemas.len(), 4);
+        let mut through_index = 0;
+        let mut last_end = 0;
+        for index in &summary.chunk_indexes {
+            assert!(index.message_start_time >= last_end, "chunks in time order");
+            last_end = index.message_end_time;
+            for message in summary.stream_chunk(&bytes, index).expect("chunk") {
+                let m = message.expect("message");
+                assert!(m.log_time >= index.message_start_time);
+                assert!(m.log_time <= index.message_end_time);
+                through_index += 1;
+            }
+        }
+        assert_eq!(through_index, st.message_count);
+        let names: Vec<&str> = summary
+            .metadata_indexes
+            .iter()
+            .map(|m| m.name.as_str())
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "fprog.program",
+                "fprog.parameters",
+                "fprog.run",
+                "fprog.final"
+            ]
+        );
+        for index in &summary.metadata_indexes {
+            let start = index.offset as usize;
+            let record = &bytes[start..start + index.length as usize];
+            assert_eq!(record[0], mcap::records::op::METADATA);
+        }
+    }
+}
+
 #[test]
 fn write_trace_then_read_is_identity() {
     let expected = synthetic::trace(700);
@@ -140,8 +210,8 @@ fn a_file_cut_anywhere_keeps_every_completed_chunk() {
             assert_eq!(total(&inside), total(&at_end), "cut inside chunk {}", k + 1);
         }
     }
-    // Only the first chunk (schemas and channels) holds no message.
-    assert_eq!(growing, chunk_ends.len() - 1);
+    // Schemas and channels precede the chunks: every chunk adds messages.
+    assert_eq!(growing, chunk_ends.len());
     assert_eq!(previous, total(&whole));
 }
 

@@ -12,7 +12,7 @@ pub enum TraceError {
     /// The bounded queue to the writer thread was full: the writer fell behind.
     #[error(
         "trace queue full at t = {t} s on {channel}: the trace writer fell behind \
-         (queue of {capacity} messages); nothing was dropped, the run must stop \
+         (queue of {capacity} entries); nothing was dropped, the run must stop \
          (or record with `OnFull::Wait` on a simulated target)"
     )]
     QueueFull {
@@ -20,7 +20,7 @@ pub enum TraceError {
         channel: &'static str,
         /// The time of that record (s).
         t: f64,
-        /// The queue capacity in messages.
+        /// The queue capacity in entries.
         capacity: usize,
     },
     /// A record held a NaN or an infinity; nothing of it was written.

@@ -12,9 +12,10 @@
 //! - A full queue is [`TraceError::QueueFull`] with [`OnFull::Error`] (a real
 //!   robot, where the cycle must not wait), or waits with [`OnFull::Wait`] (a
 //!   simulated target, which has no deadline); a record is never dropped.
-//! - Chunks are built in memory and written whole (mcap's buffered chunk mode),
-//!   and are small (256 KiB by default, about half a second of cycles), so a writer killed at any byte leaves every completed chunk
-//!   readable ([`super::read`] recovers them).
+//! - Chunks are built in memory, compressed in one call and written whole
+//!   ([`super::writer`]), and are small (256 KiB by default, about half a
+//!   second of cycles), so a writer killed at any byte leaves every completed
+//!   chunk readable ([`super::read`] recovers them).
 //! - [`Recorder::finish`] writes the final state and the summary; dropping a
 //!   recorder without it (a runtime error, a panic unwinding, an interrupt)
 //!   still finishes the file, with `outcome = aborted`.
@@ -27,12 +28,11 @@ use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TryRecvError, TrySendE
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use mcap::records::MessageHeader;
-
 use super::channels::{self, ALL};
 use super::meta::{FinalState, Metadata, FINAL};
 use super::reader::Trace;
 use super::record::{AxesRecord, EventRecord, JointsRecord, WrenchRecord};
+use super::writer::{ChunkCompression, ChunkedWriter};
 use super::TraceError;
 
 /// What a push does when the queue to the writer is full.
@@ -60,7 +60,8 @@ pub enum Compression {
 /// How a [`Recorder`] is set up; [`RecorderOptions::default`] suits most runs.
 #[derive(Debug)]
 pub struct RecorderOptions {
-    /// Capacity of the queue to the writer thread, in messages (default 8192).
+    /// Capacity of the queue to the writer thread, in entries (default 8192):
+    /// a cycle pushed with [`Recorder::cycle`] is one entry, so is an event.
     pub queue_capacity: usize,
     /// Target size of a chunk before compression, in bytes (default 256 KiB);
     /// the writer thread closes a chunk and flushes it to the file when it is
@@ -68,8 +69,9 @@ pub struct RecorderOptions {
     pub chunk_size: u64,
     /// Chunk compression (default zstd).
     pub compression: Compression,
-    /// The zstd or lz4 level (default 1: fast; golden files use 19).
-    pub compression_level: u32,
+    /// The zstd or lz4 level (default 1: fast; golden files use 19;
+    /// negative values are zstd's fast modes, 0 for lz4).
+    pub compression_level: i32,
     /// What a push does on a full queue (default [`OnFull::Error`]).
     pub on_full: OnFull,
     /// When set, the writer thread writes nothing until it receives a message
@@ -112,6 +114,8 @@ pub struct TraceStats {
 
 /// One queued item.
 enum Item {
+    /// One control cycle: one queue slot instead of two or three.
+    Cycle(AxesRecord, JointsRecord, Option<WrenchRecord>),
     Axes(AxesRecord),
     Joints(JointsRecord),
     Wrench(WrenchRecord),
@@ -161,38 +165,26 @@ impl Recorder {
             path: path.to_owned(),
             source,
         };
-        // Buffered: mcap writes the message indexes after each chunk in many
-        // small pieces. The writer thread flushes after every chunk.
         let file = BufWriter::with_capacity(64 * 1024, File::create(path).map_err(io)?);
         let compression = match options.compression {
-            Compression::Zstd => Some(mcap::Compression::Zstd),
-            Compression::Lz4 => Some(mcap::Compression::Lz4),
-            Compression::None => None,
+            Compression::Zstd => ChunkCompression::Zstd(options.compression_level),
+            Compression::Lz4 => ChunkCompression::Lz4(options.compression_level.max(0) as u32),
+            Compression::None => ChunkCompression::None,
         };
-        let mut mcap = mcap::WriteOptions::new()
-            .profile("")
-            .library(format!("fprog-{}", env!("CARGO_PKG_VERSION")))
-            .compression(compression)
-            .compression_level(options.compression_level)
-            .compression_threads(0)
-            // Chunks are closed by the writer thread (`WriterState::write`).
-            .chunk_size(None)
-            .disable_seeking(true)
-            .create(file)?;
+        let library = format!("fprog-{}", env!("CARGO_PKG_VERSION"));
+        let mut mcap = ChunkedWriter::new(file, "", &library, compression).map_err(io)?;
         let mut ids = [0u16; 4];
         for ((topic, (name, schema)), id) in ALL.iter().zip(channels::schemas()).zip(&mut ids) {
-            let schema_id = mcap.add_schema(name, channels::SCHEMA_ENCODING, schema.as_bytes())?;
-            *id = mcap.add_channel(
-                schema_id,
-                topic,
-                channels::MESSAGE_ENCODING,
-                &BTreeMap::new(),
-            )?;
+            let schema_id = mcap
+                .add_schema(name, channels::SCHEMA_ENCODING, schema.as_bytes())
+                .map_err(io)?;
+            *id = mcap
+                .add_channel(schema_id, topic, channels::MESSAGE_ENCODING)
+                .map_err(io)?;
         }
         for (name, metadata) in metadata {
-            mcap.write_metadata(&mcap::records::Metadata { name, metadata })?;
+            mcap.write_metadata(&name, &metadata).map_err(io)?;
         }
-        mcap.flush()?;
         let capacity = options.queue_capacity.max(1);
         let (sender, receiver) = sync_channel(capacity);
         let state = WriterState {
@@ -202,7 +194,6 @@ impl Recorder {
             sequence: [0; 4],
             buffer: Vec::with_capacity(1024),
             chunk_size: options.chunk_size,
-            chunk_bytes: 0,
         };
         let gate = options.start_gate;
         let writer = std::thread::Builder::new()
@@ -278,12 +269,13 @@ impl Recorder {
         joints: &JointsRecord,
         wrench: Option<&WrenchRecord>,
     ) -> Result<(), TraceError> {
-        self.axes(axes)?;
-        self.joints(joints)?;
+        channels::check_axes(axes)?;
+        channels::check_joints(joints)?;
         if let Some(w) = wrench {
-            self.wrench(w)?;
+            channels::check_wrench(w)?;
         }
-        Ok(())
+        let item = Item::Cycle(*axes, *joints, wrench.copied());
+        self.push(item, channels::AXES, axes.t)
     }
 
     /// Queues one `/fprog/wrench` message (per sensor sample; no I/O, no allocation).
@@ -356,15 +348,13 @@ impl Drop for Recorder {
 
 /// The writer thread's side.
 struct WriterState {
-    mcap: mcap::Writer<BufWriter<File>>,
+    mcap: ChunkedWriter<BufWriter<File>>,
     path: PathBuf,
     ids: [u16; 4],
     sequence: [u32; 4],
     buffer: Vec<u8>,
     /// Target uncompressed size of a chunk.
     chunk_size: u64,
-    /// Uncompressed bytes in the current chunk.
-    chunk_bytes: u64,
 }
 
 impl WriterState {
@@ -382,41 +372,39 @@ impl WriterState {
             }
         }
         let record = final_state.unwrap_or_else(FinalState::aborted_record);
-        self.mcap.write_metadata(&mcap::records::Metadata {
-            name: FINAL.to_owned(),
-            metadata: record,
-        })?;
-        let summary = self.mcap.finish()?;
-        let stats = summary.stats.unwrap_or_default();
+        let io = |source| TraceError::Io {
+            path: self.path.clone(),
+            source,
+        };
+        self.mcap.write_metadata(FINAL, &record).map_err(io)?;
+        let (_file, summary) = self.mcap.finish().map_err(io)?;
         let count = |i: usize| {
-            stats
+            summary
                 .channel_message_counts
                 .get(&self.ids[i])
                 .copied()
                 .unwrap_or(0)
         };
-        let io = |source| TraceError::Io {
-            path: self.path.clone(),
-            source,
-        };
-        let file = self
-            .mcap
-            .into_inner()
-            .into_inner()
-            .map_err(|e| io(e.into_error()))?;
-        let bytes = file.metadata().map(|m| m.len()).unwrap_or(0);
         Ok(TraceStats {
             path: self.path.clone(),
             axes: count(0),
             joints: count(1),
             wrench: count(2),
             events: count(3),
-            chunks: stats.chunk_count,
-            bytes,
+            chunks: summary.chunks,
+            bytes: summary.bytes,
         })
     }
 
     fn write(&mut self, item: Item) -> Result<(), TraceError> {
+        if let Item::Cycle(axes, joints, wrench) = item {
+            self.write(Item::Axes(axes))?;
+            self.write(Item::Joints(joints))?;
+            if let Some(w) = wrench {
+                self.write(Item::Wrench(w))?;
+            }
+            return Ok(());
+        }
         let (index, t) = match &item {
             Item::Axes(r) => {
                 channels::encode_axes(r, &mut self.buffer);
@@ -434,23 +422,18 @@ impl WriterState {
                 channels::encode_event(e.t, e.line, &e.text, &mut self.buffer);
                 (3, e.t)
             }
-            Item::Finish(_) => return Ok(()),
+            Item::Cycle(..) | Item::Finish(_) => return Ok(()),
         };
         let time = nanoseconds(t);
-        let header = MessageHeader {
-            channel_id: self.ids[index],
-            sequence: self.sequence[index],
-            log_time: time,
-            publish_time: time,
-        };
+        self.mcap
+            .message(self.ids[index], self.sequence[index], time, &self.buffer);
         self.sequence[index] = self.sequence[index].wrapping_add(1);
-        self.mcap.write_to_known_channel(&header, &self.buffer)?;
-        // Message record: opcode, length, 22 header bytes, the data.
-        self.chunk_bytes += 31 + self.buffer.len() as u64;
-        if self.chunk_bytes >= self.chunk_size {
+        if self.mcap.chunk_len() as u64 >= self.chunk_size {
             // Close the chunk and push it to the file, so that it survives a kill.
-            self.mcap.flush()?;
-            self.chunk_bytes = 0;
+            self.mcap.close_chunk().map_err(|source| TraceError::Io {
+                path: self.path.clone(),
+                source,
+            })?;
         }
         Ok(())
     }

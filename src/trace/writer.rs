@@ -1,0 +1,427 @@
+//! A streaming MCAP writer that compresses each chunk in one call.
+//!
+//! The `mcap` crate's writer feeds every field of every message separately
+//! through CRC and streaming-compression layers; with about ten small writes
+//! per message that costs 2 µs per control cycle (`cargo bench --bench
+//! trace`, `mcap-crate`), four times the whole simulated cycle. This writer
+//! appends message records to a plain buffer and compresses and checksums the
+//! finished chunk at once. It writes what the crate's reader and the official
+//! readers expect; the records it writes are the crate's own
+//! ([`mcap::records`]) serialized by the crate's `binrw` definitions, except
+//! the per-message record, which is laid out here (opcode, length, channel,
+//! sequence, times, data: MCAP specification, "Message").
+//!
+//! Invariants:
+//! - The file is a valid MCAP prefix after every [`ChunkedWriter::close_chunk`]:
+//!   each chunk record is written whole, followed by its message indexes, and
+//!   the output is flushed, so a writer killed at any byte leaves every
+//!   completed chunk readable.
+//! - [`ChunkedWriter::finish`] writes the data end, the summary (schemas,
+//!   channels, statistics, chunk and metadata indexes), the summary offsets and
+//!   the footer, so readers can seek by index.
+//! - CRCs: every chunk's uncompressed CRC-32 is written; the data-section and
+//!   summary CRCs are 0, which the specification defines as "not computed".
+//! - The buffers grow to a chunk's size once and are reused.
+
+use std::collections::BTreeMap;
+use std::io::{self, Cursor, Write};
+
+use binrw::BinWrite;
+use mcap::records::{self, op};
+
+/// The chunk compression.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum ChunkCompression {
+    /// zstd at a level (negative levels are zstd's fast modes).
+    Zstd(i32),
+    /// lz4 frames at a level.
+    Lz4(u32),
+    /// Stored uncompressed.
+    None,
+}
+
+impl ChunkCompression {
+    fn name(self) -> &'static str {
+        match self {
+            ChunkCompression::Zstd(_) => "zstd",
+            ChunkCompression::Lz4(_) => "lz4",
+            ChunkCompression::None => "",
+        }
+    }
+}
+
+/// What [`ChunkedWriter::finish`] reports.
+#[derive(Clone, PartialEq, Eq, Debug, Default)]
+pub struct WriterSummary {
+    /// Messages per channel id.
+    pub channel_message_counts: BTreeMap<u16, u64>,
+    /// Chunks written.
+    pub chunks: u32,
+    /// Bytes written in all.
+    pub bytes: u64,
+}
+
+/// The open chunk: its uncompressed records and message indexes.
+#[derive(Default)]
+struct Chunk {
+    records: Vec<u8>,
+    /// (first, last) log time of its messages.
+    times: Option<(u64, u64)>,
+    /// Message index entries per channel id.
+    indexes: BTreeMap<u16, Vec<records::MessageIndexEntry>>,
+}
+
+/// Writes an MCAP file; see the module doc.
+pub struct ChunkedWriter<W: Write> {
+    out: W,
+    /// Bytes written to `out` so far.
+    position: u64,
+    compression: ChunkCompression,
+    zstd: Option<zstd::bulk::Compressor<'static>>,
+    chunk: Chunk,
+    compressed: Vec<u8>,
+    scratch: Vec<u8>,
+    schemas: Vec<(records::SchemaHeader, Vec<u8>)>,
+    channels: Vec<records::Channel>,
+    chunk_indexes: Vec<records::ChunkIndex>,
+    metadata_indexes: Vec<records::MetadataIndex>,
+    statistics: records::Statistics,
+}
+
+fn binrw_error(e: binrw::Error) -> io::Error {
+    io::Error::other(e.to_string())
+}
+
+/// Serializes a `binrw` record body into `out` (cleared first).
+fn body<T>(value: &T, out: &mut Vec<u8>) -> io::Result<()>
+where
+    T: for<'a> BinWrite<Args<'a> = ()>,
+{
+    out.clear();
+    value.write_le(&mut Cursor::new(out)).map_err(binrw_error)
+}
+
+impl<W: Write> ChunkedWriter<W> {
+    /// Writes the magic and the header record.
+    pub fn new(
+        out: W,
+        profile: &str,
+        library: &str,
+        compression: ChunkCompression,
+    ) -> io::Result<ChunkedWriter<W>> {
+        let zstd = match compression {
+            ChunkCompression::Zstd(level) => Some(zstd::bulk::Compressor::new(level)?),
+            _ => None,
+        };
+        let mut w = ChunkedWriter {
+            out,
+            position: 0,
+            compression,
+            zstd,
+            chunk: Chunk::default(),
+            compressed: Vec::new(),
+            scratch: Vec::new(),
+            schemas: Vec::new(),
+            channels: Vec::new(),
+            chunk_indexes: Vec::new(),
+            metadata_indexes: Vec::new(),
+            statistics: records::Statistics::default(),
+        };
+        w.put(mcap::MAGIC)?;
+        let header = records::Header {
+            profile: profile.to_owned(),
+            library: library.to_owned(),
+        };
+        w.record(op::HEADER, &header)?;
+        Ok(w)
+    }
+
+    fn put(&mut self, bytes: &[u8]) -> io::Result<()> {
+        self.out.write_all(bytes)?;
+        self.position += bytes.len() as u64;
+        Ok(())
+    }
+
+    /// Writes opcode, length and a body already in `scratch`.
+    fn put_scratch(&mut self, opcode: u8) -> io::Result<()> {
+        let scratch = std::mem::take(&mut self.scratch);
+        let result = self
+            .put(&[opcode])
+            .and_then(|()| self.put(&(scratch.len() as u64).to_le_bytes()))
+            .and_then(|()| self.put(&scratch));
+        self.scratch = scratch;
+        result
+    }
+
+    fn record<T>(&mut self, opcode: u8, value: &T) -> io::Result<()>
+    where
+        T: for<'a> BinWrite<Args<'a> = ()>,
+    {
+        body(value, &mut self.scratch)?;
+        self.put_scratch(opcode)
+    }
+
+    fn schema_body(
+        header: &records::SchemaHeader,
+        data: &[u8],
+        out: &mut Vec<u8>,
+    ) -> io::Result<()> {
+        body(header, out)?;
+        out.extend_from_slice(&(data.len() as u32).to_le_bytes());
+        out.extend_from_slice(data);
+        Ok(())
+    }
+
+    /// Adds a schema (written at once and again in the summary); returns its id.
+    pub fn add_schema(&mut self, name: &str, encoding: &str, data: &[u8]) -> io::Result<u16> {
+        let header = records::SchemaHeader {
+            id: self.schemas.len() as u16 + 1,
+            name: name.to_owned(),
+            encoding: encoding.to_owned(),
+        };
+        let mut scratch = std::mem::take(&mut self.scratch);
+        Self::schema_body(&header, data, &mut scratch)?;
+        self.scratch = scratch;
+        self.put_scratch(op::SCHEMA)?;
+        let id = header.id;
+        self.schemas.push((header, data.to_owned()));
+        Ok(id)
+    }
+
+    /// Adds a channel (written at once and again in the summary); returns its id.
+    pub fn add_channel(&mut self, schema_id: u16, topic: &str, encoding: &str) -> io::Result<u16> {
+        let channel = records::Channel {
+            id: self.channels.len() as u16 + 1,
+            schema_id,
+            topic: topic.to_owned(),
+            message_encoding: encoding.to_owned(),
+            metadata: BTreeMap::new(),
+        };
+        self.record(op::CHANNEL, &channel)?;
+        let id = channel.id;
+        self.statistics.channel_message_counts.insert(id, 0);
+        self.channels.push(channel);
+        Ok(id)
+    }
+
+    /// Writes a metadata record between chunks (the open chunk is closed first).
+    pub fn write_metadata(
+        &mut self,
+        name: &str,
+        metadata: &BTreeMap<String, String>,
+    ) -> io::Result<()> {
+        self.close_chunk()?;
+        let offset = self.position;
+        let record = records::Metadata {
+            name: name.to_owned(),
+            metadata: metadata.clone(),
+        };
+        self.record(op::METADATA, &record)?;
+        self.metadata_indexes.push(records::MetadataIndex {
+            offset,
+            length: self.position - offset,
+            name: name.to_owned(),
+        });
+        self.statistics.metadata_count += 1;
+        Ok(())
+    }
+
+    /// Appends a message record to the open chunk (no I/O).
+    pub fn message(&mut self, channel_id: u16, sequence: u32, log_time: u64, data: &[u8]) {
+        let chunk = &mut self.chunk;
+        chunk
+            .indexes
+            .entry(channel_id)
+            .or_default()
+            .push(records::MessageIndexEntry {
+                log_time,
+                offset: chunk.records.len() as u64,
+            });
+        chunk.times = Some(match chunk.times {
+            None => (log_time, log_time),
+            Some((first, last)) => (first.min(log_time), last.max(log_time)),
+        });
+        let r = &mut chunk.records;
+        r.push(op::MESSAGE);
+        r.extend_from_slice(&(22 + data.len() as u64).to_le_bytes());
+        r.extend_from_slice(&channel_id.to_le_bytes());
+        r.extend_from_slice(&sequence.to_le_bytes());
+        r.extend_from_slice(&log_time.to_le_bytes());
+        r.extend_from_slice(&log_time.to_le_bytes()); // publish time
+        r.extend_from_slice(data);
+        let stats = &mut self.statistics;
+        stats.message_count += 1;
+        *stats.channel_message_counts.entry(channel_id).or_insert(0) += 1;
+        if stats.message_count == 1 {
+            stats.message_start_time = log_time;
+        }
+        stats.message_start_time = stats.message_start_time.min(log_time);
+        stats.message_end_time = stats.message_end_time.max(log_time);
+    }
+
+    /// Uncompressed bytes in the open chunk.
+    pub fn chunk_len(&self) -> usize {
+        self.chunk.records.len()
+    }
+
+    /// Compresses the open chunk and writes it with its message indexes,
+    /// then flushes the output. Nothing happens when the chunk is empty.
+    pub fn close_chunk(&mut self) -> io::Result<()> {
+        let Some((start, end)) = self.chunk.times else {
+            return Ok(());
+        };
+        let raw = &self.chunk.records;
+        self.compressed.clear();
+        let data: &[u8] = match self.compression {
+            ChunkCompression::None => raw,
+            ChunkCompression::Zstd(_) => {
+                let bound = zstd::zstd_safe::compress_bound(raw.len());
+                self.compressed.reserve(bound);
+                let zstd = self.zstd.as_mut().expect("a zstd context with zstd");
+                zstd.compress_to_buffer(raw, &mut self.compressed)?;
+                &self.compressed
+            }
+            ChunkCompression::Lz4(level) => {
+                let mut encoder = lz4::EncoderBuilder::new()
+                    .level(level)
+                    .block_checksum(lz4::liblz4::BlockChecksum::NoBlockChecksum)
+                    .build(std::mem::take(&mut self.compressed))?;
+                encoder.write_all(raw)?;
+                let (buffer, result) = encoder.finish();
+                result?;
+                self.compressed = buffer;
+                &self.compressed
+            }
+        };
+        let header = records::ChunkHeader {
+            message_start_time: start,
+            message_end_time: end,
+            uncompressed_size: raw.len() as u64,
+            uncompressed_crc: crc32fast::hash(raw),
+            compression: self.compression.name().to_owned(),
+            compressed_size: data.len() as u64,
+        };
+        let mut head = std::mem::take(&mut self.scratch);
+        body(&header, &mut head)?;
+        let chunk_start = self.position;
+        let length = head.len() as u64 + data.len() as u64;
+        let mut frame = [0u8; 9];
+        frame[0] = op::CHUNK;
+        frame[1..].copy_from_slice(&length.to_le_bytes());
+        // `data` borrows self's buffers: write through the fields directly.
+        self.out.write_all(&frame)?;
+        self.out.write_all(&head)?;
+        self.out.write_all(data)?;
+        self.position += 9 + length;
+        self.scratch = head;
+
+        let indexes_start = self.position;
+        let mut offsets = BTreeMap::new();
+        let indexes = std::mem::take(&mut self.chunk.indexes);
+        for (channel_id, entries) in indexes {
+            offsets.insert(channel_id, self.position);
+            let index = records::MessageIndex {
+                channel_id,
+                records: entries,
+            };
+            self.record(op::MESSAGE_INDEX, &index)?;
+        }
+        self.chunk_indexes.push(records::ChunkIndex {
+            message_start_time: start,
+            message_end_time: end,
+            chunk_start_offset: chunk_start,
+            chunk_length: 9 + length,
+            message_index_offsets: offsets,
+            message_index_length: self.position - indexes_start,
+            compression: self.compression.name().to_owned(),
+            compressed_size: header.compressed_size,
+            uncompressed_size: header.uncompressed_size,
+        });
+        self.statistics.chunk_count += 1;
+        self.chunk.records.clear();
+        self.chunk.times = None;
+        self.out.flush()
+    }
+
+    /// Closes the open chunk, writes the data end, the summary and the
+    /// footer, and returns the output and what was written.
+    pub fn finish(mut self) -> io::Result<(W, WriterSummary)> {
+        self.close_chunk()?;
+        self.record(
+            op::DATA_END,
+            &records::DataEnd {
+                data_section_crc: 0,
+            },
+        )?;
+        let summary_start = self.position;
+        let mut offsets = Vec::new();
+
+        let group = self.position;
+        let schemas = std::mem::take(&mut self.schemas);
+        for (header, data) in &schemas {
+            let mut scratch = std::mem::take(&mut self.scratch);
+            Self::schema_body(header, data, &mut scratch)?;
+            self.scratch = scratch;
+            self.put_scratch(op::SCHEMA)?;
+        }
+        offsets.push((op::SCHEMA, group));
+
+        let group = self.position;
+        for channel in std::mem::take(&mut self.channels) {
+            self.record(op::CHANNEL, &channel)?;
+        }
+        offsets.push((op::CHANNEL, group));
+
+        let group = self.position;
+        self.statistics.schema_count = schemas.len() as u16;
+        self.statistics.channel_count = self.statistics.channel_message_counts.len() as u32;
+        let statistics = self.statistics.clone();
+        self.record(op::STATISTICS, &statistics)?;
+        offsets.push((op::STATISTICS, group));
+
+        let group = self.position;
+        for index in std::mem::take(&mut self.chunk_indexes) {
+            self.record(op::CHUNK_INDEX, &index)?;
+        }
+        offsets.push((op::CHUNK_INDEX, group));
+
+        let group = self.position;
+        for index in std::mem::take(&mut self.metadata_indexes) {
+            self.record(op::METADATA_INDEX, &index)?;
+        }
+        offsets.push((op::METADATA_INDEX, group));
+
+        // Group lengths: each group ends where the next begins.
+        let summary_offset_start = self.position;
+        let ends: Vec<u64> = offsets
+            .iter()
+            .skip(1)
+            .map(|(_, start)| *start)
+            .chain([summary_offset_start])
+            .collect();
+        for ((opcode, start), end) in offsets.into_iter().zip(ends) {
+            if end > start {
+                let offset = records::SummaryOffset {
+                    group_opcode: opcode,
+                    group_start: start,
+                    group_length: end - start,
+                };
+                self.record(op::SUMMARY_OFFSET, &offset)?;
+            }
+        }
+        let footer = records::Footer {
+            summary_start,
+            summary_offset_start,
+            summary_crc: 0,
+        };
+        self.record(op::FOOTER, &footer)?;
+        self.put(mcap::MAGIC)?;
+        self.out.flush()?;
+        let summary = WriterSummary {
+            channel_message_counts: statistics.channel_message_counts,
+            chunks: statistics.chunk_count,
+            bytes: self.position,
+        };
+        Ok((self.out, summary))
+    }
+}
