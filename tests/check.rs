@@ -454,6 +454,46 @@ fn parameters_without_effect_are_warned_about() {
         .all(|w| w.severity == Severity::Warning));
 }
 
+// ---------------------------------------------------------------- world laws, sphere tips
+
+const R2: &str = "robot = manutec_r2(cycle: 2 ms, tip_radius: 5 mm)\n";
+
+fn with_r2(rest: &str) -> String {
+    format!("{R2}{rest}")
+}
+
+snap!(
+    negative_tip_radius,
+    "robot = manutec_r2(cycle: 2 ms, tip_radius: -5 mm)\n"
+);
+snap!(
+    tip_radius_in_newtons,
+    "robot = manutec_r2(cycle: 2 ms, tip_radius: 5 N)\n"
+);
+snap!(exponent_below_one, leak(with_r2("world {\n    table = plane(point: (600 mm, 0 mm, 400 mm), normal: (0, 0, 1), stiffness: 2260 N/m, exponent: 0.5)\n}\n")));
+snap!(
+    exponent_with_a_unit,
+    leak(with_r2(
+        "world {\n    spring(axis: z, at: 0 mm, stiffness: 1000 N/m, exponent: 1.5 mm)\n}\n"
+    ))
+);
+snap!(reference_depth_in_radians_on_a_translational_spring, leak(with_r2("world {\n    spring(axis: z, at: 0 mm, stiffness: 1000 N/m, exponent: 1.5, reference_depth: 2 mrad)\n}\n")));
+snap!(reference_depth_in_millimetres_on_a_rotational_spring, leak(with_r2("world {\n    spring(axis: rz, at: 0 rad, stiffness: 10 Nm/rad, exponent: 1.5, reference_depth: 2 mm)\n}\n")));
+snap!(vibration_in_millimetres, leak(with_r2("world {\n    table = plane(point: (600 mm, 0 mm, 400 mm), normal: (0, 0, 1), stiffness: 2260 N/m, vibration: 2 mm, frequency: 40 Hz)\n}\n")));
+snap!(vibration_frequency_in_seconds, leak(with_r2("world {\n    table = plane(point: (600 mm, 0 mm, 400 mm), normal: (0, 0, 1), stiffness: 2260 N/m, vibration: 2 N, frequency: 40 s)\n}\n")));
+snap!(assigned_exponent_below_one, leak(with_r2("world {\n    table = plane(point: (600 mm, 0 mm, 400 mm), normal: (0, 0, 1), stiffness: 2260 N/m)\n}\nworld.table.exponent = 0.8\n")));
+snap!(assigned_vibration_in_newton_metres, leak(with_r2("world {\n    table = plane(point: (600 mm, 0 mm, 400 mm), normal: (0, 0, 1), stiffness: 2260 N/m)\n}\nworld.table.vibration = 2 Nm\n")));
+
+#[test]
+fn progressive_world_and_sphere_tip_pass() {
+    let program = with_r2(
+        "world {\n    table = plane(point: (600 mm, 0 mm, 400 mm), normal: (0, 0, 1), stiffness: 2260 N/m, exponent: 1.5, reference_depth: 2 mm, vibration: 2 N, frequency: 40 Hz)\n    spring(axis: rz, at: 0 rad, stiffness: 10 Nm/rad, exponent: 2, reference_depth: 10 mrad)\n}\nworld.table.exponent = 2\nworld.table.reference_depth = 1 mm\nworld.table.vibration = 1 N\nworld.table.frequency = 25 Hz\nworld.spring.reference_depth = 5 mrad\n",
+    );
+    if let Err(r) = check_source("test.fprog", &program, &options()) {
+        panic!("{}", report(&program, &r));
+    }
+}
+
 // ---------------------------------------------------------------- modules
 
 fn temp_dir(name: &str) -> PathBuf {

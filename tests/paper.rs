@@ -11,7 +11,7 @@ use fprog::control::{
     AxisDefaults, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, TaskCore,
 };
 use fprog::interp::lockstep::Lockstep;
-use fprog::sim::world::{Object, Shape, World};
+use fprog::sim::world::{ContactLaw, Object, Shape, World};
 use fprog::target::sim::{ForceSensorSpec, RobotConfig, Sim, SimConfig};
 use fprog::target::Target;
 use fprog::trace::AxesRecord;
@@ -71,6 +71,7 @@ fn lockstep(setup: &Setup) -> Lockstep<Sim> {
                     axis: Z,
                     at: 0.0,
                     stiffness: setup.stiffness,
+                    law: ContactLaw::LINEAR,
                 },
             }],
         },
@@ -306,6 +307,7 @@ fn impedance_steady_state_and_dynamics_follow_eq_25() {
         axis: Z,
         at: -0.001,
         stiffness: 1000.0,
+        law: ContactLaw::LINEAR,
     };
     let n = 600;
     let mut f = Vec::new();

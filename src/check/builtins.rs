@@ -128,6 +128,8 @@ pub enum Range {
     Whole,
     /// A control cycle: a whole number of microseconds from 100 us to 100 ms.
     Cycle,
+    /// The exponent of a stiffness law: from 1 (linear) to 4.
+    Exponent,
 }
 
 impl Range {
@@ -139,6 +141,7 @@ impl Range {
             Range::NonNegative => "0 or more",
             Range::Whole => "a whole number, 0 or more",
             Range::Cycle => "a whole number of microseconds from 100 us to 100 ms",
+            Range::Exponent => "from 1 (linear) to 4",
         }
     }
 
@@ -153,6 +156,7 @@ impl Range {
                 let us = v * 1e6;
                 (us - us.round()).abs() < 1e-6 && (100.0..=100_000.0).contains(&us.round())
             }
+            Range::Exponent => (1.0..=4.0).contains(&v),
         }
     }
 }
@@ -616,6 +620,7 @@ fn build_robots() -> Vec<Signature> {
             params: vec![
                 cycle(),
                 fixed(param("load", same(Dim::MASS), Optional, Range::NonNegative, "mass of the load")),
+                fixed(param("tip_radius", same(Dim::LENGTH), Optional, Range::NonNegative, "radius of a sphere tip ending at the tool tip (0: a point)")),
                 seed(),
             ],
             translational_only: false,
@@ -706,6 +711,28 @@ fn build_sensors() -> Vec<Signature> {
     ]
 }
 
+/// The exponent n of a progressive stiffness law `k d0 (d / d0)^n`.
+fn exponent() -> Param {
+    param(
+        "exponent",
+        same(Dim::NONE),
+        Optional,
+        Range::Exponent,
+        "exponent n of the stiffness law k * d0 * (d / d0)^n (1: linear, 1.5: Hertz)",
+    )
+}
+
+/// The reference depth d0 of the stiffness law, where the force is k * d0.
+fn reference_depth(rule: ValueRule) -> Param {
+    param(
+        "reference_depth",
+        rule,
+        Optional,
+        Range::Positive,
+        "depth d0 where the progressive law's force is stiffness * d0 (default 1 mm or 1 mrad)",
+    )
+}
+
 fn build_world_objects() -> Vec<Signature> {
     vec![
         Signature {
@@ -733,10 +760,12 @@ fn build_world_objects() -> Vec<Signature> {
                     Range::Positive,
                     "its stiffness",
                 ),
+                exponent(),
+                reference_depth(q(Dim::LENGTH, Dim::ANGLE)),
             ],
             translational_only: false,
             set_point: None,
-            doc: "1-D contact along an axis: force stiffness * (p - at) beyond at",
+            doc: "1-D contact along an axis: force stiffness * (p - at) beyond at (progressive with exponent)",
         },
         Signature {
             name: "plane",
@@ -769,6 +798,22 @@ fn build_world_objects() -> Vec<Signature> {
                     Optional,
                     Range::NonNegative,
                     "friction coefficient",
+                ),
+                exponent(),
+                reference_depth(same(Dim::LENGTH)),
+                param(
+                    "vibration",
+                    same(Dim::FORCE),
+                    Optional,
+                    Range::NonNegative,
+                    "amplitude of a vibration of the normal force in contact (grinding)",
+                ),
+                param(
+                    "frequency",
+                    same(Dim::RATE),
+                    Optional,
+                    Range::NonNegative,
+                    "frequency of the vibration",
                 ),
             ],
             translational_only: false,

@@ -461,6 +461,30 @@ impl Interpreter<'_> {
                 *stiffness = x
             }
             (Shape::Plane { friction, .. }, "friction", Some(x)) => *friction = x.max(0.0),
+            (shape, "exponent", Some(x)) => {
+                if !(1.0..=4.0).contains(&x) {
+                    return Err(Stop::error(
+                        span,
+                        format!("the exponent must be from 1 to 4, not {v}"),
+                    ));
+                }
+                shape.law_mut().exponent = x
+            }
+            (shape, "reference_depth", Some(x)) => {
+                if !(x > 0.0) {
+                    return Err(Stop::error(
+                        span,
+                        format!("the reference depth must be positive, not {v}"),
+                    ));
+                }
+                shape.law_mut().reference = x
+            }
+            (Shape::Plane { vibration, .. }, "vibration", Some(x)) => {
+                vibration.amplitude = x.max(0.0)
+            }
+            (Shape::Plane { vibration, .. }, "frequency", Some(x)) => {
+                vibration.frequency = x.max(0.0)
+            }
             (Shape::Plane { point, .. }, "point", None) => match v {
                 Value::Vector(p) if p.len() == 3 => {
                     *point = nalgebra::Vector3::new(p[0].value, p[1].value, p[2].value)

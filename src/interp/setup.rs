@@ -12,7 +12,7 @@ use crate::control::task::is_rotational;
 use crate::control::{
     AxisDefaults, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, ModeKind, TaskCore, AXES,
 };
-use crate::sim::world::{Object, Shape, World};
+use crate::sim::world::{ContactLaw, Object, Shape, Vibration, World, DEFAULT_REFERENCE_DEPTH};
 use crate::syntax::ast::{Arg, Call, Expr, ExprKind};
 use crate::syntax::span::Span;
 use crate::target::sim::{DistanceSensorSpec, ForceSensorSpec, RobotConfig, Sim, SimConfig};
@@ -131,6 +131,7 @@ impl Interpreter<'_> {
             "manutec_r2" => (
                 RobotConfig::ManutecR2 {
                     load: num("load", Some(0.0))?,
+                    tip_radius: num("tip_radius", Some(0.0))?,
                 },
                 ARM_V_MAX,
                 ARM_A_MAX,
@@ -250,6 +251,7 @@ impl Interpreter<'_> {
                     axis,
                     at: num("at", 0.0),
                     stiffness: num("stiffness", 0.0),
+                    law: contact_law(&num),
                 }
             }
             "plane" => {
@@ -266,6 +268,11 @@ impl Interpreter<'_> {
                     normal: normal / norm,
                     stiffness: num("stiffness", 0.0),
                     friction: num("friction", 0.0),
+                    law: contact_law(&num),
+                    vibration: Vibration {
+                        amplitude: num("vibration", 0.0),
+                        frequency: num("frequency", 0.0),
+                    },
                 }
             }
             other => {
@@ -455,6 +462,15 @@ impl Interpreter<'_> {
         spec.validate(robot.cycle)
             .map_err(|e| Stop::error(expr.span, format!("axis {}: {e}", AXES[axis])))?;
         Ok((spec, sensor))
+    }
+}
+
+/// The stiffness law of a world object from its `exponent` and
+/// `reference_depth` (default linear, 1 mm or 1 mrad).
+fn contact_law(num: &dyn Fn(&str, f64) -> f64) -> ContactLaw {
+    ContactLaw {
+        exponent: num("exponent", 1.0),
+        reference: num("reference_depth", DEFAULT_REFERENCE_DEPTH),
     }
 }
 

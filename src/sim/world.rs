@@ -1,19 +1,93 @@
 //! The simulated world the tool touches: springs along an axis and planes,
-//! with contact loss (a contact pushes, never pulls) and optional surface
-//! friction. Parameters can change while a program runs (disturbances).
+//! with contact loss (a contact pushes, never pulls), optional surface
+//! friction, a linear or progressive stiffness law ([`ContactLaw`]), and on
+//! planes a deterministic vibration of the contact force ([`Vibration`], the
+//! process vibration of grinding). The tool tip is a point or a sphere
+//! ([`Tool::radius`]). Parameters can change while a program runs
+//! (disturbances).
 //!
 //! All forces are those the robot exerts on the world (LANGUAGE.md, "Sign
-//! convention"), in base coordinates.
+//! convention"), in base coordinates; torques are taken about the tool tip
+//! (the tool centre point). Evaluating the world allocates nothing.
+//!
+//! Invariant: with the defaults (linear law, no vibration, a point tip) every
+//! force is computed by the same floating-point operations as before these
+//! extensions, so traces of existing programs do not change.
 
 use nalgebra::Vector3;
 
 use crate::control::Six;
 
+/// How the pressing force grows with the depth `d` of contact: linear
+/// `k * d` (exponent 1), or progressive `k * d0 * (d / d0)^n` with the
+/// reference depth `d0` at which the force is `k * d0`, so that `k` keeps
+/// its unit (N/m, Nm/rad) whatever the exponent. An exponent of 1.5 is
+/// Hertz's law for a sphere pressed into a flat surface.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub struct ContactLaw {
+    /// The exponent n (1 or more).
+    pub exponent: f64,
+    /// The reference depth d0 (m, or rad on a rotational spring): the depth
+    /// where the secant stiffness is the declared one.
+    pub reference: f64,
+}
+
+impl ContactLaw {
+    /// The linear law `k * d`.
+    pub const LINEAR: ContactLaw = ContactLaw {
+        exponent: 1.0,
+        reference: DEFAULT_REFERENCE_DEPTH,
+    };
+
+    /// The pressing force (or torque) at depth `depth` > 0 with stiffness `k`.
+    pub fn force(&self, stiffness: f64, depth: f64) -> f64 {
+        if self.exponent == 1.0 {
+            stiffness * depth
+        } else {
+            stiffness * self.reference * (depth / self.reference).powf(self.exponent)
+        }
+    }
+}
+
+/// The reference depth when none is declared: 1 mm (or 1 mrad).
+pub const DEFAULT_REFERENCE_DEPTH: f64 = 1e-3;
+
+/// A deterministic vibration added along a plane's normal while the tool is
+/// in contact: `amplitude * sin(2 pi frequency t)`. The total normal force is
+/// never below 0 (the surface still does not pull).
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub struct Vibration {
+    /// Amplitude (N).
+    pub amplitude: f64,
+    /// Frequency (Hz).
+    pub frequency: f64,
+}
+
+impl Vibration {
+    /// No vibration.
+    pub const NONE: Vibration = Vibration {
+        amplitude: 0.0,
+        frequency: 0.0,
+    };
+
+    /// The force added at time `t` (s).
+    pub fn at(&self, t: f64) -> f64 {
+        if self.amplitude == 0.0 {
+            0.0
+        } else {
+            self.amplitude * (std::f64::consts::TAU * self.frequency * t).sin()
+        }
+    }
+}
+
 /// The geometry and stiffness of one world object.
 #[derive(Clone, Copy, PartialEq, Debug)]
 pub enum Shape {
     /// A 1-D spring along a base axis: pressed when the coordinate exceeds
-    /// `at`, pushing back with `stiffness * (p - at)`.
+    /// `at`, pushing back with `law.force(stiffness, p - at)`. On a rotational
+    /// axis the coordinate is the tool's rotation about that base axis from
+    /// its orientation at the start (see [`Tool::rotation`]) and the spring
+    /// exerts a torque.
     Spring {
         /// The axis index 0..6 (x y z rx ry rz).
         axis: usize,
@@ -21,6 +95,8 @@ pub enum Shape {
         at: f64,
         /// Stiffness (N/m or Nm/rad).
         stiffness: f64,
+        /// Linear or progressive.
+        law: ContactLaw,
     },
     /// A plane through `point` with outward `normal`; contact where the tool
     /// tip is behind it.
@@ -33,6 +109,10 @@ pub enum Shape {
         stiffness: f64,
         /// Coulomb friction coefficient along the surface.
         friction: f64,
+        /// Linear or progressive.
+        law: ContactLaw,
+        /// Vibration of the normal force in contact.
+        vibration: Vibration,
     },
 }
 
@@ -43,6 +123,27 @@ pub struct Object {
     pub name: Option<String>,
     /// Geometry and stiffness.
     pub shape: Shape,
+}
+
+/// What the world sees of the tool now, all in base.
+///
+/// A sphere tip of radius `r` ends at the tool tip: its centre is `r`
+/// behind the tip along the tool's z axis, so that with the tool
+/// perpendicular to a surface the sphere touches it exactly where a point
+/// tip would, and tilting the tool moves the contact point off the tool axis.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub struct Tool {
+    /// The tool tip, the tool centre point (m).
+    pub tip: Vector3<f64>,
+    /// The tool's z axis (unit).
+    pub z_axis: Vector3<f64>,
+    /// The tool's rotation from its orientation at the start, as a rotation
+    /// vector (rad): the coordinates rotational springs act on.
+    pub rotation: Vector3<f64>,
+    /// The tip's velocity (m/s), for friction.
+    pub velocity: Vector3<f64>,
+    /// The radius of a sphere tip (m); 0 for a point.
+    pub radius: f64,
 }
 
 /// Below this sliding speed, friction is scaled down linearly (m/s), so that
@@ -59,58 +160,76 @@ pub struct World {
 impl World {
     /// The wrench the robot exerts on the world with its tool at the
     /// decoupled coordinates `p` (x y z and small rotations rx ry rz) moving
-    /// with velocity `v` (both in base).
-    pub fn wrench(&self, p: &Six, v: &Six) -> Six {
+    /// with velocity `v` (both in base), at time `t` (s). The decoupled
+    /// plant's tool is a point parallel to base.
+    pub fn wrench(&self, p: &Six, v: &Six, t: f64) -> Six {
+        self.tool_wrench(
+            &Tool {
+                tip: Vector3::new(p[0], p[1], p[2]),
+                z_axis: Vector3::z(),
+                rotation: Vector3::new(p[3], p[4], p[5]),
+                velocity: Vector3::new(v[0], v[1], v[2]),
+                radius: 0.0,
+            },
+            t,
+        )
+    }
+
+    /// The wrench `[force; torque]` the tool exerts on the world at time `t`
+    /// (s), in base, the torque about the tool tip: for each contact the
+    /// moment of its force about the tip (lever from the tip to the contact
+    /// point on the sphere; none for a point tip), plus the torques of
+    /// rotational springs.
+    pub fn tool_wrench(&self, tool: &Tool, t: f64) -> Six {
         let mut w = [0.0; 6];
+        let centre = tool.tip - tool.z_axis * tool.radius;
         for o in &self.objects {
-            match o.shape {
+            let (force, contact) = match o.shape {
                 Shape::Spring {
                     axis,
                     at,
                     stiffness,
-                } => {
-                    let depth = p[axis] - at;
-                    if depth > 0.0 {
-                        w[axis] += stiffness * depth;
+                    law,
+                } if axis < 3 => {
+                    // the point of the sphere farthest along the axis
+                    let depth = centre[axis] + tool.radius - at;
+                    if !(depth > 0.0) {
+                        continue;
                     }
+                    let mut f = Vector3::zeros();
+                    f[axis] = law.force(stiffness, depth);
+                    let mut contact = centre;
+                    contact[axis] += tool.radius;
+                    (f, contact)
                 }
-                Shape::Plane { .. } => {
-                    let f = plane_force(
-                        &o.shape,
-                        &Vector3::new(p[0], p[1], p[2]),
-                        &Vector3::new(v[0], v[1], v[2]),
-                    );
-                    for i in 0..3 {
-                        w[i] += f[i];
+                Shape::Spring {
+                    axis,
+                    at,
+                    stiffness,
+                    law,
+                } => {
+                    let depth = tool.rotation[axis - 3] - at;
+                    if depth > 0.0 {
+                        w[axis] += law.force(stiffness, depth);
                     }
+                    continue;
+                }
+                Shape::Plane { .. } => match plane_force(&o.shape, &centre, tool, t) {
+                    Some(contact) => contact,
+                    None => continue,
+                },
+            };
+            for i in 0..3 {
+                w[i] += force[i];
+            }
+            if tool.radius > 0.0 {
+                let torque = (contact - tool.tip).cross(&force);
+                for i in 0..3 {
+                    w[3 + i] += torque[i];
                 }
             }
         }
         w
-    }
-
-    /// The force a point tool tip at `tip` moving with `velocity` exerts on
-    /// the planes of the world (springs act along their axis on the tip's
-    /// translational coordinates).
-    pub fn tip_force(&self, tip: &Vector3<f64>, velocity: &Vector3<f64>) -> Vector3<f64> {
-        let mut f = Vector3::zeros();
-        for o in &self.objects {
-            match o.shape {
-                Shape::Spring {
-                    axis,
-                    at,
-                    stiffness,
-                } if axis < 3 => {
-                    let depth = tip[axis] - at;
-                    if depth > 0.0 {
-                        f[axis] += stiffness * depth;
-                    }
-                }
-                Shape::Spring { .. } => {}
-                Shape::Plane { .. } => f += plane_force(&o.shape, tip, velocity),
-            }
-        }
-        f
     }
 
     /// The distance from `origin` along the unit direction `dir` to the
@@ -176,25 +295,43 @@ impl Shape {
             Shape::Plane { .. } => "plane",
         }
     }
+
+    /// The stiffness law of either kind.
+    pub fn law_mut(&mut self) -> &mut ContactLaw {
+        match self {
+            Shape::Spring { law, .. } | Shape::Plane { law, .. } => law,
+        }
+    }
 }
 
-fn plane_force(shape: &Shape, tip: &Vector3<f64>, velocity: &Vector3<f64>) -> Vector3<f64> {
+/// The force of a plane on a tool whose sphere (or point) has its centre at
+/// `centre`, and the contact point: the point of the sphere deepest behind
+/// the surface. `None` without contact.
+fn plane_force(
+    shape: &Shape,
+    centre: &Vector3<f64>,
+    tool: &Tool,
+    t: f64,
+) -> Option<(Vector3<f64>, Vector3<f64>)> {
     let Shape::Plane {
         point,
         normal,
         stiffness,
         friction,
+        law,
+        vibration,
     } = *shape
     else {
-        return Vector3::zeros();
+        return None;
     };
-    let depth = (point - tip).dot(&normal);
-    if depth <= 0.0 {
-        return Vector3::zeros();
+    let depth = (point - centre).dot(&normal) + tool.radius;
+    if !(depth > 0.0) {
+        return None;
     }
-    let pressing = stiffness * depth;
+    let pressing = (law.force(stiffness, depth) + vibration.at(t)).max(0.0);
     let mut f = -normal * pressing;
     if friction > 0.0 {
+        let velocity = tool.velocity;
         let tangential = velocity - normal * velocity.dot(&normal);
         let speed = tangential.norm();
         if speed > 0.0 {
@@ -202,7 +339,7 @@ fn plane_force(shape: &Shape, tip: &Vector3<f64>, velocity: &Vector3<f64>) -> Ve
             f += tangential * scale;
         }
     }
-    f
+    Some((f, centre - normal * tool.radius))
 }
 
 #[cfg(test)]
@@ -217,8 +354,35 @@ mod tests {
                     axis: 2,
                     at,
                     stiffness: 1000.0,
+                    law: ContactLaw::LINEAR,
                 },
             }],
+        }
+    }
+
+    fn table(stiffness: f64, law: ContactLaw, vibration: Vibration) -> World {
+        World {
+            objects: vec![Object {
+                name: Some("table".into()),
+                shape: Shape::Plane {
+                    point: Vector3::new(0.6, 0.0, 0.4),
+                    normal: Vector3::z(),
+                    stiffness,
+                    friction: 0.0,
+                    law,
+                    vibration,
+                },
+            }],
+        }
+    }
+
+    fn point_tool(tip: Vector3<f64>) -> Tool {
+        Tool {
+            tip,
+            z_axis: -Vector3::z(),
+            rotation: Vector3::zeros(),
+            velocity: Vector3::zeros(),
+            radius: 0.0,
         }
     }
 
@@ -226,30 +390,22 @@ mod tests {
     fn spring_pushes_and_never_pulls() {
         let w = spring(0.0);
         assert_eq!(
-            w.wrench(&[0.0, 0.0, 0.001, 0.0, 0.0, 0.0], &[0.0; 6])[2],
+            w.wrench(&[0.0, 0.0, 0.001, 0.0, 0.0, 0.0], &[0.0; 6], 0.0)[2],
             1.0
         );
         assert_eq!(
-            w.wrench(&[0.0, 0.0, -0.001, 0.0, 0.0, 0.0], &[0.0; 6])[2],
+            w.wrench(&[0.0, 0.0, -0.001, 0.0, 0.0, 0.0], &[0.0; 6], 0.0)[2],
             0.0
         );
     }
 
     #[test]
     fn table_pressed_from_above_is_minus_z() {
-        let w = World {
-            objects: vec![Object {
-                name: Some("table".into()),
-                shape: Shape::Plane {
-                    point: Vector3::new(0.6, 0.0, 0.4),
-                    normal: Vector3::z(),
-                    stiffness: 12000.0,
-                    friction: 0.0,
-                },
-            }],
-        };
-        let f = w.tip_force(&Vector3::new(0.6, 0.1, 0.399), &Vector3::zeros());
+        let w = table(12000.0, ContactLaw::LINEAR, Vibration::NONE);
+        let f = w.tool_wrench(&point_tool(Vector3::new(0.6, 0.1, 0.399)), 0.0);
         assert!((f[2] + 12.0).abs() < 1e-9);
+        // a point tip exerts no torque about itself
+        assert_eq!(&f[3..], &[0.0; 3]);
         let d = w
             .distance(&Vector3::new(0.6, 0.0, 0.41), &-Vector3::z())
             .unwrap();
@@ -265,5 +421,125 @@ mod tests {
             w.distance(&Vector3::new(0.0, 0.0, 0.02), &Vector3::z()),
             Some(0.0)
         );
+    }
+
+    #[test]
+    fn progressive_law_keeps_the_stiffness_at_the_reference_depth() {
+        let law = ContactLaw {
+            exponent: 1.5,
+            reference: 0.002,
+        };
+        // k d0 (d / d0)^n: at d0 the force is k d0 = 2 N ...
+        assert!((law.force(1000.0, 0.002) - 2.0).abs() < 1e-12);
+        // ... at 4 d0 it is 2 N * 4^1.5 = 16 N, at d0 / 4 it is 2 N / 8
+        assert!((law.force(1000.0, 0.008) - 16.0).abs() < 1e-12);
+        assert!((law.force(1000.0, 0.0005) - 0.25).abs() < 1e-12);
+        // the linear law is k d whatever the reference depth
+        let linear = ContactLaw {
+            exponent: 1.0,
+            reference: 0.5,
+        };
+        assert_eq!(linear.force(1000.0, 0.003), 1000.0 * 0.003);
+        let w = table(1000.0, law, Vibration::NONE);
+        let f = w.tool_wrench(&point_tool(Vector3::new(0.6, 0.0, 0.392)), 0.0);
+        assert!((f[2] + 16.0).abs() < 1e-9, "{f:?}");
+    }
+
+    #[test]
+    fn vibration_adds_along_the_normal_in_contact_only_and_never_pulls() {
+        let v = Vibration {
+            amplitude: 2.0,
+            frequency: 40.0,
+        };
+        let w = table(1000.0, ContactLaw::LINEAR, v);
+        let pressed = point_tool(Vector3::new(0.6, 0.0, 0.397));
+        // a quarter period after t = 0 the sine is at its peak: 3 N + 2 N
+        let f = w.tool_wrench(&pressed, 1.0 / 160.0);
+        assert!((f[2] + 5.0).abs() < 1e-9, "{f:?}");
+        let f = w.tool_wrench(&pressed, 3.0 / 160.0);
+        assert!((f[2] + 1.0).abs() < 1e-9, "{f:?}");
+        // out of contact nothing
+        let free = point_tool(Vector3::new(0.6, 0.0, 0.401));
+        assert_eq!(w.tool_wrench(&free, 1.0 / 160.0), [0.0; 6]);
+        // barely pressed, the trough of the vibration does not pull
+        let light = point_tool(Vector3::new(0.6, 0.0, 0.3995));
+        assert_eq!(w.tool_wrench(&light, 3.0 / 160.0)[2], 0.0);
+    }
+
+    /// A sphere tip of 10 mm on a tool tilted by 30 degrees about base x
+    /// from pointing straight down, its tip 1 mm above the table (z 0.4 m).
+    /// By hand: z_tool = (0, sin 30, -cos 30) = (0, 0.5, -0.8660), centre =
+    /// tip - r z_tool = tip + (0, -5, 8.660) mm, height of the centre above
+    /// the table 9.660 mm, depth 10 - 9.660 = 0.340 mm, force on the table
+    /// -1000 N/m * 0.340 mm = -0.340 N along z, contact point centre - r z =
+    /// tip + (0, -5, -1.340) mm, torque about the tip (lever x force) =
+    /// (ly fz - lz fy, lz fx - lx fz, lx fy - ly fx) = (-5 mm * -0.340 N, 0,
+    /// 0) = (1.699e-3, 0, 0) Nm.
+    #[test]
+    fn sphere_tip_touches_early_and_exerts_a_torque_about_the_tip() {
+        let w = table(1000.0, ContactLaw::LINEAR, Vibration::NONE);
+        let angle = 30f64.to_radians();
+        let tool = Tool {
+            tip: Vector3::new(0.6, 0.0, 0.401),
+            z_axis: Vector3::new(0.0, angle.sin(), -angle.cos()),
+            rotation: Vector3::zeros(),
+            velocity: Vector3::zeros(),
+            radius: 0.010,
+        };
+        let f = w.tool_wrench(&tool, 0.0);
+        let depth = 0.010 - (0.001 + 0.010 * angle.cos());
+        assert!((depth - 0.000_339_746).abs() < 1e-9);
+        assert!((f[2] + 1000.0 * depth).abs() < 1e-12, "{f:?}");
+        assert_eq!((f[0], f[1]), (0.0, 0.0));
+        let torque_x = -0.005 * -(1000.0 * depth);
+        assert!((f[3] - torque_x).abs() < 1e-12, "{f:?}");
+        assert!((f[3] - 1.698_73e-3).abs() < 1e-8, "{f:?}");
+        assert_eq!((f[4], f[5]), (0.0, 0.0));
+        // the same tip as a point is not in contact
+        let point = Tool {
+            radius: 0.0,
+            ..tool
+        };
+        assert_eq!(w.tool_wrench(&point, 0.0), [0.0; 6]);
+    }
+
+    #[test]
+    fn sphere_on_a_spring_touches_with_its_far_side() {
+        let w = spring(0.010);
+        let tool = Tool {
+            tip: Vector3::new(0.0, 0.0, 0.008),
+            z_axis: Vector3::x(),
+            rotation: Vector3::zeros(),
+            velocity: Vector3::zeros(),
+            radius: 0.005,
+        };
+        // centre (-5, 0, 8) mm, farthest along z at 13 mm: 3 mm deep, 3 N;
+        // lever from the tip (-5, 0, 5) mm, torque = lever x (0, 0, 3 N)
+        // = (0 * 3 - 5e-3 * 0, 5e-3 * 0 - (-5e-3) * 3, 0) = (0, 0.015, 0)
+        let f = w.tool_wrench(&tool, 0.0);
+        assert!((f[2] - 3.0).abs() < 1e-12, "{f:?}");
+        assert!((f[4] - 0.015).abs() < 1e-12, "{f:?}");
+        assert_eq!((f[3], f[5]), (0.0, 0.0));
+    }
+
+    #[test]
+    fn rotational_spring_acts_on_the_rotation_from_the_start() {
+        let w = World {
+            objects: vec![Object {
+                name: None,
+                shape: Shape::Spring {
+                    axis: 5,
+                    at: 0.01,
+                    stiffness: 20.0,
+                    law: ContactLaw::LINEAR,
+                },
+            }],
+        };
+        let mut tool = point_tool(Vector3::zeros());
+        tool.rotation = Vector3::new(0.0, 0.0, 0.05);
+        let f = w.tool_wrench(&tool, 0.0);
+        assert!((f[5] - 0.8).abs() < 1e-12, "{f:?}");
+        tool.rotation[2] = 0.0;
+        assert_eq!(w.tool_wrench(&tool, 0.0), [0.0; 6]);
     }
 }

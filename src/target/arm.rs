@@ -3,18 +3,21 @@
 //! already rotated into base by the core, through the inverse Jacobian into
 //! joint increments that are summed into q_cor; q_des = q_pln + q_cor with
 //! velocity and acceleration feed-forward), the joint dynamics of
-//! [`crate::sim::manutec`], and the tool tip's contact with the world.
+//! [`crate::sim::manutec`], and the tool tip's contact with the world: a
+//! point or a sphere tip, whose contact wrench (forces and the torques of
+//! the contact forces about the tool tip, plus rotational springs) acts on
+//! the arm and is what the wrist sensor measures.
 //!
 //! Nothing here allocates per cycle.
 
-use nalgebra::{Vector3, Vector6};
+use nalgebra::{UnitQuaternion, Vector3, Vector6};
 
 use super::TargetFault;
 use crate::control::Six;
 use crate::robot::manutec::{IkError, Kinematics, Singularity};
 use crate::robot::{pose_of, six_of};
 use crate::sim::manutec::{Arm, ArmFault, ArmParams, JointCommand};
-use crate::sim::world::World;
+use crate::sim::world::{Tool, World};
 
 /// The arm with its joint-space summation of corrections.
 #[derive(Clone, Debug)]
@@ -26,8 +29,14 @@ pub struct ArmPlant {
     q_cor: Vector6<f64>,
     q_des: Vector6<f64>,
     qd_des: Vector6<f64>,
-    /// Force the tool tip exerts on the world now (base).
-    tip_force: Vector3<f64>,
+    /// Wrench the tool exerts on the world now: force and torque about
+    /// the tool tip, in base.
+    contact: Vector6<f64>,
+    /// Radius of a sphere tip (m), 0 for a point.
+    tip_radius: f64,
+    /// The tool's orientation at the start, from which rotational springs
+    /// measure the tool's rotation.
+    start_rotation: UnitQuaternion<f64>,
 }
 
 fn six(v: &Vector6<f64>) -> [f64; 6] {
@@ -41,6 +50,7 @@ impl ArmPlant {
         params.cycle = cycle;
         let arm = Arm::new(&params);
         let q = params.q_initial;
+        let start_rotation = params.kinematics.fk(&q).rotation;
         ArmPlant {
             kinematics: params.kinematics,
             arm,
@@ -49,8 +59,17 @@ impl ArmPlant {
             q_cor: Vector6::zeros(),
             q_des: q,
             qd_des: Vector6::zeros(),
-            tip_force: Vector3::zeros(),
+            contact: Vector6::zeros(),
+            tip_radius: 0.0,
+            start_rotation,
         }
+    }
+
+    /// The same arm with a sphere tip of radius `radius` (m) ending at the
+    /// tool tip (see [`Tool`]).
+    pub fn with_tip_radius(mut self, radius: f64) -> ArmPlant {
+        self.tip_radius = radius;
+        self
     }
 
     /// The arm's kinematics.
@@ -92,14 +111,7 @@ impl ArmPlant {
         let qdd_des = (qd_des - self.qd_des) / self.cycle;
         self.q_des = q_des;
         self.qd_des = qd_des;
-        let wrench_on_tool = Vector6::new(
-            -self.tip_force[0],
-            -self.tip_force[1],
-            -self.tip_force[2],
-            0.0,
-            0.0,
-            0.0,
-        );
+        let wrench_on_tool = -self.contact;
         self.arm
             .step(
                 &JointCommand {
@@ -116,10 +128,21 @@ impl ArmPlant {
                 },
                 ArmFault::NonFiniteInput | ArmFault::Diverged => TargetFault::Diverged,
             })?;
-        let tip = self.arm.tool_pose().translation.vector;
-        let velocity = self.tip_velocity();
-        self.tip_force = world.tip_force(&tip, &velocity);
+        let time = self.arm.cycles() as f64 * self.cycle;
+        self.contact = Vector6::from_column_slice(&world.tool_wrench(&self.tool(), time));
         Ok(())
+    }
+
+    /// The tool as the world sees it now.
+    fn tool(&self) -> Tool {
+        let pose = self.arm.tool_pose();
+        Tool {
+            tip: pose.translation.vector,
+            z_axis: pose.rotation * Vector3::z(),
+            rotation: (pose.rotation * self.start_rotation.inverse()).scaled_axis(),
+            velocity: self.tip_velocity(),
+            radius: self.tip_radius,
+        }
     }
 
     fn tip_velocity(&self) -> Vector3<f64> {
@@ -127,16 +150,26 @@ impl ArmPlant {
         Vector3::new(v[0], v[1], v[2])
     }
 
-    /// The wrench the tool exerts on the world, at the tool tip, in base.
+    /// The wrench the tool exerts on the world, in base, the torque about
+    /// the tool tip: what the wrist sensor's reading becomes once it is
+    /// transformed to the tool centre point, as the controller uses it.
     pub fn wrench(&self) -> Six {
-        [
-            self.tip_force[0],
-            self.tip_force[1],
-            self.tip_force[2],
-            0.0,
-            0.0,
-            0.0,
-        ]
+        six(&self.contact)
+    }
+
+    /// The same wrench as the wrist sensor itself sees it: about the
+    /// flange (the sensor's origin), in the flange's frame (parallel to the
+    /// tool's): force R^T f, torque R^T (tau_tip + (tip - flange) x f).
+    pub fn sensor_wrench(&self) -> Six {
+        let q = self.arm.q();
+        let tip = self.kinematics.fk(&q);
+        let flange = self.kinematics.flange(&q);
+        let force = self.contact.fixed_rows::<3>(0).into_owned();
+        let torque = self.contact.fixed_rows::<3>(3).into_owned()
+            + (tip.translation.vector - flange.translation.vector).cross(&force);
+        let back = flange.rotation.inverse();
+        let (f, t) = (back * force, back * torque);
+        [f[0], f[1], f[2], t[0], t[1], t[2]]
     }
 
     /// The tool tip and its z axis, for the distance sensor.

@@ -23,10 +23,12 @@ pub enum RobotConfig {
         /// zeta_r.
         zeta: f64,
     },
-    /// `manutec_r2(load)`: the six-joint arm.
+    /// `manutec_r2(load, tip_radius)`: the six-joint arm.
     ManutecR2 {
         /// Load mass (kg).
         load: f64,
+        /// Radius of a sphere tip (m); 0 for a point tip.
+        tip_radius: f64,
     },
 }
 
@@ -125,6 +127,9 @@ pub struct Sim {
     distance_sensors: Vec<DistanceSensor>,
     p_cor: Six,
     measurement: Measurement,
+    /// Fine ticks run, and their length (s): the world's clock.
+    ticks: u64,
+    tick: f64,
 }
 
 impl Sim {
@@ -191,15 +196,17 @@ impl Sim {
                 RobotConfig::Decoupled { omega, zeta } => {
                     Plant::Decoupled(Decoupled::new(omega, zeta, tick))
                 }
-                RobotConfig::ManutecR2 { load } => {
-                    Plant::Arm(Box::new(ArmPlant::new(config.cycle, load)))
-                }
+                RobotConfig::ManutecR2 { load, tip_radius } => Plant::Arm(Box::new(
+                    ArmPlant::new(config.cycle, load).with_tip_radius(tip_radius),
+                )),
             },
             world: config.world.clone(),
             force_sensor,
             distance_sensors,
             p_cor: [0.0; 6],
             measurement: Measurement::default(),
+            ticks: 0,
+            tick,
         };
         sim.measure(&[0.0; 6]);
         Ok(sim)
@@ -208,9 +215,14 @@ impl Sim {
     /// The true wrench the tool exerts on the world now, at the tool tip.
     fn true_wrench(&self) -> Six {
         match &self.plant {
-            Plant::Decoupled(p) => self.world.wrench(&p.position(), &p.velocity()),
+            Plant::Decoupled(p) => self.world.wrench(&p.position(), &p.velocity(), self.time()),
             Plant::Arm(a) => a.wrench(),
         }
+    }
+
+    /// The world's clock: the time of the last fine tick (s).
+    fn time(&self) -> f64 {
+        self.ticks as f64 * self.tick
     }
 
     /// The tool tip and the direction of its z axis.
@@ -259,7 +271,7 @@ impl Sim {
         }
         m.wrench_sample = None;
         let truth = match &self.plant {
-            Plant::Decoupled(p) => self.world.wrench(&p.position(), &p.velocity()),
+            Plant::Decoupled(p) => self.world.wrench(&p.position(), &p.velocity(), self.time()),
             Plant::Arm(a) => a.wrench(),
         };
         let m = &mut self.measurement;
@@ -293,6 +305,7 @@ impl Target for Sim {
             )?;
             for _ in 0..self.ticks_per_cycle {
                 self.tick_sensors();
+                self.ticks += 1;
             }
             [0.0; 6]
         } else {
@@ -304,6 +317,7 @@ impl Target for Sim {
                 if let Plant::Decoupled(p) = &mut self.plant {
                     p.tick(&p_des);
                 }
+                self.ticks += 1;
                 self.tick_sensors();
             }
             if let Plant::Decoupled(p) = &self.plant {

@@ -6,7 +6,7 @@ use fprog::control::{
     AxisDefaults, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, TaskCore,
 };
 use fprog::interp::lockstep::Lockstep;
-use fprog::sim::world::{Object, Shape, World};
+use fprog::sim::world::{ContactLaw, Object, Shape, Vibration, World};
 use fprog::target::sim::{ForceSensorSpec, RobotConfig, Sim, SimConfig};
 use nalgebra::Matrix3;
 
@@ -54,6 +54,7 @@ pub fn six_axis_force_task() -> Lockstep<Sim> {
                         axis,
                         at: 0.0,
                         stiffness: 1000.0,
+                        law: ContactLaw::LINEAR,
                     },
                 })
                 .collect(),
@@ -103,10 +104,15 @@ pub fn r2_hybrid_task() -> Lockstep<Sim> {
             normal: nalgebra::Vector3::z(),
             stiffness: 2260.0,
             friction: 0.0,
+            law: ContactLaw::LINEAR,
+            vibration: Vibration::NONE,
         },
     };
     let config = SimConfig {
-        robot: RobotConfig::ManutecR2 { load: 0.0 },
+        robot: RobotConfig::ManutecR2 {
+            load: 0.0,
+            tip_radius: 0.0,
+        },
         cycle: 0.002,
         force_sensor: Some(ForceSensorSpec {
             period: 0.007,
