@@ -219,3 +219,67 @@ fn singular_name(s: Singularity) -> &'static str {
         Singularity::Shoulder => "shoulder",
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::world::{ContactLaw, Object, Shape, Vibration};
+
+    /// The arm at home (tool horizontal along +x, so R = Ry(90 deg)) with a
+    /// 1000 N/m table placed 1 mm above the lowest point of the tip, held
+    /// for one cycle.
+    fn pressed(radius: f64) -> ArmPlant {
+        let mut arm = ArmPlant::new(0.002, 0.0).with_tip_radius(radius);
+        let (tip, z_axis) = arm.tool_ray();
+        assert!((z_axis - Vector3::x()).amax() < 1e-3, "{z_axis}");
+        let lowest = tip[2] - radius;
+        let world = World {
+            objects: vec![Object {
+                name: None,
+                shape: Shape::Plane {
+                    point: Vector3::new(0.0, 0.0, lowest + 0.001),
+                    normal: Vector3::z(),
+                    stiffness: 1000.0,
+                    friction: 0.0,
+                    law: ContactLaw::LINEAR,
+                    vibration: Vibration::NONE,
+                },
+            }],
+        };
+        let home = arm.q_pln();
+        arm.step(&[0.0; 6], Some(&home), &[0.0; 6], &world)
+            .expect("holds");
+        arm
+    }
+
+    fn close(actual: &Six, expected: &Six) {
+        for (a, e) in actual.iter().zip(expected) {
+            assert!((a - e).abs() < 2e-3, "{actual:?} vs {expected:?}");
+        }
+    }
+
+    /// Point tip: 1 N down on the table at the tip, no torque about the tip;
+    /// at the flange 0.2 m behind it the torque is 0.2 m x (0, 0, -1 N) with
+    /// the lever along +x: (0, 0.2, 0) Nm. In the sensor frame (R^T =
+    /// Ry(-90 deg): base z -> sensor -x, base y -> sensor y) the force is
+    /// (1, 0, 0) N and the torque (0, 0.2, 0) Nm.
+    #[test]
+    fn point_tip_torque_is_zero_at_the_tip_and_the_lever_at_the_sensor() {
+        let arm = pressed(0.0);
+        close(&arm.wrench(), &[0.0, 0.0, -1.0, 0.0, 0.0, 0.0]);
+        assert_eq!(&arm.wrench()[3..], &[0.0; 3]);
+        close(&arm.sensor_wrench(), &[1.0, 0.0, 0.0, 0.0, 0.2, 0.0]);
+    }
+
+    /// Sphere tip of 10 mm: the contact point is r behind the tip along the
+    /// tool and r below it, lever (-0.01, 0, -0.01) m; with f = (0, 0, -1 N)
+    /// the torque about the tip is (ly fz - lz fy, lz fx - lx fz, lx fy -
+    /// ly fx) = (0, -0.01, 0) Nm; at the flange add 0.2 m x f = (0, 0.2, 0):
+    /// (0, 0.19, 0) Nm, the same in the sensor frame.
+    #[test]
+    fn sphere_tip_torque_has_the_lever_to_the_contact_point() {
+        let arm = pressed(0.010);
+        close(&arm.wrench(), &[0.0, 0.0, -1.0, 0.0, -0.01, 0.0]);
+        close(&arm.sensor_wrench(), &[1.0, 0.0, 0.0, 0.0, 0.19, 0.0]);
+    }
+}
