@@ -77,3 +77,39 @@ fn the_r2_hybrid_task_holds_its_force_and_allocates_nothing() {
     let f = ls.task_measurement();
     assert!((f[2] + 5.0).abs() < 0.05, "{f:?}");
 }
+
+#[test]
+fn a_sphere_tip_on_a_progressive_vibrating_table_allocates_nothing() {
+    use fprog::sim::world::{ContactLaw, Shape, Vibration};
+    use fprog::target::Target;
+    let mut ls = common::r2_hybrid_task_with_tip(0.005);
+    // Hertz-like, about 1100 N/m tangent stiffness at 5 N (the controller
+    // assumes 1000 N/m): 700 N/m * 5 mm * (d / 5 mm)^1.5
+    if let Some(Shape::Plane {
+        law,
+        vibration,
+        stiffness,
+        ..
+    }) = ls.target.world_mut().map(|w| &mut w.objects[0].shape)
+    {
+        *stiffness = 700.0;
+        *law = ContactLaw {
+            exponent: 1.5,
+            reference: 0.005,
+        };
+        *vibration = Vibration {
+            amplitude: 1.0,
+            frequency: 40.0,
+        };
+    }
+    let before = allocations();
+    for _ in 0..1500 {
+        let out = ls.cycle().expect("cycle");
+        assert!(out.fault.is_none(), "{:?}", out.fault);
+    }
+    let after = allocations();
+    assert_eq!(after - before, 0, "{} allocations", after - before);
+    let f = ls.task_measurement();
+    assert!(f.iter().all(|v| v.is_finite()), "{f:?}");
+    assert!((f[2] + 5.0).abs() < 1.0, "{f:?}");
+}

@@ -96,6 +96,11 @@ pub fn six_axis_force_task() -> Lockstep<Sim> {
 /// (pressing down, -5 N in base), x and y in velocity control (at rest),
 /// rx ry rz in impedance control.
 pub fn r2_hybrid_task() -> Lockstep<Sim> {
+    r2_hybrid_task_with_tip(0.0)
+}
+
+/// [`r2_hybrid_task`] with a sphere tip of `tip_radius` (m).
+pub fn r2_hybrid_task_with_tip(tip_radius: f64) -> Lockstep<Sim> {
     use fprog::target::Target;
     let table = Object {
         name: None,
@@ -111,7 +116,7 @@ pub fn r2_hybrid_task() -> Lockstep<Sim> {
     let config = SimConfig {
         robot: RobotConfig::ManutecR2 {
             load: 0.0,
-            tip_radius: 0.0,
+            tip_radius,
         },
         cycle: 0.002,
         force_sensor: Some(ForceSensorSpec {
