@@ -171,3 +171,48 @@ fn a_progressive_plane_holds_the_set_point() {
         "depth {depth} mm, closed form {depth_mm} mm"
     );
 }
+
+/// Values the checker cannot see (computed while running) are checked when
+/// they reach the world: the run stops with a diagnostic, no NaN is made.
+#[test]
+fn computed_law_parameters_out_of_range_stop_the_run() {
+    let cases = [
+        (
+            "world.table.exponent = 0.5 + time / 1 s",
+            "exponent must be from 1 to 4",
+        ),
+        (
+            "world.table.reference_depth = time * 0 mm/s",
+            "reference depth must be positive",
+        ),
+        (
+            "world.table.vibration = -1 N - time * 1 N/s",
+            "must be 0 or more",
+        ),
+    ];
+    for (line, message) in cases {
+        let program = format!(
+            "robot = manutec_r2(cycle: 2 ms)
+world {{
+    table = plane(point: (600 mm, 0 mm, 400 mm), normal: (0, 0, 1), stiffness: 2260 N/m)
+}}
+{line}
+"
+        );
+        let checked = check_source("test.fprog", &program, &Options::default())
+            .unwrap_or_else(|r| panic!("rejected: {:?}", r.diags));
+        let mut trace = Trace::default();
+        let result = run_checked(
+            &checked,
+            &RunOptions::default(),
+            &mut trace,
+            &mut Vec::new(),
+        );
+        match result {
+            Err(fprog::interp::Failure::Runtime { diag, .. }) => {
+                assert!(diag.message.contains(message), "{line}: {}", diag.message)
+            }
+            other => panic!("{line}: {other:?}"),
+        }
+    }
+}

@@ -471,7 +471,7 @@ impl Interpreter<'_> {
                 shape.law_mut().exponent = x
             }
             (shape, "reference_depth", Some(x)) => {
-                if !(x > 0.0) {
+                if !(x > 0.0 && x.is_finite()) {
                     return Err(Stop::error(
                         span,
                         format!("the reference depth must be positive, not {v}"),
@@ -479,11 +479,18 @@ impl Interpreter<'_> {
                 }
                 shape.law_mut().reference = x
             }
-            (Shape::Plane { vibration, .. }, "vibration", Some(x)) => {
-                vibration.amplitude = x.max(0.0)
-            }
-            (Shape::Plane { vibration, .. }, "frequency", Some(x)) => {
-                vibration.frequency = x.max(0.0)
+            (Shape::Plane { vibration, .. }, "vibration" | "frequency", Some(x)) => {
+                if !(x >= 0.0 && x.is_finite()) {
+                    return Err(Stop::error(
+                        span,
+                        format!("`{}` must be 0 or more, not {v}", param.name),
+                    ));
+                }
+                if param.name == "vibration" {
+                    vibration.amplitude = x
+                } else {
+                    vibration.frequency = x
+                }
             }
             (Shape::Plane { point, .. }, "point", None) => match v {
                 Value::Vector(p) if p.len() == 3 => {

@@ -131,7 +131,15 @@ impl Interpreter<'_> {
             "manutec_r2" => (
                 RobotConfig::ManutecR2 {
                     load: num("load", Some(0.0))?,
-                    tip_radius: num("tip_radius", Some(0.0))?,
+                    tip_radius: match num("tip_radius", Some(0.0))? {
+                        r if r >= 0.0 && r.is_finite() => r,
+                        r => {
+                            return Err(Stop::error(
+                                call.span,
+                                format!("the tip radius must be 0 or more, not {r} m"),
+                            ))
+                        }
+                    },
                 },
                 ARM_V_MAX,
                 ARM_A_MAX,
@@ -282,6 +290,7 @@ impl Interpreter<'_> {
                 ))
             }
         };
+        validate_shape(&shape).map_err(|e| Stop::error(call.span, e))?;
         self.decls.world.objects.push(Object {
             name: name.map(str::to_string),
             shape,
@@ -463,6 +472,35 @@ impl Interpreter<'_> {
             .map_err(|e| Stop::error(expr.span, format!("axis {}: {e}", AXES[axis])))?;
         Ok((spec, sensor))
     }
+}
+
+/// The ranges of a world object's law and vibration that the checker
+/// enforces on constants, again for computed values: a NaN or an infinite
+/// force must never reach the simulation.
+fn validate_shape(shape: &Shape) -> Result<(), String> {
+    let law = match shape {
+        Shape::Spring { law, .. } | Shape::Plane { law, .. } => law,
+    };
+    if !(1.0..=4.0).contains(&law.exponent) {
+        return Err(format!(
+            "the exponent must be from 1 to 4, not {}",
+            law.exponent
+        ));
+    }
+    if !(law.reference > 0.0 && law.reference.is_finite()) {
+        return Err(format!(
+            "the reference depth must be positive, not {}",
+            law.reference
+        ));
+    }
+    if let Shape::Plane { vibration, .. } = shape {
+        if !(vibration.amplitude >= 0.0 && vibration.frequency >= 0.0)
+            || !(vibration.amplitude.is_finite() && vibration.frequency.is_finite())
+        {
+            return Err("the vibration and its frequency must be 0 or more".into());
+        }
+    }
+    Ok(())
 }
 
 /// The stiffness law of a world object from its `exponent` and
