@@ -494,9 +494,8 @@ fn validate_shape(shape: &Shape) -> Result<(), String> {
         ));
     }
     if let Shape::Plane { vibration, .. } = shape {
-        if !(vibration.amplitude >= 0.0 && vibration.frequency >= 0.0)
-            || !(vibration.amplitude.is_finite() && vibration.frequency.is_finite())
-        {
+        let valid = |x: f64| x >= 0.0 && x.is_finite();
+        if !valid(vibration.amplitude) || !valid(vibration.frequency) {
             return Err("the vibration and its frequency must be 0 or more".into());
         }
     }

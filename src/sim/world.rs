@@ -193,7 +193,7 @@ impl World {
                 } if axis < 3 => {
                     // the point of the sphere farthest along the axis
                     let depth = centre[axis] + tool.radius - at;
-                    if !(depth > 0.0) {
+                    if depth.is_nan() || depth <= 0.0 {
                         continue;
                     }
                     let mut f = Vector3::zeros();
@@ -325,7 +325,7 @@ fn plane_force(
         return None;
     };
     let depth = (point - centre).dot(&normal) + tool.radius;
-    if !(depth > 0.0) {
+    if depth.is_nan() || depth <= 0.0 {
         return None;
     }
     let pressing = (law.force(stiffness, depth) + vibration.at(t)).max(0.0);
