@@ -3,18 +3,21 @@
 //! already rotated into base by the core, through the inverse Jacobian into
 //! joint increments that are summed into q_cor; q_des = q_pln + q_cor with
 //! velocity and acceleration feed-forward), the joint dynamics of
-//! [`crate::sim::manutec`], and the tool tip's contact with the world.
+//! [`crate::sim::manutec`], and the tool tip's contact with the world: a
+//! point or a sphere tip, whose contact wrench (forces and the torques of
+//! the contact forces about the tool tip, plus rotational springs) acts on
+//! the arm and is what the wrist sensor measures.
 //!
 //! Nothing here allocates per cycle.
 
-use nalgebra::{Vector3, Vector6};
+use nalgebra::{UnitQuaternion, Vector3, Vector6};
 
 use super::TargetFault;
 use crate::control::Six;
 use crate::robot::manutec::{IkError, Kinematics, Singularity};
 use crate::robot::{pose_of, six_of};
 use crate::sim::manutec::{Arm, ArmFault, ArmParams, JointCommand};
-use crate::sim::world::World;
+use crate::sim::world::{Tool, World};
 
 /// The arm with its joint-space summation of corrections.
 #[derive(Clone, Debug)]
@@ -26,8 +29,14 @@ pub struct ArmPlant {
     q_cor: Vector6<f64>,
     q_des: Vector6<f64>,
     qd_des: Vector6<f64>,
-    /// Force the tool tip exerts on the world now (base).
-    tip_force: Vector3<f64>,
+    /// Wrench the tool exerts on the world now: force and torque about
+    /// the tool tip, in base.
+    contact: Vector6<f64>,
+    /// Radius of a sphere tip (m), 0 for a point.
+    tip_radius: f64,
+    /// The tool's orientation at the start, from which rotational springs
+    /// measure the tool's rotation.
+    start_rotation: UnitQuaternion<f64>,
 }
 
 fn six(v: &Vector6<f64>) -> [f64; 6] {
@@ -41,6 +50,7 @@ impl ArmPlant {
         params.cycle = cycle;
         let arm = Arm::new(&params);
         let q = params.q_initial;
+        let start_rotation = params.kinematics.fk(&q).rotation;
         ArmPlant {
             kinematics: params.kinematics,
             arm,
@@ -49,8 +59,17 @@ impl ArmPlant {
             q_cor: Vector6::zeros(),
             q_des: q,
             qd_des: Vector6::zeros(),
-            tip_force: Vector3::zeros(),
+            contact: Vector6::zeros(),
+            tip_radius: 0.0,
+            start_rotation,
         }
+    }
+
+    /// The same arm with a sphere tip of radius `radius` (m) ending at the
+    /// tool tip (see [`Tool`]).
+    pub fn with_tip_radius(mut self, radius: f64) -> ArmPlant {
+        self.tip_radius = radius;
+        self
     }
 
     /// The arm's kinematics.
@@ -92,14 +111,7 @@ impl ArmPlant {
         let qdd_des = (qd_des - self.qd_des) / self.cycle;
         self.q_des = q_des;
         self.qd_des = qd_des;
-        let wrench_on_tool = Vector6::new(
-            -self.tip_force[0],
-            -self.tip_force[1],
-            -self.tip_force[2],
-            0.0,
-            0.0,
-            0.0,
-        );
+        let wrench_on_tool = -self.contact;
         self.arm
             .step(
                 &JointCommand {
@@ -116,10 +128,21 @@ impl ArmPlant {
                 },
                 ArmFault::NonFiniteInput | ArmFault::Diverged => TargetFault::Diverged,
             })?;
-        let tip = self.arm.tool_pose().translation.vector;
-        let velocity = self.tip_velocity();
-        self.tip_force = world.tip_force(&tip, &velocity);
+        let time = self.arm.cycles() as f64 * self.cycle;
+        self.contact = Vector6::from_column_slice(&world.tool_wrench(&self.tool(), time));
         Ok(())
+    }
+
+    /// The tool as the world sees it now.
+    fn tool(&self) -> Tool {
+        let pose = self.arm.tool_pose();
+        Tool {
+            tip: pose.translation.vector,
+            z_axis: pose.rotation * Vector3::z(),
+            rotation: (pose.rotation * self.start_rotation.inverse()).scaled_axis(),
+            velocity: self.tip_velocity(),
+            radius: self.tip_radius,
+        }
     }
 
     fn tip_velocity(&self) -> Vector3<f64> {
@@ -127,16 +150,26 @@ impl ArmPlant {
         Vector3::new(v[0], v[1], v[2])
     }
 
-    /// The wrench the tool exerts on the world, at the tool tip, in base.
+    /// The wrench the tool exerts on the world, in base, the torque about
+    /// the tool tip: what the wrist sensor's reading becomes once it is
+    /// transformed to the tool centre point, as the controller uses it.
     pub fn wrench(&self) -> Six {
-        [
-            self.tip_force[0],
-            self.tip_force[1],
-            self.tip_force[2],
-            0.0,
-            0.0,
-            0.0,
-        ]
+        six(&self.contact)
+    }
+
+    /// The same wrench as the wrist sensor itself sees it: about the
+    /// flange (the sensor's origin), in the flange's frame (parallel to the
+    /// tool's): force R^T f, torque R^T (tau_tip + (tip - flange) x f).
+    pub fn sensor_wrench(&self) -> Six {
+        let q = self.arm.q();
+        let tip = self.kinematics.fk(&q);
+        let flange = self.kinematics.flange(&q);
+        let force = self.contact.fixed_rows::<3>(0).into_owned();
+        let torque = self.contact.fixed_rows::<3>(3).into_owned()
+            + (tip.translation.vector - flange.translation.vector).cross(&force);
+        let back = flange.rotation.inverse();
+        let (f, t) = (back * force, back * torque);
+        [f[0], f[1], f[2], t[0], t[1], t[2]]
     }
 
     /// The tool tip and its z axis, for the distance sensor.
@@ -184,5 +217,69 @@ fn singular_name(s: Singularity) -> &'static str {
         Singularity::Wrist => "wrist",
         Singularity::Elbow => "elbow",
         Singularity::Shoulder => "shoulder",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::world::{ContactLaw, Object, Shape, Vibration};
+
+    /// The arm at home (tool horizontal along +x, so R = Ry(90 deg)) with a
+    /// 1000 N/m table placed 1 mm above the lowest point of the tip, held
+    /// for one cycle.
+    fn pressed(radius: f64) -> ArmPlant {
+        let mut arm = ArmPlant::new(0.002, 0.0).with_tip_radius(radius);
+        let (tip, z_axis) = arm.tool_ray();
+        assert!((z_axis - Vector3::x()).amax() < 1e-3, "{z_axis}");
+        let lowest = tip[2] - radius;
+        let world = World {
+            objects: vec![Object {
+                name: None,
+                shape: Shape::Plane {
+                    point: Vector3::new(0.0, 0.0, lowest + 0.001),
+                    normal: Vector3::z(),
+                    stiffness: 1000.0,
+                    friction: 0.0,
+                    law: ContactLaw::LINEAR,
+                    vibration: Vibration::NONE,
+                },
+            }],
+        };
+        let home = arm.q_pln();
+        arm.step(&[0.0; 6], Some(&home), &[0.0; 6], &world)
+            .expect("holds");
+        arm
+    }
+
+    fn close(actual: &Six, expected: &Six) {
+        for (a, e) in actual.iter().zip(expected) {
+            assert!((a - e).abs() < 2e-3, "{actual:?} vs {expected:?}");
+        }
+    }
+
+    /// Point tip: 1 N down on the table at the tip, no torque about the tip;
+    /// at the flange 0.2 m behind it the torque is 0.2 m x (0, 0, -1 N) with
+    /// the lever along +x: (0, 0.2, 0) Nm. In the sensor frame (R^T =
+    /// Ry(-90 deg): base z -> sensor -x, base y -> sensor y) the force is
+    /// (1, 0, 0) N and the torque (0, 0.2, 0) Nm.
+    #[test]
+    fn point_tip_torque_is_zero_at_the_tip_and_the_lever_at_the_sensor() {
+        let arm = pressed(0.0);
+        close(&arm.wrench(), &[0.0, 0.0, -1.0, 0.0, 0.0, 0.0]);
+        assert_eq!(&arm.wrench()[3..], &[0.0; 3]);
+        close(&arm.sensor_wrench(), &[1.0, 0.0, 0.0, 0.0, 0.2, 0.0]);
+    }
+
+    /// Sphere tip of 10 mm: the contact point is r behind the tip along the
+    /// tool and r below it, lever (-0.01, 0, -0.01) m; with f = (0, 0, -1 N)
+    /// the torque about the tip is (ly fz - lz fy, lz fx - lx fz, lx fy -
+    /// ly fx) = (0, -0.01, 0) Nm; at the flange add 0.2 m x f = (0, 0.2, 0):
+    /// (0, 0.19, 0) Nm, the same in the sensor frame.
+    #[test]
+    fn sphere_tip_torque_has_the_lever_to_the_contact_point() {
+        let arm = pressed(0.010);
+        close(&arm.wrench(), &[0.0, 0.0, -1.0, 0.0, -0.01, 0.0]);
+        close(&arm.sensor_wrench(), &[1.0, 0.0, 0.0, 0.0, 0.19, 0.0]);
     }
 }
