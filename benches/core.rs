@@ -59,8 +59,7 @@ fn cycle(c: &mut Criterion) {
                     q_des: m.q_des,
                     q_act: m.q_act,
                 };
-                recorder.axes(&axes).unwrap();
-                recorder.joints(&joints).unwrap();
+                recorder.cycle(&axes, &joints, None).unwrap();
             }
         })
     });
