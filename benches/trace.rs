@@ -19,7 +19,7 @@ fn temp(name: &str) -> std::path::PathBuf {
 
 /// Pushes only: the writer is held at its start gate, so it never competes.
 fn push(c: &mut Criterion) {
-    let block = 8000u64; // one entry per cycle: fits the default 8192 queue
+    let block = 2000u64; // one entry per cycle: fits the default 2048 queue
     let records: Vec<_> = (0..block)
         .map(|k| (synthetic::axes_at(k), synthetic::joints_at(k)))
         .collect();
@@ -81,10 +81,11 @@ fn writer(c: &mut Criterion) {
     let mut group = c.benchmark_group("writer");
     group.sample_size(10);
     group.throughput(Throughput::Elements(cycles));
-    for (name, compression) in [
-        ("zstd", Compression::Zstd),
-        ("lz4", Compression::Lz4),
-        ("none", Compression::None),
+    for (name, compression, level) in [
+        ("zstd 1", Compression::Zstd, 1),
+        ("zstd -3", Compression::Zstd, -3),
+        ("lz4", Compression::Lz4, 0),
+        ("none", Compression::None, 0),
     ] {
         group.bench_with_input(
             BenchmarkId::new("cycles", name),
@@ -94,6 +95,7 @@ fn writer(c: &mut Criterion) {
                     let options = RecorderOptions {
                         on_full: OnFull::Wait,
                         compression,
+                        compression_level: level,
                         ..RecorderOptions::default()
                     };
                     let path = temp("writer.mcap");

@@ -43,8 +43,10 @@ impl<'a> Writer<'a> {
     /// A fixed array `float64[N]`.
     pub fn f64s(&mut self, values: &[f64]) {
         self.align(8);
-        for v in values {
-            self.out.extend_from_slice(&v.to_le_bytes());
+        let start = self.out.len();
+        self.out.resize(start + 8 * values.len(), 0);
+        for (bytes, v) in self.out[start..].chunks_exact_mut(8).zip(values) {
+            bytes.copy_from_slice(&v.to_le_bytes());
         }
     }
 

@@ -6,8 +6,8 @@
 //! - [`Recorder::axes`], [`Recorder::joints`] and [`Recorder::wrench`] do no I/O
 //!   and no allocation on the calling thread: they check the record is finite
 //!   and move the `Copy` record into a queue sized once at
-//!   [`Recorder::create`]. The writer thread polls the queue (sleeping a
-//!   millisecond when it is empty) instead of blocking on it, so a push never
+//!   [`Recorder::create`]. The writer thread polls the queue (sleeping
+//!   [`POLL`] when it is empty) instead of blocking on it, so a push never
 //!   has to wake a parked thread (a system call).
 //! - A full queue is [`TraceError::QueueFull`] with [`OnFull::Error`] (a real
 //!   robot, where the cycle must not wait), or waits with [`OnFull::Wait`] (a
@@ -35,6 +35,11 @@ use super::record::{AxesRecord, EventRecord, JointsRecord, WrenchRecord};
 use super::writer::{ChunkCompression, ChunkedWriter};
 use super::TraceError;
 
+/// How long the writer thread sleeps when the queue is empty: short enough
+/// that `finish` of a short run does not wait on it, long enough to cost no
+/// measurable CPU when idle.
+pub const POLL: Duration = Duration::from_micros(250);
+
 /// What a push does when the queue to the writer is full.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, Default)]
 pub enum OnFull {
@@ -60,8 +65,9 @@ pub enum Compression {
 /// How a [`Recorder`] is set up; [`RecorderOptions::default`] suits most runs.
 #[derive(Debug)]
 pub struct RecorderOptions {
-    /// Capacity of the queue to the writer thread, in entries (default 8192):
-    /// a cycle pushed with [`Recorder::cycle`] is one entry, so is an event.
+    /// Capacity of the queue to the writer thread, in entries (default 2048,
+    /// 4 s of 2 ms cycles, about 1 MB allocated and touched at creation): a
+    /// cycle pushed with [`Recorder::cycle`] is one entry, so is an event.
     pub queue_capacity: usize,
     /// Target size of a chunk before compression, in bytes (default 256 KiB);
     /// the writer thread closes a chunk and flushes it to the file when it is
@@ -69,8 +75,9 @@ pub struct RecorderOptions {
     pub chunk_size: u64,
     /// Chunk compression (default zstd).
     pub compression: Compression,
-    /// The zstd or lz4 level (default 1: fast; golden files use 19;
-    /// negative values are zstd's fast modes, 0 for lz4).
+    /// The zstd or lz4 level. The default, zstd's fast mode -3, compresses
+    /// a run's CDR messages about 2.7 to 1 at a third less writer time than
+    /// level 1 (`cargo bench --bench trace -- writer/`); golden files use 19.
     pub compression_level: i32,
     /// What a push does on a full queue (default [`OnFull::Error`]).
     pub on_full: OnFull,
@@ -83,10 +90,10 @@ pub struct RecorderOptions {
 impl Default for RecorderOptions {
     fn default() -> Self {
         RecorderOptions {
-            queue_capacity: 8192,
+            queue_capacity: 2048,
             chunk_size: 256 * 1024,
             compression: Compression::Zstd,
-            compression_level: 1,
+            compression_level: -3,
             on_full: OnFull::Error,
             start_gate: None,
         }
@@ -165,36 +172,24 @@ impl Recorder {
             path: path.to_owned(),
             source,
         };
-        let file = BufWriter::with_capacity(64 * 1024, File::create(path).map_err(io)?);
+        // Opened here, so that an unwritable path is refused before the run;
+        // emptied and written by the writer thread: truncating a file that is
+        // still being written back (the previous run's) can take milliseconds.
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(path)
+            .map_err(io)?;
         let compression = match options.compression {
             Compression::Zstd => ChunkCompression::Zstd(options.compression_level),
             Compression::Lz4 => ChunkCompression::Lz4(options.compression_level.max(0) as u32),
             Compression::None => ChunkCompression::None,
         };
-        let library = format!("fprog-{}", env!("CARGO_PKG_VERSION"));
-        let mut mcap = ChunkedWriter::new(file, "", &library, compression).map_err(io)?;
-        let mut ids = [0u16; 4];
-        for ((topic, (name, schema)), id) in ALL.iter().zip(channels::schemas()).zip(&mut ids) {
-            let schema_id = mcap
-                .add_schema(name, channels::SCHEMA_ENCODING, schema.as_bytes())
-                .map_err(io)?;
-            *id = mcap
-                .add_channel(schema_id, topic, channels::MESSAGE_ENCODING)
-                .map_err(io)?;
-        }
-        for (name, metadata) in metadata {
-            mcap.write_metadata(&name, &metadata).map_err(io)?;
-        }
         let capacity = options.queue_capacity.max(1);
         let (sender, receiver) = sync_channel(capacity);
-        let state = WriterState {
-            mcap,
-            path: path.to_owned(),
-            ids,
-            sequence: [0; 4],
-            buffer: Vec::with_capacity(1024),
-            chunk_size: options.chunk_size,
-        };
+        let path_buf = path.to_owned();
+        let chunk_size = options.chunk_size;
         let gate = options.start_gate;
         let writer = std::thread::Builder::new()
             .name("fprog-trace".to_owned())
@@ -202,7 +197,7 @@ impl Recorder {
                 if let Some(gate) = gate {
                     let _ = gate.recv();
                 }
-                state.run(receiver)
+                WriterState::start(file, path_buf, metadata, compression, chunk_size)?.run(receiver)
             })
             .map_err(io)?;
         Ok(Recorder {
@@ -358,6 +353,45 @@ struct WriterState {
 }
 
 impl WriterState {
+    /// Empties the file and writes the header, schemas, channels and the
+    /// start metadata.
+    fn start(
+        file: File,
+        path: PathBuf,
+        metadata: Vec<(String, BTreeMap<String, String>)>,
+        compression: ChunkCompression,
+        chunk_size: u64,
+    ) -> Result<WriterState, TraceError> {
+        let io = |source| TraceError::Io {
+            path: path.clone(),
+            source,
+        };
+        file.set_len(0).map_err(io)?;
+        let file = BufWriter::with_capacity(64 * 1024, file);
+        let library = format!("fprog-{}", env!("CARGO_PKG_VERSION"));
+        let mut mcap = ChunkedWriter::new(file, "", &library, compression).map_err(io)?;
+        let mut ids = [0u16; 4];
+        for ((topic, (name, schema)), id) in ALL.iter().zip(channels::schemas()).zip(&mut ids) {
+            let schema_id = mcap
+                .add_schema(name, channels::SCHEMA_ENCODING, schema.as_bytes())
+                .map_err(io)?;
+            *id = mcap
+                .add_channel(schema_id, topic, channels::MESSAGE_ENCODING)
+                .map_err(io)?;
+        }
+        for (name, metadata) in metadata {
+            mcap.write_metadata(&name, &metadata).map_err(io)?;
+        }
+        Ok(WriterState {
+            mcap,
+            path,
+            ids,
+            sequence: [0; 4],
+            buffer: Vec::with_capacity(1024),
+            chunk_size,
+        })
+    }
+
     fn run(mut self, receiver: Receiver<Item>) -> Result<TraceStats, TraceError> {
         let mut final_state = None;
         loop {
@@ -367,7 +401,7 @@ impl WriterState {
                     break;
                 }
                 Ok(item) => self.write(item)?,
-                Err(TryRecvError::Empty) => std::thread::sleep(Duration::from_millis(1)),
+                Err(TryRecvError::Empty) => std::thread::sleep(POLL),
                 Err(TryRecvError::Disconnected) => break,
             }
         }
