@@ -205,12 +205,13 @@ impl Observer for RunObserver {
         wrench: Option<&WrenchRecord>,
     ) -> Result<(), String> {
         if let Some(r) = &mut self.recorder {
-            r.cycle(axes, joints, wrench).map_err(|e| e.to_string())?;
+            Observer::cycle(r, axes, joints, wrench)?;
         }
         self.cycles += 1;
         if self.cycles % 500 == 0 {
             if let Some(p) = &self.progress {
-                p.set_message(format!("simulated {:.1} s", axes.t));
+                // A number, not a message: the cycle formats nothing.
+                p.set_position((axes.t * 1000.0) as u64);
             }
         }
         Ok(())
@@ -218,8 +219,7 @@ impl Observer for RunObserver {
 
     fn event(&mut self, t: f64, line: u32, text: &str) {
         if let Some(r) = &mut self.recorder {
-            // an event that cannot be queued shows up as a trace error at the next cycle
-            let _ = r.event(t, line, text);
+            Observer::event(r, t, line, text);
         }
     }
 }
@@ -276,7 +276,10 @@ fn run(
         None => None,
     };
     let progress = std::io::stderr().is_terminal().then(|| {
-        let p = indicatif::ProgressBar::new_spinner();
+        let p = indicatif::ProgressBar::new_spinner().with_style(
+            indicatif::ProgressStyle::with_template("{spinner} simulated {pos} ms")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
+        );
         p.enable_steady_tick(std::time::Duration::from_millis(120));
         p
     });
