@@ -13,9 +13,10 @@
 //!   robot, where the cycle must not wait), or waits with [`OnFull::Wait`] (a
 //!   simulated target, which has no deadline); a record is never dropped.
 //! - Chunks are built in memory, compressed in one call and written whole
-//!   ([`super::writer`]), and are small (256 KiB by default, about half a
+//!   ([`super::writer`]), and are small (128 KiB by default, under half a
 //!   second of cycles), so a writer killed at any byte leaves every completed
-//!   chunk readable ([`super::read`] recovers them).
+//!   chunk readable ([`super::read`] recovers them), and `finish` has little
+//!   left to compress.
 //! - [`Recorder::finish`] writes the final state and the summary; dropping a
 //!   recorder without it (a runtime error, a panic unwinding, an interrupt)
 //!   still finishes the file, with `outcome = aborted`.
@@ -69,7 +70,8 @@ pub struct RecorderOptions {
     /// 4 s of 2 ms cycles, about 1 MB allocated and touched at creation): a
     /// cycle pushed with [`Recorder::cycle`] is one entry, so is an event.
     pub queue_capacity: usize,
-    /// Target size of a chunk before compression, in bytes (default 256 KiB);
+    /// Target size of a chunk before compression, in bytes (default 128 KiB:
+    /// zstd compresses it as well as a larger one);
     /// the writer thread closes a chunk and flushes it to the file when it is
     /// full.
     pub chunk_size: u64,
@@ -91,7 +93,7 @@ impl Default for RecorderOptions {
     fn default() -> Self {
         RecorderOptions {
             queue_capacity: 2048,
-            chunk_size: 256 * 1024,
+            chunk_size: 128 * 1024,
             compression: Compression::Zstd,
             compression_level: -3,
             on_full: OnFull::Error,
