@@ -57,3 +57,43 @@ fn grinding_holds_the_normal_force_on_every_pass() {
         assert!(min > 0.0, "pass {k}: contact lost (force {min} N)");
     }
 }
+
+/// The approach runs in base with the tool pointing down, a rotation of 180°
+/// about x, where the canonical rotation vector flips between +π and -π: the
+/// recorded rotations stay continuous (they used to jump by 2π).
+#[test]
+fn rotations_in_the_trace_do_not_jump_at_180_degrees() {
+    let trace = common::run_program(&common::source("../shared/spec/examples/grinding.fprog"));
+    let in_base: Vec<_> = trace
+        .axes
+        .iter()
+        .take_while(|r| r.mode.iter().all(|m| *m == ModeKind::Position))
+        .collect();
+    assert!(
+        in_base.len() > 400,
+        "{} cycles before the task",
+        in_base.len()
+    );
+    let near_pi = in_base
+        .iter()
+        .filter(|r| (r.p_act[3].abs() - std::f64::consts::PI).abs() < 0.01)
+        .count();
+    assert!(
+        near_pi > 100,
+        "the approach holds the tool at 180° ({near_pi} cycles)"
+    );
+    for pair in in_base.windows(2) {
+        for axis in 3..6 {
+            for (name, a, b) in [
+                ("p_act", pair[0].p_act[axis], pair[1].p_act[axis]),
+                ("p_pln", pair[0].p_pln[axis], pair[1].p_pln[axis]),
+            ] {
+                assert!(
+                    (b - a).abs() < 0.05,
+                    "{name}[{axis}] jumps from {a} to {b} at t = {} s",
+                    pair[1].t
+                );
+            }
+        }
+    }
+}

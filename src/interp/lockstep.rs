@@ -31,6 +31,36 @@ pub struct Lockstep<T> {
     pub distance_sensor: [Option<usize>; 6],
     /// Cycles run.
     pub cycles: u64,
+    /// The rotation vectors (base) that the plan's and the actual pose's
+    /// rotational parts are kept continuous with: see [`continuous`].
+    pub rotation_anchors: [[f64; 3]; 2],
+}
+
+/// Of the rotation vectors that describe the same rotation as `v`,
+/// (θ + 2πk)·n for its angle θ and unit axis n, the one nearest `near`: a
+/// rotation passing through 180° is not cut into a jump of 2π in a trace or in
+/// `pos.rx`. A null rotation has no axis and stays as it is.
+pub fn continuous(v: [f64; 3], near: [f64; 3]) -> [f64; 3] {
+    let theta = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    if theta < 1e-9 {
+        return v;
+    }
+    let n = v.map(|x| x / theta);
+    let along = n[0] * near[0] + n[1] * near[1] + n[2] * near[2];
+    let turns = ((along - theta) / std::f64::consts::TAU).round();
+    let candidate = |k: f64| n.map(|x| x * (theta + std::f64::consts::TAU * k));
+    let distance = |c: [f64; 3]| (0..3).map(|i| (c[i] - near[i]).powi(2)).sum::<f64>();
+    [turns - 1.0, turns, turns + 1.0]
+        .into_iter()
+        .map(candidate)
+        .min_by(|a, b| distance(*a).total_cmp(&distance(*b)))
+        .unwrap_or(v)
+}
+
+/// `pose` with its rotational part replaced by the equivalent nearest `near`.
+fn with_continuous_rotation(pose: &Six, near: [f64; 3]) -> Six {
+    let r = continuous([pose[3], pose[4], pose[5]], near);
+    [pose[0], pose[1], pose[2], r[0], r[1], r[2]]
 }
 
 impl<T: Target> Lockstep<T> {
@@ -54,6 +84,10 @@ impl<T: Target> Lockstep<T> {
         };
         self.target.step(&command)?;
         self.cycles += 1;
+        let act = self.target.measurement().p_act;
+        for (anchor, pose) in self.rotation_anchors.iter_mut().zip([&self.plan, &act]) {
+            *anchor = continuous([pose[3], pose[4], pose[5]], *anchor);
+        }
         Ok(out)
     }
 
@@ -81,6 +115,12 @@ impl<T: Target> Lockstep<T> {
         })
     }
 
+    /// Keeps the rotational parts of the record continuous with `rotation`
+    /// (a task frame's origin, when the task becomes active).
+    pub fn anchor_rotations(&mut self, rotation: [f64; 3]) {
+        self.rotation_anchors = [rotation; 2];
+    }
+
     /// Seconds since the start.
     pub fn time(&self) -> f64 {
         self.cycles as f64 * self.target.cycle()
@@ -96,7 +136,8 @@ impl<T: Target> Lockstep<T> {
             let d: Six = core::array::from_fn(|i| v[i] - self.origin[i]);
             rotate(&rt, &d)
         };
-        let p_pln = rel(&self.plan);
+        let [plan_anchor, act_anchor] = self.rotation_anchors;
+        let p_pln = rel(&with_continuous_rotation(&self.plan, plan_anchor));
         let p_cor = self.core.p_cor();
         let p_des: Six = core::array::from_fn(|i| p_pln[i] + p_cor[i]);
         let modes = self.core.modes();
@@ -111,7 +152,44 @@ impl<T: Target> Lockstep<T> {
             p_pln,
             p_cor,
             p_des,
-            p_act: rel(&m.p_act),
+            p_act: rel(&with_continuous_rotation(&m.p_act, act_anchor)),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::continuous;
+    use std::f64::consts::{PI, TAU};
+
+    fn close(a: [f64; 3], b: [f64; 3]) -> bool {
+        (0..3).all(|i| (a[i] - b[i]).abs() < 1e-12)
+    }
+
+    #[test]
+    fn a_rotation_through_180_degrees_does_not_jump() {
+        // 179° then 181° about x: the canonical vector flips to -179°.
+        let before = [PI - 0.017, 0.0, 0.0];
+        let after = continuous([-(PI - 0.017), 0.0, 0.0], before);
+        assert!(close(after, [PI + 0.017, 0.0, 0.0]), "{after:?}");
+        // about an oblique axis too
+        let n = [0.6, 0.0, 0.8];
+        let before = n.map(|x| x * (PI - 0.01));
+        let after = continuous(n.map(|x| -x * (PI - 0.01)), before);
+        assert!(close(after, n.map(|x| x * (PI + 0.01))), "{after:?}");
+    }
+
+    #[test]
+    fn turns_accumulate_and_small_rotations_stay() {
+        // a second turn about z, near 2π + 0.5
+        let near = [0.0, 0.0, TAU + 0.49];
+        assert!(close(
+            continuous([0.0, 0.0, 0.5], near),
+            [0.0, 0.0, TAU + 0.5]
+        ));
+        // nothing changes near the origin
+        let v = [0.1, -0.2, 0.05];
+        assert!(close(continuous(v, [0.0; 3]), v));
+        assert!(close(continuous([0.0; 3], [3.0, 0.0, 0.0]), [0.0; 3]));
     }
 }

@@ -371,6 +371,7 @@ impl Interpreter<'_> {
             origin: [0.0; 6],
             distance_sensor: [None; 6],
             cycles: 0,
+            rotation_anchors: [[0.0; 3]; 2],
         });
         Ok(())
     }

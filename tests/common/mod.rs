@@ -81,6 +81,7 @@ pub fn six_axis_force_task() -> Lockstep<Sim> {
         origin: [0.0; 6],
         distance_sensor: [None; 6],
         cycles: 0,
+        rotation_anchors: [[0.0; 3]; 2],
     };
     for i in 0..6 {
         ls.core
@@ -162,6 +163,7 @@ pub fn r2_hybrid_task_with_tip(tip_radius: f64) -> Lockstep<Sim> {
         origin: [0.0; 6],
         distance_sensor: [None; 6],
         cycles: 0,
+        rotation_anchors: [[0.0; 3]; 2],
     };
     // a smooth joint ramp from home down to the table, then a rest
     let n = 1500;
