@@ -41,6 +41,12 @@ pub struct Lockstep<T> {
 /// rotation passing through 180° is not cut into a jump of 2π in a trace or in
 /// `pos.rx`. A null rotation has no axis and stays as it is.
 pub fn continuous(v: [f64; 3], near: [f64; 3]) -> [f64; 3] {
+    // The equivalents lie 2π apart on a line through the origin: one within
+    // π of `near` is the nearest (the usual case, without a square root).
+    let gap: f64 = (0..3).map(|i| (v[i] - near[i]).powi(2)).sum();
+    if gap < std::f64::consts::PI.powi(2) {
+        return v;
+    }
     let theta = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
     if theta < 1e-9 {
         return v;
