@@ -4,6 +4,7 @@
 //! Pure functions of joint vectors and poses: no I/O, no clock, no
 //! allocation, so the controller core may call them every cycle.
 
+pub mod load;
 pub mod manutec;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};

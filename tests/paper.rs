@@ -470,11 +470,8 @@ fn figures_of_fig_10_and_11() {
 #[test]
 fn practical_step_of_fig_16() {
     let sensor = ForceSensorSpec {
-        period: 0.007,
-        delay: 0.010,
-        bandwidth: Some(120.0),
-        noise: 0.0,
         range: 1e6,
+        ..ForceSensorSpec::new(0.007, 0.010, Some(120.0))
     };
     let setup = Setup {
         stiffness: 2260.0,

@@ -10,7 +10,8 @@ use super::value::{Frame, Value};
 use super::{Exec, Interpreter, Stop};
 use crate::control::task::is_rotational;
 use crate::control::{
-    AxisDefaults, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, ModeKind, TaskCore, AXES,
+    AxisDefaults, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, ModeKind, Six, TaskCore,
+    AXES,
 };
 use crate::sim::world::{Object, Shape, World};
 use crate::syntax::ast::{Arg, Call, Expr, ExprKind};
@@ -131,6 +132,10 @@ impl Interpreter<'_> {
             "manutec_r2" => (
                 RobotConfig::ManutecR2 {
                     load: num("load", Some(0.0))?,
+                    load_com: match get("load_com") {
+                        Some((v, s)) => Some(vector3(&v, s)?),
+                        None => None,
+                    },
                 },
                 ARM_V_MAX,
                 ARM_A_MAX,
@@ -174,12 +179,28 @@ impl Interpreter<'_> {
                     ));
                 }
                 let bandwidth = num("bandwidth", f64::INFINITY);
+                let range = num("range", 1e4);
+                let pair = |force: &str, torque: &str| -> Exec<Six> {
+                    let mut out = [0.0; 6];
+                    for (key, at) in [(force, 0), (torque, 3)] {
+                        if let Some((_, v, s)) =
+                            args.iter().find(|(n, ..)| n.as_deref() == Some(key))
+                        {
+                            out[at..at + 3].copy_from_slice(&vector3(v, *s)?);
+                        }
+                    }
+                    Ok(out)
+                };
                 SensorDecl::Force(ForceSensorSpec {
                     period: num("period", 0.0),
                     delay: num("delay", 0.0),
                     bandwidth: bandwidth.is_finite().then_some(bandwidth),
                     noise: num("noise", 0.0),
-                    range: num("range", 1e4),
+                    range,
+                    // a tenth of a metre of lever at full force, if not given
+                    torque_range: num("torque_range", range * 0.1),
+                    bias: pair("bias", "torque_bias")?,
+                    drift: pair("drift", "torque_drift")?,
                 })
             }
             "distance" => {
@@ -455,6 +476,17 @@ impl Interpreter<'_> {
         spec.validate(robot.cycle)
             .map_err(|e| Stop::error(expr.span, format!("axis {}: {e}", AXES[axis])))?;
         Ok((spec, sensor))
+    }
+}
+
+/// A vector of three quantities, in SI units.
+fn vector3(value: &Value, span: Span) -> Exec<[f64; 3]> {
+    match value {
+        Value::Vector(v) if v.len() == 3 => Ok([v[0].value, v[1].value, v[2].value]),
+        other => Err(Stop::internal(
+            span,
+            format!("expected a vector of three, found a {}", other.kind()),
+        )),
     }
 }
 

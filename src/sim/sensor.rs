@@ -1,11 +1,21 @@
 //! Simulated sensors, advanced on the simulation's fine tick: the wrist
 //! force-torque sensor (first-order bandwidth, dead time, sample-and-hold at
 //! its own period, Gaussian noise, saturation at its range; paper eq. 6 and
-//! section 10) and the distance sensor.
+//! section 10; the weight of the tool load, a bias and a linear drift) and
+//! the distance sensor.
+//!
+//! The force-torque sensor sits at the flange with the tool frame's axes and
+//! reports the wrench the robot exerts, referred to the tool tip, in base.
+//! Its bias and drift are those of its strain gauges: a wrench at the
+//! sensor's origin, in its own axes, turning with the wrist. Saturation
+//! clips each gauge channel (force and torque at the origin, sensor axes).
+//! The filter and the dead time act on the wrench in base; over the sensor's
+//! 10 ms the wrist turns too little for the difference to matter.
 //!
 //! Buffers are sized in `new`; `tick` allocates nothing. Noise comes from a
 //! seeded ChaCha generator, so a run is the same on every machine.
 
+use nalgebra::{Matrix3, Vector3};
 use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -34,8 +44,22 @@ pub struct ForceSensorConfig {
     pub range: f64,
     /// Saturation of each torque component (Nm).
     pub torque_range: f64,
+    /// Constant offset of the gauges `[force; torque]` (N, Nm), at the
+    /// sensor's origin in its own axes.
+    pub bias: Six,
+    /// Linear drift of the gauges from the start (N/s, Nm/s), same frame.
+    pub drift: Six,
+    /// The tool tip in the sensor's frame (m): the point readings refer to.
+    pub tip: [f64; 3],
     /// Seed of the noise generator.
     pub seed: u64,
+}
+
+impl ForceSensorConfig {
+    /// True if the sensor reads offsets of its own (bias or drift).
+    fn has_offset(&self) -> bool {
+        self.bias.iter().chain(&self.drift).any(|v| *v != 0.0)
+    }
 }
 
 /// A sensor whose output is a held sample of a delayed, filtered signal.
@@ -79,7 +103,12 @@ impl<const N: usize> Channel<N> {
 #[derive(Clone, Debug)]
 pub struct ForceSensor {
     config: ForceSensorConfig,
+    /// The contact wrench: noise is drawn while it is non-zero.
     channel: Channel<6>,
+    /// The load's weight, bias and drift; ticked once any is non-zero (it
+    /// reads zero until then, so starting it late changes nothing).
+    offset: Channel<6>,
+    offset_active: bool,
     ticks: u64,
     rng: ChaCha8Rng,
     fresh: bool,
@@ -91,35 +120,73 @@ impl ForceSensor {
         ForceSensor {
             config,
             channel: Channel::new(config.bandwidth, config.tick, config.delay_ticks),
+            offset: Channel::new(config.bandwidth, config.tick, config.delay_ticks),
+            offset_active: config.has_offset(),
             ticks: 0,
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             fresh: false,
         }
     }
 
-    /// Advances one tick with the true wrench `w` (in the sensor's frame).
-    pub fn tick(&mut self, w: &Six) {
-        let delayed = self.channel.tick(w);
+    /// Advances one tick with the true contact wrench `contact` and the
+    /// weight of the load `load` (both in base, at the tool tip), the
+    /// sensor's axes turned by `rotation` (sensor to base).
+    pub fn tick(&mut self, contact: &Six, load: &Six, rotation: &Matrix3<f64>) {
+        let delayed = self.channel.tick(contact);
+        if !self.offset_active && load.iter().any(|v| *v != 0.0) {
+            self.offset_active = true;
+        }
+        let offset = if self.offset_active {
+            let gauges = self.gauge_offset();
+            let own = to_base(&gauges, rotation, &self.config.tip);
+            let total: Six = core::array::from_fn(|i| load[i] + own[i]);
+            Some(self.offset.tick(&total))
+        } else {
+            None
+        };
         if self.ticks % u64::from(self.config.period_ticks.max(1)) == 0 {
             let in_contact = delayed.iter().any(|v| *v != 0.0);
             let c = &self.config;
+            let mut sample = [0.0; 6];
             for (i, v) in delayed.iter().enumerate() {
-                let (sigma, range) = if i < 3 {
-                    (c.noise, c.range)
+                let sigma = if i < 3 {
+                    c.noise
                 } else {
-                    (c.noise * c.torque_noise_ratio, c.torque_range)
+                    c.noise * c.torque_noise_ratio
                 };
                 // draw every sample, so that the noise sequence does not
                 // depend on when contact begins
                 let z: f64 = StandardNormal.sample(&mut self.rng);
                 let noise = if in_contact { sigma * z } else { 0.0 };
-                self.channel.held[i] = (v + noise).clamp(-range, range);
+                sample[i] = match offset {
+                    Some(o) => v + noise + o[i],
+                    None => v + noise,
+                };
             }
+            self.channel.held = self.saturate(&sample, rotation);
             self.fresh = true;
         }
         self.ticks += 1;
     }
 
+    /// Bias plus drift now, at the sensor's origin in its axes.
+    fn gauge_offset(&self) -> Six {
+        let t = self.ticks as f64 * self.config.tick;
+        core::array::from_fn(|i| self.config.bias[i] + self.config.drift[i] * t)
+    }
+
+    /// Clips every gauge channel (at the sensor's origin, in its axes) to
+    /// the range; a sample within range is returned as it is.
+    fn saturate(&self, sample: &Six, rotation: &Matrix3<f64>) -> Six {
+        let c = &self.config;
+        let gauges = to_sensor(sample, rotation, &c.tip);
+        let limit = |i: usize| if i < 3 { c.range } else { c.torque_range };
+        if gauges.iter().enumerate().all(|(i, v)| v.abs() <= limit(i)) {
+            return *sample;
+        }
+        let clipped: Six = core::array::from_fn(|i| gauges[i].clamp(-limit(i), limit(i)));
+        to_base(&clipped, rotation, &c.tip)
+    }
     /// The held sample.
     pub fn reading(&self) -> Six {
         self.channel.held
@@ -129,6 +196,28 @@ impl ForceSensor {
     pub fn take_fresh(&mut self) -> bool {
         core::mem::take(&mut self.fresh)
     }
+}
+
+/// A wrench at the sensor's origin in its axes, as read at the tool tip
+/// `tip` in base: the torque at the tip is the torque at the origin minus
+/// `tip × force`.
+fn to_base(w: &Six, rotation: &Matrix3<f64>, tip: &[f64; 3]) -> Six {
+    let force = Vector3::new(w[0], w[1], w[2]);
+    let tip = Vector3::new(tip[0], tip[1], tip[2]);
+    let torque = Vector3::new(w[3], w[4], w[5]) - tip.cross(&force);
+    let (f, t) = (rotation * force, rotation * torque);
+    [f[0], f[1], f[2], t[0], t[1], t[2]]
+}
+
+/// The inverse of [`to_base`].
+fn to_sensor(w: &Six, rotation: &Matrix3<f64>, tip: &[f64; 3]) -> Six {
+    let rt = rotation.transpose();
+    let force = rt * Vector3::new(w[0], w[1], w[2]);
+    let tip = Vector3::new(tip[0], tip[1], tip[2]);
+    let torque = rt * Vector3::new(w[3], w[4], w[5]) + tip.cross(&force);
+    [
+        force[0], force[1], force[2], torque[0], torque[1], torque[2],
+    ]
 }
 
 /// Parameters of a distance sensor, in ticks.
@@ -207,6 +296,9 @@ mod tests {
             torque_noise_ratio: 0.1,
             range: 1e9,
             torque_range: 1e9,
+            bias: [0.0; 6],
+            drift: [0.0; 6],
+            tip: [0.0; 3],
             seed: 1,
         })
     }
@@ -216,7 +308,11 @@ mod tests {
         let mut s = ideal(7, 10);
         let mut readings = Vec::new();
         for _ in 0..30 {
-            s.tick(&[1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+            s.tick(
+                &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                &[0.0; 6],
+                &Matrix3::identity(),
+            );
             readings.push(s.reading()[0]);
         }
         // The step enters at tick 0 and leaves the delay line at tick 10;
@@ -234,7 +330,11 @@ mod tests {
             });
             (0..100)
                 .map(|_| {
-                    s.tick(&[0.0, 0.0, 10.0, 0.0, 0.0, 0.0]);
+                    s.tick(
+                        &[0.0, 0.0, 10.0, 0.0, 0.0, 0.0],
+                        &[0.0; 6],
+                        &Matrix3::identity(),
+                    );
                     s.reading()[2] - 10.0
                 })
                 .collect::<Vec<_>>()
@@ -252,8 +352,67 @@ mod tests {
             ..ideal(1, 0).config
         });
         for _ in 0..100 {
-            s.tick(&[0.0; 6]);
+            s.tick(&[0.0; 6], &[0.0; 6], &Matrix3::identity());
             assert_eq!(s.reading(), [0.0; 6]);
         }
+    }
+
+    #[test]
+    fn bias_turns_with_the_wrist_and_drift_grows_at_its_rate() {
+        let mut s = ForceSensor::new(ForceSensorConfig {
+            bias: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            drift: [0.0, 0.0, 0.5, 0.0, 0.0, 0.0],
+            ..ideal(1, 0).config
+        });
+        // sensor x along base y, sensor z along base z
+        let r = Matrix3::new(0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0);
+        for _ in 0..=2000 {
+            s.tick(&[0.0; 6], &[0.0; 6], &r);
+        }
+        // the sample of tick 2000 (t = 2 s): drift 0.5 N/s * 2 s along z
+        let w = s.reading();
+        assert!((w[0]).abs() < 1e-12 && (w[1] - 1.0).abs() < 1e-12, "{w:?}");
+        assert!((w[2] - 1.0).abs() < 1e-12, "{w:?}");
+    }
+
+    #[test]
+    fn a_force_bias_at_the_origin_reads_a_torque_at_the_tip() {
+        let mut s = ForceSensor::new(ForceSensorConfig {
+            bias: [2.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            tip: [0.0, 0.0, 0.2],
+            ..ideal(1, 0).config
+        });
+        s.tick(&[0.0; 6], &[0.0; 6], &Matrix3::identity());
+        // torque at the tip = torque at the origin - tip x force
+        //                   = -(0, 0, 0.2) x (2, 0, 0) = -(0, 0.4, 0)
+        let w = s.reading();
+        assert!(
+            (w[4] + 0.4).abs() < 1e-12 && w[3] == 0.0 && w[5] == 0.0,
+            "{w:?}"
+        );
+    }
+
+    #[test]
+    fn saturation_clips_the_gauges_in_the_sensor_frame() {
+        let mut s = ForceSensor::new(ForceSensorConfig {
+            range: 65.0,
+            torque_range: 5.0,
+            tip: [0.0, 0.0, 0.2],
+            ..ideal(1, 0).config
+        });
+        // tool pointing down (sensor z along -z of base): pressing 100 N
+        // down is 100 N along the sensor's +z, clipped to 65 N
+        let r = Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0);
+        s.tick(&[0.0, 0.0, -100.0, 0.0, 0.0, 0.0], &[0.0; 6], &r);
+        assert_eq!(s.reading()[2], -65.0);
+        // 30 N sideways at the tip: 6 Nm at the origin, clipped to 5 Nm,
+        // which reads as 1 Nm at the tip
+        s.tick(&[30.0, 0.0, 0.0, 0.0, 0.0, 0.0], &[0.0; 6], &r);
+        let w = s.reading();
+        assert!((w[0] - 30.0).abs() < 1e-12, "{w:?}");
+        assert!((w[4] - 1.0).abs() < 1e-12, "{w:?}");
+        // within range a sample is untouched
+        s.tick(&[10.0, 0.0, -20.0, 0.0, 0.0, 0.0], &[0.0; 6], &r);
+        assert_eq!(s.reading(), [10.0, 0.0, -20.0, 0.0, 0.0, 0.0]);
     }
 }

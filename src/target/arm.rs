@@ -7,10 +7,11 @@
 //!
 //! Nothing here allocates per cycle.
 
-use nalgebra::{Vector3, Vector6};
+use nalgebra::{Matrix3, Vector3, Vector6};
 
 use super::TargetFault;
 use crate::control::Six;
+use crate::robot::load::ToolLoad;
 use crate::robot::manutec::{IkError, Kinematics, Singularity};
 use crate::robot::{pose_of, six_of};
 use crate::sim::manutec::{Arm, ArmFault, ArmParams, JointCommand};
@@ -28,6 +29,8 @@ pub struct ArmPlant {
     qd_des: Vector6<f64>,
     /// Force the tool tip exerts on the world now (base).
     tip_force: Vector3<f64>,
+    /// The true load, as the wrist sensor feels it (flange frame).
+    load: ToolLoad,
 }
 
 fn six(v: &Vector6<f64>) -> [f64; 6] {
@@ -35,10 +38,17 @@ fn six(v: &Vector6<f64>) -> [f64; 6] {
 }
 
 impl ArmPlant {
-    /// The arm at its home pose with a load of `load` kg.
-    pub fn new(cycle: f64, load: f64) -> ArmPlant {
-        let mut params = ArmParams::r3().with_load(load);
+    /// The arm at its home pose with a load of `load` kg, its centre of
+    /// mass at `load_com` in the flange frame (m; `None`: where the r3
+    /// models put it, 0.25 m beyond the wrist centre on the axis of joint 6).
+    pub fn new(cycle: f64, load: f64, load_com: Option<[f64; 3]>) -> ArmPlant {
+        let flange = Kinematics::manutec_r2().geometry.flange;
+        let mut params = match load_com {
+            None => ArmParams::r3().with_load(load),
+            Some([x, y, z]) => ArmParams::r3().with_load_at(load, Vector3::new(x, y, z + flange)),
+        };
         params.cycle = cycle;
+        let com = params.load_centre - Vector3::new(0.0, 0.0, params.kinematics.geometry.flange);
         let arm = Arm::new(&params);
         let q = params.q_initial;
         ArmPlant {
@@ -50,7 +60,34 @@ impl ArmPlant {
             q_des: q,
             qd_des: Vector6::zeros(),
             tip_force: Vector3::zeros(),
+            load: ToolLoad {
+                mass: params.load_mass,
+                com,
+            },
         }
+    }
+
+    /// The tool tip in the flange frame (m): where the wrist sensor's
+    /// readings are referred to.
+    pub fn tip_in_flange(&self) -> [f64; 3] {
+        [0.0, 0.0, self.kinematics.geometry.tool]
+    }
+
+    /// The weight of the true load as the wrist sensor reads it (base, at
+    /// the tool tip) and the rotation of the flange frame into base, from
+    /// the link angles.
+    pub fn load_on_sensor(&self) -> ([f64; 6], Matrix3<f64>) {
+        let rotation = self
+            .arm
+            .tool_pose()
+            .rotation
+            .to_rotation_matrix()
+            .into_inner();
+        if self.load.is_none() {
+            return ([0.0; 6], rotation);
+        }
+        let tip = Vector3::from(self.tip_in_flange());
+        (self.load.wrench_in_base(&rotation, &tip), rotation)
     }
 
     /// The arm's kinematics.

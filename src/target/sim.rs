@@ -4,7 +4,7 @@
 //!
 //! Everything is sized in [`Sim::new`]; [`Target::step`] allocates nothing.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use super::arm::ArmPlant;
 use super::{Command, Folded, Measurement, Target, TargetFault, MAX_DISTANCE_SENSORS};
@@ -23,10 +23,13 @@ pub enum RobotConfig {
         /// zeta_r.
         zeta: f64,
     },
-    /// `manutec_r2(load)`: the six-joint arm.
+    /// `manutec_r2(load, load_com)`: the six-joint arm.
     ManutecR2 {
         /// Load mass (kg).
         load: f64,
+        /// The load's centre of mass in the flange frame (m); `None` for
+        /// the r3's 0.25 m beyond the wrist centre on the axis of joint 6.
+        load_com: Option<[f64; 3]>,
     },
 }
 
@@ -50,6 +53,29 @@ pub struct ForceSensorSpec {
     pub noise: f64,
     /// Range (N).
     pub range: f64,
+    /// Range of the torques (Nm).
+    pub torque_range: f64,
+    /// Bias `[force; torque]` (N, Nm) at the sensor's origin, in its axes.
+    pub bias: Six,
+    /// Linear drift (N/s, Nm/s), same frame.
+    pub drift: Six,
+}
+
+impl ForceSensorSpec {
+    /// A sensor with the given timing, no noise, no bias, no drift and a
+    /// range no contact reaches (1e4 N, 1e3 Nm).
+    pub fn new(period: f64, delay: f64, bandwidth: Option<f64>) -> ForceSensorSpec {
+        ForceSensorSpec {
+            period,
+            delay,
+            bandwidth,
+            noise: 0.0,
+            range: 1e4,
+            torque_range: 1e3,
+            bias: [0.0; 6],
+            drift: [0.0; 6],
+        }
+    }
 }
 
 /// A distance sensor as declared, in seconds and metres.
@@ -157,6 +183,18 @@ impl Sim {
         }
         let tick = tick_ns as f64 * 1e-9;
         let ticks = |s: f64| (nanos(s) / tick_ns) as u32;
+        let plant = match config.robot {
+            RobotConfig::Decoupled { omega, zeta } => {
+                Plant::Decoupled(Decoupled::new(omega, zeta, tick))
+            }
+            RobotConfig::ManutecR2 { load, load_com } => {
+                Plant::Arm(Box::new(ArmPlant::new(config.cycle, load, load_com)))
+            }
+        };
+        let tip = match &plant {
+            Plant::Decoupled(_) => [0.0; 3],
+            Plant::Arm(a) => a.tip_in_flange(),
+        };
         let force_sensor = config.force_sensor.map(|s| {
             ForceSensor::new(ForceSensorConfig {
                 period_ticks: ticks(s.period),
@@ -166,7 +204,10 @@ impl Sim {
                 noise: s.noise,
                 torque_noise_ratio: 0.05,
                 range: s.range,
-                torque_range: s.range * 0.1,
+                torque_range: s.torque_range,
+                bias: s.bias,
+                drift: s.drift,
+                tip,
                 seed: config.seed,
             })
         });
@@ -187,14 +228,7 @@ impl Sim {
         let mut sim = Sim {
             cycle: config.cycle,
             ticks_per_cycle: (cycle_ns / tick_ns) as u32,
-            plant: match config.robot {
-                RobotConfig::Decoupled { omega, zeta } => {
-                    Plant::Decoupled(Decoupled::new(omega, zeta, tick))
-                }
-                RobotConfig::ManutecR2 { load } => {
-                    Plant::Arm(Box::new(ArmPlant::new(config.cycle, load)))
-                }
-            },
+            plant,
             world: config.world.clone(),
             force_sensor,
             distance_sensors,
@@ -224,12 +258,24 @@ impl Sim {
         }
     }
 
+    /// The weight of the load as the wrist sensor reads it (base, at the
+    /// tool tip), and the rotation of the sensor's axes into base. The
+    /// decoupled robot is the paper's idealised plant: no gravity, its tool
+    /// frame parallel to base.
+    fn sensor_load(&self) -> (Six, Matrix3<f64>) {
+        match &self.plant {
+            Plant::Decoupled(_) => ([0.0; 6], Matrix3::identity()),
+            Plant::Arm(a) => a.load_on_sensor(),
+        }
+    }
+
     /// Ticks the sensors once with the plant as it is.
     fn tick_sensors(&mut self) {
         if self.force_sensor.is_some() {
             let w = self.true_wrench();
+            let (load, rotation) = self.sensor_load();
             if let Some(s) = &mut self.force_sensor {
-                s.tick(&w);
+                s.tick(&w, &load, &rotation);
             }
         }
         if !self.distance_sensors.is_empty() {

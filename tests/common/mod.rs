@@ -32,11 +32,8 @@ pub fn force_spec(f_des: f64) -> ControllerSpec {
 /// the second-order predictive controller, a 7 ms / 10 ms / 120/s sensor.
 pub fn six_axis_force_task() -> Lockstep<Sim> {
     let sensor = ForceSensorSpec {
-        period: 0.007,
-        delay: 0.010,
-        bandwidth: Some(120.0),
-        noise: 0.0,
         range: 1e4,
+        ..ForceSensorSpec::new(0.007, 0.010, Some(120.0))
     };
     let config = SimConfig {
         robot: RobotConfig::Decoupled {
@@ -106,14 +103,14 @@ pub fn r2_hybrid_task() -> Lockstep<Sim> {
         },
     };
     let config = SimConfig {
-        robot: RobotConfig::ManutecR2 { load: 0.0 },
+        robot: RobotConfig::ManutecR2 {
+            load: 0.0,
+            load_com: None,
+        },
         cycle: 0.002,
         force_sensor: Some(ForceSensorSpec {
-            period: 0.007,
-            delay: 0.010,
-            bandwidth: Some(120.0),
-            noise: 0.0,
             range: 1e4,
+            ..ForceSensorSpec::new(0.007, 0.010, Some(120.0))
         }),
         distance_sensors: vec![],
         world: World {

@@ -163,8 +163,9 @@ pub struct ArmParams {
     pub bodies: [Body; 6],
     /// Point mass of the load, 0 to 15 kg for the r3 (kg).
     pub load_mass: f64,
-    /// Distance of the load beyond the wrist centre along axis 6 (r3: 0.25 m).
-    pub load_distance: f64,
+    /// Centre of mass of the load in the frame of link 6 (origin at the
+    /// wrist centre, z along axis 6; r3: 0.25 m along z).
+    pub load_centre: Vector3<f64>,
     /// Gravitational acceleration, along -z of base (m/s²).
     pub gravity: f64,
     /// Control cycle: one call of [`super::Arm::step`] (s).
@@ -222,7 +223,7 @@ impl ArmParams {
             gains: [ServoGains::MSL; 6],
             bodies,
             load_mass: 0.0,
-            load_distance: 0.25,
+            load_centre: Vector3::new(0.0, 0.0, 0.25),
             gravity: 9.81,
             cycle: 0.002,
             substeps: 8,
@@ -232,11 +233,17 @@ impl ArmParams {
         params
     }
 
-    /// The same with a load of `mass` kg (point mass `load_distance` beyond the wrist centre), re-tuned.
+    /// The same with a load of `mass` kg (a point mass at `load_centre`), re-tuned.
     pub fn with_load(mut self, mass: f64) -> Self {
         self.load_mass = mass.max(0.0);
         self.tune();
         self
+    }
+
+    /// The same with a load of `mass` kg at `centre` (link 6 frame), re-tuned.
+    pub fn with_load_at(mut self, mass: f64, centre: Vector3<f64>) -> Self {
+        self.load_centre = centre;
+        self.with_load(mass)
     }
 
     /// Tune every axis by [`ServoGains::for_inertia`] with [`VELOCITY_BANDWIDTH`] (axes 1-3)
@@ -268,7 +275,7 @@ impl ArmParams {
     pub(crate) fn load(&self) -> Body {
         Body {
             mass: self.load_mass,
-            centre: Vector3::new(0.0, 0.0, self.load_distance),
+            centre: self.load_centre,
             inertia: Matrix3::zeros(),
         }
     }

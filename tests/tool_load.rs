@@ -1,0 +1,94 @@
+//! The wrist sensor on the simulated arm: the weight of the tool load in the
+//! sensor (rotated with the wrist), bias and drift, the declared tool load's
+//! gravity compensation and `zero`. Programs run from source; figures are
+//! read from the trace's `/fprog/wrench` samples (the wrench the program
+//! sees, in base at the tool tip).
+
+use std::path::Path;
+
+use fprog::check::{check_source, Options};
+use fprog::interp::{run_checked, Failure, RunOptions};
+use fprog::trace::Trace;
+
+/// The outcome of a run: the trace, what it printed, the runtime error.
+struct Run {
+    trace: Trace,
+    printed: String,
+    error: Option<String>,
+}
+
+fn run(program: &str) -> Run {
+    let options = Options {
+        stdlib: Path::new(env!("CARGO_MANIFEST_DIR")).join("stdlib"),
+    };
+    let checked = check_source("test.fprog", program, &options)
+        .unwrap_or_else(|r| panic!("rejected: {:?}", r.diags));
+    let mut trace = Trace::default();
+    let mut out = Vec::new();
+    let result = run_checked(
+        &checked,
+        &RunOptions {
+            check: options.clone(),
+            seed: None,
+        },
+        &mut trace,
+        &mut out,
+    );
+    let error = match result {
+        Ok(_) => None,
+        Err(Failure::Runtime { diag, .. }) => Some(diag.message.clone()),
+        Err(Failure::Rejected(r)) => panic!("rejected: {:?}", r.diags),
+    };
+    Run {
+        trace,
+        printed: String::from_utf8(out).expect("utf-8"),
+        error,
+    }
+}
+
+/// The last sensor sample: force and torque in base.
+fn last_wrench(trace: &Trace) -> ([f64; 3], [f64; 3]) {
+    let w = trace.wrench.last().expect("a sensor sample");
+    (w.force, w.torque)
+}
+
+const ARM: &str = "use std.manutec_r2\n";
+const SENSOR: &str = "sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s";
+
+fn program(robot_args: &str, sensor_args: &str, body: &str) -> String {
+    format!("{ARM}robot = manutec_r2(cycle: 2 ms{robot_args})\n{SENSOR}{sensor_args})\n{body}")
+}
+
+/// Home has the tool horizontal, pointing along +x of base; `down` points
+/// it at the floor.
+const DOWN: &str = "frame down = base * trans(600 mm, 0 mm, 500 mm) * rot_x(180 deg)\n";
+
+#[test]
+fn the_load_weighs_on_the_sensor_as_the_wrist_turns() {
+    let load = ", load: 2 kg, load_com: (0 mm, 0 mm, 80 mm)";
+    let at_home = run(&program(load, "", "move ptp to home\nwait 300 ms\n"));
+    assert_eq!(at_home.error, None);
+    let (f, t) = last_wrench(&at_home.trace);
+    println!("home: force {f:?} N, torque {t:?} Nm");
+    // the robot holds 2 kg up: +19.62 N along z of base; the centre of mass
+    // is 120 mm behind the tip along the tool's z (+x of base), so the
+    // torque at the tip is (-0.12, 0, 0) m x (0, 0, 19.62) N = (0, 2.354, 0) Nm
+    assert!((f[2] - 19.62).abs() < 0.02 && f[0].abs() < 0.02 && f[1].abs() < 0.02);
+    assert!((t[1] - 2.3544).abs() < 0.03 && t[0].abs() < 0.03 && t[2].abs() < 0.03);
+
+    let body = format!("{DOWN}move ptp to home\nmove ptp to down\nwait 300 ms\n");
+    let down = run(&program(load, "", &body));
+    assert_eq!(down.error, None);
+    let (f, t) = last_wrench(&down.trace);
+    println!("down: force {f:?} N, torque {t:?} Nm");
+    // pointing down the centre of mass is right above the tip: no torque
+    assert!((f[2] - 19.62).abs() < 0.02 && f[0].abs() < 0.02 && f[1].abs() < 0.02);
+    assert!(t.iter().all(|v| v.abs() < 0.01));
+}
+
+#[test]
+fn without_a_load_the_sensor_reads_nothing() {
+    let r = run(&program("", "", "move ptp to home\nwait 100 ms\n"));
+    let (f, t) = last_wrench(&r.trace);
+    assert!(f.iter().chain(&t).all(|v| *v == 0.0), "{f:?} {t:?}");
+}
