@@ -87,6 +87,7 @@ fn lockstep(setup: &Setup) -> Lockstep<Sim> {
         origin: [0.0; 6],
         distance_sensor: [None; 6],
         cycles: 0,
+        compensation: Default::default(),
     }
 }
 

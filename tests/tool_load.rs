@@ -92,3 +92,42 @@ fn without_a_load_the_sensor_reads_nothing() {
     let (f, t) = last_wrench(&r.trace);
     assert!(f.iter().chain(&t).all(|v| *v == 0.0), "{f:?} {t:?}");
 }
+
+const TRUE_LOAD: &str = ", load: 2 kg, load_com: (0 mm, 0 mm, 80 mm)";
+
+#[test]
+fn a_correctly_declared_load_is_compensated() {
+    let declared = ", tool_mass: 2 kg, tool_com: (0 mm, 0 mm, 80 mm)";
+    for body in [
+        "move ptp to home\nwait 300 ms\n".to_string(),
+        format!("{DOWN}move ptp to home\nmove ptp to down\nwait 300 ms\n"),
+    ] {
+        let r = run(&program(TRUE_LOAD, declared, &body));
+        assert_eq!(r.error, None);
+        let (f, t) = last_wrench(&r.trace);
+        println!("compensated: force {f:?} N, torque {t:?} Nm");
+        let norm = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+        assert!(norm < 0.05, "{f:?}");
+        // the orientation from the measured joints misses the gears'
+        // deflection: a small torque residual remains
+        assert!(t.iter().all(|v| v.abs() < 0.01), "{t:?}");
+    }
+}
+
+#[test]
+fn a_wrongly_declared_load_leaves_the_difference() {
+    let declared = ", tool_mass: 1.8 kg, tool_com: (0 mm, 0 mm, 100 mm)";
+    let r = run(&program(
+        TRUE_LOAD,
+        declared,
+        "move ptp to home\nwait 300 ms\n",
+    ));
+    let (f, t) = last_wrench(&r.trace);
+    println!("residual: force {f:?} N, torque {t:?} Nm");
+    // force: (2 - 1.8) kg * 9.81 m/s^2 up
+    assert!((f[2] - 0.2 * 9.81).abs() < 1e-6, "{f:?}");
+    // torque at home (tool z along +x of base): true 2 kg with its centre
+    // 120 mm behind the tip, (0, 2.3544, 0) Nm, less the declared 1.8 kg
+    // 100 mm behind it, (0, 1.8 * 9.81 * 0.1, 0) = (0, 1.7658, 0) Nm
+    assert!((t[1] - (2.3544 - 1.7658)).abs() < 0.01, "{t:?}");
+}

@@ -194,7 +194,7 @@ impl Interpreter<'_> {
             .ok_or_else(|| Stop::internal(span, format!("`force` has no axis `{field}`")))?;
         self.ensure_machine(span)?;
         let m = self.machine.as_ref().expect("machine built");
-        let wrench = rotate(&m.rotation.transpose(), &m.target.measurement().wrench);
+        let wrench = rotate(&m.rotation.transpose(), &m.wrench());
         let dim = if i < 3 { Dim::FORCE } else { Dim::TORQUE };
         Ok(Value::num(wrench[i], dim))
     }

@@ -1,12 +1,19 @@
 //! One control cycle in lockstep: measurements from the target into the
 //! controller core, the core's corrections and the plan back to the target.
 //!
+//! The wrist sensor's reading is compensated here, as a controller would do
+//! it, from what a controller knows: the measured joint angles, the tool
+//! load the program declares and the tare of the last `zero`. Everything
+//! downstream (the core, `force.x`, the trace) sees the compensated wrench.
+//!
 //! This is the whole real-time path; it allocates nothing and does no I/O.
 
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Vector3};
 
 use crate::control::task::rotate;
 use crate::control::{ModeKind, Six, TaskCore, TaskInput, TaskOutput};
+use crate::robot::load::ToolLoad;
+use crate::robot::pose_of;
 use crate::target::{Command, Target, TargetFault};
 use crate::trace::AxesRecord;
 
@@ -31,6 +38,44 @@ pub struct Lockstep<T> {
     pub distance_sensor: [Option<usize>; 6],
     /// Cycles run.
     pub cycles: u64,
+    /// Gravity compensation and tare of the wrist sensor's reading.
+    pub compensation: Compensation,
+}
+
+/// The controller's compensation of the wrist sensor's reading: the weight
+/// of the declared tool load in the present orientation, and the tare.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Compensation {
+    /// The tool load the program declares (flange frame).
+    pub load: ToolLoad,
+    /// The tool tip in the flange frame (m): the point readings refer to.
+    pub tip: Vector3<f64>,
+    /// The tare taken by `zero`: a wrench at the tip in the sensor's axes
+    /// (N, Nm), turning with the wrist as a gauge offset does.
+    pub tare: Six,
+}
+
+impl Compensation {
+    /// True if the compensation changes the reading.
+    pub fn is_active(&self) -> bool {
+        !self.load.is_none() || self.tare.iter().any(|v| *v != 0.0)
+    }
+
+    /// `raw` less the declared load's weight and the tare, with the sensor's
+    /// axes turned into base by `rotation`.
+    pub fn apply(&self, raw: &Six, rotation: &Matrix3<f64>) -> Six {
+        let load = self.load.wrench_in_base(rotation, &self.tip);
+        let tare = self.tare_in_base(rotation);
+        core::array::from_fn(|i| raw[i] - load[i] - tare[i])
+    }
+
+    /// The tare in base.
+    fn tare_in_base(&self, rotation: &Matrix3<f64>) -> Six {
+        let t = &self.tare;
+        let f = rotation * Vector3::new(t[0], t[1], t[2]);
+        let m = rotation * Vector3::new(t[3], t[4], t[5]);
+        [f[0], f[1], f[2], m[0], m[1], m[2]]
+    }
 }
 
 impl<T: Target> Lockstep<T> {
@@ -39,7 +84,7 @@ impl<T: Target> Lockstep<T> {
         let m = *self.target.measurement();
         let input = TaskInput {
             rotation: self.rotation,
-            wrench: m.wrench,
+            wrench: self.wrench(),
             distance: self.distances(),
             servo_error: m.servo_error,
         };
@@ -57,6 +102,28 @@ impl<T: Target> Lockstep<T> {
         Ok(out)
     }
 
+    /// The rotation of the wrist sensor's axes (the tool frame) into base,
+    /// from the measured joint angles; identity on the decoupled robot,
+    /// whose tool frame is parallel to base.
+    pub fn sensor_rotation(&self) -> Matrix3<f64> {
+        let q = self.target.measurement().q_act;
+        self.target
+            .joints_to_pose(&q)
+            .map_or_else(Matrix3::identity, |p| {
+                pose_of(&p).rotation.to_rotation_matrix().into_inner()
+            })
+    }
+
+    /// The measured wrench the robot exerts on the world, in base at the
+    /// tool tip, compensated for the declared load's weight and the tare.
+    pub fn wrench(&self) -> Six {
+        let raw = self.target.measurement().wrench;
+        if !self.compensation.is_active() {
+            return raw;
+        }
+        self.compensation.apply(&raw, &self.sensor_rotation())
+    }
+
     /// For each axis, the reading of the distance sensor it uses (NaN for none).
     fn distances(&self) -> Six {
         let m = self.target.measurement();
@@ -66,10 +133,7 @@ impl<T: Target> Lockstep<T> {
     /// What each axis measures now, in the task frame: the wrench the robot
     /// exerts, or the distance on a distance axis.
     pub fn task_measurement(&self) -> Six {
-        let wrench = rotate(
-            &self.rotation.transpose(),
-            &self.target.measurement().wrench,
-        );
+        let wrench = rotate(&self.rotation.transpose(), &self.wrench());
         let distance = self.distances();
         let modes = self.core.modes();
         core::array::from_fn(|i| {

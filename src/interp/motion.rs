@@ -223,11 +223,15 @@ impl Interpreter<'_> {
             q_des: meas.q_des,
             q_act: meas.q_act,
         };
-        let wrench = meas.wrench_sample.map(|w| WrenchRecord {
-            t: axes.t,
-            force: [w[0], w[1], w[2]],
-            torque: [w[3], w[4], w[5]],
-        });
+        let compensated = m.wrench();
+        let wrench = meas
+            .wrench_sample
+            .map(|_| compensated)
+            .map(|w| WrenchRecord {
+                t: axes.t,
+                force: [w[0], w[1], w[2]],
+                torque: [w[3], w[4], w[5]],
+            });
         let time = m.time();
         self.observer
             .cycle(&axes, &joints, wrench.as_ref())

@@ -6,6 +6,7 @@ use std::rc::Rc;
 
 use nalgebra::Vector3;
 
+use super::lockstep::Compensation;
 use super::value::{Frame, Value};
 use super::{Exec, Interpreter, Stop};
 use crate::control::task::is_rotational;
@@ -13,6 +14,8 @@ use crate::control::{
     AxisDefaults, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, ModeKind, Six, TaskCore,
     AXES,
 };
+use crate::robot::load::ToolLoad;
+use crate::robot::manutec::Kinematics;
 use crate::sim::world::{Object, Shape, World};
 use crate::syntax::ast::{Arg, Call, Expr, ExprKind};
 use crate::syntax::span::Span;
@@ -68,7 +71,16 @@ pub(super) struct Declarations {
     pub sensors: Vec<(String, SensorDecl)>,
     pub world: World,
     pub tasks: Vec<TaskDecl>,
+    /// The tool load the force-torque sensor's compensation subtracts.
+    pub tool_load: ToolLoad,
+    /// The force above which `zero` finds the tool in contact (N).
+    pub contact_threshold: f64,
 }
+
+/// The force above which `zero` finds the tool in contact, by default (N):
+/// above the residual of a tool load declared within 10 % of 2 kg, below
+/// the smallest set point a force-controlled task usually presses with.
+pub(super) const CONTACT_THRESHOLD: f64 = 2.0;
 
 impl Declarations {
     pub fn force_sensor(&self) -> Option<ForceSensorSpec> {
@@ -191,6 +203,15 @@ impl Interpreter<'_> {
                     }
                     Ok(out)
                 };
+                let com = match args.iter().find(|(n, ..)| n.as_deref() == Some("tool_com")) {
+                    Some((_, v, s)) => vector3(v, *s)?,
+                    None => [0.0; 3],
+                };
+                self.decls.tool_load = ToolLoad {
+                    mass: num("tool_mass", 0.0),
+                    com: Vector3::from(com),
+                };
+                self.decls.contact_threshold = num("contact_threshold", CONTACT_THRESHOLD);
                 SensorDecl::Force(ForceSensorSpec {
                     period: num("period", 0.0),
                     delay: num("delay", 0.0),
@@ -376,6 +397,16 @@ impl Interpreter<'_> {
             origin: [0.0; 6],
             distance_sensor: [None; 6],
             cycles: 0,
+            compensation: Compensation {
+                load: self.decls.tool_load,
+                tip: match robot.config {
+                    RobotConfig::Decoupled { .. } => Vector3::zeros(),
+                    RobotConfig::ManutecR2 { .. } => {
+                        Vector3::new(0.0, 0.0, Kinematics::manutec_r2().geometry.tool)
+                    }
+                },
+                tare: [0.0; 6],
+            },
         });
         Ok(())
     }

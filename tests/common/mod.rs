@@ -77,6 +77,7 @@ pub fn six_axis_force_task() -> Lockstep<Sim> {
         origin: [0.0; 6],
         distance_sensor: [None; 6],
         cycles: 0,
+        compensation: Default::default(),
     };
     for i in 0..6 {
         ls.core
@@ -148,6 +149,7 @@ pub fn r2_hybrid_task() -> Lockstep<Sim> {
         origin: [0.0; 6],
         distance_sensor: [None; 6],
         cycles: 0,
+        compensation: Default::default(),
     };
     // a smooth joint ramp from home down to the table, then a rest
     let n = 1500;
