@@ -853,3 +853,51 @@ proptest! {
         check_no_panic(&src)?;
     }
 }
+
+/// `zero` is a statement only where a sensor name follows; `zero` as a
+/// variable still works.
+#[test]
+fn zero_statement_and_zero_as_a_name() {
+    let src =
+        "zero ft\nzero ft over 200 ms forced\nzero ft forced\nlet zero = 0 N\nzero = zero + 1 N\n";
+    let p = parse_ok(src);
+    let StmtKind::Zero {
+        sensor,
+        window,
+        forced,
+    } = &p.stmts[0].kind
+    else {
+        panic!("{:?}", p.stmts[0].kind)
+    };
+    assert_eq!(
+        (sensor.name.as_str(), window.is_none(), *forced),
+        ("ft", true, false)
+    );
+    let StmtKind::Zero {
+        sensor,
+        window,
+        forced,
+    } = &p.stmts[1].kind
+    else {
+        panic!()
+    };
+    assert_eq!(text(src, sensor.span), "ft");
+    assert_eq!(text(src, window.as_ref().unwrap().span), "200 ms");
+    assert!(*forced);
+    assert_eq!(text(src, p.stmts[1].span), "zero ft over 200 ms forced");
+    assert!(matches!(
+        &p.stmts[2].kind,
+        StmtKind::Zero {
+            window: None,
+            forced: true,
+            ..
+        }
+    ));
+    assert!(matches!(&p.stmts[3].kind, StmtKind::Let { .. }));
+    assert!(matches!(&p.stmts[4].kind, StmtKind::Assign { .. }));
+}
+
+#[test]
+fn zero_with_a_misspelt_clause() {
+    insta::assert_snapshot!(report("zero ft over 200 ms force\n"));
+}

@@ -301,6 +301,13 @@ impl Ctx {
                     }
                 }
             }
+            StmtKind::Zero { sensor, window, .. } => {
+                if self.module_forbids(s, "`zero`") {
+                    return;
+                }
+                self.needs_robot(s.span, true);
+                self.zero(sensor, window.as_ref());
+            }
             StmtKind::Expr { expr } => {
                 let v = self.expr(expr);
                 if top && self.locals.is_empty() && self.returns.is_empty() {
@@ -308,6 +315,11 @@ impl Ctx {
                 }
             }
         }
+    }
+
+    /// `zero S [over T] [forced]`: S a force-torque sensor, T a positive time.
+    fn zero(&mut self, sensor: &Ident, window: Option<&Expr>) {
+        let _ = (sensor, window);
     }
 
     fn want_kind(&mut self, v: &Val, span: Span, want: Ty, what: &str) {

@@ -200,6 +200,7 @@ impl Interpreter<'_> {
                 };
                 Err(Stop::Return(v))
             }
+            StmtKind::Zero { .. } => Err(Stop::internal(span, "`zero` is not run yet")),
             StmtKind::Expr { expr } => {
                 self.eval(expr)?;
                 Ok(())

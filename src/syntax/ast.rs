@@ -193,6 +193,16 @@ pub enum StmtKind {
         /// The returned value.
         value: Option<Expr>,
     },
+    /// `zero ft [over 200 ms] [forced]`: tares the force-torque sensor with
+    /// the mean of its compensated reading over the window.
+    Zero {
+        /// The sensor's name.
+        sensor: Ident,
+        /// The averaging window; `None` for the default.
+        window: Option<Expr>,
+        /// `forced`: tare even when the reading looks like contact.
+        forced: bool,
+    },
     /// An expression run for its effect (`print(...)`, `assert(...)`, a call).
     Expr {
         /// The expression.

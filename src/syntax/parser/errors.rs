@@ -22,7 +22,7 @@ pub(super) const CODE: &str = "fprog::parse";
 /// Words that begin a statement, for "did you mean" on a misspelt one.
 const STATEMENT_WORDS: &[&str] = &[
     "use", "robot", "sensor", "world", "frame", "task", "fn", "let", "if", "while", "repeat",
-    "for", "with", "switch", "move", "wait", "return",
+    "for", "with", "switch", "move", "wait", "return", "zero",
 ];
 
 /// Reserved words (the grammar's `keyword`).
@@ -31,8 +31,8 @@ pub(super) const KEYWORDS: &[&str] = &[
     "switch", "to", "move", "wait", "until", "return", "and", "or", "not", "true", "false",
 ];
 
-/// Words that are keywords only after an expression in `move` and `wait`.
-const CLAUSE_WORDS: &[&str] = &["speed", "accel", "timeout"];
+/// Words that are keywords only after an expression in `move`, `wait` and `zero`.
+const CLAUSE_WORDS: &[&str] = &["speed", "accel", "timeout", "forced"];
 
 fn error(span: Span, message: impl Into<String>) -> Diag {
     Diag::error(Kind::Parse, CODE, span, message)
@@ -207,6 +207,7 @@ fn is_statement_start(rule: Rule) -> bool {
             | kw_move
             | kw_wait
             | kw_return
+            | kw_zero
             | use_stmt
             | robot_decl
             | sensor_decl
@@ -224,6 +225,7 @@ fn is_statement_start(rule: Rule) -> bool {
             | wait_until_stmt
             | wait_stmt
             | return_stmt
+            | zero_stmt
             | assign_stmt
             | expr_stmt
             | a_statement
@@ -269,11 +271,13 @@ fn expected(rule: Rule) -> Option<(u8, &'static str)> {
         rbrace => (2, "`}`"),
         move_clause | kw_speed | kw_accel => (2, "`speed`, `accel`, `until`"),
         kw_timeout => (2, "`timeout`"),
+        kw_over => (2, "`over`"),
+        kw_forced => (2, "`forced`"),
         stmt_end => (2, "the end of the statement (a new line or `;`)"),
         use_stmt | robot_decl | sensor_decl | world_decl | frame_decl | task_decl | fn_decl
         | let_stmt | if_stmt | while_stmt | repeat_stmt | for_stmt | with_stmt | switch_stmt
-        | move_stmt | wait_until_stmt | wait_stmt | return_stmt | assign_stmt | expr_stmt
-        | world_obj | axis_decl | named_arg | a_statement => (1, "a statement"),
+        | move_stmt | wait_until_stmt | wait_stmt | return_stmt | zero_stmt | assign_stmt
+        | expr_stmt | world_obj | axis_decl | named_arg | a_statement => (1, "a statement"),
         EOI => (1, "the end of the file"),
         kw_else => (0, "`else`"),
         op_or | op_and | op_eq | op_ne | op_le | op_lt | op_ge | op_gt | op_add | op_sub

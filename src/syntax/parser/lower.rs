@@ -380,6 +380,27 @@ impl Lower {
                     duration: self.expr(next()?),
                 }
             }
+            Rule::zero_stmt => {
+                next()?;
+                let sensor = self.ident(next()?);
+                let mut window = None;
+                let mut forced = false;
+                while let Some(p) = next() {
+                    match p.as_rule() {
+                        Rule::kw_over => window = Some(self.expr(next()?)),
+                        Rule::kw_forced => {
+                            self.exact(&p);
+                            forced = true;
+                        }
+                        _ => {}
+                    }
+                }
+                StmtKind::Zero {
+                    sensor,
+                    window,
+                    forced,
+                }
+            }
             Rule::return_stmt => {
                 next()?;
                 StmtKind::Return {
