@@ -16,6 +16,7 @@ pub mod lockstep;
 mod motion;
 mod setup;
 pub mod value;
+mod zero;
 
 use std::io::Write;
 use std::path::Path;

@@ -577,3 +577,62 @@ fn session_loads_a_module_once_and_returns_its_statements() {
     s.check_more("<6>", "t.z.setpoint").expect("a reading");
     assert_eq!(s.expr_kinds()[0].1, Ty::Quantity(Dim::FORCE));
 }
+
+// ---------------------------------------------------------------- the wrist sensor
+
+const FT: &str = "sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s)\n";
+
+snap!(
+    zero_of_an_unknown_sensor,
+    leak(with_robot(&format!("{FT}zero fts\n")))
+);
+snap!(
+    zero_of_a_distance_sensor,
+    leak(with_robot(
+        "sensor gap = distance(period: 2 ms)\nzero gap\n"
+    ))
+);
+snap!(
+    zero_of_a_task,
+    leak(with_robot(&format!(
+        "{FT}task press in base {{ z: force(1 N, stiffness: 1000 N/m) }}\nzero press\n"
+    )))
+);
+snap!(
+    zero_over_a_force,
+    leak(with_robot(&format!("{FT}zero ft over 5 N\n")))
+);
+snap!(
+    zero_over_no_time,
+    leak(with_robot(&format!("{FT}zero ft over 0 ms forced\n")))
+);
+snap!(
+    tool_mass_in_newtons,
+    leak(with_robot(
+        "sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s, tool_mass: 20 N)\n"
+    ))
+);
+snap!(
+    tool_com_not_a_vector_of_lengths,
+    leak(with_robot("sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s,\n    tool_com: (0 mm, 0 mm, 80 kg), bias: 2 N)\n"))
+);
+snap!(
+    drift_without_per_second,
+    leak(with_robot("sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s, drift: (0 N, 0 N, 0.1 N))\n"))
+);
+snap!(
+    load_com_in_seconds,
+    "use std.manutec_r2\nrobot = manutec_r2(cycle: 2 ms, load: 2 kg, load_com: (0 s, 0 s, 80 ms))\n"
+);
+
+#[test]
+fn a_program_with_a_tool_load_and_zero_passes() {
+    let program = "use std.manutec_r2\nrobot = manutec_r2(cycle: 2 ms, load: 2 kg, load_com: (0 mm, 0 mm, 80 mm))\n\
+        sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s, bias: (1 N, 0 N, 0 N),\n    \
+        drift: (0 N/s, 0 N/s, 0.01 N/s), torque_bias: (0 Nm, 0 Nm, 0.1 Nm), torque_range: 5 Nm,\n    \
+        tool_mass: 2 kg, tool_com: (0 mm, 0 mm, 80 mm), contact_threshold: 1 N)\n\
+        move ptp to home\nzero ft\nzero ft over 200 ms\nlet t = 50 ms\nzero ft over t forced\n";
+    if let Err(r) = check_source("test.fprog", program, &options()) {
+        panic!("{:?}", r.diags);
+    }
+}

@@ -131,3 +131,96 @@ fn a_wrongly_declared_load_leaves_the_difference() {
     // 100 mm behind it, (0, 1.8 * 9.81 * 0.1, 0) = (0, 1.7658, 0) Nm
     assert!((t[1] - (2.3544 - 1.7658)).abs() < 0.01, "{t:?}");
 }
+
+/// The force at the sample nearest time `t` (s).
+fn force_at(trace: &Trace, t: f64) -> [f64; 3] {
+    trace
+        .wrench
+        .iter()
+        .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
+        .expect("samples")
+        .force
+}
+
+#[test]
+fn zero_removes_the_bias_in_the_sensor_frame() {
+    let bias = ", bias: (0.8 N, -0.5 N, 1.2 N), torque_bias: (0.05 Nm, 0 Nm, -0.03 Nm)";
+    let body = format!(
+        "{DOWN}move ptp to home\nwait 200 ms\nprint(\"before\", force.x, force.y, force.z)\nzero ft\nwait 100 ms\nprint(\"after\", force.x, force.y, force.z)\nmove ptp to down\nwait 300 ms\n"
+    );
+    let r = run(&program("", bias, &body));
+    assert_eq!(r.error, None, "{}", r.printed);
+    print!("{}", r.printed);
+    // before: the bias, in base (home: the tool's z along +x of base)
+    let before = force_at(&r.trace, 0.0).map(f64::abs);
+    assert!(before.iter().all(|v| *v < 1e-9), "the sensor starts at 0");
+    let zero = r
+        .trace
+        .events
+        .iter()
+        .find(|e| e.text.starts_with("zero ft: tare"))
+        .expect("an event of the tare");
+    println!("{} at t = {}", zero.text, zero.t);
+    let after = force_at(&r.trace, zero.t + 0.05);
+    assert!(after.iter().all(|v| v.abs() < 1e-9), "{after:?}");
+    // the wrist turned: the tare turned with it, the bias is still gone but
+    // for the difference between the measured orientation and the true one
+    // (the gears' deflection), well under a millinewton per newton of bias
+    let (f, t) = last_wrench(&r.trace);
+    println!("pointing down after the tare: force {f:?} N, torque {t:?} Nm");
+    assert!(f.iter().chain(&t).all(|v| v.abs() < 2e-3), "{f:?} {t:?}");
+}
+
+#[test]
+fn drift_grows_at_its_rate() {
+    let drift = ", drift: (0 N/s, 0 N/s, 0.05 N/s)";
+    let r = run(&program("", drift, "move ptp to home\nwait 2 s\n"));
+    // at home the sensor's z is +x of base
+    let (a, b) = (force_at(&r.trace, 1.0), force_at(&r.trace, 2.0));
+    let rate = (b[0] - a[0]) / 1.0;
+    println!("drift: {a:?} at 1 s, {b:?} at 2 s: {rate} N/s");
+    assert!((rate - 0.05).abs() < 1e-3, "{rate}");
+    assert!(a[1].abs() < 1e-9 && a[2].abs() < 1e-3);
+}
+
+fn pressing(zero: &str) -> String {
+    let body = format!(
+        "world {{\n    table = plane(point: (600 mm, 0 mm, 400 mm), normal: (0, 0, 1), stiffness: 2260 N/m)\n}}\n\
+         frame surface = base * trans(600 mm, 0 mm, 400 mm) * rot_x(180 deg)\n\
+         move ptp to home\nmove ptp to surface * trans(0 mm, 0 mm, -3 mm)\n\
+         move lin to surface * trans(0 mm, 0 mm, 2 mm) speed 5 mm/s\nwait 200 ms\n\
+         print(\"pressing\", force.z)\n{zero}\nwait 100 ms\nprint(\"after\", force.z)\n"
+    );
+    program("", "", &body)
+}
+
+#[test]
+fn zero_is_refused_in_contact_unless_forced() {
+    let refused = run(&pressing("zero ft over 200 ms"));
+    print!("{}", refused.printed);
+    let message = refused.error.expect("zero refused");
+    println!("{message}");
+    assert!(
+        message.contains("refused") && message.contains("contact"),
+        "{message}"
+    );
+    assert!(refused
+        .trace
+        .events
+        .iter()
+        .any(|e| e.text.starts_with("error: `zero ft` refused")));
+
+    let forced = run(&pressing("zero ft over 200 ms forced"));
+    print!("{}", forced.printed);
+    assert_eq!(forced.error, None);
+    let tare = forced
+        .trace
+        .events
+        .iter()
+        .find(|e| e.text.starts_with("zero ft: tare"))
+        .expect("the tare's event");
+    println!("{}", tare.text);
+    assert!(tare.text.ends_with(", forced"));
+    let (f, _) = last_wrench(&forced.trace);
+    assert!(f.iter().all(|v| v.abs() < 0.05), "{f:?}");
+}

@@ -316,7 +316,7 @@ impl Ctx {
                             "fprog::kind",
                             e.span,
                             format!(
-                                "`{}` expects a vector of three {}s, found {found}",
+                                "`{}` expects a vector of three, each {}, found {found}",
                                 param.name,
                                 describe_dim(dim)
                             ),

@@ -319,7 +319,71 @@ impl Ctx {
 
     /// `zero S [over T] [forced]`: S a force-torque sensor, T a positive time.
     fn zero(&mut self, sensor: &Ident, window: Option<&Expr>) {
-        let _ = (sensor, window);
+        if let Some(w) = window {
+            let v = self.expr(w);
+            self.want(&(&v, w.span), Dim::TIME, "`over` takes a time");
+            if v.ty == Ty::Quantity(Dim::TIME) {
+                self.range("the window of `zero`", Range::Positive, &v, w.span);
+            }
+        }
+        let help = "declare the wrist sensor: `sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s)`";
+        match self.lookup(&sensor.name).map(|b| (b.item.clone(), b.span)) {
+            Some((Item::Sensor(i), _))
+                if self.sensors[i].kind == builtins::SensorKind::ForceTorque => {}
+            Some((Item::Sensor(i), decl)) => {
+                let kind = self.sensors[i].kind.name();
+                let d = self.error(
+                    "fprog::kind",
+                    sensor.span,
+                    format!(
+                        "`{}` is a {kind} sensor; `zero` tares a force-torque sensor",
+                        sensor.name
+                    ),
+                );
+                d.label = format!("a {kind} sensor");
+                d.related.push((decl, "declared here".into()));
+                d.help = Some(help.into());
+            }
+            Some((item, decl)) => {
+                let d = self.error(
+                    "fprog::kind",
+                    sensor.span,
+                    format!(
+                        "`{}` is a {}, not a sensor; `zero` tares a force-torque sensor",
+                        sensor.name,
+                        item.word()
+                    ),
+                );
+                d.label = "not a sensor".into();
+                d.related.push((decl, "declared here".into()));
+            }
+            None if self
+                .later
+                .get(&sensor.name)
+                .is_some_and(|s| s.file == sensor.span.file && s.start > sensor.span.start) =>
+            {
+                self.unknown_name(sensor);
+            }
+            None => {
+                let ft: Vec<&str> = self
+                    .sensors
+                    .iter()
+                    .filter(|s| s.kind == builtins::SensorKind::ForceTorque)
+                    .map(|s| s.name.as_str())
+                    .collect();
+                let s = suggest(&sensor.name, ft.iter().copied()).map(str::to_string);
+                let d = self.error(
+                    "fprog::name",
+                    sensor.span,
+                    format!("unknown sensor `{}`", sensor.name),
+                );
+                d.label = "not declared".into();
+                d.help = Some(match s {
+                    Some(s) => format!("did you mean `{s}`?"),
+                    None => help.into(),
+                });
+            }
+        }
     }
 
     fn want_kind(&mut self, v: &Val, span: Span, want: Ty, what: &str) {

@@ -68,6 +68,7 @@ impl Interpreter<'_> {
                 | StmtKind::WaitUntil { .. }
                 | StmtKind::With { .. }
                 | StmtKind::Switch { .. }
+                | StmtKind::Zero { .. }
         );
         if is_motion {
             let text = self.statement_text(span);
@@ -200,7 +201,11 @@ impl Interpreter<'_> {
                 };
                 Err(Stop::Return(v))
             }
-            StmtKind::Zero { .. } => Err(Stop::internal(span, "`zero` is not run yet")),
+            StmtKind::Zero {
+                sensor,
+                window,
+                forced,
+            } => self.zero(sensor, window.as_ref(), *forced, span),
             StmtKind::Expr { expr } => {
                 self.eval(expr)?;
                 Ok(())
