@@ -77,3 +77,35 @@ fn the_r2_hybrid_task_holds_its_force_and_allocates_nothing() {
     let f = ls.task_measurement();
     assert!((f[2] + 5.0).abs() < 0.05, "{f:?}");
 }
+
+#[test]
+fn the_gravity_compensation_and_the_tare_allocate_nothing() {
+    let mut ls = common::r2_hybrid_task();
+    // a declared 2 kg tool the simulated arm does not carry, cancelled by a
+    // tare of the opposite wrench: both paths run, the force stays held
+    let load = fprog::robot::load::ToolLoad {
+        mass: 2.0,
+        com: nalgebra::Vector3::new(0.0, 0.0, 0.08),
+    };
+    let tip = nalgebra::Vector3::new(0.0, 0.0, 0.2);
+    let weight = load.wrench_in_sensor(&ls.sensor_rotation(), &tip);
+    ls.compensation.load = load;
+    ls.compensation.tip = tip;
+    ls.compensation.tare = weight.map(|v| -v);
+    assert!(ls.compensation.is_active());
+    let before = allocations();
+    for _ in 0..500 {
+        let out = ls.cycle().expect("cycle");
+        assert!(out.fault.is_none(), "{:?}", out.fault);
+        let _ = ls.record();
+    }
+    let after = allocations();
+    assert_eq!(
+        after - before,
+        0,
+        "{} allocations in 500 cycles",
+        after - before
+    );
+    let f = ls.task_measurement();
+    assert!((f[2] + 5.0).abs() < 0.05, "{f:?}");
+}
