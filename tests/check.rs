@@ -606,15 +606,17 @@ snap!(
     zero_over_no_time,
     leak(with_robot(&format!("{FT}zero ft over 0 ms forced\n")))
 );
+const R2: &str = "use std.manutec_r2\nrobot = manutec_r2(cycle: 2 ms)\n";
+
 snap!(
     tool_mass_in_newtons,
-    leak(with_robot(
-        "sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s, tool_mass: 20 N)\n"
+    leak(format!(
+        "{R2}sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s, tool_mass: 20 N)\n"
     ))
 );
 snap!(
     tool_com_not_a_vector_of_lengths,
-    leak(with_robot("sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s,\n    tool_com: (0 mm, 0 mm, 80 kg), bias: 2 N)\n"))
+    leak(format!("{R2}sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s,\n    tool_com: (0 mm, 0 mm, 80 kg), bias: 2 N)\n"))
 );
 snap!(
     drift_without_per_second,
@@ -635,4 +637,21 @@ fn a_program_with_a_tool_load_and_zero_passes() {
     if let Err(r) = check_source("test.fprog", program, &options()) {
         panic!("{:?}", r.diags);
     }
+}
+
+#[test]
+fn a_tool_load_on_the_decoupled_robot_is_warned_about() {
+    let program = with_robot(
+        "sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s, tool_mass: 2 kg)\n",
+    );
+    let checked = check_source("w.fprog", &program, &options()).expect("warnings only");
+    let texts: Vec<String> = checked
+        .warnings
+        .iter()
+        .map(|w| format!("{} @ {}", w.message, checked.sources.snippet(w.span)))
+        .collect();
+    assert_eq!(
+        texts,
+        ["`tool_mass`: no gravity acts on the decoupled robot's sensor @ tool_mass: 2 kg"]
+    );
 }

@@ -476,6 +476,24 @@ impl Ctx {
             builtins::SensorKind::ForceTorque
         };
         let given = self.signature_call(sig, &call.callee, &call.args, false);
+        // the decoupled robot is the paper's idealised plant: no gravity
+        // reaches its sensor, so a declared tool load only leaves a residual
+        if self.robot.as_ref().is_some_and(|r| r.model == "decoupled") {
+            for g in given.iter().filter(|g| g.param.name.starts_with("tool_")) {
+                self.push(
+                    crate::diag::Diag::warning(
+                        "fprog::no_effect",
+                        g.span,
+                        format!(
+                            "`{}`: no gravity acts on the decoupled robot's sensor",
+                            g.param.name
+                        ),
+                    )
+                    .with_label("compensates a weight that is not there")
+                    .with_help("remove it, or declare `robot = manutec_r2(..., load: ...)`"),
+                );
+            }
+        }
         let cycle = self.robot.as_ref().and_then(|r| r.cycle);
         if let (Some(period), Some(cycle)) =
             (given.iter().find(|g| g.param.name == "period"), cycle)
