@@ -41,9 +41,12 @@ pub struct Measurement {
     /// Position loop error p_des - p_act in base (eq. 20).
     pub servo_error: Six,
     /// The force sensor's reading as the wrench the robot exerts on the
-    /// world, in base (without a sensor: the true wrench, read ideally).
+    /// world, in base, referred to the tool tip, as the sensor gives it: the
+    /// tool's weight and the gauges' bias and drift included (the
+    /// interpreter compensates them); without a sensor the true contact
+    /// wrench, read ideally.
     pub wrench: Six,
-    /// The force sensor's new sample in the sensor frame, if one came in.
+    /// The force sensor's new sample (as `wrench`), if one came in.
     pub wrench_sample: Option<Six>,
     /// The readings of the distance sensors, in declaration order (m).
     pub distances: [f64; MAX_DISTANCE_SENSORS],

@@ -224,3 +224,22 @@ fn zero_is_refused_in_contact_unless_forced() {
     let (f, _) = last_wrench(&forced.trace);
     assert!(f.iter().all(|v| v.abs() < 0.05), "{f:?}");
 }
+
+#[test]
+fn zero_is_refused_when_the_force_is_not_steady() {
+    // the tool runs into the table during the window: the mean stays under
+    // the threshold of 4 N, the spread does not
+    let body = "world {\n    table = plane(point: (600 mm, 0 mm, 400 mm), normal: (0, 0, 1), stiffness: 2260 N/m)\n}\n\
+        frame surface = base * trans(600 mm, 0 mm, 400 mm) * rot_x(180 deg)\n\
+        task approach in surface { z: velocity(20 mm/s) }\n\
+        move ptp to home\nmove ptp to surface * trans(0 mm, 0 mm, -1 mm)\n\
+        with approach {\n    zero ft over 200 ms\n}\n";
+    let r = run(&program("", ", contact_threshold: 4 N", body));
+    let message = r.error.expect("refused");
+    println!("{message}");
+    assert!(message.contains("the force varies by"), "{message}");
+    // the robot was halted: the correction ends at rest
+    let last = r.trace.axes.last().expect("cycles");
+    let before = &r.trace.axes[r.trace.axes.len() - 2];
+    assert!((last.p_cor[2] - before.p_cor[2]).abs() < 1e-12, "{last:?}");
+}

@@ -16,6 +16,7 @@
 
 use super::{Exec, Interpreter, Stop};
 use crate::control::Six;
+use crate::diag::{Diag, Kind};
 use crate::syntax::ast::{Expr, Ident};
 use crate::syntax::span::Span;
 use crate::units::{Dim, Quantity};
@@ -116,18 +117,20 @@ impl Interpreter<'_> {
             } else {
                 format!("the force varies by {}", newtons(spread))
             };
-            return Err(Stop::error(
-                span,
-                format!(
-                    "`zero {}` refused: the tool seems to be in contact ({why} over {} samples, above the contact threshold of {})",
-                    sensor.name,
-                    seen.samples,
-                    newtons(threshold)
-                ),
-            )
-            .with_help(&format!(
+            let message = format!(
+                "`zero {}` refused: the tool seems to be in contact ({why} over {} samples, above the contact threshold of {})",
+                sensor.name,
+                seen.samples,
+                newtons(threshold)
+            );
+            let help = format!(
                 "move the tool clear of contact and hold it still first, or write `zero {} forced` to tare anyway",
                 sensor.name
+            );
+            return Err(Stop::Error(Box::new(
+                Diag::error(Kind::Runtime, "fprog::zero", span, message)
+                    .with_label("refused here; the robot was halted")
+                    .with_help(help),
             )));
         }
         let m = self.machine.as_mut().expect("machine built");
