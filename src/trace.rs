@@ -8,6 +8,7 @@
 //! [`write_csv`] and [`plot()`] serve `fprog trace`; [`golden`] compares runs
 //! against stored golden traces.
 
+pub mod cdr;
 pub mod channels;
 pub mod error;
 pub mod export;
@@ -18,6 +19,7 @@ pub mod reader;
 pub mod record;
 pub mod recorder;
 pub mod synthetic;
+pub mod writer;
 
 pub use error::TraceError;
 pub use export::{summary, write_csv};

@@ -109,3 +109,84 @@ fn the_gravity_compensation_and_the_tare_allocate_nothing() {
     let f = ls.task_measurement();
     assert!((f[2] + 5.0).abs() < 0.05, "{f:?}");
 }
+
+/// Recording every cycle (axes, joints and a wrench sample) to a live trace
+/// allocates nothing on the control thread; the writer thread does the rest.
+#[test]
+fn recording_a_cycle_allocates_nothing_on_the_control_thread() {
+    use fprog::trace::{synthetic, JointsRecord, OnFull, Recorder, RecorderOptions, WrenchRecord};
+    let path = std::env::temp_dir().join(format!("fprog-alloc-{}.mcap", std::process::id()));
+    let options = RecorderOptions {
+        on_full: OnFull::Wait,
+        ..RecorderOptions::default()
+    };
+    let mut recorder =
+        Recorder::create_with(&path, &synthetic::metadata(), options).expect("create");
+    let mut ls = common::six_axis_force_task();
+    let before = allocations();
+    for _ in 0..2000 {
+        ls.cycle().expect("cycle");
+        let axes = ls.record();
+        let joints = JointsRecord {
+            t: axes.t,
+            ..JointsRecord::default()
+        };
+        let wrench = WrenchRecord {
+            t: axes.t,
+            force: [axes.f_act[0], axes.f_act[1], axes.f_act[2]],
+            torque: [0.0; 3],
+        };
+        recorder
+            .cycle(&axes, &joints, Some(&wrench))
+            .expect("record");
+    }
+    let after = allocations();
+    let stats = recorder
+        .finish(&synthetic::final_state(2000))
+        .expect("finish");
+    assert_eq!(stats.axes, 2000);
+    assert_eq!(stats.wrench, 2000);
+    assert_eq!(
+        after - before,
+        0,
+        "{} allocations in 2000 recorded cycles",
+        after - before
+    );
+    let _ = std::fs::remove_file(&path);
+}
+
+#[test]
+fn a_sphere_tip_on_a_progressive_vibrating_table_allocates_nothing() {
+    use fprog::sim::world::{ContactLaw, Shape, Vibration};
+    use fprog::target::Target;
+    let mut ls = common::r2_hybrid_task_with_tip(0.005);
+    // Hertz-like, about 1100 N/m tangent stiffness at 5 N (the controller
+    // assumes 1000 N/m): 700 N/m * 5 mm * (d / 5 mm)^1.5
+    if let Some(Shape::Plane {
+        law,
+        vibration,
+        stiffness,
+        ..
+    }) = ls.target.world_mut().map(|w| &mut w.objects[0].shape)
+    {
+        *stiffness = 700.0;
+        *law = ContactLaw {
+            exponent: 1.5,
+            reference: 0.005,
+        };
+        *vibration = Vibration {
+            amplitude: 1.0,
+            frequency: 40.0,
+        };
+    }
+    let before = allocations();
+    for _ in 0..1500 {
+        let out = ls.cycle().expect("cycle");
+        assert!(out.fault.is_none(), "{:?}", out.fault);
+    }
+    let after = allocations();
+    assert_eq!(after - before, 0, "{} allocations", after - before);
+    let f = ls.task_measurement();
+    assert!(f.iter().all(|v| v.is_finite()), "{f:?}");
+    assert!((f[2] + 5.0).abs() < 1.0, "{f:?}");
+}

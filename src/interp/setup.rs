@@ -16,7 +16,7 @@ use crate::control::{
 };
 use crate::robot::load::ToolLoad;
 use crate::robot::manutec::Kinematics;
-use crate::sim::world::{Object, Shape, World};
+use crate::sim::world::{ContactLaw, Object, Shape, Vibration, World, DEFAULT_REFERENCE_DEPTH};
 use crate::syntax::ast::{Arg, Call, Expr, ExprKind};
 use crate::syntax::span::Span;
 use crate::target::sim::{DistanceSensorSpec, ForceSensorSpec, RobotConfig, Sim, SimConfig};
@@ -147,6 +147,15 @@ impl Interpreter<'_> {
                     load_com: match get("load_com") {
                         Some((v, s)) => Some(vector3(&v, s)?),
                         None => None,
+                    },
+                    tip_radius: match num("tip_radius", Some(0.0))? {
+                        r if r >= 0.0 && r.is_finite() => r,
+                        r => {
+                            return Err(Stop::error(
+                                call.span,
+                                format!("the tip radius must be 0 or more, not {r} m"),
+                            ))
+                        }
                     },
                 },
                 ARM_V_MAX,
@@ -292,6 +301,7 @@ impl Interpreter<'_> {
                     axis,
                     at: num("at", 0.0),
                     stiffness: num("stiffness", 0.0),
+                    law: contact_law(&num),
                 }
             }
             "plane" => {
@@ -308,6 +318,11 @@ impl Interpreter<'_> {
                     normal: normal / norm,
                     stiffness: num("stiffness", 0.0),
                     friction: num("friction", 0.0),
+                    law: contact_law(&num),
+                    vibration: Vibration {
+                        amplitude: num("vibration", 0.0),
+                        frequency: num("frequency", 0.0),
+                    },
                 }
             }
             other => {
@@ -317,6 +332,7 @@ impl Interpreter<'_> {
                 ))
             }
         };
+        validate_shape(&shape).map_err(|e| Stop::error(call.span, e))?;
         self.decls.world.objects.push(Object {
             name: name.map(str::to_string),
             shape,
@@ -518,6 +534,43 @@ fn vector3(value: &Value, span: Span) -> Exec<[f64; 3]> {
             span,
             format!("expected a vector of three, found a {}", other.kind()),
         )),
+    }
+}
+
+/// The ranges of a world object's law and vibration that the checker
+/// enforces on constants, again for computed values: a NaN or an infinite
+/// force must never reach the simulation.
+fn validate_shape(shape: &Shape) -> Result<(), String> {
+    let law = match shape {
+        Shape::Spring { law, .. } | Shape::Plane { law, .. } => law,
+    };
+    if !(1.0..=4.0).contains(&law.exponent) {
+        return Err(format!(
+            "the exponent must be from 1 to 4, not {}",
+            law.exponent
+        ));
+    }
+    if !(law.reference > 0.0 && law.reference.is_finite()) {
+        return Err(format!(
+            "the reference depth must be positive, not {}",
+            law.reference
+        ));
+    }
+    if let Shape::Plane { vibration, .. } = shape {
+        let valid = |x: f64| x >= 0.0 && x.is_finite();
+        if !valid(vibration.amplitude) || !valid(vibration.frequency) {
+            return Err("the vibration and its frequency must be 0 or more".into());
+        }
+    }
+    Ok(())
+}
+
+/// The stiffness law of a world object from its `exponent` and
+/// `reference_depth` (default linear, 1 mm or 1 mrad).
+fn contact_law(num: &dyn Fn(&str, f64) -> f64) -> ContactLaw {
+    ContactLaw {
+        exponent: num("exponent", 1.0),
+        reference: num("reference_depth", DEFAULT_REFERENCE_DEPTH),
     }
 }
 

@@ -23,13 +23,15 @@ pub enum RobotConfig {
         /// zeta_r.
         zeta: f64,
     },
-    /// `manutec_r2(load, load_com)`: the six-joint arm.
+    /// `manutec_r2(load, load_com, tip_radius)`: the six-joint arm.
     ManutecR2 {
         /// Load mass (kg).
         load: f64,
         /// The load's centre of mass in the flange frame (m); `None` for
         /// the r3's 0.25 m beyond the wrist centre on the axis of joint 6.
         load_com: Option<[f64; 3]>,
+        /// Radius of a sphere tip (m); 0 for a point tip.
+        tip_radius: f64,
     },
 }
 
@@ -151,6 +153,9 @@ pub struct Sim {
     distance_sensors: Vec<DistanceSensor>,
     p_cor: Six,
     measurement: Measurement,
+    /// Fine ticks run, and their length (s): the world's clock.
+    ticks: u64,
+    tick: f64,
 }
 
 impl Sim {
@@ -187,9 +192,13 @@ impl Sim {
             RobotConfig::Decoupled { omega, zeta } => {
                 Plant::Decoupled(Decoupled::new(omega, zeta, tick))
             }
-            RobotConfig::ManutecR2 { load, load_com } => {
-                Plant::Arm(Box::new(ArmPlant::new(config.cycle, load, load_com)))
-            }
+            RobotConfig::ManutecR2 {
+                load,
+                load_com,
+                tip_radius,
+            } => Plant::Arm(Box::new(
+                ArmPlant::new(config.cycle, load, load_com).with_tip_radius(tip_radius),
+            )),
         };
         let tip = match &plant {
             Plant::Decoupled(_) => [0.0; 3],
@@ -234,6 +243,8 @@ impl Sim {
             distance_sensors,
             p_cor: [0.0; 6],
             measurement: Measurement::default(),
+            ticks: 0,
+            tick,
         };
         sim.measure(&[0.0; 6]);
         Ok(sim)
@@ -242,9 +253,14 @@ impl Sim {
     /// The true wrench the tool exerts on the world now, at the tool tip.
     fn true_wrench(&self) -> Six {
         match &self.plant {
-            Plant::Decoupled(p) => self.world.wrench(&p.position(), &p.velocity()),
+            Plant::Decoupled(p) => self.world.wrench(&p.position(), &p.velocity(), self.time()),
             Plant::Arm(a) => a.wrench(),
         }
+    }
+
+    /// The world's clock: the time of the last fine tick (s).
+    fn time(&self) -> f64 {
+        self.ticks as f64 * self.tick
     }
 
     /// The tool tip and the direction of its z axis.
@@ -305,7 +321,7 @@ impl Sim {
         }
         m.wrench_sample = None;
         let truth = match &self.plant {
-            Plant::Decoupled(p) => self.world.wrench(&p.position(), &p.velocity()),
+            Plant::Decoupled(p) => self.world.wrench(&p.position(), &p.velocity(), self.time()),
             Plant::Arm(a) => a.wrench(),
         };
         let m = &mut self.measurement;
@@ -339,6 +355,7 @@ impl Target for Sim {
             )?;
             for _ in 0..self.ticks_per_cycle {
                 self.tick_sensors();
+                self.ticks += 1;
             }
             [0.0; 6]
         } else {
@@ -350,6 +367,7 @@ impl Target for Sim {
                 if let Plant::Decoupled(p) = &mut self.plant {
                     p.tick(&p_des);
                 }
+                self.ticks += 1;
                 self.tick_sensors();
             }
             if let Plant::Decoupled(p) = &self.plant {
