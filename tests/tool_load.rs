@@ -243,3 +243,29 @@ fn zero_is_refused_when_the_force_is_not_steady() {
     let before = &r.trace.axes[r.trace.axes.len() - 2];
     assert!((last.p_cor[2] - before.p_cor[2]).abs() < 1e-12, "{last:?}");
 }
+
+#[test]
+fn a_turning_wrist_shows_the_sensors_lag_against_the_compensation() {
+    let declared = ", tool_mass: 2 kg, tool_com: (0 mm, 0 mm, 80 mm)";
+    let body = format!("{DOWN}move ptp to home\nwait 100 ms\nmove ptp to down\nwait 300 ms\n");
+    let r = run(&program(TRUE_LOAD, declared, &body));
+    assert_eq!(r.error, None);
+    let norm = |f: &[f64; 3]| (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+    // (the sensor starts at 0: the first 50 ms show the compensation alone)
+    let peak = r
+        .trace
+        .wrench
+        .iter()
+        .filter(|w| w.t > 0.09)
+        .map(|w| norm(&w.force))
+        .fold(0.0, f64::max);
+    let (f, _) = last_wrench(&r.trace);
+    println!(
+        "peak residual while the wrist turns {peak} N, at rest {} N",
+        norm(&f)
+    );
+    // the weight read 18 ms late (10 ms dead time, 1/120 s lag) against the
+    // orientation now: about omega * 18 ms * 19.6 N while it turns
+    assert!(peak > 0.05 && peak < 2.0, "{peak}");
+    assert!(norm(&f) < 0.05, "{f:?}");
+}

@@ -73,8 +73,9 @@ pub(super) struct Declarations {
     pub tasks: Vec<TaskDecl>,
     /// The tool load the force-torque sensor's compensation subtracts.
     pub tool_load: ToolLoad,
-    /// The force above which `zero` finds the tool in contact (N).
-    pub contact_threshold: f64,
+    /// The force above which `zero` finds the tool in contact (N), if the
+    /// sensor's declaration sets it ([`CONTACT_THRESHOLD`] otherwise).
+    pub contact_threshold: Option<f64>,
 }
 
 /// The force above which `zero` finds the tool in contact, by default (N):
@@ -220,7 +221,7 @@ impl Interpreter<'_> {
                     mass: num("tool_mass", 0.0),
                     com: Vector3::from(com),
                 };
-                self.decls.contact_threshold = num("contact_threshold", CONTACT_THRESHOLD);
+                self.decls.contact_threshold = Some(num("contact_threshold", CONTACT_THRESHOLD));
                 SensorDecl::Force(ForceSensorSpec {
                     period: num("period", 0.0),
                     delay: num("delay", 0.0),

@@ -109,7 +109,10 @@ impl Interpreter<'_> {
         let mean = seen.mean();
         let force = (mean[0] * mean[0] + mean[1] * mean[1] + mean[2] * mean[2]).sqrt();
         let spread = seen.spread();
-        let threshold = self.decls.contact_threshold;
+        let threshold = self
+            .decls
+            .contact_threshold
+            .unwrap_or(super::setup::CONTACT_THRESHOLD);
         let newtons = |v: f64| Quantity::new(v, Dim::FORCE).to_string();
         if !forced && (force > threshold || spread > threshold) {
             let why = if force > threshold {

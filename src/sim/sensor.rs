@@ -9,8 +9,11 @@
 //! Its bias and drift are those of its strain gauges: a wrench at the
 //! sensor's origin, in its own axes, turning with the wrist. Saturation
 //! clips each gauge channel (force and torque at the origin, sensor axes).
-//! The filter and the dead time act on the wrench in base; over the sensor's
-//! 10 ms the wrist turns too little for the difference to matter.
+//! The weight, the bias and the drift pass the filter and the dead time in
+//! the sensor's axes and are turned into base with the wrist as it is when
+//! they come out, so a turning wrist shows the sensor's lag against a
+//! compensation computed for the orientation now. The contact wrench passes
+//! them in base (the wrist turns little while the tool is in contact).
 //!
 //! Buffers are sized in `new`; `tick` allocates nothing. Noise comes from a
 //! seeded ChaCha generator, so a run is the same on every machine.
@@ -105,8 +108,9 @@ pub struct ForceSensor {
     config: ForceSensorConfig,
     /// The contact wrench: noise is drawn while it is non-zero.
     channel: Channel<6>,
-    /// The load's weight, bias and drift; ticked once any is non-zero (it
-    /// reads zero until then, so starting it late changes nothing).
+    /// The load's weight, bias and drift in the sensor's axes at the tool
+    /// tip; ticked once any is non-zero (it reads zero until then, so
+    /// starting it late changes nothing).
     offset: Channel<6>,
     offset_active: bool,
     ticks: u64,
@@ -137,10 +141,10 @@ impl ForceSensor {
             self.offset_active = true;
         }
         let offset = if self.offset_active {
-            let gauges = self.gauge_offset();
-            let own = to_base(&gauges, rotation, &self.config.tip);
-            let total: Six = core::array::from_fn(|i| load[i] + own[i]);
-            Some(self.offset.tick(&total))
+            let own = to_tip(&self.gauge_offset(), &self.config.tip);
+            let weight = turn(&rotation.transpose(), load);
+            let total: Six = core::array::from_fn(|i| weight[i] + own[i]);
+            Some(turn(rotation, &self.offset.tick(&total)))
         } else {
             None
         };
@@ -198,26 +202,37 @@ impl ForceSensor {
     }
 }
 
-/// A wrench at the sensor's origin in its axes, as read at the tool tip
-/// `tip` in base: the torque at the tip is the torque at the origin minus
-/// `tip × force`.
-fn to_base(w: &Six, rotation: &Matrix3<f64>, tip: &[f64; 3]) -> Six {
-    let force = Vector3::new(w[0], w[1], w[2]);
-    let tip = Vector3::new(tip[0], tip[1], tip[2]);
-    let torque = Vector3::new(w[3], w[4], w[5]) - tip.cross(&force);
-    let (f, t) = (rotation * force, rotation * torque);
+/// A wrench `[force; torque]` turned by `rotation`.
+fn turn(rotation: &Matrix3<f64>, w: &Six) -> Six {
+    let f = rotation * Vector3::new(w[0], w[1], w[2]);
+    let t = rotation * Vector3::new(w[3], w[4], w[5]);
     [f[0], f[1], f[2], t[0], t[1], t[2]]
+}
+
+/// A wrench at the sensor's origin referred to the tool tip at `tip` (same
+/// axes): the torque at the tip is the torque at the origin minus
+/// `tip × force`.
+fn to_tip(w: &Six, tip: &[f64; 3]) -> Six {
+    let f = Vector3::new(w[0], w[1], w[2]);
+    let t = Vector3::new(w[3], w[4], w[5]) - Vector3::from(*tip).cross(&f);
+    [w[0], w[1], w[2], t[0], t[1], t[2]]
+}
+
+/// The inverse of [`to_tip`].
+fn to_origin(w: &Six, tip: &[f64; 3]) -> Six {
+    let f = Vector3::new(w[0], w[1], w[2]);
+    let t = Vector3::new(w[3], w[4], w[5]) + Vector3::from(*tip).cross(&f);
+    [w[0], w[1], w[2], t[0], t[1], t[2]]
+}
+
+/// A wrench at the sensor's origin in its axes, as read at the tool tip in base.
+fn to_base(w: &Six, rotation: &Matrix3<f64>, tip: &[f64; 3]) -> Six {
+    turn(rotation, &to_tip(w, tip))
 }
 
 /// The inverse of [`to_base`].
 fn to_sensor(w: &Six, rotation: &Matrix3<f64>, tip: &[f64; 3]) -> Six {
-    let rt = rotation.transpose();
-    let force = rt * Vector3::new(w[0], w[1], w[2]);
-    let tip = Vector3::new(tip[0], tip[1], tip[2]);
-    let torque = rt * Vector3::new(w[3], w[4], w[5]) + tip.cross(&force);
-    [
-        force[0], force[1], force[2], torque[0], torque[1], torque[2],
-    ]
+    to_origin(&turn(&rotation.transpose(), w), tip)
 }
 
 /// Parameters of a distance sensor, in ticks.
