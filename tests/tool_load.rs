@@ -269,3 +269,14 @@ fn a_turning_wrist_shows_the_sensors_lag_against_the_compensation() {
     assert!(peak > 0.05 && peak < 2.0, "{peak}");
     assert!(norm(&f) < 0.05, "{f:?}");
 }
+
+#[test]
+fn a_computed_negative_tool_mass_stops_the_run() {
+    let program = format!(
+        "{ARM}robot = manutec_r2(cycle: 2 ms)\nlet m = 1 kg\nm = m - 3 kg\n{SENSOR}, tool_mass: m)\nmove ptp to home\n"
+    );
+    let r = run(&program);
+    let message = r.error.expect("refused");
+    assert!(message.contains("the mass 0 or more"), "{message}");
+    assert!(r.trace.axes.is_empty(), "the robot never moved");
+}

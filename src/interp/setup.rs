@@ -221,8 +221,8 @@ impl Interpreter<'_> {
                     mass: num("tool_mass", 0.0),
                     com: Vector3::from(com),
                 };
-                self.decls.contact_threshold = Some(num("contact_threshold", CONTACT_THRESHOLD));
-                SensorDecl::Force(ForceSensorSpec {
+                let threshold = num("contact_threshold", CONTACT_THRESHOLD);
+                let spec = ForceSensorSpec {
                     period: num("period", 0.0),
                     delay: num("delay", 0.0),
                     bandwidth: bandwidth.is_finite().then_some(bandwidth),
@@ -232,7 +232,24 @@ impl Interpreter<'_> {
                     torque_range: num("torque_range", range * 0.1),
                     bias: pair("bias", "torque_bias")?,
                     drift: pair("drift", "torque_drift")?,
-                })
+                };
+                // the checker's ranges again, for computed values: no NaN
+                // may reach the sensor or the compensation
+                let load = &self.decls.tool_load;
+                let finite = spec.bias.iter().chain(&spec.drift).chain(load.com.iter());
+                if !(finite.into_iter().all(|v| v.is_finite())
+                    && load.mass >= 0.0
+                    && load.mass.is_finite()
+                    && threshold > 0.0
+                    && spec.torque_range > 0.0)
+                {
+                    return Err(Stop::error(
+                        call.span,
+                        "the sensor's bias, drift, tool load, contact threshold and torque range must be finite, the mass 0 or more, the threshold and range positive",
+                    ));
+                }
+                self.decls.contact_threshold = Some(threshold);
+                SensorDecl::Force(spec)
             }
             "distance" => {
                 let index = self
