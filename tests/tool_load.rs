@@ -175,11 +175,20 @@ fn zero_removes_the_bias_in_the_sensor_frame() {
 fn drift_grows_at_its_rate() {
     let drift = ", drift: (0 N/s, 0 N/s, 0.05 N/s)";
     let r = run(&program("", drift, "move ptp to home\nwait 2 s\n"));
-    // at home the sensor's z is +x of base
-    let (a, b) = (force_at(&r.trace, 1.0), force_at(&r.trace, 2.0));
-    let rate = (b[0] - a[0]) / 1.0;
-    println!("drift: {a:?} at 1 s, {b:?} at 2 s: {rate} N/s");
-    assert!((rate - 0.05).abs() < 1e-3, "{rate}");
+    // at home the sensor's z is +x of base; the samples come every 7 ms
+    let sample = |t: f64| {
+        let w = r
+            .trace
+            .wrench
+            .iter()
+            .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
+            .expect("samples");
+        (w.t, w.force)
+    };
+    let ((ta, a), (tb, b)) = (sample(1.0), sample(2.0));
+    let rate = (b[0] - a[0]) / (tb - ta);
+    println!("drift: {a:?} at {ta} s, {b:?} at {tb} s: {rate} N/s");
+    assert!((rate - 0.05).abs() < 1e-6, "{rate}");
     assert!(a[1].abs() < 1e-9 && a[2].abs() < 1e-3);
 }
 
