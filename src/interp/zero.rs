@@ -127,7 +127,7 @@ impl Interpreter<'_> {
                 newtons(threshold)
             );
             let help = format!(
-                "move the tool clear of contact and hold it still first, or write `zero {} forced` to tare anyway",
+                "move the tool clear of contact and hold it still first; declare the tool's weight on the sensor (`tool_mass`, `tool_com`) so it is not taken for a contact; or write `zero {} forced` to tare anyway",
                 sensor.name
             );
             return Err(Stop::Error(Box::new(
