@@ -695,3 +695,9 @@ fn a_tool_load_on_the_decoupled_robot_is_warned_about() {
         ["`tool_mass`: no gravity acts on the decoupled robot's sensor @ tool_mass: 2 kg"]
     );
 }
+snap!(
+    assign_a_fixed_sensor_parameter,
+    leak(with_robot(&format!(
+        "{FT}ft.period = 5 ms\nft.tool_mass = 2 N\n"
+    )))
+);

@@ -289,3 +289,24 @@ fn a_computed_negative_tool_mass_stops_the_run() {
     assert!(message.contains("the mass 0 or more"), "{message}");
     assert!(r.trace.axes.is_empty(), "the robot never moved");
 }
+
+#[test]
+fn the_declared_tool_load_can_change_while_the_program_runs() {
+    let declared = ", tool_mass: 2 kg, tool_com: (0 mm, 0 mm, 80 mm)";
+    let body = "move ptp to home\nwait 100 ms\nassert(abs(force.z) < 0.01 N)\n\
+        ft.tool_mass = 1.8 kg\nwait 50 ms\nprint(force.z)\nassert(abs(force.z - 1.962 N) < 0.001 N)\n\
+        ft.tool_com = (0 mm, 0 mm, 100 mm)\nft.contact_threshold = 3 N\nzero ft\n";
+    let r = run(&program(TRUE_LOAD, declared, body));
+    assert_eq!(r.error, None, "{}", r.printed);
+    let events: Vec<&str> = r.trace.events.iter().map(|e| e.text.as_str()).collect();
+    assert!(events.contains(&"ft.tool_mass = 1.8 kg"), "{events:?}");
+    assert!(
+        events.iter().any(|e| e.starts_with("ft.tool_com = ")),
+        "{events:?}"
+    );
+    // the residual of 1.96 N is under the raised threshold: the tare takes it
+    assert!(
+        events.iter().any(|e| e.starts_with("zero ft: tare")),
+        "{events:?}"
+    );
+}

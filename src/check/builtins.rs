@@ -713,27 +713,27 @@ fn build_sensors() -> Vec<Signature> {
                     Range::Any,
                     "simulated linear torque drift from the start, in the sensor frame",
                 )),
-                fixed(param(
+                param(
                     "tool_mass",
                     same(Dim::MASS),
                     Optional,
                     Range::NonNegative,
                     "the tool load the program declares: its weight is subtracted from the readings",
-                )),
-                fixed(param(
+                ),
+                param(
                     "tool_com",
                     ValueRule::Vector3(Dim::LENGTH),
                     Optional,
                     Range::Any,
                     "the declared tool load's centre of mass in the flange frame",
-                )),
-                fixed(param(
+                ),
+                param(
                     "contact_threshold",
                     same(Dim::FORCE),
                     Optional,
                     Range::Positive,
                     "`zero` refuses when the mean or the spread of the force over its window exceeds this (default 2 N)",
-                )),
+                ),
                 seed(),
             ],
             translational_only: false,

@@ -80,6 +80,9 @@ impl Ctx {
                 }
             }
             [root, field] => {
+                if self.sensor_place(root, field, value) {
+                    return;
+                }
                 self.expr(value);
                 let what = match self.lookup(&root.name).map(|b| b.item.clone()) {
                     Some(Item::Task(_) | Item::Var(Ty::Task(_))) => {
@@ -126,6 +129,49 @@ impl Ctx {
                     .label = "not assignable".into();
             }
         }
+    }
+
+    /// Checks `S.PARAM = v` for a force-torque sensor `S` and one of its
+    /// parameters that a program may change while it runs (the declared
+    /// tool load, the contact threshold of `zero`); false if `root` is not a
+    /// force-torque sensor.
+    fn sensor_place(&mut self, root: &Ident, field: &Ident, value: &Expr) -> bool {
+        let Some(Item::Sensor(i)) = self.lookup(&root.name).map(|b| b.item.clone()) else {
+            return false;
+        };
+        if self.sensors[i].kind != builtins::SensorKind::ForceTorque {
+            return false;
+        }
+        let sig = builtins::find(builtins::sensors(), "force_torque")
+            .expect("force_torque is in the sensor table");
+        match sig.param(&field.name).filter(|p| p.assignable) {
+            Some(param) => {
+                self.arg_value(param, value, false);
+            }
+            None => {
+                self.expr(value);
+                let names: Vec<&str> = sig
+                    .params
+                    .iter()
+                    .filter(|p| p.assignable)
+                    .map(|p| p.name)
+                    .collect();
+                let d = self.error(
+                    "fprog::assign",
+                    field.span,
+                    format!(
+                        "`{}.{}` cannot be assigned while the program runs",
+                        root.name, field.name
+                    ),
+                );
+                d.label = "not assignable".into();
+                d.help = Some(format!(
+                    "a force-torque sensor's assignable parameters are {}",
+                    names.join(", ")
+                ));
+            }
+        }
+        true
     }
 
     /// Reads the dimension of `T.AXIS.PARAM` or `world.NAME.PARAM` in an

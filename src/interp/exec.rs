@@ -411,6 +411,7 @@ impl Interpreter<'_> {
                     format!("assignment to undeclared `{}`", name.name),
                 ))
             }
+            [sensor, param] => self.assign_sensor(sensor, param, &v, span),
             [world, object, param] if world.name == "world" => {
                 self.assign_world(object, param, &v, span)
             }

@@ -17,7 +17,7 @@ use crate::control::{
 use crate::robot::load::ToolLoad;
 use crate::robot::manutec::Kinematics;
 use crate::sim::world::{ContactLaw, Object, Shape, Vibration, World, DEFAULT_REFERENCE_DEPTH};
-use crate::syntax::ast::{Arg, Call, Expr, ExprKind};
+use crate::syntax::ast::{Arg, Call, Expr, ExprKind, Ident};
 use crate::syntax::span::Span;
 use crate::target::sim::{DistanceSensorSpec, ForceSensorSpec, RobotConfig, Sim, SimConfig};
 use crate::target::{Target, MAX_DISTANCE_SENSORS};
@@ -282,6 +282,68 @@ impl Interpreter<'_> {
             }
         };
         self.decls.sensors.push((name.to_string(), decl));
+        Ok(())
+    }
+
+    /// `S.tool_mass = M`, `S.tool_com = (x, y, z)`, `S.contact_threshold =
+    /// F`: the program's belief about its tool changes (it picked a part
+    /// up); the compensation uses it from the next cycle on.
+    pub(super) fn assign_sensor(
+        &mut self,
+        sensor: &Ident,
+        param: &Ident,
+        v: &Value,
+        span: Span,
+    ) -> Exec<()> {
+        let is_force = self
+            .decls
+            .sensors
+            .iter()
+            .any(|(n, s)| *n == sensor.name && matches!(s, SensorDecl::Force(_)));
+        if !is_force {
+            return Err(Stop::internal(
+                sensor.span,
+                format!("`{}` is no force-torque sensor", sensor.name),
+            ));
+        }
+        let bad = |what: &str| {
+            Stop::error(
+                span,
+                format!("`{}.{}` {what}, not {v}", sensor.name, param.name),
+            )
+        };
+        match (param.name.as_str(), v) {
+            ("tool_mass", Value::Num(q)) => {
+                if !(q.value >= 0.0 && q.value.is_finite()) {
+                    return Err(bad("must be 0 kg or more"));
+                }
+                self.decls.tool_load.mass = q.value;
+            }
+            ("tool_com", _) => {
+                let com = vector3(v, span)?;
+                if !com.iter().all(|c| c.is_finite()) {
+                    return Err(bad("must be finite"));
+                }
+                self.decls.tool_load.com = Vector3::from(com);
+            }
+            ("contact_threshold", Value::Num(q)) => {
+                if !(q.value > 0.0 && q.value.is_finite()) {
+                    return Err(bad("must be positive"));
+                }
+                self.decls.contact_threshold = Some(q.value);
+            }
+            _ => {
+                return Err(Stop::internal(
+                    param.span,
+                    format!("a force-torque sensor has no assignable `{}`", param.name),
+                ))
+            }
+        }
+        if let Some(m) = &mut self.machine {
+            m.compensation.load = self.decls.tool_load;
+        }
+        let text = format!("{}.{} = {v}", sensor.name, param.name);
+        self.event(span, &text);
         Ok(())
     }
 
