@@ -49,9 +49,9 @@ impl Window {
         for (s, v) in self.sum.iter_mut().zip(w) {
             *s += v;
         }
-        for i in 0..3 {
-            self.low[i] = self.low[i].min(w[i]);
-            self.high[i] = self.high[i].max(w[i]);
+        for ((low, high), v) in self.low.iter_mut().zip(&mut self.high).zip(w) {
+            *low = low.min(*v);
+            *high = high.max(*v);
         }
         self.samples += 1;
     }
@@ -83,7 +83,7 @@ impl Interpreter<'_> {
             Some(e) => self.quantity(e)?.value,
             None => DEFAULT_WINDOW,
         };
-        if !(window > 0.0) {
+        if window.is_nan() || window <= 0.0 {
             return Err(Stop::error(span, "the window of `zero` must be positive"));
         }
         let cycle = self.machine.as_ref().expect("machine built").target.cycle();
