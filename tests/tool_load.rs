@@ -152,8 +152,17 @@ fn zero_removes_the_bias_in_the_sensor_frame() {
     assert_eq!(r.error, None, "{}", r.printed);
     print!("{}", r.printed);
     // before: the bias, in base (home: the tool's z along +x of base)
-    let before = force_at(&r.trace, 0.0).map(f64::abs);
-    assert!(before.iter().all(|v| *v < 1e-9), "the sensor starts at 0");
+    // the sensor was on before the run: it reads the bias from the start,
+    // the tool's z along +x of base, its x along -z
+    let before = force_at(&r.trace, 0.0);
+    let bias_in_base = [1.2, -0.5, -0.8];
+    assert!(
+        before
+            .iter()
+            .zip(&bias_in_base)
+            .all(|(v, b)| (v - b).abs() < 1e-3),
+        "{before:?}"
+    );
     let zero = r
         .trace
         .events
@@ -260,12 +269,10 @@ fn a_turning_wrist_shows_the_sensors_lag_against_the_compensation() {
     let r = run(&program(TRUE_LOAD, declared, &body));
     assert_eq!(r.error, None);
     let norm = |f: &[f64; 3]| (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
-    // (the sensor starts at 0: the first 50 ms show the compensation alone)
     let peak = r
         .trace
         .wrench
         .iter()
-        .filter(|w| w.t > 0.09)
         .map(|w| norm(&w.force))
         .fold(0.0, f64::max);
     let (f, _) = last_wrench(&r.trace);

@@ -173,6 +173,24 @@ impl ForceSensor {
         self.ticks += 1;
     }
 
+    /// Starts the sensor as if it had been on, at rest, before the run:
+    /// its filter and dead time full of the present weight and bias (there
+    /// is no contact at the start), and that as its held sample.
+    pub fn settle(&mut self, load: &Six, rotation: &Matrix3<f64>) {
+        let own = to_tip(&self.gauge_offset(), &self.config.tip);
+        let weight = turn(&rotation.transpose(), load);
+        let total: Six = core::array::from_fn(|i| weight[i] + own[i]);
+        if total.iter().all(|v| *v == 0.0) {
+            return;
+        }
+        self.offset_active = true;
+        self.offset.lag = total;
+        for slot in &mut self.offset.ring {
+            *slot = total;
+        }
+        self.channel.held = self.saturate(&turn(rotation, &total), rotation);
+    }
+
     /// Bias plus drift now, at the sensor's origin in its axes.
     fn gauge_offset(&self) -> Six {
         let t = self.ticks as f64 * self.config.tick;
@@ -388,6 +406,27 @@ mod tests {
         let w = s.reading();
         assert!((w[0]).abs() < 1e-12 && (w[1] - 1.0).abs() < 1e-12, "{w:?}");
         assert!((w[2] - 1.0).abs() < 1e-12, "{w:?}");
+    }
+
+    #[test]
+    fn a_settled_sensor_reads_its_bias_and_the_weight_from_the_start() {
+        let mut s = ForceSensor::new(ForceSensorConfig {
+            bias: [0.5, 0.0, 0.0, 0.0, 0.0, 0.0],
+            ..ideal(7, 10).config
+        });
+        let weight = [0.0, 0.0, 19.62, 0.0, 0.0, 0.0];
+        s.settle(&weight, &Matrix3::identity());
+        let start = s.reading();
+        assert_eq!(start, [0.5, 0.0, 19.62, 0.0, 0.0, 0.0]);
+        // and it stays there: the dead time and the filter are full
+        for _ in 0..30 {
+            s.tick(&[0.0; 6], &weight, &Matrix3::identity());
+            assert!(s
+                .reading()
+                .iter()
+                .zip(&start)
+                .all(|(a, b)| (a - b).abs() < 1e-12));
+        }
     }
 
     #[test]

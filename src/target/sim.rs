@@ -246,6 +246,10 @@ impl Sim {
             ticks: 0,
             tick,
         };
+        let (load, rotation) = sim.sensor_load();
+        if let Some(s) = &mut sim.force_sensor {
+            s.settle(&load, &rotation);
+        }
         sim.measure(&[0.0; 6]);
         Ok(sim)
     }
