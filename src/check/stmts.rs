@@ -301,11 +301,87 @@ impl Ctx {
                     }
                 }
             }
+            StmtKind::Zero { sensor, window, .. } => {
+                if self.module_forbids(s, "`zero`") {
+                    return;
+                }
+                self.needs_robot(s.span, true);
+                self.zero(sensor, window.as_ref());
+            }
             StmtKind::Expr { expr } => {
                 let v = self.expr(expr);
                 if top && self.locals.is_empty() && self.returns.is_empty() {
                     self.top_kinds.push((expr.span, v.ty));
                 }
+            }
+        }
+    }
+
+    /// `zero S [over T] [forced]`: S a force-torque sensor, T a positive time.
+    fn zero(&mut self, sensor: &Ident, window: Option<&Expr>) {
+        if let Some(w) = window {
+            let v = self.expr(w);
+            self.want(&(&v, w.span), Dim::TIME, "`over` takes a time");
+            if v.ty == Ty::Quantity(Dim::TIME) {
+                self.range("the window of `zero`", Range::Positive, &v, w.span);
+            }
+        }
+        let help = "declare the wrist sensor: `sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s)`";
+        match self.lookup(&sensor.name).map(|b| (b.item.clone(), b.span)) {
+            Some((Item::Sensor(i), _))
+                if self.sensors[i].kind == builtins::SensorKind::ForceTorque => {}
+            Some((Item::Sensor(i), decl)) => {
+                let kind = self.sensors[i].kind.name();
+                let d = self.error(
+                    "fprog::kind",
+                    sensor.span,
+                    format!(
+                        "`{}` is a {kind} sensor; `zero` tares a force-torque sensor",
+                        sensor.name
+                    ),
+                );
+                d.label = format!("a {kind} sensor");
+                d.related.push((decl, "declared here".into()));
+                d.help = Some(help.into());
+            }
+            Some((item, decl)) => {
+                let d = self.error(
+                    "fprog::kind",
+                    sensor.span,
+                    format!(
+                        "`{}` is a {}, not a sensor; `zero` tares a force-torque sensor",
+                        sensor.name,
+                        item.word()
+                    ),
+                );
+                d.label = "not a sensor".into();
+                d.related.push((decl, "declared here".into()));
+            }
+            None if self
+                .later
+                .get(&sensor.name)
+                .is_some_and(|s| s.file == sensor.span.file && s.start > sensor.span.start) =>
+            {
+                self.unknown_name(sensor);
+            }
+            None => {
+                let ft: Vec<&str> = self
+                    .sensors
+                    .iter()
+                    .filter(|s| s.kind == builtins::SensorKind::ForceTorque)
+                    .map(|s| s.name.as_str())
+                    .collect();
+                let s = suggest(&sensor.name, ft.iter().copied()).map(str::to_string);
+                let d = self.error(
+                    "fprog::name",
+                    sensor.span,
+                    format!("unknown sensor `{}`", sensor.name),
+                );
+                d.label = "not declared".into();
+                d.help = Some(match s {
+                    Some(s) => format!("did you mean `{s}`?"),
+                    None => help.into(),
+                });
             }
         }
     }
@@ -400,6 +476,24 @@ impl Ctx {
             builtins::SensorKind::ForceTorque
         };
         let given = self.signature_call(sig, &call.callee, &call.args, false);
+        // the decoupled robot is the paper's idealised plant: no gravity
+        // reaches its sensor, so a declared tool load only leaves a residual
+        if self.robot.as_ref().is_some_and(|r| r.model == "decoupled") {
+            for g in given.iter().filter(|g| g.param.name.starts_with("tool_")) {
+                self.push(
+                    crate::diag::Diag::warning(
+                        "fprog::no_effect",
+                        g.span,
+                        format!(
+                            "`{}`: no gravity acts on the decoupled robot's sensor",
+                            g.param.name
+                        ),
+                    )
+                    .with_label("compensates a weight that is not there")
+                    .with_help("remove it, or declare `robot = manutec_r2(..., load: ...)`"),
+                );
+            }
+        }
         let cycle = self.robot.as_ref().and_then(|r| r.cycle);
         if let (Some(period), Some(cycle)) =
             (given.iter().find(|g| g.param.name == "period"), cycle)

@@ -68,6 +68,7 @@ impl Interpreter<'_> {
                 | StmtKind::WaitUntil { .. }
                 | StmtKind::With { .. }
                 | StmtKind::Switch { .. }
+                | StmtKind::Zero { .. }
         );
         if is_motion {
             let text = self.statement_text(span);
@@ -200,6 +201,11 @@ impl Interpreter<'_> {
                 };
                 Err(Stop::Return(v))
             }
+            StmtKind::Zero {
+                sensor,
+                window,
+                forced,
+            } => self.zero(sensor, window.as_ref(), *forced, span),
             StmtKind::Expr { expr } => {
                 self.eval(expr)?;
                 Ok(())
@@ -406,6 +412,7 @@ impl Interpreter<'_> {
                     format!("assignment to undeclared `{}`", name.name),
                 ))
             }
+            [sensor, param] => self.assign_sensor(sensor, param, &v, span),
             [world, object, param] if world.name == "world" => {
                 self.assign_world(object, param, &v, span)
             }

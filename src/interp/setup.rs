@@ -6,14 +6,18 @@ use std::rc::Rc;
 
 use nalgebra::Vector3;
 
+use super::lockstep::Compensation;
 use super::value::{Frame, Value};
 use super::{Exec, Interpreter, Stop};
 use crate::control::task::is_rotational;
 use crate::control::{
-    AxisDefaults, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, ModeKind, TaskCore, AXES,
+    AxisDefaults, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, ModeKind, Six, TaskCore,
+    AXES,
 };
+use crate::robot::load::ToolLoad;
+use crate::robot::manutec::Kinematics;
 use crate::sim::world::{ContactLaw, Object, Shape, Vibration, World, DEFAULT_REFERENCE_DEPTH};
-use crate::syntax::ast::{Arg, Call, Expr, ExprKind};
+use crate::syntax::ast::{Arg, Call, Expr, ExprKind, Ident};
 use crate::syntax::span::Span;
 use crate::target::sim::{DistanceSensorSpec, ForceSensorSpec, RobotConfig, Sim, SimConfig};
 use crate::target::{Target, MAX_DISTANCE_SENSORS};
@@ -67,7 +71,17 @@ pub(super) struct Declarations {
     pub sensors: Vec<(String, SensorDecl)>,
     pub world: World,
     pub tasks: Vec<TaskDecl>,
+    /// The tool load the force-torque sensor's compensation subtracts.
+    pub tool_load: ToolLoad,
+    /// The force above which `zero` finds the tool in contact (N), if the
+    /// sensor's declaration sets it ([`CONTACT_THRESHOLD`] otherwise).
+    pub contact_threshold: Option<f64>,
 }
+
+/// The force above which `zero` finds the tool in contact, by default (N):
+/// above the residual of a tool load declared within 10 % of 2 kg, below
+/// the smallest set point a force-controlled task usually presses with.
+pub(super) const CONTACT_THRESHOLD: f64 = 2.0;
 
 impl Declarations {
     pub fn force_sensor(&self) -> Option<ForceSensorSpec> {
@@ -131,6 +145,10 @@ impl Interpreter<'_> {
             "manutec_r2" => (
                 RobotConfig::ManutecR2 {
                     load: num("load", Some(0.0))?,
+                    load_com: match get("load_com") {
+                        Some((v, s)) => Some(vector3(&v, s)?),
+                        None => None,
+                    },
                     tip_radius: match num("tip_radius", Some(0.0))? {
                         r if r >= 0.0 && r.is_finite() => r,
                         r => {
@@ -183,13 +201,55 @@ impl Interpreter<'_> {
                     ));
                 }
                 let bandwidth = num("bandwidth", f64::INFINITY);
-                SensorDecl::Force(ForceSensorSpec {
+                let range = num("range", 1e4);
+                let pair = |force: &str, torque: &str| -> Exec<Six> {
+                    let mut out = [0.0; 6];
+                    for (key, at) in [(force, 0), (torque, 3)] {
+                        if let Some((_, v, s)) =
+                            args.iter().find(|(n, ..)| n.as_deref() == Some(key))
+                        {
+                            out[at..at + 3].copy_from_slice(&vector3(v, *s)?);
+                        }
+                    }
+                    Ok(out)
+                };
+                let com = match args.iter().find(|(n, ..)| n.as_deref() == Some("tool_com")) {
+                    Some((_, v, s)) => vector3(v, *s)?,
+                    None => [0.0; 3],
+                };
+                self.decls.tool_load = ToolLoad {
+                    mass: num("tool_mass", 0.0),
+                    com: Vector3::from(com),
+                };
+                let threshold = num("contact_threshold", CONTACT_THRESHOLD);
+                let spec = ForceSensorSpec {
                     period: num("period", 0.0),
                     delay: num("delay", 0.0),
                     bandwidth: bandwidth.is_finite().then_some(bandwidth),
                     noise: num("noise", 0.0),
-                    range: num("range", 1e4),
-                })
+                    range,
+                    // a tenth of a metre of lever at full force, if not given
+                    torque_range: num("torque_range", range * 0.1),
+                    bias: pair("bias", "torque_bias")?,
+                    drift: pair("drift", "torque_drift")?,
+                };
+                // the checker's ranges again, for computed values: no NaN
+                // may reach the sensor or the compensation
+                let load = &self.decls.tool_load;
+                let finite = spec.bias.iter().chain(&spec.drift).chain(load.com.iter());
+                if !(finite.into_iter().all(|v| v.is_finite())
+                    && load.mass >= 0.0
+                    && load.mass.is_finite()
+                    && threshold > 0.0
+                    && spec.torque_range > 0.0)
+                {
+                    return Err(Stop::error(
+                        call.span,
+                        "the sensor's bias, drift, tool load, contact threshold and torque range must be finite, the mass 0 or more, the threshold and range positive",
+                    ));
+                }
+                self.decls.contact_threshold = Some(threshold);
+                SensorDecl::Force(spec)
             }
             "distance" => {
                 let index = self
@@ -222,6 +282,68 @@ impl Interpreter<'_> {
             }
         };
         self.decls.sensors.push((name.to_string(), decl));
+        Ok(())
+    }
+
+    /// `S.tool_mass = M`, `S.tool_com = (x, y, z)`, `S.contact_threshold =
+    /// F`: the program's belief about its tool changes (it picked a part
+    /// up); the compensation uses it from the next cycle on.
+    pub(super) fn assign_sensor(
+        &mut self,
+        sensor: &Ident,
+        param: &Ident,
+        v: &Value,
+        span: Span,
+    ) -> Exec<()> {
+        let is_force = self
+            .decls
+            .sensors
+            .iter()
+            .any(|(n, s)| *n == sensor.name && matches!(s, SensorDecl::Force(_)));
+        if !is_force {
+            return Err(Stop::internal(
+                sensor.span,
+                format!("`{}` is no force-torque sensor", sensor.name),
+            ));
+        }
+        let bad = |what: &str| {
+            Stop::error(
+                span,
+                format!("`{}.{}` {what}, not {v}", sensor.name, param.name),
+            )
+        };
+        match (param.name.as_str(), v) {
+            ("tool_mass", Value::Num(q)) => {
+                if !(q.value >= 0.0 && q.value.is_finite()) {
+                    return Err(bad("must be 0 kg or more"));
+                }
+                self.decls.tool_load.mass = q.value;
+            }
+            ("tool_com", _) => {
+                let com = vector3(v, span)?;
+                if !com.iter().all(|c| c.is_finite()) {
+                    return Err(bad("must be finite"));
+                }
+                self.decls.tool_load.com = Vector3::from(com);
+            }
+            ("contact_threshold", Value::Num(q)) => {
+                if !(q.value > 0.0 && q.value.is_finite()) {
+                    return Err(bad("must be positive"));
+                }
+                self.decls.contact_threshold = Some(q.value);
+            }
+            _ => {
+                return Err(Stop::internal(
+                    param.span,
+                    format!("a force-torque sensor has no assignable `{}`", param.name),
+                ))
+            }
+        }
+        if let Some(m) = &mut self.machine {
+            m.compensation.load = self.decls.tool_load;
+        }
+        let text = format!("{}.{} = {v}", sensor.name, param.name);
+        self.event(span, &text);
         Ok(())
     }
 
@@ -372,6 +494,16 @@ impl Interpreter<'_> {
             distance_sensor: [None; 6],
             cycles: 0,
             rotation_anchors: [[0.0; 3]; 2],
+            compensation: Compensation {
+                load: self.decls.tool_load,
+                tip: match robot.config {
+                    RobotConfig::Decoupled { .. } => Vector3::zeros(),
+                    RobotConfig::ManutecR2 { .. } => {
+                        Vector3::new(0.0, 0.0, Kinematics::manutec_r2().geometry.tool)
+                    }
+                },
+                tare: [0.0; 6],
+            },
         });
         Ok(())
     }
@@ -472,6 +604,17 @@ impl Interpreter<'_> {
         spec.validate(robot.cycle)
             .map_err(|e| Stop::error(expr.span, format!("axis {}: {e}", AXES[axis])))?;
         Ok((spec, sensor))
+    }
+}
+
+/// A vector of three quantities, in SI units.
+fn vector3(value: &Value, span: Span) -> Exec<[f64; 3]> {
+    match value {
+        Value::Vector(v) if v.len() == 3 => Ok([v[0].value, v[1].value, v[2].value]),
+        other => Err(Stop::internal(
+            span,
+            format!("expected a vector of three, found a {}", other.kind()),
+        )),
     }
 }
 

@@ -32,11 +32,8 @@ pub fn force_spec(f_des: f64) -> ControllerSpec {
 /// the second-order predictive controller, a 7 ms / 10 ms / 120/s sensor.
 pub fn six_axis_force_task() -> Lockstep<Sim> {
     let sensor = ForceSensorSpec {
-        period: 0.007,
-        delay: 0.010,
-        bandwidth: Some(120.0),
-        noise: 0.0,
         range: 1e4,
+        ..ForceSensorSpec::new(0.007, 0.010, Some(120.0))
     };
     let config = SimConfig {
         robot: RobotConfig::Decoupled {
@@ -82,6 +79,7 @@ pub fn six_axis_force_task() -> Lockstep<Sim> {
         distance_sensor: [None; 6],
         cycles: 0,
         rotation_anchors: [[0.0; 3]; 2],
+        compensation: Default::default(),
     };
     for i in 0..6 {
         ls.core
@@ -117,15 +115,13 @@ pub fn r2_hybrid_task_with_tip(tip_radius: f64) -> Lockstep<Sim> {
     let config = SimConfig {
         robot: RobotConfig::ManutecR2 {
             load: 0.0,
+            load_com: None,
             tip_radius,
         },
         cycle: 0.002,
         force_sensor: Some(ForceSensorSpec {
-            period: 0.007,
-            delay: 0.010,
-            bandwidth: Some(120.0),
-            noise: 0.0,
             range: 1e4,
+            ..ForceSensorSpec::new(0.007, 0.010, Some(120.0))
         }),
         distance_sensors: vec![],
         world: World {
@@ -164,6 +160,7 @@ pub fn r2_hybrid_task_with_tip(tip_radius: f64) -> Lockstep<Sim> {
         distance_sensor: [None; 6],
         cycles: 0,
         rotation_anchors: [[0.0; 3]; 2],
+        compensation: Default::default(),
     };
     // a smooth joint ramp from home down to the table, then a rest
     let n = 1500;
