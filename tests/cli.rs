@@ -44,7 +44,7 @@ task press in base {
     z: force(1 N, stiffness: 1000 N/m)
 }
 with press {
-    wait 3000 s
+    wait 30000 s
 }
 ";
 
@@ -127,7 +127,8 @@ fn ctrl_c_halts_the_robot_and_finishes_the_trace() {
         Some("interrupted")
     );
     assert!(t.axes.len() > 100, "{} cycles", t.axes.len());
-    assert!(t.axes.last().unwrap().t < 3000.0, "it did not stop early");
+    assert!(t.axes.last().unwrap().t < 30000.0, "it did not stop early");
+    let _ = std::fs::remove_file(&trace);
 }
 
 #[test]
@@ -152,6 +153,7 @@ fn a_killed_run_leaves_every_completed_chunk_readable() {
             w[0].t
         );
     }
+    let _ = std::fs::remove_file(&trace);
 }
 
 #[test]

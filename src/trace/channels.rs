@@ -168,7 +168,8 @@ pub fn schemas() -> [(&'static str, String); 4] {
          float64[6] q_act  # actual joint angles (rad)\n"
     );
     let wrench = format!(
-        "# One force sensor sample in the sensor frame.\n\
+        "# One force sensor sample: the wrench the robot exerts, at the tool tip, in\n\
+         # base, after the declared load's weight and the tare are taken off.\n\
          {t}\n\
          float64[3] force  # N\n\
          float64[3] torque  # Nm\n"

@@ -38,7 +38,8 @@ pub struct JointsRecord {
     pub q_act: [f64; 6],
 }
 
-/// `/fprog/wrench`: one per force sensor sample, in the sensor frame.
+/// `/fprog/wrench`: one per force sensor sample: the wrench the robot exerts,
+/// at the tool tip, in base, compensated for the declared load and the tare.
 #[derive(Clone, Copy, PartialEq, Debug, Default)]
 pub struct WrenchRecord {
     /// Seconds since the start of the run.
