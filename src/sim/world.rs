@@ -196,11 +196,22 @@ impl World {
                     if depth.is_nan() || depth <= 0.0 {
                         continue;
                     }
-                    let mut f = Vector3::zeros();
-                    f[axis] = law.force(stiffness, depth);
+                    let f = law.force(stiffness, depth);
+                    // Straight into the array: a vector written by index
+                    // and read whole stalls the cycle (store forwarding).
+                    w[axis] += f;
+                    if tool.radius == 0.0 {
+                        continue;
+                    }
+                    let mut force = Vector3::zeros();
+                    force[axis] = f;
                     let mut contact = centre;
                     contact[axis] += tool.radius;
-                    (f, contact)
+                    let torque = (contact - tool.tip).cross(&force);
+                    for i in 0..3 {
+                        w[3 + i] += torque[i];
+                    }
+                    continue;
                 }
                 Shape::Spring {
                     axis,
