@@ -6,9 +6,9 @@
 //! - [`Recorder::axes`], [`Recorder::joints`] and [`Recorder::wrench`] do no I/O
 //!   and no allocation on the calling thread: they check the record is finite
 //!   and move the `Copy` record into a queue sized once at
-//!   [`Recorder::create`]. The writer thread polls the queue (sleeping
+//!   [`Recorder::create`]. The writer thread polls the queue (parked for
 //!   [`POLL`] when it is empty) instead of blocking on it, so a push never
-//!   has to wake a parked thread (a system call).
+//!   has to wake a parked thread (a system call); only `finish` wakes it.
 //! - A full queue is [`TraceError::QueueFull`] with [`OnFull::Error`] (a real
 //!   robot, where the cycle must not wait), or waits with [`OnFull::Wait`] (a
 //!   simulated target, which has no deadline); a record is never dropped.
@@ -325,6 +325,10 @@ impl Recorder {
         if let Some(sender) = self.sender.take() {
             // A send fails only if the writer already stopped; join tells why.
             let _ = sender.send(Item::Finish(final_state));
+            if let Some(writer) = &self.writer {
+                // No need to wait out the writer's poll interval.
+                writer.thread().unpark();
+            }
         }
         match self.writer.take() {
             Some(writer) => writer.join().map_err(|_| TraceError::WriterPanicked)?,
@@ -403,7 +407,8 @@ impl WriterState {
                     break;
                 }
                 Ok(item) => self.write(item)?,
-                Err(TryRecvError::Empty) => std::thread::sleep(POLL),
+                // Parked rather than asleep, so that `stop` can wake it.
+                Err(TryRecvError::Empty) => std::thread::park_timeout(POLL),
                 Err(TryRecvError::Disconnected) => break,
             }
         }
