@@ -467,6 +467,14 @@ snap!(
     "robot = manutec_r2(cycle: 2 ms, tip_radius: -5 mm)\n"
 );
 snap!(
+    negative_friction_scale,
+    "robot = manutec_r2(cycle: 2 ms, friction: -0.5)\n"
+);
+snap!(
+    friction_scale_with_a_unit,
+    "robot = manutec_r2(cycle: 2 ms, friction: 0.5 N)\n"
+);
+snap!(
     tip_radius_in_newtons,
     "robot = manutec_r2(cycle: 2 ms, tip_radius: 5 N)\n"
 );

@@ -622,6 +622,7 @@ fn build_robots() -> Vec<Signature> {
                 fixed(param("load", same(Dim::MASS), Optional, Range::NonNegative, "mass of the simulated load (tool and payload)")),
                 fixed(param("load_com", ValueRule::Vector3(Dim::LENGTH), Optional, Range::Any, "the simulated load's centre of mass in the flange frame (default 150 mm along tool z)")),
                 fixed(param("tip_radius", same(Dim::LENGTH), Optional, Range::NonNegative, "radius of a sphere tip ending at the tool tip (0: a point)")),
+                fixed(param("friction", same(Dim::NONE), Optional, Range::NonNegative, "scale of every joint's friction (1: the r3's figures, 0: none)")),
                 seed(),
             ],
             translational_only: false,

@@ -158,6 +158,15 @@ impl Interpreter<'_> {
                             ))
                         }
                     },
+                    friction: match num("friction", Some(1.0))? {
+                        k if k >= 0.0 && k.is_finite() => k,
+                        k => {
+                            return Err(Stop::error(
+                                call.span,
+                                format!("the friction scale must be 0 or more, not {k}"),
+                            ))
+                        }
+                    },
                 },
                 ARM_V_MAX,
                 ARM_A_MAX,

@@ -49,14 +49,16 @@ fn six(v: &Vector6<f64>) -> [f64; 6] {
 impl ArmPlant {
     /// The arm at its home pose with a load of `load` kg, its centre of
     /// mass at `load_com` in the flange frame (m; `None`: where the r3
-    /// models put it, 0.25 m beyond the wrist centre on the axis of joint 6).
-    pub fn new(cycle: f64, load: f64, load_com: Option<[f64; 3]>) -> ArmPlant {
+    /// models put it, 0.25 m beyond the wrist centre on the axis of joint 6),
+    /// its joints' friction scaled by `friction` (1: the r3's figures).
+    pub fn new(cycle: f64, load: f64, load_com: Option<[f64; 3]>, friction: f64) -> ArmPlant {
         let flange = Kinematics::manutec_r2().geometry.flange;
         let mut params = match load_com {
             None => ArmParams::r3().with_load(load),
             Some([x, y, z]) => ArmParams::r3().with_load_at(load, Vector3::new(x, y, z + flange)),
         };
         params.cycle = cycle;
+        let params = params.with_friction_scaled(friction);
         let com = params.load_centre - Vector3::new(0.0, 0.0, params.kinematics.geometry.flange);
         let arm = Arm::new(&params);
         let q = params.q_initial;
@@ -266,7 +268,7 @@ mod tests {
     /// 1000 N/m table placed 1 mm above the lowest point of the tip, held
     /// for one cycle.
     fn pressed(radius: f64) -> ArmPlant {
-        let mut arm = ArmPlant::new(0.002, 0.0, None).with_tip_radius(radius);
+        let mut arm = ArmPlant::new(0.002, 0.0, None, 1.0).with_tip_radius(radius);
         let (tip, z_axis) = arm.tool_ray();
         assert!((z_axis - Vector3::x()).amax() < 1e-3, "{z_axis}");
         let lowest = tip[2] - radius;

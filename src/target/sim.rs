@@ -23,7 +23,7 @@ pub enum RobotConfig {
         /// zeta_r.
         zeta: f64,
     },
-    /// `manutec_r2(load, load_com, tip_radius)`: the six-joint arm.
+    /// `manutec_r2(load, load_com, tip_radius, friction)`: the six-joint arm.
     ManutecR2 {
         /// Load mass (kg).
         load: f64,
@@ -32,6 +32,8 @@ pub enum RobotConfig {
         load_com: Option<[f64; 3]>,
         /// Radius of a sphere tip (m); 0 for a point tip.
         tip_radius: f64,
+        /// Scale of every joint's friction (1: the r3's figures).
+        friction: f64,
     },
 }
 
@@ -196,8 +198,9 @@ impl Sim {
                 load,
                 load_com,
                 tip_radius,
+                friction,
             } => Plant::Arm(Box::new(
-                ArmPlant::new(config.cycle, load, load_com).with_tip_radius(tip_radius),
+                ArmPlant::new(config.cycle, load, load_com, friction).with_tip_radius(tip_radius),
             )),
         };
         let tip = match &plant {

@@ -117,6 +117,7 @@ pub fn r2_hybrid_task_with_tip(tip_radius: f64) -> Lockstep<Sim> {
             load: 0.0,
             load_com: None,
             tip_radius,
+            friction: 1.0,
         },
         cycle: 0.002,
         force_sensor: Some(ForceSensorSpec {

@@ -233,6 +233,18 @@ impl ArmParams {
         params
     }
 
+    /// The same with every joint's friction (Coulomb, viscous, breakaway)
+    /// scaled by `scale`: 1 keeps the r3's figures, 0 removes friction. The
+    /// servos keep their tuning, as a real controller would.
+    pub fn with_friction_scaled(mut self, scale: f64) -> Self {
+        for d in &mut self.drives {
+            d.friction.coulomb *= scale;
+            d.friction.viscous *= scale;
+            d.friction.breakaway *= scale;
+        }
+        self
+    }
+
     /// The same with a load of `mass` kg (a point mass at `load_centre`), re-tuned.
     pub fn with_load(mut self, mass: f64) -> Self {
         self.load_mass = mass.max(0.0);
