@@ -454,6 +454,26 @@ fn parameters_without_effect_are_warned_about() {
         .all(|w| w.severity == Severity::Warning));
 }
 
+/// A vibration needs both its amplitude and its frequency; either alone does
+/// nothing, and says so.
+#[test]
+fn a_vibration_without_its_frequency_is_warned_about() {
+    let program = "robot = manutec_r2(cycle: 2 ms)\nworld {\n    a = plane(point: (600 mm, 0 mm, 400 mm), normal: (0, 0, 1), stiffness: 2260 N/m, vibration: 2 N)\n    b = plane(point: (0 mm, 0 mm, 100 mm), normal: (0, 0, 1), stiffness: 2260 N/m, frequency: 40 Hz)\n    c = plane(point: (0 mm, 0 mm, 0 mm), normal: (0, 0, 1), stiffness: 2260 N/m, vibration: 2 N, frequency: 40 Hz)\n}\n";
+    let checked = check_source("w.fprog", program, &options()).expect("warnings only");
+    let texts: Vec<String> = checked
+        .warnings
+        .iter()
+        .map(|w| format!("{} @ {}", w.message, checked.sources.snippet(w.span)))
+        .collect();
+    assert_eq!(
+        texts,
+        [
+            "`vibration` has no effect without `frequency` @ vibration: 2 N",
+            "`frequency` has no effect without `vibration` @ frequency: 40 Hz",
+        ]
+    );
+}
+
 // ---------------------------------------------------------------- world laws, sphere tips
 
 const R2: &str = "robot = manutec_r2(cycle: 2 ms, tip_radius: 5 mm)\n";

@@ -425,6 +425,25 @@ impl Ctx {
         }
     }
 
+    /// Warns that `param`, when given without `partner`, has no effect.
+    pub fn needs_partner(&mut self, given: &[Given], param: &str, partner: &str, example: &str) {
+        let Some(g) = given.iter().find(|g| g.param.name == param) else {
+            return;
+        };
+        if given.iter().any(|g| g.param.name == partner) {
+            return;
+        }
+        self.push(
+            Diag::warning(
+                "fprog::no_effect",
+                g.span,
+                format!("`{param}` has no effect without `{partner}`"),
+            )
+            .with_label("ignored")
+            .with_help(format!("give `{partner}` as well, e.g. `{example}`")),
+        );
+    }
+
     /// Warns about controller parameters that have no effect with the chosen
     /// law and feedback.
     fn effects(&mut self, sig: &Signature, given: &[Given]) {

@@ -574,7 +574,9 @@ impl Ctx {
                     _ => None,
                 });
             let rot = axis.is_some_and(builtins::is_rotational);
-            self.signature_call(sig, &o.call.callee, &o.call.args, rot);
+            let given = self.signature_call(sig, &o.call.callee, &o.call.args, rot);
+            self.needs_partner(&given, "vibration", "frequency", "frequency: 40 Hz");
+            self.needs_partner(&given, "frequency", "vibration", "vibration: 2 N");
             if let Some(n) = &o.name {
                 if let Some(first) = infos
                     .iter()
