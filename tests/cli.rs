@@ -67,6 +67,16 @@ fn exit_codes() {
         status(&["run", "../shared/spec/examples/bad_units.fprog"]),
         Some(1)
     );
+    // a device takes a trace too (it cannot be truncated, and need not be)
+    assert_eq!(
+        status(&[
+            "run",
+            "programs/fig08_second_order.fprog",
+            "--trace",
+            "/dev/null"
+        ]),
+        Some(0)
+    );
     assert_eq!(status(&["run", "no/such/file.fprog"]), Some(4));
     assert_eq!(status(&["check", "no/such/file.fprog"]), Some(4));
     assert_eq!(status(&["frobnicate"]), Some(2));

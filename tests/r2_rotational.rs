@@ -276,3 +276,29 @@ with press {
     // a point tip: the contact exerts no torque about the tool tip
     assert!(torque < 1e-9, "torque {torque} Nm");
 }
+
+/// A task activated and left with the tool at 180° about x leaves the
+/// base-frame rotation where it was (it used to come back 2π away), and in
+/// the task frame the rotation starts at 0.
+#[test]
+fn rotations_stay_on_their_branch_across_a_task() {
+    let program = "use std.manutec_r2
+robot = manutec_r2(cycle: 2 ms)
+frame surface = base * trans(600 mm, 0 mm, 600 mm) * rot_x(180 deg)
+task hold in surface { z: position }
+move ptp to surface
+wait 200 ms
+let before = pos.rx
+let inside = 0 rad
+with hold {
+    wait 100 ms
+    inside = pos.rx
+}
+wait 100 ms
+print(\"before\", before, \"inside\", inside, \"after\", pos.rx)
+assert(abs(pos.rx - before) < 1 mrad, \"the rotation jumped across the task\")
+assert(abs(inside) < 1 mrad, \"in the task frame the rotation starts at 0\")
+";
+    let trace = run(program);
+    assert!(trace.axes.len() > 100);
+}

@@ -243,6 +243,22 @@ fn zero_is_refused_in_contact_unless_forced() {
     assert!(f.iter().all(|v| v.abs() < 0.05), "{f:?}");
 }
 
+/// A window beyond a minute (here one that would overflow a cycle count) is
+/// a clear runtime error, not a panic or a false "no sample".
+#[test]
+fn zero_over_an_absurd_window_is_refused() {
+    let r = run(&program(
+        "",
+        "",
+        "let w = 1e20 s\nmove ptp to home\nzero ft over w\n",
+    ));
+    let message = r.error.expect("refused");
+    assert!(
+        message.contains("must be positive and at most 60 s"),
+        "{message}"
+    );
+}
+
 #[test]
 fn zero_is_refused_when_the_force_is_not_steady() {
     // the tool runs into the table during the window: the mean stays under

@@ -444,3 +444,29 @@ fn json_traces_of_earlier_versions_still_read() {
     golden::check_golden_with(&run, &path, &golden::Tolerance::default())
         .expect("the JSON trace holds what the program records today");
 }
+
+/// A trace written whole (golden files) is in log-time order across its
+/// channels, as a live recording is: readers that merge by time see no
+/// message out of order.
+#[test]
+fn write_trace_keeps_log_time_order() {
+    let path = temp("ordered.mcap");
+    let whole = synthetic::trace(600);
+    trace::write_trace(&whole, &path, RecorderOptions::default()).expect("write");
+    let bytes = std::fs::read(&path).expect("read");
+    let mut last = 0;
+    let mut n = 0;
+    for message in mcap::MessageStream::new(&bytes).expect("stream") {
+        let m = message.expect("message");
+        assert!(
+            m.log_time >= last,
+            "{} at {} after {}",
+            m.channel.topic,
+            m.log_time,
+            last
+        );
+        last = m.log_time;
+        n += 1;
+    }
+    assert_eq!(n, total(&whole));
+}

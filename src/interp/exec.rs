@@ -317,8 +317,7 @@ impl Interpreter<'_> {
         {
             let m = self.machine.as_mut().expect("machine built");
             m.rotation = rotation;
-            m.origin = origin;
-            m.anchor_rotations([origin[3], origin[4], origin[5]]);
+            m.origin = m.on_plan_branch(&origin);
             m.distance_sensor = decl.distance_sensor;
             for (i, spec) in decl.specs.iter().enumerate() {
                 m.core

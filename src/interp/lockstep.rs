@@ -38,8 +38,9 @@ pub struct Lockstep<T> {
     pub distance_sensor: [Option<usize>; 6],
     /// Cycles run.
     pub cycles: u64,
-    /// The rotation vectors (base) that the plan's and the actual pose's
-    /// rotational parts are kept continuous with: see [`continuous`].
+    /// The plan's and the actual pose's rotation vectors (base) after the
+    /// last cycle, on the branch kept continuous since the start: see
+    /// [`continuous`]. The actual pose follows the plan's branch.
     pub rotation_anchors: [[f64; 3]; 2],
     /// Gravity compensation and tare of the wrist sensor's reading.
     pub compensation: Compensation,
@@ -48,7 +49,8 @@ pub struct Lockstep<T> {
 /// Of the rotation vectors that describe the same rotation as `v`,
 /// (θ + 2πk)·n for its angle θ and unit axis n, the one nearest `near`: a
 /// rotation passing through 180° is not cut into a jump of 2π in a trace or in
-/// `pos.rx`. A null rotation has no axis and stays as it is.
+/// `pos.rx`. A null rotation has no axis: it becomes the whole number of
+/// turns about `near`'s axis nearest `near`.
 pub fn continuous(v: [f64; 3], near: [f64; 3]) -> [f64; 3] {
     // The equivalents lie 2π apart on a line through the origin: one within
     // π of `near` is the nearest (the usual case, without a square root).
@@ -58,7 +60,9 @@ pub fn continuous(v: [f64; 3], near: [f64; 3]) -> [f64; 3] {
     }
     let theta = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
     if theta < 1e-9 {
-        return v;
+        let far = gap.sqrt(); // |near|, give or take |v|
+        let turns = (far / std::f64::consts::TAU).round();
+        return core::array::from_fn(|i| v[i] + near[i] / far * std::f64::consts::TAU * turns);
     }
     let n = v.map(|x| x / theta);
     let along = n[0] * near[0] + n[1] * near[1] + n[2] * near[2];
@@ -136,9 +140,9 @@ impl<T: Target> Lockstep<T> {
         self.target.step(&command)?;
         self.cycles += 1;
         let act = self.target.measurement().p_act;
-        for (anchor, pose) in self.rotation_anchors.iter_mut().zip([&self.plan, &act]) {
-            *anchor = continuous([pose[3], pose[4], pose[5]], *anchor);
-        }
+        let [plan_anchor, _] = self.rotation_anchors;
+        let plan = continuous([self.plan[3], self.plan[4], self.plan[5]], plan_anchor);
+        self.rotation_anchors = [plan, continuous([act[3], act[4], act[5]], plan)];
         Ok(out)
     }
 
@@ -185,10 +189,11 @@ impl<T: Target> Lockstep<T> {
         })
     }
 
-    /// Keeps the rotational parts of the record continuous with `rotation`
-    /// (a task frame's origin, when the task becomes active).
-    pub fn anchor_rotations(&mut self, rotation: [f64; 3]) {
-        self.rotation_anchors = [rotation; 2];
+    /// `origin` (a task frame's, as it becomes active) with its rotation
+    /// vector on the branch the plan is on, so that positions in the task
+    /// frame start near 0 and those in base go on where they were.
+    pub fn on_plan_branch(&self, origin: &Six) -> Six {
+        with_continuous_rotation(origin, self.rotation_anchors[0])
     }
 
     /// Seconds since the start.
@@ -261,5 +266,8 @@ mod tests {
         let v = [0.1, -0.2, 0.05];
         assert!(close(continuous(v, [0.0; 3]), v));
         assert!(close(continuous([0.0; 3], [3.0, 0.0, 0.0]), [0.0; 3]));
+        // an exact identity after a full turn stays a full turn
+        let turned = continuous([0.0; 3], [0.0, 0.0, TAU + 0.01]);
+        assert!(close(turned, [0.0, 0.0, TAU]), "{turned:?}");
     }
 }

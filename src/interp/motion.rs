@@ -223,10 +223,9 @@ impl Interpreter<'_> {
             q_des: meas.q_des,
             q_act: meas.q_act,
         };
-        let compensated = m.wrench();
         let wrench = meas
             .wrench_sample
-            .map(|_| compensated)
+            .map(|_| m.wrench())
             .map(|w| WrenchRecord {
                 t: axes.t,
                 force: [w[0], w[1], w[2]],

@@ -250,7 +250,9 @@ impl Interpreter<'_> {
                     && load.mass >= 0.0
                     && load.mass.is_finite()
                     && threshold > 0.0
-                    && spec.torque_range > 0.0)
+                    && threshold.is_finite()
+                    && spec.torque_range > 0.0
+                    && spec.torque_range.is_finite())
                 {
                     return Err(Stop::error(
                         call.span,

@@ -25,6 +25,10 @@ use crate::units::{Dim, Quantity};
 /// SCHUNK sensor at its 7 ms.
 pub(super) const DEFAULT_WINDOW: f64 = 0.1;
 
+/// The longest averaging window (s): a tare taken over more than a minute
+/// would average the sensor's drift, not its offset.
+pub(super) const MAX_WINDOW: f64 = 60.0;
+
 /// What the window saw.
 struct Window {
     /// Sum of the samples in the sensor's axes (N, Nm).
@@ -83,13 +87,18 @@ impl Interpreter<'_> {
             Some(e) => self.quantity(e)?.value,
             None => DEFAULT_WINDOW,
         };
-        if window.is_nan() || window <= 0.0 {
-            return Err(Stop::error(span, "the window of `zero` must be positive"));
+        if !(window > 0.0 && window <= MAX_WINDOW) {
+            return Err(Stop::error(
+                span,
+                format!(
+                    "the window of `zero` must be positive and at most {MAX_WINDOW} s, not {window} s"
+                ),
+            ));
         }
         let cycle = self.machine.as_ref().expect("machine built").target.cycle();
         let cycles = (window / cycle - 1e-9).ceil().max(1.0) as u64;
         // a window shorter than the sensor's period waits for one sample
-        let most = cycles + (1.0 / cycle) as u64;
+        let most = cycles.saturating_add((1.0 / cycle) as u64);
         let mut seen = Window::new();
         let mut run = 0;
         while run < cycles || seen.samples == 0 {

@@ -75,7 +75,7 @@ impl<'a> Reader<'a> {
     /// Checks the encapsulation header.
     pub fn new(data: &'a [u8]) -> Result<Reader<'a>, String> {
         match data.get(..HEADER.len()) {
-            Some(h) if h[1] == 0x01 => Ok(Reader {
+            Some(h) if h[0] == 0x00 && h[1] == 0x01 => Ok(Reader {
                 data: &data[HEADER.len()..],
                 at: 0,
             }),

@@ -372,7 +372,18 @@ impl WriterState {
             path: path.clone(),
             source,
         };
-        file.set_len(0).map_err(io)?;
+        // A device or a pipe (`--trace /dev/null`) cannot be truncated, and
+        // need not be.
+        let regular = file.metadata().map_err(io)?.is_file();
+        if regular {
+            file.set_len(0).map_err(|source| TraceError::Io {
+                path: path.clone(),
+                source: std::io::Error::new(
+                    source.kind(),
+                    format!("cannot empty the file of an earlier trace: {source}"),
+                ),
+            })?;
+        }
         let file = BufWriter::with_capacity(64 * 1024, file);
         let library = format!("fprog-{}", env!("CARGO_PKG_VERSION"));
         let mut mcap = ChunkedWriter::new(file, "", &library, compression).map_err(io)?;
@@ -500,17 +511,43 @@ pub fn write_trace(
         .map(|(name, map)| (name.clone(), map.clone()))
         .collect();
     let mut recorder = Recorder::create_raw(path, start, options)?;
-    for e in &trace.events {
-        recorder.event(e.t, e.line, &e.text)?;
-    }
-    for r in &trace.axes {
-        recorder.axes(r)?;
-    }
-    for r in &trace.joints {
-        recorder.joints(r)?;
-    }
-    for r in &trace.wrench {
-        recorder.wrench(r)?;
+    // In time order across the channels, as a live recording writes them:
+    // at equal times a cycle's axes, joints and wrench, then the events.
+    let (mut a, mut j, mut w, mut e) = (0, 0, 0, 0);
+    loop {
+        let next = [
+            trace.axes.get(a).map(|r| r.t),
+            trace.joints.get(j).map(|r| r.t),
+            trace.wrench.get(w).map(|r| r.t),
+            trace.events.get(e).map(|r| r.t),
+        ];
+        let Some((channel, _)) = next
+            .iter()
+            .enumerate()
+            .filter_map(|(i, t)| t.map(|t| (i, t)))
+            .min_by(|x, y| x.1.total_cmp(&y.1).then(x.0.cmp(&y.0)))
+        else {
+            break;
+        };
+        match channel {
+            0 => {
+                recorder.axes(&trace.axes[a])?;
+                a += 1;
+            }
+            1 => {
+                recorder.joints(&trace.joints[j])?;
+                j += 1;
+            }
+            2 => {
+                recorder.wrench(&trace.wrench[w])?;
+                w += 1;
+            }
+            _ => {
+                let ev = &trace.events[e];
+                recorder.event(ev.t, ev.line, &ev.text)?;
+                e += 1;
+            }
+        }
     }
     match trace.metadata.get(FINAL) {
         Some(record) => recorder.finish_raw(record.clone()),

@@ -21,7 +21,8 @@
 //!   the footer, so readers can seek by index.
 //! - CRCs: every chunk's uncompressed CRC-32 is written; the data-section and
 //!   summary CRCs are 0, which the specification defines as "not computed".
-//! - The buffers grow to a chunk's size once and are reused.
+//! - The chunk and compression buffers grow to a chunk's size once and are
+//!   reused; the per-channel message index lists are built anew per chunk.
 
 use std::collections::BTreeMap;
 use std::io::{self, Cursor, Write};
@@ -228,6 +229,12 @@ impl<W: Write> ChunkedWriter<W> {
 
     /// Appends a message record to the open chunk (no I/O).
     pub fn message(&mut self, channel_id: u16, sequence: u32, log_time: u64, data: &[u8]) {
+        debug_assert!(
+            self.statistics
+                .channel_message_counts
+                .contains_key(&channel_id),
+            "message on channel {channel_id}, which was never added"
+        );
         let chunk = &mut self.chunk;
         chunk
             .indexes
