@@ -89,6 +89,8 @@ fn lockstep(setup: &Setup) -> Lockstep<Sim> {
         distance_sensor: [None; 6],
         cycles: 0,
         rotation_anchors: [[0.0; 3]; 2],
+        task_anchors: [[0.0; 3]; 2],
+        true_rotations: false,
         compensation: Default::default(),
     }
 }

@@ -302,3 +302,29 @@ assert(abs(inside) < 1 mrad, \"in the task frame the rotation starts at 0\")
     let trace = run(program);
     assert!(trace.axes.len() > 100);
 }
+
+/// In a task frame at 180° about x (the tool pointing down, the usual
+/// case), a tool tilted by 2° about the frame's y axis reads 2° on ry and
+/// nothing on rx and rz: the relative rotation, not a difference of rotation
+/// vectors (which read 0° on ry and 3.1° on rz here).
+#[test]
+fn rotations_in_a_task_frame_are_relative_rotations() {
+    let program = "use std.manutec_r2
+robot = manutec_r2(cycle: 2 ms)
+frame surface = base * trans(600 mm, 0 mm, 600 mm) * rot_x(180 deg)
+task hold in surface { z: position }
+move ptp to surface
+with hold {
+    move ptp to surface * rot_y(2 deg)
+    wait 300 ms
+    print(\"tilt\", pos.rx, pos.ry, pos.rz)
+    assert(abs(pos.ry - 2 deg) < 0.1 deg, \"ry should read the tilt\")
+    assert(abs(pos.rx) < 0.01 deg and abs(pos.rz) < 0.01 deg, \"rx and rz should read nothing\")
+}
+";
+    let trace = run(program);
+    let last = trace.axes.last().expect("cycles");
+    // the wrist's friction leaves the servo about 0.05° short
+    assert!((last.p_act[4] - 2f64.to_radians()).abs() < 2e-3, "{:?}", last.p_act);
+    assert!((last.p_pln[4] - 2f64.to_radians()).abs() < 1e-9, "{:?}", last.p_pln);
+}

@@ -316,8 +316,7 @@ impl Interpreter<'_> {
         let (rotation, origin) = self.frame_now(&decl.frame);
         {
             let m = self.machine.as_mut().expect("machine built");
-            m.rotation = rotation;
-            m.origin = m.on_plan_branch(&origin);
+            m.enter_frame(rotation, &origin);
             m.distance_sensor = decl.distance_sensor;
             for (i, spec) in decl.specs.iter().enumerate() {
                 m.core

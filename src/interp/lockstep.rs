@@ -8,7 +8,7 @@
 //!
 //! This is the whole real-time path; it allocates nothing and does no I/O.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use crate::control::task::rotate;
 use crate::control::{ModeKind, Six, TaskCore, TaskInput, TaskOutput};
@@ -42,6 +42,15 @@ pub struct Lockstep<T> {
     /// last cycle, on the branch kept continuous since the start: see
     /// [`continuous`]. The actual pose follows the plan's branch.
     pub rotation_anchors: [[f64; 3]; 2],
+    /// The same for the plan's and the actual pose's rotation relative to
+    /// a task frame that is not base (with true rotations); 0 when a task
+    /// becomes active.
+    pub task_anchors: [[f64; 3]; 2],
+    /// True when the rotational coordinates of poses are rotation vectors
+    /// of a real orientation (the arm): a rotation relative to a task frame
+    /// is then that of `R_taskᵀ R`, not a difference of vectors. False for
+    /// the decoupled plant, whose rx ry rz are independent coordinates.
+    pub true_rotations: bool,
     /// Gravity compensation and tare of the wrist sensor's reading.
     pub compensation: Compensation,
 }
@@ -74,6 +83,15 @@ pub fn continuous(v: [f64; 3], near: [f64; 3]) -> [f64; 3] {
         .map(candidate)
         .min_by(|a, b| distance(*a).total_cmp(&distance(*b)))
         .unwrap_or(v)
+}
+
+/// The rotation vector of `task`ᵀ exp(`v`): the orientation `v` (base)
+/// relative to a task frame, in the task frame's axes.
+fn relative_rotation(task_transposed: &Matrix3<f64>, v: &Six) -> [f64; 3] {
+    let r = Rotation3::from_matrix_unchecked(*task_transposed)
+        * Rotation3::new(Vector3::new(v[3], v[4], v[5]));
+    let w = r.scaled_axis();
+    [w[0], w[1], w[2]]
 }
 
 /// `pose` with its rotational part replaced by the equivalent nearest `near`.
@@ -143,6 +161,12 @@ impl<T: Target> Lockstep<T> {
         let [plan_anchor, _] = self.rotation_anchors;
         let plan = continuous([self.plan[3], self.plan[4], self.plan[5]], plan_anchor);
         self.rotation_anchors = [plan, continuous([act[3], act[4], act[5]], plan)];
+        if self.relative_rotations() {
+            let rt = self.rotation.transpose();
+            let [task_plan, _] = self.task_anchors;
+            let plan = continuous(relative_rotation(&rt, &self.plan), task_plan);
+            self.task_anchors = [plan, continuous(relative_rotation(&rt, &act), plan)];
+        }
         Ok(out)
     }
 
@@ -189,11 +213,27 @@ impl<T: Target> Lockstep<T> {
         })
     }
 
-    /// `origin` (a task frame's, as it becomes active) with its rotation
-    /// vector on the branch the plan is on, so that positions in the task
-    /// frame start near 0 and those in base go on where they were.
-    pub fn on_plan_branch(&self, origin: &Six) -> Six {
-        with_continuous_rotation(origin, self.rotation_anchors[0])
+    /// Makes a task frame active for the record: its rotation (task to
+    /// base) and origin. The origin's rotation vector is put on the branch
+    /// the plan is on, so that positions in the frame start near 0 and
+    /// those in base go on where they were; relative rotations start at 0.
+    pub fn enter_frame(&mut self, rotation: Matrix3<f64>, origin: &Six) {
+        self.rotation = rotation;
+        self.origin = with_continuous_rotation(origin, self.rotation_anchors[0]);
+        self.task_anchors = [[0.0; 3]; 2];
+        if self.relative_rotations() {
+            let rt = self.rotation.transpose();
+            let plan = relative_rotation(&rt, &self.plan);
+            let act = relative_rotation(&rt, &self.target.measurement().p_act);
+            self.task_anchors = [plan, continuous(act, plan)];
+        }
+    }
+
+    /// True when rotations in the record are relative rotations to a task
+    /// frame (an arm, a frame other than base).
+    fn relative_rotations(&self) -> bool {
+        self.true_rotations
+            && (self.rotation != Matrix3::identity() || self.origin[3..6] != [0.0; 3])
     }
 
     /// Seconds since the start.
@@ -212,7 +252,19 @@ impl<T: Target> Lockstep<T> {
             rotate(&rt, &d)
         };
         let [plan_anchor, act_anchor] = self.rotation_anchors;
-        let p_pln = rel(&with_continuous_rotation(&self.plan, plan_anchor));
+        let relative = self.relative_rotations();
+        // With true rotations in a task frame, the rotational part is the
+        // relative rotation (a difference of rotation vectors is not one).
+        let in_frame = |pose: &Six, base_anchor: [f64; 3], task_anchor: [f64; 3]| -> Six {
+            let mut p = rel(&with_continuous_rotation(pose, base_anchor));
+            if relative {
+                let r = continuous(relative_rotation(&rt, pose), task_anchor);
+                p[3..6].copy_from_slice(&r);
+            }
+            p
+        };
+        let [task_plan, task_act] = self.task_anchors;
+        let p_pln = in_frame(&self.plan, plan_anchor, task_plan);
         let p_cor = self.core.p_cor();
         let p_des: Six = core::array::from_fn(|i| p_pln[i] + p_cor[i]);
         let modes = self.core.modes();
@@ -227,7 +279,7 @@ impl<T: Target> Lockstep<T> {
             p_pln,
             p_cor,
             p_des,
-            p_act: rel(&with_continuous_rotation(&m.p_act, act_anchor)),
+            p_act: in_frame(&m.p_act, act_anchor, task_act),
         }
     }
 }

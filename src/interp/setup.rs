@@ -505,6 +505,8 @@ impl Interpreter<'_> {
             distance_sensor: [None; 6],
             cycles: 0,
             rotation_anchors: [[0.0; 3]; 2],
+            task_anchors: [[0.0; 3]; 2],
+            true_rotations: matches!(robot.config, RobotConfig::ManutecR2 { .. }),
             compensation: Compensation {
                 load: self.decls.tool_load,
                 tip: match robot.config {

@@ -79,6 +79,8 @@ pub fn six_axis_force_task() -> Lockstep<Sim> {
         distance_sensor: [None; 6],
         cycles: 0,
         rotation_anchors: [[0.0; 3]; 2],
+        task_anchors: [[0.0; 3]; 2],
+        true_rotations: false,
         compensation: Default::default(),
     };
     for i in 0..6 {
@@ -161,6 +163,8 @@ pub fn r2_hybrid_task_with_tip(tip_radius: f64) -> Lockstep<Sim> {
         distance_sensor: [None; 6],
         cycles: 0,
         rotation_anchors: [[0.0; 3]; 2],
+        task_anchors: [[0.0; 3]; 2],
+        true_rotations: true,
         compensation: Default::default(),
     };
     // a smooth joint ramp from home down to the table, then a rest
