@@ -325,6 +325,14 @@ with hold {
     let trace = run(program);
     let last = trace.axes.last().expect("cycles");
     // the wrist's friction leaves the servo about 0.05° short
-    assert!((last.p_act[4] - 2f64.to_radians()).abs() < 2e-3, "{:?}", last.p_act);
-    assert!((last.p_pln[4] - 2f64.to_radians()).abs() < 1e-9, "{:?}", last.p_pln);
+    assert!(
+        (last.p_act[4] - 2f64.to_radians()).abs() < 2e-3,
+        "{:?}",
+        last.p_act
+    );
+    assert!(
+        (last.p_pln[4] - 2f64.to_radians()).abs() < 1e-9,
+        "{:?}",
+        last.p_pln
+    );
 }
