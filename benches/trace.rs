@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use fprog::trace::channels::{encode_axes, encode_joints};
-use fprog::trace::writer::{ChunkCompression, ChunkedWriter};
+use fprog::trace::writer::ChunkedWriter;
 use fprog::trace::{synthetic, Compression, OnFull, Recorder, RecorderOptions};
 
 fn temp(name: &str) -> std::path::PathBuf {
@@ -81,11 +81,11 @@ fn writer(c: &mut Criterion) {
     let mut group = c.benchmark_group("writer");
     group.sample_size(10);
     group.throughput(Throughput::Elements(cycles));
-    for (name, compression, level) in [
-        ("zstd 1", Compression::Zstd, 1),
-        ("zstd -3", Compression::Zstd, -3),
-        ("lz4", Compression::Lz4, 0),
-        ("none", Compression::None, 0),
+    for (name, compression) in [
+        ("zstd 1", Compression::Zstd(1)),
+        ("zstd -3", Compression::Zstd(-3)),
+        ("lz4", Compression::Lz4(0)),
+        ("none", Compression::None),
     ] {
         group.bench_with_input(
             BenchmarkId::new("cycles", name),
@@ -95,7 +95,6 @@ fn writer(c: &mut Criterion) {
                     let options = RecorderOptions {
                         on_full: OnFull::Wait,
                         compression,
-                        compression_level: level,
                         ..RecorderOptions::default()
                     };
                     let path = temp("writer.mcap");
@@ -174,10 +173,10 @@ fn file_writers(c: &mut Criterion) {
         });
     }
     for (name, compression) in [
-        ("chunked/zstd", ChunkCompression::Zstd(1)),
-        ("chunked/zstd-fast3", ChunkCompression::Zstd(-3)),
-        ("chunked/lz4", ChunkCompression::Lz4(0)),
-        ("chunked/none", ChunkCompression::None),
+        ("chunked/zstd", Compression::Zstd(1)),
+        ("chunked/zstd-fast3", Compression::Zstd(-3)),
+        ("chunked/lz4", Compression::Lz4(0)),
+        ("chunked/none", Compression::None),
     ] {
         group.bench_function(name, |b| {
             b.iter(|| {

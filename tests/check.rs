@@ -424,17 +424,22 @@ fn stiffness_in_newtons_names_both_dimensions() {
 
 // ---------------------------------------------------------------- warnings
 
+/// The warnings of a program that checks, as `message @ source snippet`.
+fn warning_texts(program: &str) -> Vec<String> {
+    let checked = check_source("w.fprog", program, &options()).expect("warnings only");
+    checked
+        .warnings
+        .iter()
+        .map(|w| format!("{} @ {}", w.message, checked.sources.snippet(w.span)))
+        .collect()
+}
+
 #[test]
 fn parameters_without_effect_are_warned_about() {
     let program = with_robot(
         "task t in base {\n    z: force(0 N, stiffness: 1000 N/m, kp: 0.001 m/N/s, servo_omega: 50/s)\n    x: force(0 N, stiffness: 1000 N/m, law: p, kp: 0.001 m/N/s, filter: first)\n}\n",
     );
-    let checked = check_source("w.fprog", &program, &options()).expect("warnings only");
-    let texts: Vec<String> = checked
-        .warnings
-        .iter()
-        .map(|w| format!("{} @ {}", w.message, checked.sources.snippet(w.span)))
-        .collect();
+    let texts = warning_texts(&program);
     assert_eq!(texts.len(), 3, "{texts:#?}");
     assert!(
         texts[0].starts_with("`kp` has no effect with `law: predictive`"),
@@ -448,6 +453,7 @@ fn parameters_without_effect_are_warned_about() {
         texts[2].starts_with("`filter` has no effect with `law: p` @ filter: first"),
         "{texts:#?}"
     );
+    let checked = check_source("w.fprog", &program, &options()).expect("warnings only");
     assert!(checked
         .warnings
         .iter()
@@ -459,12 +465,7 @@ fn parameters_without_effect_are_warned_about() {
 #[test]
 fn a_vibration_without_its_frequency_is_warned_about() {
     let program = "robot = manutec_r2(cycle: 2 ms)\nworld {\n    a = plane(point: (600 mm, 0 mm, 400 mm), normal: (0, 0, 1), stiffness: 2260 N/m, vibration: 2 N)\n    b = plane(point: (0 mm, 0 mm, 100 mm), normal: (0, 0, 1), stiffness: 2260 N/m, frequency: 40 Hz)\n    c = plane(point: (0 mm, 0 mm, 0 mm), normal: (0, 0, 1), stiffness: 2260 N/m, vibration: 2 N, frequency: 40 Hz)\n}\n";
-    let checked = check_source("w.fprog", program, &options()).expect("warnings only");
-    let texts: Vec<String> = checked
-        .warnings
-        .iter()
-        .map(|w| format!("{} @ {}", w.message, checked.sources.snippet(w.span)))
-        .collect();
+    let texts = warning_texts(program);
     assert_eq!(
         texts,
         [
@@ -712,12 +713,7 @@ fn a_tool_load_on_the_decoupled_robot_is_warned_about() {
     let program = with_robot(
         "sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s, tool_mass: 2 kg)\n",
     );
-    let checked = check_source("w.fprog", &program, &options()).expect("warnings only");
-    let texts: Vec<String> = checked
-        .warnings
-        .iter()
-        .map(|w| format!("{} @ {}", w.message, checked.sources.snippet(w.span)))
-        .collect();
+    let texts = warning_texts(&program);
     assert_eq!(
         texts,
         ["`tool_mass`: no gravity acts on the decoupled robot's sensor @ tool_mass: 2 kg"]

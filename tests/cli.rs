@@ -114,7 +114,7 @@ fn ctrl_c_halts_the_robot_and_finishes_the_trace() {
     let program = temp("long.fprog");
     std::fs::write(&program, LONG).unwrap();
     let trace = temp("interrupted.mcap");
-    let mut child = spawn_long_run(&program, &trace, Stdio::piped());
+    let child = spawn_long_run(&program, &trace, Stdio::piped());
     std::thread::sleep(Duration::from_millis(700));
     let kill = Command::new("kill")
         .args(["-INT", &child.id().to_string()])

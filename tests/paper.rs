@@ -15,7 +15,6 @@ use fprog::sim::world::{ContactLaw, Object, Shape, World};
 use fprog::target::sim::{ForceSensorSpec, RobotConfig, Sim, SimConfig};
 use fprog::target::Target;
 use fprog::trace::AxesRecord;
-use nalgebra::Matrix3;
 
 const T: f64 = 0.002;
 const Z: usize = 2;
@@ -78,21 +77,12 @@ fn lockstep(setup: &Setup) -> Lockstep<Sim> {
         seed: 1,
     };
     let d = defaults(setup);
-    Lockstep {
-        core: TaskCore::new(T, |_| d),
-        target: Sim::new(&config).unwrap(),
-        plan: [0.0; 6],
-        plan_velocity: [0.0; 6],
-        plan_joints: None,
-        rotation: Matrix3::identity(),
-        origin: [0.0; 6],
-        distance_sensor: [None; 6],
-        cycles: 0,
-        rotation_anchors: [[0.0; 3]; 2],
-        task_anchors: [[0.0; 3]; 2],
-        true_rotations: false,
-        compensation: Default::default(),
-    }
+    Lockstep::new(
+        TaskCore::new(T, |_| d),
+        Sim::new(&config).unwrap(),
+        [0.0; 6],
+        None,
+    )
 }
 
 fn loop_params(stiffness: f64, c: f64) -> LoopParams {

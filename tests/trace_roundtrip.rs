@@ -77,8 +77,8 @@ fn three_seconds_read_back_exactly() {
 fn summary_and_indexes_agree_with_the_data() {
     let cycles = 1500;
     for compression in [
-        trace::Compression::Zstd,
-        trace::Compression::Lz4,
+        trace::Compression::Zstd(-3),
+        trace::Compression::Lz4(0),
         trace::Compression::None,
     ] {
         let path = temp(&format!("indexed-{compression:?}.mcap"));

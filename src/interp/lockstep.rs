@@ -137,6 +137,27 @@ impl Compensation {
 }
 
 impl<T: Target> Lockstep<T> {
+    /// The core and the target at rest in base, with the plan `plan` (and
+    /// `plan_joints` for a robot with joints, whose rotations are then true
+    /// rotations), no sensor compensation.
+    pub fn new(core: TaskCore, target: T, plan: Six, plan_joints: Option<[f64; 6]>) -> Self {
+        Lockstep {
+            core,
+            target,
+            plan,
+            plan_velocity: [0.0; 6],
+            plan_joints,
+            rotation: Matrix3::identity(),
+            origin: [0.0; 6],
+            distance_sensor: [None; 6],
+            cycles: 0,
+            rotation_anchors: [[0.0; 3]; 2],
+            task_anchors: [[0.0; 3]; 2],
+            true_rotations: plan_joints.is_some(),
+            compensation: Compensation::default(),
+        }
+    }
+
     /// Runs one cycle; returns the core's output.
     pub fn cycle(&mut self) -> Result<TaskOutput, TargetFault> {
         let m = *self.target.measurement();

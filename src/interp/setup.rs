@@ -133,6 +133,16 @@ impl Interpreter<'_> {
         };
         let cycle = num("cycle", Some(0.002))?;
         let seed = num("seed", Some(f64::NAN))?;
+        // computed values the checker could not see: finite, 0 or more
+        let non_negative = |name: &str, default: f64, what: &str, unit: &str| -> Exec<f64> {
+            match num(name, Some(default))? {
+                v if v >= 0.0 && v.is_finite() => Ok(v),
+                v => Err(Stop::error(
+                    call.span,
+                    format!("{what} must be 0 or more, not {v}{unit}"),
+                )),
+            }
+        };
         let (config, v_max, a_max) = match call.callee.name.as_str() {
             "decoupled" => (
                 RobotConfig::Decoupled {
@@ -149,24 +159,8 @@ impl Interpreter<'_> {
                         Some((v, s)) => Some(vector3(&v, s)?),
                         None => None,
                     },
-                    tip_radius: match num("tip_radius", Some(0.0))? {
-                        r if r >= 0.0 && r.is_finite() => r,
-                        r => {
-                            return Err(Stop::error(
-                                call.span,
-                                format!("the tip radius must be 0 or more, not {r} m"),
-                            ))
-                        }
-                    },
-                    friction: match num("friction", Some(1.0))? {
-                        k if k >= 0.0 && k.is_finite() => k,
-                        k => {
-                            return Err(Stop::error(
-                                call.span,
-                                format!("the friction scale must be 0 or more, not {k}"),
-                            ))
-                        }
-                    },
+                    tip_radius: non_negative("tip_radius", 0.0, "the tip radius", " m")?,
+                    friction: non_negative("friction", 1.0, "the friction scale", "")?,
                 },
                 ARM_V_MAX,
                 ARM_A_MAX,
@@ -494,30 +488,23 @@ impl Interpreter<'_> {
         let plan = plan_joints
             .and_then(|q| sim.joints_to_pose(&q))
             .unwrap_or([0.0; 6]);
-        self.machine = Some(super::Lockstep {
-            core: TaskCore::new(robot.cycle, |i| defaults[i]),
-            target: Box::new(sim),
+        let mut machine = super::Lockstep::new(
+            TaskCore::new(robot.cycle, |i| defaults[i]),
+            Box::new(sim) as Box<dyn Target>,
             plan,
-            plan_velocity: [0.0; 6],
             plan_joints,
-            rotation: nalgebra::Matrix3::identity(),
-            origin: [0.0; 6],
-            distance_sensor: [None; 6],
-            cycles: 0,
-            rotation_anchors: [[0.0; 3]; 2],
-            task_anchors: [[0.0; 3]; 2],
-            true_rotations: matches!(robot.config, RobotConfig::ManutecR2 { .. }),
-            compensation: Compensation {
-                load: self.decls.tool_load,
-                tip: match robot.config {
-                    RobotConfig::Decoupled { .. } => Vector3::zeros(),
-                    RobotConfig::ManutecR2 { .. } => {
-                        Vector3::new(0.0, 0.0, Kinematics::manutec_r2().geometry.tool)
-                    }
-                },
-                tare: [0.0; 6],
+        );
+        machine.compensation = Compensation {
+            load: self.decls.tool_load,
+            tip: match robot.config {
+                RobotConfig::Decoupled { .. } => Vector3::zeros(),
+                RobotConfig::ManutecR2 { .. } => {
+                    Vector3::new(0.0, 0.0, Kinematics::manutec_r2().geometry.tool)
+                }
             },
-        });
+            tare: [0.0; 6],
+        };
+        self.machine = Some(machine);
         Ok(())
     }
 

@@ -480,7 +480,7 @@ pub fn bless(actual: &Trace, golden_path: &Path) -> Result<(), GoldenError> {
     }
     // Checked in: compressed hard (zstd 19), once per bless.
     let options = RecorderOptions {
-        compression_level: 19,
+        compression: super::Compression::Zstd(19),
         ..RecorderOptions::default()
     };
     write_trace(&reduce(actual, every, false), golden_path, options).map_err(err)?;

@@ -33,7 +33,8 @@ use super::channels::{self, ALL};
 use super::meta::{FinalState, Metadata, FINAL};
 use super::reader::Trace;
 use super::record::{AxesRecord, EventRecord, JointsRecord, WrenchRecord};
-use super::writer::{ChunkCompression, ChunkedWriter};
+use super::writer::ChunkedWriter;
+pub use super::writer::Compression;
 use super::TraceError;
 
 /// How long the writer thread sleeps when the queue is empty: short enough
@@ -51,18 +52,6 @@ pub enum OnFull {
     Wait,
 }
 
-/// The chunk compression of a trace file.
-#[derive(Clone, Copy, PartialEq, Eq, Debug, Default)]
-pub enum Compression {
-    /// zstd.
-    #[default]
-    Zstd,
-    /// lz4 (faster, larger files).
-    Lz4,
-    /// Uncompressed chunks.
-    None,
-}
-
 /// How a [`Recorder`] is set up; [`RecorderOptions::default`] suits most runs.
 #[derive(Debug)]
 pub struct RecorderOptions {
@@ -75,12 +64,11 @@ pub struct RecorderOptions {
     /// the writer thread closes a chunk and flushes it to the file when it is
     /// full.
     pub chunk_size: u64,
-    /// Chunk compression (default zstd).
+    /// Chunk compression and its level. The default, zstd's fast mode -3,
+    /// compresses a run's CDR messages about 2.7 to 1 at a third less writer
+    /// time than level 1 (`cargo bench --bench trace -- writer/`); golden
+    /// files use zstd 19.
     pub compression: Compression,
-    /// The zstd or lz4 level. The default, zstd's fast mode -3, compresses
-    /// a run's CDR messages about 2.7 to 1 at a third less writer time than
-    /// level 1 (`cargo bench --bench trace -- writer/`); golden files use 19.
-    pub compression_level: i32,
     /// What a push does on a full queue (default [`OnFull::Error`]).
     pub on_full: OnFull,
     /// When set, the writer thread writes nothing until it receives a message
@@ -94,8 +82,7 @@ impl Default for RecorderOptions {
         RecorderOptions {
             queue_capacity: 2048,
             chunk_size: 128 * 1024,
-            compression: Compression::Zstd,
-            compression_level: -3,
+            compression: Compression::Zstd(-3),
             on_full: OnFull::Error,
             start_gate: None,
         }
@@ -183,11 +170,7 @@ impl Recorder {
             .truncate(false)
             .open(path)
             .map_err(io)?;
-        let compression = match options.compression {
-            Compression::Zstd => ChunkCompression::Zstd(options.compression_level),
-            Compression::Lz4 => ChunkCompression::Lz4(options.compression_level.max(0) as u32),
-            Compression::None => ChunkCompression::None,
-        };
+        let compression = options.compression;
         let capacity = options.queue_capacity.max(1);
         let (sender, receiver) = sync_channel(capacity);
         let path_buf = path.to_owned();
@@ -365,7 +348,7 @@ impl WriterState {
         file: File,
         path: PathBuf,
         metadata: Vec<(String, BTreeMap<String, String>)>,
-        compression: ChunkCompression,
+        compression: Compression,
         chunk_size: u64,
     ) -> Result<WriterState, TraceError> {
         let io = |source| TraceError::Io {

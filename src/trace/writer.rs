@@ -30,9 +30,9 @@ use std::io::{self, Cursor, Write};
 use binrw::BinWrite;
 use mcap::records::{self, op};
 
-/// The chunk compression.
+/// The chunk compression of a trace file, with its level.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
-pub enum ChunkCompression {
+pub enum Compression {
     /// zstd at a level (negative levels are zstd's fast modes).
     Zstd(i32),
     /// lz4 frames at a level.
@@ -41,12 +41,12 @@ pub enum ChunkCompression {
     None,
 }
 
-impl ChunkCompression {
+impl Compression {
     fn name(self) -> &'static str {
         match self {
-            ChunkCompression::Zstd(_) => "zstd",
-            ChunkCompression::Lz4(_) => "lz4",
-            ChunkCompression::None => "",
+            Compression::Zstd(_) => "zstd",
+            Compression::Lz4(_) => "lz4",
+            Compression::None => "",
         }
     }
 }
@@ -77,7 +77,7 @@ pub struct ChunkedWriter<W: Write> {
     out: W,
     /// Bytes written to `out` so far.
     position: u64,
-    compression: ChunkCompression,
+    compression: Compression,
     zstd: Option<zstd::bulk::Compressor<'static>>,
     chunk: Chunk,
     compressed: Vec<u8>,
@@ -108,10 +108,10 @@ impl<W: Write> ChunkedWriter<W> {
         out: W,
         profile: &str,
         library: &str,
-        compression: ChunkCompression,
+        compression: Compression,
     ) -> io::Result<ChunkedWriter<W>> {
         let zstd = match compression {
-            ChunkCompression::Zstd(level) => Some(zstd::bulk::Compressor::new(level)?),
+            Compression::Zstd(level) => Some(zstd::bulk::Compressor::new(level)?),
             _ => None,
         };
         let mut w = ChunkedWriter {
@@ -280,15 +280,15 @@ impl<W: Write> ChunkedWriter<W> {
         let raw = &self.chunk.records;
         self.compressed.clear();
         let data: &[u8] = match self.compression {
-            ChunkCompression::None => raw,
-            ChunkCompression::Zstd(_) => {
+            Compression::None => raw,
+            Compression::Zstd(_) => {
                 let bound = zstd::zstd_safe::compress_bound(raw.len());
                 self.compressed.reserve(bound);
                 let zstd = self.zstd.as_mut().expect("a zstd context with zstd");
                 zstd.compress_to_buffer(raw, &mut self.compressed)?;
                 &self.compressed
             }
-            ChunkCompression::Lz4(level) => {
+            Compression::Lz4(level) => {
                 let mut encoder = lz4::EncoderBuilder::new()
                     .level(level)
                     .block_checksum(lz4::liblz4::BlockChecksum::NoBlockChecksum)

@@ -8,7 +8,6 @@ use fprog::control::{
 use fprog::interp::lockstep::Lockstep;
 use fprog::sim::world::{ContactLaw, Object, Shape, Vibration, World};
 use fprog::target::sim::{ForceSensorSpec, RobotConfig, Sim, SimConfig};
-use nalgebra::Matrix3;
 
 /// The predictive second-order force controller with k_s = 1000 N/m.
 pub fn force_spec(f_des: f64) -> ControllerSpec {
@@ -68,21 +67,12 @@ pub fn six_axis_force_task() -> Lockstep<Sim> {
         sensor_delay: 0.010,
         sensor_bandwidth: Some(120.0),
     };
-    let mut ls = Lockstep {
-        core: TaskCore::new(0.002, |_| defaults),
-        target: Sim::new(&config).expect("valid config"),
-        plan: [0.0; 6],
-        plan_velocity: [0.0; 6],
-        plan_joints: None,
-        rotation: Matrix3::identity(),
-        origin: [0.0; 6],
-        distance_sensor: [None; 6],
-        cycles: 0,
-        rotation_anchors: [[0.0; 3]; 2],
-        task_anchors: [[0.0; 3]; 2],
-        true_rotations: false,
-        compensation: Default::default(),
-    };
+    let mut ls = Lockstep::new(
+        TaskCore::new(0.002, |_| defaults),
+        Sim::new(&config).expect("valid config"),
+        [0.0; 6],
+        None,
+    );
     for i in 0..6 {
         ls.core
             .switch(i, &force_spec(1.0 + i as f64))
@@ -152,21 +142,7 @@ pub fn r2_hybrid_task_with_tip(tip_radius: f64) -> Lockstep<Sim> {
         sensor_delay: 0.010,
         sensor_bandwidth: Some(120.0),
     };
-    let mut ls = Lockstep {
-        core: TaskCore::new(0.002, defaults),
-        target: sim,
-        plan: down,
-        plan_velocity: [0.0; 6],
-        plan_joints: Some(home),
-        rotation: Matrix3::identity(),
-        origin: [0.0; 6],
-        distance_sensor: [None; 6],
-        cycles: 0,
-        rotation_anchors: [[0.0; 3]; 2],
-        task_anchors: [[0.0; 3]; 2],
-        true_rotations: true,
-        compensation: Default::default(),
-    };
+    let mut ls = Lockstep::new(TaskCore::new(0.002, defaults), sim, down, Some(home));
     // a smooth joint ramp from home down to the table, then a rest
     let n = 1500;
     for k in 0..=n + 250 {
