@@ -2,7 +2,7 @@
 //! force controller on every axis: the core alone, core plus decoupled
 //! plant (with a 7 ms / 10 ms / 120/s sensor), and a whole simulated second.
 
-#[path = "../tests/common/mod.rs"]
+#[path = "../tests/suite/common/mod.rs"]
 mod common;
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};

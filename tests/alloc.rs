@@ -1,6 +1,7 @@
 //! The control cycle allocates nothing: core, decoupled plant, sensors and
 //! the lockstep glue, counted by a global allocator.
 
+#[path = "suite/common/mod.rs"]
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};

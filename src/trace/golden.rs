@@ -370,7 +370,7 @@ pub enum GoldenError {
     /// No golden file yet.
     #[error(
         "golden trace {path} does not exist; create it (after checking the run is right) \
-         with {BLESS_VAR}=1, e.g. `{BLESS_VAR}=1 cargo test --test golden`"
+         with {BLESS_VAR}=1, e.g. `{BLESS_VAR}=1 cargo test --test suite golden::`"
     )]
     Missing {
         /// The golden file.
@@ -491,8 +491,20 @@ pub fn bless(actual: &Trace, golden_path: &Path) -> Result<(), GoldenError> {
 /// [`Tolerance`]; with `FPROG_BLESS=1` in the environment, rewrites the
 /// golden file from the run instead.
 pub fn check_golden(actual: &Trace, golden_path: &Path) -> Result<(), GoldenError> {
-    if std::env::var(BLESS_VAR).is_ok_and(|v| v == "1") {
-        return bless(actual, golden_path);
+    check_or_bless(actual, golden_path, bless_requested())
+}
+
+/// Whether the environment asks for golden files to be rewritten
+/// (`FPROG_BLESS=1`).
+pub fn bless_requested() -> bool {
+    std::env::var(BLESS_VAR).is_ok_and(|v| v == "1")
+}
+
+/// Rewrites the golden file from the run if `bless`, otherwise compares with
+/// it using the default [`Tolerance`].
+pub fn check_or_bless(actual: &Trace, golden_path: &Path, bless: bool) -> Result<(), GoldenError> {
+    if bless {
+        return self::bless(actual, golden_path);
     }
     check_golden_with(actual, golden_path, &Tolerance::default())
 }

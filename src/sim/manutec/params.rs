@@ -187,7 +187,7 @@ pub const VELOCITY_BANDWIDTH_RIGID: f64 = 1000.0;
 /// [`INTEGRAL_TIME`] a joint step large against friction rises (10-90 %) in
 /// 48-66 ms with under 1 % overshoot, near the paper's model (eq. 5,
 /// omega_r = 50/s, zeta_r = 0.75: 44 ms, 2.8 %); see the test
-/// `step_response_table` in `tests/manutec_arm.rs`.
+/// `step_response_table` in `tests/suite/manutec_arm.rs`.
 pub const POSITION_GAIN: f64 = 38.0;
 /// Integral time of the tuned velocity PI (s).
 pub const INTEGRAL_TIME: f64 = 1.0 / 15.0;

@@ -11,7 +11,7 @@
 //! 2 ms cycle, and its output is compared with every sensor sample at the
 //! sensor's own sampling instants (every 7 ms).
 
-mod common;
+use crate::common;
 
 use fprog::trace::Trace;
 

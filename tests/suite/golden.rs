@@ -2,12 +2,12 @@
 //! example in `../shared/spec/examples/` is run, and its trace compared with
 //! the checked-in golden trace in `tests/golden/` channel by channel, within
 //! the tolerance of `fprog::trace::golden::Tolerance::default()` (abs 1e-9 +
-//! rel 1e-6 in SI units). `FPROG_BLESS=1 cargo test --test golden` rewrites the
+//! rel 1e-6 in SI units). `FPROG_BLESS=1 cargo test --test suite golden::` rewrites the
 //! golden files after a reviewed change.
 
 use std::path::PathBuf;
 
-mod common;
+use crate::common;
 
 use fprog::trace::golden::check_golden;
 

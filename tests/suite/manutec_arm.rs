@@ -400,7 +400,7 @@ fn pressing_a_stiff_surface_settles() {
     );
 }
 
-/// The figures of the report: `cargo test --test manutec_arm -- --ignored --nocapture`.
+/// The figures of the report: `cargo test --test suite manutec_arm:: -- --ignored --nocapture`.
 #[test]
 #[ignore = "prints the step-response table"]
 fn step_response_table() {

@@ -7,7 +7,7 @@
 //!   than 2 %; eq. 19 is spoilt into a slower creep.
 //! - At c = 150/s eq. 19 ends in a limit cycle while eq. 20 settles.
 
-mod common;
+use crate::common;
 
 use fprog::control::ModeKind;
 use fprog::trace::Trace;

@@ -1,7 +1,7 @@
 //! Checker tests: every example program passes except `bad_units.fprog`;
 //! wrong programs are snapshot-tested with their rendered diagnostics
 //! (program and report in one `.snap`, regenerate with
-//! `INSTA_UPDATE=always cargo test --test check` after review); a few key
+//! `INSTA_UPDATE=always cargo test --test suite check::` after review); a few key
 //! messages and spans are asserted directly.
 
 use std::path::{Path, PathBuf};

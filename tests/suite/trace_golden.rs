@@ -182,23 +182,22 @@ fn bless_writes_a_small_file_that_then_compares() {
     );
 }
 
-/// The only test that touches FPROG_BLESS (the environment is process-wide).
+/// Blessing writes the golden file and comparing then passes; the
+/// environment is read by `check_golden` only and never changed here (the
+/// tests share one process).
 #[test]
 fn check_golden_blesses_only_when_asked() {
     let run = synthetic::trace(800);
     let path = temp("env/run.mcap");
-    let err = golden::check_golden(&run, &path).expect_err("missing");
+    let err = golden::check_or_bless(&run, &path, false).expect_err("missing");
     assert!(matches!(err, GoldenError::Missing { .. }));
     assert!(err.to_string().contains("FPROG_BLESS=1"), "{err}");
-    std::env::set_var("FPROG_BLESS", "1");
-    let blessed = golden::check_golden(&run, &path);
-    std::env::remove_var("FPROG_BLESS");
-    blessed.expect("bless");
-    golden::check_golden(&run, &path).expect("compare passes after bless");
+    golden::check_or_bless(&run, &path, true).expect("bless");
+    golden::check_or_bless(&run, &path, false).expect("compare passes after bless");
     let mut changed = run.clone();
     changed.joints[12].q_des[3] = 5.0; // kept: every 4th of 800
     assert!(matches!(
-        golden::check_golden(&changed, &path),
+        golden::check_or_bless(&changed, &path, false),
         Err(GoldenError::Differs { .. })
     ));
 }

@@ -1,7 +1,7 @@
 //! Parser tests: the example programs parse, spans are exact on tricky
-//! inputs, wrong programs give the diagnostics in `tests/snapshots/` (review a
+//! inputs, wrong programs give the diagnostics in `tests/suite/snapshots/` (review a
 //! changed snapshot, then regenerate with `INSTA_UPDATE=always cargo test
-//! --test parse`), and no input makes the parser panic.
+//! --test suite parse::`), and no input makes the parser panic.
 
 use std::fmt::Write as _;
 

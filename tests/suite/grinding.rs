@@ -3,7 +3,7 @@
 //! settling, is within 1 N of the set point (10 N or 30 N), and the tool never
 //! leaves the surface.
 
-mod common;
+use crate::common;
 
 use fprog::control::ModeKind;
 

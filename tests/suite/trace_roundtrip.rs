@@ -6,7 +6,7 @@ use std::sync::mpsc::sync_channel;
 
 use fprog::trace::{self, golden, synthetic, Recorder, RecorderOptions, Trace, TraceError};
 
-mod common;
+use crate::common;
 
 fn temp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("fprog-trace-test-{}", std::process::id()));
@@ -237,7 +237,14 @@ fn child_process_writer() {
 fn a_killed_writer_keeps_completed_chunks() {
     let path = temp("killed.mcap");
     let status = std::process::Command::new(std::env::current_exe().expect("test binary"))
-        .args(["--exact", "child_process_writer", "--test-threads=1"])
+        .args([
+            "--exact",
+            concat!(module_path!(), "::child_process_writer")
+                .split_once("::")
+                .expect("inside the suite")
+                .1,
+            "--test-threads=1",
+        ])
         .env("FPROG_TRACE_CHILD", &path)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())

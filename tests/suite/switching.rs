@@ -1,7 +1,7 @@
 //! Bumpless switch-over (paper, section 9), supervision and parameter
 //! validation of the controller core on the decoupled plant.
 
-mod common;
+use crate::common;
 
 use fprog::control::{ControllerSpec, Fault, Filter, LoopParams, Mode, ModeKind, ParamError};
 use fprog::sim::world::Shape;

@@ -1,0 +1,29 @@
+//! The integration tests, in one binary: one link of the library and its
+//! dependencies instead of one per file keeps a clean build small (CI
+//! machines have little disk) and lets all the tests share two cores.
+//! `tests/alloc.rs` stays a binary of its own: it installs a counting
+//! global allocator.
+
+mod common;
+
+mod check;
+mod check_props;
+mod cli;
+mod golden;
+mod grinding;
+mod identification;
+mod kinematics;
+mod manutec_arm;
+mod paper;
+mod parse;
+mod r2_force_step;
+mod r2_rotational;
+mod r2_world;
+mod repl;
+mod switching;
+mod tool_load;
+mod trace_export;
+mod trace_golden;
+mod trace_plot;
+mod trace_python;
+mod trace_roundtrip;
