@@ -145,6 +145,12 @@ impl<T: Target + ?Sized> Target for Box<T> {
     fn planned_joints(&self) -> Option<[f64; 6]> {
         (**self).planned_joints()
     }
+    fn joint_ranges(&self) -> Option<[(f64, f64); 6]> {
+        (**self).joint_ranges()
+    }
+    fn singularity_near(&self, q: &[f64; 6], tolerance: f64) -> Option<&'static str> {
+        (**self).singularity_near(q, tolerance)
+    }
     fn world_mut(&mut self) -> Option<&mut crate::sim::world::World> {
         (**self).world_mut()
     }

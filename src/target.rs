@@ -79,6 +79,22 @@ pub enum TargetFault {
     /// The commanded pose cannot be reached.
     #[error("the commanded pose is out of reach of the arm or its joint ranges")]
     Unreachable,
+    /// The commanded pose is reachable only with some joint outside its range.
+    #[error("the commanded pose is reachable only with a joint outside its range")]
+    OutOfRanges,
+    /// Joint `joint` (1-based) would have to go to `value` (rad), outside
+    /// its range `min..max`.
+    #[error("joint {joint} would go to {:.1} deg, outside its range {:.0} deg .. {:.0} deg", value.to_degrees(), min.to_degrees(), max.to_degrees())]
+    JointOutOfRange {
+        /// 1-based joint number.
+        joint: usize,
+        /// The angle asked for (rad).
+        value: f64,
+        /// Lower end of the range (rad).
+        min: f64,
+        /// Upper end of the range (rad).
+        max: f64,
+    },
     /// The robot has no joints (the decoupled plant).
     #[error("the decoupled robot has no joints")]
     NoJoints,
@@ -107,6 +123,16 @@ pub trait Target {
     fn pose_to_joints(&self, pose: &Six, near: &[f64; 6]) -> Result<[f64; 6], TargetFault>;
     /// The robot's joints now (its planned joints), `None` without joints.
     fn planned_joints(&self) -> Option<[f64; 6]>;
+    /// The ranges `(min, max)` of the joints (rad), `None` without joints.
+    fn joint_ranges(&self) -> Option<[(f64, f64); 6]> {
+        None
+    }
+    /// The singularity (`wrist`, `elbow`, `shoulder`) the joint vector `q`
+    /// lies closest to, if it lies within `tolerance` of one (see
+    /// `Kinematics::singularity`); `None` without joints.
+    fn singularity_near(&self, _q: &[f64; 6], _tolerance: f64) -> Option<&'static str> {
+        None
+    }
     /// The simulated world, for disturbances; `None` on a real robot.
     fn world_mut(&mut self) -> Option<&mut crate::sim::world::World>;
 }

@@ -176,7 +176,12 @@ impl<T: Target> Lockstep<T> {
             v_cor: out.v_base,
             a_cor: out.a_base,
         };
-        self.target.step(&command)?;
+        let before = self.target.measurement().cycles;
+        let stepped = self.target.step(&command);
+        if self.target.measurement().cycles == before {
+            // the target refused the cycle before moving
+            stepped?;
+        }
         self.cycles += 1;
         let act = self.target.measurement().p_act;
         let [plan_anchor, _] = self.rotation_anchors;
@@ -188,7 +193,7 @@ impl<T: Target> Lockstep<T> {
             let plan = continuous(relative_rotation(&rt, &self.plan), task_plan);
             self.task_anchors = [plan, continuous(relative_rotation(&rt, &act), plan)];
         }
-        Ok(out)
+        stepped.map(|_| out)
     }
 
     /// The rotation of the wrist sensor's axes (the tool frame) into base,

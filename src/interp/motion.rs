@@ -12,6 +12,7 @@ use crate::diag::{Diag, Kind};
 use crate::robot::{pose_of, six_of};
 use crate::syntax::ast::{Block, Expr, MoveKind};
 use crate::syntax::span::Span;
+use crate::target::TargetFault;
 use crate::trace::{JointsRecord, WrenchRecord};
 use crate::units::{Dim, Quantity};
 
@@ -394,10 +395,13 @@ impl Interpreter<'_> {
                         .with_help("move it to a frame: `move lin to trans(0 mm, 0 mm, 5 mm)`"),
                 )
             }
-            (Value::Joints(q), MoveKind::Ptp, true) => Path::Joints {
-                from: from_joints.unwrap_or(q),
-                to: q,
-            },
+            (Value::Joints(q), MoveKind::Ptp, true) => {
+                self.check_joint_ranges(&q, target.span)?;
+                Path::Joints {
+                    from: from_joints.unwrap_or(q),
+                    to: q,
+                }
+            }
             (Value::Frame(f), MoveKind::Ptp, true) => {
                 let near = from_joints.unwrap_or([0.0; 6]);
                 let m = self.machine.as_ref().expect("machine built");
@@ -408,6 +412,7 @@ impl Interpreter<'_> {
                 Path::Joints { from: near, to: q }
             }
             (Value::Joints(q), MoveKind::Lin, true) => {
+                self.check_joint_ranges(&q, target.span)?;
                 let m = self.machine.as_ref().expect("machine built");
                 let to = m
                     .target
@@ -480,12 +485,16 @@ impl Interpreter<'_> {
         if !(profile.v > 0.0 && profile.a > 0.0) {
             return Err(Stop::error(span, "speed and acceleration must be positive"));
         }
-        self.motion = Some(Motion {
+        let motion = Motion {
             path,
             profile,
             t: 0.0,
             stopping: None,
-        });
+        };
+        if let (Path::Cartesian { .. }, Some(near)) = (&motion.path, from_joints) {
+            self.check_cartesian_path(&motion, near, target.span)?;
+        }
+        self.motion = Some(motion);
         self.last_until = None;
         while self.motion.is_some() {
             self.cycle_once()?;
@@ -501,6 +510,83 @@ impl Interpreter<'_> {
             }
         }
         Ok(())
+    }
+
+    /// Refuses a joint target outside the arm's joint ranges before anything moves.
+    fn check_joint_ranges(&self, q: &[f64; 6], span: Span) -> Exec<()> {
+        let m = self.machine.as_ref().expect("machine built");
+        let Some(ranges) = m.target.joint_ranges() else {
+            return Ok(());
+        };
+        for (i, (&value, &(min, max))) in q.iter().zip(ranges.iter()).enumerate() {
+            if !(value >= min && value <= max) {
+                let fault = TargetFault::JointOutOfRange {
+                    joint: i + 1,
+                    value,
+                    min,
+                    max,
+                };
+                return Err(Stop::error(span, format!("cannot move there: {fault}")));
+            }
+        }
+        Ok(())
+    }
+
+    /// Follows a `move lin` of an arm through its cycles before anything
+    /// moves, solving every cycle's pose as the arm will (inverse kinematics
+    /// near the previous cycle's joints): refuses a path that leaves the
+    /// arm's reach or its joint ranges, meets a singularity, or needs a joint
+    /// faster than its reference speed (near a singularity, where a small
+    /// step of the tool turns the wrist or the shoulder by much). A fault in
+    /// mid-path could not halt the robot along its path.
+    fn check_cartesian_path(&self, motion: &Motion, near: [f64; 6], span: Span) -> Exec<()> {
+        let m = self.machine.as_ref().expect("machine built");
+        let dt = m.target.cycle();
+        let duration = motion.profile.duration();
+        let mut motion = motion.clone();
+        let mut previous = near;
+        let where_ = |t: f64| {
+            format!(
+                "{:.0} ms into the move ({:.0} ms in all)",
+                t * 1e3,
+                duration * 1e3
+            )
+        };
+        loop {
+            let sample = motion.advance(dt);
+            let Some(pose) = sample.pose else {
+                return Ok(());
+            };
+            let q = m.target.pose_to_joints(&pose, &previous).map_err(|e| {
+                Stop::error(
+                    span,
+                    format!("cannot move along this line: {}: {e}", where_(motion.t)),
+                )
+            })?;
+            for i in 0..6 {
+                let speed = (q[i] - previous[i]).abs() / dt;
+                if speed > JOINT_SPEED[i] {
+                    let near = [0.05, 0.1, 0.2, 0.4]
+                        .iter()
+                        .find_map(|&tol| m.target.singularity_near(&q, tol))
+                        .map_or(String::new(), |s| format!(", near the {s} singularity"));
+                    return Err(Stop::error(
+                        span,
+                        format!(
+                            "cannot move along this line: {}: joint {} would turn at {speed:.2} rad/s, beyond its {} rad/s{near}",
+                            where_(motion.t),
+                            i + 1,
+                            JOINT_SPEED[i]
+                        ),
+                    )
+                    .with_help("pass farther from the singularity, move slower, or move ptp"));
+                }
+            }
+            previous = q;
+            if sample.done {
+                return Ok(());
+            }
+        }
     }
 
     /// The condition of an `until` with the values it had when it fired.

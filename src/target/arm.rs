@@ -40,7 +40,15 @@ pub struct ArmPlant {
     start_rotation: UnitQuaternion<f64>,
     /// The true load, as the wrist sensor feels it (flange frame).
     load: ToolLoad,
+    /// Whether the last correction was mapped within the tolerance of a
+    /// singularity (damped); the fault is reported on entering only.
+    in_singularity: bool,
 }
+
+/// Damping (mixed m and rad) of the joint increment within the tolerance of
+/// a singularity: an increment of |dp| maps to at most |dp| / 0.1 rad, so a
+/// correction at 0.3 rad/s (or m/s) turns no joint faster than 3 rad/s.
+const SINGULAR_DAMPING: f64 = 0.05;
 
 fn six(v: &Vector6<f64>) -> [f64; 6] {
     core::array::from_fn(|i| v[i])
@@ -78,6 +86,7 @@ impl ArmPlant {
                 mass: params.load_mass,
                 com,
             },
+            in_singularity: false,
         }
     }
 
@@ -116,6 +125,11 @@ impl ArmPlant {
         &self.kinematics
     }
 
+    /// Cycles the arm has simulated.
+    pub fn cycles(&self) -> u64 {
+        self.arm.cycles()
+    }
+
     /// The planned joints now.
     pub fn q_pln(&self) -> [f64; 6] {
         six(&self.q_pln)
@@ -138,12 +152,29 @@ impl ArmPlant {
                 .map_err(ik_fault)?,
         };
         let twist = Vector6::from_column_slice(increment);
+        let mut singular_fault = None;
         if twist.iter().any(|v| *v != 0.0) {
-            let dq = self
-                .kinematics
-                .twist_to_joint(&self.q_des, &twist)
-                .map_err(|s| TargetFault::Singular(singular_name(s)))?;
-            self.q_cor += dq;
+            match self.kinematics.twist_to_joint(&self.q_des, &twist) {
+                Ok(dq) => {
+                    self.q_cor += dq;
+                    self.in_singularity = false;
+                }
+                Err(s) => {
+                    // Within the tolerance of a singularity J^-1 is refused:
+                    // a damped least-squares step bounds the joint increment,
+                    // so that the arm goes on (and the halt that follows the
+                    // fault brings the correction to rest along its ramp
+                    // instead of freezing the set point at speed). The
+                    // first cycle within the tolerance reports the fault.
+                    self.q_cor += self
+                        .kinematics
+                        .dls_step(&self.q_des, &twist, SINGULAR_DAMPING);
+                    if !self.in_singularity {
+                        self.in_singularity = true;
+                        singular_fault = Some(TargetFault::Singular(singular_name(s)));
+                    }
+                }
+            }
         }
         let q_des = self.q_pln + self.q_cor;
         let qd_des = (q_des - self.q_des) / self.cycle;
@@ -169,7 +200,10 @@ impl ArmPlant {
             })?;
         let time = self.arm.cycles() as f64 * self.cycle;
         self.contact = Vector6::from_column_slice(&world.tool_wrench(&self.tool(), time));
-        Ok(())
+        match singular_fault {
+            Some(fault) => Err(fault),
+            None => Ok(()),
+        }
     }
 
     /// The tool as the world sees it now.
@@ -242,16 +276,17 @@ impl ArmPlant {
     }
 }
 
-fn ik_fault(e: IkError) -> TargetFault {
+/// The fault of a pose the inverse kinematics cannot solve.
+pub(super) fn ik_fault(e: IkError) -> TargetFault {
     match e {
-        IkError::Unreachable | IkError::OutOfLimits | IkError::NotFinite => {
-            TargetFault::Unreachable
-        }
+        IkError::Unreachable | IkError::NotFinite => TargetFault::Unreachable,
+        IkError::OutOfLimits => TargetFault::OutOfRanges,
         IkError::Singular(s) => TargetFault::Singular(singular_name(s)),
     }
 }
 
-fn singular_name(s: Singularity) -> &'static str {
+/// The singularity's name in diagnostics.
+pub(super) fn singular_name(s: Singularity) -> &'static str {
     match s {
         Singularity::Wrist => "wrist",
         Singularity::Elbow => "elbow",

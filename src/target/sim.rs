@@ -353,13 +353,21 @@ impl Target for Sim {
     }
 
     fn step(&mut self, command: &Command) -> Result<(), TargetFault> {
+        let mut fault = Ok(());
         let p_des: Six = if let Plant::Arm(arm) = &mut self.plant {
-            arm.step(
+            let before = arm.cycles();
+            fault = arm.step(
                 &command.plan,
                 command.plan_joints.as_ref(),
                 &command.increment,
                 &self.world,
-            )?;
+            );
+            if arm.cycles() == before {
+                // refused before the arm moved: the cycle did not happen
+                return fault;
+            }
+            // the arm moved (a fault says what was clamped or damped):
+            // the cycle is completed, sensors and measurements included
             for _ in 0..self.ticks_per_cycle {
                 self.tick_sensors();
                 self.ticks += 1;
@@ -386,7 +394,7 @@ impl Target for Sim {
         };
         self.measurement.cycles += 1;
         self.measure(&p_des);
-        Ok(())
+        fault
     }
 
     fn measurement(&self) -> &Measurement {
@@ -431,7 +439,7 @@ impl Target for Sim {
                     &nalgebra::Vector6::from_column_slice(near),
                 )
                 .map(|q| core::array::from_fn(|i| q[i]))
-                .map_err(|_| TargetFault::Unreachable),
+                .map_err(super::arm::ik_fault),
         }
     }
 
@@ -439,6 +447,26 @@ impl Target for Sim {
         match &self.plant {
             Plant::Decoupled(_) => None,
             Plant::Arm(a) => Some(a.q_pln()),
+        }
+    }
+
+    fn joint_ranges(&self) -> Option<[(f64, f64); 6]> {
+        match &self.plant {
+            Plant::Decoupled(_) => None,
+            Plant::Arm(a) => {
+                let limits = a.kinematics().geometry.limits;
+                Some(core::array::from_fn(|i| (limits[i].min, limits[i].max)))
+            }
+        }
+    }
+
+    fn singularity_near(&self, q: &[f64; 6], tolerance: f64) -> Option<&'static str> {
+        match &self.plant {
+            Plant::Decoupled(_) => None,
+            Plant::Arm(a) => a
+                .kinematics()
+                .singularity(&nalgebra::Vector6::from_column_slice(q), tolerance)
+                .map(super::arm::singular_name),
         }
     }
 

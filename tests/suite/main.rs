@@ -17,6 +17,7 @@ mod manutec_arm;
 mod paper;
 mod parse;
 mod r2_force_step;
+mod r2_limits;
 mod r2_rotational;
 mod r2_world;
 mod repl;
