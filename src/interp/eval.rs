@@ -74,7 +74,7 @@ impl Interpreter<'_> {
                 }
                 let l = self.eval(lhs)?;
                 let r = self.eval(rhs)?;
-                binary(*op, l, r, expr.span)
+                finite(binary(*op, l, r, expr.span)?, expr.span)
             }
             ExprKind::Tuple(items) => {
                 let mut v = Vec::with_capacity(items.len());
@@ -384,6 +384,26 @@ impl Interpreter<'_> {
 }
 
 use std::io::Write as _;
+
+/// Refuses an arithmetic result that overflowed: the checker rejects
+/// non-finite constants, and a value computed while the program runs (from a
+/// reading, `time`, a loop) must not bring an infinity into the robot, the
+/// world or a trace either.
+fn finite(v: Value, span: Span) -> Exec<Value> {
+    let ok = match &v {
+        Value::Num(q) => q.value.is_finite(),
+        Value::Vector(items) => items.iter().all(|q| q.value.is_finite()),
+        _ => true,
+    };
+    if ok {
+        Ok(v)
+    } else {
+        Err(Stop::error(
+            span,
+            format!("this value is not finite ({v}): the arithmetic overflowed"),
+        ))
+    }
+}
 
 fn binary(op: BinaryOp, l: Value, r: Value, span: Span) -> Exec<Value> {
     use BinaryOp as B;
