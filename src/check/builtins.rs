@@ -130,7 +130,19 @@ pub enum Range {
     Cycle,
     /// The exponent of a stiffness law: from 1 (linear) to 4.
     Exponent,
+    /// The simulated arm's load: from 0 to [`MAX_LOAD`] kg, the r3's rated load.
+    Payload,
+    /// A sphere tip's radius: from 0 to the tool's length [`MAX_TIP_RADIUS`]
+    /// (a larger sphere would enclose the flange).
+    TipRadius,
 }
+
+/// The largest load of the simulated Manutec r2 (kg): the r3's rated 15 kg
+/// (`../shared/robot/MANUTEC.md`); beyond it the wrist drives cannot hold it.
+pub const MAX_LOAD: f64 = 15.0;
+
+/// The largest sphere tip (m): the tool's length from flange to tip.
+pub const MAX_TIP_RADIUS: f64 = 0.2;
 
 impl Range {
     /// The allowed range in words, for error messages.
@@ -142,6 +154,8 @@ impl Range {
             Range::Whole => "a whole number, 0 or more",
             Range::Cycle => "a whole number of microseconds from 100 us to 100 ms",
             Range::Exponent => "from 1 (linear) to 4",
+            Range::Payload => "from 0 to 15 kg (the rated load)",
+            Range::TipRadius => "from 0 to 200 mm (the tool's length)",
         }
     }
 
@@ -157,6 +171,8 @@ impl Range {
                 (us - us.round()).abs() < 1e-6 && (100.0..=100_000.0).contains(&us.round())
             }
             Range::Exponent => (1.0..=4.0).contains(&v),
+            Range::Payload => (0.0..=MAX_LOAD).contains(&v),
+            Range::TipRadius => (0.0..=MAX_TIP_RADIUS).contains(&v),
         }
     }
 }
@@ -619,9 +635,9 @@ fn build_robots() -> Vec<Signature> {
             group: Group::Robot,
             params: vec![
                 cycle(),
-                fixed(param("load", same(Dim::MASS), Optional, Range::NonNegative, "mass of the simulated load (tool and payload)")),
+                fixed(param("load", same(Dim::MASS), Optional, Range::Payload, "mass of the simulated load (tool and payload)")),
                 fixed(param("load_com", ValueRule::Vector3(Dim::LENGTH), Optional, Range::Any, "the simulated load's centre of mass in the flange frame (default 150 mm along tool z)")),
-                fixed(param("tip_radius", same(Dim::LENGTH), Optional, Range::NonNegative, "radius of a sphere tip ending at the tool tip (0: a point)")),
+                fixed(param("tip_radius", same(Dim::LENGTH), Optional, Range::TipRadius, "radius of a sphere tip ending at the tool tip (0: a point)")),
                 fixed(param("friction", same(Dim::NONE), Optional, Range::NonNegative, "scale of every joint's friction (1: the r3's figures, 0: none)")),
                 seed(),
             ],

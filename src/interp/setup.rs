@@ -9,6 +9,7 @@ use nalgebra::Vector3;
 use super::lockstep::Compensation;
 use super::value::{Frame, Value};
 use super::{Exec, Interpreter, Stop};
+use crate::check::builtins::{MAX_LOAD, MAX_TIP_RADIUS};
 use crate::control::task::is_rotational;
 use crate::control::{
     AxisDefaults, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, ModeKind, Six, TaskCore,
@@ -154,12 +155,32 @@ impl Interpreter<'_> {
             ),
             "manutec_r2" => (
                 RobotConfig::ManutecR2 {
-                    load: num("load", Some(0.0))?,
+                    load: match non_negative("load", 0.0, "the load", " kg")? {
+                        v if v <= MAX_LOAD => v,
+                        v => {
+                            return Err(Stop::error(
+                                call.span,
+                                format!("the load must be at most {MAX_LOAD} kg, not {v} kg"),
+                            ))
+                        }
+                    },
                     load_com: match get("load_com") {
                         Some((v, s)) => Some(vector3(&v, s)?),
                         None => None,
                     },
-                    tip_radius: non_negative("tip_radius", 0.0, "the tip radius", " m")?,
+                    tip_radius: match non_negative("tip_radius", 0.0, "the tip radius", " m")? {
+                        v if v <= MAX_TIP_RADIUS => v,
+                        v => {
+                            return Err(Stop::error(
+                                call.span,
+                                format!(
+                                    "the tip radius must be at most {} mm (the tool's length), not {} mm",
+                                    MAX_TIP_RADIUS * 1e3,
+                                    v * 1e3
+                                ),
+                            ))
+                        }
+                    },
                     friction: non_negative("friction", 1.0, "the friction scale", "")?,
                 },
                 ARM_V_MAX,
