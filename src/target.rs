@@ -48,6 +48,8 @@ pub struct Measurement {
     pub wrench: Six,
     /// The force sensor's new sample (as `wrench`), if one came in.
     pub wrench_sample: Option<Six>,
+    /// Whether the force sensor's held sample was clipped at its range.
+    pub wrench_saturated: bool,
     /// The readings of the distance sensors, in declaration order (m).
     pub distances: [f64; MAX_DISTANCE_SENSORS],
     /// Joint set points (rad); the decoupled plant reports its coordinates.

@@ -7,7 +7,7 @@ use nalgebra::{Isometry3, Translation3};
 use super::setup::{JOINT_ACCEL, JOINT_SPEED};
 use super::value::{Anchor, Frame, Value};
 use super::{Exec, Interpreter, Stop};
-use crate::control::{Fault, AXES};
+use crate::control::{Fault, ModeKind, AXES};
 use crate::diag::{Diag, Kind};
 use crate::robot::{pose_of, six_of};
 use crate::syntax::ast::{Block, Expr, MoveKind};
@@ -233,6 +233,11 @@ impl Interpreter<'_> {
                 torque: [w[3], w[4], w[5]],
             });
         let time = m.time();
+        let saturated = meas.wrench_saturated
+            && axes
+                .mode
+                .iter()
+                .any(|k| matches!(k, ModeKind::Force | ModeKind::Impedance));
         self.observer
             .cycle(&axes, &joints, wrench.as_ref())
             .map_err(|e| Stop::error(span, format!("the trace failed at t = {time:.3} s: {e}")))?;
@@ -243,6 +248,9 @@ impl Interpreter<'_> {
         }
         if let Some((axis, fault)) = out.fault {
             return Err(self.fault_error(axis, fault, span));
+        }
+        if saturated {
+            return Err(self.saturation_error(span));
         }
         if super::interrupted(&self.interrupt) {
             return Err(Stop::Interrupted { span, t: time });
@@ -274,6 +282,32 @@ impl Interpreter<'_> {
             Diag::error(Kind::Runtime, "fprog::fault", span, message)
                 .with_label("the robot was halted here")
                 .with_help(help),
+        ))
+    }
+
+    /// A force-controlled task with the force sensor's reading clipped at
+    /// its range: the controller would regulate a wrong force and press on.
+    fn saturation_error(&self, span: Span) -> Stop {
+        let t = self.time();
+        let range = self.decls.force_sensor().map_or(String::new(), |s| {
+            format!(
+                " ({}, {})",
+                Quantity::new(s.range, Dim::FORCE),
+                Quantity::new(s.torque_range, Dim::TORQUE)
+            )
+        });
+        let task = self
+            .active_task()
+            .map_or(String::new(), |n| format!(" under task `{n}`"));
+        Stop::Error(Box::new(
+            Diag::error(
+                Kind::Runtime,
+                "fprog::fault",
+                span,
+                format!("the force sensor saturated at t = {t:.3} s{task}: a reading reached its range{range}, so the force control no longer sees the force"),
+            )
+            .with_label("the robot was halted here")
+            .with_help("keep the set point and the tool's weight within the sensor's range, or declare the sensor's true `range`"),
         ))
     }
 

@@ -116,6 +116,8 @@ pub struct ForceSensor {
     ticks: u64,
     rng: ChaCha8Rng,
     fresh: bool,
+    /// Whether the held sample was clipped at the range.
+    saturated: bool,
 }
 
 impl ForceSensor {
@@ -129,6 +131,7 @@ impl ForceSensor {
             ticks: 0,
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             fresh: false,
+            saturated: false,
         }
     }
 
@@ -167,7 +170,7 @@ impl ForceSensor {
                     None => v + noise,
                 };
             }
-            self.channel.held = self.saturate(&sample, rotation);
+            (self.channel.held, self.saturated) = self.saturate(&sample, rotation);
             self.fresh = true;
         }
         self.ticks += 1;
@@ -188,7 +191,7 @@ impl ForceSensor {
         for slot in &mut self.offset.ring {
             *slot = total;
         }
-        self.channel.held = self.saturate(&turn(rotation, &total), rotation);
+        (self.channel.held, self.saturated) = self.saturate(&turn(rotation, &total), rotation);
     }
 
     /// Bias plus drift now, at the sensor's origin in its axes.
@@ -198,16 +201,23 @@ impl ForceSensor {
     }
 
     /// Clips every gauge channel (at the sensor's origin, in its axes) to
-    /// the range; a sample within range is returned as it is.
-    fn saturate(&self, sample: &Six, rotation: &Matrix3<f64>) -> Six {
+    /// the range; a sample within range is returned as it is. Also whether
+    /// it was clipped.
+    fn saturate(&self, sample: &Six, rotation: &Matrix3<f64>) -> (Six, bool) {
         let c = &self.config;
         let gauges = to_sensor(sample, rotation, &c.tip);
         let limit = |i: usize| if i < 3 { c.range } else { c.torque_range };
         if gauges.iter().enumerate().all(|(i, v)| v.abs() <= limit(i)) {
-            return *sample;
+            return (*sample, false);
         }
         let clipped: Six = core::array::from_fn(|i| gauges[i].clamp(-limit(i), limit(i)));
-        to_base(&clipped, rotation, &c.tip)
+        (to_base(&clipped, rotation, &c.tip), true)
+    }
+
+    /// Whether the held sample was clipped at the sensor's range (a gauge
+    /// channel beyond it): the reading is then not the wrench.
+    pub fn saturated(&self) -> bool {
+        self.saturated
     }
     /// The held sample.
     pub fn reading(&self) -> Six {

@@ -335,6 +335,7 @@ impl Sim {
         match &mut self.force_sensor {
             Some(s) => {
                 m.wrench = s.reading();
+                m.wrench_saturated = s.saturated();
                 if s.take_fresh() {
                     m.wrench_sample = Some(m.wrench);
                 }

@@ -246,3 +246,46 @@ with turn {{ wait 6 s }}
         .fold(0.0, f64::max);
     assert!(largest < 20.0, "{largest} rad/s^2");
 }
+
+/// A set point of 200 N against a sensor of 65 N range: the reading clips
+/// at 65 N, and the force controller, seeing too little force, would press
+/// on until its correction ran out (before: halted by `max_correction` with
+/// "loses contact" as the likely cause). The saturation halts it.
+#[test]
+fn a_saturated_force_sensor_halts_force_control() {
+    let program = format!(
+        "{HEADER}sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s, range: 65 N, torque_range: 5 Nm)
+world {{ table = plane(point: (600 mm, 0 mm, 400 mm), normal: (0, 0, 1), stiffness: 5000 N/m) }}
+frame surface = base * trans(600 mm, 0 mm, 400 mm) * rot_x(180 deg)
+task press in surface {{ z: force(10 N, stiffness: 5000 N/m, c: 50/s, a_max: 1 m/s^2) }}
+move ptp to surface * trans(0 mm, 0 mm, -3 mm)
+move lin to surface * trans(0 mm, 0 mm, 3 mm) speed 5 mm/s until force.z < -2 N
+with press {{
+    wait 500 ms
+    press.z.setpoint = 200 N
+    wait 2 s
+}}
+"
+    );
+    let (trace, message, line) = run_failing(&program);
+    assert!(
+        message.contains("the force sensor saturated") && message.contains("(65 N, 5 Nm)"),
+        "{message}"
+    );
+    assert_eq!(line, 12);
+    let largest = trace
+        .axes
+        .iter()
+        .map(|r| r.f_act[2].abs())
+        .fold(0.0, f64::max);
+    assert!(largest <= 65.0 + 1e-3, "{largest}");
+    // within 65 N, 10 N held: no fault before the set point change
+    let change = trace
+        .events
+        .iter()
+        .find(|e| e.text.contains("setpoint"))
+        .expect("set point event")
+        .t;
+    let end = trace.axes.last().expect("ran").t;
+    assert!(end > change && end < change + 0.5, "{change} {end}");
+}
