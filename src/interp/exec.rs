@@ -466,7 +466,15 @@ impl Interpreter<'_> {
                 }
                 *stiffness = x
             }
-            (Shape::Plane { friction, .. }, "friction", Some(x)) => *friction = x.max(0.0),
+            (Shape::Plane { friction, .. }, "friction", Some(x)) => {
+                if !(x >= 0.0 && x.is_finite()) {
+                    return Err(Stop::error(
+                        span,
+                        format!("the friction coefficient must be 0 or more, not {v}"),
+                    ));
+                }
+                *friction = x
+            }
             (shape, "exponent", Some(x)) => {
                 if !(1.0..=4.0).contains(&x) {
                     return Err(Stop::error(

@@ -189,6 +189,10 @@ fn computed_law_parameters_out_of_range_stop_the_run() {
             "world.table.vibration = -1 N - time * 1 N/s",
             "must be 0 or more",
         ),
+        (
+            "world.table.friction = -0.5 - time / 1 s",
+            "friction coefficient must be 0 or more",
+        ),
     ];
     for (line, message) in cases {
         let program = format!(
