@@ -79,7 +79,7 @@ pub enum TargetFault {
         value: f64,
     },
     /// The commanded pose cannot be reached.
-    #[error("the commanded pose is out of reach of the arm or its joint ranges")]
+    #[error("the commanded pose is out of reach of the arm")]
     Unreachable,
     /// The commanded pose is reachable only with some joint outside its range.
     #[error("the commanded pose is reachable only with a joint outside its range")]
