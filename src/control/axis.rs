@@ -188,7 +188,9 @@ impl Axis {
     /// above the robot's own limits.
     fn resolve(&self, spec: &ControllerSpec) -> Settings {
         let robot_v = self.defaults.v_max;
-        let a_max = spec.a_max.unwrap_or(self.settings.a_max);
+        let a_max = spec
+            .a_max
+            .map_or(self.settings.a_max, |a| a.min(self.defaults.a_max));
         let v_max = match (spec.v_max, &spec.mode) {
             (Some(v), _) => v.min(robot_v),
             (None, Mode::Velocity { v }) => self.settings.v_max.max(v.abs()).min(robot_v),

@@ -244,3 +244,42 @@ fn bad_parameters_are_refused_before_they_take_effect() {
         );
     }
 }
+
+#[test]
+fn a_controller_cannot_raise_the_acceleration_above_the_robots() {
+    use fprog::control::{Axis, AxisDefaults, AxisInput};
+    // a robot of 1 m/s^2 on the axis; the controller asks for 1000 m/s^2
+    let defaults = AxisDefaults {
+        v_max: 1.0,
+        a_max: 1.0,
+        max_correction: 0.05,
+        max_force: 1000.0,
+        servo_omega: 50.0,
+        servo_zeta: 0.75,
+        sensor_delay: 0.0,
+        sensor_bandwidth: None,
+    };
+    let mut axis = Axis::new(T, defaults);
+    axis.switch(&ControllerSpec {
+        a_max: Some(1000.0),
+        ..ControllerSpec::new(Mode::Velocity { v: 0.1 })
+    })
+    .expect("valid spec");
+    assert_eq!(axis.settings().a_max, 1.0);
+    // from rest the increment grows by a_max T^2 = 4e-6 m a cycle: 0.1 m/s
+    // is reached after 25 cycles, not in the first
+    for k in 1..=30 {
+        let out = axis.step(&AxisInput::default());
+        let v = (k as f64 * 1.0 * T).min(0.1);
+        assert!(
+            (out.v_cor - v).abs() < 1e-12,
+            "cycle {k}: {} vs {v}",
+            out.v_cor
+        );
+        assert!(
+            out.a_cor.abs() <= 1.0 * (1.0 + 1e-9),
+            "cycle {k}: {}",
+            out.a_cor
+        );
+    }
+}
