@@ -74,7 +74,7 @@ impl Interpreter<'_> {
                 }
                 let l = self.eval(lhs)?;
                 let r = self.eval(rhs)?;
-                binary(*op, l, r, expr.span)
+                finite(binary(*op, l, r, expr.span)?, expr.span)
             }
             ExprKind::Tuple(items) => {
                 let mut v = Vec::with_capacity(items.len());
@@ -384,6 +384,25 @@ impl Interpreter<'_> {
 }
 
 use std::io::Write as _;
+
+/// Refuses a computed quantity that overflowed to infinity (or became NaN),
+/// as the checker refuses such a constant: no infinite value may reach a set
+/// point, a world object or a trace.
+fn finite(v: Value, span: Span) -> Exec<Value> {
+    let bad = match &v {
+        Value::Num(q) => !q.value.is_finite(),
+        Value::Vector(items) => items.iter().any(|q| !q.value.is_finite()),
+        _ => false,
+    };
+    if bad {
+        Err(Stop::error(
+            span,
+            format!("this value is not a finite number ({v}): an overflow?"),
+        ))
+    } else {
+        Ok(v)
+    }
+}
 
 fn binary(op: BinaryOp, l: Value, r: Value, span: Span) -> Exec<Value> {
     use BinaryOp as B;
