@@ -103,6 +103,8 @@ pub struct SensorInfo {
     pub kind: SensorKind,
     /// The declaration's name.
     pub span: Span,
+    /// The dead time in seconds and where it is given, when constant.
+    pub delay: Option<(f64, Span)>,
 }
 
 /// One object of the world.

@@ -149,6 +149,13 @@ impl Ctx {
                 match &v.ty {
                     Ty::Quantity(d) if *d == want => {
                         self.range(&format!("`{}`", param.name), param.range, &v, e.span);
+                        if let Some(x) = v.konst.filter(|x| param.range.contains(*x)) {
+                            match param.name {
+                                "c" => self.pole_for_cycle(x, e.span),
+                                "sensor_delay" => self.delay_for_cycle(x, e.span, None),
+                                _ => {}
+                            }
+                        }
                     }
                     Ty::Unknown => {}
                     found => {
@@ -327,6 +334,58 @@ impl Ctx {
                 }
                 (v, None)
             }
+        }
+    }
+
+    /// Reports a constant double pole c too fast for the robot's constant
+    /// cycle: the filter of eq. 14-16 needs c T < 1.
+    fn pole_for_cycle(&mut self, c: f64, span: Span) {
+        let Some((cycle, robot)) = self.robot.as_ref().and_then(|r| Some((r.cycle?, r.span)))
+        else {
+            return;
+        };
+        if c * cycle >= 1.0 {
+            let d = self.error(
+                "fprog::range",
+                span,
+                "`c` is too fast for the control cycle: c * cycle must be below 1",
+            );
+            d.label = format!("this is {}", show(c, Dim::RATE));
+            d.help = Some(format!("allowed: below {}", show(1.0 / cycle, Dim::RATE)));
+            d.related.push((robot, "the cycle is set here".into()));
+        }
+    }
+
+    /// Reports a constant sensor dead time longer than the predictor's
+    /// model holds (`MAX_DELAY_CYCLES` cycles of the robot's constant cycle).
+    /// `declared` is the sensor's declaration when the delay is its default.
+    fn delay_for_cycle(&mut self, delay: f64, span: Span, declared: Option<Span>) {
+        use crate::control::model::MAX_DELAY_CYCLES;
+        let Some((cycle, robot)) = self.robot.as_ref().and_then(|r| Some((r.cycle?, r.span)))
+        else {
+            return;
+        };
+        let cycles = (delay / cycle).round();
+        if cycles > MAX_DELAY_CYCLES as f64 {
+            let d = self.error(
+                "fprog::range",
+                span,
+                format!(
+                    "the sensor dead time of {cycles} cycles exceeds the {MAX_DELAY_CYCLES} cycles the predictor models"
+                ),
+            );
+            d.label = match declared {
+                Some(_) => "the sensor's dead time is this controller's model".into(),
+                None => format!("this is {}", show(delay, Dim::TIME)),
+            };
+            if let Some(s) = declared {
+                d.related.push((s, "the dead time is given here".into()));
+            }
+            d.help = Some(format!(
+                "allowed: up to {}",
+                show(MAX_DELAY_CYCLES as f64 * cycle, Dim::TIME)
+            ));
+            d.related.push((robot, "the cycle is set here".into()));
         }
     }
 
@@ -535,8 +594,37 @@ impl Ctx {
             d.help = Some("use it on x, y or z".into());
             return None;
         }
-        self.signature_call(sig, callee, args, rot);
+        let given = self.signature_call(sig, callee, args, rot);
+        self.default_delay(sig, args, &given, callee.span);
         Some(sig)
+    }
+}
+
+impl Ctx {
+    /// A loop controller without `sensor_delay` models its sensor's dead
+    /// time: the declared force-torque sensor's, or for distance control the
+    /// named distance sensor's; it must fit the predictor's model.
+    fn default_delay(&mut self, sig: &Signature, args: &[Arg], given: &[Given], at: Span) {
+        if given.iter().any(|g| g.param.name == "sensor_delay") {
+            return;
+        }
+        let sensor = match sig.name {
+            "force" | "impedance" => self
+                .sensors
+                .iter()
+                .find(|s| s.kind == builtins::SensorKind::ForceTorque),
+            "distance" => args
+                .iter()
+                .find(|a| a.name.as_ref().is_some_and(|n| n.name == "sensor"))
+                .and_then(|a| match &a.value.kind {
+                    ExprKind::Name(id) => self.sensors.iter().find(|s| s.name == id.name),
+                    _ => None,
+                }),
+            _ => None,
+        };
+        if let Some((delay, span)) = sensor.and_then(|s| s.delay) {
+            self.delay_for_cycle(delay, at, Some(span));
+        }
     }
 }
 

@@ -514,11 +514,33 @@ impl Ctx {
                 }
             }
         }
+        if kind == builtins::SensorKind::ForceTorque {
+            if let Some(first) = self
+                .sensors
+                .iter()
+                .find(|s| s.kind == builtins::SensorKind::ForceTorque)
+                .map(|s| s.span)
+            {
+                let d = self.error(
+                    "fprog::sensor",
+                    call.callee.span,
+                    "only one force-torque sensor can be simulated",
+                );
+                d.label = "a second force-torque sensor".into();
+                d.related.push((first, "the first is declared here".into()));
+                d.help = Some("declare one wrist sensor".into());
+            }
+        }
+        let delay = given
+            .iter()
+            .find(|g| g.param.name == "delay")
+            .and_then(|g| g.val.konst.map(|x| (x, g.value_span)));
         let index = self.sensors.len();
         self.sensors.push(SensorInfo {
             name: name.name.clone(),
             kind,
             span: name.span,
+            delay,
         });
         self.declare(name, Item::Sensor(index), None);
     }

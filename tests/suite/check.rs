@@ -725,3 +725,44 @@ snap!(
         "{FT}ft.period = 5 ms\nft.tool_mass = 2 N\n"
     )))
 );
+
+// ------------------------------------------- the predictor against the cycle
+
+snap!(
+    c_too_fast_for_the_cycle,
+    leak(with_robot(
+        "task t in base { z: force(1 N, stiffness: 1000 N/m, c: 600/s) }\n"
+    ))
+);
+snap!(
+    assigned_c_too_fast_for_the_cycle,
+    leak(with_robot(
+        "task t in base { z: force(1 N, stiffness: 1000 N/m) }\nlet k = 20\nt.z.c = k * 50/s\n"
+    ))
+);
+snap!(
+    sensor_delay_beyond_the_model,
+    leak(with_robot(
+        "task t in base { z: force(1 N, stiffness: 1000 N/m, sensor_delay: 10 s) }\n"
+    ))
+);
+snap!(declared_sensor_delay_beyond_the_model, leak(with_robot("sensor ft = force_torque(period: 2 ms, delay: 200 ms, bandwidth: 120/s)\ntask t in base { z: force(1 N, stiffness: 1000 N/m) }\n")));
+snap!(distance_sensor_delay_beyond_the_model, leak(with_robot("sensor gap = distance(period: 2 ms, delay: 1 s)\ntask t in base { z: distance(5 mm, sensor: gap) }\n")));
+snap!(second_force_torque_sensor, leak(with_robot("sensor ft = force_torque(period: 2 ms, delay: 0 ms, bandwidth: 120/s)\nsensor ft2 = force_torque(period: 2 ms, delay: 0 ms, bandwidth: 120/s)\n")));
+
+#[test]
+fn the_predictor_fits_the_cycle_at_its_limits() {
+    // c T just below 1 and a dead time of exactly the 64 cycles modelled pass;
+    // a long dead time that a controller overrides with its own passes
+    for program in [
+        "task t in base { z: force(1 N, stiffness: 1000 N/m, c: 499/s) }\n",
+        "task t in base { z: force(1 N, stiffness: 1000 N/m, sensor_delay: 128 ms) }\n",
+        "sensor ft = force_torque(period: 2 ms, delay: 200 ms, bandwidth: 120/s)\ntask t in base { z: force(1 N, stiffness: 1000 N/m, sensor_delay: 10 ms) }\n",
+        "sensor ft = force_torque(period: 2 ms, delay: 200 ms, bandwidth: 120/s)\ntask t in base { z: velocity(1 mm/s) }\n",
+    ] {
+        let program = with_robot(program);
+        if let Err(r) = check_source("test.fprog", &program, &options()) {
+            panic!("{}", report(&program, &r));
+        }
+    }
+}
