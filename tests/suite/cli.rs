@@ -224,3 +224,49 @@ with press {
     let stop = last.p_cor[2];
     assert!(stop > 0.020 && stop < 0.022, "stopped at {stop}");
 }
+
+#[test]
+fn a_computed_overflow_is_a_runtime_error_at_its_expression() {
+    // 1e308 N/m * 6 is infinite: it must stop the program where it is
+    // computed, not reach the world and turn the measured force into NaN
+    let program = temp("overflow.fprog");
+    std::fs::write(
+        &program,
+        "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)
+world {
+    spring(axis: z, at: 0 mm, stiffness: 2260 N/m)
+}
+task press in base { z: force(5 N, stiffness: 2260 N/m) }
+with press {
+    wait 300 ms
+    world.spring.stiffness = 1e308 N/m * (1 + force.z / 1 N)
+    wait 100 ms
+}
+",
+    )
+    .unwrap();
+    let trace = temp("overflow.mcap");
+    let out = fprog()
+        .args([
+            "run",
+            program.to_str().unwrap(),
+            "--trace",
+            trace.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(3));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("not a finite number"), "{stderr}");
+    assert!(stderr.contains("overflow.fprog:8:30"), "{stderr}");
+    assert!(!stderr.contains("trace failed"), "{stderr}");
+    let t = fprog::trace::read(&trace).unwrap();
+    // the run stopped at the assignment, not after the second wait; the
+    // trace is whole and finite
+    let last = t.axes.last().unwrap();
+    assert!(last.t > 0.299 && last.t < 0.35, "last cycle at {}", last.t);
+    assert!(t
+        .axes
+        .iter()
+        .all(|a| a.f_act.iter().chain(&a.p_des).all(|x| x.is_finite())));
+}
