@@ -514,6 +514,21 @@ impl Ctx {
                 }
             }
         }
+        if let Some(g) = given.iter().find(|g| g.param.name == "delay") {
+            let max = crate::sim::sensor::MAX_SENSOR_DELAY;
+            if let Some(x) = g.val.konst.filter(|x| *x > max) {
+                let d = self.error(
+                    "fprog::range",
+                    g.value_span,
+                    format!(
+                        "a sensor's dead time must be at most {}",
+                        show(max, Dim::TIME)
+                    ),
+                );
+                d.label = format!("this is {}", show(x, Dim::TIME));
+                d.help = Some(format!("allowed: up to {}", show(max, Dim::TIME)));
+            }
+        }
         if kind == builtins::SensorKind::ForceTorque {
             if let Some(first) = self
                 .sensors

@@ -25,6 +25,10 @@ use rand_distr::{Distribution, StandardNormal};
 
 use crate::control::Six;
 
+/// The longest dead time a simulated sensor may have (s): its delay line
+/// holds one sample per tick.
+pub const MAX_SENSOR_DELAY: f64 = 1.0;
+
 /// Parameters of the force-torque sensor, in ticks of the simulation.
 #[derive(Clone, Copy, PartialEq, Debug)]
 pub struct ForceSensorConfig {

@@ -10,7 +10,9 @@ use super::arm::ArmPlant;
 use super::{Command, Folded, Measurement, Target, TargetFault, MAX_DISTANCE_SENSORS};
 use crate::control::Six;
 use crate::sim::decoupled::Decoupled;
-use crate::sim::sensor::{DistanceSensor, DistanceSensorConfig, ForceSensor, ForceSensorConfig};
+use crate::sim::sensor::{
+    DistanceSensor, DistanceSensorConfig, ForceSensor, ForceSensorConfig, MAX_SENSOR_DELAY,
+};
 use crate::sim::world::World;
 
 /// The simulated robot.
@@ -125,6 +127,15 @@ pub enum SimError {
         /// The cycle (ms).
         cycle_ms: f64,
     },
+    /// A sensor dead time beyond [`MAX_SENSOR_DELAY`] (its delay line would
+    /// hold one sample per tick).
+    #[error("{what} of {value_ms} ms is longer than the {max_ms} ms a sensor may lag", max_ms = MAX_SENSOR_DELAY * 1e3)]
+    DelayTooLong {
+        /// Which time.
+        what: &'static str,
+        /// Its value (ms).
+        value_ms: f64,
+    },
     /// Too many distance sensors.
     #[error("at most {MAX_DISTANCE_SENSORS} distance sensors are supported")]
     TooManySensors,
@@ -178,6 +189,12 @@ impl Sim {
             times.push(("the distance sensor's delay", s.delay));
         }
         for (what, value) in times {
+            if what.ends_with("delay") && value > MAX_SENSOR_DELAY {
+                return Err(SimError::DelayTooLong {
+                    what,
+                    value_ms: value * 1e3,
+                });
+            }
             let g = gcd(tick_ns, nanos(value));
             if g < MIN_TICK_NS {
                 return Err(SimError::NoCommonTick {

@@ -766,3 +766,4 @@ fn the_predictor_fits_the_cycle_at_its_limits() {
         }
     }
 }
+snap!(sensor_dead_time_of_a_million_seconds, leak(with_robot("sensor ft = force_torque(period: 2 ms, delay: 1e6 s, bandwidth: 120/s)\nsensor gap = distance(period: 2 ms, delay: 2 s)\n")));

@@ -283,3 +283,25 @@ fn a_controller_cannot_raise_the_acceleration_above_the_robots() {
         );
     }
 }
+
+#[test]
+fn a_sensor_dead_time_beyond_a_second_is_refused_not_allocated() {
+    use fprog::target::sim::{ForceSensorSpec, RobotConfig, Sim, SimConfig, SimError};
+    // 1e6 s of delay line at a 2 ms tick would be 24 GB: refused up front
+    let config = |delay: f64| SimConfig {
+        robot: RobotConfig::Decoupled {
+            omega: 50.0,
+            zeta: 0.75,
+        },
+        cycle: T,
+        force_sensor: Some(ForceSensorSpec::new(T, delay, None)),
+        distance_sensors: vec![],
+        world: fprog::sim::world::World { objects: vec![] },
+        seed: 1,
+    };
+    assert!(matches!(
+        Sim::new(&config(1e6)),
+        Err(SimError::DelayTooLong { .. })
+    ));
+    assert!(Sim::new(&config(1.0)).is_ok());
+}
