@@ -38,6 +38,12 @@ impl SecondOrder {
         }
     }
 
+    /// False when the discretisation overflowed (omega or zeta so large
+    /// that the matrix exponential is not finite).
+    pub fn is_finite(&self) -> bool {
+        self.ad.iter().chain(self.bd.iter()).all(|x| x.is_finite())
+    }
+
     /// Advances the state by one step with the held input `u`.
     #[inline]
     pub fn step(&self, x: &mut Vector2<f64>, u: f64) {

@@ -178,7 +178,7 @@ pub enum ParamError {
         name: &'static str,
     },
     /// A parameter that must be positive is not.
-    #[error("parameter `{name}` must be positive, but is {value}")]
+    #[error("parameter `{name}` must be positive, but is {value:?}")]
     NotPositive {
         /// The parameter's name in the language.
         name: &'static str,
@@ -186,7 +186,7 @@ pub enum ParamError {
         value: f64,
     },
     /// A parameter that must not be negative is.
-    #[error("parameter `{name}` must not be negative, but is {value}")]
+    #[error("parameter `{name}` must not be negative, but is {value:?}")]
     Negative {
         /// The parameter's name in the language.
         name: &'static str,
@@ -204,16 +204,25 @@ pub enum ParamError {
         max: usize,
     },
     /// A velocity set point beyond the axis's velocity limit.
-    #[error("velocity {value} exceeds the axis's limit of {limit}")]
+    #[error("velocity {value:?} exceeds the axis's limit of {limit:?}")]
     VelocityAboveLimit {
         /// The asked velocity.
         value: f64,
         /// The robot's limit.
         limit: f64,
     },
+    /// The predictor's position-loop model cannot be discretised: omega or
+    /// zeta is so large that its matrix exponential overflows.
+    #[error("the position-loop model with servo_omega = {omega:?} /s and servo_zeta = {zeta:?} overflows when discretised")]
+    ModelOverflow {
+        /// omega_r.
+        omega: f64,
+        /// zeta_r.
+        zeta: f64,
+    },
     /// The predictor's filter pole is too fast for the cycle (cT >= 1 gives an
     /// oscillating or unstable filter).
-    #[error("c = {c} /s is too fast for a cycle of {cycle} s (c * cycle must be below 1)")]
+    #[error("c = {c:?} /s is too fast for a cycle of {cycle:?} s (c * cycle must be below 1)")]
     PoleTooFast {
         /// The pole.
         c: f64,
@@ -260,6 +269,12 @@ impl LoopParams {
         }
         positive("servo_omega", self.servo_omega)?;
         positive("servo_zeta", self.servo_zeta)?;
+        if !super::model::SecondOrder::new(self.servo_omega, self.servo_zeta, cycle).is_finite() {
+            return Err(ParamError::ModelOverflow {
+                omega: self.servo_omega,
+                zeta: self.servo_zeta,
+            });
+        }
         non_negative("sensor_delay", self.sensor_delay)?;
         if let Some(a) = self.sensor_bandwidth {
             positive("sensor_bandwidth", a)?;

@@ -8,6 +8,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::arm::ArmPlant;
 use super::{Command, Folded, Measurement, Target, TargetFault, MAX_DISTANCE_SENSORS};
+use crate::control::model::SecondOrder;
 use crate::control::Six;
 use crate::sim::decoupled::Decoupled;
 use crate::sim::sensor::{
@@ -136,6 +137,14 @@ pub enum SimError {
         /// Its value (ms).
         value_ms: f64,
     },
+    /// The decoupled plant's omega or zeta overflows its discretisation.
+    #[error("the robot's omega of {omega:?} /s and zeta of {zeta:?} overflow the position loop's discretisation")]
+    PlantOverflow {
+        /// omega.
+        omega: f64,
+        /// zeta.
+        zeta: f64,
+    },
     /// Too many distance sensors.
     #[error("at most {MAX_DISTANCE_SENSORS} distance sensors are supported")]
     TooManySensors,
@@ -209,6 +218,9 @@ impl Sim {
         let ticks = |s: f64| (nanos(s) / tick_ns) as u32;
         let plant = match config.robot {
             RobotConfig::Decoupled { omega, zeta } => {
+                if !SecondOrder::new(omega, zeta, tick).is_finite() {
+                    return Err(SimError::PlantOverflow { omega, zeta });
+                }
                 Plant::Decoupled(Decoupled::new(omega, zeta, tick))
             }
             RobotConfig::ManutecR2 {

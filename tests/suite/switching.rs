@@ -230,6 +230,27 @@ fn bad_parameters_are_refused_before_they_take_effect() {
             "dead time",
         ),
         (ControllerSpec::new(Mode::Velocity { v: 10.0 }), "exceeds"),
+        // omega^2 overflows: the predictor's model would be NaN
+        (
+            ControllerSpec::new(Mode::Force {
+                f_des: 1.0,
+                params: LoopParams {
+                    servo_omega: 1e200,
+                    ..params(50.0)
+                },
+            }),
+            "servo_omega = 1e200 /s",
+        ),
+        (
+            ControllerSpec::new(Mode::Force {
+                f_des: 1.0,
+                params: LoopParams {
+                    servo_zeta: 1e300,
+                    ..params(50.0)
+                },
+            }),
+            "overflows",
+        ),
     ];
     for (spec, word) in cases {
         let err: ParamError = ls.core.switch(Z, &spec).expect_err(word);
@@ -285,7 +306,7 @@ fn a_controller_cannot_raise_the_acceleration_above_the_robots() {
 }
 
 #[test]
-fn a_sensor_dead_time_beyond_a_second_is_refused_not_allocated() {
+fn the_simulation_refuses_a_dead_time_beyond_a_second_and_an_overflowing_plant() {
     use fprog::target::sim::{ForceSensorSpec, RobotConfig, Sim, SimConfig, SimError};
     // 1e6 s of delay line at a 2 ms tick would be 24 GB: refused up front
     let config = |delay: f64| SimConfig {
@@ -304,4 +325,16 @@ fn a_sensor_dead_time_beyond_a_second_is_refused_not_allocated() {
         Err(SimError::DelayTooLong { .. })
     ));
     assert!(Sim::new(&config(1.0)).is_ok());
+    // a plant whose discretisation overflows is refused, not run into NaN
+    let huge = SimConfig {
+        robot: RobotConfig::Decoupled {
+            omega: 1e200,
+            zeta: 0.75,
+        },
+        ..config(0.0)
+    };
+    assert!(matches!(
+        Sim::new(&huge),
+        Err(SimError::PlantOverflow { .. })
+    ));
 }
