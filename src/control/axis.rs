@@ -54,6 +54,9 @@ pub enum Fault {
     },
     /// A measurement was NaN or infinite.
     BadMeasurement,
+    /// The control law computed no number (NaN): gains whose products
+    /// overflow, such as k_rel · k_s beyond 1e308.
+    BadIncrement,
 }
 
 /// The resolved settings of an axis: the mode with its limits and the gains
@@ -302,7 +305,7 @@ impl Axis {
             0.0
         };
 
-        let wanted = match self.settings.mode {
+        let mut wanted = match self.settings.mode {
             Mode::Position => 0.0,
             Mode::Velocity { v } => v * t,
             Mode::Force { f_des, params } => {
@@ -319,6 +322,11 @@ impl Axis {
                 self.loop_increment(&params, 0.0, d_des - f_act, p_act_sensed)
             }
         };
+        if wanted.is_nan() {
+            // the limiter cannot bound a NaN: stop the axis instead
+            fault = fault.or(Some(Fault::BadIncrement));
+            wanted = 0.0;
+        }
         let x1 = self.settings.limiter.limit(self.x1, wanted);
         if matches!(self.settings.mode.loop_params(), Some(p) if matches!(p.law, Law::Lowpass { .. }))
         {

@@ -268,6 +268,7 @@ impl Interpreter<'_> {
                 "lower the set point or the approach speed, or raise `max_force`",
             ),
             Fault::BadMeasurement => (format!("axis {name}{task} faulted at t = {t:.3} s: a measurement is not a number"), "the sensor failed"),
+            Fault::BadIncrement => (format!("axis {name}{task} faulted at t = {t:.3} s: the control law computed no number"), "its gains overflow: lower `kp`, `kd`, `k_rel` or `stiffness`"),
         };
         Stop::Error(Box::new(
             Diag::error(Kind::Runtime, "fprog::fault", span, message)

@@ -338,3 +338,42 @@ fn the_simulation_refuses_a_dead_time_beyond_a_second_and_an_overflowing_plant()
         Err(SimError::PlantOverflow { .. })
     ));
 }
+
+#[test]
+fn a_control_law_that_computes_nan_faults_instead_of_moving_by_nan() {
+    use fprog::control::{Axis, AxisDefaults, AxisInput, Law};
+    // k_rel k_s = 1e308 * 1e308 is infinite, times the correction 0 is NaN
+    // (Fig. 12's stiffness term of the P baseline): every parameter alone is
+    // valid, the increment is not a number
+    let defaults = AxisDefaults {
+        v_max: 1.0,
+        a_max: 1000.0,
+        max_correction: 0.05,
+        max_force: 1000.0,
+        servo_omega: 50.0,
+        servo_zeta: 0.75,
+        sensor_delay: 0.0,
+        sensor_bandwidth: None,
+    };
+    let mut axis = Axis::new(T, defaults);
+    axis.switch(&ControllerSpec::new(Mode::Impedance {
+        k_rel: 1e308,
+        f_des: 0.0,
+        params: LoopParams {
+            stiffness: 1e308,
+            law: Law::P { kp: 1e308 },
+            ..params(50.0)
+        },
+    }))
+    .expect("each parameter is in range");
+    let out = axis.step(&AxisInput::default());
+    assert_eq!(out.fault, Some(Fault::BadIncrement));
+    assert_eq!(axis.kind(), ModeKind::Position);
+    for _ in 0..10 {
+        let out = axis.step(&AxisInput::default());
+        assert!(
+            out.p_cor == 0.0 && out.v_cor == 0.0 && out.a_cor == 0.0,
+            "{out:?}"
+        );
+    }
+}
