@@ -4,7 +4,9 @@
 //! Invariants: [`Axis::step`] allocates nothing and never panics; x2 (and so
 //! p_des) never jumps, whatever is switched; every increment respects the
 //! axis's velocity and acceleration limits; a fault halts the axis within its
-//! acceleration limit and is latched until [`Axis::clear_fault`].
+//! acceleration limit (raised, up to the robot's, when it is too small to stop
+//! the axis within another `max_correction`) and is latched until
+//! [`Axis::clear_fault`].
 
 use nalgebra::Vector2;
 
@@ -422,8 +424,17 @@ impl Axis {
 
     fn halt_for(&mut self, fault: Fault) {
         self.fault = Some(fault);
-        let spec = ControllerSpec::new(Mode::Position);
-        self.settings = self.resolve(&spec);
+        self.halt();
+        // A fault must stop the axis even under a tiny a_max (1e-300 m/s² is
+        // lost to rounding and the axis never slows): brake at least hard
+        // enough to come to rest within another max_correction, never
+        // harder than the robot's limit.
+        let v = self.x1 / self.cycle;
+        let needed = (v * v / (2.0 * self.settings.max_correction)).min(self.defaults.a_max);
+        if needed > self.settings.a_max {
+            self.settings.a_max = needed;
+            self.settings.limiter = Limiter::new(self.settings.v_max, needed, self.cycle);
+        }
     }
 
     /// Halts the axis (position control, stopping within its acceleration

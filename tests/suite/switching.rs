@@ -377,3 +377,53 @@ fn a_control_law_that_computes_nan_faults_instead_of_moving_by_nan() {
         );
     }
 }
+
+#[test]
+fn a_fault_stops_the_axis_even_under_a_vanishing_a_max() {
+    use fprog::control::{Axis, AxisDefaults, AxisInput};
+    // at 0.1 m/s, a_max = 1e-300 m/s^2 is lost to rounding: a halt at that
+    // rate never slows the axis, which ran 1 m past its 50 mm bound
+    let defaults = AxisDefaults {
+        v_max: 1.0,
+        a_max: 1000.0,
+        max_correction: 0.05,
+        max_force: 1000.0,
+        servo_omega: 50.0,
+        servo_zeta: 0.75,
+        sensor_delay: 0.0,
+        sensor_bandwidth: None,
+    };
+    let mut axis = Axis::new(T, defaults);
+    let v0 = 0.1;
+    axis.switch(&ControllerSpec::new(Mode::Velocity { v: v0 }))
+        .expect("valid spec");
+    for _ in 0..10 {
+        axis.step(&AxisInput::default());
+    }
+    assert_eq!(axis.v_cor(), v0);
+    axis.switch(&ControllerSpec {
+        a_max: Some(1e-300),
+        ..ControllerSpec::new(Mode::Velocity { v: v0 })
+    })
+    .expect("valid spec");
+    let mut faulted_at = None;
+    for k in 0..100_000 {
+        let out = axis.step(&AxisInput::default());
+        if faulted_at.is_none() && out.fault.is_some() {
+            faulted_at = Some(out.p_cor);
+        }
+        if faulted_at.is_some() && axis.at_rest() {
+            break;
+        }
+        assert!(out.a_cor.abs() <= 1000.0, "cycle {k}: {}", out.a_cor);
+        assert!(k < 99_999, "still moving at {} m/s", axis.v_cor());
+    }
+    let at = faulted_at.expect("max_correction faults");
+    // braking at v0^2 / (2 max_correction) = 0.1 m/s^2 stops within another
+    // 50 mm, one cycle's travel more
+    let stop = axis.p_cor();
+    assert!(
+        stop - at <= 0.05 + v0 * T + 1e-12,
+        "faulted at {at}, stopped at {stop}"
+    );
+}
