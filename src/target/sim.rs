@@ -415,6 +415,13 @@ impl Target for Sim {
         };
         self.measurement.cycles += 1;
         self.measure(&p_des);
+        // a finite world can still overflow its force (1e10 N/m pressed
+        // 1e300 m deep): stop before an infinite reading reaches the core
+        // or the trace
+        let m = &self.measurement;
+        if !m.wrench.iter().chain(&m.distances).all(|v| v.is_finite()) {
+            return Err(TargetFault::Diverged);
+        }
         Ok(())
     }
 

@@ -270,3 +270,41 @@ with press {
         .iter()
         .all(|a| a.f_act.iter().chain(&a.p_des).all(|x| x.is_finite())));
 }
+
+#[test]
+fn an_infinite_contact_force_stops_the_run_with_the_trace_finite() {
+    // every value is finite, but 1e10 N/m pressed 1e300 m deep is not: the
+    // reading must not reach the trace (it lost the run to "the trace failed")
+    let program = temp("infinite_force.fprog");
+    std::fs::write(
+        &program,
+        "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)
+world { spring(axis: z, at: 0 mm, stiffness: 1e10 N/m) }
+task t in base { z: velocity(0 m/s) }
+with t {
+    wait 10 ms
+    let k = 1 + force.z / 1 N
+    world.spring.at = -1e300 m * k
+    wait 100 ms
+}
+",
+    )
+    .unwrap();
+    let trace = temp("infinite_force.mcap");
+    let out = fprog()
+        .args([
+            "run",
+            program.to_str().unwrap(),
+            "--trace",
+            trace.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(3));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("the simulation diverged"), "{stderr}");
+    assert!(!stderr.contains("trace failed"), "{stderr}");
+    let t = fprog::trace::read(&trace).unwrap();
+    assert!(t.axes.len() >= 5, "{} cycles", t.axes.len());
+    assert!(t.axes.iter().all(|a| a.f_act.iter().all(|x| x.is_finite())));
+}
