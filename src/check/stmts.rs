@@ -514,11 +514,48 @@ impl Ctx {
                 }
             }
         }
+        if let Some(g) = given.iter().find(|g| g.param.name == "delay") {
+            let max = crate::sim::sensor::MAX_SENSOR_DELAY;
+            if let Some(x) = g.val.konst.filter(|x| *x > max) {
+                let d = self.error(
+                    "fprog::range",
+                    g.value_span,
+                    format!(
+                        "a sensor's dead time must be at most {}",
+                        show(max, Dim::TIME)
+                    ),
+                );
+                d.label = format!("this is {}", show(x, Dim::TIME));
+                d.help = Some(format!("allowed: up to {}", show(max, Dim::TIME)));
+            }
+        }
+        if kind == builtins::SensorKind::ForceTorque {
+            if let Some(first) = self
+                .sensors
+                .iter()
+                .find(|s| s.kind == builtins::SensorKind::ForceTorque)
+                .map(|s| s.span)
+            {
+                let d = self.error(
+                    "fprog::sensor",
+                    call.callee.span,
+                    "only one force-torque sensor can be simulated",
+                );
+                d.label = "a second force-torque sensor".into();
+                d.related.push((first, "the first is declared here".into()));
+                d.help = Some("declare one wrist sensor".into());
+            }
+        }
+        let delay = given
+            .iter()
+            .find(|g| g.param.name == "delay")
+            .and_then(|g| g.val.konst.map(|x| (x, g.value_span)));
         let index = self.sensors.len();
         self.sensors.push(SensorInfo {
             name: name.name.clone(),
             kind,
             span: name.span,
+            delay,
         });
         self.declare(name, Item::Sensor(index), None);
     }

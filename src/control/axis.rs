@@ -4,7 +4,9 @@
 //! Invariants: [`Axis::step`] allocates nothing and never panics; x2 (and so
 //! p_des) never jumps, whatever is switched; every increment respects the
 //! axis's velocity and acceleration limits; a fault halts the axis within its
-//! acceleration limit and is latched until [`Axis::clear_fault`].
+//! acceleration limit (raised, up to the robot's, when it is too small to stop
+//! the axis within another `max_correction`) and is latched until
+//! [`Axis::clear_fault`].
 
 use nalgebra::Vector2;
 
@@ -54,6 +56,9 @@ pub enum Fault {
     },
     /// A measurement was NaN or infinite.
     BadMeasurement,
+    /// The control law computed no number (NaN): gains whose products
+    /// overflow, such as k_rel · k_s beyond 1e308.
+    BadIncrement,
 }
 
 /// The resolved settings of an axis: the mode with its limits and the gains
@@ -188,7 +193,9 @@ impl Axis {
     /// above the robot's own limits.
     fn resolve(&self, spec: &ControllerSpec) -> Settings {
         let robot_v = self.defaults.v_max;
-        let a_max = spec.a_max.unwrap_or(self.settings.a_max);
+        let a_max = spec
+            .a_max
+            .map_or(self.settings.a_max, |a| a.min(self.defaults.a_max));
         let v_max = match (spec.v_max, &spec.mode) {
             (Some(v), _) => v.min(robot_v),
             (None, Mode::Velocity { v }) => self.settings.v_max.max(v.abs()).min(robot_v),
@@ -300,7 +307,7 @@ impl Axis {
             0.0
         };
 
-        let wanted = match self.settings.mode {
+        let mut wanted = match self.settings.mode {
             Mode::Position => 0.0,
             Mode::Velocity { v } => v * t,
             Mode::Force { f_des, params } => {
@@ -317,6 +324,11 @@ impl Axis {
                 self.loop_increment(&params, 0.0, d_des - f_act, p_act_sensed)
             }
         };
+        if wanted.is_nan() {
+            // the limiter cannot bound a NaN: stop the axis instead
+            fault = fault.or(Some(Fault::BadIncrement));
+            wanted = 0.0;
+        }
         let x1 = self.settings.limiter.limit(self.x1, wanted);
         if matches!(self.settings.mode.loop_params(), Some(p) if matches!(p.law, Law::Lowpass { .. }))
         {
@@ -412,8 +424,17 @@ impl Axis {
 
     fn halt_for(&mut self, fault: Fault) {
         self.fault = Some(fault);
-        let spec = ControllerSpec::new(Mode::Position);
-        self.settings = self.resolve(&spec);
+        self.halt();
+        // A fault must stop the axis even under a tiny a_max (1e-300 m/s² is
+        // lost to rounding and the axis never slows): brake at least hard
+        // enough to come to rest within another max_correction, never
+        // harder than the robot's limit.
+        let v = self.x1 / self.cycle;
+        let needed = (v * v / (2.0 * self.settings.max_correction)).min(self.defaults.a_max);
+        if needed > self.settings.a_max {
+            self.settings.a_max = needed;
+            self.settings.limiter = Limiter::new(self.settings.v_max, needed, self.cycle);
+        }
     }
 
     /// Halts the axis (position control, stopping within its acceleration

@@ -400,7 +400,7 @@ fn finite(v: Value, span: Span) -> Exec<Value> {
     } else {
         Err(Stop::error(
             span,
-            format!("this value is not finite ({v}): the arithmetic overflowed"),
+            format!("this value is not a finite number ({v}): the arithmetic overflowed"),
         ))
     }
 }

@@ -8,9 +8,12 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::arm::ArmPlant;
 use super::{Command, Folded, Measurement, Target, TargetFault, MAX_DISTANCE_SENSORS};
+use crate::control::model::SecondOrder;
 use crate::control::Six;
 use crate::sim::decoupled::Decoupled;
-use crate::sim::sensor::{DistanceSensor, DistanceSensorConfig, ForceSensor, ForceSensorConfig};
+use crate::sim::sensor::{
+    DistanceSensor, DistanceSensorConfig, ForceSensor, ForceSensorConfig, MAX_SENSOR_DELAY,
+};
 use crate::sim::world::World;
 
 /// The simulated robot.
@@ -125,6 +128,23 @@ pub enum SimError {
         /// The cycle (ms).
         cycle_ms: f64,
     },
+    /// A sensor dead time beyond [`MAX_SENSOR_DELAY`] (its delay line would
+    /// hold one sample per tick).
+    #[error("{what} of {value_ms} ms is longer than the {max_ms} ms a sensor may lag", max_ms = MAX_SENSOR_DELAY * 1e3)]
+    DelayTooLong {
+        /// Which time.
+        what: &'static str,
+        /// Its value (ms).
+        value_ms: f64,
+    },
+    /// The decoupled plant's omega or zeta overflows its discretisation.
+    #[error("the robot's omega of {omega:?} /s and zeta of {zeta:?} overflow the position loop's discretisation")]
+    PlantOverflow {
+        /// omega.
+        omega: f64,
+        /// zeta.
+        zeta: f64,
+    },
     /// Too many distance sensors.
     #[error("at most {MAX_DISTANCE_SENSORS} distance sensors are supported")]
     TooManySensors,
@@ -178,6 +198,12 @@ impl Sim {
             times.push(("the distance sensor's delay", s.delay));
         }
         for (what, value) in times {
+            if what.ends_with("delay") && value > MAX_SENSOR_DELAY {
+                return Err(SimError::DelayTooLong {
+                    what,
+                    value_ms: value * 1e3,
+                });
+            }
             let g = gcd(tick_ns, nanos(value));
             if g < MIN_TICK_NS {
                 return Err(SimError::NoCommonTick {
@@ -192,6 +218,9 @@ impl Sim {
         let ticks = |s: f64| (nanos(s) / tick_ns) as u32;
         let plant = match config.robot {
             RobotConfig::Decoupled { omega, zeta } => {
+                if !SecondOrder::new(omega, zeta, tick).is_finite() {
+                    return Err(SimError::PlantOverflow { omega, zeta });
+                }
                 Plant::Decoupled(Decoupled::new(omega, zeta, tick))
             }
             RobotConfig::ManutecR2 {
@@ -395,6 +424,13 @@ impl Target for Sim {
         };
         self.measurement.cycles += 1;
         self.measure(&p_des);
+        // a finite world can still overflow its force (1e10 N/m pressed
+        // 1e300 m deep): stop before an infinite reading reaches the core
+        // or the trace
+        let m = &self.measurement;
+        if !m.wrench.iter().chain(&m.distances).all(|v| v.is_finite()) {
+            return Err(TargetFault::Diverged);
+        }
         fault
     }
 

@@ -176,7 +176,7 @@ wait 100 ms
 "
     );
     let (_, message, line) = run_failing(&program);
-    assert!(message.contains("not finite"), "{message}");
+    assert!(message.contains("not a finite number"), "{message}");
     assert_eq!(line, 4);
 }
 

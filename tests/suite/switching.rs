@@ -230,6 +230,27 @@ fn bad_parameters_are_refused_before_they_take_effect() {
             "dead time",
         ),
         (ControllerSpec::new(Mode::Velocity { v: 10.0 }), "exceeds"),
+        // omega^2 overflows: the predictor's model would be NaN
+        (
+            ControllerSpec::new(Mode::Force {
+                f_des: 1.0,
+                params: LoopParams {
+                    servo_omega: 1e200,
+                    ..params(50.0)
+                },
+            }),
+            "servo_omega = 1e200 /s",
+        ),
+        (
+            ControllerSpec::new(Mode::Force {
+                f_des: 1.0,
+                params: LoopParams {
+                    servo_zeta: 1e300,
+                    ..params(50.0)
+                },
+            }),
+            "overflows",
+        ),
     ];
     for (spec, word) in cases {
         let err: ParamError = ls.core.switch(Z, &spec).expect_err(word);
@@ -243,4 +264,166 @@ fn bad_parameters_are_refused_before_they_take_effect() {
             "a refused spec took effect"
         );
     }
+}
+
+#[test]
+fn a_controller_cannot_raise_the_acceleration_above_the_robots() {
+    use fprog::control::{Axis, AxisDefaults, AxisInput};
+    // a robot of 1 m/s^2 on the axis; the controller asks for 1000 m/s^2
+    let defaults = AxisDefaults {
+        v_max: 1.0,
+        a_max: 1.0,
+        max_correction: 0.05,
+        max_force: 1000.0,
+        servo_omega: 50.0,
+        servo_zeta: 0.75,
+        sensor_delay: 0.0,
+        sensor_bandwidth: None,
+    };
+    let mut axis = Axis::new(T, defaults);
+    axis.switch(&ControllerSpec {
+        a_max: Some(1000.0),
+        ..ControllerSpec::new(Mode::Velocity { v: 0.1 })
+    })
+    .expect("valid spec");
+    assert_eq!(axis.settings().a_max, 1.0);
+    // from rest the increment grows by a_max T^2 = 4e-6 m a cycle: 0.1 m/s
+    // is reached after 25 cycles, not in the first
+    for k in 1..=30 {
+        let out = axis.step(&AxisInput::default());
+        let v = (k as f64 * 1.0 * T).min(0.1);
+        assert!(
+            (out.v_cor - v).abs() < 1e-12,
+            "cycle {k}: {} vs {v}",
+            out.v_cor
+        );
+        assert!(
+            out.a_cor.abs() <= 1.0 * (1.0 + 1e-9),
+            "cycle {k}: {}",
+            out.a_cor
+        );
+    }
+}
+
+#[test]
+fn the_simulation_refuses_a_dead_time_beyond_a_second_and_an_overflowing_plant() {
+    use fprog::target::sim::{ForceSensorSpec, RobotConfig, Sim, SimConfig, SimError};
+    // 1e6 s of delay line at a 2 ms tick would be 24 GB: refused up front
+    let config = |delay: f64| SimConfig {
+        robot: RobotConfig::Decoupled {
+            omega: 50.0,
+            zeta: 0.75,
+        },
+        cycle: T,
+        force_sensor: Some(ForceSensorSpec::new(T, delay, None)),
+        distance_sensors: vec![],
+        world: fprog::sim::world::World { objects: vec![] },
+        seed: 1,
+    };
+    assert!(matches!(
+        Sim::new(&config(1e6)),
+        Err(SimError::DelayTooLong { .. })
+    ));
+    assert!(Sim::new(&config(1.0)).is_ok());
+    // a plant whose discretisation overflows is refused, not run into NaN
+    let huge = SimConfig {
+        robot: RobotConfig::Decoupled {
+            omega: 1e200,
+            zeta: 0.75,
+        },
+        ..config(0.0)
+    };
+    assert!(matches!(
+        Sim::new(&huge),
+        Err(SimError::PlantOverflow { .. })
+    ));
+}
+
+#[test]
+fn a_control_law_that_computes_nan_faults_instead_of_moving_by_nan() {
+    use fprog::control::{Axis, AxisDefaults, AxisInput, Law};
+    // k_rel k_s = 1e308 * 1e308 is infinite, times the correction 0 is NaN
+    // (Fig. 12's stiffness term of the P baseline): every parameter alone is
+    // valid, the increment is not a number
+    let defaults = AxisDefaults {
+        v_max: 1.0,
+        a_max: 1000.0,
+        max_correction: 0.05,
+        max_force: 1000.0,
+        servo_omega: 50.0,
+        servo_zeta: 0.75,
+        sensor_delay: 0.0,
+        sensor_bandwidth: None,
+    };
+    let mut axis = Axis::new(T, defaults);
+    axis.switch(&ControllerSpec::new(Mode::Impedance {
+        k_rel: 1e308,
+        f_des: 0.0,
+        params: LoopParams {
+            stiffness: 1e308,
+            law: Law::P { kp: 1e308 },
+            ..params(50.0)
+        },
+    }))
+    .expect("each parameter is in range");
+    let out = axis.step(&AxisInput::default());
+    assert_eq!(out.fault, Some(Fault::BadIncrement));
+    assert_eq!(axis.kind(), ModeKind::Position);
+    for _ in 0..10 {
+        let out = axis.step(&AxisInput::default());
+        assert!(
+            out.p_cor == 0.0 && out.v_cor == 0.0 && out.a_cor == 0.0,
+            "{out:?}"
+        );
+    }
+}
+
+#[test]
+fn a_fault_stops_the_axis_even_under_a_vanishing_a_max() {
+    use fprog::control::{Axis, AxisDefaults, AxisInput};
+    // at 0.1 m/s, a_max = 1e-300 m/s^2 is lost to rounding: a halt at that
+    // rate never slows the axis, which ran 1 m past its 50 mm bound
+    let defaults = AxisDefaults {
+        v_max: 1.0,
+        a_max: 1000.0,
+        max_correction: 0.05,
+        max_force: 1000.0,
+        servo_omega: 50.0,
+        servo_zeta: 0.75,
+        sensor_delay: 0.0,
+        sensor_bandwidth: None,
+    };
+    let mut axis = Axis::new(T, defaults);
+    let v0 = 0.1;
+    axis.switch(&ControllerSpec::new(Mode::Velocity { v: v0 }))
+        .expect("valid spec");
+    for _ in 0..10 {
+        axis.step(&AxisInput::default());
+    }
+    assert_eq!(axis.v_cor(), v0);
+    axis.switch(&ControllerSpec {
+        a_max: Some(1e-300),
+        ..ControllerSpec::new(Mode::Velocity { v: v0 })
+    })
+    .expect("valid spec");
+    let mut faulted_at = None;
+    for k in 0..100_000 {
+        let out = axis.step(&AxisInput::default());
+        if faulted_at.is_none() && out.fault.is_some() {
+            faulted_at = Some(out.p_cor);
+        }
+        if faulted_at.is_some() && axis.at_rest() {
+            break;
+        }
+        assert!(out.a_cor.abs() <= 1000.0, "cycle {k}: {}", out.a_cor);
+        assert!(k < 99_999, "still moving at {} m/s", axis.v_cor());
+    }
+    let at = faulted_at.expect("max_correction faults");
+    // braking at v0^2 / (2 max_correction) = 0.1 m/s^2 stops within another
+    // 50 mm, one cycle's travel more
+    let stop = axis.p_cor();
+    assert!(
+        stop - at <= 0.05 + v0 * T + 1e-12,
+        "faulted at {at}, stopped at {stop}"
+    );
 }
