@@ -195,6 +195,18 @@ impl Arm {
     /// torque]` (N, Nm, in base, at the tool tip) exerted by the world on the
     /// tool. The cycle is always simulated; a fault says what was clamped.
     pub fn step(&mut self, cmd: &JointCommand, wrench_ext: &Vector6<f64>) -> Result<(), ArmFault> {
+        self.step_in_contact(cmd, |_, _| *wrench_ext)
+    }
+
+    /// Like [`ArmDynamics::step`], with the wrench the world exerts on the
+    /// tool evaluated at every sub-step from the joints' position and
+    /// velocity, `wrench_at(q, qd)`: a contact stiffer than the arm's
+    /// dynamics over one cycle (above about 2e5 N/m) is integrated stably
+    /// only if its force follows the tool within the cycle.
+    pub fn step_in_contact<F>(&mut self, cmd: &JointCommand, wrench_at: F) -> Result<(), ArmFault>
+    where
+        F: FnMut(&Vector6<f64>, &Vector6<f64>) -> Vector6<f64>,
+    {
         let mut fault = None;
         let cmd = if cmd.is_finite() {
             *cmd
@@ -202,14 +214,11 @@ impl Arm {
             fault = Some(ArmFault::NonFiniteInput);
             JointCommand::hold(self.command.q_des)
         };
-        let wrench = if wrench_ext.iter().all(|x| x.is_finite()) {
-            *wrench_ext
-        } else {
-            fault = Some(ArmFault::NonFiniteInput);
-            Vector6::zeros()
-        };
         let saved = self.state;
-        let limit = self.advance(&cmd, &wrench);
+        let (limit, wrench_finite) = self.advance(&cmd, wrench_at);
+        if !wrench_finite {
+            fault = Some(ArmFault::NonFiniteInput);
+        }
         let finite = self
             .state
             .q
@@ -229,8 +238,12 @@ impl Arm {
         }
     }
 
-    /// The sub-steps of one cycle; the first joint-limit fault met, if any.
-    fn advance(&mut self, cmd: &JointCommand, wrench: &Vector6<f64>) -> Option<ArmFault> {
+    /// The sub-steps of one cycle; the first joint-limit fault met, if any,
+    /// and whether every wrench was finite (a non-finite one acts as zero).
+    fn advance<F>(&mut self, cmd: &JointCommand, mut wrench_at: F) -> (Option<ArmFault>, bool)
+    where
+        F: FnMut(&Vector6<f64>, &Vector6<f64>) -> Vector6<f64>,
+    {
         let p = &self.params;
         let h = self.h;
         let n = p.substeps;
@@ -241,12 +254,20 @@ impl Arm {
             |cholesky| cholesky.inverse(),
         );
         let bias = rigid_body::bias(&chain, &p.bodies, p.load(), &self.state.qd, p.gravity);
-        let external = jacobian_of(&chain).transpose() * wrench;
+        let jacobian_transpose = jacobian_of(&chain).transpose();
         let q_from = self.command.q_des;
         let mut fault = None;
+        let mut wrench_finite = true;
 
         for s in 0..n {
             let fraction = (s + 1) as f64 / n as f64;
+            let wrench = wrench_at(&self.state.q, &self.state.qd);
+            let external = if wrench.iter().all(|x| x.is_finite()) {
+                jacobian_transpose * wrench
+            } else {
+                wrench_finite = false;
+                Vector6::zeros()
+            };
             let state = &mut self.state;
             let mut link_torque = Vector6::zeros();
             for (j, d) in p.drives.iter().enumerate() {
@@ -336,7 +357,7 @@ impl Arm {
                 }
             }
         }
-        fault
+        (fault, wrench_finite)
     }
 
     /// Link angles (rad), including the gear deflection of axes 1-3.

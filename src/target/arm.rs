@@ -181,15 +181,37 @@ impl ArmPlant {
         let qdd_des = (qd_des - self.qd_des) / self.cycle;
         self.q_des = q_des;
         self.qd_des = qd_des;
-        let wrench_on_tool = -self.contact;
+        // The contact follows the tool within the cycle: at every sub-step
+        // the tool is moved from its pose at the cycle's start by the
+        // Jacobian times the joints' motion since (exact to first order over
+        // 2 ms), and the world's wrench taken there. Held over the cycle
+        // instead, a plane of 3e5 N/m rippled and one of 1e6 N/m bounced
+        // between 28 and 255 N on the arm holding position.
+        let q_start = self.arm.q();
+        let jacobian = self.kinematics.jacobian(&q_start);
+        let start = self.tool();
+        let time = (self.arm.cycles() + 1) as f64 * self.cycle;
+        let contact_at = |q: &Vector6<f64>, qd: &Vector6<f64>| {
+            let moved = jacobian * (q - q_start);
+            let velocity = jacobian * qd;
+            let turned = Vector3::new(moved[3], moved[4], moved[5]);
+            let tool = Tool {
+                tip: start.tip + Vector3::new(moved[0], moved[1], moved[2]),
+                z_axis: (start.z_axis + turned.cross(&start.z_axis)).normalize(),
+                rotation: start.rotation + turned,
+                velocity: Vector3::new(velocity[0], velocity[1], velocity[2]),
+                radius: start.radius,
+            };
+            -Vector6::from_column_slice(&world.tool_wrench(&tool, time))
+        };
         self.arm
-            .step(
+            .step_in_contact(
                 &JointCommand {
                     q_des,
                     qd_des,
                     qdd_des,
                 },
-                &wrench_on_tool,
+                contact_at,
             )
             .map_err(|f| match f {
                 ArmFault::JointLimit { joint, q } => TargetFault::JointLimit {

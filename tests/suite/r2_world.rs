@@ -220,3 +220,48 @@ world {{
         }
     }
 }
+
+/// A plane as stiff as steel on steel (1e7 N/m), the tool held in position
+/// 0.01 mm inside it. The contact force follows the tool within each 2 ms
+/// cycle (it is taken at every 0.25 ms sub-step of the arm's dynamics), so
+/// the contact holds; held over the cycle instead, the tool bounced off and
+/// back, the force swinging between 0 and 5387 N.
+#[test]
+fn a_stiff_plane_held_in_position_keeps_contact() {
+    let trace = run("use std.manutec_r2
+robot = manutec_r2(cycle: 2 ms)
+world { table = plane(point: (600 mm, 0 mm, 400 mm), normal: (0, 0, 1), stiffness: 1e7 N/m) }
+frame surface = base * trans(600 mm, 0 mm, 400 mm) * rot_x(180 deg)
+move ptp to home
+move ptp to surface * trans(0 mm, 0 mm, -1 mm)
+move lin to surface * trans(0 mm, 0 mm, 0.01 mm) speed 1 mm/s
+wait 1 s
+");
+    let end = trace.axes.last().expect("cycles").t;
+    // the tool presses down: the force on the world is -z in base
+    let pressing = |from: f64| -> Vec<f64> {
+        trace
+            .axes
+            .iter()
+            .filter(|a| a.t >= end - from)
+            .map(|a| -a.f_act[Z])
+            .collect()
+    };
+    let last_second = pressing(1.0);
+    let least = last_second.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(least > 50.0, "contact lost or nearly: {least} N");
+    let last_half = pressing(0.5);
+    let (low, high) = last_half
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), f| {
+            (l.min(*f), h.max(*f))
+        });
+    let mean = last_half.iter().sum::<f64>() / last_half.len() as f64;
+    println!(
+        "1e7 N/m held: {low:.1} .. {high:.1} N over the last 0.5 s, at least {least:.1} N over 1 s"
+    );
+    assert!(
+        high - low < 0.1 * mean,
+        "the force swings {low} .. {high} N around {mean} N"
+    );
+}
