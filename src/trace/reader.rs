@@ -2,15 +2,19 @@
 //!
 //! The reader scans the data section linearly (it needs no summary or index),
 //! so it also reads a file whose writer was killed midway: it keeps every
-//! record before the first damaged or missing one (chunks are validated by
-//! their CRC as a whole, so a half-written chunk contributes nothing) and says
-//! so in [`Trace::truncated`].
+//! record before the first damaged or missing one and says so in
+//! [`Trace::truncated`]. A chunk is taken whole or not at all: it is
+//! decompressed and its CRC checked before any of its records is used, and a
+//! damaged chunk (whose frame is intact) is left out, named in
+//! [`Trace::truncated`], and reading goes on after it. A message holding a
+//! NaN or an infinity is an error: no fprog trace holds one.
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
-use mcap::read::{ChunkFlattener, Options};
+use mcap::read::{ChunkReader, LinearReader, Options};
 use mcap::records::Record;
+use mcap::McapError;
 
 use super::channels::{self, Encoding, AXES, EVENTS, JOINTS, WRENCH};
 use super::record::{AxesRecord, EventRecord, JointsRecord, WrenchRecord};
@@ -77,25 +81,102 @@ fn bad(channel: &str, index: usize, reason: String) -> ReadError {
 
 fn read_bytes(bytes: &[u8]) -> Result<Trace, ReadError> {
     if !bytes.starts_with(mcap::MAGIC) {
-        return Err(ReadError::NotATrace(
-            "it does not start with the MCAP magic bytes".into(),
-        ));
+        return Err(ReadError::NotATrace(if bytes.is_empty() {
+            "the file is empty".into()
+        } else {
+            "it does not start with the MCAP magic bytes".into()
+        }));
     }
-    let records = ChunkFlattener::new_with_options(bytes, Options::IgnoreEndMagic.into())
+    // Chunks come whole, so that a chunk is checked (CRC, decompression)
+    // before any of its records is taken: a damaged chunk contributes nothing.
+    let records = LinearReader::new_with_options(bytes, Options::IgnoreEndMagic.into())
         .map_err(|e| ReadError::NotATrace(e.to_string()))?;
-    let mut trace = Trace::default();
-    let mut topics: HashMap<u16, (String, Encoding)> = HashMap::new();
+    let mut state = State::default();
     let mut data_end = false;
+    let mut damaged: Vec<String> = Vec::new();
     for record in records {
         let record = match record {
             Ok(record) => record,
             Err(e) => {
-                trace.truncated = Some(format!(
+                let e = match e {
+                    // The reader's limit is the file's length.
+                    McapError::RecordTooLarge { len, .. } => format!(
+                        "a record claims {len} bytes, more than the file holds (cut short or damaged)"
+                    ),
+                    e => e.to_string(),
+                };
+                state.trace.truncated = Some(format!(
                     "damaged or incomplete after the last good record: {e}"
                 ));
                 break;
             }
         };
+        match record {
+            Record::Chunk { header, data } => {
+                let span = (header.message_start_time, header.message_end_time);
+                let inner: Result<Vec<Record>, _> =
+                    ChunkReader::new(header, &data[..]).and_then(Iterator::collect);
+                match inner {
+                    Ok(inner) => {
+                        for record in inner {
+                            state.take(record)?;
+                        }
+                    }
+                    Err(e) => damaged.push(format!(
+                        "the chunk of t = {} s to {} s is damaged and left out: {e}",
+                        span.0 as f64 * 1e-9,
+                        span.1 as f64 * 1e-9
+                    )),
+                }
+            }
+            Record::DataEnd(_) => {
+                data_end = true;
+                break;
+            }
+            record => state.take(record)?,
+        }
+    }
+    let mut trace = state.trace;
+    if !data_end && trace.truncated.is_none() {
+        trace.truncated =
+            Some("the file ends before its data-end record (the writer was stopped)".into());
+    }
+    if data_end && !bytes.ends_with(mcap::MAGIC) {
+        trace.truncated = Some(
+            "the summary after the data is cut short (every message is here; \
+             viewers that seek by the index need the summary)"
+                .into(),
+        );
+    }
+    if let Some(why) = trace.truncated.take() {
+        damaged.push(why);
+    }
+    if !damaged.is_empty() {
+        trace.truncated = Some(damaged.join("; "));
+    }
+    if state
+        .topics
+        .values()
+        .all(|(t, _)| !channels::ALL.contains(&t.as_str()))
+    {
+        return Err(ReadError::NotATrace(match &trace.truncated {
+            Some(why) => format!("it holds none of the /fprog channels: {why}"),
+            None => "none of the /fprog channels is in it".into(),
+        }));
+    }
+    Ok(trace)
+}
+
+/// What the reader has gathered so far.
+#[derive(Default)]
+struct State {
+    trace: Trace,
+    topics: HashMap<u16, (String, Encoding)>,
+}
+
+impl State {
+    /// Takes one record of the data section (outside or inside a chunk).
+    fn take(&mut self, record: Record) -> Result<(), ReadError> {
         match record {
             Record::Channel(c) => {
                 let Some(encoding) = Encoding::of(&c.message_encoding) else {
@@ -105,39 +186,27 @@ fn read_bytes(bytes: &[u8]) -> Result<Trace, ReadError> {
                             c.topic, c.message_encoding
                         )));
                     }
-                    continue;
+                    return Ok(());
                 };
-                topics.insert(c.id, (c.topic, encoding));
+                self.topics.insert(c.id, (c.topic, encoding));
             }
             Record::Message { header, data } => {
-                let Some((topic, encoding)) = topics.get(&header.channel_id) else {
-                    continue;
-                };
-                add_message(&mut trace, topic, *encoding, &data)?;
+                if let Some((topic, encoding)) = self.topics.get(&header.channel_id) {
+                    add_message(&mut self.trace, topic, *encoding, &data)?;
+                }
             }
             Record::Metadata(m) => {
-                trace.metadata.insert(m.name, m.metadata);
-            }
-            Record::DataEnd(_) => {
-                data_end = true;
-                break;
+                self.trace.metadata.insert(m.name, m.metadata);
             }
             _ => {}
         }
+        Ok(())
     }
-    if !data_end && trace.truncated.is_none() {
-        trace.truncated =
-            Some("the file ends before its data-end record (the writer was stopped)".into());
-    }
-    if topics
-        .values()
-        .all(|(t, _)| !channels::ALL.contains(&t.as_str()))
-    {
-        return Err(ReadError::NotATrace(
-            "none of the /fprog channels is in it".into(),
-        ));
-    }
-    Ok(trace)
+}
+
+/// Refuses what no fprog trace holds: a NaN or an infinity.
+fn finite(channel: &str, index: usize, check: Result<(), TraceError>) -> Result<(), ReadError> {
+    check.map_err(|e| bad(channel, index, e.to_string()))
 }
 
 fn add_message(
@@ -148,23 +217,35 @@ fn add_message(
 ) -> Result<(), ReadError> {
     match topic {
         AXES => {
-            let r = channels::decode_axes(data, encoding)
-                .map_err(|e| bad(AXES, trace.axes.len(), e))?;
+            let i = trace.axes.len();
+            let r = channels::decode_axes(data, encoding).map_err(|e| bad(AXES, i, e))?;
+            finite(AXES, i, channels::check_axes(&r))?;
             trace.axes.push(r);
         }
         JOINTS => {
-            let r = channels::decode_joints(data, encoding)
-                .map_err(|e| bad(JOINTS, trace.joints.len(), e))?;
+            let i = trace.joints.len();
+            let r = channels::decode_joints(data, encoding).map_err(|e| bad(JOINTS, i, e))?;
+            finite(JOINTS, i, channels::check_joints(&r))?;
             trace.joints.push(r);
         }
         WRENCH => {
-            let r = channels::decode_wrench(data, encoding)
-                .map_err(|e| bad(WRENCH, trace.wrench.len(), e))?;
+            let i = trace.wrench.len();
+            let r = channels::decode_wrench(data, encoding).map_err(|e| bad(WRENCH, i, e))?;
+            finite(WRENCH, i, channels::check_wrench(&r))?;
             trace.wrench.push(r);
         }
         EVENTS => {
-            let r = channels::decode_event(data, encoding)
-                .map_err(|e| bad(EVENTS, trace.events.len(), e))?;
+            let i = trace.events.len();
+            let r = channels::decode_event(data, encoding).map_err(|e| bad(EVENTS, i, e))?;
+            let check = match r.t.is_finite() {
+                true => Ok(()),
+                false => Err(TraceError::NotFinite {
+                    channel: EVENTS,
+                    field: "t",
+                    t: r.t,
+                }),
+            };
+            finite(EVENTS, i, check)?;
             trace.events.push(r);
         }
         _ => {}

@@ -477,3 +477,126 @@ fn write_trace_keeps_log_time_order() {
     }
     assert_eq!(n, total(&whole));
 }
+
+/// The records of `part` strictly inside `(t0, t1)` (s) on each channel.
+fn inside(part: &Trace, t0: f64, t1: f64) -> usize {
+    let within = |t: f64| t0 < t && t < t1;
+    part.axes.iter().filter(|r| within(r.t)).count()
+        + part.joints.iter().filter(|r| within(r.t)).count()
+        + part.wrench.iter().filter(|r| within(r.t)).count()
+}
+
+#[test]
+fn a_damaged_chunk_is_left_out_and_the_chunks_after_it_are_read() {
+    let whole = synthetic::trace(2000);
+    let path = temp("damaged-source.mcap");
+    trace::write_trace(&whole, &path, waiting(16 * 1024)).expect("write");
+    let bytes = std::fs::read(&path).expect("bytes");
+    let summary = mcap::Summary::read(&bytes)
+        .expect("summary")
+        .expect("has summary");
+    let chunk = &summary.chunk_indexes[3];
+    let (t0, t1) = (
+        chunk.message_start_time as f64 * 1e-9,
+        chunk.message_end_time as f64 * 1e-9,
+    );
+    let damaged = temp("damaged.mcap");
+    // Bytes well inside the chunk's compressed data: one bit of each flipped.
+    for at in [0.3, 0.5, 0.9] {
+        let mut copy = bytes.clone();
+        let offset = chunk.chunk_start_offset as usize + (chunk.chunk_length as f64 * at) as usize;
+        copy[offset] ^= 0x10;
+        std::fs::write(&damaged, &copy).expect("write damaged");
+        let back = trace::read(&damaged).expect("a damaged chunk still reads");
+        let why = back.truncated.as_deref().expect("damage reported");
+        assert!(why.contains("damaged and left out"), "{why}");
+        assert!(inside(&whole, t0, t1) > 20);
+        assert_eq!(
+            inside(&back, t0, t1),
+            0,
+            "records of the damaged chunk kept"
+        );
+        // Everything outside the chunk's span is there, unchanged (a record
+        // at either end time may sit in the neighbouring chunk).
+        let outside = |r: &&fprog::trace::AxesRecord| r.t < t0 || r.t > t1;
+        let expected: Vec<_> = whole.axes.iter().filter(outside).collect();
+        let kept: Vec<_> = back.axes.iter().filter(outside).collect();
+        assert_eq!(kept, expected, "flip at {at} of the chunk");
+        assert_eq!(back.meta("fprog.final", "outcome"), Some("ok"));
+    }
+}
+
+#[test]
+fn a_cut_summary_is_reported_and_the_data_kept() {
+    let whole = synthetic::trace(300);
+    let path = temp("summary-source.mcap");
+    trace::write_trace(&whole, &path, waiting(16 * 1024)).expect("write");
+    let bytes = std::fs::read(&path).expect("bytes");
+    let cut = temp("summary-cut.mcap");
+    for lost in [1, 8, 9, 40] {
+        std::fs::write(&cut, &bytes[..bytes.len() - lost]).expect("write cut");
+        let back = trace::read(&cut).expect("read");
+        let why = back.truncated.as_deref().expect("cut reported");
+        assert!(why.contains("summary"), "{lost} bytes lost: {why}");
+        assert_eq!(back.axes, whole.axes);
+        assert_eq!(back.events, whole.events);
+    }
+}
+
+/// Writes an MCAP with the fprog axes channel holding `records`, encoded
+/// as fprog encodes them but without the recorder's checks (as another
+/// tool might).
+fn unchecked_axes_file(name: &str, records: &[fprog::trace::AxesRecord]) -> PathBuf {
+    use fprog::trace::{channels, writer};
+    let path = temp(name);
+    let file = std::fs::File::create(&path).expect("create");
+    let mut w =
+        writer::ChunkedWriter::new(file, "", "test", writer::Compression::None).expect("writer");
+    let (schema_name, schema) = &channels::schemas()[0];
+    let schema = w
+        .add_schema(schema_name, channels::SCHEMA_ENCODING, schema.as_bytes())
+        .expect("schema");
+    let channel = w
+        .add_channel(schema, channels::AXES, channels::MESSAGE_ENCODING)
+        .expect("channel");
+    let mut buffer = Vec::new();
+    for (k, r) in records.iter().enumerate() {
+        channels::encode_axes(r, &mut buffer);
+        w.message(channel, k as u32, k as u64, &buffer);
+    }
+    w.finish().expect("finish");
+    path
+}
+
+#[test]
+fn nan_in_a_foreign_file_is_refused() {
+    let mut records: Vec<_> = (0..10).map(synthetic::axes_at).collect();
+    let good = unchecked_axes_file("foreign-good.mcap", &records);
+    assert_eq!(trace::read(&good).expect("good").axes, records);
+    records[4].p_des[2] = f64::NAN;
+    let err =
+        trace::read(&unchecked_axes_file("foreign-nan.mcap", &records)).expect_err("NaN refused");
+    let text = err.to_string();
+    assert!(
+        text.contains("/fprog/axes (#4)") && text.contains("p_des.z"),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_file_cut_before_its_channels_says_so() {
+    let path = temp("early-source.mcap");
+    trace::write_trace(&synthetic::trace(10), &path, waiting(16 * 1024)).expect("write");
+    let bytes = std::fs::read(&path).expect("bytes");
+    let cut = temp("early-cut.mcap");
+    std::fs::write(&cut, &bytes[..40]).expect("write cut");
+    let err = trace::read(&cut).expect_err("no channels yet");
+    let text = err.to_string();
+    assert!(
+        text.contains("none of the /fprog channels") && text.contains("damaged or incomplete"),
+        "{text}"
+    );
+    std::fs::write(&cut, b"").expect("write empty");
+    let err = trace::read(&cut).expect_err("empty");
+    assert!(err.to_string().contains("the file is empty"), "{err}");
+}
