@@ -22,7 +22,8 @@ pub enum Exit {
     /// The program was rejected before running (parse or check errors);
     /// nothing moved.
     Rejected = 1,
-    /// The command line was wrong (clap's own status).
+    /// The command line was wrong (clap's own status; also an unknown
+    /// `--csv` channel or a `--last` that is not a positive number).
     Usage = 2,
     /// A runtime error (failed assert, timeout, fault) stopped the program;
     /// the robot was halted.
@@ -338,6 +339,16 @@ fn run(
     exit
 }
 
+/// The exit of a command whose output failed: a reader that went away
+/// (`fprog trace FILE | head`) is no error; anything else is.
+fn output_failed(e: &std::io::Error) -> Exit {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        return Exit::Ok;
+    }
+    eprintln!("error: writing output: {e}");
+    Exit::Io
+}
+
 fn trace_command(file: &Path, csv: Option<&str>) -> Exit {
     let t = match trace::read(file) {
         Ok(t) => t,
@@ -346,26 +357,32 @@ fn trace_command(file: &Path, csv: Option<&str>) -> Exit {
             return Exit::Io;
         }
     };
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
     match csv {
-        None => {
-            print!("{}", trace::summary(&t));
-            Exit::Ok
-        }
-        Some(channel) => {
-            let stdout = std::io::stdout();
-            let mut out = stdout.lock();
-            match trace::write_csv(&t, channel, &mut out) {
-                Ok(()) => Exit::Ok,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    Exit::Io
-                }
+        None => match out
+            .write_all(trace::summary(&t).as_bytes())
+            .and_then(|()| out.flush())
+        {
+            Ok(()) => Exit::Ok,
+            Err(e) => output_failed(&e),
+        },
+        Some(channel) => match trace::write_csv(&t, channel, &mut out) {
+            Ok(()) => Exit::Ok,
+            Err(trace::TraceError::Output(e)) => output_failed(&e),
+            Err(e) => {
+                eprintln!("error: {e}");
+                Exit::Usage
             }
-        }
+        },
     }
 }
 
 fn plot(file: &Path, output: &Path, last: Option<f64>) -> Exit {
+    if let Some(s) = last.filter(|s| !(s.is_finite() && *s > 0.0)) {
+        eprintln!("error: --last takes a positive number of seconds, not {s}");
+        return Exit::Usage;
+    }
     let t = match trace::read(file) {
         Ok(t) => t,
         Err(e) => {
@@ -383,7 +400,7 @@ fn plot(file: &Path, output: &Path, last: Option<f64>) -> Exit {
             Exit::Ok
         }
         Err(e) => {
-            eprintln!("error: cannot plot: {e}");
+            eprintln!("error: {e}");
             Exit::Io
         }
     }

@@ -97,6 +97,14 @@ pub fn plot(trace: &Trace, out: &Path, options: &PlotOptions) -> Result<(), Trac
             "the trace has no /fprog/axes message to plot".into(),
         ));
     };
+    if let Some(s) = options
+        .last_seconds
+        .filter(|s| !(s.is_finite() && *s > 0.0))
+    {
+        return Err(TraceError::Plot(format!(
+            "the last seconds to plot must be a positive number, not {s}"
+        )));
+    }
     let start = options
         .last_seconds
         .map_or(f64::NEG_INFINITY, |s| last.t - s);
@@ -124,6 +132,10 @@ pub fn plot(trace: &Trace, out: &Path, options: &PlotOptions) -> Result<(), Trac
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
     let plot_err = |e: String| TraceError::Plot(format!("{}: {e}", out.display()));
+    if matches!(extension.as_deref(), Some("png" | "svg")) {
+        // The backends would say only "backend error" after drawing.
+        std::fs::File::create(out).map_err(|e| plot_err(format!("cannot write it: {e}")))?;
+    }
     match extension.as_deref() {
         Some("png") => {
             let root = BitMapBackend::new(out, size).into_drawing_area();
@@ -319,8 +331,17 @@ fn panel<DB: DrawingBackend>(
     records: &[AxesRecord],
 ) -> Result<(), String> {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    let t0 = records.first().map_or(0.0, |r| r.t);
-    let mut t1 = records.last().map_or(1.0, |r| r.t);
+    // From the extremes, not the ends: a point outside the range overflows
+    // the backend's pixel arithmetic (a trace of another tool may not be in
+    // time order).
+    let (mut t0, mut t1) = records
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+            (lo.min(r.t), hi.max(r.t))
+        });
+    if !t0.is_finite() {
+        (t0, t1) = (0.0, 1.0);
+    }
     if t1 <= t0 {
         t1 = t0 + 1e-3;
     }
@@ -369,12 +390,18 @@ fn panel<DB: DrawingBackend>(
         let colour = l.colour;
         let mut first = true;
         for piece in &l.pieces {
-            let series = chart
-                .draw_series(LineSeries::new(
-                    piece.iter().copied(),
-                    colour.stroke_width(width),
-                ))
-                .map_err(e)?;
+            // Segments, not one polyline: plotters' bitmap backend joins a
+            // thick polyline's steep turns with spikes far out of the panel
+            // (plotters issue 549), which read as force peaks.
+            let style = colour.stroke_width(width);
+            let segments = piece
+                .windows(2)
+                .map(|w| PathElement::new(vec![w[0], w[1]], style));
+            let series = match piece.len() {
+                1 => chart.draw_series(LineSeries::new(piece.iter().copied(), style)),
+                _ => chart.draw_series(segments),
+            }
+            .map_err(e)?;
             if first {
                 series.label(l.name.clone()).legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(width))
@@ -392,4 +419,56 @@ fn panel<DB: DrawingBackend>(
         .draw()
         .map_err(e)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A force axis whose measurement jumps by ±1 N every cycle: steep
+    /// zigzags, where a thick polyline's joins used to shoot out of the panel.
+    #[test]
+    fn a_noisy_line_stays_inside_its_panel() {
+        if load_font().is_err() {
+            eprintln!("note: no font installed: skipped");
+            return;
+        }
+        let records: Vec<AxesRecord> = (0..3000)
+            .map(|k| {
+                let mut r = AxesRecord {
+                    t: k as f64 * 2e-3,
+                    ..AxesRecord::default()
+                };
+                r.mode[2] = ModeKind::Force;
+                r.f_des[2] = 5.0;
+                r.f_act[2] = 5.0 + if k % 2 == 0 { 1.0 } else { -1.0 } * (1.0 + (k % 7) as f64);
+                r
+            })
+            .collect();
+        let (w, h) = (1400u32, 60 + 320);
+        let mut pixels = vec![0u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
+            draw(&root, &records, &[2], "zigzag").expect("draw");
+            root.present().expect("present");
+        }
+        // The measured line's colour above the top of the force panel's
+        // plotting area (the title, the caption, the margin: 60 + 10 + 17 px)
+        // or below its time axis labels (the last 30 px).
+        let actual = [ACTUAL.0, ACTUAL.1, ACTUAL.2];
+        let stray: Vec<(u32, u32)> = (0..h)
+            .filter(|&y| y < 60 + 27 || y >= h - 30)
+            .flat_map(|y| (0..w / 2).map(move |x| (x, y)))
+            .filter(|&(x, y)| {
+                let i = ((y * w + x) * 3) as usize;
+                pixels[i..i + 3] == actual
+            })
+            .collect();
+        assert!(
+            stray.is_empty(),
+            "{} stray pixels, e.g. {:?}",
+            stray.len(),
+            &stray[..stray.len().min(5)]
+        );
+    }
 }

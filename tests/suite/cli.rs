@@ -224,3 +224,58 @@ with press {
     let stop = last.p_cor[2];
     assert!(stop > 0.020 && stop < 0.022, "stopped at {stop}");
 }
+
+#[test]
+fn trace_and_plot_refuse_bad_output_and_options_clearly() {
+    let trace = temp("bad-output.mcap");
+    let status = fprog()
+        .args(["run", "programs/fig08_second_order.fprog", "--trace"])
+        .arg(&trace)
+        .output()
+        .unwrap()
+        .status;
+    assert!(status.success());
+    let run = |args: &[&str]| {
+        let out = fprog().args(args).output().unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let path = trace.to_str().unwrap();
+    // A full disk under the summary is an error that says so, not a panic.
+    let out = fprog()
+        .args(["trace", path])
+        .stdout(std::fs::File::create("/dev/full").unwrap())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(4), "{stderr}");
+    assert!(
+        stderr.contains("error: writing output: No space left on device")
+            && !stderr.contains("panicked"),
+        "{stderr}"
+    );
+    // A channel name not in the contract is a wrong command line.
+    let (code, stderr) = run(&["trace", path, "--csv", "/fprog/nope"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stderr.contains("unknown channel `nope`"), "{stderr}");
+    // A plot into a missing directory names the cause, once.
+    let missing = temp("no/such/dir/plot.png");
+    let (code, stderr) = run(&["plot", path, "-o", missing.to_str().unwrap()]);
+    assert_eq!(code, Some(4), "{stderr}");
+    assert!(
+        stderr.contains("plot.png: cannot write it: No such file or directory")
+            && !stderr.contains("backend error")
+            && !stderr.contains("plot: plot:"),
+        "{stderr}"
+    );
+    for last in ["--last=-1", "--last=0", "--last=NaN", "--last=inf"] {
+        let (code, stderr) = run(&["plot", path, "-o", temp("last.png").to_str().unwrap(), last]);
+        assert_eq!(code, Some(2), "{last}: {stderr}");
+        assert!(
+            stderr.contains("--last takes a positive number of seconds"),
+            "{stderr}"
+        );
+    }
+}

@@ -77,3 +77,29 @@ fn bad_outputs_are_refused() {
     let empty = fprog::trace::Trace::default();
     assert!(plot(&empty, &temp("empty.png"), &PlotOptions::default()).is_err());
 }
+
+#[test]
+fn a_trace_out_of_time_order_or_a_bad_window_is_no_panic() {
+    // Another tool's file need not be in time order: a point far right of
+    // the last one overflowed the backend's pixel arithmetic.
+    let mut trace = synthetic::trace(300);
+    trace.axes[100].t = 1e300;
+    trace.axes[200].t = -5.0;
+    let options = PlotOptions::default();
+    match plot(&trace, &temp("out-of-order.png"), &options) {
+        Err(TraceError::FontMissing { .. }) => return,
+        other => other.expect("plotted"),
+    }
+    let trace = synthetic::trace(300);
+    for s in [f64::NAN, -1.0, 0.0] {
+        let window = PlotOptions {
+            last_seconds: Some(s),
+            ..PlotOptions::default()
+        };
+        let err = plot(&trace, &temp("window.png"), &window).expect_err("bad window");
+        assert!(
+            err.to_string().contains("must be a positive number"),
+            "{err}"
+        );
+    }
+}
