@@ -1,8 +1,9 @@
 //! Text views of a trace for `fprog trace FILE.mcap [--csv CHANNEL]`: a
 //! human summary and CSV export of one channel.
 //!
-//! CSV has a header row; 6-arrays are expanded as `f_des.x` ... `p_act.rz`
-//! (joints `q_des.1` ... `q_act.6`), modes are their names, floats are written
+//! CSV has a header row naming each column with its unit in brackets; 6-arrays
+//! are expanded as `f_des.x [N]` ... `p_act.rz [rad]` (joints `q_des.1 [rad]`
+//! ... `q_act.6 [rad]`), modes are their names, floats are written
 //! so that they read back exactly, events' text is quoted as RFC 4180 wants.
 
 use std::fmt::Write as _;
@@ -12,6 +13,7 @@ use super::channels::{self, AXES, EVENTS, JOINTS, WRENCH};
 use super::meta::{FINAL, PARAMETERS, PROGRAM, RUN};
 use super::reader::Trace;
 use super::TraceError;
+use crate::control::ModeKind;
 
 /// A multi-line human summary: program, parameters, seed, channels with
 /// message counts and time spans, events, final state, truncation.
@@ -96,7 +98,7 @@ pub fn summary(trace: &Trace) -> String {
             let get = |k: &str| f.get(k).map(String::as_str).unwrap_or("?");
             let _ = write!(s, "final:      {}", get("outcome"));
             if let Some(t) = f.get("t") {
-                let _ = write!(s, " at t = {t} s, p_act = {}", get("p_act"));
+                let _ = write!(s, " at t = {t} s, p_act = {} (m, rad)", get("p_act"));
             }
             match f.get("message") {
                 Some(m) if !m.is_empty() => {
@@ -134,7 +136,32 @@ fn float_row(out: &mut String, t: f64, values: &[f64]) {
     out.push('\n');
 }
 
-/// Writes one channel (`/fprog/axes`, `axes`, ...) of `trace` as CSV.
+/// The header name of a float signal with its unit: `p_act.rz [rad]`.
+/// `distance[i]`: axis i was ever distance-controlled, when its f_des and
+/// f_act hold metres.
+fn with_unit(signal: &str, distance: &[bool; 6]) -> String {
+    let (field, part) = signal.split_once('.').unwrap_or((signal, ""));
+    let axis = super::AXIS_NAMES.iter().position(|a| *a == part);
+    let rotational = axis.is_some_and(|i| i >= 3);
+    let unit = match field {
+        "f_des" | "f_act" => match (rotational, axis.is_some_and(|i| distance[i])) {
+            (true, true) => "Nm | m in distance mode",
+            (true, false) => "Nm",
+            (false, true) => "N | m in distance mode",
+            (false, false) => "N",
+        },
+        "p_pln" | "p_cor" | "p_des" | "p_act" if rotational => "rad",
+        "p_pln" | "p_cor" | "p_des" | "p_act" => "m",
+        "q_des" | "q_act" => "rad",
+        "force" => "N",
+        "torque" => "Nm",
+        _ => return signal.to_owned(),
+    };
+    format!("{signal} [{unit}]")
+}
+
+/// Writes one channel (`/fprog/axes`, `axes`, ...) of `trace` as CSV, with a
+/// header naming each column and its unit (`t [s]`, `p_act.z [m]`, ...).
 pub fn write_csv(trace: &Trace, channel: &str, out: &mut dyn Write) -> Result<(), TraceError> {
     let channel = channel.trim_start_matches("/fprog/");
     let put = |out: &mut dyn Write, line: &str| {
@@ -143,12 +170,18 @@ pub fn write_csv(trace: &Trace, channel: &str, out: &mut dyn Write) -> Result<()
     let mut line = String::new();
     match channel {
         "axes" => {
-            let header: Vec<&str> = channels::MODE_SIGNALS
+            let distance: [bool; 6] =
+                std::array::from_fn(|i| trace.axes.iter().any(|r| r.mode[i] == ModeKind::Distance));
+            let header: Vec<String> = channels::MODE_SIGNALS
                 .iter()
-                .chain(&channels::AXES_SIGNALS)
-                .copied()
+                .map(|m| m.to_string())
+                .chain(
+                    channels::AXES_SIGNALS
+                        .iter()
+                        .map(|s| with_unit(s, &distance)),
+                )
                 .collect();
-            put(out, &format!("t,{}\n", header.join(",")))?;
+            put(out, &format!("t [s],{}\n", header.join(",")))?;
             for r in &trace.axes {
                 float_row(&mut line, r.t, &channels::axes_values(r));
                 let modes: Vec<&str> = r.mode.iter().map(|m| m.name()).collect();
@@ -157,21 +190,29 @@ pub fn write_csv(trace: &Trace, channel: &str, out: &mut dyn Write) -> Result<()
             }
         }
         "joints" => {
-            put(out, &format!("t,{}\n", channels::JOINTS_SIGNALS.join(",")))?;
+            let header: Vec<String> = channels::JOINTS_SIGNALS
+                .iter()
+                .map(|s| with_unit(s, &[false; 6]))
+                .collect();
+            put(out, &format!("t [s],{}\n", header.join(",")))?;
             for r in &trace.joints {
                 float_row(&mut line, r.t, &channels::joints_values(r));
                 put(out, &line)?;
             }
         }
         "wrench" => {
-            put(out, &format!("t,{}\n", channels::WRENCH_SIGNALS.join(",")))?;
+            let header: Vec<String> = channels::WRENCH_SIGNALS
+                .iter()
+                .map(|s| with_unit(s, &[false; 6]))
+                .collect();
+            put(out, &format!("t [s],{}\n", header.join(",")))?;
             for r in &trace.wrench {
                 float_row(&mut line, r.t, &channels::wrench_values(r));
                 put(out, &line)?;
             }
         }
         "events" => {
-            put(out, "t,line,text\n")?;
+            put(out, "t [s],line,text\n")?;
             for e in &trace.events {
                 let t = ryu::Buffer::new().format(e.t).to_owned();
                 put(out, &format!("{t},{},{}\n", e.line, csv_field(&e.text)))?;

@@ -16,6 +16,7 @@ fn summary_names_program_parameters_channels_and_final_state() {
         "active axes: x z rz",
         "line    4  switch z: position -> force \"contact\"",
         "final:      ok at t = 2.998 s",
+        "(m, rad)",
     ] {
         assert!(
             text.contains(expected),
@@ -49,16 +50,22 @@ fn axes_csv_expands_arrays_and_names_modes() {
     assert_eq!(lines.len(), 1501);
     let header: Vec<&str> = lines[0].split(',').collect();
     assert_eq!(header.len(), 1 + 6 + 36);
-    assert_eq!(&header[..3], ["t", "mode.x", "mode.y"]);
-    assert_eq!(header[7], "f_des.x");
-    assert_eq!(header[42], "p_act.rz");
+    assert_eq!(&header[..3], ["t [s]", "mode.x", "mode.y"]);
+    assert_eq!(header[7], "f_des.x [N]");
+    assert_eq!(header[10], "f_des.rx [Nm]");
+    assert_eq!(header[15], "f_act.z [N]");
+    assert_eq!(header[21], "p_pln.z [m]");
+    assert_eq!(header[42], "p_act.rz [rad]");
     let row: Vec<&str> = lines[1 + 600].split(',').collect();
     assert_eq!(row.len(), header.len());
     assert_eq!(&row[..4], ["1.2", "position", "position", "force"]);
     let a = synthetic::axes_at(600);
-    let p_act_z: f64 = row[header.iter().position(|h| *h == "p_act.z").expect("col")]
-        .parse()
-        .expect("float");
+    let p_act_z: f64 = row[header
+        .iter()
+        .position(|h| *h == "p_act.z [m]")
+        .expect("col")]
+    .parse()
+    .expect("float");
     assert_eq!(
         p_act_z.to_bits(),
         a.p_act[2].to_bits(),
@@ -68,13 +75,13 @@ fn axes_csv_expands_arrays_and_names_modes() {
 
 #[test]
 fn other_channels_and_unknown_names() {
-    assert_eq!(csv("joints")[0], "t,q_des.1,q_des.2,q_des.3,q_des.4,q_des.5,q_des.6,q_act.1,q_act.2,q_act.3,q_act.4,q_act.5,q_act.6");
+    assert_eq!(csv("joints")[0], "t [s],q_des.1 [rad],q_des.2 [rad],q_des.3 [rad],q_des.4 [rad],q_des.5 [rad],q_des.6 [rad],q_act.1 [rad],q_act.2 [rad],q_act.3 [rad],q_act.4 [rad],q_act.5 [rad],q_act.6 [rad]");
     assert_eq!(
         csv("wrench")[0],
-        "t,force.x,force.y,force.z,torque.x,torque.y,torque.z"
+        "t [s],force.x [N],force.y [N],force.z [N],torque.x [Nm],torque.y [Nm],torque.z [Nm]"
     );
     let events = csv("events");
-    assert_eq!(events[0], "t,line,text");
+    assert_eq!(events[0], "t [s],line,text");
     assert_eq!(
         events[2],
         "1.0,4,\"switch z: position -> force \"\"contact\"\"\""
@@ -82,4 +89,18 @@ fn other_channels_and_unknown_names() {
     let mut sink = Vec::new();
     let err = write_csv(&synthetic::trace(5), "/fprog/controller", &mut sink).expect_err("unknown");
     assert!(matches!(err, TraceError::UnknownChannel(_)), "{err:?}");
+}
+
+#[test]
+fn a_distance_controlled_axis_says_its_force_columns_hold_metres() {
+    use fprog::control::ModeKind;
+    let mut trace = synthetic::trace(10);
+    trace.axes[5].mode[2] = ModeKind::Distance;
+    let mut out = Vec::new();
+    write_csv(&trace, "axes", &mut out).expect("csv");
+    let text = String::from_utf8(out).expect("utf-8");
+    let header: Vec<&str> = text.lines().next().expect("header").split(',').collect();
+    assert_eq!(header[9], "f_des.z [N | m in distance mode]");
+    assert_eq!(header[15], "f_act.z [N | m in distance mode]");
+    assert_eq!(header[7], "f_des.x [N]");
 }
