@@ -30,7 +30,8 @@ pub enum Exit {
     Runtime = 3,
     /// A file could not be read or written (program, trace, plot).
     Io = 4,
-    /// Interrupted (Ctrl-C); the robot was halted and the trace finished.
+    /// Interrupted (Ctrl-C, SIGTERM or SIGHUP); the robot was halted and the
+    /// trace finished.
     Interrupted = 130,
 }
 
@@ -47,7 +48,8 @@ Exit status:
   2    wrong command line
   3    runtime error: a failed assert, a timeout or a fault halted the robot
   4    a file could not be read or written
-  130  interrupted by Ctrl-C (the robot was halted, the trace finished)";
+  130  interrupted by Ctrl-C, SIGTERM or SIGHUP (the robot was halted, the trace
+       finished)";
 
 /// fprog: sensor-guided robot programs with force, impedance, distance,
 /// position and velocity control per task axis.

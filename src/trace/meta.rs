@@ -73,7 +73,8 @@ pub enum Outcome {
     Ok,
     /// The program stopped with a runtime error (the rendered message).
     Error(String),
-    /// The run was stopped from outside (Ctrl-C) before the program's end.
+    /// The run was stopped from outside (Ctrl-C, SIGTERM, SIGHUP) before the
+    /// program's end.
     Interrupted,
 }
 
@@ -94,7 +95,7 @@ impl FinalState {
         let (outcome, message) = match &self.outcome {
             Outcome::Ok => ("ok", String::new()),
             Outcome::Error(m) => ("error", m.clone()),
-            Outcome::Interrupted => ("interrupted", "stopped by an interrupt (Ctrl-C)".to_owned()),
+            Outcome::Interrupted => ("interrupted", "stopped by an interrupt (Ctrl-C, SIGTERM or SIGHUP)".to_owned()),
         };
         let p_act: Vec<String> = self.p_act.iter().map(|v| float_text(*v)).collect();
         BTreeMap::from([

@@ -111,34 +111,37 @@ fn a_rejected_program_names_the_place() {
 
 #[test]
 fn ctrl_c_halts_the_robot_and_finishes_the_trace() {
-    let program = temp("long.fprog");
-    std::fs::write(&program, LONG).unwrap();
-    let trace = temp("interrupted.mcap");
-    let child = spawn_long_run(&program, &trace, Stdio::piped());
-    std::thread::sleep(Duration::from_millis(700));
-    let kill = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
-    let start = Instant::now();
-    let out = child.wait_with_output().unwrap();
-    assert!(start.elapsed() < Duration::from_secs(20));
-    assert_eq!(
-        out.status.code(),
-        Some(130),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let t = fprog::trace::read(&trace).expect("the trace is readable");
-    assert!(t.truncated.is_none(), "{:?}", t.truncated);
-    assert_eq!(
-        t.meta(fprog::trace::meta::FINAL, "outcome"),
-        Some("interrupted")
-    );
-    assert!(t.axes.len() > 100, "{} cycles", t.axes.len());
-    assert!(t.axes.last().unwrap().t < 30000.0, "it did not stop early");
-    let _ = std::fs::remove_file(&trace);
+    // SIGTERM and SIGHUP (`timeout`, `kill`, a closed terminal) as Ctrl-C.
+    for signal in ["INT", "TERM", "HUP"] {
+        let program = temp(&format!("long-{signal}.fprog"));
+        std::fs::write(&program, LONG).unwrap();
+        let trace = temp(&format!("interrupted-{signal}.mcap"));
+        let child = spawn_long_run(&program, &trace, Stdio::piped());
+        std::thread::sleep(Duration::from_millis(700));
+        let kill = Command::new("kill")
+            .args([&format!("-{signal}"), &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(kill.success());
+        let start = Instant::now();
+        let out = child.wait_with_output().unwrap();
+        assert!(start.elapsed() < Duration::from_secs(20));
+        assert_eq!(
+            out.status.code(),
+            Some(130),
+            "SIG{signal}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let t = fprog::trace::read(&trace).expect("the trace is readable");
+        assert!(t.truncated.is_none(), "SIG{signal}: {:?}", t.truncated);
+        assert_eq!(
+            t.meta(fprog::trace::meta::FINAL, "outcome"),
+            Some("interrupted")
+        );
+        assert!(t.axes.len() > 100, "{} cycles", t.axes.len());
+        assert!(t.axes.last().unwrap().t < 30000.0, "it did not stop early");
+        let _ = std::fs::remove_file(&trace);
+    }
 }
 
 #[test]
