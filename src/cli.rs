@@ -227,6 +227,14 @@ impl Observer for RunObserver {
     }
 }
 
+/// Whether two paths name one existing file.
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
+}
+
 fn run(
     file: &Path,
     trace_path: Option<&Path>,
@@ -241,6 +249,13 @@ fn run(
     if let Err(e) = std::fs::metadata(file) {
         eprintln!("error: cannot read {}: {e}", file.display());
         return Exit::Io;
+    }
+    if let Some(path) = trace_path.filter(|t| same_file(t, file)) {
+        eprintln!(
+            "error: --trace {} is the program itself; give the trace a file of its own (OUT.mcap)",
+            path.display()
+        );
+        return Exit::Usage;
     }
     let checked: Checked = match check::check_path(file, options) {
         Ok(c) => c,

@@ -384,6 +384,18 @@ pub enum GoldenError {
         /// The cause.
         source: TraceError,
     },
+    /// The golden file is cut short or damaged: comparing with what is left
+    /// would test a part of the run only.
+    #[error(
+        "golden trace {path} is damaged ({why}); restore it (`git checkout -- {path}`) \
+         or rewrite it with {BLESS_VAR}=1"
+    )]
+    Damaged {
+        /// The golden file.
+        path: PathBuf,
+        /// What the reader found.
+        why: String,
+    },
     /// The run differs from the golden trace.
     #[error(
         "run differs from golden trace {path}:\n{mismatch}\n(if the change is intended, \
@@ -524,6 +536,12 @@ pub fn check_golden_with(
         path: golden_path.to_owned(),
         source,
     })?;
+    if let Some(why) = &golden.truncated {
+        return Err(GoldenError::Damaged {
+            path: golden_path.to_owned(),
+            why: why.clone(),
+        });
+    }
     let stored = golden.metadata.get(GOLDEN);
     let number = |key: &str| {
         stored

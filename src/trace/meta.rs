@@ -95,7 +95,10 @@ impl FinalState {
         let (outcome, message) = match &self.outcome {
             Outcome::Ok => ("ok", String::new()),
             Outcome::Error(m) => ("error", m.clone()),
-            Outcome::Interrupted => ("interrupted", "stopped by an interrupt (Ctrl-C, SIGTERM or SIGHUP)".to_owned()),
+            Outcome::Interrupted => (
+                "interrupted",
+                "stopped by an interrupt (Ctrl-C, SIGTERM or SIGHUP)".to_owned(),
+            ),
         };
         let p_act: Vec<String> = self.p_act.iter().map(|v| float_text(*v)).collect();
         BTreeMap::from([

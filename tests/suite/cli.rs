@@ -282,3 +282,23 @@ fn trace_and_plot_refuse_bad_output_and_options_clearly() {
         );
     }
 }
+
+#[test]
+fn a_trace_over_the_program_itself_is_refused() {
+    let program = temp("self.fprog");
+    let source = "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\nwait 10 ms\n";
+    std::fs::write(&program, source).unwrap();
+    // The same file under another name, as a typo or tab completion makes it.
+    let other_name = program.parent().unwrap().join(".").join("self.fprog");
+    let out = fprog()
+        .arg("run")
+        .arg(&program)
+        .arg("--trace")
+        .arg(&other_name)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("is the program itself"), "{stderr}");
+    assert_eq!(std::fs::read_to_string(&program).unwrap(), source);
+}

@@ -201,3 +201,17 @@ fn check_golden_blesses_only_when_asked() {
         Err(GoldenError::Differs { .. })
     ));
 }
+
+#[test]
+fn a_damaged_golden_file_is_an_error_not_a_partial_comparison() {
+    let run = synthetic::trace(800);
+    let path = temp("damaged/run.mcap");
+    golden::bless(&run, &path).expect("bless");
+    let bytes = std::fs::read(&path).expect("read");
+    // Cut inside the summary, after all data: every message is still there,
+    // but the file is not what was blessed.
+    std::fs::write(&path, &bytes[..bytes.len() - 20]).expect("cut");
+    let err = golden::check_golden_with(&run, &path, &Tolerance::default()).expect_err("damaged");
+    assert!(matches!(err, GoldenError::Damaged { .. }), "{err:?}");
+    assert!(err.to_string().contains("is damaged"), "{err}");
+}
