@@ -137,24 +137,33 @@ fn float_row(out: &mut String, t: f64, values: &[f64]) {
 }
 
 /// The header name of a float signal with its unit: `p_act.rz [rad]`.
-/// `distance[i]`: axis i was ever distance-controlled, when its f_des and
-/// f_act hold metres.
-fn with_unit(signal: &str, distance: &[bool; 6]) -> String {
+/// `distance[i]` / `velocity[i]`: axis i was ever distance / velocity
+/// controlled, when its f_des and f_act hold metres (distance) or its f_des
+/// the velocity set point (m/s, rad/s).
+fn with_unit(signal: &str, distance: &[bool; 6], velocity: &[bool; 6]) -> String {
     let (field, part) = signal.split_once('.').unwrap_or((signal, ""));
     let axis = super::AXIS_NAMES.iter().position(|a| *a == part);
     let rotational = axis.is_some_and(|i| i >= 3);
+    let ever = |modes: &[bool; 6]| axis.is_some_and(|i| modes[i]);
     let unit = match field {
-        "f_des" | "f_act" => match (rotational, axis.is_some_and(|i| distance[i])) {
-            (true, true) => "Nm | m in distance mode",
-            (true, false) => "Nm",
-            (false, true) => "N | m in distance mode",
-            (false, false) => "N",
-        },
-        "p_pln" | "p_cor" | "p_des" | "p_act" if rotational => "rad",
-        "p_pln" | "p_cor" | "p_des" | "p_act" => "m",
-        "q_des" | "q_act" => "rad",
-        "force" => "N",
-        "torque" => "Nm",
+        "f_des" | "f_act" => {
+            let mut unit = vec![if rotational { "Nm" } else { "N" }];
+            if ever(distance) {
+                unit.push("m in distance mode");
+            }
+            if field == "f_des" && ever(velocity) {
+                unit.push(match rotational {
+                    true => "rad/s in velocity mode",
+                    false => "m/s in velocity mode",
+                });
+            }
+            unit.join(" | ")
+        }
+        "p_pln" | "p_cor" | "p_des" | "p_act" if rotational => "rad".to_owned(),
+        "p_pln" | "p_cor" | "p_des" | "p_act" => "m".to_owned(),
+        "q_des" | "q_act" => "rad".to_owned(),
+        "force" => "N".to_owned(),
+        "torque" => "Nm".to_owned(),
         _ => return signal.to_owned(),
     };
     format!("{signal} [{unit}]")
@@ -170,15 +179,17 @@ pub fn write_csv(trace: &Trace, channel: &str, out: &mut dyn Write) -> Result<()
     let mut line = String::new();
     match channel {
         "axes" => {
-            let distance: [bool; 6] =
-                std::array::from_fn(|i| trace.axes.iter().any(|r| r.mode[i] == ModeKind::Distance));
+            let ever = |mode: ModeKind| -> [bool; 6] {
+                std::array::from_fn(|i| trace.axes.iter().any(|r| r.mode[i] == mode))
+            };
+            let (distance, velocity) = (ever(ModeKind::Distance), ever(ModeKind::Velocity));
             let header: Vec<String> = channels::MODE_SIGNALS
                 .iter()
                 .map(|m| m.to_string())
                 .chain(
                     channels::AXES_SIGNALS
                         .iter()
-                        .map(|s| with_unit(s, &distance)),
+                        .map(|s| with_unit(s, &distance, &velocity)),
                 )
                 .collect();
             put(out, &format!("t [s],{}\n", header.join(",")))?;
@@ -192,7 +203,7 @@ pub fn write_csv(trace: &Trace, channel: &str, out: &mut dyn Write) -> Result<()
         "joints" => {
             let header: Vec<String> = channels::JOINTS_SIGNALS
                 .iter()
-                .map(|s| with_unit(s, &[false; 6]))
+                .map(|s| with_unit(s, &[false; 6], &[false; 6]))
                 .collect();
             put(out, &format!("t [s],{}\n", header.join(",")))?;
             for r in &trace.joints {
@@ -203,7 +214,7 @@ pub fn write_csv(trace: &Trace, channel: &str, out: &mut dyn Write) -> Result<()
         "wrench" => {
             let header: Vec<String> = channels::WRENCH_SIGNALS
                 .iter()
-                .map(|s| with_unit(s, &[false; 6]))
+                .map(|s| with_unit(s, &[false; 6], &[false; 6]))
                 .collect();
             put(out, &format!("t [s],{}\n", header.join(",")))?;
             for r in &trace.wrench {

@@ -5,6 +5,8 @@
 //!
 //! Units on the panels: N or Nm for forces, mm for a distance-controlled
 //! axis' distance, mm for translations and degrees for rotations; time in s.
+//! A velocity-controlled axis' set point (m/s in `f_des`) is no force: the
+//! set point line leaves it out.
 //! PNG or SVG by the output's extension. Text needs a TrueType font, loaded
 //! once at run time from `FPROG_FONT` or Debian's `fonts-dejavu-core`
 //! ([`DEFAULT_FONT`]); a missing font is [`TraceError::FontMissing`].
@@ -162,18 +164,23 @@ struct Line {
 }
 
 /// Builds a line of one value per record, thinned to [`MAX_POINTS`], in
-/// pieces that break where `unit` changes (force to distance and back).
+/// pieces that break where `unit` changes (force to distance and back) and
+/// where `value` has none.
 fn line(
     name: &str,
     colour: RGBColor,
     records: &[AxesRecord],
-    value: impl Fn(&AxesRecord) -> f64,
+    value: impl Fn(&AxesRecord) -> Option<f64>,
     unit: impl Fn(&AxesRecord) -> bool,
 ) -> Line {
     let stride = records.len().div_ceil(MAX_POINTS).max(1);
     let mut pieces: Vec<Vec<(f64, f64)>> = Vec::new();
     let mut previous = None;
     for (k, r) in records.iter().enumerate() {
+        let Some(v) = value(r) else {
+            previous = None;
+            continue;
+        };
         let changed = previous != Some(unit(r));
         if !(changed || k % stride == 0 || k + 1 == records.len()) {
             continue;
@@ -183,7 +190,7 @@ fn line(
             previous = Some(unit(r));
         }
         if let Some(piece) = pieces.last_mut() {
-            piece.push((r.t, value(r)));
+            piece.push((r.t, v));
         }
     }
     Line {
@@ -248,24 +255,7 @@ fn draw<DB: DrawingBackend>(
             (true, true) => format!("{force_unit}; distance (mm)"),
             _ => force_unit.to_owned(),
         };
-        let is_distance = |r: &AxesRecord| r.mode[axis] == ModeKind::Distance;
-        let shown = |v: f64, r: &AxesRecord| if is_distance(r) { v * 1e3 } else { v };
-        let force_lines = [
-            line(
-                "set point f_des",
-                SET_POINT,
-                records,
-                |r| shown(r.f_des[axis], r),
-                is_distance,
-            ),
-            line(
-                "measured f_act",
-                ACTUAL,
-                records,
-                |r| shown(r.f_act[axis], r),
-                is_distance,
-            ),
-        ];
+        let force_lines = force_lines(records, axis);
         let scale = if rotational {
             180.0 / std::f64::consts::PI
         } else {
@@ -276,14 +266,14 @@ fn draw<DB: DrawingBackend>(
                 "p_des",
                 SET_POINT,
                 records,
-                |r| r.p_des[axis] * scale,
+                |r| Some(r.p_des[axis] * scale),
                 |_| false,
             ),
             line(
                 "p_act",
                 ACTUAL,
                 records,
-                |r| r.p_act[axis] * scale,
+                |r| Some(r.p_act[axis] * scale),
                 |_| false,
             ),
         ];
@@ -311,6 +301,30 @@ fn draw<DB: DrawingBackend>(
         )?;
     }
     Ok(())
+}
+
+/// The set point and measured lines of an axis' force panel. A distance is
+/// shown in mm; a velocity set point (m/s in `f_des`) is no force and is
+/// left out.
+fn force_lines(records: &[AxesRecord], axis: usize) -> [Line; 2] {
+    let is_distance = |r: &AxesRecord| r.mode[axis] == ModeKind::Distance;
+    let shown = |v: f64, r: &AxesRecord| if is_distance(r) { v * 1e3 } else { v };
+    [
+        line(
+            "set point f_des",
+            SET_POINT,
+            records,
+            |r| (r.mode[axis] != ModeKind::Velocity).then(|| shown(r.f_des[axis], r)),
+            is_distance,
+        ),
+        line(
+            "measured f_act",
+            ACTUAL,
+            records,
+            |r| Some(shown(r.f_act[axis], r)),
+            is_distance,
+        ),
+    ]
 }
 
 /// The times where an axis' mode changed, with the new mode's name.
@@ -424,6 +438,35 @@ fn panel<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_velocity_set_point_is_not_drawn_as_a_force() {
+        // x: force 3 N, then velocity 5 mm/s (f_des holds 0.005 m/s), then force 2 N.
+        let records: Vec<AxesRecord> = (0..30)
+            .map(|k| {
+                let mut r = AxesRecord {
+                    t: k as f64 * 2e-3,
+                    ..AxesRecord::default()
+                };
+                (r.mode[0], r.f_des[0]) = match k {
+                    0..10 => (ModeKind::Force, 3.0),
+                    10..20 => (ModeKind::Velocity, 0.005),
+                    _ => (ModeKind::Force, 2.0),
+                };
+                r.f_act[0] = 1.0;
+                r
+            })
+            .collect();
+        let [set_point, measured] = force_lines(&records, 0);
+        let points: Vec<(f64, f64)> = set_point.pieces.concat();
+        assert_eq!(set_point.pieces.len(), 2, "broken where the velocity is");
+        assert_eq!(points.len(), 20);
+        assert!(
+            points.iter().all(|p| p.1 == 3.0 || p.1 == 2.0),
+            "{points:?}"
+        );
+        assert_eq!(measured.pieces.concat().len(), 30);
+    }
 
     /// A force axis whose measurement jumps by ±1 N every cycle: steep
     /// zigzags, where a thick polyline's joins used to shoot out of the panel.

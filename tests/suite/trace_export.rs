@@ -51,7 +51,9 @@ fn axes_csv_expands_arrays_and_names_modes() {
     let header: Vec<&str> = lines[0].split(',').collect();
     assert_eq!(header.len(), 1 + 6 + 36);
     assert_eq!(&header[..3], ["t [s]", "mode.x", "mode.y"]);
-    assert_eq!(header[7], "f_des.x [N]");
+    // x is velocity-controlled from 2 s: its f_des holds m/s then.
+    assert_eq!(header[7], "f_des.x [N | m/s in velocity mode]");
+    assert_eq!(header[13], "f_act.x [N]");
     assert_eq!(header[10], "f_des.rx [Nm]");
     assert_eq!(header[15], "f_act.z [N]");
     assert_eq!(header[21], "p_pln.z [m]");
@@ -102,5 +104,12 @@ fn a_distance_controlled_axis_says_its_force_columns_hold_metres() {
     let header: Vec<&str> = text.lines().next().expect("header").split(',').collect();
     assert_eq!(header[9], "f_des.z [N | m in distance mode]");
     assert_eq!(header[15], "f_act.z [N | m in distance mode]");
-    assert_eq!(header[7], "f_des.x [N]");
+    assert_eq!(header[8], "f_des.y [N]");
+    trace.axes[6].mode[4] = ModeKind::Velocity;
+    let mut out = Vec::new();
+    write_csv(&trace, "axes", &mut out).expect("csv");
+    let text = String::from_utf8(out).expect("utf-8");
+    let header: Vec<&str> = text.lines().next().expect("header").split(',').collect();
+    assert_eq!(header[11], "f_des.ry [Nm | rad/s in velocity mode]");
+    assert_eq!(header[17], "f_act.ry [Nm]");
 }
