@@ -22,14 +22,16 @@ pub enum Exit {
     /// The program was rejected before running (parse or check errors);
     /// nothing moved.
     Rejected = 1,
-    /// The command line was wrong (clap's own status).
+    /// The command line was wrong (clap's own status; also an unknown
+    /// `--csv` channel or a `--last` that is not a positive number).
     Usage = 2,
     /// A runtime error (failed assert, timeout, fault) stopped the program;
     /// the robot was halted.
     Runtime = 3,
     /// A file could not be read or written (program, trace, plot).
     Io = 4,
-    /// Interrupted (Ctrl-C); the robot was halted and the trace finished.
+    /// Interrupted (Ctrl-C, SIGTERM or SIGHUP); the robot was halted and the
+    /// trace finished.
     Interrupted = 130,
 }
 
@@ -46,7 +48,8 @@ Exit status:
   2    wrong command line
   3    runtime error: a failed assert, a timeout or a fault halted the robot
   4    a file could not be read or written
-  130  interrupted by Ctrl-C (the robot was halted, the trace finished)";
+  130  interrupted by Ctrl-C, SIGTERM or SIGHUP (the robot was halted, the trace
+       finished)";
 
 /// fprog: sensor-guided robot programs with force, impedance, distance,
 /// position and velocity control per task axis.
@@ -224,6 +227,14 @@ impl Observer for RunObserver {
     }
 }
 
+/// Whether two paths name one existing file.
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
+}
+
 fn run(
     file: &Path,
     trace_path: Option<&Path>,
@@ -238,6 +249,13 @@ fn run(
     if let Err(e) = std::fs::metadata(file) {
         eprintln!("error: cannot read {}: {e}", file.display());
         return Exit::Io;
+    }
+    if let Some(path) = trace_path.filter(|t| same_file(t, file)) {
+        eprintln!(
+            "error: --trace {} is the program itself; give the trace a file of its own (OUT.mcap)",
+            path.display()
+        );
+        return Exit::Usage;
     }
     let checked: Checked = match check::check_path(file, options) {
         Ok(c) => c,
@@ -338,6 +356,16 @@ fn run(
     exit
 }
 
+/// The exit of a command whose output failed: a reader that went away
+/// (`fprog trace FILE | head`) is no error; anything else is.
+fn output_failed(e: &std::io::Error) -> Exit {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        return Exit::Ok;
+    }
+    eprintln!("error: writing output: {e}");
+    Exit::Io
+}
+
 fn trace_command(file: &Path, csv: Option<&str>) -> Exit {
     let t = match trace::read(file) {
         Ok(t) => t,
@@ -346,26 +374,32 @@ fn trace_command(file: &Path, csv: Option<&str>) -> Exit {
             return Exit::Io;
         }
     };
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
     match csv {
-        None => {
-            print!("{}", trace::summary(&t));
-            Exit::Ok
-        }
-        Some(channel) => {
-            let stdout = std::io::stdout();
-            let mut out = stdout.lock();
-            match trace::write_csv(&t, channel, &mut out) {
-                Ok(()) => Exit::Ok,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    Exit::Io
-                }
+        None => match out
+            .write_all(trace::summary(&t).as_bytes())
+            .and_then(|()| out.flush())
+        {
+            Ok(()) => Exit::Ok,
+            Err(e) => output_failed(&e),
+        },
+        Some(channel) => match trace::write_csv(&t, channel, &mut out) {
+            Ok(()) => Exit::Ok,
+            Err(trace::TraceError::Output(e)) => output_failed(&e),
+            Err(e) => {
+                eprintln!("error: {e}");
+                Exit::Usage
             }
-        }
+        },
     }
 }
 
 fn plot(file: &Path, output: &Path, last: Option<f64>) -> Exit {
+    if let Some(s) = last.filter(|s| !(s.is_finite() && *s > 0.0)) {
+        eprintln!("error: --last takes a positive number of seconds, not {s}");
+        return Exit::Usage;
+    }
     let t = match trace::read(file) {
         Ok(t) => t,
         Err(e) => {
@@ -383,7 +417,7 @@ fn plot(file: &Path, output: &Path, last: Option<f64>) -> Exit {
             Exit::Ok
         }
         Err(e) => {
-            eprintln!("error: cannot plot: {e}");
+            eprintln!("error: {e}");
             Exit::Io
         }
     }

@@ -5,6 +5,8 @@
 //!
 //! Units on the panels: N or Nm for forces, mm for a distance-controlled
 //! axis' distance, mm for translations and degrees for rotations; time in s.
+//! A velocity-controlled axis' set point (m/s in `f_des`) is no force: the
+//! set point line leaves it out.
 //! PNG or SVG by the output's extension. Text needs a TrueType font, loaded
 //! once at run time from `FPROG_FONT` or Debian's `fonts-dejavu-core`
 //! ([`DEFAULT_FONT`]); a missing font is [`TraceError::FontMissing`].
@@ -97,6 +99,14 @@ pub fn plot(trace: &Trace, out: &Path, options: &PlotOptions) -> Result<(), Trac
             "the trace has no /fprog/axes message to plot".into(),
         ));
     };
+    if let Some(s) = options
+        .last_seconds
+        .filter(|s| !(s.is_finite() && *s > 0.0))
+    {
+        return Err(TraceError::Plot(format!(
+            "the last seconds to plot must be a positive number, not {s}"
+        )));
+    }
     let start = options
         .last_seconds
         .map_or(f64::NEG_INFINITY, |s| last.t - s);
@@ -124,6 +134,10 @@ pub fn plot(trace: &Trace, out: &Path, options: &PlotOptions) -> Result<(), Trac
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
     let plot_err = |e: String| TraceError::Plot(format!("{}: {e}", out.display()));
+    if matches!(extension.as_deref(), Some("png" | "svg")) {
+        // The backends would say only "backend error" after drawing.
+        std::fs::File::create(out).map_err(|e| plot_err(format!("cannot write it: {e}")))?;
+    }
     match extension.as_deref() {
         Some("png") => {
             let root = BitMapBackend::new(out, size).into_drawing_area();
@@ -150,18 +164,23 @@ struct Line {
 }
 
 /// Builds a line of one value per record, thinned to [`MAX_POINTS`], in
-/// pieces that break where `unit` changes (force to distance and back).
+/// pieces that break where `unit` changes (force to distance and back) and
+/// where `value` has none.
 fn line(
     name: &str,
     colour: RGBColor,
     records: &[AxesRecord],
-    value: impl Fn(&AxesRecord) -> f64,
+    value: impl Fn(&AxesRecord) -> Option<f64>,
     unit: impl Fn(&AxesRecord) -> bool,
 ) -> Line {
     let stride = records.len().div_ceil(MAX_POINTS).max(1);
     let mut pieces: Vec<Vec<(f64, f64)>> = Vec::new();
     let mut previous = None;
     for (k, r) in records.iter().enumerate() {
+        let Some(v) = value(r) else {
+            previous = None;
+            continue;
+        };
         let changed = previous != Some(unit(r));
         if !(changed || k % stride == 0 || k + 1 == records.len()) {
             continue;
@@ -171,7 +190,7 @@ fn line(
             previous = Some(unit(r));
         }
         if let Some(piece) = pieces.last_mut() {
-            piece.push((r.t, value(r)));
+            piece.push((r.t, v));
         }
     }
     Line {
@@ -236,24 +255,7 @@ fn draw<DB: DrawingBackend>(
             (true, true) => format!("{force_unit}; distance (mm)"),
             _ => force_unit.to_owned(),
         };
-        let is_distance = |r: &AxesRecord| r.mode[axis] == ModeKind::Distance;
-        let shown = |v: f64, r: &AxesRecord| if is_distance(r) { v * 1e3 } else { v };
-        let force_lines = [
-            line(
-                "set point f_des",
-                SET_POINT,
-                records,
-                |r| shown(r.f_des[axis], r),
-                is_distance,
-            ),
-            line(
-                "measured f_act",
-                ACTUAL,
-                records,
-                |r| shown(r.f_act[axis], r),
-                is_distance,
-            ),
-        ];
+        let force_lines = force_lines(records, axis);
         let scale = if rotational {
             180.0 / std::f64::consts::PI
         } else {
@@ -264,14 +266,14 @@ fn draw<DB: DrawingBackend>(
                 "p_des",
                 SET_POINT,
                 records,
-                |r| r.p_des[axis] * scale,
+                |r| Some(r.p_des[axis] * scale),
                 |_| false,
             ),
             line(
                 "p_act",
                 ACTUAL,
                 records,
-                |r| r.p_act[axis] * scale,
+                |r| Some(r.p_act[axis] * scale),
                 |_| false,
             ),
         ];
@@ -301,6 +303,30 @@ fn draw<DB: DrawingBackend>(
     Ok(())
 }
 
+/// The set point and measured lines of an axis' force panel. A distance is
+/// shown in mm; a velocity set point (m/s in `f_des`) is no force and is
+/// left out.
+fn force_lines(records: &[AxesRecord], axis: usize) -> [Line; 2] {
+    let is_distance = |r: &AxesRecord| r.mode[axis] == ModeKind::Distance;
+    let shown = |v: f64, r: &AxesRecord| if is_distance(r) { v * 1e3 } else { v };
+    [
+        line(
+            "set point f_des",
+            SET_POINT,
+            records,
+            |r| (r.mode[axis] != ModeKind::Velocity).then(|| shown(r.f_des[axis], r)),
+            is_distance,
+        ),
+        line(
+            "measured f_act",
+            ACTUAL,
+            records,
+            |r| Some(shown(r.f_act[axis], r)),
+            is_distance,
+        ),
+    ]
+}
+
 /// The times where an axis' mode changed, with the new mode's name.
 fn mode_changes(records: &[AxesRecord], axis: usize) -> Vec<(f64, &'static str)> {
     records
@@ -319,8 +345,17 @@ fn panel<DB: DrawingBackend>(
     records: &[AxesRecord],
 ) -> Result<(), String> {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    let t0 = records.first().map_or(0.0, |r| r.t);
-    let mut t1 = records.last().map_or(1.0, |r| r.t);
+    // From the extremes, not the ends: a point outside the range overflows
+    // the backend's pixel arithmetic (a trace of another tool may not be in
+    // time order).
+    let (mut t0, mut t1) = records
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+            (lo.min(r.t), hi.max(r.t))
+        });
+    if !t0.is_finite() {
+        (t0, t1) = (0.0, 1.0);
+    }
     if t1 <= t0 {
         t1 = t0 + 1e-3;
     }
@@ -369,12 +404,18 @@ fn panel<DB: DrawingBackend>(
         let colour = l.colour;
         let mut first = true;
         for piece in &l.pieces {
-            let series = chart
-                .draw_series(LineSeries::new(
-                    piece.iter().copied(),
-                    colour.stroke_width(width),
-                ))
-                .map_err(e)?;
+            // Segments, not one polyline: plotters' bitmap backend joins a
+            // thick polyline's steep turns with spikes far out of the panel
+            // (plotters issue 549), which read as force peaks.
+            let style = colour.stroke_width(width);
+            let segments = piece
+                .windows(2)
+                .map(|w| PathElement::new(vec![w[0], w[1]], style));
+            let series = match piece.len() {
+                1 => chart.draw_series(LineSeries::new(piece.iter().copied(), style)),
+                _ => chart.draw_series(segments),
+            }
+            .map_err(e)?;
             if first {
                 series.label(l.name.clone()).legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(width))
@@ -392,4 +433,85 @@ fn panel<DB: DrawingBackend>(
         .draw()
         .map_err(e)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_velocity_set_point_is_not_drawn_as_a_force() {
+        // x: force 3 N, then velocity 5 mm/s (f_des holds 0.005 m/s), then force 2 N.
+        let records: Vec<AxesRecord> = (0..30)
+            .map(|k| {
+                let mut r = AxesRecord {
+                    t: k as f64 * 2e-3,
+                    ..AxesRecord::default()
+                };
+                (r.mode[0], r.f_des[0]) = match k {
+                    0..10 => (ModeKind::Force, 3.0),
+                    10..20 => (ModeKind::Velocity, 0.005),
+                    _ => (ModeKind::Force, 2.0),
+                };
+                r.f_act[0] = 1.0;
+                r
+            })
+            .collect();
+        let [set_point, measured] = force_lines(&records, 0);
+        let points: Vec<(f64, f64)> = set_point.pieces.concat();
+        assert_eq!(set_point.pieces.len(), 2, "broken where the velocity is");
+        assert_eq!(points.len(), 20);
+        assert!(
+            points.iter().all(|p| p.1 == 3.0 || p.1 == 2.0),
+            "{points:?}"
+        );
+        assert_eq!(measured.pieces.concat().len(), 30);
+    }
+
+    /// A force axis whose measurement jumps by ±1 N every cycle: steep
+    /// zigzags, where a thick polyline's joins used to shoot out of the panel.
+    #[test]
+    fn a_noisy_line_stays_inside_its_panel() {
+        if load_font().is_err() {
+            eprintln!("note: no font installed: skipped");
+            return;
+        }
+        let records: Vec<AxesRecord> = (0..3000)
+            .map(|k| {
+                let mut r = AxesRecord {
+                    t: k as f64 * 2e-3,
+                    ..AxesRecord::default()
+                };
+                r.mode[2] = ModeKind::Force;
+                r.f_des[2] = 5.0;
+                r.f_act[2] = 5.0 + if k % 2 == 0 { 1.0 } else { -1.0 } * (1.0 + (k % 7) as f64);
+                r
+            })
+            .collect();
+        let (w, h) = (1400u32, 60 + 320);
+        let mut pixels = vec![0u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
+            draw(&root, &records, &[2], "zigzag").expect("draw");
+            root.present().expect("present");
+        }
+        // The measured line's colour above the top of the force panel's
+        // plotting area (the title, the caption, the margin: 60 + 10 + 17 px)
+        // or below its time axis labels (the last 30 px).
+        let actual = [ACTUAL.0, ACTUAL.1, ACTUAL.2];
+        let stray: Vec<(u32, u32)> = (0..h)
+            .filter(|&y| y < 60 + 27 || y >= h - 30)
+            .flat_map(|y| (0..w / 2).map(move |x| (x, y)))
+            .filter(|&(x, y)| {
+                let i = ((y * w + x) * 3) as usize;
+                pixels[i..i + 3] == actual
+            })
+            .collect();
+        assert!(
+            stray.is_empty(),
+            "{} stray pixels, e.g. {:?}",
+            stray.len(),
+            &stray[..stray.len().min(5)]
+        );
+    }
 }

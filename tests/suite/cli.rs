@@ -111,34 +111,37 @@ fn a_rejected_program_names_the_place() {
 
 #[test]
 fn ctrl_c_halts_the_robot_and_finishes_the_trace() {
-    let program = temp("long.fprog");
-    std::fs::write(&program, LONG).unwrap();
-    let trace = temp("interrupted.mcap");
-    let child = spawn_long_run(&program, &trace, Stdio::piped());
-    std::thread::sleep(Duration::from_millis(700));
-    let kill = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
-    let start = Instant::now();
-    let out = child.wait_with_output().unwrap();
-    assert!(start.elapsed() < Duration::from_secs(20));
-    assert_eq!(
-        out.status.code(),
-        Some(130),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let t = fprog::trace::read(&trace).expect("the trace is readable");
-    assert!(t.truncated.is_none(), "{:?}", t.truncated);
-    assert_eq!(
-        t.meta(fprog::trace::meta::FINAL, "outcome"),
-        Some("interrupted")
-    );
-    assert!(t.axes.len() > 100, "{} cycles", t.axes.len());
-    assert!(t.axes.last().unwrap().t < 30000.0, "it did not stop early");
-    let _ = std::fs::remove_file(&trace);
+    // SIGTERM and SIGHUP (`timeout`, `kill`, a closed terminal) as Ctrl-C.
+    for signal in ["INT", "TERM", "HUP"] {
+        let program = temp(&format!("long-{signal}.fprog"));
+        std::fs::write(&program, LONG).unwrap();
+        let trace = temp(&format!("interrupted-{signal}.mcap"));
+        let child = spawn_long_run(&program, &trace, Stdio::piped());
+        std::thread::sleep(Duration::from_millis(700));
+        let kill = Command::new("kill")
+            .args([&format!("-{signal}"), &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(kill.success());
+        let start = Instant::now();
+        let out = child.wait_with_output().unwrap();
+        assert!(start.elapsed() < Duration::from_secs(20));
+        assert_eq!(
+            out.status.code(),
+            Some(130),
+            "SIG{signal}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let t = fprog::trace::read(&trace).expect("the trace is readable");
+        assert!(t.truncated.is_none(), "SIG{signal}: {:?}", t.truncated);
+        assert_eq!(
+            t.meta(fprog::trace::meta::FINAL, "outcome"),
+            Some("interrupted")
+        );
+        assert!(t.axes.len() > 100, "{} cycles", t.axes.len());
+        assert!(t.axes.last().unwrap().t < 30000.0, "it did not stop early");
+        let _ = std::fs::remove_file(&trace);
+    }
 }
 
 #[test]
@@ -307,4 +310,79 @@ with t {
     let t = fprog::trace::read(&trace).unwrap();
     assert!(t.axes.len() >= 5, "{} cycles", t.axes.len());
     assert!(t.axes.iter().all(|a| a.f_act.iter().all(|x| x.is_finite())));
+}
+
+#[test]
+fn trace_and_plot_refuse_bad_output_and_options_clearly() {
+    let trace = temp("bad-output.mcap");
+    let status = fprog()
+        .args(["run", "programs/fig08_second_order.fprog", "--trace"])
+        .arg(&trace)
+        .output()
+        .unwrap()
+        .status;
+    assert!(status.success());
+    let run = |args: &[&str]| {
+        let out = fprog().args(args).output().unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let path = trace.to_str().unwrap();
+    // A full disk under the summary is an error that says so, not a panic.
+    let out = fprog()
+        .args(["trace", path])
+        .stdout(std::fs::File::create("/dev/full").unwrap())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(4), "{stderr}");
+    assert!(
+        stderr.contains("error: writing output: No space left on device")
+            && !stderr.contains("panicked"),
+        "{stderr}"
+    );
+    // A channel name not in the contract is a wrong command line.
+    let (code, stderr) = run(&["trace", path, "--csv", "/fprog/nope"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stderr.contains("unknown channel `nope`"), "{stderr}");
+    // A plot into a missing directory names the cause, once.
+    let missing = temp("no/such/dir/plot.png");
+    let (code, stderr) = run(&["plot", path, "-o", missing.to_str().unwrap()]);
+    assert_eq!(code, Some(4), "{stderr}");
+    assert!(
+        stderr.contains("plot.png: cannot write it: No such file or directory")
+            && !stderr.contains("backend error")
+            && !stderr.contains("plot: plot:"),
+        "{stderr}"
+    );
+    for last in ["--last=-1", "--last=0", "--last=NaN", "--last=inf"] {
+        let (code, stderr) = run(&["plot", path, "-o", temp("last.png").to_str().unwrap(), last]);
+        assert_eq!(code, Some(2), "{last}: {stderr}");
+        assert!(
+            stderr.contains("--last takes a positive number of seconds"),
+            "{stderr}"
+        );
+    }
+}
+
+#[test]
+fn a_trace_over_the_program_itself_is_refused() {
+    let program = temp("self.fprog");
+    let source = "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\nwait 10 ms\n";
+    std::fs::write(&program, source).unwrap();
+    // The same file under another name, as a typo or tab completion makes it.
+    let other_name = program.parent().unwrap().join(".").join("self.fprog");
+    let out = fprog()
+        .arg("run")
+        .arg(&program)
+        .arg("--trace")
+        .arg(&other_name)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("is the program itself"), "{stderr}");
+    assert_eq!(std::fs::read_to_string(&program).unwrap(), source);
 }
