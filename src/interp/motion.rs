@@ -211,6 +211,9 @@ impl Interpreter<'_> {
                 m.rotation = tool.iso.rotation.to_rotation_matrix().into_inner();
             }
         }
+        // the controllers before the cycle: a fault switches its axis to
+        // position control, and its report names the controller that faulted
+        let modes = m.core.modes();
         let out = m.cycle().map_err(|e| {
             Stop::error(
                 span,
@@ -247,7 +250,7 @@ impl Interpreter<'_> {
             return Ok(());
         }
         if let Some((axis, fault)) = out.fault {
-            return Err(self.fault_error(axis, fault, span));
+            return Err(self.fault_error(axis, modes[axis], fault, span));
         }
         if saturated {
             return Err(self.saturation_error(span));
@@ -258,7 +261,7 @@ impl Interpreter<'_> {
         Ok(())
     }
 
-    fn fault_error(&self, axis: usize, fault: Fault, span: Span) -> Stop {
+    fn fault_error(&self, axis: usize, mode: ModeKind, fault: Fault, span: Span) -> Stop {
         let t = self.time();
         let task = self
             .active_task()
@@ -270,7 +273,12 @@ impl Interpreter<'_> {
         let (message, help) = match fault {
             Fault::MaxCorrection { value, limit } => (
                 format!("axis {name}{task} faulted at t = {t:.3} s: the correction reached {}, beyond max_correction {}", show(value, len), show(limit, len)),
-                "a force-controlled axis that loses contact runs after its set point: check the contact, or raise `max_correction` if so large a correction is intended",
+                match mode {
+                    ModeKind::Force | ModeKind::Impedance => "a force-controlled axis that loses contact runs after its set point: check the contact, or raise `max_correction` if so large a correction is intended",
+                    ModeKind::Distance => "a distance-controlled axis that loses its surface runs after its set point: check the distance sensor's reading, or raise `max_correction` if so large a correction is intended",
+                    ModeKind::Velocity => "a velocity-controlled axis corrects the path for as long as it runs: end it with `until` or a timeout, or raise `max_correction` if so long a travel is intended",
+                    ModeKind::Position => "the correction is held under position control: raise `max_correction` or lower the correction before the switch",
+                },
             ),
             Fault::ForceLimit { value, limit } => (
                 format!("axis {name}{task} faulted at t = {t:.3} s: the force reached {}, beyond max_force {}", show(value, force), show(limit, force)),

@@ -206,6 +206,10 @@ with press {
         "{stderr}"
     );
     assert!(stderr.contains("max_correction 20 mm"), "{stderr}");
+    assert!(
+        stderr.contains("a force-controlled axis that loses contact"),
+        "{stderr}"
+    );
     let t = fprog::trace::read(&trace).unwrap();
     let last = t.axes.last().unwrap();
     let before = &t.axes[t.axes.len() - 2];
@@ -385,4 +389,38 @@ fn a_trace_over_the_program_itself_is_refused() {
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("is the program itself"), "{stderr}");
     assert_eq!(std::fs::read_to_string(&program).unwrap(), source);
+}
+
+/// The help of a `max_correction` fault names the likely cause for the
+/// axis's controller: a velocity axis has no contact to lose.
+#[test]
+fn a_velocity_axis_beyond_max_correction_is_not_told_it_lost_contact() {
+    let program = temp("velocity-runaway.fprog");
+    std::fs::write(
+        &program,
+        "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)
+task slide in base {
+    x: velocity(100 mm/s, a_max: 1 m/s^2)
+}
+with slide {
+    wait 1 s
+}
+",
+    )
+    .unwrap();
+    let out = fprog()
+        .args(["run", program.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    assert!(
+        stderr.contains("axis x of task `slide` faulted"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("a velocity-controlled axis corrects the path"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("loses contact"), "{stderr}");
 }
