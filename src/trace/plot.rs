@@ -304,8 +304,8 @@ fn draw<DB: DrawingBackend>(
 }
 
 /// The set point and measured lines of an axis' force panel. A distance is
-/// shown in mm; a velocity set point (m/s in `f_des`) is no force and is
-/// left out.
+/// shown in mm; under velocity control (m/s in `f_des`) and position control
+/// (no set point: 0 in `f_des`) there is no force set point to draw.
 fn force_lines(records: &[AxesRecord], axis: usize) -> [Line; 2] {
     let is_distance = |r: &AxesRecord| r.mode[axis] == ModeKind::Distance;
     let shown = |v: f64, r: &AxesRecord| if is_distance(r) { v * 1e3 } else { v };
@@ -314,7 +314,13 @@ fn force_lines(records: &[AxesRecord], axis: usize) -> [Line; 2] {
             "set point f_des",
             SET_POINT,
             records,
-            |r| (r.mode[axis] != ModeKind::Velocity).then(|| shown(r.f_des[axis], r)),
+            |r| {
+                matches!(
+                    r.mode[axis],
+                    ModeKind::Force | ModeKind::Impedance | ModeKind::Distance
+                )
+                .then(|| shown(r.f_des[axis], r))
+            },
             is_distance,
         ),
         line(
@@ -441,8 +447,9 @@ mod tests {
 
     #[test]
     fn a_velocity_set_point_is_not_drawn_as_a_force() {
-        // x: force 3 N, then velocity 5 mm/s (f_des holds 0.005 m/s), then force 2 N.
-        let records: Vec<AxesRecord> = (0..30)
+        // x: force 3 N, then velocity 5 mm/s (f_des holds 0.005 m/s), then
+        // force 2 N, then position (f_des 0: no set point).
+        let records: Vec<AxesRecord> = (0..40)
             .map(|k| {
                 let mut r = AxesRecord {
                     t: k as f64 * 2e-3,
@@ -451,7 +458,8 @@ mod tests {
                 (r.mode[0], r.f_des[0]) = match k {
                     0..10 => (ModeKind::Force, 3.0),
                     10..20 => (ModeKind::Velocity, 0.005),
-                    _ => (ModeKind::Force, 2.0),
+                    20..30 => (ModeKind::Force, 2.0),
+                    _ => (ModeKind::Position, 0.0),
                 };
                 r.f_act[0] = 1.0;
                 r
@@ -465,7 +473,7 @@ mod tests {
             points.iter().all(|p| p.1 == 3.0 || p.1 == 2.0),
             "{points:?}"
         );
-        assert_eq!(measured.pieces.concat().len(), 30);
+        assert_eq!(measured.pieces.concat().len(), 40);
     }
 
     /// A force axis whose measurement jumps by ±1 N every cycle: steep
