@@ -10,7 +10,7 @@
 //!
 //! Nothing here allocates per cycle.
 
-use nalgebra::{Matrix3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
 
 use super::TargetFault;
 use crate::control::Six;
@@ -189,7 +189,7 @@ impl ArmPlant {
         // between 28 and 255 N on the arm holding position.
         let q_start = self.arm.q();
         let jacobian = self.kinematics.jacobian(&q_start);
-        let start = self.tool();
+        let start = self.tool_with(&jacobian);
         let time = (self.arm.cycles() + 1) as f64 * self.cycle;
         let contact_at = |q: &Vector6<f64>, qd: &Vector6<f64>| {
             let moved = jacobian * (q - q_start);
@@ -230,19 +230,20 @@ impl ArmPlant {
 
     /// The tool as the world sees it now.
     fn tool(&self) -> Tool {
+        self.tool_with(&self.kinematics.jacobian(&self.arm.q()))
+    }
+
+    /// The tool now, given the Jacobian at the measured joints.
+    fn tool_with(&self, jacobian: &Matrix6<f64>) -> Tool {
         let pose = self.arm.tool_pose();
+        let v = jacobian * self.arm.qd();
         Tool {
             tip: pose.translation.vector,
             z_axis: pose.rotation * Vector3::z(),
             rotation: (pose.rotation * self.start_rotation.inverse()).scaled_axis(),
-            velocity: self.tip_velocity(),
+            velocity: Vector3::new(v[0], v[1], v[2]),
             radius: self.tip_radius,
         }
-    }
-
-    fn tip_velocity(&self) -> Vector3<f64> {
-        let v = self.kinematics.jacobian(&self.arm.q()) * self.arm.qd();
-        Vector3::new(v[0], v[1], v[2])
     }
 
     /// The wrench the tool exerts on the world, in base, the torque about

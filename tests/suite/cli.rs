@@ -17,6 +17,24 @@ fn temp(name: &str) -> PathBuf {
     dir.join(name)
 }
 
+/// Writes `source` to `NAME.fprog` and runs it with `--trace NAME.mcap`;
+/// the output and the trace's path.
+fn run_traced(name: &str, source: &str) -> (std::process::Output, PathBuf) {
+    let program = temp(&format!("{name}.fprog"));
+    std::fs::write(&program, source).unwrap();
+    let trace = temp(&format!("{name}.mcap"));
+    let out = fprog()
+        .args([
+            "run",
+            program.to_str().unwrap(),
+            "--trace",
+            trace.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    (out, trace)
+}
+
 /// Starts `fprog run PROGRAM --trace TRACE` in the background.
 fn spawn_long_run(
     program: &std::path::Path,
@@ -173,9 +191,8 @@ fn a_killed_run_leaves_every_completed_chunk_readable() {
 fn a_fault_halts_the_robot_to_rest_within_its_limits() {
     // the spring is out of reach: the force axis runs after its set point
     // until max_correction, faults, and must then come to rest bumplessly
-    let program = temp("runaway.fprog");
-    std::fs::write(
-        &program,
+    let (out, trace) = run_traced(
+        "runaway",
         "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)
 world {
     spring(axis: z, at: 500 mm, stiffness: 1000 N/m)
@@ -187,18 +204,7 @@ with press {
     wait 10 s
 }
 ",
-    )
-    .unwrap();
-    let trace = temp("runaway.mcap");
-    let out = fprog()
-        .args([
-            "run",
-            program.to_str().unwrap(),
-            "--trace",
-            trace.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    );
     assert_eq!(out.status.code(), Some(3));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -236,9 +242,8 @@ with press {
 fn a_computed_overflow_is_a_runtime_error_at_its_expression() {
     // 1e308 N/m * 6 is infinite: it must stop the program where it is
     // computed, not reach the world and turn the measured force into NaN
-    let program = temp("overflow.fprog");
-    std::fs::write(
-        &program,
+    let (out, trace) = run_traced(
+        "overflow",
         "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)
 world {
     spring(axis: z, at: 0 mm, stiffness: 2260 N/m)
@@ -250,18 +255,7 @@ with press {
     wait 100 ms
 }
 ",
-    )
-    .unwrap();
-    let trace = temp("overflow.mcap");
-    let out = fprog()
-        .args([
-            "run",
-            program.to_str().unwrap(),
-            "--trace",
-            trace.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    );
     assert_eq!(out.status.code(), Some(3));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("not a finite number"), "{stderr}");
@@ -282,9 +276,8 @@ with press {
 fn an_infinite_contact_force_stops_the_run_with_the_trace_finite() {
     // every value is finite, but 1e10 N/m pressed 1e300 m deep is not: the
     // reading must not reach the trace (it lost the run to "the trace failed")
-    let program = temp("infinite_force.fprog");
-    std::fs::write(
-        &program,
+    let (out, trace) = run_traced(
+        "infinite_force",
         "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)
 world { spring(axis: z, at: 0 mm, stiffness: 1e10 N/m) }
 task t in base { z: velocity(0 m/s) }
@@ -295,18 +288,7 @@ with t {
     wait 100 ms
 }
 ",
-    )
-    .unwrap();
-    let trace = temp("infinite_force.mcap");
-    let out = fprog()
-        .args([
-            "run",
-            program.to_str().unwrap(),
-            "--trace",
-            trace.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    );
     assert_eq!(out.status.code(), Some(3));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("the simulation diverged"), "{stderr}");
@@ -395,9 +377,8 @@ fn a_trace_over_the_program_itself_is_refused() {
 /// axis's controller: a velocity axis has no contact to lose.
 #[test]
 fn a_velocity_axis_beyond_max_correction_is_not_told_it_lost_contact() {
-    let program = temp("velocity-runaway.fprog");
-    std::fs::write(
-        &program,
+    let (out, _) = run_traced(
+        "velocity-runaway",
         "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)
 task slide in base {
     x: velocity(100 mm/s, a_max: 1 m/s^2)
@@ -406,12 +387,7 @@ with slide {
     wait 1 s
 }
 ",
-    )
-    .unwrap();
-    let out = fprog()
-        .args(["run", program.to_str().unwrap()])
-        .output()
-        .unwrap();
+    );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(3), "{stderr}");
     assert!(

@@ -6,31 +6,11 @@
 //! the program runs that overflow stop it at the expression. The checker
 //! refuses a load beyond the rated 15 kg and a sphere tip larger than the tool.
 
+use crate::common::run_failing;
 use fprog::check::{check_source, Options};
-use fprog::interp::{run_checked, Failure, RunOptions};
 use fprog::robot::manutec::{home, Kinematics};
 use fprog::trace::Trace;
 use nalgebra::Vector6;
-
-/// Runs a program that must stop at run time; its trace and the message.
-fn run_failing(program: &str) -> (Trace, String, usize) {
-    let checked = check_source("test.fprog", program, &Options::default())
-        .unwrap_or_else(|r| panic!("rejected: {:?}", r.diags));
-    let mut trace = Trace::default();
-    let result = run_checked(
-        &checked,
-        &RunOptions::default(),
-        &mut trace,
-        &mut Vec::new(),
-    );
-    match result {
-        Err(Failure::Runtime { diag, sources, .. }) => {
-            let line = sources.line_col(diag.span).0;
-            (trace, diag.message.clone(), line)
-        }
-        other => panic!("expected a runtime error, got {other:?}"),
-    }
-}
 
 /// The largest change of any joint set point over the trace from `q` (rad).
 fn largest_departure(trace: &Trace, q: &Vector6<f64>) -> f64 {
@@ -148,16 +128,7 @@ fn a_line_through_the_wrist_singularity_in_its_plane_runs() {
 move lin to base * trans(167.1 mm, 0 mm, 2060.4 mm) * rot_y(10 deg) speed 100 mm/s
 "
     );
-    let checked = check_source("test.fprog", &program, &Options::default())
-        .unwrap_or_else(|r| panic!("rejected: {:?}", r.diags));
-    let mut trace = Trace::default();
-    run_checked(
-        &checked,
-        &RunOptions::default(),
-        &mut trace,
-        &mut Vec::new(),
-    )
-    .expect("runs");
+    let (trace, _) = crate::common::run_ok(&program);
     let last = trace.joints.last().expect("ran").q_des;
     assert!(last[3].abs() < 1e-9 && last[5].abs() < 1e-9, "{last:?}");
     assert!((last[4] + 20f64.to_radians()).abs() < 1e-3, "{last:?}");

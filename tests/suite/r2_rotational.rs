@@ -5,9 +5,7 @@
 //! against its closed form; the tool's orientation is taken from the
 //! measured joints through the forward kinematics.
 
-use fprog::check::{check_source, Options};
 use fprog::control::ModeKind;
-use fprog::interp::{run_checked, RunOptions};
 use fprog::sim::manutec::ArmParams;
 use fprog::trace::Trace;
 use nalgebra::{Isometry3, UnitQuaternion, Vector3, Vector6};
@@ -17,14 +15,7 @@ const RX: usize = 3;
 const RZ: usize = 5;
 
 fn run(program: &str) -> Trace {
-    let checked = check_source("test.fprog", program, &Options::default())
-        .unwrap_or_else(|r| panic!("rejected: {:?}", r.diags));
-    let mut trace = Trace::default();
-    let mut out = Vec::new();
-    if let Err(e) = run_checked(&checked, &RunOptions::default(), &mut trace, &mut out) {
-        panic!("run failed: {e:?}\n{}", String::from_utf8_lossy(&out));
-    }
-    trace
+    crate::common::run_ok(program).0
 }
 
 /// The tool pose of every cycle from the measured joints: (t, pose).

@@ -4,30 +4,14 @@
 //! noise, and is absent without it; a progressive (Hertz-like) plane holds
 //! the force set point.
 
-use fprog::check::{check_source, Options};
 use fprog::control::ModeKind;
-use fprog::interp::{run_checked, RunOptions};
 use fprog::trace::Trace;
 
 const Z: usize = 2;
 
 /// Checks and runs a program; panics with its output on a failure.
-pub fn run(program: &str) -> Trace {
-    run_with_output(program).0
-}
-
-/// Checks and runs a program; its trace and what it printed.
-pub fn run_with_output(program: &str) -> (Trace, String) {
-    let checked = check_source("test.fprog", program, &Options::default())
-        .unwrap_or_else(|r| panic!("rejected: {:?}", r.diags));
-    let mut trace = Trace::default();
-    let mut out = Vec::new();
-    let result = run_checked(&checked, &RunOptions::default(), &mut trace, &mut out);
-    let text = String::from_utf8_lossy(&out).to_string();
-    if let Err(e) = result {
-        panic!("run failed: {e:?}\n{text}");
-    }
-    (trace, text)
+fn run(program: &str) -> Trace {
+    crate::common::run_ok(program).0
 }
 
 /// The grinding press of the spec's example on a plane with this extra text
@@ -149,7 +133,7 @@ fn a_progressive_plane_holds_the_set_point() {
             "stiffness: 2260 N/m, exponent",
         )
         + "print(\"tip_z_mm\", pos.z / 1 mm)\n";
-    let (trace, text) = run_with_output(&program);
+    let (trace, text) = crate::common::run_ok(&program);
     let settled = settled_force(&trace);
     let mean = settled.iter().map(|(_, f)| f).sum::<f64>() / settled.len() as f64;
     let depth_mm = 2.0 * (10.0f64 / 4.52).powf(1.0 / 1.5);
@@ -203,21 +187,8 @@ world {{
 {line}
 "
         );
-        let checked = check_source("test.fprog", &program, &Options::default())
-            .unwrap_or_else(|r| panic!("rejected: {:?}", r.diags));
-        let mut trace = Trace::default();
-        let result = run_checked(
-            &checked,
-            &RunOptions::default(),
-            &mut trace,
-            &mut Vec::new(),
-        );
-        match result {
-            Err(fprog::interp::Failure::Runtime { diag, .. }) => {
-                assert!(diag.message.contains(message), "{line}: {}", diag.message)
-            }
-            other => panic!("{line}: {other:?}"),
-        }
+        let (_, got, _) = crate::common::run_failing(&program);
+        assert!(got.contains(message), "{line}: {got}");
     }
 }
 

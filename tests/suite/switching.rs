@@ -271,14 +271,8 @@ fn a_controller_cannot_raise_the_acceleration_above_the_robots() {
     use fprog::control::{Axis, AxisDefaults, AxisInput};
     // a robot of 1 m/s^2 on the axis; the controller asks for 1000 m/s^2
     let defaults = AxisDefaults {
-        v_max: 1.0,
         a_max: 1.0,
-        max_correction: 0.05,
-        max_force: 1000.0,
-        servo_omega: 50.0,
-        servo_zeta: 0.75,
-        sensor_delay: 0.0,
-        sensor_bandwidth: None,
+        ..common::BARE_AXIS
     };
     let mut axis = Axis::new(T, defaults);
     axis.switch(&ControllerSpec {
@@ -341,21 +335,11 @@ fn the_simulation_refuses_a_dead_time_beyond_a_second_and_an_overflowing_plant()
 
 #[test]
 fn a_control_law_that_computes_nan_faults_instead_of_moving_by_nan() {
-    use fprog::control::{Axis, AxisDefaults, AxisInput, Law};
+    use fprog::control::{Axis, AxisInput, Law};
     // k_rel k_s = 1e308 * 1e308 is infinite, times the correction 0 is NaN
     // (Fig. 12's stiffness term of the P baseline): every parameter alone is
     // valid, the increment is not a number
-    let defaults = AxisDefaults {
-        v_max: 1.0,
-        a_max: 1000.0,
-        max_correction: 0.05,
-        max_force: 1000.0,
-        servo_omega: 50.0,
-        servo_zeta: 0.75,
-        sensor_delay: 0.0,
-        sensor_bandwidth: None,
-    };
-    let mut axis = Axis::new(T, defaults);
+    let mut axis = Axis::new(T, common::BARE_AXIS);
     axis.switch(&ControllerSpec::new(Mode::Impedance {
         k_rel: 1e308,
         f_des: 0.0,
@@ -380,20 +364,10 @@ fn a_control_law_that_computes_nan_faults_instead_of_moving_by_nan() {
 
 #[test]
 fn a_fault_stops_the_axis_even_under_a_vanishing_a_max() {
-    use fprog::control::{Axis, AxisDefaults, AxisInput};
+    use fprog::control::{Axis, AxisInput};
     // at 0.1 m/s, a_max = 1e-300 m/s^2 is lost to rounding: a halt at that
     // rate never slows the axis, which ran 1 m past its 50 mm bound
-    let defaults = AxisDefaults {
-        v_max: 1.0,
-        a_max: 1000.0,
-        max_correction: 0.05,
-        max_force: 1000.0,
-        servo_omega: 50.0,
-        servo_zeta: 0.75,
-        sensor_delay: 0.0,
-        sensor_bandwidth: None,
-    };
-    let mut axis = Axis::new(T, defaults);
+    let mut axis = Axis::new(T, common::BARE_AXIS);
     let v0 = 0.1;
     axis.switch(&ControllerSpec::new(Mode::Velocity { v: v0 }))
         .expect("valid spec");

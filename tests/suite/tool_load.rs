@@ -4,47 +4,9 @@
 //! read from the trace's `/fprog/wrench` samples (the wrench the program
 //! sees, in base at the tool tip).
 
-use std::path::Path;
-
-use fprog::check::{check_source, Options};
-use fprog::interp::{run_checked, Failure, RunOptions};
 use fprog::trace::Trace;
 
-/// The outcome of a run: the trace, what it printed, the runtime error.
-struct Run {
-    trace: Trace,
-    printed: String,
-    error: Option<String>,
-}
-
-fn run(program: &str) -> Run {
-    let options = Options {
-        stdlib: Path::new(env!("CARGO_MANIFEST_DIR")).join("stdlib"),
-    };
-    let checked = check_source("test.fprog", program, &options)
-        .unwrap_or_else(|r| panic!("rejected: {:?}", r.diags));
-    let mut trace = Trace::default();
-    let mut out = Vec::new();
-    let result = run_checked(
-        &checked,
-        &RunOptions {
-            check: options.clone(),
-            seed: None,
-        },
-        &mut trace,
-        &mut out,
-    );
-    let error = match result {
-        Ok(_) => None,
-        Err(Failure::Runtime { diag, .. }) => Some(diag.message.clone()),
-        Err(Failure::Rejected(r)) => panic!("rejected: {:?}", r.diags),
-    };
-    Run {
-        trace,
-        printed: String::from_utf8(out).expect("utf-8"),
-        error,
-    }
-}
+use crate::common::run_source as run;
 
 /// The last sensor sample: force and torque in base.
 fn last_wrench(trace: &Trace) -> ([f64; 3], [f64; 3]) {
@@ -216,7 +178,7 @@ fn pressing(zero: &str) -> String {
 fn zero_is_refused_in_contact_unless_forced() {
     let refused = run(&pressing("zero ft over 200 ms"));
     print!("{}", refused.printed);
-    let message = refused.error.expect("zero refused");
+    let (message, _) = refused.error.expect("zero refused");
     println!("{message}");
     assert!(
         message.contains("refused") && message.contains("contact"),
@@ -252,7 +214,7 @@ fn zero_over_an_absurd_window_is_refused() {
         "",
         "let w = 1e20 s\nmove ptp to home\nzero ft over w\n",
     ));
-    let message = r.error.expect("refused");
+    let (message, _) = r.error.expect("refused");
     assert!(
         message.contains("must be positive and at most 60 s"),
         "{message}"
@@ -269,7 +231,7 @@ fn zero_is_refused_when_the_force_is_not_steady() {
         move ptp to home\nmove ptp to surface * trans(0 mm, 0 mm, -1 mm)\n\
         with approach {\n    zero ft over 200 ms\n}\n";
     let r = run(&program("", ", contact_threshold: 4 N", body));
-    let message = r.error.expect("refused");
+    let (message, _) = r.error.expect("refused");
     println!("{message}");
     assert!(message.contains("the force varies by"), "{message}");
     // the robot was halted: the correction ends at rest
@@ -308,7 +270,7 @@ fn a_computed_negative_tool_mass_stops_the_run() {
         "{ARM}robot = manutec_r2(cycle: 2 ms)\nlet m = 1 kg\nm = m - 3 kg\n{SENSOR}, tool_mass: m)\nmove ptp to home\n"
     );
     let r = run(&program);
-    let message = r.error.expect("refused");
+    let (message, _) = r.error.expect("refused");
     assert!(message.contains("the mass 0 or more"), "{message}");
     assert!(r.trace.axes.is_empty(), "the robot never moved");
 }

@@ -9,6 +9,19 @@ use fprog::interp::lockstep::Lockstep;
 use fprog::sim::world::{ContactLaw, Object, Shape, Vibration, World};
 use fprog::target::sim::{ForceSensorSpec, RobotConfig, Sim, SimConfig};
 
+/// The decoupled robot's axis defaults (1 m/s, 1000 m/s², 50 mm, 1000 N,
+/// the paper's 50/s and 0.75 servo) with an ideal sensor.
+pub const BARE_AXIS: AxisDefaults = AxisDefaults {
+    v_max: 1.0,
+    a_max: 1000.0,
+    max_correction: 0.05,
+    max_force: 1000.0,
+    servo_omega: 50.0,
+    servo_zeta: 0.75,
+    sensor_delay: 0.0,
+    sensor_bandwidth: None,
+};
+
 /// The predictive second-order force controller with k_s = 1000 N/m.
 pub fn force_spec(f_des: f64) -> ControllerSpec {
     ControllerSpec::new(Mode::Force {
@@ -58,14 +71,9 @@ pub fn six_axis_force_task() -> Lockstep<Sim> {
         seed: 7,
     };
     let defaults = AxisDefaults {
-        v_max: 1.0,
-        a_max: 1000.0,
-        max_correction: 0.05,
-        max_force: 1000.0,
-        servo_omega: 50.0,
-        servo_zeta: 0.75,
         sensor_delay: 0.010,
         sensor_bandwidth: Some(120.0),
+        ..BARE_AXIS
     };
     let mut ls = Lockstep::new(
         TaskCore::new(0.002, |_| defaults),
@@ -205,4 +213,51 @@ pub fn run_program(path: &std::path::Path) -> fprog::trace::Trace {
 /// A path below the crate's root.
 pub fn source(relative: &str) -> std::path::PathBuf {
     std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(relative)
+}
+
+/// A program checked and run from its source: its trace, what it printed,
+/// and the runtime error it stopped with (message, line), if any.
+pub struct SourceRun {
+    pub trace: fprog::trace::Trace,
+    pub printed: String,
+    pub error: Option<(String, usize)>,
+}
+
+/// Checks and runs `program` (panics if the checker rejects it).
+pub fn run_source(program: &str) -> SourceRun {
+    use fprog::interp::Failure;
+    let checked = fprog::check::check_source("test.fprog", program, &Default::default())
+        .unwrap_or_else(|r| panic!("rejected: {:?}", r.diags));
+    let mut trace = fprog::trace::Trace::default();
+    let mut out = Vec::new();
+    let result = fprog::interp::run_checked(&checked, &Default::default(), &mut trace, &mut out);
+    let error = match result {
+        Ok(_) => None,
+        Err(Failure::Runtime { diag, sources, .. }) => {
+            Some((diag.message.clone(), sources.line_col(diag.span).0))
+        }
+        Err(other) => panic!("{other:?}"),
+    };
+    SourceRun {
+        trace,
+        printed: String::from_utf8(out).expect("utf-8"),
+        error,
+    }
+}
+
+/// Runs a program that must finish: its trace and what it printed.
+pub fn run_ok(program: &str) -> (fprog::trace::Trace, String) {
+    let run = run_source(program);
+    if let Some((message, line)) = &run.error {
+        panic!("run failed at line {line}: {message}\n{}", run.printed);
+    }
+    (run.trace, run.printed)
+}
+
+/// Runs a program that must stop at run time: its trace, the message and
+/// the line it stopped at.
+pub fn run_failing(program: &str) -> (fprog::trace::Trace, String, usize) {
+    let run = run_source(program);
+    let (message, line) = run.error.expect("a runtime error");
+    (run.trace, message, line)
 }
