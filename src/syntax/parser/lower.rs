@@ -86,26 +86,32 @@ fn parts(pair: Pair<'_, Rule>) -> impl Iterator<Item = Pair<'_, Rule>> {
     meaningful(pair.into_inner())
 }
 
+/// The pairs that carry meaning among some children, in source order.
+type Children<'i> = std::iter::Filter<Pairs<'i, Rule>, fn(&Pair<'i, Rule>) -> bool>;
+
 /// The pairs that carry meaning among `pairs` (punctuation rules dropped).
-fn meaningful(pairs: Pairs<'_, Rule>) -> impl Iterator<Item = Pair<'_, Rule>> {
-    pairs.filter(|p| {
-        !matches!(
-            p.as_rule(),
-            Rule::dot
-                | Rule::comma
-                | Rule::colon
-                | Rule::lparen
-                | Rule::rparen
-                | Rule::lbrace
-                | Rule::rbrace
-                | Rule::task_lbrace
-                | Rule::switch_dot
-                | Rule::assign_eq
-                | Rule::range_dots
-                | Rule::stmt_end
-                | Rule::EOI
-        )
-    })
+fn meaningful(pairs: Pairs<'_, Rule>) -> Children<'_> {
+    pairs.filter(is_meaningful as fn(&Pair<'_, Rule>) -> bool)
+}
+
+/// Whether a pair carries meaning (is not punctuation).
+fn is_meaningful(p: &Pair<'_, Rule>) -> bool {
+    !matches!(
+        p.as_rule(),
+        Rule::dot
+            | Rule::comma
+            | Rule::colon
+            | Rule::lparen
+            | Rule::rparen
+            | Rule::lbrace
+            | Rule::rbrace
+            | Rule::task_lbrace
+            | Rule::switch_dot
+            | Rule::assign_eq
+            | Rule::range_dots
+            | Rule::stmt_end
+            | Rule::EOI
+    )
 }
 
 fn is_comparison(rule: Rule) -> bool {
@@ -186,251 +192,7 @@ impl Lower {
         let first = children.clone().next()?;
         self.exact(&first);
         let last = children.clone().next_back();
-        let rule = whole.as_rule();
-        let mut it = meaningful(children);
-        let mut next = || it.next();
-        let kind = match rule {
-            Rule::use_stmt => StmtKind::Use {
-                path: std::iter::from_fn(&mut next)
-                    .filter(|p| p.as_rule() == Rule::ident)
-                    .map(|p| self.ident(p))
-                    .collect(),
-            },
-            Rule::robot_decl => {
-                next()?;
-                let value = self.expr(next()?);
-                StmtKind::Robot {
-                    call: self.call_of(
-                        value,
-                        "a robot",
-                        "decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)",
-                    )?,
-                }
-            }
-            Rule::sensor_decl => {
-                next()?;
-                let name = self.ident(next()?);
-                let value = self.expr(next()?);
-                StmtKind::Sensor {
-                    name,
-                    call: self.call_of(value, "a sensor", "force_torque(period: 7 ms)")?,
-                }
-            }
-            Rule::world_decl => {
-                next()?;
-                StmtKind::World {
-                    objects: std::iter::from_fn(&mut next)
-                        .filter(|p| p.as_rule() == Rule::world_obj)
-                        .filter_map(|p| self.world_object(p))
-                        .collect(),
-                }
-            }
-            Rule::frame_decl => {
-                next()?;
-                StmtKind::Frame {
-                    name: self.ident(next()?),
-                    value: self.expr(next()?),
-                }
-            }
-            Rule::task_decl => {
-                next()?;
-                let name = self.ident(next()?);
-                next()?;
-                let frame = self.expr(next()?);
-                let axes = std::iter::from_fn(&mut next)
-                    .filter(|p| p.as_rule() == Rule::axis_decl)
-                    .map(|p| self.axis(p))
-                    .collect();
-                StmtKind::Task { name, frame, axes }
-            }
-            Rule::fn_decl => {
-                next()?;
-                let name = self.ident(next()?);
-                let mut params = Vec::new();
-                let mut body = None;
-                for p in std::iter::from_fn(&mut next) {
-                    match p.as_rule() {
-                        Rule::ident => params.push(self.ident(p)),
-                        Rule::block => body = Some(self.block(p)),
-                        _ => {}
-                    }
-                }
-                StmtKind::Fn {
-                    name,
-                    params,
-                    body: body?,
-                }
-            }
-            Rule::let_stmt => {
-                next()?;
-                StmtKind::Let {
-                    name: self.ident(next()?),
-                    value: self.expr(next()?),
-                }
-            }
-            Rule::if_stmt => {
-                next()?;
-                let cond = self.expr(next()?);
-                let then = self.block(next()?);
-                let otherwise = match (next(), next()) {
-                    (Some(_else), Some(p)) if p.as_rule() == Rule::block => Some(self.block(p)),
-                    (Some(_else), Some(p)) => {
-                        let inner = self.stmt(p)?;
-                        Some(Block {
-                            span: inner.span,
-                            stmts: vec![inner],
-                        })
-                    }
-                    _ => None,
-                };
-                StmtKind::If {
-                    cond,
-                    then,
-                    otherwise,
-                }
-            }
-            Rule::while_stmt => {
-                next()?;
-                StmtKind::While {
-                    cond: self.expr(next()?),
-                    body: self.block(next()?),
-                }
-            }
-            Rule::repeat_stmt => {
-                next()?;
-                StmtKind::Repeat {
-                    count: self.expr(next()?),
-                    body: self.block(next()?),
-                }
-            }
-            Rule::for_stmt => {
-                next()?;
-                let var = self.ident(next()?);
-                next()?;
-                StmtKind::For {
-                    var,
-                    start: self.expr(next()?),
-                    end: self.expr(next()?),
-                    body: self.block(next()?),
-                }
-            }
-            Rule::with_stmt => {
-                next()?;
-                StmtKind::With {
-                    task: self.ident(next()?),
-                    body: self.block(next()?),
-                }
-            }
-            Rule::switch_stmt => {
-                next()?;
-                let task = self.ident(next()?);
-                let axis = self.ident(next()?);
-                next()?;
-                StmtKind::Switch {
-                    task,
-                    axis,
-                    controller: self.expr(next()?),
-                }
-            }
-            Rule::move_stmt => {
-                next()?;
-                let kind_pair = next()?;
-                let kind_span = self.exact(&kind_pair);
-                let kind = if kind_pair.as_str() == "ptp" {
-                    MoveKind::Ptp
-                } else {
-                    MoveKind::Lin
-                };
-                next()?;
-                let target = self.expr(next()?);
-                let mut clauses: [Option<(Span, Expr)>; 3] = [None, None, None];
-                for clause in std::iter::from_fn(&mut next) {
-                    self.move_clause(clause, &mut clauses);
-                }
-                let [speed, accel, until] = clauses.map(|c| c.map(|(_, e)| e));
-                StmtKind::Move {
-                    kind,
-                    kind_span,
-                    target,
-                    speed,
-                    accel,
-                    until,
-                }
-            }
-            Rule::wait_until_stmt => {
-                next()?;
-                next()?;
-                let cond = self.expr(next()?);
-                let mut timeout = None;
-                let mut otherwise = None;
-                while let Some(p) = next() {
-                    match p.as_rule() {
-                        Rule::kw_timeout => timeout = Some(self.expr(next()?)),
-                        Rule::block => otherwise = Some(self.block(p)),
-                        _ => {}
-                    }
-                }
-                StmtKind::WaitUntil {
-                    cond,
-                    timeout,
-                    otherwise,
-                }
-            }
-            Rule::wait_stmt => {
-                next()?;
-                StmtKind::Wait {
-                    duration: self.expr(next()?),
-                }
-            }
-            Rule::zero_stmt => {
-                next()?;
-                let sensor = self.ident(next()?);
-                let mut window = None;
-                let mut forced = false;
-                while let Some(p) = next() {
-                    match p.as_rule() {
-                        Rule::kw_over => window = Some(self.expr(next()?)),
-                        Rule::kw_forced => {
-                            self.exact(&p);
-                            forced = true;
-                        }
-                        _ => {}
-                    }
-                }
-                StmtKind::Zero {
-                    sensor,
-                    window,
-                    forced,
-                }
-            }
-            Rule::break_stmt => StmtKind::Break,
-            Rule::continue_stmt => StmtKind::Continue,
-            Rule::return_stmt => {
-                next()?;
-                StmtKind::Return {
-                    value: next().map(|p| self.expr(p)),
-                }
-            }
-            Rule::assign_stmt => {
-                let mut target = Vec::new();
-                let mut value = None;
-                for p in std::iter::from_fn(&mut next) {
-                    match p.as_rule() {
-                        Rule::ident => target.push(self.ident(p)),
-                        Rule::expr => value = Some(self.expr(p)),
-                        _ => {}
-                    }
-                }
-                StmtKind::Assign {
-                    target,
-                    value: value?,
-                }
-            }
-            Rule::expr_stmt => StmtKind::Expr {
-                expr: self.expr(next()?),
-            },
-            _ => return None,
-        };
+        let kind = self.stmt_kind(whole.as_rule(), &mut meaningful(children))?;
         // `task ... { }` and `world { }` end in their own `}`.
         if let Some(close) = last {
             if close.as_rule() == Rule::rbrace {
@@ -440,6 +202,316 @@ impl Lower {
         Some(Stmt {
             kind,
             span: self.so_far(&whole),
+        })
+    }
+
+    /// The statement of rule `rule` from its children, one function per
+    /// kind; `None` for a rule that is not a statement or a pair too broken
+    /// to build.
+    fn stmt_kind(&self, rule: Rule, it: &mut Children<'_>) -> Option<StmtKind> {
+        match rule {
+            Rule::use_stmt => Some(self.use_stmt(it)),
+            Rule::robot_decl => self.robot_decl(it),
+            Rule::sensor_decl => self.sensor_decl(it),
+            Rule::world_decl => self.world_decl(it),
+            Rule::frame_decl => self.frame_decl(it),
+            Rule::task_decl => self.task_decl(it),
+            Rule::fn_decl => self.fn_decl(it),
+            Rule::let_stmt => self.let_stmt(it),
+            Rule::if_stmt => self.if_stmt(it),
+            Rule::while_stmt => self.while_stmt(it),
+            Rule::repeat_stmt => self.repeat_stmt(it),
+            Rule::for_stmt => self.for_stmt(it),
+            Rule::with_stmt => self.with_stmt(it),
+            Rule::switch_stmt => self.switch_stmt(it),
+            Rule::move_stmt => self.move_stmt(it),
+            Rule::wait_until_stmt => self.wait_until_stmt(it),
+            Rule::wait_stmt => self.wait_stmt(it),
+            Rule::zero_stmt => self.zero_stmt(it),
+            Rule::break_stmt => Some(StmtKind::Break),
+            Rule::continue_stmt => Some(StmtKind::Continue),
+            Rule::return_stmt => self.return_stmt(it),
+            Rule::assign_stmt => self.assign_stmt(it),
+            Rule::expr_stmt => Some(StmtKind::Expr {
+                expr: self.expr(it.next()?),
+            }),
+            _ => None,
+        }
+    }
+
+    /// `use a.b.c`.
+    fn use_stmt(&self, it: &mut Children<'_>) -> StmtKind {
+        StmtKind::Use {
+            path: it
+                .filter(|p| p.as_rule() == Rule::ident)
+                .map(|p| self.ident(p))
+                .collect(),
+        }
+    }
+
+    /// `robot = decoupled(...)`.
+    fn robot_decl(&self, it: &mut Children<'_>) -> Option<StmtKind> {
+        it.next()?;
+        let value = self.expr(it.next()?);
+        Some(StmtKind::Robot {
+            call: self.call_of(
+                value,
+                "a robot",
+                "decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)",
+            )?,
+        })
+    }
+
+    /// `sensor name = force_torque(...)`.
+    fn sensor_decl(&self, it: &mut Children<'_>) -> Option<StmtKind> {
+        it.next()?;
+        let name = self.ident(it.next()?);
+        let value = self.expr(it.next()?);
+        Some(StmtKind::Sensor {
+            name,
+            call: self.call_of(value, "a sensor", "force_torque(period: 7 ms)")?,
+        })
+    }
+
+    /// `world { object, ... }`.
+    fn world_decl(&self, it: &mut Children<'_>) -> Option<StmtKind> {
+        it.next()?;
+        Some(StmtKind::World {
+            objects: it
+                .filter(|p| p.as_rule() == Rule::world_obj)
+                .filter_map(|p| self.world_object(p))
+                .collect(),
+        })
+    }
+
+    /// `frame name = value`.
+    fn frame_decl(&self, it: &mut Children<'_>) -> Option<StmtKind> {
+        it.next()?;
+        Some(StmtKind::Frame {
+            name: self.ident(it.next()?),
+            value: self.expr(it.next()?),
+        })
+    }
+
+    /// `task name in frame { axis: controller, ... }`.
+    fn task_decl(&self, it: &mut Children<'_>) -> Option<StmtKind> {
+        it.next()?;
+        let name = self.ident(it.next()?);
+        it.next()?;
+        let frame = self.expr(it.next()?);
+        let axes = it
+            .filter(|p| p.as_rule() == Rule::axis_decl)
+            .map(|p| self.axis(p))
+            .collect();
+        Some(StmtKind::Task { name, frame, axes })
+    }
+
+    /// `fn name(params) { body }`.
+    fn fn_decl(&self, it: &mut Children<'_>) -> Option<StmtKind> {
+        it.next()?;
+        let name = self.ident(it.next()?);
+        let mut params = Vec::new();
+        let mut body = None;
+        for p in it {
+            match p.as_rule() {
+                Rule::ident => params.push(self.ident(p)),
+                Rule::block => body = Some(self.block(p)),
+                _ => {}
+            }
+        }
+        Some(StmtKind::Fn {
+            name,
+            params,
+            body: body?,
+        })
+    }
+
+    /// `let name = value`.
+    fn let_stmt(&self, it: &mut Children<'_>) -> Option<StmtKind> {
+        it.next()?;
+        Some(StmtKind::Let {
+            name: self.ident(it.next()?),
+            value: self.expr(it.next()?),
+        })
+    }
+
+    /// `if cond { } else { }`, the `else` branch a block or another `if`.
+    fn if_stmt(&self, it: &mut Children<'_>) -> Option<StmtKind> {
+        it.next()?;
+        let cond = self.expr(it.next()?);
+        let then = self.block(it.next()?);
+        let otherwise = match (it.next(), it.next()) {
+            (Some(_else), Some(p)) if p.as_rule() == Rule::block => Some(self.block(p)),
+            (Some(_else), Some(p)) => {
+                let inner = self.stmt(p)?;
+                Some(Block {
+                    span: inner.span,
+                    stmts: vec![inner],
+                })
+            }
+            _ => None,
+        };
+        Some(StmtKind::If {
+            cond,
+            then,
+            otherwise,
+        })
+    }
+
+    /// `while cond { body }`.
+    fn while_stmt(&self, it: &mut Children<'_>) -> Option<StmtKind> {
+        it.next()?;
+        Some(StmtKind::While {
+            cond: self.expr(it.next()?),
+            body: self.block(it.next()?),
+        })
+    }
+
+    /// `repeat count { body }`.
+    fn repeat_stmt(&self, it: &mut Children<'_>) -> Option<StmtKind> {
+        it.next()?;
+        Some(StmtKind::Repeat {
+            count: self.expr(it.next()?),
+            body: self.block(it.next()?),
+        })
+    }
+
+    /// `for var in start..end { body }`.
+    fn for_stmt(&self, it: &mut Children<'_>) -> Option<StmtKind> {
+        it.next()?;
+        let var = self.ident(it.next()?);
+        it.next()?;
+        Some(StmtKind::For {
+            var,
+            start: self.expr(it.next()?),
+            end: self.expr(it.next()?),
+            body: self.block(it.next()?),
+        })
+    }
+
+    /// `with task { body }`.
+    fn with_stmt(&self, it: &mut Children<'_>) -> Option<StmtKind> {
+        it.next()?;
+        Some(StmtKind::With {
+            task: self.ident(it.next()?),
+            body: self.block(it.next()?),
+        })
+    }
+
+    /// `switch task.axis to controller`.
+    fn switch_stmt(&self, it: &mut Children<'_>) -> Option<StmtKind> {
+        it.next()?;
+        let task = self.ident(it.next()?);
+        let axis = self.ident(it.next()?);
+        it.next()?;
+        Some(StmtKind::Switch {
+            task,
+            axis,
+            controller: self.expr(it.next()?),
+        })
+    }
+
+    /// `move ptp|lin to target` with optional `speed`, `accel`, `until`.
+    fn move_stmt(&self, it: &mut Children<'_>) -> Option<StmtKind> {
+        it.next()?;
+        let kind_pair = it.next()?;
+        let kind_span = self.exact(&kind_pair);
+        let kind = if kind_pair.as_str() == "ptp" {
+            MoveKind::Ptp
+        } else {
+            MoveKind::Lin
+        };
+        it.next()?;
+        let target = self.expr(it.next()?);
+        let mut clauses: [Option<(Span, Expr)>; 3] = [None, None, None];
+        for clause in it {
+            self.move_clause(clause, &mut clauses);
+        }
+        let [speed, accel, until] = clauses.map(|c| c.map(|(_, e)| e));
+        Some(StmtKind::Move {
+            kind,
+            kind_span,
+            target,
+            speed,
+            accel,
+            until,
+        })
+    }
+
+    /// `wait until cond` with optional `timeout t { otherwise }`.
+    fn wait_until_stmt(&self, it: &mut Children<'_>) -> Option<StmtKind> {
+        it.next()?;
+        it.next()?;
+        let cond = self.expr(it.next()?);
+        let mut timeout = None;
+        let mut otherwise = None;
+        while let Some(p) = it.next() {
+            match p.as_rule() {
+                Rule::kw_timeout => timeout = Some(self.expr(it.next()?)),
+                Rule::block => otherwise = Some(self.block(p)),
+                _ => {}
+            }
+        }
+        Some(StmtKind::WaitUntil {
+            cond,
+            timeout,
+            otherwise,
+        })
+    }
+
+    /// `wait duration`.
+    fn wait_stmt(&self, it: &mut Children<'_>) -> Option<StmtKind> {
+        it.next()?;
+        Some(StmtKind::Wait {
+            duration: self.expr(it.next()?),
+        })
+    }
+
+    /// `zero sensor` with optional `over window` and `forced`.
+    fn zero_stmt(&self, it: &mut Children<'_>) -> Option<StmtKind> {
+        it.next()?;
+        let sensor = self.ident(it.next()?);
+        let mut window = None;
+        let mut forced = false;
+        while let Some(p) = it.next() {
+            match p.as_rule() {
+                Rule::kw_over => window = Some(self.expr(it.next()?)),
+                Rule::kw_forced => {
+                    self.exact(&p);
+                    forced = true;
+                }
+                _ => {}
+            }
+        }
+        Some(StmtKind::Zero {
+            sensor,
+            window,
+            forced,
+        })
+    }
+
+    /// `return` with an optional value.
+    fn return_stmt(&self, it: &mut Children<'_>) -> Option<StmtKind> {
+        it.next()?;
+        Some(StmtKind::Return {
+            value: it.next().map(|p| self.expr(p)),
+        })
+    }
+
+    /// `a.b.c = value`.
+    fn assign_stmt(&self, it: &mut Children<'_>) -> Option<StmtKind> {
+        let mut target = Vec::new();
+        let mut value = None;
+        for p in it {
+            match p.as_rule() {
+                Rule::ident => target.push(self.ident(p)),
+                Rule::expr => value = Some(self.expr(p)),
+                _ => {}
+            }
+        }
+        Some(StmtKind::Assign {
+            target,
+            value: value?,
         })
     }
 
