@@ -4,16 +4,16 @@
 
 use std::mem;
 
-use super::builtins::{self, Range, Signature};
+use super::builtins::{self, Signature};
 use super::context::{
     Active, AxisInfo, Ctx, FnInfo, Item, RobotInfo, SensorInfo, TaskInfo, TaskRef, WorldInfo,
     WorldObjectInfo, MAX_CALL_DEPTH, MAX_INSTANTIATIONS,
 };
-use super::decls::{example_of, show};
+use super::decls::{show, Given};
 use super::exprs::Val;
-use super::types::{describe_dim, Ty};
+use super::types::Ty;
 use crate::diag::suggest;
-use crate::syntax::ast::{Block, Call, Expr, Ident, MoveKind, Stmt, StmtKind};
+use crate::syntax::ast::{AxisDecl, Block, Call, Expr, Ident, Stmt, StmtKind, WorldObject};
 use crate::syntax::span::Span;
 use crate::units::Dim;
 
@@ -46,7 +46,7 @@ impl Ctx {
     }
 
     /// Checks the body of a loop, where `break` and `continue` may stand.
-    fn loop_body(&mut self, b: &Block) {
+    pub(super) fn loop_body(&mut self, b: &Block) {
         self.loops += 1;
         self.block(b);
         self.loops -= 1;
@@ -95,162 +95,38 @@ impl Ctx {
         }
     }
 
+    /// Checks one statement (`top`: at the top level of a file), one
+    /// function per kind.
     fn stmt(&mut self, s: &Stmt, top: bool) {
         match &s.kind {
-            StmtKind::Use { path } => {
-                if self.top_only(s, top, "`use`") {
-                    self.use_module(path);
-                }
-            }
-            StmtKind::Robot { call } => {
-                if self.top_only(s, top, "the robot")
-                    && !self.module_forbids(s, "a robot declaration")
-                {
-                    self.robot_decl(call, s.span);
-                }
-            }
-            StmtKind::Sensor { name, call } => {
-                if self.top_only(s, top, "a sensor")
-                    && !self.module_forbids(s, "a sensor declaration")
-                {
-                    self.needs_robot(s.span, false);
-                    self.sensor_decl(name, call);
-                }
-            }
-            StmtKind::World { objects } => {
-                if self.top_only(s, top, "the world") && !self.module_forbids(s, "a world block") {
-                    self.needs_robot(s.span, false);
-                    self.world_decl(objects, s.span);
-                }
-            }
-            StmtKind::Frame { name, value } => {
-                let v = self.expr(value);
-                self.want_kind(&v, value.span, Ty::Frame, "a frame declaration");
-                if self.top_only(s, top, "a frame") {
-                    self.declare(name, Item::Frame, None);
-                }
-            }
-            StmtKind::Task { name, frame, axes } => {
-                if self.top_only(s, top, "a task") {
-                    self.needs_robot(s.span, false);
-                    self.task_decl(name, frame, axes);
-                }
-            }
-            StmtKind::Fn { name, params, body } => {
-                if self.top_only(s, top, "a function") {
-                    self.fn_decl(name, params, body);
-                }
-            }
-            StmtKind::Let { name, value } => {
-                let v = self.expr(value);
-                if v.ty == Ty::Nothing {
-                    self.error("fprog::kind", value.span, "this gives no value")
-                        .label = "no value".into();
-                }
-                let konst = if self.reassigned.contains(&name.name) {
-                    None
-                } else {
-                    v.konst
-                };
-                let ty = match v.ty {
-                    Ty::Nothing => Ty::Unknown,
-                    // a variable assigned again holds some task
-                    Ty::Task(_) if self.reassigned.contains(&name.name) => Ty::Task(None),
-                    ty => ty,
-                };
-                self.declare(name, Item::Var(ty), konst);
-            }
+            StmtKind::Use { path } => self.use_stmt(s, top, path),
+            StmtKind::Robot { call } => self.robot_stmt(s, top, call),
+            StmtKind::Sensor { name, call } => self.sensor_stmt(s, top, name, call),
+            StmtKind::World { objects } => self.world_stmt(s, top, objects),
+            StmtKind::Frame { name, value } => self.frame_stmt(s, top, name, value),
+            StmtKind::Task { name, frame, axes } => self.task_stmt(s, top, name, frame, axes),
+            StmtKind::Fn { name, params, body } => self.fn_stmt(s, top, name, params, body),
+            StmtKind::Let { name, value } => self.let_stmt(name, value),
             StmtKind::Assign { target, value } => self.assign(target, value, s.span),
             StmtKind::If {
                 cond,
                 then,
                 otherwise,
-            } => {
-                let c = self.expr(cond);
-                self.want_bool(&c, cond.span, "the condition of `if`");
-                self.block(then);
-                if let Some(b) = otherwise {
-                    self.block(b);
-                }
-            }
-            StmtKind::While { cond, body } => {
-                let c = self.expr(cond);
-                self.want_bool(&c, cond.span, "the condition of `while`");
-                self.loop_body(body);
-            }
-            StmtKind::Repeat { count, body } => {
-                let c = self.expr(count);
-                self.want(&(&c, count.span), Dim::NONE, "the count of `repeat`");
-                if c.ty == Ty::Quantity(Dim::NONE) {
-                    self.range("the count of `repeat`", Range::Whole, &c, count.span);
-                }
-                self.loop_body(body);
-            }
+            } => self.if_stmt(cond, then, otherwise.as_ref()),
+            StmtKind::While { cond, body } => self.while_stmt(cond, body),
+            StmtKind::Repeat { count, body } => self.repeat_stmt(count, body),
             StmtKind::For {
                 var,
                 start,
                 end,
                 body,
-            } => {
-                let a = self.expr(start);
-                let b = self.expr(end);
-                let ty = match (&a.ty, &b.ty) {
-                    (Ty::Quantity(x), _) | (_, Ty::Quantity(x)) if !x.is_none() => {
-                        let x = *x;
-                        let at = if matches!(a.ty, Ty::Quantity(d) if !d.is_none()) {
-                            start.span
-                        } else {
-                            end.span
-                        };
-                        let d = self.error(
-                            "fprog::unit",
-                            at,
-                            "a `for` range counts in steps of 1: its bounds are plain numbers",
-                        );
-                        d.label = format!("this is {}", describe_dim(x));
-                        d.help = Some(format!(
-                            "count the passes and scale them: `for i in 0..4 {{ let x = i * {} }}`",
-                            example_of(x)
-                        ));
-                        Ty::Unknown
-                    }
-                    (Ty::Quantity(x), Ty::Quantity(y)) if x == y => a.ty.clone(),
-                    (Ty::Unknown, _) | (_, Ty::Unknown) => Ty::Unknown,
-                    (Ty::Quantity(x), _) => {
-                        let x = *x;
-                        self.want(&(&b, end.span), x, "the end of a `for` range");
-                        Ty::Unknown
-                    }
-                    _ => {
-                        self.error("fprog::kind", start.span, "a `for` range runs over numbers")
-                            .label = format!("this is {}", a.ty);
-                        Ty::Unknown
-                    }
-                };
-                self.locals.push(Vec::new());
-                self.declare(var, Item::Var(ty), None);
-                self.loop_body(body);
-                self.locals.pop();
-            }
+            } => self.for_stmt(var, start, end, body),
             StmtKind::With { task, body } => self.with(task, body, s.span),
             StmtKind::Switch {
                 task,
                 axis,
                 controller,
-            } => {
-                if let Some((t, a)) = self.task_axis(task, axis) {
-                    let whole = Span {
-                        end: axis.span.end,
-                        ..s.span
-                    };
-                    self.only_active(t, whole, "`switch` of an axis of task");
-                    if let Some(sig) = self.controller(controller, a, axis.span) {
-                        self.tasks[t].axes[a].controller = sig;
-                    }
-                } else {
-                    self.controller(controller, 0, axis.span);
-                }
-            }
+            } => self.switch(s.span, task, axis, controller),
             StmtKind::Move {
                 kind,
                 target,
@@ -259,27 +135,19 @@ impl Ctx {
                 until,
                 ..
             } => {
-                if self.module_forbids(s, "a motion") {
-                    return;
+                if self.robot_action(s, "a motion") {
+                    self.motion(
+                        *kind,
+                        target,
+                        speed.as_ref(),
+                        accel.as_ref(),
+                        until.as_ref(),
+                    );
                 }
-                self.needs_robot(s.span, true);
-                self.motion(
-                    *kind,
-                    target,
-                    speed.as_ref(),
-                    accel.as_ref(),
-                    until.as_ref(),
-                );
             }
             StmtKind::Wait { duration } => {
-                if self.module_forbids(s, "a wait") {
-                    return;
-                }
-                self.needs_robot(s.span, true);
-                let v = self.expr(duration);
-                self.want(&(&v, duration.span), Dim::TIME, "`wait` takes a time");
-                if v.ty == Ty::Quantity(Dim::TIME) {
-                    self.range("the time of `wait`", Range::Duration, &v, duration.span);
+                if self.robot_action(s, "a wait") {
+                    self.wait(duration);
                 }
             }
             StmtKind::WaitUntil {
@@ -287,159 +155,99 @@ impl Ctx {
                 timeout,
                 otherwise,
             } => {
-                if self.module_forbids(s, "a wait") {
-                    return;
-                }
-                self.needs_robot(s.span, true);
-                let c = self.expr(cond);
-                self.want_bool(&c, cond.span, "the condition of `wait until`");
-                if let Some(t) = timeout {
-                    let v = self.expr(t);
-                    self.want(&(&v, t.span), Dim::TIME, "`timeout` takes a time");
-                    if v.ty == Ty::Quantity(Dim::TIME) {
-                        self.range("`timeout`", Range::PositiveDuration, &v, t.span);
-                    }
-                }
-                if let Some(b) = otherwise {
-                    self.block(b);
+                if self.robot_action(s, "a wait") {
+                    self.wait_until(cond, timeout.as_ref(), otherwise.as_ref());
                 }
             }
-            StmtKind::Break | StmtKind::Continue => {
-                if self.loops == 0 {
-                    let in_fn = !self.returns.is_empty();
-                    let word = if matches!(s.kind, StmtKind::Break) {
-                        "break"
-                    } else {
-                        "continue"
-                    };
-                    let d = self.error("fprog::place", s.span, format!("`{word}` outside a loop"));
-                    d.label = "not in a `while`, `repeat` or `for`".into();
-                    if in_fn {
-                        d.help = Some(
-                            "a loop around a call does not count: `break` leaves only a loop in the same function"
-                                .into(),
-                        );
-                    }
-                }
-            }
-            StmtKind::Return { value } => {
-                let v = value.as_ref().map(|e| (self.expr(e), e.span));
-                let Some(slot) = self.returns.last_mut() else {
-                    self.error("fprog::place", s.span, "`return` outside a function")
-                        .label = "not in a function".into();
-                    return;
-                };
-                let (ty, span) = match v {
-                    Some((v, span)) => (v.ty, span),
-                    None => (Ty::Nothing, s.span),
-                };
-                match slot {
-                    None => *slot = Some((ty, span)),
-                    Some((first, first_span)) => {
-                        if first.is_unknown() {
-                            *slot = Some((ty, span));
-                        } else if let (Ty::Task(a), Ty::Task(b)) = (&*first, &ty) {
-                            // one of several tasks: which one, the run decides
-                            if a != b {
-                                *first = Ty::Task(None);
-                            }
-                        } else if *first != ty && !ty.is_unknown() {
-                            let (first, first_span) = (first.clone(), *first_span);
-                            let d = self.error(
-                                "fprog::kind",
-                                span,
-                                format!("this function returns {ty} here but {first} elsewhere"),
-                            );
-                            d.label = format!("{ty}");
-                            d.related.push((first_span, format!("{first}")));
-                        }
-                    }
-                }
-            }
+            StmtKind::Break | StmtKind::Continue => self.break_or_continue(s),
+            StmtKind::Return { value } => self.return_stmt(s.span, value.as_ref()),
             StmtKind::Zero { sensor, window, .. } => {
-                if self.module_forbids(s, "`zero`") {
-                    return;
-                }
-                self.needs_robot(s.span, true);
-                self.zero(sensor, window.as_ref());
-            }
-            StmtKind::Expr { expr } => {
-                let v = self.expr(expr);
-                if top && self.locals.is_empty() && self.returns.is_empty() {
-                    self.top_kinds.push((expr.span, v.ty));
+                if self.robot_action(s, "`zero`") {
+                    self.zero(sensor, window.as_ref());
                 }
             }
+            StmtKind::Expr { expr } => self.expr_stmt(expr, top),
         }
     }
 
-    /// `zero S [over T] [forced]`: S a force-torque sensor, T a positive time.
-    fn zero(&mut self, sensor: &Ident, window: Option<&Expr>) {
-        if let Some(w) = window {
-            let v = self.expr(w);
-            self.want(&(&v, w.span), Dim::TIME, "`over` takes a time");
-            if v.ty == Ty::Quantity(Dim::TIME) {
-                self.range("the window of `zero`", Range::Positive, &v, w.span);
-            }
+    /// A statement that moves or waits for the robot: not in a module, and
+    /// after the robot's declaration. Whether to check it further.
+    fn robot_action(&mut self, s: &Stmt, what: &str) -> bool {
+        if self.module_forbids(s, what) {
+            return false;
         }
-        let help = "declare the wrist sensor: `sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s)`";
-        match self.lookup(&sensor.name).map(|b| (b.item.clone(), b.span)) {
-            Some((Item::Sensor(i), _))
-                if self.sensors[i].kind == builtins::SensorKind::ForceTorque => {}
-            // a sensor passed to a function or held by a variable
-            Some((Item::Var(Ty::Sensor(builtins::SensorKind::ForceTorque) | Ty::Unknown), _)) => {}
-            Some((Item::Sensor(i), decl)) => {
-                let kind = self.sensors[i].kind.name();
-                let d = self.error(
-                    "fprog::kind",
-                    sensor.span,
-                    format!(
-                        "`{}` is a {kind} sensor; `zero` tares a force-torque sensor",
-                        sensor.name
-                    ),
-                );
-                d.label = format!("a {kind} sensor");
-                d.related.push((decl, "declared here".into()));
-                d.help = Some(help.into());
+        self.needs_robot(s.span, true);
+        true
+    }
+
+    /// `use a.b`, at the top level.
+    fn use_stmt(&mut self, s: &Stmt, top: bool, path: &[Ident]) {
+        if self.top_only(s, top, "`use`") {
+            self.use_module(path);
+        }
+    }
+
+    /// `robot = ...`, at the top level of a program.
+    fn robot_stmt(&mut self, s: &Stmt, top: bool, call: &Call) {
+        if self.top_only(s, top, "the robot") && !self.module_forbids(s, "a robot declaration") {
+            self.robot_decl(call, s.span);
+        }
+    }
+
+    /// `sensor NAME = ...`, at the top level of a program.
+    fn sensor_stmt(&mut self, s: &Stmt, top: bool, name: &Ident, call: &Call) {
+        if self.top_only(s, top, "a sensor") && !self.module_forbids(s, "a sensor declaration") {
+            self.needs_robot(s.span, false);
+            self.sensor_decl(name, call);
+        }
+    }
+
+    /// `world { ... }`, at the top level of a program.
+    fn world_stmt(&mut self, s: &Stmt, top: bool, objects: &[WorldObject]) {
+        if self.top_only(s, top, "the world") && !self.module_forbids(s, "a world block") {
+            self.needs_robot(s.span, false);
+            self.world_decl(objects, s.span);
+        }
+    }
+
+    /// `frame NAME = VALUE`: the value is checked anywhere, declared at the
+    /// top level only.
+    fn frame_stmt(&mut self, s: &Stmt, top: bool, name: &Ident, value: &Expr) {
+        let v = self.expr(value);
+        self.want_kind(&v, value.span, Ty::Frame, "a frame declaration");
+        if self.top_only(s, top, "a frame") {
+            self.declare(name, Item::Frame, None);
+        }
+    }
+
+    /// `task NAME in FRAME { ... }`, at the top level.
+    fn task_stmt(&mut self, s: &Stmt, top: bool, name: &Ident, frame: &Expr, axes: &[AxisDecl]) {
+        if self.top_only(s, top, "a task") {
+            self.needs_robot(s.span, false);
+            self.task_decl(name, frame, axes);
+        }
+    }
+
+    /// `fn NAME(PARAMS) { BODY }`, at the top level.
+    fn fn_stmt(&mut self, s: &Stmt, top: bool, name: &Ident, params: &[Ident], body: &Block) {
+        if self.top_only(s, top, "a function") {
+            self.fn_decl(name, params, body);
+        }
+    }
+
+    /// `switch T.AXIS to CONTROLLER`: the axis's controller from here on.
+    fn switch(&mut self, span: Span, task: &Ident, axis: &Ident, controller: &Expr) {
+        if let Some((t, a)) = self.task_axis(task, axis) {
+            let whole = Span {
+                end: axis.span.end,
+                ..span
+            };
+            self.only_active(t, whole, "`switch` of an axis of task");
+            if let Some(sig) = self.controller(controller, a, axis.span) {
+                self.tasks[t].axes[a].controller = sig;
             }
-            Some((item, decl)) => {
-                let d = self.error(
-                    "fprog::kind",
-                    sensor.span,
-                    format!(
-                        "`{}` is a {}, not a sensor; `zero` tares a force-torque sensor",
-                        sensor.name,
-                        item.word()
-                    ),
-                );
-                d.label = "not a sensor".into();
-                d.related.push((decl, "declared here".into()));
-            }
-            None if self
-                .later
-                .get(&sensor.name)
-                .is_some_and(|s| s.file == sensor.span.file && s.start > sensor.span.start) =>
-            {
-                self.unknown_name(sensor);
-            }
-            None => {
-                let ft: Vec<&str> = self
-                    .sensors
-                    .iter()
-                    .filter(|s| s.kind == builtins::SensorKind::ForceTorque)
-                    .map(|s| s.name.as_str())
-                    .collect();
-                let s = suggest(&sensor.name, ft.iter().copied()).map(str::to_string);
-                let d = self.error(
-                    "fprog::name",
-                    sensor.span,
-                    format!("unknown sensor `{}`", sensor.name),
-                );
-                d.label = "not declared".into();
-                d.help = Some(match s {
-                    Some(s) => format!("did you mean `{s}`?"),
-                    None => help.into(),
-                });
-            }
+        } else {
+            self.controller(controller, 0, axis.span);
         }
     }
 
@@ -549,8 +357,30 @@ impl Ctx {
             builtins::SensorKind::ForceTorque
         };
         let given = self.signature_call(sig, &call.callee, &call.args, false);
-        // the decoupled robot is the paper's idealised plant: no gravity
-        // reaches its sensor, so a declared tool load only leaves a residual
+        self.tool_load_without_gravity(&given);
+        self.sensor_period(&given);
+        self.sensor_delay(&given);
+        if kind == builtins::SensorKind::ForceTorque {
+            self.one_force_torque(call);
+        }
+        let delay = given
+            .iter()
+            .find(|g| g.param.name == "delay")
+            .and_then(|g| g.val.konst.map(|x| (x, g.value_span)));
+        let index = self.sensors.len();
+        self.sensors.push(SensorInfo {
+            name: name.name.clone(),
+            kind,
+            span: name.span,
+            delay,
+        });
+        self.declare(name, Item::Sensor(index), None);
+    }
+
+    /// Warns of a sensor's `tool_*` parameters on the decoupled robot: the
+    /// paper's idealised plant, where no gravity reaches the sensor, so a
+    /// declared tool load only leaves a residual.
+    fn tool_load_without_gravity(&mut self, given: &[Given]) {
         if self.robot.as_ref().is_some_and(|r| r.model == "decoupled") {
             for g in given.iter().filter(|g| g.param.name.starts_with("tool_")) {
                 self.push(
@@ -567,6 +397,10 @@ impl Ctx {
                 );
             }
         }
+    }
+
+    /// A sensor's `period`: at least the robot's control cycle.
+    fn sensor_period(&mut self, given: &[Given]) {
         let cycle = self.robot.as_ref().and_then(|r| r.cycle);
         if let (Some(period), Some(cycle)) =
             (given.iter().find(|g| g.param.name == "period"), cycle)
@@ -587,6 +421,10 @@ impl Ctx {
                 }
             }
         }
+    }
+
+    /// A sensor's `delay`: at most the dead time a sensor can have.
+    fn sensor_delay(&mut self, given: &[Given]) {
         if let Some(g) = given.iter().find(|g| g.param.name == "delay") {
             let max = crate::sim::sensor::MAX_SENSOR_DELAY;
             if let Some(x) = g.val.konst.filter(|x| *x > max) {
@@ -602,38 +440,28 @@ impl Ctx {
                 d.help = Some(format!("allowed: up to {}", show(max, Dim::TIME)));
             }
         }
-        if kind == builtins::SensorKind::ForceTorque {
-            if let Some(first) = self
-                .sensors
-                .iter()
-                .find(|s| s.kind == builtins::SensorKind::ForceTorque)
-                .map(|s| s.span)
-            {
-                let d = self.error(
-                    "fprog::sensor",
-                    call.callee.span,
-                    "only one force-torque sensor can be simulated",
-                );
-                d.label = "a second force-torque sensor".into();
-                d.related.push((first, "the first is declared here".into()));
-                d.help = Some("declare one wrist sensor".into());
-            }
-        }
-        let delay = given
-            .iter()
-            .find(|g| g.param.name == "delay")
-            .and_then(|g| g.val.konst.map(|x| (x, g.value_span)));
-        let index = self.sensors.len();
-        self.sensors.push(SensorInfo {
-            name: name.name.clone(),
-            kind,
-            span: name.span,
-            delay,
-        });
-        self.declare(name, Item::Sensor(index), None);
     }
 
-    fn world_decl(&mut self, objects: &[crate::syntax::ast::WorldObject], span: Span) {
+    /// Refuses a second force-torque sensor (`call` declares one).
+    fn one_force_torque(&mut self, call: &Call) {
+        if let Some(first) = self
+            .sensors
+            .iter()
+            .find(|s| s.kind == builtins::SensorKind::ForceTorque)
+            .map(|s| s.span)
+        {
+            let d = self.error(
+                "fprog::sensor",
+                call.callee.span,
+                "only one force-torque sensor can be simulated",
+            );
+            d.label = "a second force-torque sensor".into();
+            d.related.push((first, "the first is declared here".into()));
+            d.help = Some("declare one wrist sensor".into());
+        }
+    }
+
+    fn world_decl(&mut self, objects: &[WorldObject], span: Span) {
         // Point at the keyword `world`, not the whole block.
         let span = Span {
             end: (span.start + 5).min(span.end),
@@ -664,50 +492,9 @@ impl Ctx {
         }
         let mut infos: Vec<WorldObjectInfo> = Vec::new();
         for o in objects {
-            let Some(sig) =
-                self.constructor(builtins::world_objects(), &o.call.callee, "world object")
-            else {
-                for a in &o.call.args {
-                    self.expr(&a.value);
-                }
-                continue;
-            };
-            // A spring's dimensions follow its axis.
-            let axis = o
-                .call
-                .args
-                .iter()
-                .find_map(|a| match (&a.name, &a.value.kind) {
-                    (Some(n), crate::syntax::ast::ExprKind::Name(id)) if n.name == "axis" => {
-                        builtins::axis_index(&id.name)
-                    }
-                    _ => None,
-                });
-            let rot = axis.is_some_and(builtins::is_rotational);
-            let given = self.signature_call(sig, &o.call.callee, &o.call.args, rot);
-            self.needs_partner(&given, "vibration", "frequency", "frequency: 40 Hz");
-            self.needs_partner(&given, "frequency", "vibration", "vibration: 2 N");
-            if let Some(n) = &o.name {
-                if let Some(first) = infos
-                    .iter()
-                    .find(|i| i.name.as_deref() == Some(n.name.as_str()))
-                {
-                    let first = first.span;
-                    let d = self.error(
-                        "fprog::redeclared",
-                        n.span,
-                        format!("world object `{}` is declared twice", n.name),
-                    );
-                    d.label = "declared again".into();
-                    d.related.push((first, "first declared here".into()));
-                }
+            if let Some(info) = self.world_object(o, &infos) {
+                infos.push(info);
             }
-            infos.push(WorldObjectInfo {
-                name: o.name.as_ref().map(|n| n.name.clone()),
-                signature: sig,
-                axis,
-                span: o.span,
-            });
         }
         self.world = Some(WorldInfo {
             span,
@@ -715,7 +502,59 @@ impl Ctx {
         });
     }
 
-    fn task_decl(&mut self, name: &Ident, frame: &Expr, axes: &[crate::syntax::ast::AxisDecl]) {
+    /// One object of the world block, after the objects `before` it; `None`
+    /// for an unknown kind of object.
+    fn world_object(
+        &mut self,
+        o: &WorldObject,
+        before: &[WorldObjectInfo],
+    ) -> Option<WorldObjectInfo> {
+        let Some(sig) = self.constructor(builtins::world_objects(), &o.call.callee, "world object")
+        else {
+            for a in &o.call.args {
+                self.expr(&a.value);
+            }
+            return None;
+        };
+        // A spring's dimensions follow its axis.
+        let axis = o
+            .call
+            .args
+            .iter()
+            .find_map(|a| match (&a.name, &a.value.kind) {
+                (Some(n), crate::syntax::ast::ExprKind::Name(id)) if n.name == "axis" => {
+                    builtins::axis_index(&id.name)
+                }
+                _ => None,
+            });
+        let rot = axis.is_some_and(builtins::is_rotational);
+        let given = self.signature_call(sig, &o.call.callee, &o.call.args, rot);
+        self.needs_partner(&given, "vibration", "frequency", "frequency: 40 Hz");
+        self.needs_partner(&given, "frequency", "vibration", "vibration: 2 N");
+        if let Some(n) = &o.name {
+            if let Some(first) = before
+                .iter()
+                .find(|i| i.name.as_deref() == Some(n.name.as_str()))
+            {
+                let first = first.span;
+                let d = self.error(
+                    "fprog::redeclared",
+                    n.span,
+                    format!("world object `{}` is declared twice", n.name),
+                );
+                d.label = "declared again".into();
+                d.related.push((first, "first declared here".into()));
+            }
+        }
+        Some(WorldObjectInfo {
+            name: o.name.as_ref().map(|n| n.name.clone()),
+            signature: sig,
+            axis,
+            span: o.span,
+        })
+    }
+
+    fn task_decl(&mut self, name: &Ident, frame: &Expr, axes: &[AxisDecl]) {
         let f = self.expr(frame);
         self.want_kind(&f, frame.span, Ty::Frame, "`task ... in`");
         let position =
@@ -921,36 +760,6 @@ impl Ctx {
         }
     }
 
-    /// Refuses `move ptp` while a task with a force, impedance or distance
-    /// axis is active: a joint-space path cannot leave those axes to their
-    /// controllers (`move lin` holds them).
-    fn ptp_in_task(&mut self, span: Span) {
-        let Active::Task(t) = self.active else {
-            return;
-        };
-        let held = self.tasks[t]
-            .axes
-            .iter()
-            .position(|a| matches!(a.controller.name, "force" | "impedance" | "distance"));
-        let Some(i) = held else {
-            return;
-        };
-        let (name, axis, ctl) = (
-            self.tasks[t].name.clone(),
-            builtins::AXES[i],
-            self.tasks[t].axes[i].controller.name,
-        );
-        let decl = self.tasks[t].axes[i].declared.unwrap_or(self.tasks[t].span);
-        let d = self.error(
-            "fprog::move",
-            span,
-            format!("`move ptp` while task `{name}` holds axis {axis} under {ctl} control"),
-        );
-        d.label = "a joint-space path".into();
-        d.related.push((decl, "declared here".into()));
-        d.help = Some("use `move lin`: it moves along the task's position and velocity axes and leaves the others to their controllers; or move before the `with`".into());
-    }
-
     fn module_forbids_span(&mut self, span: Span) -> bool {
         if self.file.in_module && self.returns.is_empty() && self.locals.is_empty() {
             let d = self.error("fprog::module", span, "a module cannot contain `with`");
@@ -1008,144 +817,6 @@ impl Ctx {
                 self.bad_axis(axis);
                 None
             }
-        }
-    }
-
-    fn motion(
-        &mut self,
-        kind: MoveKind,
-        target: &Expr,
-        speed: Option<&Expr>,
-        accel: Option<&Expr>,
-        until: Option<&Expr>,
-    ) {
-        if kind == MoveKind::Ptp {
-            self.ptp_in_task(target.span);
-        }
-        let t = self.expr(target);
-        match (kind, &t.ty) {
-            (_, Ty::Unknown | Ty::Frame) | (MoveKind::Ptp, Ty::Joints) => {}
-            (MoveKind::Lin, Ty::Joints) => {
-                let d = self.error(
-                    "fprog::kind",
-                    target.span,
-                    "`move lin` needs a frame, found a joint vector",
-                );
-                d.label = "a joint vector".into();
-                d.help = Some("use `move ptp to` for a joint vector".into());
-            }
-            (_, other) => {
-                let want = if kind == MoveKind::Ptp {
-                    "a frame or a joint vector"
-                } else {
-                    "a frame"
-                };
-                let d = self.error(
-                    "fprog::kind",
-                    target.span,
-                    format!("a move target must be {want}, found {other}"),
-                );
-                d.label = format!("this is {other}");
-            }
-        }
-        let limits = [
-            (speed, "speed", Dim::VELOCITY, Dim::ANGULAR_VELOCITY),
-            (accel, "accel", Dim::ACCELERATION, Dim::ANGULAR_ACCELERATION),
-        ];
-        for (e, what, lin, joint) in limits {
-            let Some(e) = e else { continue };
-            let v = self.expr(e);
-            let Ty::Quantity(d) = v.ty else {
-                if !v.ty.is_unknown() {
-                    self.error("fprog::kind", e.span, format!("`{what}` takes a quantity"))
-                        .label = format!("this is {}", v.ty);
-                }
-                continue;
-            };
-            match kind {
-                MoveKind::Lin if d != lin => {
-                    let err = self.error(
-                        "fprog::unit",
-                        e.span,
-                        format!(
-                            "`{what}` of `move lin` expects {}, found {}",
-                            describe_dim(lin),
-                            describe_dim(d)
-                        ),
-                    );
-                    err.label = format!("this is {}", describe_dim(d));
-                    err.help = Some(format!("write it in {lin}, e.g. `{}`", example_of(lin)));
-                }
-                MoveKind::Ptp if d != joint && !d.is_none() => {
-                    let err = self.error(
-                        "fprog::unit",
-                        e.span,
-                        format!("`{what}` of `move ptp` expects a fraction of the joints' maximum (a number in (0, 1]) or {}, found {}", describe_dim(joint), describe_dim(d)),
-                    );
-                    err.label = format!("this is {}", describe_dim(d));
-                    err.help = Some(format!("write e.g. `0.5` or `{}`", example_of(joint)));
-                }
-                MoveKind::Ptp if d == joint => {
-                    let fastest = if what == "speed" {
-                        builtins::JOINT_SPEED
-                    } else {
-                        builtins::JOINT_ACCEL
-                    }
-                    .iter()
-                    .cloned()
-                    .fold(0.0, f64::max);
-                    self.range(&format!("`{what}`"), Range::Positive, &v, e.span);
-                    let arm = self.robot.as_ref().is_some_and(|r| r.model == "manutec_r2");
-                    if let (true, Some(x)) = (arm, v.konst) {
-                        if x > fastest {
-                            let err = self.error(
-                                "fprog::limit",
-                                e.span,
-                                format!(
-                                    "a `{what}` of {} is beyond the fastest joint's limit, {}",
-                                    show(x, d),
-                                    show(fastest, d)
-                                ),
-                            );
-                            err.label = format!("this is {}", show(x, d));
-                            err.help = Some("each joint moves at most at its own limit (docs/language.md); give a fraction of the joints' maximum, e.g. `speed 0.5`".into());
-                        }
-                    }
-                }
-                MoveKind::Ptp if d.is_none() => {
-                    if let Some(x) = v.konst {
-                        if !(x > 0.0 && x <= 1.0) {
-                            let err = self.error(
-                                "fprog::range",
-                                e.span,
-                                format!("a `{what}` fraction must be greater than 0 and at most 1"),
-                            );
-                            err.label = format!("this is {}", crate::units::format_number(x));
-                            err.help = Some(
-                                "allowed: greater than 0 and at most 1 (1 is the joints' maximum)"
-                                    .into(),
-                            );
-                        }
-                    }
-                }
-                _ => {
-                    self.range(&format!("`{what}`"), Range::Positive, &v, e.span);
-                    if kind == MoveKind::Lin {
-                        let what = format!("the `{what}` of `move lin`");
-                        self.within_robot_limit(
-                            &what,
-                            v.konst,
-                            false,
-                            what.contains("accel"),
-                            e.span,
-                        );
-                    }
-                }
-            }
-        }
-        if let Some(c) = until {
-            let v = self.expr(c);
-            self.want_bool(&v, c.span, "the condition of `until`");
         }
     }
 }
