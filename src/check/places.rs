@@ -3,8 +3,8 @@
 //! its set point) and `world.NAME.PARAM` (a world object's parameters, the
 //! single unnamed spring as `world.spring`).
 
-use super::builtins::{self, Param, ValueRule};
-use super::context::{Ctx, Item, TaskRef, WorldObjectInfo};
+use super::builtins::{self, Param, Signature, ValueRule};
+use super::context::{Ctx, Item, TaskRef, WorldInfo, WorldObjectInfo};
 use super::types::Ty;
 use crate::diag::suggest;
 use crate::syntax::ast::{Expr, Ident};
@@ -24,135 +24,147 @@ impl Ctx {
     /// parameter place `T.AXIS.PARAM` / `world.NAME.PARAM`.
     pub fn assign(&mut self, target: &[Ident], value: &Expr, span: Span) {
         match target {
-            [var] => {
-                let v = self.expr(value);
-                let Some(b) = self.lookup(&var.name).map(|b| (b.item.clone(), b.span)) else {
-                    if builtins::builtin_values().any(|n| n == var.name) {
-                        let d = self.error(
-                            "fprog::assign",
-                            var.span,
-                            format!("`{}` is built in and cannot be assigned", var.name),
-                        );
-                        d.label = "built in".into();
-                    } else if self
-                        .later
-                        .get(&var.name)
-                        .is_some_and(|s| s.file == var.span.file && s.start > var.span.start)
-                    {
-                        self.unknown_name(var);
-                    } else {
-                        let s = suggest(&var.name, self.visible_names()).map(str::to_string);
-                        let d = self.error(
-                            "fprog::assign",
-                            var.span,
-                            format!("assignment to undeclared variable `{}`", var.name),
-                        );
-                        d.label = "not declared".into();
-                        d.help = Some(match s {
-                            Some(s) => format!("did you mean `{s}`? To declare a new variable write `let {} = ...`", var.name),
-                            None => format!("declare it first: `let {} = ...`", var.name),
-                        });
-                    }
-                    return;
-                };
-                match b.0 {
-                    Item::Var(ty) => {
-                        let tasks = matches!((&ty, &v.ty), (Ty::Task(_), Ty::Task(_)));
-                        if ty != v.ty && !ty.is_unknown() && !v.ty.is_unknown() && !tasks {
-                            let d = self.error(
-                                "fprog::unit",
-                                value.span,
-                                format!("`{}` holds {ty}, but this is {}", var.name, v.ty),
-                            );
-                            d.label = format!("this is {}", v.ty);
-                            d.related.push((b.1, "declared here".into()));
-                        }
-                        if tasks && ty != v.ty {
-                            self.set_var_ty(&var.name, Ty::Task(None));
-                        }
-                        self.forget_konst(&var.name);
-                    }
-                    item => {
-                        let d = self.error(
-                            "fprog::assign",
-                            var.span,
-                            format!("`{}` is a {} and cannot be assigned", var.name, item.word()),
-                        );
-                        d.label = "not a variable".into();
-                        d.related.push((b.1, "declared here".into()));
-                    }
-                }
-            }
-            [root, field] => {
-                if self.sensor_place(root, field, value) {
-                    return;
-                }
-                self.expr(value);
-                let what = match self.lookup(&root.name).map(|b| b.item.clone()) {
-                    Some(Item::Task(_) | Item::Var(Ty::Task(_))) => {
-                        let d = self.error(
-                            "fprog::assign",
-                            span,
-                            "a task axis is given a controller with `switch`",
-                        );
-                        d.label = "cannot assign".into();
-                        d.help = Some(format!("write `switch {}.{} to force(...)`, or assign a parameter: `{}.{}.setpoint = ...`", root.name, field.name, root.name, field.name));
-                        return;
-                    }
-                    Some(_) => "a field",
-                    None if matches!(root.name.as_str(), "force" | "pos") => "a reading",
-                    None => {
-                        self.unknown_name(root);
-                        return;
-                    }
-                };
-                let d = self.error("fprog::assign", span, format!("{what} cannot be assigned"));
-                d.label = format!("`{}.{}` is read only", root.name, field.name);
-            }
-            [_, _, _] => {
-                let v = self.expr(value);
-                let Some(found) = self.place(target, true) else {
-                    // neither a task nor the world: nothing to assign
-                    let root = &target[0];
-                    match self.lookup(&root.name).map(|b| (b.item.word(), b.span)) {
-                        // a misspelt task is named as one (found by the fuzzer: it
-                        // ran and failed with an internal error)
-                        None => self.unknown_task(root),
-                        Some((word, decl)) => {
-                            let d = self.error(
-                                "fprog::assign",
-                                span,
-                                format!("`{}` is a {word}; only a task's or the world's parameters can be assigned", root.name),
-                            );
-                            d.label = "not assignable".into();
-                            d.related.push((decl, "declared here".into()));
-                        }
-                    }
-                    return;
-                };
-                let Some(PlaceParam { param, rot }) = found else {
-                    return;
-                };
-                if let TaskRef::Task(t) = self.task_ref(&target[0].name) {
-                    self.param_within_robot_limit(param.name, &v, rot, value.span);
-                    self.only_active(t, span, "a change of task");
-                }
-                match param.rule {
-                    ValueRule::Quantity { .. } | ValueRule::Vector3(_) => {
-                        let _ = v;
-                        self.arg_value(param, value, rot);
-                    }
-                    _ => {
-                        self.arg_value(param, value, rot);
-                    }
-                }
-            }
+            [var] => self.assign_var(var, value),
+            [root, field] => self.assign_field(root, field, value, span),
+            [_, _, _] => self.assign_param(target, value, span),
             _ => {
                 self.expr(value);
                 self.error("fprog::assign", span, "this place cannot be assigned")
                     .label = "not assignable".into();
             }
         }
+    }
+
+    /// `var = value`: a declared variable, given a value of its kind (any
+    /// task for a variable that holds a task).
+    fn assign_var(&mut self, var: &Ident, value: &Expr) {
+        let v = self.expr(value);
+        let Some(b) = self.lookup(&var.name).map(|b| (b.item.clone(), b.span)) else {
+            self.assign_undeclared(var);
+            return;
+        };
+        match b.0 {
+            Item::Var(ty) => {
+                let tasks = matches!((&ty, &v.ty), (Ty::Task(_), Ty::Task(_)));
+                if ty != v.ty && !ty.is_unknown() && !v.ty.is_unknown() && !tasks {
+                    let d = self.error(
+                        "fprog::unit",
+                        value.span,
+                        format!("`{}` holds {ty}, but this is {}", var.name, v.ty),
+                    );
+                    d.label = format!("this is {}", v.ty);
+                    d.related.push((b.1, "declared here".into()));
+                }
+                if tasks && ty != v.ty {
+                    self.set_var_ty(&var.name, Ty::Task(None));
+                }
+                self.forget_konst(&var.name);
+            }
+            item => {
+                let d = self.error(
+                    "fprog::assign",
+                    var.span,
+                    format!("`{}` is a {} and cannot be assigned", var.name, item.word()),
+                );
+                d.label = "not a variable".into();
+                d.related.push((b.1, "declared here".into()));
+            }
+        }
+    }
+
+    /// Reports an assignment to a name not declared (yet): a built-in value,
+    /// a name declared later, or an unknown one.
+    fn assign_undeclared(&mut self, var: &Ident) {
+        if builtins::builtin_values().any(|n| n == var.name) {
+            let d = self.error(
+                "fprog::assign",
+                var.span,
+                format!("`{}` is built in and cannot be assigned", var.name),
+            );
+            d.label = "built in".into();
+        } else if self
+            .later
+            .get(&var.name)
+            .is_some_and(|s| s.file == var.span.file && s.start > var.span.start)
+        {
+            self.unknown_name(var);
+        } else {
+            let s = suggest(&var.name, self.visible_names()).map(str::to_string);
+            let d = self.error(
+                "fprog::assign",
+                var.span,
+                format!("assignment to undeclared variable `{}`", var.name),
+            );
+            d.label = "not declared".into();
+            d.help = Some(match s {
+                Some(s) => format!(
+                    "did you mean `{s}`? To declare a new variable write `let {} = ...`",
+                    var.name
+                ),
+                None => format!("declare it first: `let {} = ...`", var.name),
+            });
+        }
+    }
+
+    /// `root.field = value`: a sensor's parameter; anything else (a task
+    /// axis, a field, a reading) cannot be assigned.
+    fn assign_field(&mut self, root: &Ident, field: &Ident, value: &Expr, span: Span) {
+        if self.sensor_place(root, field, value) {
+            return;
+        }
+        self.expr(value);
+        let what = match self.lookup(&root.name).map(|b| b.item.clone()) {
+            Some(Item::Task(_) | Item::Var(Ty::Task(_))) => {
+                let d = self.error(
+                    "fprog::assign",
+                    span,
+                    "a task axis is given a controller with `switch`",
+                );
+                d.label = "cannot assign".into();
+                d.help = Some(format!("write `switch {}.{} to force(...)`, or assign a parameter: `{}.{}.setpoint = ...`", root.name, field.name, root.name, field.name));
+                return;
+            }
+            Some(_) => "a field",
+            None if matches!(root.name.as_str(), "force" | "pos") => "a reading",
+            None => {
+                self.unknown_name(root);
+                return;
+            }
+        };
+        let d = self.error("fprog::assign", span, format!("{what} cannot be assigned"));
+        d.label = format!("`{}.{}` is read only", root.name, field.name);
+    }
+
+    /// `T.AXIS.PARAM = value` or `world.NAME.PARAM = value`.
+    fn assign_param(&mut self, target: &[Ident], value: &Expr, span: Span) {
+        let v = self.expr(value);
+        let Some(found) = self.place(target, true) else {
+            // neither a task nor the world: nothing to assign
+            let root = &target[0];
+            match self.lookup(&root.name).map(|b| (b.item.word(), b.span)) {
+                // a misspelt task is named as one (found by the fuzzer: it
+                // ran and failed with an internal error)
+                None => self.unknown_task(root),
+                Some((word, decl)) => {
+                    let d = self.error(
+                        "fprog::assign",
+                        span,
+                        format!("`{}` is a {word}; only a task's or the world's parameters can be assigned", root.name),
+                    );
+                    d.label = "not assignable".into();
+                    d.related.push((decl, "declared here".into()));
+                }
+            }
+            return;
+        };
+        let Some(PlaceParam { param, rot }) = found else {
+            return;
+        };
+        if let TaskRef::Task(t) = self.task_ref(&target[0].name) {
+            self.param_within_robot_limit(param.name, &v, rot, value.span);
+            self.only_active(t, span, "a change of task");
+        }
+        self.arg_value(param, value, rot);
     }
 
     /// Checks `S.PARAM = v` for a force-torque sensor `S` and one of its
@@ -240,71 +252,115 @@ impl Ctx {
             return Some(None);
         }
         if let TaskRef::Task(_) = task {
-            let (t, a) = self.task_axis(root, middle)?;
-            let sig = self.tasks[t].axes[a].controller;
-            let rot = builtins::is_rotational(a);
-            let param = if name.name == "setpoint" {
-                match sig.set_point.and_then(|p| sig.param(p)) {
-                    Some(p) => p,
-                    None => {
-                        let declared = self.tasks[t].axes[a].declared;
-                        let d = self.error(
-                            "fprog::setpoint",
-                            name.span,
-                            format!(
-                                "`{}.{}` is under `{}` control, which has no set point",
-                                root.name, middle.name, sig.name
-                            ),
-                        );
-                        d.label = "no set point".into();
-                        if let Some(decl) = declared {
-                            d.related.push((decl, "axis declared here".into()));
-                        }
-                        d.help = Some(format!("switch the axis first, e.g. `switch {}.{} to force(10 N, stiffness: 1000 N/m)`", root.name, middle.name));
-                        return Some(None);
-                    }
-                }
-            } else {
-                match sig.param(&name.name) {
-                    Some(p) => p,
-                    None => {
-                        let mut names: Vec<&str> = sig.params.iter().map(|p| p.name).collect();
-                        if sig.set_point.is_some() {
-                            names.push("setpoint");
-                        }
-                        let s = suggest(&name.name, names.iter().copied());
-                        let d = self.error(
-                            "fprog::param",
-                            name.span,
-                            format!(
-                                "`{}` control of `{}.{}` has no parameter `{}`",
-                                sig.name, root.name, middle.name, name.name
-                            ),
-                        );
-                        d.label = "unknown parameter".into();
-                        d.help = Some(match s {
-                            Some(s) => format!("did you mean `{s}`?"),
-                            None => format!("its parameters are {}", names.join(", ")),
-                        });
-                        return Some(None);
-                    }
-                }
-            };
-            if assign && !param.assignable {
-                let d = self.error(
-                    "fprog::assign",
-                    name.span,
-                    format!("`{}` cannot be changed while the program runs", param.name),
-                );
-                d.label = "fixed".into();
-                d.help = Some(format!(
-                    "switch to a new controller: `switch {}.{} to {}(...)`",
-                    root.name, middle.name, sig.name
-                ));
-                return Some(None);
-            }
-            return Some(Some(PlaceParam { param, rot }));
+            return self.axis_place(root, middle, name, assign);
         }
+        self.world_place(root, middle, name, assign)
+    }
+
+    /// `T.AXIS.PARAM`: a parameter of the controller the axis has here, or
+    /// its set point; `assign` if it is to be changed.
+    fn axis_place(
+        &mut self,
+        root: &Ident,
+        middle: &Ident,
+        name: &Ident,
+        assign: bool,
+    ) -> Option<Option<PlaceParam>> {
+        let (t, a) = self.task_axis(root, middle)?;
+        let sig = self.tasks[t].axes[a].controller;
+        let rot = builtins::is_rotational(a);
+        let param = if name.name == "setpoint" {
+            self.set_point_param(t, a, [root, middle, name])
+        } else {
+            self.controller_param(sig, [root, middle, name])
+        };
+        let Some(param) = param else {
+            return Some(None);
+        };
+        if assign && !param.assignable {
+            let d = self.error(
+                "fprog::assign",
+                name.span,
+                format!("`{}` cannot be changed while the program runs", param.name),
+            );
+            d.label = "fixed".into();
+            d.help = Some(format!(
+                "switch to a new controller: `switch {}.{} to {}(...)`",
+                root.name, middle.name, sig.name
+            ));
+            return Some(None);
+        }
+        Some(Some(PlaceParam { param, rot }))
+    }
+
+    /// The set point of axis `a` of task `t` (`path`: `T.AXIS.setpoint`);
+    /// `None` if its controller has none (reported).
+    fn set_point_param(&mut self, t: usize, a: usize, path: [&Ident; 3]) -> Option<&'static Param> {
+        let [root, middle, name] = path;
+        let sig = self.tasks[t].axes[a].controller;
+        if let Some(p) = sig.set_point.and_then(|p| sig.param(p)) {
+            return Some(p);
+        }
+        let declared = self.tasks[t].axes[a].declared;
+        let d = self.error(
+            "fprog::setpoint",
+            name.span,
+            format!(
+                "`{}.{}` is under `{}` control, which has no set point",
+                root.name, middle.name, sig.name
+            ),
+        );
+        d.label = "no set point".into();
+        if let Some(decl) = declared {
+            d.related.push((decl, "axis declared here".into()));
+        }
+        d.help = Some(format!(
+            "switch the axis first, e.g. `switch {}.{} to force(10 N, stiffness: 1000 N/m)`",
+            root.name, middle.name
+        ));
+        None
+    }
+
+    /// The parameter `PARAM` of an axis's controller `sig` (`path`:
+    /// `T.AXIS.PARAM`); `None` if it has none of that name (reported).
+    fn controller_param(
+        &mut self,
+        sig: &'static Signature,
+        path: [&Ident; 3],
+    ) -> Option<&'static Param> {
+        let [root, middle, name] = path;
+        if let Some(p) = sig.param(&name.name) {
+            return Some(p);
+        }
+        let mut names: Vec<&str> = sig.params.iter().map(|p| p.name).collect();
+        if sig.set_point.is_some() {
+            names.push("setpoint");
+        }
+        let s = suggest(&name.name, names.iter().copied());
+        let d = self.error(
+            "fprog::param",
+            name.span,
+            format!(
+                "`{}` control of `{}.{}` has no parameter `{}`",
+                sig.name, root.name, middle.name, name.name
+            ),
+        );
+        d.label = "unknown parameter".into();
+        d.help = Some(match s {
+            Some(s) => format!("did you mean `{s}`?"),
+            None => format!("its parameters are {}", names.join(", ")),
+        });
+        None
+    }
+
+    /// `world.NAME.PARAM`: `None` if `root` is not the world.
+    fn world_place(
+        &mut self,
+        root: &Ident,
+        middle: &Ident,
+        name: &Ident,
+        assign: bool,
+    ) -> Option<Option<PlaceParam>> {
         if root.name != "world" || self.lookup("world").is_some() {
             return None;
         }
@@ -316,70 +372,104 @@ impl Ctx {
             );
             return Some(None);
         };
+        let Some(object) = self.world_object_of(&world, middle, name) else {
+            return Some(None);
+        };
+        Some(self.world_param(&object, name, assign))
+    }
+
+    /// The world object `middle` names: a named one, or the single unnamed
+    /// object of that kind; `None` if there is none (reported). `name` is
+    /// the parameter sought, for the help.
+    fn world_object_of(
+        &mut self,
+        world: &WorldInfo,
+        middle: &Ident,
+        name: &Ident,
+    ) -> Option<WorldObjectInfo> {
         let named = world
             .objects
             .iter()
             .find(|o| o.name.as_deref() == Some(middle.name.as_str()));
-        let object = match named {
-            Some(o) => o.clone(),
-            None if builtins::find(builtins::world_objects(), &middle.name).is_some() => {
-                let unnamed: Vec<&WorldObjectInfo> = world
-                    .objects
-                    .iter()
-                    .filter(|o| o.name.is_none() && o.signature.name == middle.name)
-                    .collect();
-                match unnamed.len() {
-                    1 => unnamed[0].clone(),
-                    0 => {
-                        let d = self.error(
-                            "fprog::world",
-                            middle.span,
-                            format!("the world has no unnamed {}", middle.name),
-                        );
-                        d.label = "none".into();
-                        d.related.push((world.span, "the world".into()));
-                        return Some(None);
-                    }
-                    _ => {
-                        let spans: Vec<Span> = unnamed.iter().map(|o| o.span).collect();
-                        let d = self.error(
-                            "fprog::world",
-                            middle.span,
-                            format!("the world has several unnamed {}s: which one?", middle.name),
-                        );
-                        d.label = "ambiguous".into();
-                        for s in spans {
-                            d.related.push((s, "one of them".into()));
-                        }
-                        d.help = Some(format!(
-                            "name them: `name = {}(...)`, then write `world.name.{}`",
-                            middle.name, name.name
-                        ));
-                        return Some(None);
-                    }
-                }
-            }
-            None => {
-                let names: Vec<&str> = world
-                    .objects
-                    .iter()
-                    .filter_map(|o| o.name.as_deref())
-                    .collect();
-                let s = suggest(&middle.name, names.iter().copied());
+        if let Some(o) = named {
+            return Some(o.clone());
+        }
+        if builtins::find(builtins::world_objects(), &middle.name).is_some() {
+            return self.unnamed_world_object(world, middle, name);
+        }
+        let names: Vec<&str> = world
+            .objects
+            .iter()
+            .filter_map(|o| o.name.as_deref())
+            .collect();
+        let s = suggest(&middle.name, names.iter().copied());
+        let d = self.error(
+            "fprog::world",
+            middle.span,
+            format!("the world has no object `{}`", middle.name),
+        );
+        d.label = "unknown".into();
+        d.help = Some(match s {
+            Some(s) => format!("did you mean `{s}`?"),
+            None if names.is_empty() => "only named objects (`table = plane(...)`) and a single unnamed `spring` can be reached".into(),
+            None => format!("its named objects are {}", names.join(", ")),
+        });
+        None
+    }
+
+    /// The single unnamed object of kind `middle` (`world.spring`); `None`
+    /// if there is none or several (reported).
+    fn unnamed_world_object(
+        &mut self,
+        world: &WorldInfo,
+        middle: &Ident,
+        name: &Ident,
+    ) -> Option<WorldObjectInfo> {
+        let unnamed: Vec<&WorldObjectInfo> = world
+            .objects
+            .iter()
+            .filter(|o| o.name.is_none() && o.signature.name == middle.name)
+            .collect();
+        match unnamed.len() {
+            1 => Some(unnamed[0].clone()),
+            0 => {
                 let d = self.error(
                     "fprog::world",
                     middle.span,
-                    format!("the world has no object `{}`", middle.name),
+                    format!("the world has no unnamed {}", middle.name),
                 );
-                d.label = "unknown".into();
-                d.help = Some(match s {
-                    Some(s) => format!("did you mean `{s}`?"),
-                    None if names.is_empty() => "only named objects (`table = plane(...)`) and a single unnamed `spring` can be reached".into(),
-                    None => format!("its named objects are {}", names.join(", ")),
-                });
-                return Some(None);
+                d.label = "none".into();
+                d.related.push((world.span, "the world".into()));
+                None
             }
-        };
+            _ => {
+                let spans: Vec<Span> = unnamed.iter().map(|o| o.span).collect();
+                let d = self.error(
+                    "fprog::world",
+                    middle.span,
+                    format!("the world has several unnamed {}s: which one?", middle.name),
+                );
+                d.label = "ambiguous".into();
+                for s in spans {
+                    d.related.push((s, "one of them".into()));
+                }
+                d.help = Some(format!(
+                    "name them: `name = {}(...)`, then write `world.name.{}`",
+                    middle.name, name.name
+                ));
+                None
+            }
+        }
+    }
+
+    /// The parameter `name` of world object `object`; `assign` if it is to
+    /// be changed. `None`: an error was reported.
+    fn world_param(
+        &mut self,
+        object: &WorldObjectInfo,
+        name: &Ident,
+        assign: bool,
+    ) -> Option<PlaceParam> {
         let sig = object.signature;
         let Some(param) = sig.param(&name.name) else {
             let names: Vec<&str> = sig.params.iter().map(|p| p.name).collect();
@@ -394,7 +484,7 @@ impl Ctx {
                 Some(s) => format!("did you mean `{s}`?"),
                 None => format!("its parameters are {}", names.join(", ")),
             });
-            return Some(None);
+            return None;
         };
         if assign && !param.assignable {
             let d = self.error(
@@ -406,9 +496,9 @@ impl Ctx {
                 ),
             );
             d.label = "fixed".into();
-            return Some(None);
+            return None;
         }
         let rot = object.axis.is_some_and(builtins::is_rotational);
-        Some(Some(PlaceParam { param, rot }))
+        Some(PlaceParam { param, rot })
     }
 }
