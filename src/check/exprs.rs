@@ -253,36 +253,48 @@ impl Ctx {
                 }
             }
         }
-        // world.NAME.PARAM and T.AXIS.PARAM read a parameter.
-        if let ExprKind::Field {
+        if let Some(v) = self.param_read(base, field, span) {
+            return v;
+        }
+        self.field_of_value(base, field, span)
+    }
+
+    /// `world.NAME.PARAM` and `T.AXIS.PARAM` read a parameter: its value, or
+    /// `None` if `base.field` is not such a place.
+    fn param_read(&mut self, base: &Expr, field: &Ident, span: Span) -> Option<Val> {
+        let ExprKind::Field {
             base: inner,
             field: middle,
         } = &base.kind
-        {
-            if let ExprKind::Name(root) = &inner.kind {
-                let path = [root.clone(), middle.clone(), field.clone()];
-                if root.name == "world" && self.lookup("world").is_none() {
-                    // the interpreter reads no world parameter
-                    let d = self.error(
-                        "fprog::world",
-                        span,
-                        "a world object's parameters can be assigned, not read",
-                    );
-                    d.label = "not readable".into();
-                    d.help = Some(
-                        "keep the value in a variable: `let at = 5 mm` and `world.NAME.at = at`"
-                            .into(),
-                    );
-                    return Val::unknown();
-                }
-                if let Some(rule) = self.param_place(&path) {
-                    return match rule {
-                        Some(d) => Val::quantity(d),
-                        None => Val::unknown(),
-                    };
-                }
-            }
+        else {
+            return None;
+        };
+        let ExprKind::Name(root) = &inner.kind else {
+            return None;
+        };
+        let path = [root.clone(), middle.clone(), field.clone()];
+        if root.name == "world" && self.lookup("world").is_none() {
+            // the interpreter reads no world parameter
+            let d = self.error(
+                "fprog::world",
+                span,
+                "a world object's parameters can be assigned, not read",
+            );
+            d.label = "not readable".into();
+            d.help = Some(
+                "keep the value in a variable: `let at = 5 mm` and `world.NAME.at = at`".into(),
+            );
+            return Some(Val::unknown());
         }
+        let rule = self.param_place(&path)?;
+        Some(match rule {
+            Some(d) => Val::quantity(d),
+            None => Val::unknown(),
+        })
+    }
+
+    /// `base.field` of a value: the distance of a distance sensor.
+    fn field_of_value(&mut self, base: &Expr, field: &Ident, span: Span) -> Val {
         let b = self.expr(base);
         match b.ty {
             Ty::Unknown => Val::unknown(),
@@ -708,102 +720,15 @@ impl Ctx {
             .iter()
             .zip(call.args.iter().map(|a| a.value.span))
             .collect();
-        let arity = |lo: usize, hi: usize| (lo..=hi).contains(&args.len());
-        let ok = match name {
-            "abs" | "sqrt" | "sin" | "cos" | "tan" | "floor" | "round" | "rot_x" | "rot_y"
-            | "rot_z" => arity(1, 1),
-            "atan2" => arity(2, 2),
-            "min" | "max" => arity(2, usize::MAX),
-            "clamp" | "trans" | "rpy" => arity(3, 3),
-            "joints" => arity(6, 6),
-            "assert" => arity(1, 2),
-            _ => true,
-        };
-        if !ok {
-            let d = self.error(
-                "fprog::arity",
-                call.span,
-                format!(
-                    "`{name}` takes {} {}, given {}",
-                    arity_text(name),
-                    if arity_text(name) == "1" {
-                        "argument"
-                    } else {
-                        "arguments"
-                    },
-                    args.len()
-                ),
-            );
-            d.label = "wrong number of arguments".into();
-            d.help = Some(signature_of(name).to_string());
-            return match name {
-                "trans" | "rot_x" | "rot_y" | "rot_z" | "rpy" => Val::of(Ty::Frame),
-                "joints" => Val::of(Ty::Joints),
-                "print" | "assert" => Val::of(Ty::Nothing),
-                _ => Val::unknown(),
-            };
+        if !self.builtin_arity(name, call, args.len())
+            || args.iter().any(|(v, _)| v.ty.is_unknown())
+        {
+            return unchecked_builtin(name);
         }
-        if args.iter().any(|(v, _)| v.ty.is_unknown()) {
-            return match name {
-                "trans" | "rot_x" | "rot_y" | "rot_z" | "rpy" => Val::of(Ty::Frame),
-                "joints" => Val::of(Ty::Joints),
-                "print" | "assert" => Val::of(Ty::Nothing),
-                _ => Val::unknown(),
-            };
-        }
-        let k1 = |f: fn(f64) -> f64| args[0].0.konst.map(f);
         match name {
-            "abs" | "floor" | "round" => match self.want_quantity(name, &args[0]) {
-                Some(d) => {
-                    let f: fn(f64) -> f64 = match name {
-                        "abs" => f64::abs,
-                        "floor" => f64::floor,
-                        _ => f64::round,
-                    };
-                    Val {
-                        ty: Ty::Quantity(d),
-                        konst: k1(f),
-                    }
-                }
-                None => Val::unknown(),
-            },
-            "sqrt" => match self.want_quantity(name, &args[0]) {
-                Some(d) => match d.sqrt() {
-                    Some(h) => self.finite(
-                        Val {
-                            ty: Ty::Quantity(h),
-                            konst: k1(f64::sqrt),
-                        },
-                        call.span,
-                    ),
-                    None => {
-                        let e = self.error(
-                            "fprog::unit",
-                            args[0].1,
-                            format!("the square root of {} has no dimension", describe_dim(d)),
-                        );
-                        e.label = "odd power".into();
-                        e.help = Some("`sqrt` needs every power of the unit even, e.g. m^2".into());
-                        Val::unknown()
-                    }
-                },
-                None => Val::unknown(),
-            },
-            "sin" | "cos" | "tan" => {
-                match args[0].0.ty {
-                    Ty::Quantity(d) if d == Dim::ANGLE || d.is_none() => {}
-                    _ => self.want(&args[0], Dim::ANGLE, &format!("`{name}` takes an angle")),
-                }
-                let f: fn(f64) -> f64 = match name {
-                    "sin" => f64::sin,
-                    "cos" => f64::cos,
-                    _ => f64::tan,
-                };
-                Val {
-                    ty: Ty::Quantity(Dim::NONE),
-                    konst: k1(f),
-                }
-            }
+            "abs" | "floor" | "round" => self.rounding(name, &args),
+            "sqrt" => self.sqrt(&args, call.span),
+            "sin" | "cos" | "tan" => self.trigonometric(name, &args),
             "atan2" => {
                 if let Some(d) = self.want_quantity(name, &args[0]) {
                     self.want(
@@ -823,49 +748,149 @@ impl Ctx {
                 }
                 Val::quantity(d)
             }
-            "trans" => {
-                for a in &args {
-                    self.want(a, Dim::LENGTH, "`trans(x, y, z)` takes lengths");
-                }
-                Val::of(Ty::Frame)
-            }
-            "rot_x" | "rot_y" | "rot_z" | "rpy" => {
-                for a in &args {
-                    self.want(a, Dim::ANGLE, &format!("`{name}` takes angles"));
-                }
-                Val::of(Ty::Frame)
-            }
-            "joints" => {
-                for a in &args {
-                    self.want(a, Dim::ANGLE, "`joints` takes six joint angles");
-                }
-                Val::of(Ty::Joints)
-            }
-            "assert" => {
-                self.want_bool(args[0].0, args[0].1, "the condition of `assert`");
-                if let Some(m) = args.get(1) {
-                    if m.0.ty != Ty::Str {
-                        let d = self.error(
-                            "fprog::kind",
-                            m.1,
-                            "the message of `assert` must be a string",
-                        );
-                        d.label = format!("this is {}", m.0.ty);
-                    }
-                }
-                Val::of(Ty::Nothing)
-            }
-            "print" => {
-                for a in &args {
-                    if a.0.ty == Ty::Nothing {
-                        self.error("fprog::kind", a.1, "this gives no value to print")
-                            .label = "no value".into();
-                    }
-                }
-                Val::of(Ty::Nothing)
-            }
+            "trans" => self.all_of(
+                &args,
+                Dim::LENGTH,
+                "`trans(x, y, z)` takes lengths",
+                Ty::Frame,
+            ),
+            "rot_x" | "rot_y" | "rot_z" | "rpy" => self.all_of(
+                &args,
+                Dim::ANGLE,
+                &format!("`{name}` takes angles"),
+                Ty::Frame,
+            ),
+            "joints" => self.all_of(
+                &args,
+                Dim::ANGLE,
+                "`joints` takes six joint angles",
+                Ty::Joints,
+            ),
+            "assert" => self.assert_args(&args),
+            "print" => self.print_args(&args),
             _ => Val::unknown(),
         }
+    }
+
+    /// Whether built-in `name` is given `given` arguments, a number it
+    /// takes; reports it if not.
+    fn builtin_arity(&mut self, name: &str, call: &Call, given: usize) -> bool {
+        let Some(&(_, fewest, most, words)) = ARITIES.iter().find(|(n, ..)| *n == name) else {
+            return true;
+        };
+        if (fewest..=most).contains(&given) {
+            return true;
+        }
+        let d = self.error(
+            "fprog::arity",
+            call.span,
+            format!(
+                "`{name}` takes {words} {}, given {given}",
+                if words == "1" {
+                    "argument"
+                } else {
+                    "arguments"
+                },
+            ),
+        );
+        d.label = "wrong number of arguments".into();
+        d.help = Some(signature_of(name).to_string());
+        false
+    }
+
+    /// `abs`, `floor`, `round`: a quantity of the same dimension.
+    fn rounding(&mut self, name: &str, args: &[(&Val, Span)]) -> Val {
+        let Some(d) = self.want_quantity(name, &args[0]) else {
+            return Val::unknown();
+        };
+        let f: fn(f64) -> f64 = match name {
+            "abs" => f64::abs,
+            "floor" => f64::floor,
+            _ => f64::round,
+        };
+        Val {
+            ty: Ty::Quantity(d),
+            konst: args[0].0.konst.map(f),
+        }
+    }
+
+    /// `sqrt`: of a quantity whose unit has every power even.
+    fn sqrt(&mut self, args: &[(&Val, Span)], span: Span) -> Val {
+        let Some(d) = self.want_quantity("sqrt", &args[0]) else {
+            return Val::unknown();
+        };
+        match d.sqrt() {
+            Some(h) => self.finite(
+                Val {
+                    ty: Ty::Quantity(h),
+                    konst: args[0].0.konst.map(f64::sqrt),
+                },
+                span,
+            ),
+            None => {
+                let e = self.error(
+                    "fprog::unit",
+                    args[0].1,
+                    format!("the square root of {} has no dimension", describe_dim(d)),
+                );
+                e.label = "odd power".into();
+                e.help = Some("`sqrt` needs every power of the unit even, e.g. m^2".into());
+                Val::unknown()
+            }
+        }
+    }
+
+    /// `sin`, `cos`, `tan`: of an angle (or a plain number, in radians).
+    fn trigonometric(&mut self, name: &str, args: &[(&Val, Span)]) -> Val {
+        match args[0].0.ty {
+            Ty::Quantity(d) if d == Dim::ANGLE || d.is_none() => {}
+            _ => self.want(&args[0], Dim::ANGLE, &format!("`{name}` takes an angle")),
+        }
+        let f: fn(f64) -> f64 = match name {
+            "sin" => f64::sin,
+            "cos" => f64::cos,
+            _ => f64::tan,
+        };
+        Val {
+            ty: Ty::Quantity(Dim::NONE),
+            konst: args[0].0.konst.map(f),
+        }
+    }
+
+    /// A built-in whose arguments all have dimension `dim` (`message`
+    /// otherwise) and that gives a value of kind `ty`.
+    fn all_of(&mut self, args: &[(&Val, Span)], dim: Dim, message: &str, ty: Ty) -> Val {
+        for a in args {
+            self.want(a, dim, message);
+        }
+        Val::of(ty)
+    }
+
+    /// `assert(condition)` or `assert(condition, "message")`.
+    fn assert_args(&mut self, args: &[(&Val, Span)]) -> Val {
+        self.want_bool(args[0].0, args[0].1, "the condition of `assert`");
+        if let Some(m) = args.get(1) {
+            if m.0.ty != Ty::Str {
+                let d = self.error(
+                    "fprog::kind",
+                    m.1,
+                    "the message of `assert` must be a string",
+                );
+                d.label = format!("this is {}", m.0.ty);
+            }
+        }
+        Val::of(Ty::Nothing)
+    }
+
+    /// `print(...)`: of values.
+    fn print_args(&mut self, args: &[(&Val, Span)]) -> Val {
+        for a in args {
+            if a.0.ty == Ty::Nothing {
+                self.error("fprog::kind", a.1, "this gives no value to print")
+                    .label = "no value".into();
+            }
+        }
+        Val::of(Ty::Nothing)
     }
 
     fn want_quantity(&mut self, name: &str, arg: &(&Val, Span)) -> Option<Dim> {
@@ -936,14 +961,37 @@ fn signature_of(name: &str) -> &'static str {
         .map_or("", |(_, s)| s)
 }
 
-fn arity_text(name: &str) -> &'static str {
+/// The built-in functions that take a fixed number of arguments: the
+/// fewest, the most, and that number in words (`print` takes any).
+const ARITIES: &[(&str, usize, usize, &str)] = &[
+    ("abs", 1, 1, "1"),
+    ("sqrt", 1, 1, "1"),
+    ("sin", 1, 1, "1"),
+    ("cos", 1, 1, "1"),
+    ("tan", 1, 1, "1"),
+    ("floor", 1, 1, "1"),
+    ("round", 1, 1, "1"),
+    ("rot_x", 1, 1, "1"),
+    ("rot_y", 1, 1, "1"),
+    ("rot_z", 1, 1, "1"),
+    ("atan2", 2, 2, "2"),
+    ("min", 2, usize::MAX, "2 or more"),
+    ("max", 2, usize::MAX, "2 or more"),
+    ("clamp", 3, 3, "3"),
+    ("trans", 3, 3, "3"),
+    ("rpy", 3, 3, "3"),
+    ("joints", 6, 6, "6"),
+    ("assert", 1, 2, "1 or 2"),
+];
+
+/// The value of a built-in call whose arguments could not be checked (a
+/// wrong number, or one of unknown kind): its kind where it has one.
+fn unchecked_builtin(name: &str) -> Val {
     match name {
-        "atan2" => "2",
-        "min" | "max" => "2 or more",
-        "clamp" | "trans" | "rpy" => "3",
-        "joints" => "6",
-        "assert" => "1 or 2",
-        _ => "1",
+        "trans" | "rot_x" | "rot_y" | "rot_z" | "rpy" => Val::of(Ty::Frame),
+        "joints" => Val::of(Ty::Joints),
+        "print" | "assert" => Val::of(Ty::Nothing),
+        _ => Val::unknown(),
     }
 }
 
