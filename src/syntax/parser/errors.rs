@@ -401,48 +401,10 @@ fn describe(file: FileId, text: &str, pos: usize, positives: &[Rule], scan: &Sca
     } else {
         Span::new(file, start, end)
     };
-
-    // A misspelt keyword at the start of a statement: `wiat 1 s`.
-    if let Some((ws, we)) = statement_word_before(text, pos) {
-        let word = &text[ws..we];
-        if !is_keyword(word) {
-            if let Some(kw) = best_match(word, STATEMENT_WORDS) {
-                return at(
-                    Span::new(file, ws, we),
-                    format!("unknown statement `{word}`"),
-                    "not a statement keyword",
-                )
-                .with_help(format!("did you mean `{kw}`?"));
-            }
-        }
+    if let Some(diag) = misspelt_statement(file, text, pos) {
+        return diag;
     }
-
-    let mut best: Vec<&'static str> = Vec::new();
-    let mut rank = 0;
-    let value_start = positives.iter().any(|&r| is_value_start(r));
-    let stmt_start = positives.iter().any(|&r| is_statement_start(r));
-    for &rule in positives {
-        let seen = if stmt_start
-            && (is_statement_start(rule) || is_value_part(rule) || rule == Rule::kw_if)
-        {
-            Some((6, "a statement"))
-        } else if value_start && is_value_part(rule) {
-            Some((4, VALUE))
-        } else {
-            expected(rule)
-        };
-        if let Some((r, what)) = seen {
-            if r > rank || best.is_empty() {
-                if r > rank {
-                    best.clear();
-                }
-                rank = rank.max(r);
-            }
-            if r == rank && !best.contains(&what) {
-                best.push(what);
-            }
-        }
-    }
+    let mut best = expected_words(positives);
     let wants = |r: Rule| positives.contains(&r);
 
     // The file ends inside a block.
@@ -472,41 +434,102 @@ fn describe(file: FileId, text: &str, pos: usize, positives: &[Rule], scan: &Sca
             diag = diag.with_related(Span::new(file, open, open + 1), "this `(` is never closed");
         }
     }
+    match hint(text, start, end, positives, scan) {
+        Some(help) => diag.with_help(help),
+        None => diag,
+    }
+}
+
+/// A misspelt keyword at the start of a statement: `wiat 1 s`.
+fn misspelt_statement(file: FileId, text: &str, pos: usize) -> Option<Diag> {
+    let (ws, we) = statement_word_before(text, pos)?;
+    let word = &text[ws..we];
+    if is_keyword(word) {
+        return None;
+    }
+    let kw = best_match(word, STATEMENT_WORDS)?;
+    Some(
+        at(
+            Span::new(file, ws, we),
+            format!("unknown statement `{word}`"),
+            "not a statement keyword",
+        )
+        .with_help(format!("did you mean `{kw}`?")),
+    )
+}
+
+/// What the parser expected, in words: those of the highest rank among
+/// the `positives` (a statement, a value, ...), each once.
+fn expected_words(positives: &[Rule]) -> Vec<&'static str> {
+    let mut best: Vec<&'static str> = Vec::new();
+    let mut rank = 0;
+    let value_start = positives.iter().any(|&r| is_value_start(r));
+    let stmt_start = positives.iter().any(|&r| is_statement_start(r));
+    for &rule in positives {
+        let seen = if stmt_start
+            && (is_statement_start(rule) || is_value_part(rule) || rule == Rule::kw_if)
+        {
+            Some((6, "a statement"))
+        } else if value_start && is_value_part(rule) {
+            Some((4, VALUE))
+        } else {
+            expected(rule)
+        };
+        if let Some((r, what)) = seen {
+            if r > rank || best.is_empty() {
+                if r > rank {
+                    best.clear();
+                }
+                rank = rank.max(r);
+            }
+            if r == rank && !best.contains(&what) {
+                best.push(what);
+            }
+        }
+    }
+    best
+}
+
+/// The help for the token `text[start..end]` where the parser expected
+/// `positives`: a stray bracket, a likely misspelling, a keyword used as a
+/// name, ...
+fn hint(text: &str, start: usize, end: usize, positives: &[Rule], scan: &Scan) -> Option<String> {
+    let wants = |r: Rule| positives.contains(&r);
     let word = &text[start..end];
     if scan.stray.contains(&start) {
         let open = if word == "}" { "{" } else { "(" };
-        return diag.with_help(format!("this `{word}` has no matching `{open}`"));
+        return Some(format!("this `{word}` has no matching `{open}`"));
     }
     if word == ":" && wants(Rule::assign_eq) {
-        return diag.with_help(
-            "axes such as `z: force(10 N)` are listed inside `task NAME in FRAME { ... }`",
+        return Some(
+            "axes such as `z: force(10 N)` are listed inside `task NAME in FRAME { ... }`".into(),
         );
     }
     if wants(Rule::move_kind) {
         if let Some(kind) = best_match(word, &["ptp", "lin"]) {
-            return diag.with_help(format!("did you mean `{kind}`?"));
+            return Some(format!("did you mean `{kind}`?"));
         }
-        return diag.with_help("`move ptp` moves in joint space, `move lin` in a straight line");
+        return Some("`move ptp` moves in joint space, `move lin` in a straight line".into());
     }
     if is_keyword(word) && (wants(Rule::ident) || wants(Rule::axis_name)) {
-        return diag.with_help(format!(
+        return Some(format!(
             "`{word}` is a keyword and cannot be used as a name"
         ));
     }
     if wants(Rule::kw_to) {
         if let Some(kw) = best_match(word, &["to"]) {
-            return diag.with_help(format!("did you mean `{kw}`?"));
+            return Some(format!("did you mean `{kw}`?"));
         }
     }
     if wants(Rule::move_clause) {
         if let Some(kw) = best_match(word, &["speed", "accel", "until"]) {
-            return diag.with_help(format!("did you mean `{kw}`?"));
+            return Some(format!("did you mean `{kw}`?"));
         }
     }
     if text[start..].starts_with('=') && wants(Rule::stmt_end) && !wants(Rule::assign_eq) {
-        return diag.with_help(
-            "only a name or a dotted place such as `press.z.setpoint` can be assigned to",
+        return Some(
+            "only a name or a dotted place such as `press.z.setpoint` can be assigned to".into(),
         );
     }
-    diag
+    None
 }
