@@ -152,45 +152,19 @@ impl Scan {
                         (b'{', Some((s, e))) => owner_of(&text[s..e]),
                         _ => Owner::Other,
                     };
-                    stack.push(scan.opens.len());
-                    scan.opens.push(Open {
-                        pos: i,
-                        ch: b,
-                        close: None,
-                        owner,
-                    });
-                    if stack.len() > MAX_NESTING && scan.too_deep.is_none() {
-                        scan.too_deep = Some(i);
-                    }
+                    scan.open(&mut stack, i, b, owner);
                     if b == b'{' {
                         stmt_word = None;
                     }
                 }
                 b')' | b'}' => {
-                    let want = if b == b')' { b'(' } else { b'{' };
-                    if let Some(depth) = stack.iter().rposition(|&k| scan.opens[k].ch == want) {
-                        scan.opens[stack[depth]].close = Some(i);
-                        stack.truncate(depth);
-                    } else {
-                        scan.stray.push(i);
-                    }
+                    scan.close(&mut stack, i, b);
                     if b == b'}' {
                         stmt_word = None;
                     }
                 }
                 _ if is_ident_start(b) => {
-                    let end = i + bytes[i..].iter().take_while(|&&c| is_ident_char(c)).count();
-                    if stmt_word.is_none() {
-                        stmt_word = Some((i, end));
-                        if scan.resume_points.last().is_some_and(|&p| p <= i)
-                            && scan.first_word.len() < scan.resume_points.len()
-                        {
-                            scan.first_word
-                                .resize(scan.resume_points.len() - 1, Owner::Other);
-                            scan.first_word.push(owner_of(&text[i..end]));
-                        }
-                    }
-                    i = end;
+                    i = scan.word(text, i, &mut stmt_word);
                     continue;
                 }
                 _ if b.is_ascii_digit() => {
@@ -202,6 +176,56 @@ impl Scan {
             i += 1;
         }
         scan
+    }
+
+    /// Records the bracket `ch` (`(` or `{`) opened at `pos`, of `owner`;
+    /// `stack` holds the indices into `opens` of the brackets not yet closed.
+    fn open(&mut self, stack: &mut Vec<usize>, pos: usize, ch: u8, owner: Owner) {
+        stack.push(self.opens.len());
+        self.opens.push(Open {
+            pos,
+            ch,
+            close: None,
+            owner,
+        });
+        if stack.len() > MAX_NESTING && self.too_deep.is_none() {
+            self.too_deep = Some(pos);
+        }
+    }
+
+    /// Closes the innermost open bracket that the `ch` (`)` or `}`) at
+    /// `pos` matches, closing those inside it; with none, `ch` is stray.
+    fn close(&mut self, stack: &mut Vec<usize>, pos: usize, ch: u8) {
+        let want = if ch == b')' { b'(' } else { b'{' };
+        if let Some(depth) = stack.iter().rposition(|&k| self.opens[k].ch == want) {
+            self.opens[stack[depth]].close = Some(pos);
+            stack.truncate(depth);
+        } else {
+            self.stray.push(pos);
+        }
+    }
+
+    /// Lexes a word starting at `start`, which is the first of its statement
+    /// if `stmt_word` is `None` (then recorded there, and as the first word
+    /// after a resume point); returns its end.
+    fn word(&mut self, text: &str, start: usize, stmt_word: &mut Option<(usize, usize)>) -> usize {
+        let bytes = text.as_bytes();
+        let end = start
+            + bytes[start..]
+                .iter()
+                .take_while(|&&c| is_ident_char(c))
+                .count();
+        if stmt_word.is_none() {
+            *stmt_word = Some((start, end));
+            if self.resume_points.last().is_some_and(|&p| p <= start)
+                && self.first_word.len() < self.resume_points.len()
+            {
+                self.first_word
+                    .resize(self.resume_points.len() - 1, Owner::Other);
+                self.first_word.push(owner_of(&text[start..end]));
+            }
+        }
+        end
     }
 
     /// Lexes a string starting at the `"` at `start`; returns where lexing goes on.
