@@ -19,6 +19,18 @@ use crate::control::ModeKind;
 /// message counts and time spans, events, final state, truncation.
 pub fn summary(trace: &Trace) -> String {
     let mut s = String::new();
+    summary_run(&mut s, trace);
+    summary_channels(&mut s, trace);
+    summary_events(&mut s, trace);
+    summary_final(&mut s, trace);
+    if let Some(why) = &trace.truncated {
+        let _ = writeln!(s, "TRUNCATED:  {why}");
+    }
+    s
+}
+
+/// The summary's program, run, parameters and duration.
+fn summary_run(s: &mut String, trace: &Trace) {
     let meta = |name: &str, key: &str| trace.meta(name, key).unwrap_or("?").to_owned();
     let _ = writeln!(s, "program:    {}", meta(PROGRAM, "path"));
     let _ = writeln!(
@@ -43,6 +55,10 @@ pub fn summary(trace: &Trace) -> String {
             last - first
         );
     }
+}
+
+/// The summary's channels: messages and time span of each.
+fn summary_channels(s: &mut String, trace: &Trace) {
     let _ = writeln!(s, "channels:");
     let spans = [
         (
@@ -77,6 +93,10 @@ pub fn summary(trace: &Trace) -> String {
         };
         let _ = writeln!(s, "  {name:<14} {count:>8} messages{span}");
     }
+}
+
+/// The summary's active axes and its first events.
+fn summary_events(s: &mut String, trace: &Trace) {
     let active: Vec<&str> = super::plot::active_axes(&trace.axes)
         .into_iter()
         .map(|i| super::AXIS_NAMES[i])
@@ -93,6 +113,10 @@ pub fn summary(trace: &Trace) -> String {
             let _ = writeln!(s, "  ... {} more", trace.events.len() - 20);
         }
     }
+}
+
+/// The summary's final state, as the run recorded it.
+fn summary_final(s: &mut String, trace: &Trace) {
     match trace.metadata.get(FINAL) {
         Some(f) => {
             let get = |k: &str| f.get(k).map(String::as_str).unwrap_or("?");
@@ -111,10 +135,6 @@ pub fn summary(trace: &Trace) -> String {
             let _ = writeln!(s, "final:      none recorded (the run did not finish)");
         }
     }
-    if let Some(why) = &trace.truncated {
-        let _ = writeln!(s, "TRUNCATED:  {why}");
-    }
-    s
 }
 
 fn csv_field(text: &str) -> String {
