@@ -225,7 +225,23 @@ pub fn compare(actual: &Trace, golden: &Trace, tol: &Tolerance) -> Result<(), Mi
     count(&mut out, JOINTS, actual.joints.len(), golden.joints.len());
     count(&mut out, WRENCH, actual.wrench.len(), golden.wrench.len());
     count(&mut out, EVENTS, actual.events.len(), golden.events.len());
+    first.extend(compare_modes(actual, golden, &mut out));
+    first.extend(compare_all_floats(actual, golden, tol, &mut out));
+    first.extend(compare_events(actual, golden, &mut out));
+    compare_final(actual, golden, tol, &mut out);
+    // Earliest in time; a stable sort keeps channel order for ties.
+    first.sort_by(|a, b| a.t.total_cmp(&b.t));
+    out.first = first.into_iter().next().map(Box::new);
+    if out.first.is_none() && out.counts.is_empty() && out.outcome.is_empty() {
+        Ok(())
+    } else {
+        Err(out)
+    }
+}
 
+/// Compares the axes' modes, counting differences into `out`; returns the
+/// first.
+fn compare_modes(actual: &Trace, golden: &Trace, out: &mut Mismatch) -> Option<ValueMismatch> {
     let mut mode_found = None;
     for (index, (a, g)) in actual.axes.iter().zip(&golden.axes).enumerate() {
         for axis in 0..6 {
@@ -243,7 +259,19 @@ pub fn compare(actual: &Trace, golden: &Trace, tol: &Tolerance) -> Result<(), Mi
             }
         }
     }
-    first.extend(mode_found);
+    mode_found
+}
+
+/// Compares the float signals of every channel (the events' time),
+/// counting differences into `out`; returns the first of each channel, in
+/// channel order.
+fn compare_all_floats(
+    actual: &Trace,
+    golden: &Trace,
+    tol: &Tolerance,
+    out: &mut Mismatch,
+) -> Vec<ValueMismatch> {
+    let mut first = Vec::new();
     let axes = Signals {
         channel: AXES,
         names: &channels::AXES_SIGNALS,
@@ -268,34 +296,34 @@ pub fn compare(actual: &Trace, golden: &Trace, tol: &Tolerance) -> Result<(), Mi
         time: |r: &super::EventRecord| r.t,
         values: |_| Vec::new(),
     };
-    first.extend(compare_floats(
-        &axes,
-        &actual.axes,
-        &golden.axes,
-        tol,
-        &mut out,
-    ));
+    first.extend(compare_floats(&axes, &actual.axes, &golden.axes, tol, out));
     first.extend(compare_floats(
         &joints,
         &actual.joints,
         &golden.joints,
         tol,
-        &mut out,
+        out,
     ));
     first.extend(compare_floats(
         &wrench,
         &actual.wrench,
         &golden.wrench,
         tol,
-        &mut out,
+        out,
     ));
     first.extend(compare_floats(
         &events,
         &actual.events,
         &golden.events,
         tol,
-        &mut out,
+        out,
     ));
+    first
+}
+
+/// Compares the events' line and text, counting differences into `out`;
+/// returns the first.
+fn compare_events(actual: &Trace, golden: &Trace, out: &mut Mismatch) -> Option<ValueMismatch> {
     let mut event_found = None;
     for (index, (a, g)) in actual.events.iter().zip(&golden.events).enumerate() {
         let differing = [
@@ -317,16 +345,7 @@ pub fn compare(actual: &Trace, golden: &Trace, tol: &Tolerance) -> Result<(), Mi
             }
         }
     }
-    first.extend(event_found);
-    compare_final(actual, golden, tol, &mut out);
-    // Earliest in time; a stable sort keeps channel order for ties.
-    first.sort_by(|a, b| a.t.total_cmp(&b.t));
-    out.first = first.into_iter().next().map(Box::new);
-    if out.first.is_none() && out.counts.is_empty() && out.outcome.is_empty() {
-        Ok(())
-    } else {
-        Err(out)
-    }
+    event_found
 }
 
 fn compare_final(actual: &Trace, golden: &Trace, tol: &Tolerance, out: &mut Mismatch) {
