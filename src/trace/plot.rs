@@ -225,24 +225,7 @@ pub fn plot_traces(
             "the last seconds to plot must be a positive number, not {s}"
         )));
     }
-    let mut sets = Vec::new();
-    for (trace, label) in traces {
-        let Some(last) = trace.axes.last() else {
-            return Err(TraceError::Plot(
-                "the trace has no /fprog/axes message to plot".into(),
-            ));
-        };
-        let start = options
-            .last_seconds
-            .map_or(f64::NEG_INFINITY, |s| last.t - s);
-        let window: Vec<AxesRecord> = trace
-            .axes
-            .iter()
-            .filter(|r| r.t >= start)
-            .copied()
-            .collect();
-        sets.push((label.clone(), window));
-    }
+    let sets = windows(traces, options.last_seconds)?;
     if sets.is_empty() {
         return Err(TraceError::Plot("no trace to plot".into()));
     }
@@ -292,6 +275,31 @@ pub fn plot_traces(
             out.display()
         ))),
     }
+}
+
+/// The axes messages of each trace to plot, with its label: its last
+/// `last_seconds`, or all of it.
+fn windows(
+    traces: &[(&Trace, String)],
+    last_seconds: Option<f64>,
+) -> Result<Vec<(String, Vec<AxesRecord>)>, TraceError> {
+    let mut sets = Vec::new();
+    for (trace, label) in traces {
+        let Some(last) = trace.axes.last() else {
+            return Err(TraceError::Plot(
+                "the trace has no /fprog/axes message to plot".into(),
+            ));
+        };
+        let start = last_seconds.map_or(f64::NEG_INFINITY, |s| last.t - s);
+        let window: Vec<AxesRecord> = trace
+            .axes
+            .iter()
+            .filter(|r| r.t >= start)
+            .copied()
+            .collect();
+        sets.push((label.clone(), window));
+    }
+    Ok(sets)
 }
 
 /// The rows and columns of a picture.
