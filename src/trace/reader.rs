@@ -13,7 +13,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
 use mcap::read::{ChunkReader, LinearReader, Options};
-use mcap::records::Record;
+use mcap::records::{ChunkHeader, Record};
 use mcap::McapError;
 
 use super::channels::{self, Encoding, AXES, EVENTS, JOINTS, WRENCH};
@@ -98,36 +98,16 @@ fn read_bytes(bytes: &[u8]) -> Result<Trace, ReadError> {
         let record = match record {
             Ok(record) => record,
             Err(e) => {
-                let e = match e {
-                    // The reader's limit is the file's length.
-                    McapError::RecordTooLarge { len, .. } => format!(
-                        "a record claims {len} bytes, more than the file holds (cut short or damaged)"
-                    ),
-                    e => e.to_string(),
-                };
                 state.trace.truncated = Some(format!(
-                    "damaged or incomplete after the last good record: {e}"
+                    "damaged or incomplete after the last good record: {}",
+                    record_error(e)
                 ));
                 break;
             }
         };
         match record {
             Record::Chunk { header, data } => {
-                let span = (header.message_start_time, header.message_end_time);
-                let inner: Result<Vec<Record>, _> =
-                    ChunkReader::new(header, &data[..]).and_then(Iterator::collect);
-                match inner {
-                    Ok(inner) => {
-                        for record in inner {
-                            state.take(record)?;
-                        }
-                    }
-                    Err(e) => damaged.push(format!(
-                        "the chunk of t = {} s to {} s is damaged and left out: {e}",
-                        span.0 as f64 * 1e-9,
-                        span.1 as f64 * 1e-9
-                    )),
-                }
+                damaged.extend(state.take_chunk(header, &data)?);
             }
             Record::DataEnd(_) => {
                 data_end = true;
@@ -137,23 +117,7 @@ fn read_bytes(bytes: &[u8]) -> Result<Trace, ReadError> {
         }
     }
     let mut trace = state.trace;
-    if !data_end && trace.truncated.is_none() {
-        trace.truncated =
-            Some("the file ends before its data-end record (the writer was stopped)".into());
-    }
-    if data_end && !bytes.ends_with(mcap::MAGIC) {
-        trace.truncated = Some(
-            "the summary after the data is cut short (every message is here; \
-             viewers that seek by the index need the summary)"
-                .into(),
-        );
-    }
-    if let Some(why) = trace.truncated.take() {
-        damaged.push(why);
-    }
-    if !damaged.is_empty() {
-        trace.truncated = Some(damaged.join("; "));
-    }
+    note_truncation(&mut trace, data_end, bytes.ends_with(mcap::MAGIC), damaged);
     if state
         .topics
         .values()
@@ -167,6 +131,40 @@ fn read_bytes(bytes: &[u8]) -> Result<Trace, ReadError> {
     Ok(trace)
 }
 
+/// Why a record could not be read, in words.
+fn record_error(e: McapError) -> String {
+    match e {
+        // The reader's limit is the file's length.
+        McapError::RecordTooLarge { len, .. } => {
+            format!("a record claims {len} bytes, more than the file holds (cut short or damaged)")
+        }
+        e => e.to_string(),
+    }
+}
+
+/// Sets `trace.truncated` to all that is missing from it: the chunks
+/// `damaged` and left out, then a cut-short file (`data_end`: its data-end
+/// record was read; `end_magic`: it ends in the MCAP magic bytes).
+fn note_truncation(trace: &mut Trace, data_end: bool, end_magic: bool, mut damaged: Vec<String>) {
+    if !data_end && trace.truncated.is_none() {
+        trace.truncated =
+            Some("the file ends before its data-end record (the writer was stopped)".into());
+    }
+    if data_end && !end_magic {
+        trace.truncated = Some(
+            "the summary after the data is cut short (every message is here; \
+             viewers that seek by the index need the summary)"
+                .into(),
+        );
+    }
+    if let Some(why) = trace.truncated.take() {
+        damaged.push(why);
+    }
+    if !damaged.is_empty() {
+        trace.truncated = Some(damaged.join("; "));
+    }
+}
+
 /// What the reader has gathered so far.
 #[derive(Default)]
 struct State {
@@ -175,6 +173,31 @@ struct State {
 }
 
 impl State {
+    /// Takes the records of a chunk, all or none: `Some` says why a
+    /// damaged one is left out.
+    fn take_chunk(
+        &mut self,
+        header: ChunkHeader,
+        data: &[u8],
+    ) -> Result<Option<String>, ReadError> {
+        let span = (header.message_start_time, header.message_end_time);
+        let inner: Result<Vec<Record>, _> =
+            ChunkReader::new(header, data).and_then(Iterator::collect);
+        match inner {
+            Ok(inner) => {
+                for record in inner {
+                    self.take(record)?;
+                }
+                Ok(None)
+            }
+            Err(e) => Ok(Some(format!(
+                "the chunk of t = {} s to {} s is damaged and left out: {e}",
+                span.0 as f64 * 1e-9,
+                span.1 as f64 * 1e-9
+            ))),
+        }
+    }
+
     /// Takes one record of the data section (outside or inside a chunk).
     fn take(&mut self, record: Record) -> Result<(), ReadError> {
         match record {
