@@ -351,20 +351,20 @@ fn command(command: Command, options: &check::Options) -> Exit {
             crate::fmt::command::Outcome::Io => Exit::Io,
             _ => Exit::Rejected,
         },
-        Command::Lsp => match crate::lsp::serve_stdio(options.clone()) {
-            Ok(()) => Exit::Ok,
-            Err(e) => {
-                say!("error: {e}");
-                Exit::Io
-            }
-        },
-        Command::Repl { file } => match crate::repl::run(file.as_deref(), options) {
-            Ok(()) => Exit::Ok,
-            Err(e) => {
-                say!("error: {e}");
-                Exit::Io
-            }
-        },
+        Command::Lsp => io_exit(crate::lsp::serve_stdio(options.clone())),
+        Command::Repl { file } => io_exit(crate::repl::run(file.as_deref(), options)),
+    }
+}
+
+/// The exit of a front end (the language server, the REPL) whose failures
+/// are all of input or output.
+fn io_exit(result: Result<(), impl std::fmt::Display>) -> Exit {
+    match result {
+        Ok(()) => Exit::Ok,
+        Err(e) => {
+            say!("error: {e}");
+            Exit::Io
+        }
     }
 }
 
@@ -498,59 +498,15 @@ fn run(
     inject: &[crate::sim::fault::Injection],
     options: &check::Options,
 ) -> Exit {
-    if target != "sim" {
-        say!("error: target `{target}` is not available yet; use `--target sim`");
-        return Exit::Usage;
-    }
-    if let Err(e) = readable(file) {
-        return e;
-    }
-    if let Some(path) = trace_path.filter(|t| same_file(t, file)) {
-        say!(
-            "error: --trace {} is the program itself; give the trace a file of its own (OUT.mcap)",
-            path.display()
-        );
-        return Exit::Usage;
-    }
-    let checked: Checked = match check::check_path(file, options) {
-        Ok(c) => c,
-        Err(rejected) => {
-            report(&rejected.diags, &rejected.sources);
-            say!("{}: rejected; nothing moved", file.display());
-            return Exit::Rejected;
-        }
+    let checked = match accepted(file, trace_path, target, options) {
+        Ok(checked) => checked,
+        Err(exit) => return exit,
     };
-    report(&checked.warnings, &checked.sources);
     let recorder = match trace_path {
-        Some(path) => {
-            let source = checked
-                .sources
-                .file(crate::syntax::span::FileId(0))
-                .text
-                .to_string();
-            let mut meta = trace::Metadata::new(&file.display().to_string(), &source, seed);
-            meta.parameters.insert("target".into(), target.into());
-            meta.parameters.insert("seed".into(), seed.to_string());
-            if !inject.is_empty() {
-                let specs: Vec<String> = inject.iter().map(|f| f.to_string()).collect();
-                meta.parameters.insert("inject".into(), specs.join(" "));
-            }
-            match trace::Recorder::create_with(
-                path,
-                &meta,
-                trace::RecorderOptions {
-                    on_full: trace::OnFull::Wait,
-                    max_bytes: Some(max_trace_size),
-                    ..Default::default()
-                },
-            ) {
-                Ok(r) => Some(r),
-                Err(e) => {
-                    say!("error: cannot record the trace {}: {e}", path.display());
-                    return Exit::Io;
-                }
-            }
-        }
+        Some(path) => match record(path, max_trace_size, file, &checked, target, seed, inject) {
+            Ok(r) => Some(r),
+            Err(exit) => return exit,
+        },
         None => None,
     };
     let at_terminal = std::io::stderr().is_terminal();
@@ -590,28 +546,7 @@ fn run(
         Err(Stop::Interrupted { .. }) => "interrupted",
         Err(_) => "failed",
     };
-    let (exit, final_outcome) = match result {
-        Ok(_) => (Exit::Ok, trace::meta::Outcome::Ok),
-        Err(Stop::Error(d)) => {
-            report(std::slice::from_ref(&d), &sources);
-            (
-                Exit::Runtime,
-                trace::meta::Outcome::Error(d.message.clone()),
-            )
-        }
-        Err(Stop::Interrupted { t, .. }) => {
-            say!("interrupted at t = {t:.3} s; the robot was halted");
-            (Exit::Interrupted, trace::meta::Outcome::Interrupted)
-        }
-        Err(Stop::Return(_)) => (
-            Exit::Runtime,
-            trace::meta::Outcome::Error("return outside a function".into()),
-        ),
-        Err(Stop::Jump(_)) => (
-            Exit::Runtime,
-            trace::meta::Outcome::Error("break or continue outside a loop".into()),
-        ),
-    };
+    let (exit, final_outcome) = run_exit(result, &sources);
     if let Some(r) = observer.recorder.take() {
         let state = trace::meta::FinalState {
             t: outcome.time,
@@ -634,6 +569,106 @@ fn run(
         return Exit::Io;
     }
     exit
+}
+
+/// The checked program `file` that `fprog run` is to run on `target`,
+/// its warnings reported; or the exit of a run refused before it starts.
+fn accepted(
+    file: &Path,
+    trace_path: Option<&Path>,
+    target: &str,
+    options: &check::Options,
+) -> Result<Checked, Exit> {
+    if target != "sim" {
+        say!("error: target `{target}` is not available yet; use `--target sim`");
+        return Err(Exit::Usage);
+    }
+    readable(file)?;
+    if let Some(path) = trace_path.filter(|t| same_file(t, file)) {
+        say!(
+            "error: --trace {} is the program itself; give the trace a file of its own (OUT.mcap)",
+            path.display()
+        );
+        return Err(Exit::Usage);
+    }
+    let checked: Checked = match check::check_path(file, options) {
+        Ok(c) => c,
+        Err(rejected) => {
+            report(&rejected.diags, &rejected.sources);
+            say!("{}: rejected; nothing moved", file.display());
+            return Err(Exit::Rejected);
+        }
+    };
+    report(&checked.warnings, &checked.sources);
+    Ok(checked)
+}
+
+/// Opens the trace of a run of `file` at `path`, at most `max_bytes`
+/// long, with the run's settings as its parameters.
+fn record(
+    path: &Path,
+    max_bytes: u64,
+    file: &Path,
+    checked: &Checked,
+    target: &str,
+    seed: u64,
+    inject: &[crate::sim::fault::Injection],
+) -> Result<trace::Recorder, Exit> {
+    let source = checked
+        .sources
+        .file(crate::syntax::span::FileId(0))
+        .text
+        .to_string();
+    let mut meta = trace::Metadata::new(&file.display().to_string(), &source, seed);
+    meta.parameters.insert("target".into(), target.into());
+    meta.parameters.insert("seed".into(), seed.to_string());
+    if !inject.is_empty() {
+        let specs: Vec<String> = inject.iter().map(|f| f.to_string()).collect();
+        meta.parameters.insert("inject".into(), specs.join(" "));
+    }
+    trace::Recorder::create_with(
+        path,
+        &meta,
+        trace::RecorderOptions {
+            on_full: trace::OnFull::Wait,
+            max_bytes: Some(max_bytes),
+            ..Default::default()
+        },
+    )
+    .map_err(|e| {
+        say!("error: cannot record the trace {}: {e}", path.display());
+        Exit::Io
+    })
+}
+
+/// The exit status and the trace's outcome of a run that ended with
+/// `result`; a runtime error is reported.
+fn run_exit(
+    result: Result<crate::interp::Outcome, Stop>,
+    sources: &crate::syntax::span::SourceMap,
+) -> (Exit, trace::meta::Outcome) {
+    match result {
+        Ok(_) => (Exit::Ok, trace::meta::Outcome::Ok),
+        Err(Stop::Error(d)) => {
+            report(std::slice::from_ref(&d), sources);
+            (
+                Exit::Runtime,
+                trace::meta::Outcome::Error(d.message.clone()),
+            )
+        }
+        Err(Stop::Interrupted { t, .. }) => {
+            say!("interrupted at t = {t:.3} s; the robot was halted");
+            (Exit::Interrupted, trace::meta::Outcome::Interrupted)
+        }
+        Err(Stop::Return(_)) => (
+            Exit::Runtime,
+            trace::meta::Outcome::Error("return outside a function".into()),
+        ),
+        Err(Stop::Jump(_)) => (
+            Exit::Runtime,
+            trace::meta::Outcome::Error("break or continue outside a loop".into()),
+        ),
+    }
 }
 
 /// The exit of a command whose output failed: a reader that went away
