@@ -14,6 +14,7 @@ mod docs;
 mod editors;
 mod faults;
 mod fmt;
+mod function_length;
 mod fuzz_smoke;
 mod golden;
 mod grinding;
