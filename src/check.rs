@@ -14,6 +14,7 @@
 //! needs are in [`builtins`].
 
 pub mod builtins;
+mod calls;
 pub mod context;
 pub mod decls;
 pub mod exprs;
