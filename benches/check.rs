@@ -89,15 +89,10 @@ fn bench_run(c: &mut Criterion) {
         group.throughput(criterion::Throughput::Elements(n as u64));
         group.bench_function(format!("{n} statements"), |b| {
             b.iter(|| {
-                let run_options = fprog::interp::RunOptions::default();
+                let run_options = fprog::run::RunOptions::default();
                 let mut observer = fprog::interp::NoObserver;
-                fprog::interp::run_checked(
-                    &checked,
-                    &run_options,
-                    &mut observer,
-                    &mut std::io::sink(),
-                )
-                .is_ok()
+                fprog::run::run_checked(&checked, &run_options, &mut observer, &mut std::io::sink())
+                    .is_ok()
             })
         });
     }

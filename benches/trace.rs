@@ -221,11 +221,11 @@ fn programs(c: &mut Criterion) {
         ),
     ] {
         let checked = fprog::check::check_path(&root.join(file), &options).expect("checks");
-        let run = fprog::interp::RunOptions::default();
+        let run = fprog::run::RunOptions::default();
         group.bench_function(BenchmarkId::new(name, "no trace"), |b| {
             b.iter(|| {
                 let mut observer = fprog::interp::NoObserver;
-                fprog::interp::run_checked(&checked, &run, &mut observer, &mut std::io::sink())
+                fprog::run::run_checked(&checked, &run, &mut observer, &mut std::io::sink())
                     .expect("runs")
             })
         });
@@ -240,7 +240,7 @@ fn programs(c: &mut Criterion) {
                     Recorder::create_with(&temp("program.mcap"), &meta, recorder_options)
                         .expect("recorder");
                 let outcome =
-                    fprog::interp::run_checked(&checked, &run, &mut recorder, &mut std::io::sink())
+                    fprog::run::run_checked(&checked, &run, &mut recorder, &mut std::io::sink())
                         .expect("runs");
                 let state = fprog::trace::FinalState {
                     t: outcome.time,

@@ -564,13 +564,17 @@ fn run(
     let stdout = std::io::stdout();
     let mut output_lost = false;
     let (result, outcome, sources, p_act) = {
+        let simulator = crate::sim::target::Simulator {
+            inject: inject.to_vec(),
+            pacing: None,
+        };
         let mut interp = Interpreter::new(
             checked.sources.clone(),
+            Box::new(simulator),
             Box::new(&mut observer),
             Box::new(stdout.lock()),
         );
         interp.set_seed(seed);
-        interp.set_injections(inject);
         let flag = interp.interrupt_flag();
         let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
         let result = interp.run(&checked);

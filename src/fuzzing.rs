@@ -9,7 +9,8 @@
 
 use crate::check::{check_source, Options};
 use crate::diag::{Diag, Kind};
-use crate::interp::{run_checked, Failure, Limits, RunOptions};
+use crate::interp::{Failure, Limits};
+use crate::run::{run_checked, RunOptions};
 use crate::syntax::span::FileId;
 use crate::trace::Trace;
 

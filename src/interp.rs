@@ -12,17 +12,16 @@
 
 mod eval;
 mod exec;
-pub mod lockstep;
 mod motion;
 mod output;
 pub mod pacing;
+mod planner;
 mod setup;
 pub mod supervise;
 pub mod value;
 mod zero;
 
 use std::io::Write;
-use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -30,11 +29,11 @@ use crate::check::{self, Checked};
 use crate::diag::{Diag, Kind};
 use crate::syntax::ast::{Block, Ident};
 use crate::syntax::span::{SourceMap, Span};
-use crate::target::{Target, TargetFault};
+use crate::target::{Builder, Target};
 use crate::trace::{AxesRecord, JointsRecord, WrenchRecord};
 use crate::units::{format_number, Dim, Quantity};
 
-pub use lockstep::Lockstep;
+pub use crate::runtime::Lockstep;
 pub use value::Value;
 
 /// Receives what a run produces, cycle by cycle: a trace recorder, an
@@ -123,43 +122,6 @@ impl<O: Observer + ?Sized> Observer for &mut O {
     }
 }
 
-impl<T: Target + ?Sized> Target for Box<T> {
-    fn cycle(&self) -> f64 {
-        (**self).cycle()
-    }
-    fn step(&mut self, command: &crate::target::Command) -> Result<(), TargetFault> {
-        (**self).step(command)
-    }
-    fn measurement(&self) -> &crate::target::Measurement {
-        (**self).measurement()
-    }
-    fn fold_correction(&mut self) -> crate::target::Folded {
-        (**self).fold_correction()
-    }
-    fn joints_to_pose(&self, q: &[f64; 6]) -> Option<crate::control::Six> {
-        (**self).joints_to_pose(q)
-    }
-    fn pose_to_joints(
-        &self,
-        pose: &crate::control::Six,
-        near: &[f64; 6],
-    ) -> Result<[f64; 6], TargetFault> {
-        (**self).pose_to_joints(pose, near)
-    }
-    fn planned_joints(&self) -> Option<[f64; 6]> {
-        (**self).planned_joints()
-    }
-    fn joint_ranges(&self) -> Option<[(f64, f64); 6]> {
-        (**self).joint_ranges()
-    }
-    fn singularity_near(&self, q: &[f64; 6], tolerance: f64) -> Option<&'static str> {
-        (**self).singularity_near(q, tolerance)
-    }
-    fn world_mut(&mut self) -> Option<&mut crate::sim::world::World> {
-        (**self).world_mut()
-    }
-}
-
 /// Why execution stopped early.
 #[derive(Debug)]
 pub enum Stop {
@@ -210,19 +172,6 @@ impl Stop {
 
 type Exec<T> = Result<T, Stop>;
 
-/// Where the standard library is and how to run.
-#[derive(Clone, Debug, Default)]
-pub struct RunOptions {
-    /// Checker options (standard library directory).
-    pub check: check::Options,
-    /// Seed of the simulation's noise generators (default 1).
-    pub seed: Option<u64>,
-    /// Faults injected into the simulation (`fprog run --inject`).
-    pub inject: Vec<crate::sim::fault::Injection>,
-    /// Bounds on the run (the fuzzer's interpreter runs), if any.
-    pub limits: Option<Limits>,
-}
-
 /// Bounds on a run: simulated time and statements executed. Beyond either,
 /// the run stops with a runtime error (the robot halted).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -261,7 +210,7 @@ pub struct Interpreter<'o> {
     fns: Vec<FnDef>,
     decls: setup::Declarations,
     machine: Option<Lockstep<Box<dyn Target>>>,
-    motion: Option<motion::Motion>,
+    motion: Option<planner::Motion>,
     active: Option<usize>,
     /// The active task's controllers as changed inside its `with` (its
     /// declaration stays as declared: the next `with` starts from it).
@@ -276,19 +225,23 @@ pub struct Interpreter<'o> {
     last_statement_event: Option<Span>,
     /// True while the robot is brought to rest after an error.
     halting: bool,
-    /// Faults injected into the simulation (`--inject`), each with whether
-    /// its event has been recorded.
-    injections: Vec<(crate::sim::fault::Injection, bool)>,
+    /// Builds the target when the robot is first needed: the caller's
+    /// choice (a simulation, a robot over a serial line).
+    builder: Box<dyn Builder + 'o>,
+    /// Argument lists of built-in calls, reused (see `eval::call`).
+    arg_pool: Vec<Vec<Value>>,
     /// Bounds on the run, and the statements executed so far.
     limits: Option<Limits>,
     statements: u64,
 }
 
 impl<'o> Interpreter<'o> {
-    /// An interpreter with no program state, printing to `out` and reporting
-    /// cycles to `observer`.
+    /// An interpreter with no program state, running on the target that
+    /// `builder` builds, printing to `out` and reporting cycles to
+    /// `observer`.
     pub fn new(
         sources: SourceMap,
+        builder: Box<dyn Builder + 'o>,
         observer: Box<dyn Observer + 'o>,
         out: Box<dyn Write + 'o>,
     ) -> Interpreter<'o> {
@@ -310,7 +263,8 @@ impl<'o> Interpreter<'o> {
             last_until: None,
             last_statement_event: None,
             halting: false,
-            injections: Vec::new(),
+            builder,
+            arg_pool: Vec::new(),
             limits: None,
             statements: 0,
         }
@@ -319,11 +273,6 @@ impl<'o> Interpreter<'o> {
     /// Bounds the run's simulated time and statements.
     pub fn set_limits(&mut self, limits: Option<Limits>) {
         self.limits = limits;
-    }
-
-    /// Faults to inject into the simulation (before the robot is built).
-    pub fn set_injections(&mut self, faults: &[crate::sim::fault::Injection]) {
-        self.injections = faults.iter().map(|f| (*f, false)).collect();
     }
 
     /// Sets the seed of the simulation's noise (before the robot is built).
@@ -463,32 +412,27 @@ impl<'o> Interpreter<'o> {
     }
 }
 
-/// Checks and runs the program in `path` on the simulated target, reporting
-/// cycles to `observer` and printing to `out`.
-pub fn run_path(
-    path: &Path,
-    options: &RunOptions,
-    observer: &mut dyn Observer,
-    out: &mut dyn Write,
-) -> Result<Outcome, Failure> {
-    let checked =
-        check::check_path(path, &options.check).map_err(|r| Failure::Rejected(Box::new(r)))?;
-    run_checked(&checked, options, observer, out)
-}
-
-/// Runs a checked program on the simulated target.
-pub fn run_checked(
+/// Runs a checked program on the target `builder` builds, with the noise
+/// seed `seed` (default 1) and within `limits`, reporting cycles to
+/// `observer` and printing to `out`.
+pub fn run_with(
     checked: &Checked,
-    options: &RunOptions,
+    builder: Box<dyn Builder + '_>,
+    seed: Option<u64>,
+    limits: Option<Limits>,
     observer: &mut dyn Observer,
     out: &mut dyn Write,
 ) -> Result<Outcome, Failure> {
-    let mut interp = Interpreter::new(checked.sources.clone(), Box::new(observer), Box::new(out));
-    if let Some(seed) = options.seed {
+    let mut interp = Interpreter::new(
+        checked.sources.clone(),
+        builder,
+        Box::new(observer),
+        Box::new(out),
+    );
+    if let Some(seed) = seed {
         interp.set_seed(seed);
     }
-    interp.set_injections(&options.inject);
-    interp.set_limits(options.limits);
+    interp.set_limits(limits);
     match interp.run(checked) {
         Ok(outcome) => Ok(outcome),
         Err(stop) => {
@@ -607,7 +551,7 @@ impl<'o> Interpreter<'o> {
             mm(&meas.p_act[..3]),
             deg(&meas.p_act[3..])
         );
-        if m.target.planned_joints().is_some() {
+        if m.model.has_joints() {
             let _ = writeln!(s, "joints:        ({}) deg", deg(&meas.q_act));
         } else {
             let _ = writeln!(

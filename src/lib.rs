@@ -1,13 +1,16 @@
 //! fprog: a robot-programming language for sensor-guided motion, and the
 //! controller core it runs on.
 //!
-//! The modules depend one way only:
+//! The modules depend one way only (docs/architecture.md):
 //! `syntax` (grammar, AST with spans) <- `check` (names, kinds, dimensions,
-//! modules) <- `interp` (runs checked programs on a [`target::Target`]).
-//! `control` is the pure controller core of the paper (no I/O, no clock, no
-//! allocation per cycle); `robot` holds kinematics; `sim` the simulated plants;
-//! `trace` records and reads MCAP traces; `link` frames the serial link to a
-//! robot controller; `cli` and `repl` are front ends.
+//! modules) <- `interp` (runs checked programs) -> `runtime` (the lock-step
+//! cycle: controller core, joint-space interface, supervision) ->
+//! [`target::Target`]. `control` is the pure controller core of the paper
+//! (no I/O, no clock, no allocation); `robot` holds kinematics; `spec` what
+//! a program declares a target to be built from; `sim` the simulator, one
+//! target, chosen by the caller (`run`); `trace` records and reads MCAP
+//! traces; `link` frames the serial link to a robot controller; `cli` and
+//! `repl` are front ends.
 
 pub mod check;
 pub mod cli;
@@ -21,7 +24,10 @@ pub mod link;
 pub mod lsp;
 pub mod repl;
 pub mod robot;
+pub mod run;
+pub mod runtime;
 pub mod sim;
+pub mod spec;
 pub mod syntax;
 pub mod target;
 pub mod trace;

@@ -1,32 +1,41 @@
-//! The [`Target`] trait: what the interpreter drives, one control cycle at a
-//! time, whether simulated ([`sim::Sim`]) or, later, a real controller over a
-//! serial line. A target receives the planned set point and the controller
-//! core's correction increments (base coordinates, paper Fig. 1) and returns
-//! the measurements at the end of the cycle.
+//! What the runtime drives, split by role:
+//!
+//! - [`Target`], the per-cycle I/O: joint set points in, measurements out,
+//!   with an explicit [`Cycle`] outcome. The target owns the clock: a
+//!   simulation runs as fast as it can (or [`Paced`] to the wall clock), a
+//!   robot over a serial line is paced by its frames.
+//! - [`RobotModel`], the robot's model as the controller side knows it:
+//!   kinematics, joint ranges, singularities. The joint-space interface of
+//!   the paper's Fig. 1 (`crate::runtime::joint`) runs on it, once, for
+//!   every target.
+//! - [`Simulation`], the hooks only a simulator has: the world the tool
+//!   touches and its changes.
+//! - [`Builder`], how the caller (command line, REPL, test) turns what a
+//!   program declares ([`crate::spec::Setup`]) into a target. The
+//!   interpreter is given one and never knows which kind of target it drives.
 
-pub mod arm;
-pub mod sim;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use nalgebra::Vector6;
 
 use crate::control::Six;
+use crate::robot::manutec::{IkError, Kinematics, Singularity};
+use crate::robot::{pose_of, six_of};
+pub use crate::spec::MAX_DISTANCE_SENSORS;
 
-/// Distance sensors a target serves at most.
-pub const MAX_DISTANCE_SENSORS: usize = 4;
-
-/// One cycle's command.
+/// One cycle's set points for the joint servos, as a real robot's position
+/// loops take them: q_des = q_pln + q_cor and its feed-forward (paper
+/// Fig. 1). The decoupled plant's "joints" are its six coordinates.
 #[derive(Clone, Copy, PartialEq, Debug, Default)]
-pub struct Command {
-    /// Planned tool pose p_pln in base: x y z (m) and a rotation vector (rad).
-    pub plan: Six,
-    /// Planned joint angles when the plan is in joint space (`move ptp`).
-    pub plan_joints: Option<[f64; 6]>,
-    /// Planned tool velocity (m/s, rad/s), for feed-forward.
-    pub plan_velocity: Six,
-    /// Increment of the correction p_cor in this cycle, in base (eq. 2).
-    pub increment: Six,
-    /// Corrective velocity in base (eq. 3), for feed-forward.
-    pub v_cor: Six,
-    /// Corrective acceleration in base (eq. 4), for feed-forward.
-    pub a_cor: Six,
+pub struct SetPoints {
+    /// Joint set points q_des (rad; m and rad for the decoupled plant).
+    pub q_des: Vector6<f64>,
+    /// Their velocity, for feed-forward.
+    pub qd_des: Vector6<f64>,
+    /// Their acceleration, for feed-forward.
+    pub qdd_des: Vector6<f64>,
 }
 
 /// The measurements at the end of a cycle.
@@ -43,7 +52,7 @@ pub struct Measurement {
     /// The force sensor's reading as the wrench the robot exerts on the
     /// world, in base, referred to the tool tip, as the sensor gives it: the
     /// tool's weight and the gauges' bias and drift included (the
-    /// interpreter compensates them); without a sensor the true contact
+    /// runtime compensates them); without a sensor the true contact
     /// wrench, read ideally.
     pub wrench: Six,
     /// The force sensor's new sample (as `wrench`), if one came in.
@@ -65,6 +74,18 @@ pub struct Folded {
     pub plan: Six,
     /// The planned joints, for a robot with joints.
     pub joints: Option<[f64; 6]>,
+}
+
+/// How one cycle of a target went.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub enum Cycle {
+    /// The cycle ran.
+    Done,
+    /// The cycle ran, and something in it failed: the measurements are
+    /// those at its end.
+    Fault(TargetFault),
+    /// The target refused the cycle before anything moved.
+    Refused(TargetFault),
 }
 
 /// Why a target could not complete a cycle.
@@ -101,40 +122,277 @@ pub enum TargetFault {
     #[error("the decoupled robot has no joints")]
     NoJoints,
     /// The arm is at a singular configuration.
-    #[error("the arm is singular ({0})")]
-    Singular(&'static str),
+    #[error("the arm is singular ({})", singularity_name(*.0))]
+    Singular(Singularity),
     /// A value in the simulation became non-finite.
     #[error("the simulation diverged")]
     Diverged,
+    /// The link to the robot is lost: no answer within its bound.
+    #[error("the link to the robot is lost")]
+    LinkLost,
+    /// The robot's answer came too late for its cycle.
+    #[error("the robot's answer came too late")]
+    Late,
+    /// The robot reports an emergency stop.
+    #[error("the robot is at an emergency stop")]
+    EStop,
 }
 
-/// A robot the interpreter drives cycle by cycle.
+/// A singularity's name in diagnostics: `wrist`, `elbow`, `shoulder`.
+pub fn singularity_name(s: Singularity) -> &'static str {
+    match s {
+        Singularity::Wrist => "wrist",
+        Singularity::Elbow => "elbow",
+        Singularity::Shoulder => "shoulder",
+    }
+}
+
+/// The robot's model as the controller side knows it.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub enum RobotModel {
+    /// The paper's decoupled plant: six independent coordinates, no joints;
+    /// its rotations are coordinates, not a true orientation.
+    Decoupled,
+    /// A six-joint arm with its kinematics (the Manutec r2).
+    Arm(Kinematics),
+}
+
+impl RobotModel {
+    /// The tool pose of a joint vector, for a robot with joints.
+    pub fn joints_to_pose(&self, q: &[f64; 6]) -> Option<Six> {
+        match self {
+            RobotModel::Decoupled => None,
+            RobotModel::Arm(k) => Some(six_of(&k.fk(&Vector6::from_column_slice(q)))),
+        }
+    }
+
+    /// The joint vector that puts the tool at `pose`, closest to `near`.
+    pub fn pose_to_joints(&self, pose: &Six, near: &[f64; 6]) -> Result<[f64; 6], TargetFault> {
+        match self {
+            RobotModel::Decoupled => Err(TargetFault::NoJoints),
+            RobotModel::Arm(k) => k
+                .ik(&pose_of(pose), &Vector6::from_column_slice(near))
+                .map(|q| core::array::from_fn(|i| q[i]))
+                .map_err(ik_fault),
+        }
+    }
+
+    /// The ranges `(min, max)` of the joints (rad), `None` without joints.
+    pub fn joint_ranges(&self) -> Option<[(f64, f64); 6]> {
+        match self {
+            RobotModel::Decoupled => None,
+            RobotModel::Arm(k) => {
+                let limits = k.geometry.limits;
+                Some(core::array::from_fn(|i| (limits[i].min, limits[i].max)))
+            }
+        }
+    }
+
+    /// The singularity the joint vector `q` lies closest to, if it lies
+    /// within `tolerance` of one (see `Kinematics::singularity`).
+    pub fn singularity_near(&self, q: &[f64; 6], tolerance: f64) -> Option<Singularity> {
+        match self {
+            RobotModel::Decoupled => None,
+            RobotModel::Arm(k) => k.singularity(&Vector6::from_column_slice(q), tolerance),
+        }
+    }
+
+    /// True for a robot with joints, whose rotational coordinates are
+    /// rotation vectors of a real orientation.
+    pub fn has_joints(&self) -> bool {
+        matches!(self, RobotModel::Arm(_))
+    }
+}
+
+/// The fault of a pose the inverse kinematics cannot solve.
+pub fn ik_fault(e: IkError) -> TargetFault {
+    match e {
+        IkError::Unreachable | IkError::NotFinite => TargetFault::Unreachable,
+        IkError::OutOfLimits => TargetFault::OutOfRanges,
+        IkError::Singular(s) => TargetFault::Singular(s),
+    }
+}
+
+/// A robot the runtime drives cycle by cycle.
 pub trait Target {
-    /// The control cycle (s).
+    /// The control cycle (s) of the target's clock; the clock itself is
+    /// the count of completed cycles, [`Measurement::cycles`].
     fn cycle(&self) -> f64;
-    /// Advances one cycle with `command`.
-    fn step(&mut self, command: &Command) -> Result<(), TargetFault>;
+    /// Runs one cycle with these joint set points.
+    fn step(&mut self, set_points: &SetPoints) -> Cycle;
     /// The measurements at the end of the last cycle.
     fn measurement(&self) -> &Measurement;
-    /// Takes the correction summed so far into the plan and returns the new
-    /// planned pose (and joints, for an arm): the set point stays put.
-    fn fold_correction(&mut self) -> Folded;
-    /// The tool pose of a joint vector, for a robot with joints.
-    fn joints_to_pose(&self, q: &[f64; 6]) -> Option<Six>;
-    /// The joint vector that puts the tool at `pose`, closest to `near`.
-    fn pose_to_joints(&self, pose: &Six, near: &[f64; 6]) -> Result<[f64; 6], TargetFault>;
-    /// The robot's joints now (its planned joints), `None` without joints.
-    fn planned_joints(&self) -> Option<[f64; 6]>;
-    /// The ranges `(min, max)` of the joints (rad), `None` without joints.
-    fn joint_ranges(&self) -> Option<[(f64, f64); 6]> {
+    /// The robot's model.
+    fn model(&self) -> RobotModel;
+    /// The hooks of a simulation; `None` on a real robot.
+    fn simulation(&mut self) -> Option<&mut dyn Simulation> {
         None
     }
-    /// The singularity (`wrist`, `elbow`, `shoulder`) the joint vector `q`
-    /// lies closest to, if it lies within `tolerance` of one (see
-    /// `Kinematics::singularity`); `None` without joints.
-    fn singularity_near(&self, _q: &[f64; 6], _tolerance: f64) -> Option<&'static str> {
-        None
+    /// Hands what happened on the target's side since the last call (an
+    /// injected fault starting, a link's statistics) to `notice`, as text
+    /// for the trace's events. Called once per cycle.
+    fn notices(&mut self, _notice: &mut dyn FnMut(&str)) {}
+}
+
+/// What only a simulator has.
+pub trait Simulation {
+    /// The world the tool touches, to change it while a program runs.
+    fn world_mut(&mut self) -> &mut crate::spec::World;
+}
+
+/// Builds the target a program runs on from what it declares.
+pub trait Builder {
+    /// The target for `setup`, or why there is none.
+    fn build(&mut self, setup: &crate::spec::Setup) -> Result<Box<dyn Target>, BuildError>;
+}
+
+/// Why no target could be built.
+#[derive(Clone, PartialEq, Debug)]
+pub enum BuildError {
+    /// What the program declares cannot be built (a diagnostic at the
+    /// robot's declaration).
+    Declaration(String),
+    /// The target is not available as asked (a diagnostic where the robot
+    /// was first needed): faults to inject that it cannot take, a robot
+    /// that does not answer.
+    Target(String),
+}
+
+impl<T: Target + ?Sized> Target for Box<T> {
+    fn cycle(&self) -> f64 {
+        (**self).cycle()
     }
-    /// The simulated world, for disturbances; `None` on a real robot.
-    fn world_mut(&mut self) -> Option<&mut crate::sim::world::World>;
+    fn step(&mut self, set_points: &SetPoints) -> Cycle {
+        (**self).step(set_points)
+    }
+    fn measurement(&self) -> &Measurement {
+        (**self).measurement()
+    }
+    fn model(&self) -> RobotModel {
+        (**self).model()
+    }
+    fn simulation(&mut self) -> Option<&mut dyn Simulation> {
+        (**self).simulation()
+    }
+    fn notices(&mut self, notice: &mut dyn FnMut(&str)) {
+        (**self).notices(notice)
+    }
+}
+
+/// Whether a [`Paced`] target keeps to the wall clock, shared with whoever
+/// switches it (the REPL's `:realtime`).
+#[derive(Debug, Default)]
+pub struct Pacing {
+    /// Run no faster than the wall clock.
+    pub real_time: AtomicBool,
+    /// Start pacing afresh at the next cycle (a new REPL input: nothing
+    /// moved in between, so no time is to be caught up).
+    pub restart: AtomicBool,
+}
+
+/// A target paced to the wall clock while [`Pacing::real_time`] is set: a
+/// cycle that comes more than a few milliseconds ahead of its time waits
+/// for it, in the target, as a real robot's cycle would. Otherwise it runs
+/// as fast as it can.
+pub struct Paced<T> {
+    /// The target.
+    pub inner: T,
+    /// The switch.
+    pub pacing: Arc<Pacing>,
+    /// The wall clock and the cycle count when pacing started.
+    anchor: Option<(Instant, u64)>,
+}
+
+impl<T> Paced<T> {
+    /// `inner`, paced while `pacing` says so.
+    pub fn new(inner: T, pacing: Arc<Pacing>) -> Paced<T> {
+        Paced {
+            inner,
+            pacing,
+            anchor: None,
+        }
+    }
+}
+
+/// How far ahead of the wall clock a paced target may run before it
+/// sleeps (s): fewer, longer sleeps.
+const PACING_SLACK: f64 = 0.005;
+
+impl<T: Target> Target for Paced<T> {
+    fn cycle(&self) -> f64 {
+        self.inner.cycle()
+    }
+    fn step(&mut self, set_points: &SetPoints) -> Cycle {
+        let outcome = self.inner.step(set_points);
+        let cycles = self.inner.measurement().cycles;
+        if self.pacing.restart.swap(false, Ordering::Relaxed)
+            || !self.pacing.real_time.load(Ordering::Relaxed)
+        {
+            self.anchor = None;
+        }
+        if self.pacing.real_time.load(Ordering::Relaxed) {
+            let (wall, start) = *self.anchor.get_or_insert((Instant::now(), cycles));
+            let ahead = (cycles - start) as f64 * self.inner.cycle() - wall.elapsed().as_secs_f64();
+            if ahead > PACING_SLACK {
+                std::thread::sleep(Duration::from_secs_f64(ahead));
+            }
+        }
+        outcome
+    }
+    fn measurement(&self) -> &Measurement {
+        self.inner.measurement()
+    }
+    fn model(&self) -> RobotModel {
+        self.inner.model()
+    }
+    fn simulation(&mut self) -> Option<&mut dyn Simulation> {
+        self.inner.simulation()
+    }
+    fn notices(&mut self, notice: &mut dyn FnMut(&str)) {
+        self.inner.notices(notice)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A target that only counts its cycles.
+    struct Counter(Measurement);
+
+    impl Target for Counter {
+        fn cycle(&self) -> f64 {
+            0.002
+        }
+        fn step(&mut self, _: &SetPoints) -> Cycle {
+            self.0.cycles += 1;
+            Cycle::Done
+        }
+        fn measurement(&self) -> &Measurement {
+            &self.0
+        }
+        fn model(&self) -> RobotModel {
+            RobotModel::Decoupled
+        }
+    }
+
+    fn run(pacing: &Arc<Pacing>, cycles: usize) -> f64 {
+        let mut target = Paced::new(Counter(Measurement::default()), pacing.clone());
+        let start = Instant::now();
+        for _ in 0..cycles {
+            assert_eq!(target.step(&SetPoints::default()), Cycle::Done);
+        }
+        start.elapsed().as_secs_f64()
+    }
+
+    #[test]
+    fn a_paced_target_keeps_to_the_wall_clock_only_while_asked() {
+        let pacing = Arc::new(Pacing::default());
+        // 100 cycles of 2 ms: 0.2 s paced (give or take the slack of 5 ms)
+        let fast = run(&pacing, 100);
+        assert!(fast < 0.05, "unpaced, 0.2 s simulated took {fast} s");
+        pacing.real_time.store(true, Ordering::Relaxed);
+        let paced = run(&pacing, 100);
+        assert!(paced > 0.19, "paced, 0.2 s simulated took {paced} s");
+    }
 }

@@ -20,9 +20,10 @@ use crate::control::{
     AxisDefaults, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, TaskCore,
 };
 use crate::ident::Identification;
-use crate::interp::lockstep::Lockstep;
-use crate::sim::world::{ContactLaw, Object, Shape, World};
-use crate::target::sim::{ForceSensorSpec, RobotConfig, Sim, SimConfig};
+use crate::runtime::Lockstep;
+use crate::sim::target::Sim;
+use crate::spec::world::{ContactLaw, Object, Shape, World};
+use crate::spec::{ForceSensorSpec, RobotConfig, Setup};
 
 /// The plant a controller is tuned for, rounded to what prints exactly.
 #[derive(Clone, Copy, PartialEq, Debug)]
@@ -223,7 +224,7 @@ const Z: usize = 2;
 
 /// The simulated z axis for `case`, at rest touching the spring at 0.
 fn lockstep(plant: &Plant, case: Case, seed: u64) -> Result<Lockstep<Sim>, TuneError> {
-    let config = SimConfig {
+    let config = Setup {
         robot: RobotConfig::Decoupled {
             omega: plant.servo_omega * case.servo_factor,
             zeta: plant.servo_zeta,
@@ -260,12 +261,7 @@ fn lockstep(plant: &Plant, case: Case, seed: u64) -> Result<Lockstep<Sim>, TuneE
         sensor_delay: plant.sensor_delay,
         sensor_bandwidth: plant.sensor_bandwidth,
     };
-    Ok(Lockstep::new(
-        TaskCore::new(plant.cycle, |_| defaults),
-        sim,
-        [0.0; 6],
-        None,
-    ))
+    Ok(Lockstep::new(TaskCore::new(plant.cycle, |_| defaults), sim))
 }
 
 /// Seconds simulated for a double pole `c` and a correction of `travel`

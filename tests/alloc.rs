@@ -159,7 +159,7 @@ fn recording_a_cycle_allocates_nothing_on_the_control_thread() {
 #[test]
 fn a_sphere_tip_on_a_progressive_vibrating_table_allocates_nothing() {
     use fprog::sim::world::{ContactLaw, Shape, Vibration};
-    use fprog::target::Target;
+    use fprog::target::Simulation;
     let mut ls = common::r2_hybrid_task_with_tip(0.005);
     // Hertz-like, about 1100 N/m tangent stiffness at 5 N (the controller
     // assumes 1000 N/m): 700 N/m * 5 mm * (d / 5 mm)^1.5
@@ -168,7 +168,7 @@ fn a_sphere_tip_on_a_progressive_vibrating_table_allocates_nothing() {
         vibration,
         stiffness,
         ..
-    }) = ls.target.world_mut().map(|w| &mut w.objects[0].shape)
+    }) = Some(&mut ls.target.world_mut().objects[0].shape)
     {
         *stiffness = 700.0;
         *law = ContactLaw {
@@ -190,4 +190,75 @@ fn a_sphere_tip_on_a_progressive_vibrating_table_allocates_nothing() {
     let f = ls.task_measurement();
     assert!(f.iter().all(|v| v.is_finite()), "{f:?}");
     assert!((f[2] + 5.0).abs() < 1.0, "{f:?}");
+}
+
+/// Counts the allocations between the observer's calls at two cycles.
+struct Window {
+    cycle: usize,
+    from: usize,
+    to: usize,
+    start: usize,
+    counted: Option<usize>,
+}
+
+impl fprog::interp::Observer for Window {
+    fn cycle(
+        &mut self,
+        _: &fprog::trace::AxesRecord,
+        _: &fprog::trace::JointsRecord,
+        _: Option<&fprog::trace::WrenchRecord>,
+    ) -> Result<(), String> {
+        self.cycle += 1;
+        if self.cycle == self.from {
+            self.start = allocations();
+        } else if self.cycle == self.to {
+            self.counted = Some(allocations() - self.start);
+        }
+        Ok(())
+    }
+    fn event(&mut self, _: f64, _: u32, _: &str) {}
+}
+
+/// The interpreter's cycle allocates nothing either: a force task held
+/// while a `wait until` evaluates its condition every cycle (a reading, a
+/// comparison with units, `and`), then a guarded `move lin ... until`
+/// planning and evaluating its own each cycle. Counted between the
+/// observer's calls at cycles 200 and 700 (the wait) and 800 and 1300
+/// (the move), so that what a statement does once when it starts is not.
+#[test]
+fn the_interpreter_cycle_with_until_conditions_allocates_nothing() {
+    let program = "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\n\
+        sensor ft = force_torque(period: 2 ms, delay: 4 ms, bandwidth: 120/s)\n\
+        world {\n    spring(axis: z, at: 0 mm, stiffness: 2000 N/m)\n}\n\
+        task press in base {\n    z: force(2 N, stiffness: 2000 N/m, c: 50/s)\n}\n\
+        let limit = 50 N\n\
+        with press {\n\
+            wait until force.z > limit and pos.z < 1 m timeout 1.5 s else {}\n\
+            move lin to trans(20 mm, 0 mm, 0 mm) speed 10 mm/s until abs(force.z) > 2 * limit\n\
+        }\n";
+    let checked = fprog::check::check_source("alloc.fprog", program, &Default::default())
+        .expect("the program checks");
+    for (from, to) in [(200, 700), (800, 1300)] {
+        let mut window = Window {
+            cycle: 0,
+            from,
+            to,
+            start: 0,
+            counted: None,
+        };
+        let outcome = fprog::run::run_checked(
+            &checked,
+            &Default::default(),
+            &mut window,
+            &mut std::io::sink(),
+        )
+        .map_err(|_| "the program fails")
+        .expect("runs");
+        assert!(outcome.cycles > 1300, "{} cycles", outcome.cycles);
+        assert_eq!(
+            window.counted,
+            Some(0),
+            "allocations from cycle {from} to {to}"
+        );
+    }
 }

@@ -9,6 +9,7 @@
 
 use std::sync::OnceLock;
 
+use crate::spec::MANUTEC_R2;
 use crate::units::Dim;
 
 /// The six axes of a task frame and their classification: the core's own.
@@ -148,31 +149,31 @@ pub const MAX_DURATION: f64 = 3600.0;
 
 /// The largest load of the simulated Manutec r2 (kg): the r3's rated 15 kg
 /// (`docs/manutec.md`); 500 kg drops the wrist into joint 5's limit.
-pub const MAX_LOAD: f64 = 15.0;
+pub const MAX_LOAD: f64 = MANUTEC_R2.max_load;
 
 /// The Manutec r2's corrective limits in task space: translational (m/s,
 /// m/s²) and rotational (rad/s, rad/s²), well inside the r3's joint
 /// reference limits at the arm's usual reach of about 1 m. A `move lin` and
 /// every controller of a task on the arm keep within them; the checker
 /// refuses a constant beyond them.
-pub const ARM_V_MAX: f64 = 0.25;
+pub const ARM_V_MAX: f64 = MANUTEC_R2.v_max;
 /// See [`ARM_V_MAX`].
-pub const ARM_A_MAX: f64 = 2.0;
+pub const ARM_A_MAX: f64 = MANUTEC_R2.a_max;
 /// See [`ARM_V_MAX`].
-pub const ARM_ROT_V_MAX: f64 = 0.5;
+pub const ARM_ROT_V_MAX: f64 = MANUTEC_R2.rot_v_max;
 /// See [`ARM_V_MAX`].
-pub const ARM_ROT_A_MAX: f64 = 5.0;
+pub const ARM_ROT_A_MAX: f64 = MANUTEC_R2.rot_a_max;
 
 /// The Manutec r2's joint reference limits for path planning (MANUTEC.md):
 /// speed (rad/s) and acceleration (rad/s²) of joints 1-6. A `move ptp` in
 /// rad/s moves each joint at most at its own; the checker refuses a
 /// constant beyond the fastest joint's.
-pub const JOINT_SPEED: [f64; 6] = [3.0, 1.5, 5.0, 3.1, 3.1, 4.1];
+pub const JOINT_SPEED: [f64; 6] = MANUTEC_R2.joint_speed;
 /// See [`JOINT_SPEED`].
-pub const JOINT_ACCEL: [f64; 6] = [15.0, 15.0, 15.0, 60.0, 60.0, 60.0];
+pub const JOINT_ACCEL: [f64; 6] = MANUTEC_R2.joint_accel;
 
 /// The largest sphere tip (m): the tool's length from flange to tip.
-pub const MAX_TIP_RADIUS: f64 = 0.2;
+pub const MAX_TIP_RADIUS: f64 = MANUTEC_R2.max_tip_radius;
 
 impl Range {
     /// The allowed range in words, for error messages.

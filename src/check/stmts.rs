@@ -588,7 +588,7 @@ impl Ctx {
             }
         }
         if let Some(g) = given.iter().find(|g| g.param.name == "delay") {
-            let max = crate::sim::sensor::MAX_SENSOR_DELAY;
+            let max = crate::spec::MAX_SENSOR_DELAY;
             if let Some(x) = g.val.konst.filter(|x| *x > max) {
                 let d = self.error(
                     "fprog::range",

@@ -20,7 +20,8 @@ use std::time::{Duration, Instant};
 
 use crate::check;
 use crate::diag::{self, Style};
-use crate::interp::{self, Failure, RunOptions};
+use crate::interp::Failure;
+use crate::run::{self, RunOptions};
 use crate::syntax::span::SourceMap;
 use crate::trace::golden::{self, GoldenError, Tolerance};
 use crate::trace::{meta, FinalState, Trace};
@@ -376,7 +377,7 @@ fn test_program(case: &Case, settings: &Settings, printed: &mut Vec<u8>) -> Verd
         ..RunOptions::default()
     };
     let mut trace = Trace::default();
-    let outcome = match interp::run_checked(&checked, &options, &mut trace, printed) {
+    let outcome = match run::run_checked(&checked, &options, &mut trace, printed) {
         Ok(outcome) => outcome,
         Err(Failure::Rejected(r)) => return rejected_verdict(&r.diags, &r.sources, style),
         Err(Failure::Runtime { sources, diag, .. }) => {

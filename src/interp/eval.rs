@@ -318,10 +318,28 @@ impl Interpreter<'_> {
         }) {
             return self.call_fn(f, call);
         }
-        let mut args = Vec::with_capacity(call.args.len());
+        // the argument lists come from a pool: a condition evaluated every
+        // cycle (`until abs(force.z) > 5 N`) allocates nothing once warm
+        let mut args = self.arg_pool.pop().unwrap_or_default();
+        let mut evaluated = Ok(());
         for a in &call.args {
-            args.push(self.eval(&a.value)?);
+            match self.eval(&a.value) {
+                Ok(v) => args.push(v),
+                Err(stop) => {
+                    evaluated = Err(stop);
+                    break;
+                }
+            }
         }
+        let result = evaluated.and_then(|()| self.builtin(call, &args));
+        args.clear();
+        self.arg_pool.push(args);
+        result
+    }
+
+    /// A call of a built-in function with its evaluated arguments.
+    fn builtin(&mut self, call: &Call, args: &[Value]) -> Exec<Value> {
+        let name = call.callee.name.as_str();
         let span = call.span;
         let q = |i: usize| -> Exec<Quantity> {
             match args.get(i) {

@@ -7,7 +7,7 @@ use super::value::{Anchor, Frame, Value};
 use super::{Exec, FnDef, Interpreter, Jump, Stop};
 use crate::control::{ControllerSpec, AXES};
 use crate::diag::{Diag, Kind};
-use crate::sim::world::Shape;
+use crate::spec::world::Shape;
 use crate::syntax::ast::{Block, Expr, Ident, Stmt, StmtKind};
 use crate::syntax::span::Span;
 
@@ -438,7 +438,7 @@ impl Interpreter<'_> {
             return;
         };
         m.core.rebase();
-        let folded = m.target.fold_correction();
+        let folded = m.fold_correction();
         m.plan = folded.plan;
         m.plan_joints = folded.joints;
         m.rotation = nalgebra::Matrix3::identity();
@@ -536,7 +536,7 @@ impl Interpreter<'_> {
 
     fn assign_world(&mut self, object: &Ident, param: &Ident, v: &Value, span: Span) -> Exec<()> {
         let world = match self.machine.as_mut() {
-            Some(m) => m.target.world_mut(),
+            Some(m) => m.target.simulation().map(|s| s.world_mut()),
             None => Some(&mut self.decls.world),
         }
         .ok_or_else(|| Stop::error(span, "the world can only be changed in simulation"))?;

@@ -1,9 +1,10 @@
-//! Motion and time: the trajectory planner (trapezoidal velocity profile,
-//! all coordinates synchronised), `move`, `wait`, `wait until`, and the one
-//! place where a control cycle is run and observed.
+//! Motion and time: `move` (planned by [`super::planner`]), `wait`,
+//! `wait until`, and the one place where a control cycle is run and
+//! observed.
 
 use nalgebra::{Isometry3, Translation3};
 
+use super::planner::{Motion, Path, Profile, DEFAULT_ACCEL, DEFAULT_SPEED, ROT_ACCEL, ROT_SPEED};
 use super::setup::{JOINT_ACCEL, JOINT_SPEED};
 use super::value::{Anchor, Frame, Value};
 use super::{Exec, Interpreter, Stop};
@@ -12,177 +13,9 @@ use crate::diag::{Diag, Kind};
 use crate::robot::{pose_of, six_of};
 use crate::syntax::ast::{Block, Expr, MoveKind};
 use crate::syntax::span::Span;
-use crate::target::TargetFault;
+use crate::target::{singularity_name, TargetFault};
 use crate::trace::{JointsRecord, WrenchRecord};
 use crate::units::{Dim, Quantity};
-
-/// Default Cartesian speed of `move lin` without `speed` (m/s).
-const DEFAULT_SPEED: f64 = 0.05;
-/// Default Cartesian acceleration (m/s²).
-const DEFAULT_ACCEL: f64 = 0.5;
-/// Largest rotational speed of a move (rad/s) and acceleration (rad/s²).
-const ROT_SPEED: f64 = 0.5;
-const ROT_ACCEL: f64 = 2.0;
-
-/// A trapezoidal profile of the path parameter s from 0 to 1.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Profile {
-    v: f64,
-    a: f64,
-    t_acc: f64,
-    t_flat: f64,
-}
-
-impl Profile {
-    fn new(v: f64, a: f64) -> Profile {
-        let t_acc = v / a;
-        if v * t_acc >= 1.0 {
-            let v = a.sqrt();
-            Profile {
-                v,
-                a,
-                t_acc: v / a,
-                t_flat: 0.0,
-            }
-        } else {
-            Profile {
-                v,
-                a,
-                t_acc,
-                t_flat: (1.0 - v * t_acc) / v,
-            }
-        }
-    }
-
-    fn duration(&self) -> f64 {
-        2.0 * self.t_acc + self.t_flat
-    }
-
-    /// (s, ds/dt) at time t.
-    fn at(&self, t: f64) -> (f64, f64) {
-        let total = self.duration();
-        if t <= 0.0 {
-            (0.0, 0.0)
-        } else if t < self.t_acc {
-            (0.5 * self.a * t * t, self.a * t)
-        } else if t < self.t_acc + self.t_flat {
-            (
-                0.5 * self.v * self.t_acc + self.v * (t - self.t_acc),
-                self.v,
-            )
-        } else if t < total {
-            let r = total - t;
-            (1.0 - 0.5 * self.a * r * r, self.a * r)
-        } else {
-            (1.0, 0.0)
-        }
-    }
-}
-
-/// What a motion interpolates.
-#[derive(Clone, Debug, PartialEq)]
-enum Path {
-    /// The decoupled plant's six coordinates, each linearly.
-    Coordinates { from: [f64; 6], to: [f64; 6] },
-    /// Joint angles, each linearly (`move ptp` on an arm).
-    Joints { from: [f64; 6], to: [f64; 6] },
-    /// The tool pose: position linearly, orientation by slerp (`move lin`).
-    Cartesian {
-        from: Isometry3<f64>,
-        to: Isometry3<f64>,
-    },
-}
-
-/// One sample of a motion.
-struct Sample {
-    pose: Option<[f64; 6]>,
-    joints: Option<[f64; 6]>,
-    velocity: [f64; 6],
-    done: bool,
-}
-
-/// A motion in progress from one pose to another.
-#[derive(Clone, Debug, PartialEq)]
-pub(super) struct Motion {
-    path: Path,
-    profile: Profile,
-    t: f64,
-    /// (s, ds/dt, t) when a stop began.
-    stopping: Option<(f64, f64, f64)>,
-}
-
-impl Motion {
-    /// Stops along the path within the profile's acceleration.
-    pub(super) fn stop(&mut self) {
-        if self.stopping.is_none() {
-            let (s, v) = self.profile.at(self.t);
-            self.stopping = Some((s, v, self.t));
-        }
-    }
-
-    /// Advances by `dt`.
-    fn advance(&mut self, dt: f64) -> Sample {
-        self.t += dt;
-        let (s, v, done) = match self.stopping {
-            None => {
-                let (s, v) = self.profile.at(self.t);
-                (s, v, self.t >= self.profile.duration())
-            }
-            Some((s0, v0, t0)) => {
-                let a = self.profile.a;
-                // Done when the stopping time is reached: `v0 - a * (v0 / a)`
-                // may round to a speed above zero, which never ended the stop.
-                let stop_time = v0 / a;
-                let tau = (self.t - t0).min(stop_time);
-                (
-                    s0 + v0 * tau - 0.5 * a * tau * tau,
-                    v0 - a * tau,
-                    tau >= stop_time || v0 - a * tau <= 0.0,
-                )
-            }
-        };
-        let lerp = |from: &[f64; 6], to: &[f64; 6]| -> ([f64; 6], [f64; 6]) {
-            (
-                core::array::from_fn(|i| from[i] + s * (to[i] - from[i])),
-                core::array::from_fn(|i| v * (to[i] - from[i])),
-            )
-        };
-        match &self.path {
-            Path::Coordinates { from, to } => {
-                let (pose, velocity) = lerp(from, to);
-                Sample {
-                    pose: Some(pose),
-                    joints: None,
-                    velocity,
-                    done,
-                }
-            }
-            Path::Joints { from, to } => {
-                let (joints, _) = lerp(from, to);
-                Sample {
-                    pose: None,
-                    joints: Some(joints),
-                    velocity: [0.0; 6],
-                    done,
-                }
-            }
-            Path::Cartesian { from, to } => {
-                let t = from.translation.vector.lerp(&to.translation.vector, s);
-                let r = from.rotation.slerp(&to.rotation, s);
-                let pose = six_of(&Isometry3::from_parts(Translation3::from(t), r));
-                let dt = (to.translation.vector - from.translation.vector) * v;
-                let dr = (from.rotation.inverse() * to.rotation).scaled_axis() * v;
-                let velocity = [dt[0], dt[1], dt[2], dr[0], dr[1], dr[2]];
-                Sample {
-                    pose: Some(pose),
-                    joints: None,
-                    velocity,
-                    done,
-                }
-            }
-        }
-    }
-}
 
 impl Interpreter<'_> {
     /// Runs one control cycle and reports it to the observer.
@@ -207,7 +40,7 @@ impl Interpreter<'_> {
             m.plan_joints = sample.joints;
             m.plan = match (sample.pose, sample.joints) {
                 (Some(pose), _) => pose,
-                (None, Some(q)) => m.target.joints_to_pose(&q).unwrap_or(m.plan),
+                (None, Some(q)) => m.model.joints_to_pose(&q).unwrap_or(m.plan),
                 (None, None) => m.plan,
             };
             m.plan_velocity = sample.velocity;
@@ -257,9 +90,7 @@ impl Interpreter<'_> {
             .cycle(&axes, &joints, wrench.as_ref())
             .map_err(|e| Stop::error(span, format!("the trace failed at t = {time:.3} s: {e}")))?;
         let (alarm, note) = (m.alarm.take(), m.note.take());
-        if !self.injections.is_empty() {
-            self.injection_events();
-        }
+        self.target_notices();
         if self.halting {
             // bringing the robot to rest after an error: faults and
             // interrupts are already being handled
@@ -463,8 +294,8 @@ impl Interpreter<'_> {
         self.ensure_machine(span)?;
         let (from, from_joints, arm) = {
             let m = self.machine.as_ref().expect("machine built");
-            let joints = m.plan_joints.or_else(|| m.target.planned_joints());
-            (m.plan, joints, m.target.planned_joints().is_some())
+            let joints = m.plan_joints.or_else(|| m.joints.planned_joints());
+            (m.plan, joints, m.model.has_joints())
         };
         let target_value = self.eval(target)?;
         let to_pose = |f: Frame| match f.anchor {
@@ -506,7 +337,7 @@ impl Interpreter<'_> {
                 let near = from_joints.unwrap_or([0.0; 6]);
                 let m = self.machine.as_ref().expect("machine built");
                 let q = m
-                    .target
+                    .model
                     .pose_to_joints(&six_of(&to_pose(f)), &near)
                     .map_err(|e| Stop::error(target.span, format!("cannot move there: {e}")))?;
                 Path::Joints { from: near, to: q }
@@ -515,7 +346,7 @@ impl Interpreter<'_> {
                 self.check_joint_ranges(&q, target.span)?;
                 let m = self.machine.as_ref().expect("machine built");
                 let to = m
-                    .target
+                    .model
                     .joints_to_pose(&q)
                     .ok_or_else(|| Stop::internal(target.span, "no kinematics"))?;
                 Path::Cartesian {
@@ -683,7 +514,7 @@ impl Interpreter<'_> {
     /// Refuses a joint target outside the arm's joint ranges before anything moves.
     fn check_joint_ranges(&self, q: &[f64; 6], span: Span) -> Exec<()> {
         let m = self.machine.as_ref().expect("machine built");
-        let Some(ranges) = m.target.joint_ranges() else {
+        let Some(ranges) = m.model.joint_ranges() else {
             return Ok(());
         };
         for (i, (&value, &(min, max))) in q.iter().zip(ranges.iter()).enumerate() {
@@ -728,7 +559,7 @@ impl Interpreter<'_> {
             if let Some(floor) = m.supervisor.bounds.floor.filter(|f| pose[2] < *f) {
                 return Err(below_floor(pose[2], floor, &where_(motion.t), span));
             }
-            let q = m.target.pose_to_joints(&pose, &previous).map_err(|e| {
+            let q = m.model.pose_to_joints(&pose, &previous).map_err(|e| {
                 Stop::error(
                     span,
                     format!("cannot move along this line: {}: {e}", where_(motion.t)),
@@ -739,8 +570,10 @@ impl Interpreter<'_> {
                 if speed > JOINT_SPEED[i] {
                     let near = [0.05, 0.1, 0.2, 0.4]
                         .iter()
-                        .find_map(|&tol| m.target.singularity_near(&q, tol))
-                        .map_or(String::new(), |s| format!(", near the {s} singularity"));
+                        .find_map(|&tol| m.model.singularity_near(&q, tol))
+                        .map_or(String::new(), |s| {
+                            format!(", near the {} singularity", singularity_name(s))
+                        });
                     return Err(Stop::error(
                         span,
                         format!(
@@ -772,7 +605,7 @@ impl Interpreter<'_> {
         let mut motion = motion.clone();
         loop {
             let sample = motion.advance(dt);
-            let pose = sample.joints.and_then(|q| m.target.joints_to_pose(&q));
+            let pose = sample.joints.and_then(|q| m.model.joints_to_pose(&q));
             if let Some(z) = pose.map(|p| p[2]).filter(|z| *z < floor) {
                 let at = format!(
                     "{:.0} ms into the move ({:.0} ms in all)",
@@ -870,25 +703,6 @@ impl Stop {
         match self {
             Stop::Error(d) => Stop::Error(Box::new(d.with_help(help))),
             other => other,
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn trapezoid_reaches_the_end_at_rest() {
-        for (v, a) in [(0.5, 1.0), (10.0, 1.0), (0.01, 100.0)] {
-            let p = Profile::new(v, a);
-            let (s, sd) = p.at(p.duration());
-            assert!((s - 1.0).abs() < 1e-12 && sd == 0.0);
-            // continuous at the corners
-            let (s1, _) = p.at(p.t_acc - 1e-9);
-            let (s2, _) = p.at(p.t_acc + 1e-9);
-            assert!((s1 - s2).abs() < 1e-6);
-            assert!(p.at(p.duration() / 2.0).1 <= v + 1e-12);
         }
     }
 }

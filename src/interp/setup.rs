@@ -6,8 +6,6 @@ use std::rc::Rc;
 
 use nalgebra::Vector3;
 
-use super::lockstep::Compensation;
-use super::supervise::{Bounds, Supervisor};
 use super::value::{Frame, Value};
 use super::{Exec, Interpreter, Stop};
 use crate::check::builtins::{
@@ -19,12 +17,13 @@ use crate::control::{
     AXES,
 };
 use crate::robot::load::ToolLoad;
-use crate::robot::manutec::Kinematics;
-use crate::sim::world::{ContactLaw, Object, Shape, Vibration, World, DEFAULT_REFERENCE_DEPTH};
+use crate::runtime::lockstep::Compensation;
+use crate::runtime::supervise::{Bounds, Supervisor};
+use crate::spec::world::{ContactLaw, Object, Shape, Vibration, World, DEFAULT_REFERENCE_DEPTH};
+use crate::spec::{DistanceSensorSpec, ForceSensorSpec, RobotConfig, Setup, MAX_DISTANCE_SENSORS};
 use crate::syntax::ast::{Arg, Call, Expr, ExprKind, Ident};
 use crate::syntax::span::Span;
-use crate::target::sim::{DistanceSensorSpec, ForceSensorSpec, RobotConfig, Sim, SimConfig};
-use crate::target::{Target, MAX_DISTANCE_SENSORS};
+use crate::target::{BuildError, RobotModel};
 
 /// The robot as declared.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -500,14 +499,10 @@ impl Interpreter<'_> {
     /// The defaults axis `i` starts with on this robot.
     pub(super) fn axis_defaults(&self, i: usize) -> AxisDefaults {
         let robot = self.decls.robot.expect("robot declared");
-        let (omega, zeta) = match robot.config {
-            RobotConfig::Decoupled { omega, zeta } => (omega, zeta),
-            // the tuned joint servos of sim::manutec resemble the paper's model
-            RobotConfig::ManutecR2 { .. } => (50.0, 0.75),
-        };
+        let (omega, zeta) = robot.config.servo();
         let sensor = self.decls.force_sensor();
         let rot = is_rotational(i);
-        let arm = matches!(robot.config, RobotConfig::ManutecR2 { .. });
+        let arm = robot.config.is_arm();
         AxisDefaults {
             v_max: if arm && rot {
                 ARM_ROT_V_MAX
@@ -538,7 +533,7 @@ impl Interpreter<'_> {
                 "declare one first: `robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)`",
             ));
         };
-        let config = SimConfig {
+        let setup = Setup {
             robot: robot.config,
             cycle: robot.cycle,
             force_sensor: self.decls.force_sensor(),
@@ -554,28 +549,18 @@ impl Interpreter<'_> {
             world: self.decls.world.clone(),
             seed: robot.seed.unwrap_or(self.seed),
         };
-        let mut sim = Sim::new(&config).map_err(|e| Stop::error(robot.span, e.to_string()))?;
-        let faults: Vec<_> = self.injections.iter().map(|(f, _)| *f).collect();
-        sim.inject(&faults)
-            .map_err(|e| Stop::error(span, e.to_string()))?;
+        let target = self.builder.build(&setup).map_err(|e| match e {
+            BuildError::Declaration(e) => Stop::error(robot.span, e),
+            BuildError::Target(e) => Stop::error(span, e),
+        })?;
         let defaults: Vec<AxisDefaults> = (0..6).map(|i| self.axis_defaults(i)).collect();
-        let plan_joints = sim.planned_joints();
-        let plan = plan_joints
-            .and_then(|q| sim.joints_to_pose(&q))
-            .unwrap_or([0.0; 6]);
-        let mut machine = super::Lockstep::new(
-            TaskCore::new(robot.cycle, |i| defaults[i]),
-            Box::new(sim) as Box<dyn Target>,
-            plan,
-            plan_joints,
-        );
+        let mut machine = super::Lockstep::new(TaskCore::new(robot.cycle, |i| defaults[i]), target);
         machine.compensation = Compensation {
             load: self.decls.tool_load,
-            tip: match robot.config {
-                RobotConfig::Decoupled { .. } => Vector3::zeros(),
-                RobotConfig::ManutecR2 { .. } => {
-                    Vector3::new(0.0, 0.0, Kinematics::manutec_r2().geometry.tool)
-                }
+            // the point the wrist sensor's readings are referred to
+            tip: match machine.model {
+                RobotModel::Decoupled => Vector3::zeros(),
+                RobotModel::Arm(k) => Vector3::new(0.0, 0.0, k.geometry.tool),
             },
             tare: [0.0; 6],
         };
@@ -589,10 +574,8 @@ impl Interpreter<'_> {
     /// declared ones, else the defaults (see `docs/reliability.md`).
     fn bounds(&self, robot: &RobotDecl) -> Bounds {
         let sensor = self.decls.force_sensor();
-        let (omega, zeta, arm) = match robot.config {
-            RobotConfig::Decoupled { omega, zeta } => (omega, zeta, false),
-            RobotConfig::ManutecR2 { .. } => (50.0, 0.75, true),
-        };
+        let (omega, zeta) = robot.config.servo();
+        let arm = robot.config.is_arm();
         // twice the lag 2 zeta v / omega of a position loop at the robot's
         // speed limit, above the floor of the bound
         let lag = 4.0 * zeta * robot.v_max / omega;

@@ -16,7 +16,7 @@ use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
 use super::complete::{Vocabulary, COMMANDS};
@@ -24,7 +24,9 @@ use super::observe::{Recent, ReplObserver, Shared};
 use crate::check::{self, Session};
 use crate::diag::{self, Diag, Style};
 use crate::interp::{Interpreter, Stop};
+use crate::sim::target::Simulator;
 use crate::syntax::span::{FileId, SourceMap};
+use crate::target::Pacing;
 use crate::trace;
 
 /// How many seconds of motion `:plot` shows.
@@ -87,6 +89,8 @@ pub struct Engine {
     session: Session,
     interp: Interpreter<'static>,
     recent: Shared,
+    /// Whether the simulated robot keeps to the wall clock.
+    pacing: Arc<Pacing>,
     slot: InterruptSlot,
     inputs: usize,
     tracing: Option<Tracing>,
@@ -97,8 +101,14 @@ impl Engine {
     /// diagnostics to `err`, rendered in `style`.
     pub fn new(options: check::Options, style: Style, out: Sink, err: Sink) -> Engine {
         let recent: Shared = Rc::new(RefCell::new(Recent::new(PLOT_WINDOW)));
+        let pacing = Arc::new(Pacing::default());
+        let simulator = Simulator {
+            inject: Vec::new(),
+            pacing: Some(pacing.clone()),
+        };
         let interp = Interpreter::new(
             SourceMap::new(),
+            Box::new(simulator),
             Box::new(ReplObserver(recent.clone())),
             Box::new(out.clone()),
         );
@@ -111,6 +121,7 @@ impl Engine {
             err,
             interp,
             recent,
+            pacing,
             slot,
             inputs: 0,
             tracing: None,
@@ -120,7 +131,7 @@ impl Engine {
     /// Runs the simulation no faster than the wall clock (interactive use)
     /// or as fast as it goes (scripts, tests).
     pub fn set_real_time(&mut self, on: bool) {
-        self.recent.borrow_mut().real_time = on;
+        self.pacing.real_time.store(on, Ordering::Relaxed);
     }
 
     /// The slot a Ctrl-C handler sets the running interpreter's flag through.
@@ -203,7 +214,7 @@ impl Engine {
         let sources = self.session.sources().clone();
         self.report(&warnings, &sources);
         self.interp.set_sources(sources);
-        self.recent.borrow_mut().start_input();
+        self.pacing.restart.store(true, Ordering::Relaxed);
         let result = self.interp.exec_input(&stmts);
         let _ = self.out.flush();
         match result {
@@ -381,7 +392,7 @@ impl Engine {
             self.err.clone(),
         );
         let slot = self.slot.clone();
-        let real_time = self.recent.borrow().real_time;
+        let real_time = self.pacing.real_time.load(Ordering::Relaxed);
         *self = Engine { slot, ..fresh };
         self.set_real_time(real_time);
         let flag = self.interp.interrupt_flag();

@@ -5,16 +5,15 @@
 //! Invariants: the window never holds records older than [`Recent::window`]
 //! seconds before the newest one; its buffers are reserved when it is made and
 //! stop growing once the window is full, so a cycle does not allocate after
-//! that. In real-time mode a cycle sleeps while the simulation is ahead of
-//! the wall clock (so a `wait 2 s` takes two seconds and Ctrl-C can reach
-//! it); otherwise it never blocks. The observer and the REPL share the state through an `Rc<RefCell>`;
+//! that; it never blocks (the REPL's real-time mode paces the simulated
+//! target itself: `target::Paced`). The observer and the REPL share the
+//! state through an `Rc<RefCell>`;
 //! the interpreter only borrows it inside a cycle, the REPL only between
 //! inputs.
 
 use std::cell::RefCell;
 use std::collections::VecDeque;
 use std::rc::Rc;
-use std::time::{Duration, Instant};
 
 use crate::interp::Observer;
 use crate::trace::{self, AxesRecord, EventRecord, JointsRecord, Recorder, WrenchRecord};
@@ -32,11 +31,6 @@ pub struct Recent {
     pub recorder: Option<Recorder>,
     /// The first error the recorder reported since it started.
     pub trace_error: Option<String>,
-    /// Run the simulation no faster than the wall clock.
-    pub real_time: bool,
-    /// The wall clock and simulated time at the first cycle of the running
-    /// input (`None` until it cycles).
-    anchor: Option<(Instant, f64)>,
 }
 
 /// The shared handle the REPL keeps and the observer writes through.
@@ -56,25 +50,6 @@ impl Recent {
             events: VecDeque::with_capacity(64),
             recorder: None,
             trace_error: None,
-            real_time: false,
-            anchor: None,
-        }
-    }
-
-    /// Starts a new input: pacing restarts from its first cycle (nothing
-    /// moves between inputs, so no time is to be caught up).
-    pub fn start_input(&mut self) {
-        self.anchor = None;
-    }
-
-    /// Sleeps while the simulation is ahead of the wall clock by more than
-    /// a few milliseconds.
-    fn pace(&mut self, t: f64) {
-        const SLACK: f64 = 0.005;
-        let (wall, t0) = *self.anchor.get_or_insert((Instant::now(), t));
-        let ahead = (t - t0) - wall.elapsed().as_secs_f64();
-        if ahead > SLACK {
-            std::thread::sleep(Duration::from_secs_f64(ahead));
         }
     }
 
@@ -139,9 +114,6 @@ impl Observer for ReplObserver {
         if let Some(w) = wrench {
             recent.wrench.push_back(*w);
         }
-        if recent.real_time {
-            recent.pace(axes.t);
-        }
         if let Err(e) = recent.record(axes, joints, wrench) {
             // a trace that cannot keep up stops recording; the robot goes on
             recent.recorder = None;
@@ -197,28 +169,6 @@ mod tests {
         assert!((last - 3.998).abs() < 1e-9);
         assert!(last - first <= 1.0 + 1e-9, "kept {first}..{last}");
         assert!(last - first > 0.99, "kept {first}..{last}");
-    }
-
-    #[test]
-    fn real_time_paces_the_cycles() {
-        let shared: Shared = Rc::new(RefCell::new(Recent::new(1.0)));
-        shared.borrow_mut().real_time = true;
-        let mut obs = ReplObserver(shared.clone());
-        let start = Instant::now();
-        for i in 0..=50 {
-            let t = 7.0 + i as f64 * 0.002;
-            obs.cycle(
-                &axes_at(t),
-                &JointsRecord {
-                    t,
-                    ..Default::default()
-                },
-                None,
-            )
-            .unwrap();
-        }
-        let took = start.elapsed().as_secs_f64();
-        assert!(took > 0.09, "0.1 s simulated in {took} s");
     }
 
     #[test]

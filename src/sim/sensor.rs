@@ -26,9 +26,7 @@ use rand_distr::{Distribution, StandardNormal};
 use crate::control::Six;
 use crate::sim::fault::{FaultKind, Injection};
 
-/// The longest dead time a simulated sensor may have (s): its delay line
-/// holds one sample per tick.
-pub const MAX_SENSOR_DELAY: f64 = 1.0;
+pub use crate::spec::MAX_SENSOR_DELAY;
 
 /// Parameters of the force-torque sensor, in ticks of the simulation.
 #[derive(Clone, Copy, PartialEq, Debug)]

@@ -366,7 +366,7 @@ with go {
         .unwrap_or_else(|r| panic!("rejected: {:?}", r.diags));
     let mut trace = fprog::trace::Trace::default();
     let result =
-        fprog::interp::run_checked(&checked, &Default::default(), &mut trace, &mut Vec::new());
+        fprog::run::run_checked(&checked, &Default::default(), &mut trace, &mut Vec::new());
     let Err(Failure::Runtime { diag, sources, .. }) = result else {
         panic!("a runtime error expected: {result:?}");
     };

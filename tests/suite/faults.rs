@@ -3,7 +3,8 @@
 //! whose diagnostic names the fault, the axis or joint, the value and the
 //! simulated time; the trace stays finite and records the fault.
 
-use fprog::interp::{Failure, RunOptions};
+use fprog::interp::Failure;
+use fprog::run::RunOptions;
 use fprog::sim::fault::parse;
 use fprog::trace::Trace;
 
@@ -27,7 +28,7 @@ pub fn run(program: &str, specs: &[&str]) -> Run {
     };
     let mut trace = Trace::default();
     let mut out = Vec::new();
-    let error = match fprog::interp::run_checked(&checked, &options, &mut trace, &mut out) {
+    let error = match fprog::run::run_checked(&checked, &options, &mut trace, &mut out) {
         Ok(_) => None,
         Err(Failure::Runtime { diag, .. }) => Some(format!(
             "{} | {}",

@@ -19,6 +19,7 @@ mod golden;
 mod grinding;
 mod identification;
 mod kinematics;
+mod layers;
 mod link;
 mod lsp;
 mod manutec_arm;

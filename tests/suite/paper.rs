@@ -10,10 +10,11 @@
 use fprog::control::{
     AxisDefaults, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, TaskCore,
 };
-use fprog::interp::lockstep::Lockstep;
+use fprog::runtime::Lockstep;
+use fprog::sim::target::Sim;
 use fprog::sim::world::{ContactLaw, Object, Shape, World};
-use fprog::target::sim::{ForceSensorSpec, RobotConfig, Sim, SimConfig};
-use fprog::target::Target;
+use fprog::spec::{self, ForceSensorSpec, RobotConfig};
+use fprog::target::Simulation;
 use fprog::trace::AxesRecord;
 
 const T: f64 = 0.002;
@@ -55,7 +56,7 @@ fn defaults(setup: &Setup) -> AxisDefaults {
 }
 
 fn lockstep(setup: &Setup) -> Lockstep<Sim> {
-    let config = SimConfig {
+    let config = spec::Setup {
         robot: RobotConfig::Decoupled {
             omega: setup.omega,
             zeta: setup.zeta,
@@ -77,12 +78,7 @@ fn lockstep(setup: &Setup) -> Lockstep<Sim> {
         seed: 1,
     };
     let d = defaults(setup);
-    Lockstep::new(
-        TaskCore::new(T, |_| d),
-        Sim::new(&config).unwrap(),
-        [0.0; 6],
-        None,
-    )
+    Lockstep::new(TaskCore::new(T, |_| d), Sim::new(&config).unwrap())
 }
 
 fn loop_params(stiffness: f64, c: f64) -> LoopParams {
@@ -297,7 +293,7 @@ fn impedance_steady_state_and_dynamics_follow_eq_25() {
     });
     let mut ls = lockstep(&Setup::default());
     ls.core.switch(Z, &spec).unwrap();
-    ls.target.world_mut().unwrap().objects[0].shape = Shape::Spring {
+    ls.target.world_mut().objects[0].shape = Shape::Spring {
         axis: Z,
         at: -0.001,
         stiffness: 1000.0,

@@ -75,6 +75,7 @@ fn runs_without_internal_error(text: &str) -> Result<(), TestCaseError> {
     let mut out = Vec::new();
     let mut interp = Interpreter::new(
         checked.sources.clone(),
+        Box::new(fprog::sim::target::Simulator::default()),
         Box::new(Cap(0)),
         Box::new(&mut out),
     );

@@ -228,7 +228,7 @@ fn the_velocity_fault_names_the_bound_that_works() {
     let mut out = Vec::new();
     let mut trace = fprog::trace::Trace::default();
     let Err(fprog::interp::Failure::Runtime { diag, .. }) =
-        fprog::interp::run_checked(&checked, &Default::default(), &mut trace, &mut out)
+        fprog::run::run_checked(&checked, &Default::default(), &mut trace, &mut out)
     else {
         panic!("no fault");
     };

@@ -5,7 +5,7 @@ use crate::common;
 
 use fprog::control::{ControllerSpec, Fault, Filter, LoopParams, Mode, ModeKind, ParamError};
 use fprog::sim::world::Shape;
-use fprog::target::Target;
+use fprog::target::Simulation;
 
 const T: f64 = 0.002;
 const Z: usize = 2;
@@ -115,7 +115,7 @@ fn a_force_axis_that_loses_contact_faults_and_stops() {
         ls.cycle().unwrap();
     }
     // the spring on z goes away: nothing to press against
-    for o in &mut ls.target.world_mut().unwrap().objects {
+    for o in &mut ls.target.world_mut().objects {
         if let Shape::Spring { axis: Z, at, .. } = &mut o.shape {
             *at = 1.0;
         }
@@ -301,9 +301,10 @@ fn a_controller_cannot_raise_the_acceleration_above_the_robots() {
 
 #[test]
 fn the_simulation_refuses_a_dead_time_beyond_a_second_and_an_overflowing_plant() {
-    use fprog::target::sim::{ForceSensorSpec, RobotConfig, Sim, SimConfig, SimError};
+    use fprog::sim::target::{Sim, SimError};
+    use fprog::spec::{ForceSensorSpec, RobotConfig, Setup};
     // 1e6 s of delay line at a 2 ms tick would be 24 GB: refused up front
-    let config = |delay: f64| SimConfig {
+    let config = |delay: f64| Setup {
         robot: RobotConfig::Decoupled {
             omega: 50.0,
             zeta: 0.75,
@@ -311,7 +312,7 @@ fn the_simulation_refuses_a_dead_time_beyond_a_second_and_an_overflowing_plant()
         cycle: T,
         force_sensor: Some(ForceSensorSpec::new(T, delay, None)),
         distance_sensors: vec![],
-        world: fprog::sim::world::World { objects: vec![] },
+        world: fprog::spec::World { objects: vec![] },
         seed: 1,
     };
     assert!(matches!(
@@ -320,7 +321,7 @@ fn the_simulation_refuses_a_dead_time_beyond_a_second_and_an_overflowing_plant()
     ));
     assert!(Sim::new(&config(1.0)).is_ok());
     // a plant whose discretisation overflows is refused, not run into NaN
-    let huge = SimConfig {
+    let huge = Setup {
         robot: RobotConfig::Decoupled {
             omega: 1e200,
             zeta: 0.75,

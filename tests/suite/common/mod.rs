@@ -5,9 +5,10 @@
 use fprog::control::{
     AxisDefaults, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, TaskCore,
 };
-use fprog::interp::lockstep::Lockstep;
+use fprog::runtime::Lockstep;
+use fprog::sim::target::Sim;
 use fprog::sim::world::{ContactLaw, Object, Shape, Vibration, World};
-use fprog::target::sim::{ForceSensorSpec, RobotConfig, Sim, SimConfig};
+use fprog::spec::{ForceSensorSpec, RobotConfig, Setup};
 
 /// The decoupled robot's axis defaults (1 m/s, 1000 m/s², 50 mm, 1000 N,
 /// the paper's 50/s and 0.75 servo) with an ideal sensor.
@@ -47,7 +48,7 @@ pub fn six_axis_force_task() -> Lockstep<Sim> {
         range: 1e4,
         ..ForceSensorSpec::new(0.007, 0.010, Some(120.0))
     };
-    let config = SimConfig {
+    let config = Setup {
         robot: RobotConfig::Decoupled {
             omega: 50.0,
             zeta: 0.75,
@@ -78,8 +79,6 @@ pub fn six_axis_force_task() -> Lockstep<Sim> {
     let mut ls = Lockstep::new(
         TaskCore::new(0.002, |_| defaults),
         Sim::new(&config).expect("valid config"),
-        [0.0; 6],
-        None,
     );
     for i in 0..6 {
         ls.core
@@ -112,7 +111,7 @@ pub fn r2_hybrid_task_with_tip(tip_radius: f64) -> Lockstep<Sim> {
             vibration: Vibration::NONE,
         },
     };
-    let config = SimConfig {
+    let config = Setup {
         robot: RobotConfig::ManutecR2 {
             load: 0.0,
             load_com: None,
@@ -131,7 +130,8 @@ pub fn r2_hybrid_task_with_tip(tip_radius: f64) -> Lockstep<Sim> {
         seed: 7,
     };
     let sim = Sim::new(&config).expect("valid config");
-    let home = sim.planned_joints().expect("an arm has joints");
+    let model = sim.model();
+    let home = sim.measurement().q_des;
     let down = fprog::robot::six_of(&nalgebra::Isometry3::from_parts(
         nalgebra::Translation3::new(0.6, 0.0, 0.4),
         nalgebra::UnitQuaternion::from_axis_angle(
@@ -139,7 +139,7 @@ pub fn r2_hybrid_task_with_tip(tip_radius: f64) -> Lockstep<Sim> {
             std::f64::consts::PI,
         ),
     ));
-    let target = sim.pose_to_joints(&down, &home).expect("reachable");
+    let target = model.pose_to_joints(&down, &home).expect("reachable");
     let defaults = |i: usize| AxisDefaults {
         v_max: if i < 3 { 0.25 } else { 0.5 },
         a_max: if i < 3 { 2.0 } else { 5.0 },
@@ -150,7 +150,8 @@ pub fn r2_hybrid_task_with_tip(tip_radius: f64) -> Lockstep<Sim> {
         sensor_delay: 0.010,
         sensor_bandwidth: Some(120.0),
     };
-    let mut ls = Lockstep::new(TaskCore::new(0.002, defaults), sim, down, Some(home));
+    let mut ls = Lockstep::new(TaskCore::new(0.002, defaults), sim);
+    ls.plan = down;
     // a smooth joint ramp from home down to the table, then a rest
     let n = 1500;
     for k in 0..=n + 250 {
@@ -191,9 +192,9 @@ pub fn run_program(path: &std::path::Path) -> fprog::trace::Trace {
     let checked = fprog::check::check_path(path, &fprog::check::Options::default())
         .unwrap_or_else(|r| panic!("{} rejected: {:?}", path.display(), r.diags));
     let mut trace = Trace::default();
-    let outcome = fprog::interp::run_checked(
+    let outcome = fprog::run::run_checked(
         &checked,
-        &fprog::interp::RunOptions::default(),
+        &fprog::run::RunOptions::default(),
         &mut trace,
         &mut Vec::new(),
     )
@@ -230,7 +231,7 @@ pub fn run_source(program: &str) -> SourceRun {
         .unwrap_or_else(|r| panic!("rejected: {:?}", r.diags));
     let mut trace = fprog::trace::Trace::default();
     let mut out = Vec::new();
-    let result = fprog::interp::run_checked(&checked, &Default::default(), &mut trace, &mut out);
+    let result = fprog::run::run_checked(&checked, &Default::default(), &mut trace, &mut out);
     let error = match result {
         Ok(_) => None,
         Err(Failure::Runtime { diag, sources, .. }) => {

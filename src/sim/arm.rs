@@ -1,8 +1,6 @@
-//! The Manutec r2 as a plant of the simulated target: the control signal
-//! interface in joint space of the paper's Fig. 1 (task-space increments,
-//! already rotated into base by the core, through the inverse Jacobian into
-//! joint increments that are summed into q_cor; q_des = q_pln + q_cor with
-//! velocity and acceleration feed-forward), the joint dynamics of
+//! The Manutec r2 as a plant of the simulated target: its joint servos take
+//! the joint set points of the controller side's joint-space interface
+//! (`crate::runtime::joint`, the paper's Fig. 1), the joint dynamics of
 //! [`crate::sim::manutec`], and the tool tip's contact with the world: a
 //! point or a sphere tip, whose contact wrench (forces and the torques of
 //! the contact forces about the tool tip, plus rotational springs) acts on
@@ -12,24 +10,22 @@
 
 use nalgebra::{Isometry3, Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
 
-use super::TargetFault;
 use crate::control::Six;
 use crate::robot::load::ToolLoad;
-use crate::robot::manutec::{IkError, Kinematics, Singularity};
-use crate::robot::{pose_of, six_of};
+use crate::robot::manutec::Kinematics;
+use crate::robot::six_of;
 use crate::sim::manutec::{Arm, ArmFault, ArmParams, JointCommand};
 use crate::sim::world::{Tool, World};
+use crate::target::{SetPoints, TargetFault};
 
-/// The arm with its joint-space summation of corrections.
+/// The simulated arm and its tool.
 #[derive(Clone, Debug)]
 pub struct ArmPlant {
     arm: Arm,
     kinematics: Kinematics,
     cycle: f64,
-    q_pln: Vector6<f64>,
-    q_cor: Vector6<f64>,
+    /// The joint set points of the last cycle.
     q_des: Vector6<f64>,
-    qd_des: Vector6<f64>,
     /// Wrench the tool exerts on the world now: force and torque about
     /// the tool tip, in base.
     contact: Vector6<f64>,
@@ -40,9 +36,6 @@ pub struct ArmPlant {
     start_rotation: UnitQuaternion<f64>,
     /// The true load, as the wrist sensor feels it (flange frame).
     load: ToolLoad,
-    /// Whether the last correction was mapped within the tolerance of a
-    /// singularity (damped); the fault is reported on entering only.
-    in_singularity: bool,
     /// An injected drive fault: joint (0-based) whose drive holds this
     /// angle instead of following its set point.
     stuck: Option<(usize, f64)>,
@@ -59,11 +52,6 @@ struct Now {
     pose: Isometry3<f64>,
     tool: Tool,
 }
-
-/// Damping (mixed m and rad) of the joint increment within the tolerance of
-/// a singularity: an increment of |dp| maps to at most |dp| / 0.1 rad, so a
-/// correction at 0.3 rad/s (or m/s) turns no joint faster than 3 rad/s.
-const SINGULAR_DAMPING: f64 = 0.05;
 
 fn six(v: &Vector6<f64>) -> [f64; 6] {
     core::array::from_fn(|i| v[i])
@@ -90,10 +78,7 @@ impl ArmPlant {
             kinematics: params.kinematics,
             arm,
             cycle,
-            q_pln: q,
-            q_cor: Vector6::zeros(),
             q_des: q,
-            qd_des: Vector6::zeros(),
             contact: Vector6::zeros(),
             tip_radius: 0.0,
             start_rotation,
@@ -101,7 +86,6 @@ impl ArmPlant {
                 mass: params.load_mass,
                 com,
             },
-            in_singularity: false,
             stuck: None,
             now: Now {
                 jacobian: Matrix6::zeros(),
@@ -178,57 +162,14 @@ impl ArmPlant {
         self.arm.cycles()
     }
 
-    /// The planned joints now.
-    pub fn q_pln(&self) -> [f64; 6] {
-        six(&self.q_pln)
-    }
-
-    /// Advances one cycle towards the plan (joints, or a pose solved by
-    /// inverse kinematics near the last plan) plus the summed correction.
-    pub fn step(
-        &mut self,
-        plan: &Six,
-        plan_joints: Option<&[f64; 6]>,
-        increment: &Six,
-        world: &World,
-    ) -> Result<(), TargetFault> {
-        self.q_pln = match plan_joints {
-            Some(q) => Vector6::from_column_slice(q),
-            None => self
-                .kinematics
-                .ik(&pose_of(plan), &self.q_pln)
-                .map_err(ik_fault)?,
-        };
-        let twist = Vector6::from_column_slice(increment);
-        let mut singular_fault = None;
-        if twist.iter().any(|v| *v != 0.0) {
-            match self.kinematics.twist_to_joint(&self.q_des, &twist) {
-                Ok(dq) => {
-                    self.q_cor += dq;
-                    self.in_singularity = false;
-                }
-                Err(s) => {
-                    // Within the tolerance of a singularity J^-1 is refused:
-                    // a damped least-squares step bounds the joint increment,
-                    // so that the arm goes on (and the halt that follows the
-                    // fault brings the correction to rest along its ramp
-                    // instead of freezing the set point at speed). The
-                    // first cycle within the tolerance reports the fault.
-                    self.q_cor += self
-                        .kinematics
-                        .dls_step(&self.q_des, &twist, SINGULAR_DAMPING);
-                    if !self.in_singularity {
-                        self.in_singularity = true;
-                        singular_fault = Some(TargetFault::Singular(singular_name(s)));
-                    }
-                }
-            }
-        }
-        let q_des = self.q_pln + self.q_cor;
-        let qd_des = (q_des - self.q_des) / self.cycle;
-        let qdd_des = (qd_des - self.qd_des) / self.cycle;
+    /// Advances one cycle towards the joint set points.
+    pub fn step(&mut self, set_points: &SetPoints, world: &World) -> Result<(), TargetFault> {
+        let SetPoints {
+            q_des,
+            qd_des,
+            qdd_des,
+        } = *set_points;
         self.q_des = q_des;
-        self.qd_des = qd_des;
         // The contact follows the tool within the cycle: at every sub-step
         // the tool is moved from its pose at the cycle's start by the
         // Jacobian times the joints' motion since (exact to first order over
@@ -277,10 +218,7 @@ impl ArmPlant {
         })?;
         let time = self.arm.cycles() as f64 * self.cycle;
         self.contact = Vector6::from_column_slice(&world.tool_wrench(&self.now.tool, time));
-        match singular_fault {
-            Some(fault) => Err(fault),
-            None => Ok(()),
-        }
+        Ok(())
     }
 
     /// The wrench the tool exerts on the world, in base, the torque about
@@ -336,31 +274,6 @@ impl ArmPlant {
             (None, _) => None,
         };
     }
-
-    /// Takes the correction into the plan; returns the new planned pose and joints.
-    pub fn fold(&mut self) -> (Six, [f64; 6]) {
-        self.q_pln += self.q_cor;
-        self.q_cor = Vector6::zeros();
-        (six_of(&self.kinematics.fk(&self.q_pln)), six(&self.q_pln))
-    }
-}
-
-/// The fault of a pose the inverse kinematics cannot solve.
-pub(super) fn ik_fault(e: IkError) -> TargetFault {
-    match e {
-        IkError::Unreachable | IkError::NotFinite => TargetFault::Unreachable,
-        IkError::OutOfLimits => TargetFault::OutOfRanges,
-        IkError::Singular(s) => TargetFault::Singular(singular_name(s)),
-    }
-}
-
-/// The singularity's name in diagnostics.
-pub(super) fn singular_name(s: Singularity) -> &'static str {
-    match s {
-        Singularity::Wrist => "wrist",
-        Singularity::Elbow => "elbow",
-        Singularity::Shoulder => "shoulder",
-    }
 }
 
 #[cfg(test)]
@@ -389,9 +302,11 @@ mod tests {
                 },
             }],
         };
-        let home = arm.q_pln();
-        arm.step(&[0.0; 6], Some(&home), &[0.0; 6], &world)
-            .expect("holds");
+        let hold = SetPoints {
+            q_des: arm.q_des,
+            ..SetPoints::default()
+        };
+        arm.step(&hold, &world).expect("holds");
         arm
     }
 

@@ -6,16 +6,21 @@
 //! load the program declares and the tare of the last `zero`. Everything
 //! downstream (the core, `force.x`, the trace) sees the compensated wrench.
 //!
-//! This is the whole real-time path; it allocates nothing and does no I/O.
+//! The core's correction goes through the joint-space interface of Fig. 1
+//! ([`JointInterface`]) to the target as joint set points.
+//!
+//! This is the whole real-time path; it allocates nothing and does no I/O
+//! (the target's own I/O aside).
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
+use super::joint::JointInterface;
 use super::supervise::{Alarm, Bounds, Note, Supervisor};
 use crate::control::task::rotate;
 use crate::control::{ModeKind, Six, TaskCore, TaskInput, TaskOutput};
 use crate::robot::load::ToolLoad;
 use crate::robot::pose_of;
-use crate::target::{Command, Target, TargetFault};
+use crate::target::{Cycle, Folded, RobotModel, Target, TargetFault};
 use crate::trace::AxesRecord;
 
 /// The core and the target, with the plan and the active task frame.
@@ -25,6 +30,11 @@ pub struct Lockstep<T> {
     pub core: TaskCore,
     /// The robot.
     pub target: T,
+    /// The robot's model, as the target gave it.
+    pub model: RobotModel,
+    /// The joint-space interface of Fig. 1: plan and correction to joint
+    /// set points.
+    pub joints: JointInterface,
     /// Planned pose p_pln in base, updated by the planner each cycle.
     pub plan: Six,
     /// Planned velocity in base.
@@ -147,12 +157,22 @@ impl Compensation {
 }
 
 impl<T: Target> Lockstep<T> {
-    /// The core and the target at rest in base, with the plan `plan` (and
-    /// `plan_joints` for a robot with joints, whose rotations are then true
-    /// rotations), no sensor compensation.
-    pub fn new(core: TaskCore, target: T, plan: Six, plan_joints: Option<[f64; 6]>) -> Self {
+    /// The core and the target at rest in base, planned where the target's
+    /// set points are now (for a robot with joints, whose rotations are then
+    /// true rotations, at its joints' set points; the decoupled plant at
+    /// 0), no sensor compensation.
+    pub fn new(core: TaskCore, target: T) -> Self {
+        let model = target.model();
+        let q_des = target.measurement().q_des;
+        let joints = JointInterface::new(model, target.cycle(), &q_des);
+        let plan_joints = joints.planned_joints();
+        let plan = plan_joints
+            .and_then(|q| model.joints_to_pose(&q))
+            .unwrap_or([0.0; 6]);
         Lockstep {
             core,
+            model,
+            joints,
             plan,
             plan_velocity: [0.0; 6],
             plan_joints,
@@ -181,20 +201,15 @@ impl<T: Target> Lockstep<T> {
             servo_error: m.servo_error,
         };
         let out = self.core.step(&input);
-        let command = Command {
-            plan: self.plan,
-            plan_joints: self.plan_joints,
-            plan_velocity: self.plan_velocity,
-            increment: out.increment_base,
-            v_cor: out.v_base,
-            a_cor: out.a_base,
-        };
-        let before = self.target.measurement().cycles;
-        let stepped = self.target.step(&command);
-        if self.target.measurement().cycles == before {
+        let (set_points, singular) =
+            self.joints
+                .step(&self.plan, self.plan_joints.as_ref(), &out.increment_base)?;
+        let stepped = match self.target.step(&set_points) {
             // the target refused the cycle before moving
-            stepped?;
-        }
+            Cycle::Refused(fault) => return Err(fault),
+            Cycle::Fault(fault) => Err(fault),
+            Cycle::Done => singular.map_or(Ok(()), Err),
+        };
         self.cycles += 1;
         let act = self.target.measurement().p_act;
         let [plan_anchor, _] = self.rotation_anchors;
@@ -249,7 +264,7 @@ impl<T: Target> Lockstep<T> {
     /// whose tool frame is parallel to base.
     pub fn sensor_rotation(&self) -> Matrix3<f64> {
         let q = self.target.measurement().q_act;
-        self.target
+        self.model
             .joints_to_pose(&q)
             .map_or_else(Matrix3::identity, |p| {
                 pose_of(&p).rotation.to_rotation_matrix().into_inner()
@@ -311,7 +326,13 @@ impl<T: Target> Lockstep<T> {
             && (self.rotation != Matrix3::identity() || self.origin[3..6] != [0.0; 3])
     }
 
-    /// Seconds since the start.
+    /// Takes the correction summed so far into the plan and returns the
+    /// new planned pose (and joints, for an arm): the set point stays put.
+    pub fn fold_correction(&mut self) -> Folded {
+        self.joints.fold()
+    }
+
+    /// Seconds since the start: the cycles run times the target's cycle.
     pub fn time(&self) -> f64 {
         self.cycles as f64 * self.target.cycle()
     }

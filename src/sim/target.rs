@@ -1,119 +1,32 @@
-//! The simulated target: a plant (the paper's decoupled axes), the world it
-//! touches and its sensors, advanced in lockstep with the interpreter on a
-//! fine tick that divides the cycle and every sensor period and delay.
+//! The simulated target: a plant (the paper's decoupled axes or the
+//! Manutec r2), the world it touches and its sensors, advanced cycle by
+//! cycle on a fine tick that divides the cycle and every sensor period and
+//! delay, with the faults `fprog run --inject` asks for.
 //!
 //! Everything is sized in [`Sim::new`]; [`Target::step`] allocates nothing.
+
+use std::sync::Arc;
 
 use nalgebra::{Matrix3, Vector3};
 
 use super::arm::ArmPlant;
-use super::{Command, Folded, Measurement, Target, TargetFault, MAX_DISTANCE_SENSORS};
 use crate::control::model::SecondOrder;
 use crate::control::Six;
 use crate::sim::decoupled::Decoupled;
 use crate::sim::fault::{FaultKind, Injection};
-use crate::sim::sensor::{
-    DistanceSensor, DistanceSensorConfig, ForceSensor, ForceSensorConfig, MAX_SENSOR_DELAY,
-};
+use crate::sim::sensor::{DistanceSensor, DistanceSensorConfig, ForceSensor, ForceSensorConfig};
 use crate::sim::world::World;
-
-/// The simulated robot.
-#[derive(Clone, Copy, PartialEq, Debug)]
-pub enum RobotConfig {
-    /// `decoupled(omega, zeta)`.
-    Decoupled {
-        /// omega_r (1/s).
-        omega: f64,
-        /// zeta_r.
-        zeta: f64,
-    },
-    /// `manutec_r2(load, load_com, tip_radius, friction)`: the six-joint arm.
-    ManutecR2 {
-        /// Load mass (kg).
-        load: f64,
-        /// The load's centre of mass in the flange frame (m); `None` for
-        /// the r3's 0.25 m beyond the wrist centre on the axis of joint 6.
-        load_com: Option<[f64; 3]>,
-        /// Radius of a sphere tip (m); 0 for a point tip.
-        tip_radius: f64,
-        /// Scale of every joint's friction (1: the r3's figures).
-        friction: f64,
-    },
-}
+use crate::spec::{RobotConfig, Setup, MAX_DISTANCE_SENSORS, MAX_SENSOR_DELAY};
+use crate::target::{
+    BuildError, Builder, Cycle, Measurement, Paced, Pacing, RobotModel, SetPoints, Simulation,
+    Target, TargetFault,
+};
 
 /// The simulated robot's dynamics.
 #[derive(Clone, Debug)]
 enum Plant {
     Decoupled(Decoupled),
     Arm(Box<ArmPlant>),
-}
-
-/// A force-torque sensor as declared, in seconds.
-#[derive(Clone, Copy, PartialEq, Debug)]
-pub struct ForceSensorSpec {
-    /// Sample period (s).
-    pub period: f64,
-    /// Dead time (s).
-    pub delay: f64,
-    /// Bandwidth a_s (1/s).
-    pub bandwidth: Option<f64>,
-    /// Noise standard deviation (N).
-    pub noise: f64,
-    /// Range (N).
-    pub range: f64,
-    /// Range of the torques (Nm).
-    pub torque_range: f64,
-    /// Bias `[force; torque]` (N, Nm) at the sensor's origin, in its axes.
-    pub bias: Six,
-    /// Linear drift (N/s, Nm/s), same frame.
-    pub drift: Six,
-}
-
-impl ForceSensorSpec {
-    /// A sensor with the given timing, no noise, no bias, no drift and a
-    /// range no contact reaches (1e4 N, 1e3 Nm).
-    pub fn new(period: f64, delay: f64, bandwidth: Option<f64>) -> ForceSensorSpec {
-        ForceSensorSpec {
-            period,
-            delay,
-            bandwidth,
-            noise: 0.0,
-            range: 1e4,
-            torque_range: 1e3,
-            bias: [0.0; 6],
-            drift: [0.0; 6],
-        }
-    }
-}
-
-/// A distance sensor as declared, in seconds and metres.
-#[derive(Clone, Copy, PartialEq, Debug)]
-pub struct DistanceSensorSpec {
-    /// Sample period (s).
-    pub period: f64,
-    /// Dead time (s).
-    pub delay: f64,
-    /// Range (m).
-    pub range: f64,
-    /// Noise standard deviation (m).
-    pub noise: f64,
-}
-
-/// Everything a simulation is built from.
-#[derive(Clone, PartialEq, Debug)]
-pub struct SimConfig {
-    /// The robot.
-    pub robot: RobotConfig,
-    /// Control cycle (s).
-    pub cycle: f64,
-    /// The wrist sensor, if declared.
-    pub force_sensor: Option<ForceSensorSpec>,
-    /// Distance sensors in declaration order.
-    pub distance_sensors: Vec<DistanceSensorSpec>,
-    /// The world.
-    pub world: World,
-    /// Seed of every noise generator.
-    pub seed: u64,
 }
 
 /// Why a simulation cannot be built.
@@ -174,7 +87,6 @@ pub struct Sim {
     world: World,
     force_sensor: Option<ForceSensor>,
     distance_sensors: Vec<DistanceSensor>,
-    p_cor: Six,
     measurement: Measurement,
     /// Fine ticks run, and their length (s): the world's clock.
     ticks: u64,
@@ -184,6 +96,9 @@ pub struct Sim {
     faults: Vec<Injection>,
     /// The value a stuck coordinate of the decoupled plant holds.
     stuck_at: Option<(usize, f64)>,
+    /// Every injected fault, with whether its start has been announced
+    /// (see [`Target::notices`]).
+    announced: Vec<(Injection, bool)>,
 }
 
 /// Why faults cannot be injected into a simulation.
@@ -196,7 +111,7 @@ pub enum InjectError {
 
 impl Sim {
     /// Builds the simulation at rest, every coordinate 0.
-    pub fn new(config: &SimConfig) -> Result<Sim, SimError> {
+    pub fn new(config: &Setup) -> Result<Sim, SimError> {
         if config.distance_sensors.len() > MAX_DISTANCE_SENSORS {
             return Err(SimError::TooManySensors);
         }
@@ -287,12 +202,12 @@ impl Sim {
             world: config.world.clone(),
             force_sensor,
             distance_sensors,
-            p_cor: [0.0; 6],
             measurement: Measurement::default(),
             ticks: 0,
             tick,
             faults: Vec::new(),
             stuck_at: None,
+            announced: Vec::new(),
         };
         let (load, rotation) = sim.sensor_load();
         if let Some(s) = &mut sim.force_sensor {
@@ -316,6 +231,7 @@ impl Sim {
             .filter(|f| !f.kind.is_sensor())
             .copied()
             .collect();
+        self.announced = faults.iter().map(|f| (*f, false)).collect();
         Ok(())
     }
 
@@ -444,35 +360,30 @@ impl Target for Sim {
         self.cycle
     }
 
-    fn step(&mut self, command: &Command) -> Result<(), TargetFault> {
+    fn step(&mut self, set_points: &SetPoints) -> Cycle {
         let mut fault = Ok(());
         if !self.faults.is_empty() {
             self.apply_faults();
         }
         let p_des: Six = if let Plant::Arm(arm) = &mut self.plant {
             let before = arm.cycles();
-            fault = arm.step(
-                &command.plan,
-                command.plan_joints.as_ref(),
-                &command.increment,
-                &self.world,
-            );
+            fault = arm.step(set_points, &self.world);
             if arm.cycles() == before {
                 // refused before the arm moved: the cycle did not happen
-                return fault;
+                return match fault {
+                    Ok(()) => Cycle::Done,
+                    Err(f) => Cycle::Refused(f),
+                };
             }
-            // the arm moved (a fault says what was clamped or damped):
-            // the cycle is completed, sensors and measurements included
+            // the arm moved (a fault says what was clamped): the cycle is
+            // completed, sensors and measurements included
             for _ in 0..self.ticks_per_cycle {
                 self.tick_sensors();
                 self.ticks += 1;
             }
             [0.0; 6]
         } else {
-            for (c, d) in self.p_cor.iter_mut().zip(&command.increment) {
-                *c += d;
-            }
-            let p_des: Six = core::array::from_fn(|i| command.plan[i] + self.p_cor[i]);
+            let p_des: Six = core::array::from_fn(|i| set_points.q_des[i]);
             let mut held = p_des;
             if let Some((j, v)) = self.stuck_at {
                 // an injected drive fault: the coordinate holds
@@ -487,7 +398,7 @@ impl Target for Sim {
             }
             if let Plant::Decoupled(p) = &self.plant {
                 if p.position().iter().any(|v| !v.is_finite()) {
-                    return Err(TargetFault::Diverged);
+                    return Cycle::Fault(TargetFault::Diverged);
                 }
             }
             p_des
@@ -498,91 +409,73 @@ impl Target for Sim {
         // 1e300 m deep): stop before an infinite reading reaches the core
         // or the trace
         // (the true wrench: a sensor's NaN sample is the supervision's to
-        // find, see `interp::supervise`)
+        // find, see `runtime::supervise`)
         let truth = self.true_wrench();
         let m = &self.measurement;
         if !truth.iter().chain(&m.distances).all(|v| v.is_finite())
             || m.wrench.iter().any(|v| v.is_infinite())
         {
-            return Err(TargetFault::Diverged);
+            return Cycle::Fault(TargetFault::Diverged);
         }
-        fault
+        match fault {
+            Ok(()) => Cycle::Done,
+            Err(f) => Cycle::Fault(f),
+        }
     }
 
     fn measurement(&self) -> &Measurement {
         &self.measurement
     }
 
-    fn fold_correction(&mut self) -> Folded {
-        match &mut self.plant {
-            Plant::Decoupled(_) => {
-                self.p_cor = [0.0; 6];
-                Folded {
-                    plan: self.measurement.p_des,
-                    joints: None,
-                }
-            }
-            Plant::Arm(a) => {
-                let (plan, joints) = a.fold();
-                Folded {
-                    plan,
-                    joints: Some(joints),
-                }
-            }
+    fn model(&self) -> RobotModel {
+        match &self.plant {
+            Plant::Decoupled(_) => RobotModel::Decoupled,
+            Plant::Arm(a) => RobotModel::Arm(*a.kinematics()),
         }
     }
 
-    fn joints_to_pose(&self, q: &[f64; 6]) -> Option<Six> {
-        match &self.plant {
-            Plant::Decoupled(_) => None,
-            Plant::Arm(a) => Some(crate::robot::six_of(
-                &a.kinematics().fk(&nalgebra::Vector6::from_column_slice(q)),
-            )),
-        }
+    fn simulation(&mut self) -> Option<&mut dyn Simulation> {
+        Some(self)
     }
 
-    fn pose_to_joints(&self, pose: &Six, near: &[f64; 6]) -> Result<[f64; 6], TargetFault> {
-        match &self.plant {
-            Plant::Decoupled(_) => Err(TargetFault::NoJoints),
-            Plant::Arm(a) => a
-                .kinematics()
-                .ik(
-                    &crate::robot::pose_of(pose),
-                    &nalgebra::Vector6::from_column_slice(near),
-                )
-                .map(|q| core::array::from_fn(|i| q[i]))
-                .map_err(super::arm::ik_fault),
+    fn notices(&mut self, notice: &mut dyn FnMut(&str)) {
+        if self.announced.is_empty() {
+            return;
         }
-    }
-
-    fn planned_joints(&self) -> Option<[f64; 6]> {
-        match &self.plant {
-            Plant::Decoupled(_) => None,
-            Plant::Arm(a) => Some(a.q_pln()),
-        }
-    }
-
-    fn joint_ranges(&self) -> Option<[(f64, f64); 6]> {
-        match &self.plant {
-            Plant::Decoupled(_) => None,
-            Plant::Arm(a) => {
-                let limits = a.kinematics().geometry.limits;
-                Some(core::array::from_fn(|i| (limits[i].min, limits[i].max)))
+        let t = self.measurement.cycles as f64 * self.cycle;
+        for (f, done) in &mut self.announced {
+            if !*done && t >= f.at - 1e-12 {
+                *done = true;
+                notice(&format!("injected fault: {f}"));
             }
         }
     }
+}
 
-    fn singularity_near(&self, q: &[f64; 6], tolerance: f64) -> Option<&'static str> {
-        match &self.plant {
-            Plant::Decoupled(_) => None,
-            Plant::Arm(a) => a
-                .kinematics()
-                .singularity(&nalgebra::Vector6::from_column_slice(q), tolerance)
-                .map(super::arm::singular_name),
-        }
+impl Simulation for Sim {
+    fn world_mut(&mut self) -> &mut World {
+        &mut self.world
     }
+}
 
-    fn world_mut(&mut self) -> Option<&mut World> {
-        Some(&mut self.world)
+/// Builds simulated targets, with the faults to inject into each.
+#[derive(Clone, Debug, Default)]
+pub struct Simulator {
+    /// Faults injected into the simulation (`fprog run --inject`).
+    pub inject: Vec<Injection>,
+    /// Paces the simulation to the wall clock while it says so (the
+    /// REPL); `None`: as fast as it goes.
+    pub pacing: Option<Arc<Pacing>>,
+}
+
+impl Builder for Simulator {
+    fn build(&mut self, setup: &Setup) -> Result<Box<dyn Target>, BuildError> {
+        let mut sim = Sim::new(setup).map_err(|e| BuildError::Declaration(e.to_string()))?;
+        sim.inject(&self.inject)
+            .map_err(|e| BuildError::Target(e.to_string()))?;
+        Ok(match &self.pacing {
+            Some(pacing) => Box::new(Paced::new(sim, pacing.clone())),
+            None => Box::new(sim),
+        })
     }
 }
