@@ -25,7 +25,6 @@ impl Interpreter<'_> {
             .machine
             .as_mut()
             .ok_or_else(|| Stop::internal(span, "no robot"))?;
-        let dt = m.target.cycle();
         if let Some(limit) = self.limits.filter(|l| !self.halting && m.time() >= l.time) {
             return Err(Stop::error(
                 span,
@@ -36,7 +35,7 @@ impl Interpreter<'_> {
             ));
         }
         if let Some(motion) = &mut self.motion {
-            let sample = motion.advance(dt);
+            let sample = motion.advance();
             m.plan_joints = sample.joints;
             m.plan = match (sample.pose, sample.joints) {
                 (Some(pose), _) => pose,
@@ -417,12 +416,8 @@ impl Interpreter<'_> {
         if !(profile.v > 0.0 && profile.a > 0.0) {
             return Err(Stop::error(span, "speed and acceleration must be positive"));
         }
-        let motion = Motion {
-            path,
-            profile,
-            t: 0.0,
-            stopping: None,
-        };
+        let cycle = self.machine.as_ref().map_or(0.002, |m| m.target.cycle());
+        let motion = Motion::new(path, profile, cycle);
         if let (Path::Cartesian { .. }, Some(near)) = (&motion.path, from_joints) {
             self.check_cartesian_path(&motion, near, target.span)?;
         }
@@ -434,7 +429,7 @@ impl Interpreter<'_> {
         while self.motion.is_some() {
             self.cycle_once()?;
             if let (Some(cond), Some(m)) = (until, &self.motion) {
-                if m.stopping.is_none() && self.truth(cond)? {
+                if !m.stopping() && self.truth(cond)? {
                     let text = self.until_text(cond);
                     self.event(span, &format!("until fired: {text}"));
                     self.last_until = Some(text);
@@ -552,17 +547,17 @@ impl Interpreter<'_> {
             )
         };
         loop {
-            let sample = motion.advance(dt);
+            let sample = motion.advance();
             let Some(pose) = sample.pose else {
                 return Ok(());
             };
             if let Some(floor) = m.supervisor.bounds.floor.filter(|f| pose[2] < *f) {
-                return Err(below_floor(pose[2], floor, &where_(motion.t), span));
+                return Err(below_floor(pose[2], floor, &where_(motion.t()), span));
             }
             let q = m.model.pose_to_joints(&pose, &previous).map_err(|e| {
                 Stop::error(
                     span,
-                    format!("cannot move along this line: {}: {e}", where_(motion.t)),
+                    format!("cannot move along this line: {}: {e}", where_(motion.t())),
                 )
             })?;
             for i in 0..6 {
@@ -578,7 +573,7 @@ impl Interpreter<'_> {
                         span,
                         format!(
                             "cannot move along this line: {}: joint {} would turn at {speed:.2} rad/s, beyond its {} rad/s{near}",
-                            where_(motion.t),
+                            where_(motion.t()),
                             i + 1,
                             JOINT_SPEED[i]
                         ),
@@ -600,16 +595,15 @@ impl Interpreter<'_> {
         let Some(floor) = m.supervisor.bounds.floor else {
             return Ok(());
         };
-        let dt = m.target.cycle();
         let duration = motion.profile.duration();
         let mut motion = motion.clone();
         loop {
-            let sample = motion.advance(dt);
+            let sample = motion.advance();
             let pose = sample.joints.and_then(|q| m.model.joints_to_pose(&q));
             if let Some(z) = pose.map(|p| p[2]).filter(|z| *z < floor) {
                 let at = format!(
                     "{:.0} ms into the move ({:.0} ms in all)",
-                    motion.t * 1e3,
+                    motion.t() * 1e3,
                     duration * 1e3
                 );
                 return Err(below_floor(z, floor, &at, span));

@@ -93,39 +93,66 @@ pub(super) struct Sample {
     pub(super) done: bool,
 }
 
-/// A motion in progress from one pose to another.
+/// A motion in progress from one pose to another, in whole cycles: its
+/// time is the count of cycles since it started times the cycle, never a
+/// sum of cycles (which drifts from it by rounding).
 #[derive(Clone, Debug, PartialEq)]
 pub(super) struct Motion {
     pub(super) path: Path,
     pub(super) profile: Profile,
-    pub(super) t: f64,
-    /// (s, ds/dt, t) when a stop began.
-    pub(super) stopping: Option<(f64, f64, f64)>,
+    /// The cycle (s).
+    dt: f64,
+    /// Cycles since the start.
+    steps: u64,
+    /// (s, ds/dt, cycles since the start) when a stop began.
+    stopping: Option<(f64, f64, u64)>,
 }
 
 impl Motion {
-    /// Stops along the path within the profile's acceleration.
-    pub(super) fn stop(&mut self) {
-        if self.stopping.is_none() {
-            let (s, v) = self.profile.at(self.t);
-            self.stopping = Some((s, v, self.t));
+    /// A motion along `path` with `profile`, sampled every `dt` (s).
+    pub(super) fn new(path: Path, profile: Profile, dt: f64) -> Motion {
+        Motion {
+            path,
+            profile,
+            dt,
+            steps: 0,
+            stopping: None,
         }
     }
 
-    /// Advances by `dt`.
-    pub(super) fn advance(&mut self, dt: f64) -> Sample {
-        self.t += dt;
+    /// Time since the start (s).
+    pub(super) fn t(&self) -> f64 {
+        self.steps as f64 * self.dt
+    }
+
+    /// True once a stop has begun.
+    pub(super) fn stopping(&self) -> bool {
+        self.stopping.is_some()
+    }
+
+    /// Stops along the path within the profile's acceleration.
+    pub(super) fn stop(&mut self) {
+        if self.stopping.is_none() {
+            let (s, v) = self.profile.at(self.t());
+            self.stopping = Some((s, v, self.steps));
+        }
+    }
+
+    /// Advances by one cycle.
+    pub(super) fn advance(&mut self) -> Sample {
+        self.steps += 1;
+        let t = self.t();
         let (s, v, done) = match self.stopping {
             None => {
-                let (s, v) = self.profile.at(self.t);
-                (s, v, self.t >= self.profile.duration())
+                let (s, v) = self.profile.at(t);
+                (s, v, t >= self.profile.duration())
             }
-            Some((s0, v0, t0)) => {
+            Some((s0, v0, k0)) => {
                 let a = self.profile.a;
                 // Done when the stopping time is reached: `v0 - a * (v0 / a)`
                 // may round to a speed above zero, which never ended the stop.
                 let stop_time = v0 / a;
-                let tau = (self.t - t0).min(stop_time);
+                let tau = ((self.steps - k0) as f64 * self.dt).min(stop_time);
                 (
                     s0 + v0 * tau - 0.5 * a * tau * tau,
                     v0 - a * tau,
