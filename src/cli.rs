@@ -517,30 +517,12 @@ fn run(
         progress,
         cycles: 0,
     };
-    let stdout = std::io::stdout();
-    let mut output_lost = false;
-    let (result, outcome, sources, p_act) = {
-        let simulator = crate::sim::target::Simulator {
-            inject: inject.to_vec(),
-            pacing: None,
-        };
-        let mut interp = Interpreter::new(
-            checked.sources.clone(),
-            Box::new(simulator),
-            Box::new(&mut observer),
-            Box::new(stdout.lock()),
-        );
-        interp.set_seed(seed);
-        let flag = interp.interrupt_flag();
-        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
-        let result = interp.run(&checked);
-        let p_act = interp.machine().map_or([0.0; 6], |m| m.record().p_act);
-        if let Some(e) = interp.output_error() {
-            say!("error: writing output: {e}; the output of `print` from then on was lost");
-            output_lost = true;
-        }
-        (result, interp.outcome(), interp.sources().clone(), p_act)
+    let simulator = crate::sim::target::Simulator {
+        inject: inject.to_vec(),
+        pacing: None,
     };
+    let (result, outcome, sources, p_act, output_lost) =
+        interpret(&checked, Box::new(simulator), seed, &mut observer);
     if let Some(p) = &observer.progress {
         p.finish_and_clear();
     }
@@ -573,6 +555,51 @@ fn run(
         return Exit::Io;
     }
     exit
+}
+
+/// What a run of the interpreter on the target `builder` builds left:
+/// its result, how far it got, the sources to render with, the tool's pose
+/// at the end, and whether the output of `print` was lost.
+type Interpreted = (
+    Result<crate::interp::Outcome, Stop>,
+    crate::interp::Outcome,
+    crate::syntax::span::SourceMap,
+    [f64; 6],
+    bool,
+);
+
+/// Runs `checked` on the target `builder` builds, Ctrl-C interrupting it.
+fn interpret(
+    checked: &Checked,
+    builder: Box<dyn crate::target::Builder>,
+    seed: u64,
+    observer: &mut RunObserver,
+) -> Interpreted {
+    let stdout = std::io::stdout();
+    let mut interp = Interpreter::new(
+        checked.sources.clone(),
+        builder,
+        Box::new(observer),
+        Box::new(stdout.lock()),
+    );
+    interp.set_seed(seed);
+    let flag = interp.interrupt_flag();
+    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    let result = interp.run(checked);
+    let p_act = interp.machine().map_or([0.0; 6], |m| m.record().p_act);
+    let mut output_lost = false;
+    if let Some(e) = interp.output_error() {
+        say!("error: writing output: {e}; the output of `print` from then on was lost");
+        output_lost = true;
+    }
+    let outcome = interp.outcome();
+    (
+        result,
+        outcome,
+        interp.sources().clone(),
+        p_act,
+        output_lost,
+    )
 }
 
 /// The checked program `file` that `fprog run` is to run on `target`,

@@ -29,7 +29,7 @@ const ALLOWED: &[(&str, &str)] = &[
     ("src/check/decls.rs", "arg_value"),
     ("src/check/decls.rs", "signature_call"),
     ("src/control/axis.rs", "step"),
-    ("src/interp/eval.rs", "call"),
+    ("src/interp/eval.rs", "builtin"),
     ("src/interp/exec.rs", "exec"),
     ("src/interp/exec.rs", "assign_world"),
     ("src/interp/motion.rs", "cycle_once"),
@@ -39,8 +39,7 @@ const ALLOWED: &[(&str, &str)] = &[
     ("src/interp/setup.rs", "controller_spec"),
     ("src/interp/zero.rs", "zero"),
     ("src/sim/manutec.rs", "advance"),
-    ("src/target/arm.rs", "step"),
-    ("src/target/sim.rs", "new"),
+    ("src/sim/target.rs", "new"),
 ];
 
 /// A function with a body found in a source text.
