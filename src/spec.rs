@@ -16,7 +16,35 @@ pub const MAX_SENSOR_DELAY: f64 = 1.0;
 /// Distance sensors a target serves at most.
 pub const MAX_DISTANCE_SENSORS: usize = 4;
 
-/// The simulated robot.
+/// The kinds of robot a program can declare.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum RobotKind {
+    /// `decoupled(...)`: the paper's decoupled plant.
+    Decoupled,
+    /// `manutec_r2(...)`: the six-joint arm.
+    ManutecR2,
+}
+
+impl RobotKind {
+    /// The kind a declaration's constructor names, if it names one.
+    pub fn from_name(name: &str) -> Option<RobotKind> {
+        match name {
+            "decoupled" => Some(RobotKind::Decoupled),
+            "manutec_r2" => Some(RobotKind::ManutecR2),
+            _ => None,
+        }
+    }
+
+    /// The constructor's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            RobotKind::Decoupled => "decoupled",
+            RobotKind::ManutecR2 => "manutec_r2",
+        }
+    }
+}
+
+/// The robot as declared, with its parameters.
 #[derive(Clone, Copy, PartialEq, Debug)]
 pub enum RobotConfig {
     /// `decoupled(omega, zeta)`.

@@ -100,8 +100,9 @@ pub struct Binding {
 /// The declared robot.
 #[derive(Clone, Debug)]
 pub struct RobotInfo {
-    /// `decoupled` or `manutec_r2`.
-    pub model: &'static str,
+    /// Which robot; `None` for a constructor the checker does not know
+    /// (already reported).
+    pub model: Option<crate::spec::RobotKind>,
     /// The declaration.
     pub span: Span,
     /// The control cycle in seconds, when constant.

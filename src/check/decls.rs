@@ -635,7 +635,7 @@ impl Ctx {
         let (Some(value), Some(robot)) = (value, self.robot.as_ref()) else {
             return;
         };
-        let (Some(limit), model, robot_span) = (
+        let (Some(limit), Some(model), robot_span) = (
             robot.limits[accel as usize][rot as usize],
             robot.model,
             robot.span,
@@ -659,10 +659,10 @@ impl Ctx {
         d.label = format!("this is {}", show(value, dim));
         d.related.push((
             robot_span,
-            format!("the {model} robot's limit comes from here"),
+            format!("the {} robot's limit comes from here", model.name()),
         ));
         d.help = Some(match model {
-            "manutec_r2" => "the simulated Manutec r2's task-space limits are 0.25 m/s and 2 m/s^2 for translations, 0.5 rad/s and 5 rad/s^2 for rotations".to_string(),
+            crate::spec::RobotKind::ManutecR2 => "the simulated Manutec r2's task-space limits are 0.25 m/s and 2 m/s^2 for translations, 0.5 rad/s and 5 rad/s^2 for rotations".to_string(),
             _ => format!("ask for {} or less, or raise the robot's `{}`", show(limit, dim), if accel { "a_max" } else { "v_max" }),
         });
     }

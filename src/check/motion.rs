@@ -130,7 +130,10 @@ impl Ctx {
         .cloned()
         .fold(0.0, f64::max);
         self.range(&format!("`{what}`"), Range::Positive, v, e.span);
-        let arm = self.robot.as_ref().is_some_and(|r| r.model == "manutec_r2");
+        let arm = self
+            .robot
+            .as_ref()
+            .is_some_and(|r| r.model == Some(crate::spec::RobotKind::ManutecR2));
         if let (true, Some(x)) = (arm, v.konst) {
             if x > fastest {
                 let err = self.error(

@@ -13,6 +13,7 @@ use super::decls::{show, Given};
 use super::exprs::Val;
 use super::types::Ty;
 use crate::diag::suggest;
+use crate::spec::RobotKind;
 use crate::syntax::ast::{AxisDecl, Block, Call, Expr, Ident, Stmt, StmtKind, WorldObject};
 use crate::syntax::span::Span;
 use crate::units::Dim;
@@ -286,7 +287,7 @@ impl Ctx {
         self.robotless = None;
         let Some(sig) = self.constructor(builtins::robots(), &call.callee, "robot") else {
             self.robot = Some(RobotInfo {
-                model: "unknown",
+                model: None,
                 span,
                 cycle: None,
                 limits: [[None; 2]; 2],
@@ -313,7 +314,7 @@ impl Ctx {
             }
         };
         self.robot = Some(RobotInfo {
-            model: sig.name,
+            model: crate::spec::RobotKind::from_name(sig.name),
             span,
             cycle,
             limits,
@@ -381,7 +382,11 @@ impl Ctx {
     /// paper's idealised plant, where no gravity reaches the sensor, so a
     /// declared tool load only leaves a residual.
     fn tool_load_without_gravity(&mut self, given: &[Given]) {
-        if self.robot.as_ref().is_some_and(|r| r.model == "decoupled") {
+        if self
+            .robot
+            .as_ref()
+            .is_some_and(|r| r.model == Some(RobotKind::Decoupled))
+        {
             for g in given.iter().filter(|g| g.param.name.starts_with("tool_")) {
                 self.push(
                     crate::diag::Diag::warning(
