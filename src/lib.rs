@@ -5,13 +5,13 @@
 //! `syntax` (grammar, AST with spans) <- `check` (names, kinds, dimensions,
 //! modules) <- `interp` (runs checked programs on a [`target::Target`]).
 //! `control` is the pure controller core of the paper (no I/O, no clock, no
-//! allocation per cycle); `robot` holds kinematics; `sim` the simulated plants;
+//! allocation) and `robot` holds kinematics: both are the `no_std` crate
+//! `fprog_core` of the workspace, re-exported here; `sim` the simulated plants;
 //! `trace` records and reads MCAP traces; `link` frames the serial link to a
 //! robot controller; `cli` and `repl` are front ends.
 
 pub mod check;
 pub mod cli;
-pub mod control;
 pub mod diag;
 pub mod fmt;
 pub mod fuzzing;
@@ -20,10 +20,13 @@ pub mod interp;
 pub mod link;
 pub mod lsp;
 pub mod repl;
-pub mod robot;
 pub mod sim;
 pub mod syntax;
 pub mod target;
 pub mod trace;
 pub mod tune;
 pub mod units;
+
+/// The controller core and the kinematics: the `no_std` workspace crate
+/// `fprog-core` (crates/fprog-core), under their old paths.
+pub use fprog_core::{control, robot};

@@ -291,9 +291,11 @@ pub fn step_response(
     let fault = |e: String| TuneError::Request(e);
     ls.core
         .switch(Z, &at_rest)
-        .map_err(|e| fault(e.to_string()))?;
+        .map_err(|e| fault(crate::units::ParamMessage(&e).to_string()))?;
     ls.cycle().map_err(|e| fault(e.to_string()))?;
-    ls.core.retune(Z, &spec).map_err(|e| fault(e.to_string()))?;
+    ls.core
+        .retune(Z, &spec)
+        .map_err(|e| fault(crate::units::ParamMessage(&e).to_string()))?;
     // eq. 18's velocity limit, the robot's at most
     let v_max = (std::f64::consts::E * a_max / c).min(1.0);
     let travel = request.step.abs() / (plant.stiffness * case.stiffness_factor);

@@ -10,6 +10,10 @@
 
 use std::fmt;
 
+mod param;
+
+pub use param::ParamMessage;
+
 /// Exponents of the base dimensions length, mass, time and angle.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug, Default)]
 pub struct Dim {

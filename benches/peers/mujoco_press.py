@@ -1,5 +1,5 @@
 """The peers' MuJoCo driver (benches/peers/run): the r2 chain of fprog's
-src/robot/manutec.rs as an MJCF (joint axes and lengths as there, link
+crates/fprog-core/src/robot/manutec.rs as an MJCF (joint axes and lengths as there, link
 masses and inertias of the order of the r3's), one position actuator per
 joint, the tool tip a 5 mm sphere pressing on a plane 2260 N/m stiff as in
 benches/peers/r2_press.fprog; `mujoco.rollout` advances the model for the

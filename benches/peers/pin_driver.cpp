@@ -1,5 +1,5 @@
 // The peers' C++ kinematics driver (benches/peers/run): the r2 chain of
-// fprog's src/robot/manutec.rs built as a pinocchio model, and the same two
+// fprog's crates/fprog-core/src/robot/manutec.rs built as a pinocchio model, and the same two
 // measurements as benches/peers/kinematics.rs: FK + frame Jacobian of the
 // tool tip (LOCAL_WORLD_ALIGNED: rows [v; w] in base, as fprog's), and the
 // same followed by a 6x6 partial-pivot LU solve for the joint increment.

@@ -1,5 +1,5 @@
 """The peers' pinocchio Python driver (benches/peers/run): the r2 chain of
-fprog's src/robot/manutec.rs as a pinocchio model, FK + frame Jacobian and
+fprog's crates/fprog-core/src/robot/manutec.rs as a pinocchio model, FK + frame Jacobian and
 the same followed by numpy's solve; best of 7 loops over 64 joint vectors,
 ns per call, printed as `name ns` lines."""
 import math

@@ -372,7 +372,7 @@ impl Interpreter<'_> {
                 // A parameter the declaration set: the error points there,
                 // with the `with` that activated it.
                 m.core.switch(i, spec).map_err(|e| {
-                    let message = format!("axis {}: {e}", AXES[i]);
+                    let message = format!("axis {}: {}", AXES[i], crate::units::ParamMessage(&e));
                     match decl.controller_spans[i] {
                         Some(at) => Stop::Error(Box::new(
                             Diag::error(Kind::Runtime, "fprog::runtime", at, message)
@@ -420,9 +420,9 @@ impl Interpreter<'_> {
             let m = self.machine.as_mut().expect("machine built");
             for i in 0..6 {
                 let keep = ControllerSpec::new(crate::control::Mode::Position);
-                m.core
-                    .switch(i, &keep)
-                    .map_err(|e| Stop::internal(span, e.to_string()))?;
+                m.core.switch(i, &keep).map_err(|e| {
+                    Stop::internal(span, crate::units::ParamMessage(&e).to_string())
+                })?;
             }
         }
         self.settle(span)?;
@@ -489,9 +489,12 @@ impl Interpreter<'_> {
         self.live[i] = spec;
         let m = self.machine.as_mut().expect("an active task has a machine");
         m.distance_sensor[i] = sensor;
-        m.core
-            .switch(i, &spec)
-            .map_err(|e| Stop::error(controller.span, format!("axis {}: {e}", AXES[i])))
+        m.core.switch(i, &spec).map_err(|e| {
+            Stop::error(
+                controller.span,
+                format!("axis {}: {}", AXES[i], crate::units::ParamMessage(&e)),
+            )
+        })
     }
 
     fn assign(&mut self, target: &[Ident], value: &Expr, span: Span) -> Exec<()> {
@@ -519,13 +522,20 @@ impl Interpreter<'_> {
                 let mut spec = self.live[i];
                 set_param(&mut spec, &param.name, &v, value.span)?;
                 let cycle = self.decls.robot.map_or(0.002, |r| r.cycle);
-                spec.validate(cycle)
-                    .map_err(|e| Stop::error(value.span, format!("axis {}: {e}", AXES[i])))?;
+                spec.validate(cycle).map_err(|e| {
+                    Stop::error(
+                        value.span,
+                        format!("axis {}: {}", AXES[i], crate::units::ParamMessage(&e)),
+                    )
+                })?;
                 self.live[i] = spec;
                 let m = self.machine.as_mut().expect("an active task has a machine");
-                m.core
-                    .retune(i, &spec)
-                    .map_err(|e| Stop::error(value.span, format!("axis {}: {e}", AXES[i])))?;
+                m.core.retune(i, &spec).map_err(|e| {
+                    Stop::error(
+                        value.span,
+                        format!("axis {}: {}", AXES[i], crate::units::ParamMessage(&e)),
+                    )
+                })?;
                 let text = format!("{}.{}.{} = {v}", task.name, axis.name, param.name);
                 self.event(span, &text);
                 Ok(())

@@ -710,8 +710,12 @@ impl Interpreter<'_> {
             *k_rel = num(&value, span)? / params.stiffness;
         }
         let robot = self.decls.robot.expect("robot declared");
-        spec.validate(robot.cycle)
-            .map_err(|e| Stop::error(expr.span, format!("axis {}: {e}", AXES[axis])))?;
+        spec.validate(robot.cycle).map_err(|e| {
+            Stop::error(
+                expr.span,
+                format!("axis {}: {}", AXES[axis], crate::units::ParamMessage(&e)),
+            )
+        })?;
         Ok((spec, sensor))
     }
 }

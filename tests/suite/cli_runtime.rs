@@ -173,13 +173,14 @@ task t in base {{ z: force(1 N, stiffness: 2000 N/m, law: p, kp: 0.0125 m/(N*s))
 #[test]
 fn parameter_errors_carry_units() {
     use fprog::control::ParamError;
+    use fprog::units::ParamMessage;
     let v = ParamError::VelocityAboveLimit {
         value: 3.0,
         limit: 0.5,
         rotational: false,
     };
     assert_eq!(
-        v.to_string(),
+        ParamMessage(&v).to_string(),
         "velocity 3000 mm/s exceeds the axis's limit of 500 mm/s"
     );
     let w = ParamError::VelocityAboveLimit {
@@ -188,7 +189,7 @@ fn parameter_errors_carry_units() {
         rotational: true,
     };
     assert_eq!(
-        w.to_string(),
+        ParamMessage(&w).to_string(),
         "velocity 3 rad/s exceeds the axis's limit of 0.5 rad/s"
     );
     let c = ParamError::PoleTooFast {
@@ -196,9 +197,48 @@ fn parameter_errors_carry_units() {
         cycle: 0.002,
     };
     assert_eq!(
-        c.to_string(),
+        ParamMessage(&c).to_string(),
         "c = 5000/s is too fast for a cycle of 2 ms (c * cycle must be below 1)"
     );
+    // the core reports values; every message is worded here, as before the
+    // core became a crate of its own
+    for (e, message) in [
+        (
+            ParamError::NotFinite { name: "c" },
+            "parameter `c` is not a finite number",
+        ),
+        (
+            ParamError::NotPositive {
+                name: "c",
+                value: -1.0,
+            },
+            "parameter `c` must be positive, but is -1.0",
+        ),
+        (
+            ParamError::Negative {
+                name: "kd",
+                value: -0.5,
+            },
+            "parameter `kd` must not be negative, but is -0.5",
+        ),
+        (
+            ParamError::DelayTooLong {
+                cycles: 70,
+                max: 64,
+            },
+            "the sensor dead time of 70 cycles exceeds the 64 cycles the predictor models",
+        ),
+        (
+            ParamError::ModelOverflow {
+                omega: 1e200,
+                zeta: 0.7,
+            },
+            "the position-loop model with servo_omega = 1e200/s and servo_zeta = 0.7 \
+             overflows when discretised",
+        ),
+    ] {
+        assert_eq!(ParamMessage(&e).to_string(), message);
+    }
 }
 
 #[test]

@@ -10,6 +10,7 @@ mod check;
 mod check_props;
 mod cli;
 mod cli_runtime;
+mod core_crate;
 mod docs;
 mod editors;
 mod faults;

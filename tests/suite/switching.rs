@@ -254,10 +254,8 @@ fn bad_parameters_are_refused_before_they_take_effect() {
     ];
     for (spec, word) in cases {
         let err: ParamError = ls.core.switch(Z, &spec).expect_err(word);
-        assert!(
-            err.to_string().contains(word),
-            "{err} should mention {word}"
-        );
+        let message = fprog::units::ParamMessage(&err).to_string();
+        assert!(message.contains(word), "{message} should mention {word}");
         assert_eq!(
             ls.core.axis(Z).settings().mode,
             before,

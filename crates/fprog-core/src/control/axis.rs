@@ -10,6 +10,8 @@
 
 use nalgebra::Vector2;
 
+use crate::math;
+
 use super::filter::{eq18_velocity_limit, first_order_gain, second_order_gains, Limiter};
 use super::model::{SecondOrder, SensorModel};
 use super::params::{ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, ParamError};
@@ -211,7 +213,7 @@ impl Axis {
                     Filter::First => (0.0, first_order_gain(p.c, self.cycle)),
                 };
                 let pole = match p.law {
-                    Law::Lowpass { pole, .. } => super::math::exp(-pole * self.cycle),
+                    Law::Lowpass { pole, .. } => math::exp(-pole * self.cycle),
                     _ => 0.0,
                 };
                 (gains, pole)
@@ -525,7 +527,7 @@ enum PdMemory {
 }
 
 fn delay_cycles(delay: f64, cycle: f64) -> usize {
-    (delay / cycle).round().max(0.0) as usize
+    math::round(delay / cycle).max(0.0) as usize
 }
 
 fn same_law(a: &Settings, b: &Settings) -> bool {

@@ -5,14 +5,15 @@
 //! (section 9), limiters (Fig. 7, eq. 18), bumpless switch-over and
 //! supervision.
 //!
-//! Pure: no I/O, no clock, no heap allocation per cycle, no language types,
-//! nothing of `std` beyond `core` and nalgebra ([`math`] wraps the
-//! elementary functions). Time is the cycle handed in; one call to
+//! Pure: no I/O, no clock, no heap allocation, no language types; the crate
+//! is `no_std` without `alloc`, so the compiler holds it to that. The
+//! elementary functions are [`crate::math`]'s. Errors are typed
+//! ([`ParamError`]: which parameter, which value); their wording is the
+//! interpreter's. Time is the cycle handed in; one call to
 //! [`TaskCore::step`] advances one cycle, deterministically.
 
 pub mod axis;
 pub mod filter;
-pub mod math;
 pub mod mode;
 pub mod model;
 pub mod params;

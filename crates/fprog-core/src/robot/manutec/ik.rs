@@ -11,8 +11,8 @@
 //! the same pose may be regular, but is a jump away).
 
 use super::{JointRange, Kinematics, Singularity};
+use crate::math::{self, PI, TAU};
 use nalgebra::{Isometry3, Matrix3, Vector3, Vector6};
-use std::f64::consts::{PI, TAU};
 
 /// Tolerance of [`Kinematics::ik`]: |sin q5|, |sin q3| and the wrist centre's
 /// distance from axis 1 relative to the arm's reach below it count as singular.
@@ -64,7 +64,7 @@ impl Kinematics {
         let (wx, wy, wz) = (wrist.x, wrist.y, wrist.z - g.shoulder_height);
         let (a, b) = (g.upper_arm, g.forearm);
 
-        let radial = wx.hypot(wy);
+        let radial = math::hypot(wx, wy);
         if radial < IK_SINGULAR_TOLERANCE * (a + b) {
             return Err(IkError::Singular(Singularity::Shoulder));
         }
@@ -72,13 +72,17 @@ impl Kinematics {
         if !(-1.0..=1.0).contains(&cos_q3) {
             return Err(IkError::Unreachable);
         }
-        let sin_q3_abs = (1.0 - cos_q3 * cos_q3).sqrt();
+        let sin_q3_abs = math::sqrt(1.0 - cos_q3 * cos_q3);
         if sin_q3_abs < IK_SINGULAR_TOLERANCE {
             return Err(IkError::Singular(Singularity::Elbow));
         }
         let arms = self.arm_solutions(wx, wy, wz, cos_q3, sin_q3_abs, q_near);
         let mut order = [0, 1, 2, 3];
-        order.sort_by(|&i, &j| arm_distance(&arms[i]).total_cmp(&arm_distance(&arms[j])));
+        // By distance, ties by index: the order of a stable sort, without its buffer.
+        order.sort_unstable_by(|&i, &j| {
+            let by_distance = arm_distance(&arms[i]).total_cmp(&arm_distance(&arms[j]));
+            by_distance.then(i.cmp(&j))
+        });
         // The closest candidate so far: distance, index, joints, whether at the wrist singularity.
         let mut best: Option<(f64, usize, Vector6<f64>, bool)> = None;
         for i in order {
@@ -121,30 +125,30 @@ impl Kinematics {
         q_near: &Vector6<f64>,
     ) -> [Option<ArmSolution>; 4] {
         let (a, b) = (self.geometry.upper_arm, self.geometry.forearm);
-        let radial = wx.hypot(wy);
-        let reach = radial.hypot(wz);
-        let q3_up = sin_q3_abs.atan2(cos_q3);
+        let radial = math::hypot(wx, wy);
+        let reach = math::hypot(radial, wz);
+        let q3_up = math::atan2(sin_q3_abs, cos_q3);
         // q2 = atan2(r, wz) - elbow psi, and q2 + q3 = atan2(r, wz) + elbow delta.
-        let psi = (b * sin_q3_abs).atan2(a + b * cos_q3);
-        let (sin_delta, cos_delta) = (q3_up - psi).sin_cos();
+        let psi = math::atan2(b * sin_q3_abs, a + b * cos_q3);
+        let (sin_delta, cos_delta) = math::sin_cos(q3_up - psi);
         let limits = &self.geometry.limits;
         core::array::from_fn(|k| {
             let (shoulder, elbow) = ([1.0, -1.0][k / 2], [1.0, -1.0][k % 2]);
             // Reach forward (q1 towards the wrist centre) or backward over the top.
             let q1 = if shoulder > 0.0 {
-                wy.atan2(wx)
+                math::atan2(wy, wx)
             } else {
-                (-wy).atan2(-wx)
+                math::atan2(-wy, -wx)
             };
             let r = shoulder * radial;
-            let q2 = r.atan2(wz) - elbow * psi;
+            let q2 = math::atan2(r, wz) - elbow * psi;
             let q3 = elbow * q3_up;
             let raw = [q1, q2, q3];
             let mut joints = [0.0; 3];
             let mut distance = 0.0;
             for i in 0..3 {
                 joints[i] = nearest_angle(raw[i], q_near[i], &limits[i])?;
-                distance += (joints[i] - q_near[i]).powi(2);
+                distance += math::powi(joints[i] - q_near[i], 2);
             }
             let (c1, s1) = (shoulder * wx / radial, shoulder * wy / radial);
             let (s_phi, c_phi) = (r / reach, wz / reach);
@@ -178,7 +182,7 @@ impl Kinematics {
             q[i] = arm.joints[i];
             let angle = nearest_angle(wrist[i], q_near[i + 3], &self.geometry.limits[i + 3])?;
             q[i + 3] = angle;
-            distance += (angle - q_near[i + 3]).powi(2);
+            distance += math::powi(angle - q_near[i + 3], 2);
         }
         Some((distance, q))
     }
@@ -209,17 +213,17 @@ fn wrist_solutions(
     // m = frame^T rotation, the wrist's rotation Rz(q4) Ry(q5) Rz(q6).
     let m = |i: usize, j: usize| frame[i].dot(&rotation.column(j));
     let (m02, m12, m22) = (m(0, 2), m(1, 2), m(2, 2));
-    let sin_q5_abs = m02.hypot(m12);
+    let sin_q5_abs = math::hypot(m02, m12);
     if sin_q5_abs < IK_SINGULAR_TOLERANCE {
         // Axes 4 and 6 aligned: only q4 + q6 is determined; keep q4.
         let q5 = if m22 > 0.0 { 0.0 } else { PI };
-        let q6 = m(1, 0).atan2(m(0, 0)) - q4_near;
+        let q6 = math::atan2(m(1, 0), m(0, 0)) - q4_near;
         let raw = [q4_near, q5, q6];
         return ([raw, raw], true);
     }
-    let q5 = sin_q5_abs.atan2(m22);
-    let q4 = m12.atan2(m02);
-    let q6 = m(2, 1).atan2(-m(2, 0));
+    let q5 = math::atan2(sin_q5_abs, m22);
+    let q4 = math::atan2(m12, m02);
+    let q6 = math::atan2(m(2, 1), -m(2, 0));
     // The other flip: -q5, and q4, q6 turned by half a turn.
     let half_turn = |angle: f64| if angle > 0.0 { angle - PI } else { angle + PI };
     ([[q4, q5, q6], [half_turn(q4), -q5, half_turn(q6)]], false)
@@ -228,7 +232,7 @@ fn wrist_solutions(
 /// `raw` moved by whole turns into `range`, as close to `near` as possible;
 /// `None` if no such angle lies in the range.
 fn nearest_angle(raw: f64, near: f64, range: &JointRange) -> Option<f64> {
-    let turns = ((near - raw) / TAU).round();
+    let turns = math::round((near - raw) / TAU);
     let mut chosen: Option<f64> = None;
     for k in [turns - 1.0, turns, turns + 1.0] {
         let angle = raw + k * TAU;

@@ -7,7 +7,7 @@
 
 use nalgebra::{Matrix2, Matrix3, Vector2};
 
-use super::math::exp;
+use crate::math::{self, exp};
 
 /// G_r(s) = omega^2 / (s^2 + 2 zeta omega s + omega^2) in state space
 /// (position, velocity), discretised with a zero-order hold over `dt`:
@@ -31,7 +31,7 @@ impl SecondOrder {
             -w2, -2.0 * zeta * omega, w2,
             0.0, 0.0, 0.0,
         ) * dt;
-        let m = augmented.exp();
+        let m = math::exp_matrix3(&augmented);
         SecondOrder {
             ad: Matrix2::new(m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]),
             bd: Vector2::new(m[(0, 2)], m[(1, 2)]),
@@ -148,9 +148,7 @@ mod tests {
     #[test]
     fn sensor_model_delays_by_whole_cycles() {
         let mut s = SensorModel::new(5, None, 0.002, 0.0);
-        let out: Vec<f64> = (0..8)
-            .map(|k| s.step(if k >= 1 { 1.0 } else { 0.0 }))
-            .collect();
+        let out: [f64; 8] = core::array::from_fn(|k| s.step(if k >= 1 { 1.0 } else { 0.0 }));
         assert_eq!(out, [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0]);
     }
 

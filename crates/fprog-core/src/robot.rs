@@ -1,8 +1,9 @@
 //! Robot kinematics (nalgebra only): the Manutec r2's forward and inverse
-//! kinematics, Jacobian and singularities.
+//! kinematics, Jacobian and singularities, and tool loads.
 //!
 //! Pure functions of joint vectors and poses: no I/O, no clock, no
-//! allocation, so the controller core may call them every cycle.
+//! allocation (the crate is `no_std` without `alloc`), so the controller core
+//! may call them every cycle. The elementary functions are [`crate::math`]'s.
 
 pub mod load;
 pub mod manutec;

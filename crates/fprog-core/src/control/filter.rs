@@ -4,7 +4,7 @@
 //! State variables follow the paper: `x1 = δp` (the positional increment of
 //! one cycle) and `x2 = p_cor` (their sum, eq. 2).
 
-use super::math::{clamp_abs, exp, E};
+use crate::math::{clamp_abs, exp, E};
 
 /// Feedback gains of the second-order filter, eq. 16: both poles of the
 /// closed loop of eq. 14-15 at z = e^{-cT}. Returns `(k1, k2)`.

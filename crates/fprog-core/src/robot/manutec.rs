@@ -32,6 +32,7 @@ mod singular;
 pub use ik::{IkError, IK_SINGULAR_TOLERANCE};
 pub use singular::{Singularity, SINGULAR_TOLERANCE};
 
+use crate::math;
 use nalgebra::{
     Isometry3, Matrix3, Matrix6, Point3, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6,
 };
@@ -161,7 +162,7 @@ impl Kinematics {
     /// is bit for bit that of composing `Rotation3::from_axis_angle`s.
     pub fn chain(&self, q: &Vector6<f64>) -> Chain {
         let g = &self.geometry;
-        let [c1, c2, c3, c4, c5, c6] = core::array::from_fn(|i| q[i].sin_cos());
+        let [c1, c2, c3, c4, c5, c6] = core::array::from_fn(|i| math::sin_cos(q[i]));
         let shoulder = Point3::new(0.0, 0.0, g.shoulder_height);
         let r1 = Matrix3::new(c1.1, -c1.0, 0.0, c1.0, c1.1, 0.0, 0.0, 0.0, 1.0);
         let r2 = turn_y(&r1, c2);

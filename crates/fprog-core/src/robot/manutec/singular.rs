@@ -7,6 +7,7 @@
 //! least-squares step bounds the joint increment instead.
 
 use super::{Chain, Kinematics};
+use crate::math;
 use nalgebra::{Matrix6, Vector3, Vector6};
 
 /// Default tolerance of [`Kinematics::twist_to_joint`] (see [`Kinematics::singularity`]).
@@ -23,8 +24,8 @@ pub enum Singularity {
     Shoulder,
 }
 
-impl std::fmt::Display for Singularity {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+impl core::fmt::Display for Singularity {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.write_str(match self {
             Singularity::Wrist => "wrist",
             Singularity::Elbow => "elbow",
@@ -49,15 +50,15 @@ impl Kinematics {
         chain: &Chain,
         tolerance: f64,
     ) -> Option<Singularity> {
-        if !q.iter().all(|x| x.is_finite()) || q[4].sin().abs() < tolerance {
+        if !q.iter().all(|x| x.is_finite()) || math::sin(q[4]).abs() < tolerance {
             return Some(Singularity::Wrist);
         }
-        if q[2].sin().abs() < tolerance {
+        if math::sin(q[2]).abs() < tolerance {
             return Some(Singularity::Elbow);
         }
         let g = &self.geometry;
         let wrist = chain.wrist_centre;
-        if wrist.x.hypot(wrist.y) < tolerance * (g.upper_arm + g.forearm) {
+        if math::hypot(wrist.x, wrist.y) < tolerance * (g.upper_arm + g.forearm) {
             return Some(Singularity::Shoulder);
         }
         None
@@ -165,13 +166,14 @@ mod tests {
                 // Backward error against the size of the step (|J| is about 1).
                 let residual = (jacobian * block - twist).amax();
                 let lu_residual = (jacobian * lu - twist).amax();
-                println!("q3 {q3}, q5 {q5}: residual {residual:e} (LU {lu_residual:e})");
-                assert!(residual < 1e-13 * block.amax(), "{q}: residual {residual}");
+                assert!(
+                    residual < 1e-13 * block.amax(),
+                    "q3 {q3}, q5 {q5}: residual {residual:e} (LU {lu_residual:e})"
+                );
                 worst = worst.max((block - lu).amax() / lu.amax());
             }
         }
-        println!("worst relative difference from LU: {worst:e}");
-        assert!(worst < 1e-9, "relative difference {worst}");
+        assert!(worst < 1e-9, "worst relative difference from LU: {worst:e}");
     }
 
     #[test]

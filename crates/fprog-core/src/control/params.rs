@@ -2,7 +2,7 @@
 //! validation. Nothing here runs in the cycle: a [`ControllerSpec`] is checked
 //! and resolved into an [`super::axis::Settings`] before it takes effect.
 
-use crate::units::{format_number, Dim, Quantity};
+use crate::math;
 
 /// The sensor-side shape of the loop an axis closes.
 #[derive(Clone, Copy, PartialEq, Debug)]
@@ -170,17 +170,17 @@ impl ControllerSpec {
     }
 }
 
-/// A parameter that cannot be used, found before it takes effect.
-#[derive(Clone, Copy, PartialEq, Debug, thiserror::Error)]
+/// A parameter that cannot be used, found before it takes effect: which
+/// parameter, its value and the bound it broke, in SI units. The core words
+/// no message; fprog words these with units (`fprog::units::ParamMessage`).
+#[derive(Clone, Copy, PartialEq, Debug)]
 pub enum ParamError {
     /// A parameter is NaN or infinite.
-    #[error("parameter `{name}` is not a finite number")]
     NotFinite {
         /// The parameter's name in the language.
         name: &'static str,
     },
     /// A parameter that must be positive is not.
-    #[error("parameter `{name}` must be positive, but is {value:?}")]
     NotPositive {
         /// The parameter's name in the language.
         name: &'static str,
@@ -188,7 +188,6 @@ pub enum ParamError {
         value: f64,
     },
     /// A parameter that must not be negative is.
-    #[error("parameter `{name}` must not be negative, but is {value:?}")]
     Negative {
         /// The parameter's name in the language.
         name: &'static str,
@@ -196,9 +195,6 @@ pub enum ParamError {
         value: f64,
     },
     /// The sensor dead time is longer than the predictor can model.
-    #[error(
-        "the sensor dead time of {cycles} cycles exceeds the {max} cycles the predictor models"
-    )]
     DelayTooLong {
         /// The delay in cycles.
         cycles: usize,
@@ -206,11 +202,6 @@ pub enum ParamError {
         max: usize,
     },
     /// A velocity set point beyond the axis's velocity limit.
-    #[error(
-        "velocity {} exceeds the axis's limit of {}",
-        speed(*.value, *.rotational),
-        speed(*.limit, *.rotational)
-    )]
     VelocityAboveLimit {
         /// The asked velocity (m/s or rad/s).
         value: f64,
@@ -221,11 +212,6 @@ pub enum ParamError {
     },
     /// The predictor's position-loop model cannot be discretised: omega or
     /// zeta is so large that its matrix exponential overflows.
-    #[error(
-        "the position-loop model with servo_omega = {} and servo_zeta = {} overflows when discretised",
-        Quantity::new(*.omega, Dim::RATE),
-        format_number(*.zeta)
-    )]
     ModelOverflow {
         /// omega_r.
         omega: f64,
@@ -234,28 +220,12 @@ pub enum ParamError {
     },
     /// The predictor's filter pole is too fast for the cycle (cT >= 1 gives an
     /// oscillating or unstable filter).
-    #[error(
-        "c = {} is too fast for a cycle of {} (c * cycle must be below 1)",
-        Quantity::new(*.c, Dim::RATE),
-        Quantity::new(*.cycle, Dim::TIME)
-    )]
     PoleTooFast {
         /// The pole.
         c: f64,
         /// The cycle.
         cycle: f64,
     },
-}
-
-/// A velocity as a user reads it: mm/s on a translational axis, rad/s on a
-/// rotational one.
-fn speed(v: f64, rotational: bool) -> Quantity {
-    let dim = if rotational {
-        Dim::ANGULAR_VELOCITY
-    } else {
-        Dim::VELOCITY
-    };
-    Quantity::new(v, dim)
 }
 
 pub(crate) fn finite(name: &'static str, v: f64) -> Result<f64, ParamError> {
@@ -306,7 +276,7 @@ impl LoopParams {
         if let Some(a) = self.sensor_bandwidth {
             positive("sensor_bandwidth", a)?;
         }
-        let cycles = (self.sensor_delay / cycle).round() as usize;
+        let cycles = math::round(self.sensor_delay / cycle) as usize;
         if cycles > super::model::MAX_DELAY_CYCLES {
             return Err(ParamError::DelayTooLong {
                 cycles,

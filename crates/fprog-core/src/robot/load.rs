@@ -78,7 +78,7 @@ mod tests {
     fn tool_pointing_down() {
         // tool z along -z of base: rot_x(180 deg), tool y along -y of base
         let (l, tip) = load();
-        let r = Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI).into_inner();
+        let r = Rotation3::from_axis_angle(&Vector3::x_axis(), core::f64::consts::PI).into_inner();
         // in the sensor: the robot holds the load up, i.e. along -z of the tool;
         // force (0, 0, -19.62) N, arm c - t = (0.01, 0, -0.12) m,
         // torque = arm x force = (0*(-19.62) - (-0.12)*0, (-0.12)*0 - 0.01*(-19.62), 0)
@@ -94,7 +94,7 @@ mod tests {
     fn tool_pointing_forward() {
         // tool z along +x of base: rot_y(90 deg); tool x along -z of base
         let (l, tip) = load();
-        let r = Rotation3::from_axis_angle(&Vector3::y_axis(), std::f64::consts::FRAC_PI_2)
+        let r = Rotation3::from_axis_angle(&Vector3::y_axis(), core::f64::consts::FRAC_PI_2)
             .into_inner();
         // in the sensor: up (+z of base) is -x of the tool: force (-19.62, 0, 0);
         // torque = (0.01, 0, -0.12) x (-19.62, 0, 0)
