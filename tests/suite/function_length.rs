@@ -28,7 +28,7 @@ const ALLOWED: &[(&str, &str)] = &[
     ("src/check/builtins.rs", "build_world_objects"),
     ("src/check/decls.rs", "arg_value"),
     ("src/check/decls.rs", "signature_call"),
-    ("src/control/axis.rs", "step"),
+    ("crates/fprog-core/src/control/axis.rs", "step"),
     ("src/interp/eval.rs", "builtin"),
     ("src/interp/exec.rs", "exec"),
     ("src/interp/exec.rs", "assign_world"),
