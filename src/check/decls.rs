@@ -145,200 +145,237 @@ impl Ctx {
                 rotational,
             } => {
                 let want = if rot { rotational } else { translational };
-                let v = self.expr(e);
-                match &v.ty {
-                    Ty::Quantity(d) if *d == want => {
-                        self.range(&format!("`{}`", param.name), param.range, &v, e.span);
-                        if let Some(x) = v.konst.filter(|x| param.range.contains(*x)) {
-                            match param.name {
-                                "c" => self.pole_for_cycle(x, e.span),
-                                "sensor_delay" => self.delay_for_cycle(x, e.span, None),
-                                _ => {}
-                            }
-                        }
-                    }
-                    Ty::Unknown => {}
-                    found => {
-                        let found = found.clone();
-                        let what = if param.positional {
-                            format!("the set point of `{}`", sig_name(param))
-                        } else {
-                            format!("`{}`", param.name)
-                        };
-                        let d = self.error(
-                            "fprog::unit",
-                            e.span,
-                            format!("{what} expects {}, found {found}", describe_dim(want)),
-                        );
-                        d.label = format!("this is {found}");
-                        let mut help = unit_help(want);
-                        if let Ty::Quantity(fd) = found {
-                            if fd == translational && rot {
-                                help.push_str(" (a rotational axis takes angles and torques)");
-                            } else if fd == rotational && !rot {
-                                help.push_str(" (a translational axis takes lengths and forces)");
-                            }
-                        }
-                        d.help = Some(help);
-                    }
-                }
-                (v, None)
+                self.quantity_arg(param, e, want, (translational, rotational), rot)
             }
-            ValueRule::Choice(words) => match &e.kind {
-                ExprKind::Name(id) if words.contains(&id.name.as_str()) => {
-                    (Val::unknown(), Some(id.name.clone()))
+            ValueRule::Choice(words) => self.choice_arg(param, e, words),
+            ValueRule::Sensor(kind) => self.sensor_arg(param, e, kind),
+            ValueRule::Axis => self.axis_arg(param, e),
+            ValueRule::Vector3(dim) => self.vector3_arg(param, e, dim),
+        }
+    }
+
+    /// A quantity argument of dimension `want` (`dims`: the parameter's
+    /// translational and rotational dimensions).
+    fn quantity_arg(
+        &mut self,
+        param: &Param,
+        e: &Expr,
+        want: Dim,
+        (translational, rotational): (Dim, Dim),
+        rot: bool,
+    ) -> (Val, Option<String>) {
+        let v = self.expr(e);
+        match &v.ty {
+            Ty::Quantity(d) if *d == want => {
+                self.range(&format!("`{}`", param.name), param.range, &v, e.span);
+                if let Some(x) = v.konst.filter(|x| param.range.contains(*x)) {
+                    match param.name {
+                        "c" => self.pole_for_cycle(x, e.span),
+                        "sensor_delay" => self.delay_for_cycle(x, e.span, None),
+                        _ => {}
+                    }
                 }
-                _ => {
-                    let written = match &e.kind {
-                        ExprKind::Name(id) => Some(id.name.clone()),
-                        _ => None,
-                    };
-                    let d = self.error(
-                        "fprog::choice",
-                        e.span,
-                        format!("`{}` is one of {}", param.name, words.join(", ")),
-                    );
-                    d.label = "not one of these".into();
-                    d.help = Some(
-                        match written
-                            .as_deref()
-                            .and_then(|w| suggest(w, words.iter().copied()))
-                        {
-                            Some(s) => format!("did you mean `{s}`?"),
-                            None => format!(
-                                "write one of these words bare, e.g. `{}: {}`",
-                                param.name, words[0]
-                            ),
-                        },
-                    );
-                    (Val::unknown(), None)
-                }
-            },
-            ValueRule::Sensor(kind) => {
-                let ExprKind::Name(id) = &e.kind else {
-                    self.error(
-                        "fprog::kind",
-                        e.span,
-                        format!(
-                            "`{}` takes the name of a {} sensor",
-                            param.name,
-                            kind.name()
-                        ),
-                    )
-                    .label = "not a sensor name".into();
-                    return (Val::unknown(), None);
+            }
+            Ty::Unknown => {}
+            found => {
+                let found = found.clone();
+                let what = if param.positional {
+                    format!("the set point of `{}`", sig_name(param))
+                } else {
+                    format!("`{}`", param.name)
                 };
-                match self.lookup(&id.name).map(|b| (b.item.clone(), b.span)) {
-                    Some((Item::Sensor(i), _)) if self.sensors[i].kind == kind => {
-                        (Val::of(Ty::Sensor(kind)), None)
-                    }
-                    Some((Item::Var(Ty::Sensor(k)), _)) if k == kind => {
-                        (Val::of(Ty::Sensor(kind)), None)
-                    }
-                    Some((Item::Var(Ty::Unknown), _)) => (Val::unknown(), None),
-                    Some((Item::Sensor(i), decl)) => {
-                        let other = self.sensors[i].kind;
-                        let d = self.error(
-                            "fprog::kind",
-                            e.span,
-                            format!(
-                                "`{}` is a {} sensor, but `{}` needs a {} sensor",
-                                id.name,
-                                other.name(),
-                                param.name,
-                                kind.name()
-                            ),
-                        );
-                        d.label = format!("a {} sensor", other.name());
-                        d.related.push((decl, "declared here".into()));
-                        d.help = Some(format!(
-                            "declare one: `sensor gap = {}(period: 2 ms)`",
-                            kind.name()
-                        ));
-                        (Val::unknown(), None)
-                    }
-                    Some((item, decl)) => {
-                        let d = self.error(
-                            "fprog::kind",
-                            e.span,
-                            format!("`{}` is a {}, not a sensor", id.name, item.word()),
-                        );
-                        d.label = "not a sensor".into();
-                        d.related.push((decl, "declared here".into()));
-                        (Val::unknown(), None)
-                    }
-                    None => {
-                        let names: Vec<&str> = self
-                            .sensors
-                            .iter()
-                            .filter(|s| s.kind == kind)
-                            .map(|s| s.name.as_str())
-                            .collect();
-                        let s = suggest(&id.name, names.iter().copied()).map(str::to_string);
-                        let d = self.error(
-                            "fprog::name",
-                            e.span,
-                            format!("unknown sensor `{}`", id.name),
-                        );
-                        d.label = "not declared".into();
-                        d.help = Some(match s {
-                            Some(s) => format!("did you mean `{s}`?"),
-                            None => format!(
-                                "declare it first: `sensor {} = {}(period: 2 ms)`",
-                                id.name,
-                                kind.name()
-                            ),
-                        });
-                        (Val::unknown(), None)
+                let d = self.error(
+                    "fprog::unit",
+                    e.span,
+                    format!("{what} expects {}, found {found}", describe_dim(want)),
+                );
+                d.label = format!("this is {found}");
+                let mut help = unit_help(want);
+                if let Ty::Quantity(fd) = found {
+                    if fd == translational && rot {
+                        help.push_str(" (a rotational axis takes angles and torques)");
+                    } else if fd == rotational && !rot {
+                        help.push_str(" (a translational axis takes lengths and forces)");
                     }
                 }
-            }
-            ValueRule::Axis => match &e.kind {
-                ExprKind::Name(id) if builtins::axis_index(&id.name).is_some() => {
-                    (Val::unknown(), Some(id.name.clone()))
-                }
-                ExprKind::Name(id) => {
-                    self.bad_axis(id);
-                    (Val::unknown(), None)
-                }
-                _ => {
-                    self.error(
-                        "fprog::kind",
-                        e.span,
-                        format!("`{}` takes a bare axis name", param.name),
-                    )
-                    .help = Some("write one of x, y, z, rx, ry, rz".into());
-                    (Val::unknown(), None)
-                }
-            },
-            ValueRule::Vector3(dim) => {
-                let v = self.expr(e);
-                match &v.ty {
-                    Ty::Vector(dims) if dims.len() == 3 && dims.iter().all(|d| *d == dim) => {}
-                    Ty::Unknown => {}
-                    found => {
-                        let found = found.clone();
-                        let unit = if dim.is_none() {
-                            String::new()
-                        } else {
-                            format!(" {dim}")
-                        };
-                        let d = self.error(
-                            "fprog::kind",
-                            e.span,
-                            format!(
-                                "`{}` expects a vector of three, each {}, found {found}",
-                                param.name,
-                                describe_dim(dim)
-                            ),
-                        );
-                        d.label = format!("this is {found}");
-                        d.help = Some(format!("write `(0{unit}, 0{unit}, 1{unit})`"));
-                    }
-                }
-                (v, None)
+                d.help = Some(help);
             }
         }
+        (v, None)
+    }
+
+    /// A word argument, one of `words`.
+    fn choice_arg(&mut self, param: &Param, e: &Expr, words: &[&str]) -> (Val, Option<String>) {
+        match &e.kind {
+            ExprKind::Name(id) if words.contains(&id.name.as_str()) => {
+                (Val::unknown(), Some(id.name.clone()))
+            }
+            _ => {
+                let written = match &e.kind {
+                    ExprKind::Name(id) => Some(id.name.clone()),
+                    _ => None,
+                };
+                let d = self.error(
+                    "fprog::choice",
+                    e.span,
+                    format!("`{}` is one of {}", param.name, words.join(", ")),
+                );
+                d.label = "not one of these".into();
+                d.help = Some(
+                    match written
+                        .as_deref()
+                        .and_then(|w| suggest(w, words.iter().copied()))
+                    {
+                        Some(s) => format!("did you mean `{s}`?"),
+                        None => format!(
+                            "write one of these words bare, e.g. `{}: {}`",
+                            param.name, words[0]
+                        ),
+                    },
+                );
+                (Val::unknown(), None)
+            }
+        }
+    }
+
+    /// A sensor argument: the name of a declared sensor of `kind`.
+    fn sensor_arg(
+        &mut self,
+        param: &Param,
+        e: &Expr,
+        kind: super::SensorKind,
+    ) -> (Val, Option<String>) {
+        let ExprKind::Name(id) = &e.kind else {
+            self.error(
+                "fprog::kind",
+                e.span,
+                format!(
+                    "`{}` takes the name of a {} sensor",
+                    param.name,
+                    kind.name()
+                ),
+            )
+            .label = "not a sensor name".into();
+            return (Val::unknown(), None);
+        };
+        match self.lookup(&id.name).map(|b| (b.item.clone(), b.span)) {
+            Some((Item::Sensor(i), _)) if self.sensors[i].kind == kind => {
+                (Val::of(Ty::Sensor(kind)), None)
+            }
+            Some((Item::Var(Ty::Sensor(k)), _)) if k == kind => (Val::of(Ty::Sensor(kind)), None),
+            Some((Item::Var(Ty::Unknown), _)) => (Val::unknown(), None),
+            Some((Item::Sensor(i), decl)) => {
+                let other = self.sensors[i].kind;
+                let d = self.error(
+                    "fprog::kind",
+                    e.span,
+                    format!(
+                        "`{}` is a {} sensor, but `{}` needs a {} sensor",
+                        id.name,
+                        other.name(),
+                        param.name,
+                        kind.name()
+                    ),
+                );
+                d.label = format!("a {} sensor", other.name());
+                d.related.push((decl, "declared here".into()));
+                d.help = Some(format!(
+                    "declare one: `sensor gap = {}(period: 2 ms)`",
+                    kind.name()
+                ));
+                (Val::unknown(), None)
+            }
+            Some((item, decl)) => {
+                let d = self.error(
+                    "fprog::kind",
+                    e.span,
+                    format!("`{}` is a {}, not a sensor", id.name, item.word()),
+                );
+                d.label = "not a sensor".into();
+                d.related.push((decl, "declared here".into()));
+                (Val::unknown(), None)
+            }
+            None => {
+                self.unknown_sensor(id, e.span, kind);
+                (Val::unknown(), None)
+            }
+        }
+    }
+
+    /// Reports `id` as no declared sensor of `kind`, suggesting a near name.
+    fn unknown_sensor(&mut self, id: &Ident, span: Span, kind: super::SensorKind) {
+        let names: Vec<&str> = self
+            .sensors
+            .iter()
+            .filter(|s| s.kind == kind)
+            .map(|s| s.name.as_str())
+            .collect();
+        let s = suggest(&id.name, names.iter().copied()).map(str::to_string);
+        let d = self.error(
+            "fprog::name",
+            span,
+            format!("unknown sensor `{}`", id.name),
+        );
+        d.label = "not declared".into();
+        d.help = Some(match s {
+            Some(s) => format!("did you mean `{s}`?"),
+            None => format!(
+                "declare it first: `sensor {} = {}(period: 2 ms)`",
+                id.name,
+                kind.name()
+            ),
+        });
+    }
+
+    /// An axis argument: a bare axis name.
+    fn axis_arg(&mut self, param: &Param, e: &Expr) -> (Val, Option<String>) {
+        match &e.kind {
+            ExprKind::Name(id) if builtins::axis_index(&id.name).is_some() => {
+                (Val::unknown(), Some(id.name.clone()))
+            }
+            ExprKind::Name(id) => {
+                self.bad_axis(id);
+                (Val::unknown(), None)
+            }
+            _ => {
+                self.error(
+                    "fprog::kind",
+                    e.span,
+                    format!("`{}` takes a bare axis name", param.name),
+                )
+                .help = Some("write one of x, y, z, rx, ry, rz".into());
+                (Val::unknown(), None)
+            }
+        }
+    }
+
+    /// A vector of three quantities of dimension `dim`.
+    fn vector3_arg(&mut self, param: &Param, e: &Expr, dim: Dim) -> (Val, Option<String>) {
+        let v = self.expr(e);
+        match &v.ty {
+            Ty::Vector(dims) if dims.len() == 3 && dims.iter().all(|d| *d == dim) => {}
+            Ty::Unknown => {}
+            found => {
+                let found = found.clone();
+                let unit = if dim.is_none() {
+                    String::new()
+                } else {
+                    format!(" {dim}")
+                };
+                let d = self.error(
+                    "fprog::kind",
+                    e.span,
+                    format!(
+                        "`{}` expects a vector of three, each {}, found {found}",
+                        param.name,
+                        describe_dim(dim)
+                    ),
+                );
+                d.label = format!("this is {found}");
+                d.help = Some(format!("write `(0{unit}, 0{unit}, 1{unit})`"));
+            }
+        }
+        (v, None)
     }
 
     /// Reports a constant double pole c too fast for the robot's constant

@@ -26,7 +26,6 @@ const ALLOWED: &[(&str, &str)] = &[
     ("src/check/builtins.rs", "build_controllers"),
     ("src/check/builtins.rs", "build_sensors"),
     ("src/check/builtins.rs", "build_world_objects"),
-    ("src/check/decls.rs", "arg_value"),
     ("src/check/decls.rs", "signature_call"),
     ("crates/fprog-core/src/control/axis.rs", "step"),
     ("src/interp/eval.rs", "builtin"),
