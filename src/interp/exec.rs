@@ -8,7 +8,7 @@ use super::{Exec, FnDef, Interpreter, Jump, Stop};
 use crate::control::{ControllerSpec, AXES};
 use crate::diag::{Diag, Kind};
 use crate::spec::world::Shape;
-use crate::syntax::ast::{Block, Expr, Ident, Stmt, StmtKind};
+use crate::syntax::ast::{Block, Expr, Ident, Stmt, StmtKind, WorldObject};
 use crate::syntax::span::Span;
 
 impl Interpreter<'_> {
@@ -63,28 +63,8 @@ impl Interpreter<'_> {
     pub(super) fn exec(&mut self, stmt: &Stmt) -> Exec<()> {
         let span = stmt.span;
         self.current = span;
-        if let Some(limits) = self.limits {
-            self.statements += 1;
-            if self.statements > limits.statements {
-                return Err(Stop::error(
-                    span,
-                    format!(
-                        "the run's bound of {} statements is spent",
-                        limits.statements
-                    ),
-                ));
-            }
-        }
-        let is_motion = matches!(
-            stmt.kind,
-            StmtKind::Move { .. }
-                | StmtKind::Wait { .. }
-                | StmtKind::WaitUntil { .. }
-                | StmtKind::With { .. }
-                | StmtKind::Switch { .. }
-                | StmtKind::Zero { .. }
-        );
-        if is_motion {
+        self.count_statement(span)?;
+        if is_motion(&stmt.kind) {
             let text = self.statement_text(span);
             self.statement_event(span, &text);
         }
@@ -92,35 +72,13 @@ impl Interpreter<'_> {
             StmtKind::Use { .. } => Ok(()),
             StmtKind::Robot { call } => self.declare_robot(call, span),
             StmtKind::Sensor { name, call } => self.declare_sensor(&name.name, call),
-            StmtKind::World { objects } => {
-                if self.machine.is_some() {
-                    return Err(Stop::error(
-                        span,
-                        "the world must be declared before the robot first moves",
-                    ));
-                }
-                for o in objects {
-                    self.declare_world_object(o.name.as_ref().map(|n| n.name.as_str()), &o.call)?;
-                }
-                Ok(())
-            }
-            StmtKind::Frame { name, value } => {
-                let v = self.eval(value)?;
-                self.define(name, v);
-                Ok(())
+            StmtKind::World { objects } => self.declare_world(objects, span),
+            StmtKind::Frame { name, value } | StmtKind::Let { name, value } => {
+                self.bind(name, value)
             }
             StmtKind::Task { name, frame, axes } => self.declare_task(name, frame, axes, span),
             StmtKind::Fn { name, params, body } => {
-                self.fns.push(FnDef {
-                    name: name.name.clone(),
-                    params: params.clone(),
-                    body: body.clone(),
-                });
-                Ok(())
-            }
-            StmtKind::Let { name, value } => {
-                let v = self.eval(value)?;
-                self.define(name, v);
+                self.declare_fn(name, params, body);
                 Ok(())
             }
             StmtKind::Assign { target, value } => self.assign(target, value, span),
@@ -128,81 +86,15 @@ impl Interpreter<'_> {
                 cond,
                 then,
                 otherwise,
-            } => {
-                if self.truth(cond)? {
-                    self.block(then)
-                } else if let Some(b) = otherwise {
-                    self.block(b)
-                } else {
-                    Ok(())
-                }
-            }
-            StmtKind::While { cond, body } => {
-                let mut pacer = self.pacer();
-                while self.truth(cond)? {
-                    self.check_interrupt()?;
-                    self.pass_begins(&mut pacer);
-                    let pass = self.block(body);
-                    if !next_pass(pass)? {
-                        break;
-                    }
-                    self.pass_ends(&mut pacer, span)?;
-                }
-                Ok(())
-            }
-            StmtKind::Repeat { count, body } => {
-                let n = self.quantity(count)?.value;
-                if !(n >= 0.0 && n.fract() == 0.0) {
-                    return Err(Stop::error(
-                        count.span,
-                        format!("`repeat` needs a whole number of passes, not {n}"),
-                    ));
-                }
-                let mut pacer = self.pacer();
-                for _ in 0..n as u64 {
-                    self.check_interrupt()?;
-                    self.pass_begins(&mut pacer);
-                    let pass = self.block(body);
-                    if !next_pass(pass)? {
-                        break;
-                    }
-                    self.pass_ends(&mut pacer, span)?;
-                }
-                Ok(())
-            }
+            } => self.if_else(cond, then, otherwise.as_ref()),
+            StmtKind::While { cond, body } => self.while_loop(cond, body, span),
+            StmtKind::Repeat { count, body } => self.repeat_loop(count, body, span),
             StmtKind::For {
                 var,
                 start,
                 end,
                 body,
-            } => {
-                let a = self.quantity(start)?;
-                let b = self.quantity(end)?;
-                if !a.dim.is_none() || !b.dim.is_none() {
-                    // the checker refuses this where it knows the kinds
-                    return Err(Stop::error(
-                        start.span,
-                        format!("a `for` range counts in steps of 1: its bounds are plain numbers, not {a} and {b}"),
-                    )
-                    .with_help("count the passes and scale them: `for i in 0..4 { let x = i * 1 mm }`"));
-                }
-                let mut pacer = self.pacer();
-                let mut i = a.value;
-                while i < b.value {
-                    self.check_interrupt()?;
-                    self.pass_begins(&mut pacer);
-                    self.scopes
-                        .push(vec![(var.name.clone(), Value::num(i, a.dim))]);
-                    let r = self.exec_block_in_scope(&body.stmts);
-                    self.scopes.pop();
-                    if !next_pass(r)? {
-                        break;
-                    }
-                    self.pass_ends(&mut pacer, span)?;
-                    i += 1.0;
-                }
-                Ok(())
-            }
+            } => self.for_loop(var, start, end, body, span),
             StmtKind::With { task, body } => self.with_task(task, body, span),
             StmtKind::Switch {
                 task,
@@ -224,11 +116,7 @@ impl Interpreter<'_> {
                 until.as_ref(),
                 span,
             ),
-            StmtKind::Wait { duration } => {
-                let d = self.quantity(duration)?.value;
-                self.check_duration("a `wait`", d, duration.span)?;
-                self.wait(d, span)
-            }
+            StmtKind::Wait { duration } => self.wait_for(duration, span),
             StmtKind::WaitUntil {
                 cond,
                 timeout,
@@ -236,13 +124,7 @@ impl Interpreter<'_> {
             } => self.wait_until(cond, timeout.as_ref(), otherwise.as_ref(), span),
             StmtKind::Break => Err(Stop::Jump(Jump::Break)),
             StmtKind::Continue => Err(Stop::Jump(Jump::Continue)),
-            StmtKind::Return { value } => {
-                let v = match value {
-                    Some(e) => self.eval(e)?,
-                    None => Value::Unit,
-                };
-                Err(Stop::Return(v))
-            }
+            StmtKind::Return { value } => self.return_value(value.as_ref()),
             StmtKind::Zero {
                 sensor,
                 window,
@@ -253,6 +135,155 @@ impl Interpreter<'_> {
                 Ok(())
             }
         }
+    }
+
+    /// Counts a statement against the run's bound, if it has one.
+    fn count_statement(&mut self, span: Span) -> Exec<()> {
+        let Some(limits) = self.limits else {
+            return Ok(());
+        };
+        self.statements += 1;
+        if self.statements > limits.statements {
+            return Err(Stop::error(
+                span,
+                format!(
+                    "the run's bound of {} statements is spent",
+                    limits.statements
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// `world { ... }`: every object, before the robot first moves.
+    fn declare_world(&mut self, objects: &[WorldObject], span: Span) -> Exec<()> {
+        if self.machine.is_some() {
+            return Err(Stop::error(
+                span,
+                "the world must be declared before the robot first moves",
+            ));
+        }
+        for o in objects {
+            self.declare_world_object(o.name.as_ref().map(|n| n.name.as_str()), &o.call)?;
+        }
+        Ok(())
+    }
+
+    /// `let NAME = VALUE` and `frame NAME = VALUE`.
+    fn bind(&mut self, name: &Ident, value: &Expr) -> Exec<()> {
+        let v = self.eval(value)?;
+        self.define(name, v);
+        Ok(())
+    }
+
+    /// `fn NAME(PARAMS) { BODY }`.
+    fn declare_fn(&mut self, name: &Ident, params: &[Ident], body: &Block) {
+        self.fns.push(FnDef {
+            name: name.name.clone(),
+            params: params.to_vec(),
+            body: body.clone(),
+        });
+    }
+
+    /// `if COND { ... } [else { ... }]`.
+    fn if_else(&mut self, cond: &Expr, then: &Block, otherwise: Option<&Block>) -> Exec<()> {
+        if self.truth(cond)? {
+            self.block(then)
+        } else if let Some(b) = otherwise {
+            self.block(b)
+        } else {
+            Ok(())
+        }
+    }
+
+    /// `while COND { ... }`.
+    fn while_loop(&mut self, cond: &Expr, body: &Block, span: Span) -> Exec<()> {
+        let mut pacer = self.pacer();
+        while self.truth(cond)? {
+            self.check_interrupt()?;
+            self.pass_begins(&mut pacer);
+            let pass = self.block(body);
+            if !next_pass(pass)? {
+                break;
+            }
+            self.pass_ends(&mut pacer, span)?;
+        }
+        Ok(())
+    }
+
+    /// `repeat N { ... }`.
+    fn repeat_loop(&mut self, count: &Expr, body: &Block, span: Span) -> Exec<()> {
+        let n = self.quantity(count)?.value;
+        if !(n >= 0.0 && n.fract() == 0.0) {
+            return Err(Stop::error(
+                count.span,
+                format!("`repeat` needs a whole number of passes, not {n}"),
+            ));
+        }
+        let mut pacer = self.pacer();
+        for _ in 0..n as u64 {
+            self.check_interrupt()?;
+            self.pass_begins(&mut pacer);
+            let pass = self.block(body);
+            if !next_pass(pass)? {
+                break;
+            }
+            self.pass_ends(&mut pacer, span)?;
+        }
+        Ok(())
+    }
+
+    /// `for VAR in START..END { ... }`.
+    fn for_loop(
+        &mut self,
+        var: &Ident,
+        start: &Expr,
+        end: &Expr,
+        body: &Block,
+        span: Span,
+    ) -> Exec<()> {
+        let a = self.quantity(start)?;
+        let b = self.quantity(end)?;
+        if !a.dim.is_none() || !b.dim.is_none() {
+            // the checker refuses this where it knows the kinds
+            return Err(Stop::error(
+                start.span,
+                format!("a `for` range counts in steps of 1: its bounds are plain numbers, not {a} and {b}"),
+            )
+            .with_help("count the passes and scale them: `for i in 0..4 { let x = i * 1 mm }`"));
+        }
+        let mut pacer = self.pacer();
+        let mut i = a.value;
+        while i < b.value {
+            self.check_interrupt()?;
+            self.pass_begins(&mut pacer);
+            self.scopes
+                .push(vec![(var.name.clone(), Value::num(i, a.dim))]);
+            let r = self.exec_block_in_scope(&body.stmts);
+            self.scopes.pop();
+            if !next_pass(r)? {
+                break;
+            }
+            self.pass_ends(&mut pacer, span)?;
+            i += 1.0;
+        }
+        Ok(())
+    }
+
+    /// `wait D`.
+    fn wait_for(&mut self, duration: &Expr, span: Span) -> Exec<()> {
+        let d = self.quantity(duration)?.value;
+        self.check_duration("a `wait`", d, duration.span)?;
+        self.wait(d, span)
+    }
+
+    /// `return [VALUE]`: leaves the function with the value.
+    fn return_value(&mut self, value: Option<&Expr>) -> Exec<()> {
+        let v = match value {
+            Some(e) => self.eval(e)?,
+            None => Value::Unit,
+        };
+        Err(Stop::Return(v))
     }
 
     fn check_interrupt(&self) -> Exec<()> {
@@ -511,27 +542,38 @@ impl Interpreter<'_> {
             [world, object, param] if world.name == "world" => {
                 self.assign_world(object, param, &v, span)
             }
-            [task, axis, param] => {
-                let t = self.task_index(task)?;
-                self.require_active(t, span)?;
-                let i = axis_index(&axis.name)
-                    .ok_or_else(|| Stop::internal(axis.span, "unknown axis"))?;
-                let mut spec = self.live[i];
-                set_param(&mut spec, &param.name, &v, value.span)?;
-                let cycle = self.decls.robot.map_or(0.002, |r| r.cycle);
-                spec.validate(cycle)
-                    .map_err(|e| Stop::error(value.span, format!("axis {}: {e}", AXES[i])))?;
-                self.live[i] = spec;
-                let m = self.machine.as_mut().expect("an active task has a machine");
-                m.core
-                    .retune(i, &spec)
-                    .map_err(|e| Stop::error(value.span, format!("axis {}: {e}", AXES[i])))?;
-                let text = format!("{}.{}.{} = {v}", task.name, axis.name, param.name);
-                self.event(span, &text);
-                Ok(())
-            }
+            [task, axis, param] => self.assign_controller(task, axis, param, &v, value.span, span),
             _ => Err(Stop::internal(span, "cannot assign to this")),
         }
+    }
+
+    /// `TASK.AXIS.PARAM = V` (the value written at `at`): the active task's
+    /// controller retuned, bumplessly.
+    fn assign_controller(
+        &mut self,
+        task: &Ident,
+        axis: &Ident,
+        param: &Ident,
+        v: &Value,
+        at: Span,
+        span: Span,
+    ) -> Exec<()> {
+        let t = self.task_index(task)?;
+        self.require_active(t, span)?;
+        let i = axis_index(&axis.name).ok_or_else(|| Stop::internal(axis.span, "unknown axis"))?;
+        let mut spec = self.live[i];
+        set_param(&mut spec, &param.name, v, at)?;
+        let cycle = self.decls.robot.map_or(0.002, |r| r.cycle);
+        spec.validate(cycle)
+            .map_err(|e| Stop::error(at, format!("axis {}: {e}", AXES[i])))?;
+        self.live[i] = spec;
+        let m = self.machine.as_mut().expect("an active task has a machine");
+        m.core
+            .retune(i, &spec)
+            .map_err(|e| Stop::error(at, format!("axis {}: {e}", AXES[i])))?;
+        let text = format!("{}.{}.{} = {v}", task.name, axis.name, param.name);
+        self.event(span, &text);
+        Ok(())
     }
 
     fn assign_world(&mut self, object: &Ident, param: &Ident, v: &Value, span: Span) -> Exec<()> {
@@ -543,82 +585,89 @@ impl Interpreter<'_> {
         let obj = world.find_mut(&object.name).ok_or_else(|| {
             Stop::error(object.span, format!("no world object `{}`", object.name))
         })?;
-        let num = match v {
-            Value::Num(q) => Some(q.value),
-            _ => None,
-        };
-        match (&mut obj.shape, param.name.as_str(), num) {
-            (Shape::Spring { at, .. }, "at", Some(x)) => *at = x,
-            (
-                Shape::Spring { stiffness, .. } | Shape::Plane { stiffness, .. },
-                "stiffness",
-                Some(x),
-            ) => {
-                if !(x > 0.0) {
-                    return Err(Stop::error(
-                        span,
-                        format!("stiffness must be positive, not {v}"),
-                    ));
-                }
-                *stiffness = x
-            }
-            (Shape::Plane { friction, .. }, "friction", Some(x)) => {
-                if !(x >= 0.0 && x.is_finite()) {
-                    return Err(Stop::error(
-                        span,
-                        format!("the friction coefficient must be 0 or more, not {v}"),
-                    ));
-                }
-                *friction = x
-            }
-            (shape, "exponent", Some(x)) => {
-                if !(1.0..=4.0).contains(&x) {
-                    return Err(Stop::error(
-                        span,
-                        format!("the exponent must be from 1 to 4, not {v}"),
-                    ));
-                }
-                shape.law_mut().exponent = x
-            }
-            (shape, "reference_depth", Some(x)) => {
-                if !(x > 0.0 && x.is_finite()) {
-                    return Err(Stop::error(
-                        span,
-                        format!("the reference depth must be positive, not {v}"),
-                    ));
-                }
-                shape.law_mut().reference = x
-            }
-            (Shape::Plane { vibration, .. }, "vibration" | "frequency", Some(x)) => {
-                if !(x >= 0.0 && x.is_finite()) {
-                    return Err(Stop::error(
-                        span,
-                        format!("`{}` must be 0 or more, not {v}", param.name),
-                    ));
-                }
-                if param.name == "vibration" {
-                    vibration.amplitude = x
-                } else {
-                    vibration.frequency = x
-                }
-            }
-            (Shape::Plane { point, .. }, "point", None) => match v {
-                Value::Vector(p) if p.len() == 3 => {
-                    *point = nalgebra::Vector3::new(p[0].value, p[1].value, p[2].value)
-                }
-                _ => return Err(Stop::internal(span, "a point is a vector of three lengths")),
-            },
-            _ => {
-                return Err(Stop::internal(
-                    param.span,
-                    format!("a world object has no parameter `{}`", param.name),
-                ))
-            }
-        }
+        set_shape_param(&mut obj.shape, param, v, span)?;
         let text = format!("world.{}.{} = {v}", object.name, param.name);
         self.event(span, &text);
         Ok(())
     }
+}
+
+/// `world.OBJECT.PARAM = V`: one parameter of a world object's shape, in
+/// the ranges the checker enforces on constants.
+fn set_shape_param(shape: &mut Shape, param: &Ident, v: &Value, span: Span) -> Exec<()> {
+    let num = match v {
+        Value::Num(q) => Some(q.value),
+        _ => None,
+    };
+    match (shape, param.name.as_str(), num) {
+        (Shape::Spring { at, .. }, "at", Some(x)) => *at = x,
+        (
+            Shape::Spring { stiffness, .. } | Shape::Plane { stiffness, .. },
+            "stiffness",
+            Some(x),
+        ) => {
+            if !(x > 0.0) {
+                return Err(Stop::error(
+                    span,
+                    format!("stiffness must be positive, not {v}"),
+                ));
+            }
+            *stiffness = x
+        }
+        (Shape::Plane { friction, .. }, "friction", Some(x)) => {
+            if !(x >= 0.0 && x.is_finite()) {
+                return Err(Stop::error(
+                    span,
+                    format!("the friction coefficient must be 0 or more, not {v}"),
+                ));
+            }
+            *friction = x
+        }
+        (shape, "exponent", Some(x)) => {
+            if !(1.0..=4.0).contains(&x) {
+                return Err(Stop::error(
+                    span,
+                    format!("the exponent must be from 1 to 4, not {v}"),
+                ));
+            }
+            shape.law_mut().exponent = x
+        }
+        (shape, "reference_depth", Some(x)) => {
+            if !(x > 0.0 && x.is_finite()) {
+                return Err(Stop::error(
+                    span,
+                    format!("the reference depth must be positive, not {v}"),
+                ));
+            }
+            shape.law_mut().reference = x
+        }
+        (Shape::Plane { vibration, .. }, "vibration" | "frequency", Some(x)) => {
+            if !(x >= 0.0 && x.is_finite()) {
+                return Err(Stop::error(
+                    span,
+                    format!("`{}` must be 0 or more, not {v}", param.name),
+                ));
+            }
+            if param.name == "vibration" {
+                vibration.amplitude = x
+            } else {
+                vibration.frequency = x
+            }
+        }
+        (Shape::Plane { point, .. }, "point", None) => match v {
+            Value::Vector(p) if p.len() == 3 => {
+                *point = nalgebra::Vector3::new(p[0].value, p[1].value, p[2].value)
+            }
+            _ => return Err(Stop::internal(span, "a point is a vector of three lengths")),
+        },
+        _ => {
+            return Err(Stop::internal(
+                param.span,
+                format!("a world object has no parameter `{}`", param.name),
+            ))
+        }
+    }
+    Ok(())
 }
 
 /// Whether a loop goes on after a pass that ended with `pass`: `break` ends
@@ -629,4 +678,18 @@ fn next_pass(pass: Exec<()>) -> Exec<bool> {
         Err(Stop::Jump(Jump::Break)) => Ok(false),
         Err(e) => Err(e),
     }
+}
+
+/// Whether a statement moves the robot or lets time pass: its text goes
+/// into the trace as it starts.
+fn is_motion(kind: &StmtKind) -> bool {
+    matches!(
+        kind,
+        StmtKind::Move { .. }
+            | StmtKind::Wait { .. }
+            | StmtKind::WaitUntil { .. }
+            | StmtKind::With { .. }
+            | StmtKind::Switch { .. }
+            | StmtKind::Zero { .. }
+    )
 }
