@@ -11,19 +11,43 @@ use super::{Exec, Interpreter, Stop};
 use crate::control::{Fault, ModeKind, AXES};
 use crate::diag::{Diag, Kind};
 use crate::robot::{pose_of, six_of};
+use crate::runtime::supervise::{Alarm, Note};
 use crate::syntax::ast::{Block, Expr, MoveKind};
 use crate::syntax::span::Span;
 use crate::target::{singularity_name, TargetFault};
 use crate::trace::{JointsRecord, WrenchRecord};
 use crate::units::{Dim, Quantity};
 
+/// What one cycle left for its judgement, once observed.
+struct Observed {
+    /// The controllers before the cycle.
+    modes: [ModeKind; 6],
+    /// The first controller fault, with its axis.
+    fault: Option<(usize, Fault)>,
+    /// The force sensor clipped under force or impedance control.
+    saturated: bool,
+    /// The time the cycle ended at (s).
+    time: f64,
+    alarm: Option<Alarm>,
+    note: Option<Note>,
+}
+
 impl Interpreter<'_> {
     /// Runs one control cycle and reports it to the observer.
     pub(super) fn cycle_once(&mut self) -> Exec<()> {
         let span = self.current;
+        self.check_time_bound(span)?;
+        self.advance_plan();
+        let observed = self.run_and_observe(span)?;
+        self.judge_cycle(observed, span)
+    }
+
+    /// Refuses a cycle beyond the run's bound of simulated time (not while
+    /// the robot is brought to rest).
+    fn check_time_bound(&self, span: Span) -> Exec<()> {
         let m = self
             .machine
-            .as_mut()
+            .as_ref()
             .ok_or_else(|| Stop::internal(span, "no robot"))?;
         if let Some(limit) = self.limits.filter(|l| !self.halting && m.time() >= l.time) {
             return Err(Stop::error(
@@ -34,6 +58,15 @@ impl Interpreter<'_> {
                 ),
             ));
         }
+        Ok(())
+    }
+
+    /// The plan's next sample, and a task frame that moves with the tool
+    /// turned with the plan.
+    fn advance_plan(&mut self) {
+        let Some(m) = self.machine.as_mut() else {
+            return;
+        };
         if let Some(motion) = &mut self.motion {
             let sample = motion.advance();
             m.plan_joints = sample.joints;
@@ -48,13 +81,20 @@ impl Interpreter<'_> {
                 self.motion = None;
             }
         }
-        // a task frame that moves with the tool turns with the plan
         if let Some(frame) = self.active.map(|t| self.decls.tasks[t].frame) {
             if frame.anchor == Anchor::Tool {
                 let tool = Frame::from_six(&m.plan).compose(&frame);
                 m.rotation = tool.iso.rotation.to_rotation_matrix().into_inner();
             }
         }
+    }
+
+    /// Runs the cycle and hands its records to the observer.
+    fn run_and_observe(&mut self, span: Span) -> Exec<Observed> {
+        let m = self
+            .machine
+            .as_mut()
+            .ok_or_else(|| Stop::internal(span, "no robot"))?;
         // the controllers before the cycle: a fault switches its axis to
         // position control, and its report names the controller that faulted
         let modes = m.core.modes();
@@ -88,28 +128,44 @@ impl Interpreter<'_> {
         self.observer
             .cycle(&axes, &joints, wrench.as_ref())
             .map_err(|e| Stop::error(span, format!("the trace failed at t = {time:.3} s: {e}")))?;
-        let (alarm, note) = (m.alarm.take(), m.note.take());
+        Ok(Observed {
+            modes,
+            fault: out.fault,
+            saturated,
+            time,
+            alarm: m.alarm.take(),
+            note: m.note.take(),
+        })
+    }
+
+    /// What a cycle ends with: the target's notices, the supervision's
+    /// note, then an alarm, a controller's fault, a saturated sensor or an
+    /// interrupt, the first of them, as the error that halts the robot.
+    fn judge_cycle(&mut self, observed: Observed, span: Span) -> Exec<()> {
         self.target_notices();
         if self.halting {
             // bringing the robot to rest after an error: faults and
             // interrupts are already being handled
             return Ok(());
         }
-        if let Some(note) = note {
+        if let Some(note) = observed.note {
             self.note_event(note);
         }
-        if let Some(alarm) = alarm {
+        if let Some(alarm) = observed.alarm {
             // a NaN sample first: the controller faults on what it never saw
             return Err(self.alarm_error(alarm, span));
         }
-        if let Some((axis, fault)) = out.fault {
-            return Err(self.fault_error(axis, modes[axis], fault, span));
+        if let Some((axis, fault)) = observed.fault {
+            return Err(self.fault_error(axis, observed.modes[axis], fault, span));
         }
-        if saturated {
+        if observed.saturated {
             return Err(self.saturation_error(span));
         }
         if super::interrupted(&self.interrupt) {
-            return Err(Stop::Interrupted { span, t: time });
+            return Err(Stop::Interrupted {
+                span,
+                t: observed.time,
+            });
         }
         Ok(())
     }
@@ -291,42 +347,72 @@ impl Interpreter<'_> {
         span: Span,
     ) -> Exec<()> {
         self.ensure_machine(span)?;
-        let (from, from_joints, arm) = {
+        let start = {
             let m = self.machine.as_ref().expect("machine built");
             let joints = m.plan_joints.or_else(|| m.joints.planned_joints());
-            (m.plan, joints, m.model.has_joints())
+            MoveStart {
+                pose: m.plan,
+                joints,
+                arm: m.model.has_joints(),
+            }
         };
         let target_value = self.eval(target)?;
-        let to_pose = |f: Frame| match f.anchor {
-            Anchor::Base => f.iso,
-            Anchor::Tool => Frame::from_six(&from).compose(&f).iso,
-        };
         let robot = self.decls.robot.expect("robot declared");
-        let speed = match speed {
-            Some(e) => Some(self.quantity(e)?),
-            None => None,
-        };
-        let accel = match accel {
-            Some(e) => Some(self.quantity(e)?),
-            None => None,
-        };
+        let speed = self.optional_quantity(speed)?;
+        let accel = self.optional_quantity(accel)?;
         if kind == MoveKind::Lin {
             refuse_beyond(speed, robot.v_max, "speed", span)?;
             refuse_beyond(accel, robot.a_max, "acceleration", span)?;
         }
-        let path = match (target_value, kind, arm) {
+        let path = self.move_path(target_value, kind, &start, target.span)?;
+        let path = self.hold_task_axes(path, kind, span)?;
+        let Some(profile) = move_profile(&path, speed, accel, robot.v_max, robot.a_max) else {
+            // nothing to move
+            return Ok(());
+        };
+        if !(profile.v > 0.0 && profile.a > 0.0) {
+            return Err(Stop::error(span, "speed and acceleration must be positive"));
+        }
+        let cycle = self.machine.as_ref().map_or(0.002, |m| m.target.cycle());
+        let motion = Motion::new(path, profile, cycle);
+        if let (Path::Cartesian { .. }, Some(near)) = (&motion.path, start.joints) {
+            self.check_cartesian_path(&motion, near, target.span)?;
+        }
+        if let Path::Joints { .. } = &motion.path {
+            self.check_joint_path_floor(&motion, target.span)?;
+        }
+        self.run_motion(motion, until, span)
+    }
+
+    /// The value of an optional quantity argument.
+    fn optional_quantity(&mut self, e: Option<&Expr>) -> Exec<Option<Quantity>> {
+        match e {
+            Some(e) => Ok(Some(self.quantity(e)?)),
+            None => Ok(None),
+        }
+    }
+
+    /// The path of a move from `start` to the target's value (written at
+    /// `at`): in the decoupled robot's coordinates, the arm's joints, or a
+    /// Cartesian line.
+    fn move_path(&self, target: Value, kind: MoveKind, start: &MoveStart, at: Span) -> Exec<Path> {
+        let from = start.pose;
+        let from_joints = start.joints;
+        let to_pose = |f: Frame| match f.anchor {
+            Anchor::Base => f.iso,
+            Anchor::Tool => Frame::from_six(&from).compose(&f).iso,
+        };
+        Ok(match (target, kind, start.arm) {
             (Value::Frame(f), _, false) => Path::Coordinates {
                 from,
                 to: six_of(&to_pose(f)),
             },
             (Value::Joints(_), _, false) => {
-                return Err(
-                    Stop::error(target.span, "the decoupled robot has no joints")
-                        .with_help("move it to a frame: `move lin to trans(0 mm, 0 mm, 5 mm)`"),
-                )
+                return Err(Stop::error(at, "the decoupled robot has no joints")
+                    .with_help("move it to a frame: `move lin to trans(0 mm, 0 mm, 5 mm)`"))
             }
             (Value::Joints(q), MoveKind::Ptp, true) => {
-                self.check_joint_ranges(&q, target.span)?;
+                self.check_joint_ranges(&q, at)?;
                 Path::Joints {
                     from: from_joints.unwrap_or(q),
                     to: q,
@@ -338,16 +424,16 @@ impl Interpreter<'_> {
                 let q = m
                     .model
                     .pose_to_joints(&six_of(&to_pose(f)), &near)
-                    .map_err(|e| Stop::error(target.span, format!("cannot move there: {e}")))?;
+                    .map_err(|e| Stop::error(at, format!("cannot move there: {e}")))?;
                 Path::Joints { from: near, to: q }
             }
             (Value::Joints(q), MoveKind::Lin, true) => {
-                self.check_joint_ranges(&q, target.span)?;
+                self.check_joint_ranges(&q, at)?;
                 let m = self.machine.as_ref().expect("machine built");
                 let to = m
                     .model
                     .joints_to_pose(&q)
-                    .ok_or_else(|| Stop::internal(target.span, "no kinematics"))?;
+                    .ok_or_else(|| Stop::internal(at, "no kinematics"))?;
                 Path::Cartesian {
                     from: pose_of(&from),
                     to: pose_of(&to),
@@ -359,71 +445,15 @@ impl Interpreter<'_> {
             },
             (other, ..) => {
                 return Err(Stop::internal(
-                    target.span,
+                    at,
                     format!("cannot move to a {}", other.kind()),
                 ))
             }
-        };
-        let path = self.hold_task_axes(path, kind, span)?;
-        let profile = match &path {
-            Path::Joints { from, to } => {
-                let fraction = |q: Option<Quantity>| {
-                    q.map_or(1.0, |q| if q.dim.is_none() { q.value } else { f64::NAN })
-                };
-                let (fv, fa) = (fraction(speed), fraction(accel));
-                let mut vn = f64::INFINITY;
-                let mut an = f64::INFINITY;
-                for i in 0..6 {
-                    let d = (to[i] - from[i]).abs();
-                    if d > 0.0 {
-                        let v = if fv.is_nan() {
-                            speed.map_or(JOINT_SPEED[i], |q| q.value.min(JOINT_SPEED[i]))
-                        } else {
-                            fv * JOINT_SPEED[i]
-                        };
-                        let a = if fa.is_nan() {
-                            accel.map_or(JOINT_ACCEL[i], |q| q.value.min(JOINT_ACCEL[i]))
-                        } else {
-                            fa * JOINT_ACCEL[i]
-                        };
-                        vn = vn.min(v / d);
-                        an = an.min(a / d);
-                    }
-                }
-                if !vn.is_finite() {
-                    return Ok(());
-                }
-                Profile::new(vn, an)
-            }
-            Path::Coordinates { from, to } => {
-                match cartesian_profile(from, to, speed, accel, robot.v_max, robot.a_max) {
-                    Some(p) => p,
-                    None => return Ok(()),
-                }
-            }
-            Path::Cartesian { from, to } => match cartesian_profile(
-                &six_of(from),
-                &six_of(to),
-                speed,
-                accel,
-                robot.v_max,
-                robot.a_max,
-            ) {
-                Some(p) => p,
-                None => return Ok(()),
-            },
-        };
-        if !(profile.v > 0.0 && profile.a > 0.0) {
-            return Err(Stop::error(span, "speed and acceleration must be positive"));
-        }
-        let cycle = self.machine.as_ref().map_or(0.002, |m| m.target.cycle());
-        let motion = Motion::new(path, profile, cycle);
-        if let (Path::Cartesian { .. }, Some(near)) = (&motion.path, from_joints) {
-            self.check_cartesian_path(&motion, near, target.span)?;
-        }
-        if let Path::Joints { .. } = &motion.path {
-            self.check_joint_path_floor(&motion, target.span)?;
-        }
+        })
+    }
+
+    /// Runs a planned motion to its end, stopping it once `until` holds.
+    fn run_motion(&mut self, motion: Motion, until: Option<&Expr>, span: Span) -> Exec<()> {
         self.motion = Some(motion);
         self.last_until = None;
         while self.motion.is_some() {
@@ -637,6 +667,70 @@ fn below_floor(z: f64, floor: f64, at: &str, span: Span) -> Stop {
         ),
     )
     .with_help("the floor is the robot's mounting surface unless `manutec_r2(floor: ...)` declares another")
+}
+
+/// Where a move starts: the plan's pose, the arm's planned joints, and
+/// whether the robot has joints at all.
+struct MoveStart {
+    pose: [f64; 6],
+    joints: Option<[f64; 6]>,
+    arm: bool,
+}
+
+/// The profile of a move along `path`; `None` when there is nothing to
+/// move.
+fn move_profile(
+    path: &Path,
+    speed: Option<Quantity>,
+    accel: Option<Quantity>,
+    v_max: f64,
+    a_max: f64,
+) -> Option<Profile> {
+    match path {
+        Path::Joints { from, to } => joint_profile(from, to, speed, accel),
+        Path::Coordinates { from, to } => cartesian_profile(from, to, speed, accel, v_max, a_max),
+        Path::Cartesian { from, to } => {
+            cartesian_profile(&six_of(from), &six_of(to), speed, accel, v_max, a_max)
+        }
+    }
+}
+
+/// The profile of a joint-space move: each moving joint at most its
+/// reference speed and acceleration (or the fraction of them a plain
+/// number gives), the slowest joint setting the pace. `None` when no joint
+/// moves.
+fn joint_profile(
+    from: &[f64; 6],
+    to: &[f64; 6],
+    speed: Option<Quantity>,
+    accel: Option<Quantity>,
+) -> Option<Profile> {
+    let fraction =
+        |q: Option<Quantity>| q.map_or(1.0, |q| if q.dim.is_none() { q.value } else { f64::NAN });
+    let (fv, fa) = (fraction(speed), fraction(accel));
+    let mut vn = f64::INFINITY;
+    let mut an = f64::INFINITY;
+    for i in 0..6 {
+        let d = (to[i] - from[i]).abs();
+        if d > 0.0 {
+            let v = if fv.is_nan() {
+                speed.map_or(JOINT_SPEED[i], |q| q.value.min(JOINT_SPEED[i]))
+            } else {
+                fv * JOINT_SPEED[i]
+            };
+            let a = if fa.is_nan() {
+                accel.map_or(JOINT_ACCEL[i], |q| q.value.min(JOINT_ACCEL[i]))
+            } else {
+                fa * JOINT_ACCEL[i]
+            };
+            vn = vn.min(v / d);
+            an = an.min(a / d);
+        }
+    }
+    if !vn.is_finite() {
+        return None;
+    }
+    Some(Profile::new(vn, an))
 }
 
 /// The profile of a Cartesian move: speed and acceleration (m/s, m/s², or a
