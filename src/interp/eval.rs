@@ -340,119 +340,54 @@ impl Interpreter<'_> {
     /// A call of a built-in function with its evaluated arguments.
     fn builtin(&mut self, call: &Call, args: &[Value]) -> Exec<Value> {
         let name = call.callee.name.as_str();
-        let span = call.span;
-        let q = |i: usize| -> Exec<Quantity> {
-            match args.get(i) {
-                Some(Value::Num(q)) => Ok(*q),
-                _ => Err(Stop::internal(span, format!("`{name}` takes quantities"))),
-            }
+        let args = Args {
+            name,
+            span: call.span,
+            callee: call.callee.span,
+            values: args,
         };
-        let same = |a: Quantity, b: Quantity| -> Exec<()> {
-            if a.dim == b.dim {
-                Ok(())
-            } else {
-                Err(Stop::internal(
-                    span,
-                    format!("`{name}` of {} and {}", a.dim, b.dim),
-                ))
-            }
-        };
-        let number = |v: f64| Ok(Value::num(v, Dim::NONE));
         match name {
-            "print" => {
-                let text: Vec<String> = args.iter().map(|v| v.to_string()).collect();
-                let line = text.join(" ");
-                self.out.line(&line);
-                self.event(span, &format!("print: {line}"));
-                Ok(Value::Unit)
-            }
-            "assert" => {
-                let Some(Value::Bool(ok)) = args.first() else {
-                    return Err(Stop::internal(span, "assert takes a condition"));
-                };
-                if *ok {
-                    return Ok(Value::Unit);
-                }
-                let message = match args.get(1) {
-                    Some(Value::Str(s)) => format!("assertion failed: {s}"),
-                    _ => "assertion failed".to_string(),
-                };
-                let detail = self.describe_condition(&call.args[0].value);
-                Err(Stop::Error(Box::new(
-                    crate::diag::Diag::error(
-                        crate::diag::Kind::Runtime,
-                        "fprog::assert",
-                        call.args[0].value.span,
-                        format!("{message} (at t = {:.3} s)", self.time()),
-                    )
-                    .with_label(detail),
-                )))
-            }
-            "abs" => q(0).map(|a| Value::num(a.value.abs(), a.dim)),
-            "sqrt" => {
-                let a = q(0)?;
-                let dim = a
-                    .dim
-                    .sqrt()
-                    .ok_or_else(|| Stop::internal(span, "sqrt of an odd dimension"))?;
-                if a.value < 0.0 {
-                    return Err(Stop::error(span, format!("sqrt of a negative value ({a})")));
-                }
-                Ok(Value::num(a.value.sqrt(), dim))
-            }
-            "min" | "max" => {
-                let (a, b) = (q(0)?, q(1)?);
-                same(a, b)?;
-                let v = if name == "min" {
-                    a.value.min(b.value)
-                } else {
-                    a.value.max(b.value)
-                };
-                Ok(Value::num(v, a.dim))
-            }
-            "clamp" => {
-                let (x, lo, hi) = (q(0)?, q(1)?, q(2)?);
-                same(x, lo)?;
-                same(x, hi)?;
-                Ok(Value::num(x.value.max(lo.value).min(hi.value), x.dim))
-            }
-            "sin" => number(q(0)?.value.sin()),
-            "cos" => number(q(0)?.value.cos()),
-            "tan" => number(q(0)?.value.tan()),
-            "atan2" => {
-                let (a, b) = (q(0)?, q(1)?);
-                same(a, b)?;
-                Ok(Value::num(a.value.atan2(b.value), Dim::ANGLE))
-            }
-            "floor" => q(0).map(|a| Value::num(a.value.floor(), a.dim)),
-            "round" => q(0).map(|a| Value::num(a.value.round(), a.dim)),
-            "trans" => Ok(Value::Frame(Frame::trans(
-                q(0)?.value,
-                q(1)?.value,
-                q(2)?.value,
-            ))),
-            "rot_x" => Ok(Value::Frame(Frame::rot(Vector3::x(), q(0)?.value))),
-            "rot_y" => Ok(Value::Frame(Frame::rot(Vector3::y(), q(0)?.value))),
-            "rot_z" => Ok(Value::Frame(Frame::rot(Vector3::z(), q(0)?.value))),
-            "rpy" => {
-                let (r, p, y) = (q(0)?.value, q(1)?.value, q(2)?.value);
-                let rot = Frame::rot(Vector3::z(), y)
-                    .compose(&Frame::rot(Vector3::y(), p))
-                    .compose(&Frame::rot(Vector3::x(), r));
-                Ok(Value::Frame(rot))
-            }
-            "joints" => {
-                let mut j = [0.0; 6];
-                for (i, slot) in j.iter_mut().enumerate() {
-                    *slot = q(i)?.value;
-                }
-                Ok(Value::Joints(j))
-            }
-            _ => Err(Stop::internal(
-                call.callee.span,
-                format!("unknown function `{name}`"),
-            )),
+            "print" => Ok(self.print(&args)),
+            "assert" => self.assert(call, &args),
+            "abs" | "sqrt" | "min" | "max" | "clamp" | "sin" | "cos" | "tan" | "atan2"
+            | "floor" | "round" => math(&args),
+            "trans" | "rot_x" | "rot_y" | "rot_z" | "rpy" | "joints" => geometry(&args),
+            _ => Err(args.unknown()),
         }
+    }
+
+    /// `print(...)`: the values on a line of the output and in the trace.
+    fn print(&mut self, args: &Args) -> Value {
+        let text: Vec<String> = args.values.iter().map(|v| v.to_string()).collect();
+        let line = text.join(" ");
+        self.out.line(&line);
+        self.event(args.span, &format!("print: {line}"));
+        Value::Unit
+    }
+
+    /// `assert(COND [, MESSAGE])`: an error showing the condition's values
+    /// when it is false.
+    fn assert(&mut self, call: &Call, args: &Args) -> Exec<Value> {
+        let Some(Value::Bool(ok)) = args.values.first() else {
+            return Err(Stop::internal(args.span, "assert takes a condition"));
+        };
+        if *ok {
+            return Ok(Value::Unit);
+        }
+        let message = match args.values.get(1) {
+            Some(Value::Str(s)) => format!("assertion failed: {s}"),
+            _ => "assertion failed".to_string(),
+        };
+        let detail = self.describe_condition(&call.args[0].value);
+        Err(Stop::Error(Box::new(
+            crate::diag::Diag::error(
+                crate::diag::Kind::Runtime,
+                "fprog::assert",
+                call.args[0].value.span,
+                format!("{message} (at t = {:.3} s)", self.time()),
+            )
+            .with_label(detail),
+        )))
     }
 
     fn call_fn(&mut self, f: usize, call: &Call) -> Exec<Value> {
@@ -591,5 +526,124 @@ fn binary(op: BinaryOp, l: Value, r: Value, span: Span) -> Exec<Value> {
             span,
             format!("`{}` of a {} and a {}", op.symbol(), l.kind(), r.kind()),
         )),
+    }
+}
+
+/// The evaluated arguments of a call of a built-in function.
+struct Args<'a> {
+    name: &'a str,
+    /// The call's.
+    span: Span,
+    /// The function name's.
+    callee: Span,
+    values: &'a [Value],
+}
+
+impl Args<'_> {
+    /// Argument `i`, a quantity.
+    fn q(&self, i: usize) -> Exec<Quantity> {
+        match self.values.get(i) {
+            Some(Value::Num(q)) => Ok(*q),
+            _ => Err(Stop::internal(
+                self.span,
+                format!("`{}` takes quantities", self.name),
+            )),
+        }
+    }
+
+    /// Refuses two quantities of different dimensions.
+    fn same(&self, a: Quantity, b: Quantity) -> Exec<()> {
+        if a.dim == b.dim {
+            Ok(())
+        } else {
+            Err(Stop::internal(
+                self.span,
+                format!("`{}` of {} and {}", self.name, a.dim, b.dim),
+            ))
+        }
+    }
+
+    fn unknown(&self) -> Stop {
+        Stop::internal(self.callee, format!("unknown function `{}`", self.name))
+    }
+}
+
+/// The built-in functions of quantities.
+fn math(args: &Args) -> Exec<Value> {
+    let q = |i: usize| args.q(i);
+    let number = |v: f64| Ok(Value::num(v, Dim::NONE));
+    match args.name {
+        "abs" => q(0).map(|a| Value::num(a.value.abs(), a.dim)),
+        "sqrt" => {
+            let a = q(0)?;
+            let dim = a
+                .dim
+                .sqrt()
+                .ok_or_else(|| Stop::internal(args.span, "sqrt of an odd dimension"))?;
+            if a.value < 0.0 {
+                return Err(Stop::error(
+                    args.span,
+                    format!("sqrt of a negative value ({a})"),
+                ));
+            }
+            Ok(Value::num(a.value.sqrt(), dim))
+        }
+        "min" | "max" => {
+            let (a, b) = (q(0)?, q(1)?);
+            args.same(a, b)?;
+            let v = if args.name == "min" {
+                a.value.min(b.value)
+            } else {
+                a.value.max(b.value)
+            };
+            Ok(Value::num(v, a.dim))
+        }
+        "clamp" => {
+            let (x, lo, hi) = (q(0)?, q(1)?, q(2)?);
+            args.same(x, lo)?;
+            args.same(x, hi)?;
+            Ok(Value::num(x.value.max(lo.value).min(hi.value), x.dim))
+        }
+        "sin" => number(q(0)?.value.sin()),
+        "cos" => number(q(0)?.value.cos()),
+        "tan" => number(q(0)?.value.tan()),
+        "atan2" => {
+            let (a, b) = (q(0)?, q(1)?);
+            args.same(a, b)?;
+            Ok(Value::num(a.value.atan2(b.value), Dim::ANGLE))
+        }
+        "floor" => q(0).map(|a| Value::num(a.value.floor(), a.dim)),
+        "round" => q(0).map(|a| Value::num(a.value.round(), a.dim)),
+        _ => Err(args.unknown()),
+    }
+}
+
+/// The built-in functions of frames and joints.
+fn geometry(args: &Args) -> Exec<Value> {
+    let q = |i: usize| args.q(i);
+    match args.name {
+        "trans" => Ok(Value::Frame(Frame::trans(
+            q(0)?.value,
+            q(1)?.value,
+            q(2)?.value,
+        ))),
+        "rot_x" => Ok(Value::Frame(Frame::rot(Vector3::x(), q(0)?.value))),
+        "rot_y" => Ok(Value::Frame(Frame::rot(Vector3::y(), q(0)?.value))),
+        "rot_z" => Ok(Value::Frame(Frame::rot(Vector3::z(), q(0)?.value))),
+        "rpy" => {
+            let (r, p, y) = (q(0)?.value, q(1)?.value, q(2)?.value);
+            let rot = Frame::rot(Vector3::z(), y)
+                .compose(&Frame::rot(Vector3::y(), p))
+                .compose(&Frame::rot(Vector3::x(), r));
+            Ok(Value::Frame(rot))
+        }
+        "joints" => {
+            let mut j = [0.0; 6];
+            for (i, slot) in j.iter_mut().enumerate() {
+                *slot = q(i)?.value;
+            }
+            Ok(Value::Joints(j))
+        }
+        _ => Err(args.unknown()),
     }
 }
