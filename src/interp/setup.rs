@@ -138,92 +138,25 @@ impl Interpreter<'_> {
             return Err(Stop::error(span, "a program has exactly one robot"));
         }
         let args = self.eval_args(call)?;
-        let get = |name: &str| {
-            args.iter()
-                .find(|(n, ..)| n.as_deref() == Some(name))
-                .map(|(_, v, s)| (v.clone(), *s))
-        };
-        let num = |name: &str, default: Option<f64>| -> Exec<f64> {
-            match get(name) {
-                Some((Value::Num(q), _)) => Ok(q.value),
-                Some((_, s)) => Err(Stop::internal(s, format!("`{name}` is not a quantity"))),
-                None => {
-                    default.ok_or_else(|| Stop::internal(call.span, format!("`{name}` missing")))
-                }
-            }
-        };
-        let cycle = num("cycle", Some(0.002))?;
-        let seed = num("seed", Some(f64::NAN))?;
-        let max_wait = num("max_wait", Some(super::pacing::DEFAULT_MAX_WAIT))?;
+        let given = Given { args: &args, call };
+        let cycle = given.num("cycle", Some(0.002))?;
+        let seed = given.num("seed", Some(f64::NAN))?;
+        let max_wait = given.num("max_wait", Some(super::pacing::DEFAULT_MAX_WAIT))?;
         if !(max_wait > 0.0 && max_wait <= super::pacing::MAX_DURATION) {
             return Err(Stop::error(
                 call.span,
                 format!("`max_wait` must be greater than 0 and at most 1 h, not {max_wait} s"),
             ));
         }
-        // computed values the checker could not see: finite, 0 or more
-        let non_negative = |name: &str, default: f64, what: &str, unit: &str| -> Exec<f64> {
-            match num(name, Some(default))? {
-                v if v >= 0.0 && v.is_finite() => Ok(v),
-                v => Err(Stop::error(
-                    call.span,
-                    format!("{what} must be 0 or more, not {v}{unit}"),
-                )),
-            }
+        let (config, v_max, a_max) = robot_config(&given)?;
+        let optional = |name: &str| {
+            given
+                .num(name, Some(f64::NAN))
+                .map(|v| (!v.is_nan()).then_some(v))
         };
-        let (config, v_max, a_max) = match call.callee.name.as_str() {
-            "decoupled" => (
-                RobotConfig::Decoupled {
-                    omega: num("omega", Some(50.0))?,
-                    zeta: num("zeta", Some(0.75))?,
-                },
-                num("v_max", Some(1.0))?,
-                num("a_max", Some(1000.0))?,
-            ),
-            "manutec_r2" => (
-                RobotConfig::ManutecR2 {
-                    load: match non_negative("load", 0.0, "the load", " kg")? {
-                        v if v <= MAX_LOAD => v,
-                        v => {
-                            return Err(Stop::error(
-                                call.span,
-                                format!("the load must be at most {MAX_LOAD} kg, not {v} kg"),
-                            ))
-                        }
-                    },
-                    load_com: match get("load_com") {
-                        Some((v, s)) => Some(vector3(&v, s)?),
-                        None => None,
-                    },
-                    tip_radius: match non_negative("tip_radius", 0.0, "the tip radius", " m")? {
-                        v if v <= MAX_TIP_RADIUS => v,
-                        v => {
-                            return Err(Stop::error(
-                                call.span,
-                                format!(
-                                    "the tip radius must be at most {} mm (the tool's length), not {} mm",
-                                    MAX_TIP_RADIUS * 1e3,
-                                    v * 1e3
-                                ),
-                            ))
-                        }
-                    },
-                    friction: non_negative("friction", 1.0, "the friction scale", "")?,
-                },
-                ARM_V_MAX,
-                ARM_A_MAX,
-            ),
-            other => {
-                return Err(Stop::internal(
-                    call.callee.span,
-                    format!("unknown robot `{other}`"),
-                ))
-            }
-        };
-        let optional = |name: &str| num(name, Some(f64::NAN)).map(|v| (!v.is_nan()).then_some(v));
         let following_error = optional("following_error")?;
         let joint_following_error = optional("joint_following_error")?;
-        let floor = num("floor", Some(0.0))?;
+        let floor = given.num("floor", Some(0.0))?;
         let positive = |v: Option<f64>| v.is_none_or(|v| v > 0.0 && v.is_finite());
         if !(positive(following_error) && positive(joint_following_error) && floor.is_finite()) {
             return Err(Stop::error(
@@ -249,109 +182,10 @@ impl Interpreter<'_> {
     /// `sensor NAME = force_torque(...)` or `distance(...)`.
     pub(super) fn declare_sensor(&mut self, name: &str, call: &Call) -> Exec<()> {
         let args = self.eval_args(call)?;
-        let num = |key: &str, default: f64| -> f64 {
-            args.iter()
-                .find(|(n, ..)| n.as_deref() == Some(key))
-                .and_then(|(_, v, _)| match v {
-                    Value::Num(q) => Some(q.value),
-                    _ => None,
-                })
-                .unwrap_or(default)
-        };
+        let given = Given { args: &args, call };
         let decl = match call.callee.name.as_str() {
-            "force_torque" => {
-                if self.decls.force_sensor().is_some() {
-                    return Err(Stop::error(
-                        call.span,
-                        "only one force-torque sensor can be simulated",
-                    ));
-                }
-                let bandwidth = num("bandwidth", f64::INFINITY);
-                let range = num("range", 1e4);
-                let pair = |force: &str, torque: &str| -> Exec<Six> {
-                    let mut out = [0.0; 6];
-                    for (key, at) in [(force, 0), (torque, 3)] {
-                        if let Some((_, v, s)) =
-                            args.iter().find(|(n, ..)| n.as_deref() == Some(key))
-                        {
-                            out[at..at + 3].copy_from_slice(&vector3(v, *s)?);
-                        }
-                    }
-                    Ok(out)
-                };
-                let com = match args.iter().find(|(n, ..)| n.as_deref() == Some("tool_com")) {
-                    Some((_, v, s)) => vector3(v, *s)?,
-                    None => [0.0; 3],
-                };
-                self.decls.tool_load = ToolLoad {
-                    mass: num("tool_mass", 0.0),
-                    com: Vector3::from(com),
-                };
-                let threshold = num("contact_threshold", CONTACT_THRESHOLD);
-                let spec = ForceSensorSpec {
-                    period: num("period", 0.0),
-                    delay: num("delay", 0.0),
-                    bandwidth: bandwidth.is_finite().then_some(bandwidth),
-                    noise: num("noise", 0.0),
-                    range,
-                    // a tenth of a metre of lever at full force, if not given
-                    torque_range: num("torque_range", range * 0.1),
-                    bias: pair("bias", "torque_bias")?,
-                    drift: pair("drift", "torque_drift")?,
-                };
-                // the checker's ranges again, for computed values: no NaN
-                // may reach the sensor or the compensation
-                let load = &self.decls.tool_load;
-                let finite = spec.bias.iter().chain(&spec.drift).chain(load.com.iter());
-                if !(finite.into_iter().all(|v| v.is_finite())
-                    && load.mass >= 0.0
-                    && load.mass.is_finite()
-                    && threshold > 0.0
-                    && threshold.is_finite()
-                    && spec.torque_range > 0.0
-                    && spec.torque_range.is_finite())
-                {
-                    return Err(Stop::error(
-                        call.span,
-                        "the sensor's bias, drift, tool load, contact threshold and torque range must be finite, the mass 0 or more, the threshold and range positive",
-                    ));
-                }
-                self.decls.contact_threshold = Some(threshold);
-                let timeout = num("timeout", f64::NAN);
-                if !timeout.is_nan() {
-                    if !(timeout > 0.0 && timeout.is_finite()) {
-                        return Err(Stop::error(
-                            call.span,
-                            "the sensor's timeout must be positive",
-                        ));
-                    }
-                    self.decls.sensor_timeout = Some(timeout);
-                }
-                SensorDecl::Force(spec)
-            }
-            "distance" => {
-                let index = self
-                    .decls
-                    .sensors
-                    .iter()
-                    .filter(|(_, s)| matches!(s, SensorDecl::Distance(..)))
-                    .count();
-                if index >= MAX_DISTANCE_SENSORS {
-                    return Err(Stop::error(
-                        call.span,
-                        format!("at most {MAX_DISTANCE_SENSORS} distance sensors are supported"),
-                    ));
-                }
-                SensorDecl::Distance(
-                    DistanceSensorSpec {
-                        period: num("period", 0.0),
-                        delay: num("delay", 0.0),
-                        range: num("range", 0.1),
-                        noise: num("noise", 0.0),
-                    },
-                    index,
-                )
-            }
+            "force_torque" => self.declare_force_torque(&given)?,
+            "distance" => self.declare_distance(&given)?,
             other => {
                 return Err(Stop::internal(
                     call.callee.span,
@@ -361,6 +195,106 @@ impl Interpreter<'_> {
         };
         self.decls.sensors.push((name.to_string(), decl));
         Ok(())
+    }
+
+    /// `force_torque(...)`: the sensor, the tool load on it, its contact
+    /// threshold and timeout.
+    fn declare_force_torque(&mut self, given: &Given) -> Exec<SensorDecl> {
+        let (args, call) = (given.args, given.call);
+        let num = |key: &str, default: f64| given.num_or(key, default);
+        if self.decls.force_sensor().is_some() {
+            return Err(Stop::error(
+                call.span,
+                "only one force-torque sensor can be simulated",
+            ));
+        }
+        let bandwidth = num("bandwidth", f64::INFINITY);
+        let range = num("range", 1e4);
+        let pair = |force: &str, torque: &str| -> Exec<Six> {
+            let mut out = [0.0; 6];
+            for (key, at) in [(force, 0), (torque, 3)] {
+                if let Some((_, v, s)) = args.iter().find(|(n, ..)| n.as_deref() == Some(key)) {
+                    out[at..at + 3].copy_from_slice(&vector3(v, *s)?);
+                }
+            }
+            Ok(out)
+        };
+        let com = match args.iter().find(|(n, ..)| n.as_deref() == Some("tool_com")) {
+            Some((_, v, s)) => vector3(v, *s)?,
+            None => [0.0; 3],
+        };
+        self.decls.tool_load = ToolLoad {
+            mass: num("tool_mass", 0.0),
+            com: Vector3::from(com),
+        };
+        let threshold = num("contact_threshold", CONTACT_THRESHOLD);
+        let spec = ForceSensorSpec {
+            period: num("period", 0.0),
+            delay: num("delay", 0.0),
+            bandwidth: bandwidth.is_finite().then_some(bandwidth),
+            noise: num("noise", 0.0),
+            range,
+            // a tenth of a metre of lever at full force, if not given
+            torque_range: num("torque_range", range * 0.1),
+            bias: pair("bias", "torque_bias")?,
+            drift: pair("drift", "torque_drift")?,
+        };
+        // the checker's ranges again, for computed values: no NaN
+        // may reach the sensor or the compensation
+        let load = &self.decls.tool_load;
+        let finite = spec.bias.iter().chain(&spec.drift).chain(load.com.iter());
+        if !(finite.into_iter().all(|v| v.is_finite())
+            && load.mass >= 0.0
+            && load.mass.is_finite()
+            && threshold > 0.0
+            && threshold.is_finite()
+            && spec.torque_range > 0.0
+            && spec.torque_range.is_finite())
+        {
+            return Err(Stop::error(
+                call.span,
+                "the sensor's bias, drift, tool load, contact threshold and torque range must be finite, the mass 0 or more, the threshold and range positive",
+            ));
+        }
+        self.decls.contact_threshold = Some(threshold);
+        let timeout = num("timeout", f64::NAN);
+        if !timeout.is_nan() {
+            if !(timeout > 0.0 && timeout.is_finite()) {
+                return Err(Stop::error(
+                    call.span,
+                    "the sensor's timeout must be positive",
+                ));
+            }
+            self.decls.sensor_timeout = Some(timeout);
+        }
+        Ok(SensorDecl::Force(spec))
+    }
+
+    /// `distance(...)`: the next of the distance sensors.
+    fn declare_distance(&self, given: &Given) -> Exec<SensorDecl> {
+        let call = given.call;
+        let num = |key: &str, default: f64| given.num_or(key, default);
+        let index = self
+            .decls
+            .sensors
+            .iter()
+            .filter(|(_, s)| matches!(s, SensorDecl::Distance(..)))
+            .count();
+        if index >= MAX_DISTANCE_SENSORS {
+            return Err(Stop::error(
+                call.span,
+                format!("at most {MAX_DISTANCE_SENSORS} distance sensors are supported"),
+            ));
+        }
+        Ok(SensorDecl::Distance(
+            DistanceSensorSpec {
+                period: num("period", 0.0),
+                delay: num("delay", 0.0),
+                range: num("range", 0.1),
+                noise: num("noise", 0.0),
+            },
+            index,
+        ))
     }
 
     /// `S.tool_mass = M`, `S.tool_com = (x, y, z)`, `S.contact_threshold =
@@ -697,6 +631,110 @@ impl Interpreter<'_> {
             .map_err(|e| Stop::error(expr.span, format!("axis {}: {e}", AXES[axis])))?;
         Ok((spec, sensor))
     }
+}
+
+/// A declaration call's evaluated arguments, by name.
+struct Given<'a> {
+    args: &'a [(Option<String>, Value, Span)],
+    call: &'a Call,
+}
+
+impl Given<'_> {
+    /// The value of argument `name` and where it is written.
+    fn get(&self, name: &str) -> Option<(Value, Span)> {
+        self.args
+            .iter()
+            .find(|(n, ..)| n.as_deref() == Some(name))
+            .map(|(_, v, s)| (v.clone(), *s))
+    }
+
+    /// The quantity argument `name` (SI units), else `default`.
+    fn num(&self, name: &str, default: Option<f64>) -> Exec<f64> {
+        match self.get(name) {
+            Some((Value::Num(q), _)) => Ok(q.value),
+            Some((_, s)) => Err(Stop::internal(s, format!("`{name}` is not a quantity"))),
+            None => {
+                default.ok_or_else(|| Stop::internal(self.call.span, format!("`{name}` missing")))
+            }
+        }
+    }
+
+    /// The quantity argument `key` (SI units), else `default`.
+    fn num_or(&self, key: &str, default: f64) -> f64 {
+        self.args
+            .iter()
+            .find(|(n, ..)| n.as_deref() == Some(key))
+            .and_then(|(_, v, _)| match v {
+                Value::Num(q) => Some(q.value),
+                _ => None,
+            })
+            .unwrap_or(default)
+    }
+
+    /// A computed value the checker could not see: finite, 0 or more.
+    fn non_negative(&self, name: &str, default: f64, what: &str, unit: &str) -> Exec<f64> {
+        match self.num(name, Some(default))? {
+            v if v >= 0.0 && v.is_finite() => Ok(v),
+            v => Err(Stop::error(
+                self.call.span,
+                format!("{what} must be 0 or more, not {v}{unit}"),
+            )),
+        }
+    }
+}
+
+/// The robot a declaration names, with its speed and acceleration limits.
+fn robot_config(given: &Given) -> Exec<(RobotConfig, f64, f64)> {
+    let call = given.call;
+    match call.callee.name.as_str() {
+        "decoupled" => Ok((
+            RobotConfig::Decoupled {
+                omega: given.num("omega", Some(50.0))?,
+                zeta: given.num("zeta", Some(0.75))?,
+            },
+            given.num("v_max", Some(1.0))?,
+            given.num("a_max", Some(1000.0))?,
+        )),
+        "manutec_r2" => Ok((manutec_config(given)?, ARM_V_MAX, ARM_A_MAX)),
+        other => Err(Stop::internal(
+            call.callee.span,
+            format!("unknown robot `{other}`"),
+        )),
+    }
+}
+
+/// `manutec_r2(load, load_com, tip_radius, friction)`.
+fn manutec_config(given: &Given) -> Exec<RobotConfig> {
+    let span = given.call.span;
+    Ok(RobotConfig::ManutecR2 {
+        load: match given.non_negative("load", 0.0, "the load", " kg")? {
+            v if v <= MAX_LOAD => v,
+            v => {
+                return Err(Stop::error(
+                    span,
+                    format!("the load must be at most {MAX_LOAD} kg, not {v} kg"),
+                ))
+            }
+        },
+        load_com: match given.get("load_com") {
+            Some((v, s)) => Some(vector3(&v, s)?),
+            None => None,
+        },
+        tip_radius: match given.non_negative("tip_radius", 0.0, "the tip radius", " m")? {
+            v if v <= MAX_TIP_RADIUS => v,
+            v => {
+                return Err(Stop::error(
+                    span,
+                    format!(
+                        "the tip radius must be at most {} mm (the tool's length), not {} mm",
+                        MAX_TIP_RADIUS * 1e3,
+                        v * 1e3
+                    ),
+                ))
+            }
+        },
+        friction: given.non_negative("friction", 1.0, "the friction scale", "")?,
+    })
 }
 
 /// A vector of three quantities, in SI units.
