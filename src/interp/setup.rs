@@ -557,40 +557,22 @@ impl Interpreter<'_> {
             Some(c) => self.eval_args(c)?,
             None => Vec::new(),
         };
-        let defaults = self.axis_defaults(axis);
-        let base_loop = |stiffness: f64, distance: bool| LoopParams {
-            stiffness,
-            c: 50.0,
-            filter: Filter::Second,
-            feedback: Feedback::ServoError,
-            servo_omega: defaults.servo_omega,
-            servo_zeta: defaults.servo_zeta,
-            sensor_delay: if distance { 0.0 } else { defaults.sensor_delay },
-            sensor_bandwidth: if distance {
-                None
-            } else {
-                defaults.sensor_bandwidth
-            },
-            law: Law::Predictive,
-        };
-        let mode = match kind {
-            ModeKind::Position => Mode::Position,
-            ModeKind::Velocity => Mode::Velocity { v: 0.0 },
-            ModeKind::Force => Mode::Force {
-                f_des: 0.0,
-                params: base_loop(f64::NAN, false),
-            },
-            ModeKind::Impedance => Mode::Impedance {
-                k_rel: 0.0,
-                f_des: 0.0,
-                params: base_loop(f64::NAN, false),
-            },
-            ModeKind::Distance => Mode::Distance {
-                d_des: 0.0,
-                params: base_loop(-1.0, true),
-            },
-        };
-        let mut spec = ControllerSpec::new(mode);
+        let mut spec = ControllerSpec::new(initial_mode(kind, &self.axis_defaults(axis)));
+        let sensor = self.apply_controller_args(&mut spec, &args)?;
+        let robot = self.decls.robot.expect("robot declared");
+        spec.validate(robot.cycle)
+            .map_err(|e| Stop::error(expr.span, format!("axis {}: {e}", AXES[axis])))?;
+        Ok((spec, sensor))
+    }
+
+    /// Sets a controller's parameters from its call's arguments (`law`
+    /// first, so that the gains after it find their law; `k_r` last, as a
+    /// ratio to the stiffness); the distance sensor it reads, if any.
+    fn apply_controller_args(
+        &self,
+        spec: &mut ControllerSpec,
+        args: &[(Option<String>, Value, Span)],
+    ) -> Exec<Option<usize>> {
         let mut sensor = None;
         let mut k_r = None;
         // `law` first, so that the gains after it find their law
@@ -598,7 +580,7 @@ impl Interpreter<'_> {
         let others = args.iter().filter(|(n, ..)| n.as_deref() != Some("law"));
         for (name, value, span) in law_first.chain(others) {
             match name.as_deref() {
-                None => set_param(&mut spec, "setpoint", value, *span)?,
+                None => set_param(spec, "setpoint", value, *span)?,
                 Some("sensor") => {
                     let Value::Sensor(s) = value else {
                         return Err(Stop::internal(*span, "`sensor` must name a sensor"));
@@ -619,17 +601,14 @@ impl Interpreter<'_> {
                     }
                 }
                 Some("k_r") => k_r = Some((value.clone(), *span)),
-                Some(other) => set_param(&mut spec, other, value, *span)?,
+                Some(other) => set_param(spec, other, value, *span)?,
             }
         }
         if let (Some((value, span)), Mode::Impedance { k_rel, params, .. }) = (k_r, &mut spec.mode)
         {
             *k_rel = num(&value, span)? / params.stiffness;
         }
-        let robot = self.decls.robot.expect("robot declared");
-        spec.validate(robot.cycle)
-            .map_err(|e| Stop::error(expr.span, format!("axis {}: {e}", AXES[axis])))?;
-        Ok((spec, sensor))
+        Ok(sensor)
     }
 }
 
@@ -735,6 +714,43 @@ fn manutec_config(given: &Given) -> Exec<RobotConfig> {
         },
         friction: given.non_negative("friction", 1.0, "the friction scale", "")?,
     })
+}
+
+/// The controller of kind `kind` with the axis's defaults, before its
+/// call's arguments: no set point, the stiffness not given.
+fn initial_mode(kind: ModeKind, defaults: &AxisDefaults) -> Mode {
+    let base_loop = |stiffness: f64, distance: bool| LoopParams {
+        stiffness,
+        c: 50.0,
+        filter: Filter::Second,
+        feedback: Feedback::ServoError,
+        servo_omega: defaults.servo_omega,
+        servo_zeta: defaults.servo_zeta,
+        sensor_delay: if distance { 0.0 } else { defaults.sensor_delay },
+        sensor_bandwidth: if distance {
+            None
+        } else {
+            defaults.sensor_bandwidth
+        },
+        law: Law::Predictive,
+    };
+    match kind {
+        ModeKind::Position => Mode::Position,
+        ModeKind::Velocity => Mode::Velocity { v: 0.0 },
+        ModeKind::Force => Mode::Force {
+            f_des: 0.0,
+            params: base_loop(f64::NAN, false),
+        },
+        ModeKind::Impedance => Mode::Impedance {
+            k_rel: 0.0,
+            f_des: 0.0,
+            params: base_loop(f64::NAN, false),
+        },
+        ModeKind::Distance => Mode::Distance {
+            d_des: 0.0,
+            params: base_loop(-1.0, true),
+        },
+    }
 }
 
 /// A vector of three quantities, in SI units.
