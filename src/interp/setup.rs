@@ -849,55 +849,67 @@ pub(super) fn set_param(
             let Some(params) = loop_params_mut(&mut spec.mode) else {
                 return Err(bad());
             };
-            match name {
-                "stiffness" => params.stiffness = num(value, span)?,
-                "c" => params.c = num(value, span)?,
-                "servo_omega" => params.servo_omega = num(value, span)?,
-                "servo_zeta" => params.servo_zeta = num(value, span)?,
-                "sensor_delay" => params.sensor_delay = num(value, span)?,
-                "sensor_bandwidth" => params.sensor_bandwidth = Some(num(value, span)?),
-                "filter" => {
-                    params.filter = match word(value, span)? {
-                        "first" => Filter::First,
-                        "second" => Filter::Second,
-                        w => return Err(Stop::internal(span, format!("unknown filter `{w}`"))),
-                    }
-                }
-                "feedback" => {
-                    params.feedback = match word(value, span)? {
-                        "servo_error" => Feedback::ServoError,
-                        "model" => Feedback::Model,
-                        w => return Err(Stop::internal(span, format!("unknown feedback `{w}`"))),
-                    }
-                }
-                "law" => {
-                    let (kp, kd, pole) = law_gains(&params.law);
-                    params.law = match word(value, span)? {
-                        "predictive" => Law::Predictive,
-                        "p" => Law::P { kp },
-                        "pd" => Law::Pd { kp, kd },
-                        "lowpass" => Law::Lowpass { kp, pole },
-                        w => return Err(Stop::internal(span, format!("unknown law `{w}`"))),
-                    }
-                }
-                "kp" | "kd" | "pole" => {
-                    let v = num(value, span)?;
-                    let (mut kp, mut kd, mut pole) = law_gains(&params.law);
-                    match name {
-                        "kp" => kp = v,
-                        "kd" => kd = v,
-                        _ => pole = v,
-                    }
-                    params.law = match params.law {
-                        // gains have no effect on the predictive law
-                        Law::Predictive => Law::Predictive,
-                        Law::P { .. } => Law::P { kp },
-                        Law::Pd { .. } => Law::Pd { kp, kd },
-                        Law::Lowpass { .. } => Law::Lowpass { kp, pole },
-                    };
-                }
-                _ => return Err(bad()),
+            set_loop_param(params, name, value, span)?;
+        }
+    }
+    Ok(())
+}
+
+/// Sets one parameter of a force, impedance or distance loop by its name
+/// in the language.
+fn set_loop_param(params: &mut LoopParams, name: &str, value: &Value, span: Span) -> Exec<()> {
+    match name {
+        "stiffness" => params.stiffness = num(value, span)?,
+        "c" => params.c = num(value, span)?,
+        "servo_omega" => params.servo_omega = num(value, span)?,
+        "servo_zeta" => params.servo_zeta = num(value, span)?,
+        "sensor_delay" => params.sensor_delay = num(value, span)?,
+        "sensor_bandwidth" => params.sensor_bandwidth = Some(num(value, span)?),
+        "filter" => {
+            params.filter = match word(value, span)? {
+                "first" => Filter::First,
+                "second" => Filter::Second,
+                w => return Err(Stop::internal(span, format!("unknown filter `{w}`"))),
             }
+        }
+        "feedback" => {
+            params.feedback = match word(value, span)? {
+                "servo_error" => Feedback::ServoError,
+                "model" => Feedback::Model,
+                w => return Err(Stop::internal(span, format!("unknown feedback `{w}`"))),
+            }
+        }
+        "law" => {
+            let (kp, kd, pole) = law_gains(&params.law);
+            params.law = match word(value, span)? {
+                "predictive" => Law::Predictive,
+                "p" => Law::P { kp },
+                "pd" => Law::Pd { kp, kd },
+                "lowpass" => Law::Lowpass { kp, pole },
+                w => return Err(Stop::internal(span, format!("unknown law `{w}`"))),
+            }
+        }
+        "kp" | "kd" | "pole" => {
+            let v = num(value, span)?;
+            let (mut kp, mut kd, mut pole) = law_gains(&params.law);
+            match name {
+                "kp" => kp = v,
+                "kd" => kd = v,
+                _ => pole = v,
+            }
+            params.law = match params.law {
+                // gains have no effect on the predictive law
+                Law::Predictive => Law::Predictive,
+                Law::P { .. } => Law::P { kp },
+                Law::Pd { .. } => Law::Pd { kp, kd },
+                Law::Lowpass { .. } => Law::Lowpass { kp, pole },
+            };
+        }
+        _ => {
+            return Err(Stop::error(
+                span,
+                format!("the controller has no parameter `{name}`"),
+            ))
         }
     }
     Ok(())
