@@ -95,26 +95,7 @@ impl Interpreter<'_> {
                 ),
             ));
         }
-        let cycle = self.machine.as_ref().expect("machine built").target.cycle();
-        let cycles = (window / cycle - 1e-9).ceil().max(1.0) as u64;
-        // a window shorter than the sensor's period waits for one sample
-        let most = cycles.saturating_add((1.0 / cycle) as u64);
-        let mut seen = Window::new();
-        let mut run = 0;
-        while run < cycles || seen.samples == 0 {
-            if run >= most {
-                return Err(Stop::error(
-                    span,
-                    format!("`{}` gave no sample within 1 s", sensor.name),
-                ));
-            }
-            self.cycle_once()?;
-            run += 1;
-            let m = self.machine.as_ref().expect("machine built");
-            if m.target.measurement().wrench_sample.is_some() {
-                seen.add(&to_sensor_axes(&m.wrench(), &m.sensor_rotation()));
-            }
-        }
+        let seen = self.sample_window(sensor, window, span)?;
         let mean = seen.mean();
         let force = (mean[0] * mean[0] + mean[1] * mean[1] + mean[2] * mean[2]).sqrt();
         let spread = seen.spread();
@@ -122,28 +103,8 @@ impl Interpreter<'_> {
             .decls
             .contact_threshold
             .unwrap_or(super::setup::CONTACT_THRESHOLD);
-        let newtons = |v: f64| Quantity::new(v, Dim::FORCE).to_string();
         if !forced && (force > threshold || spread > threshold) {
-            let why = if force > threshold {
-                format!("the mean force is {}", newtons(force))
-            } else {
-                format!("the force varies by {}", newtons(spread))
-            };
-            let message = format!(
-                "`zero {}` refused: the tool seems to be in contact ({why} over {} samples, above the contact threshold of {})",
-                sensor.name,
-                seen.samples,
-                newtons(threshold)
-            );
-            let help = format!(
-                "move the tool clear of contact and hold it still first; declare the tool's weight on the sensor (`tool_mass`, `tool_com`) so it is not taken for a contact; or write `zero {} forced` to tare anyway",
-                sensor.name
-            );
-            return Err(Stop::Error(Box::new(
-                Diag::error(Kind::Runtime, "fprog::zero", span, message)
-                    .with_label("refused here; the robot was halted")
-                    .with_help(help),
-            )));
+            return Err(in_contact(sensor, &seen, force, spread, threshold, span));
         }
         let m = self.machine.as_mut().expect("machine built");
         for (t, v) in m.compensation.tare.iter_mut().zip(&mean) {
@@ -165,6 +126,65 @@ impl Interpreter<'_> {
         self.event(span, &text);
         Ok(())
     }
+
+    /// Runs the window's cycles (and more, up to 1 s, until a first
+    /// sample), gathering the sensor's samples in its axes.
+    fn sample_window(&mut self, sensor: &Ident, window: f64, span: Span) -> Exec<Window> {
+        let cycle = self.machine.as_ref().expect("machine built").target.cycle();
+        let cycles = (window / cycle - 1e-9).ceil().max(1.0) as u64;
+        // a window shorter than the sensor's period waits for one sample
+        let most = cycles.saturating_add((1.0 / cycle) as u64);
+        let mut seen = Window::new();
+        let mut run = 0;
+        while run < cycles || seen.samples == 0 {
+            if run >= most {
+                return Err(Stop::error(
+                    span,
+                    format!("`{}` gave no sample within 1 s", sensor.name),
+                ));
+            }
+            self.cycle_once()?;
+            run += 1;
+            let m = self.machine.as_ref().expect("machine built");
+            if m.target.measurement().wrench_sample.is_some() {
+                seen.add(&to_sensor_axes(&m.wrench(), &m.sensor_rotation()));
+            }
+        }
+        Ok(seen)
+    }
+}
+
+/// A `zero` refused: the mean force or the spread of the window's samples
+/// is above the contact threshold.
+fn in_contact(
+    sensor: &Ident,
+    seen: &Window,
+    force: f64,
+    spread: f64,
+    threshold: f64,
+    span: Span,
+) -> Stop {
+    let newtons = |v: f64| Quantity::new(v, Dim::FORCE).to_string();
+    let why = if force > threshold {
+        format!("the mean force is {}", newtons(force))
+    } else {
+        format!("the force varies by {}", newtons(spread))
+    };
+    let message = format!(
+        "`zero {}` refused: the tool seems to be in contact ({why} over {} samples, above the contact threshold of {})",
+        sensor.name,
+        seen.samples,
+        newtons(threshold)
+    );
+    let help = format!(
+        "move the tool clear of contact and hold it still first; declare the tool's weight on the sensor (`tool_mass`, `tool_com`) so it is not taken for a contact; or write `zero {} forced` to tare anyway",
+        sensor.name
+    );
+    Stop::Error(Box::new(
+        Diag::error(Kind::Runtime, "fprog::zero", span, message)
+            .with_label("refused here; the robot was halted")
+            .with_help(help),
+    ))
 }
 
 /// A wrench in base turned into the sensor's axes.
