@@ -245,7 +245,6 @@ impl Arm {
         F: FnMut(&Vector6<f64>, &Vector6<f64>) -> Vector6<f64>,
     {
         let p = &self.params;
-        let h = self.h;
         let n = p.substeps;
         let chain = p.kinematics.chain(&self.state.q);
         let mass = rigid_body::mass_matrix(&chain, &p.bodies, p.load(), &self.reflected);
@@ -268,96 +267,117 @@ impl Arm {
                 wrench_finite = false;
                 Vector6::zeros()
             };
-            let state = &mut self.state;
-            let mut link_torque = Vector6::zeros();
-            for (j, d) in p.drives.iter().enumerate() {
-                let gains = &p.gains[j];
-                let ratio = d.gear_ratio;
-                // Servo: the MSL cascade in motor coordinates.
-                let q_ref = q_from[j] + (cmd.q_des[j] - q_from[j]) * fraction;
-                let error = ratio * q_ref - state.motor_angle[j];
-                let v = gains.kp * error + ratio * cmd.qd_des[j] - state.motor_speed[j];
-                let inertia =
-                    d.motor_inertia + (mass[(j, j)] - self.reflected[j]) / (ratio * ratio);
-                let feed_forward = inertia * ratio * cmd.qdd_des[j] / d.torque_constant;
-                let unlimited = gains.ks * (v + state.integral[j] / gains.ts) + feed_forward;
-                let reference = unlimited.clamp(-d.max_current, d.max_current);
-                if reference == unlimited || reference.signum() != v.signum() {
-                    state.integral[j] += v * h;
-                }
-                let current = state.current[j][0].clamp(-d.max_current, d.max_current);
-                state.current[j] = self.current_loops[j].step(&state.current[j], reference);
-                let motor_torque = d.torque_constant * current;
-                link_torque[j] = match d.spring {
-                    Some(spring) => {
-                        // Motor -> friction -> spring-damper -> gear -> link.
-                        let spring_torque = spring.stiffness
-                            * (state.motor_angle[j] - ratio * state.q[j])
-                            + spring.damping * (state.motor_speed[j] - ratio * state.qd[j]);
-                        let driving = motor_torque - spring_torque;
-                        let speed = state.motor_speed[j];
-                        let (friction, stuck) =
-                            friction_torque(&d.friction, d.motor_inertia, speed, driving, h);
-                        let new_speed = if stuck {
-                            0.0
-                        } else {
-                            speed + h * (driving - friction) / d.motor_inertia
-                        };
-                        // Sliding friction that alone would stop the motor within the step stops it.
-                        let friction_stops = (h * friction / d.motor_inertia).abs() >= speed.abs();
-                        state.motor_speed[j] = if new_speed * speed < 0.0 && friction_stops {
-                            0.0
-                        } else {
-                            new_speed
-                        };
-                        state.motor_angle[j] += h * state.motor_speed[j];
-                        ratio * spring_torque
-                    }
-                    None => ratio * motor_torque,
-                };
-            }
+            let link_torque = self.drive_torques(cmd, &q_from, fraction, &mass);
             let free = mass_inverse * (link_torque - bias + external);
-            let mut friction = Vector6::zeros();
-            let mut stuck = [false; 6];
-            for (j, d) in p.drives.iter().enumerate() {
-                if d.spring.is_none() {
-                    let effective = 1.0 / mass_inverse[(j, j)];
-                    let (torque, sticks) = friction_torque(
-                        &d.friction,
-                        effective,
-                        state.qd[j],
-                        effective * free[j],
-                        h,
-                    );
-                    friction[j] = torque;
-                    stuck[j] = sticks;
-                }
-            }
+            let (friction, stuck) = self.link_friction(&mass_inverse, &free);
             let acceleration = free - mass_inverse * friction;
-            for (j, d) in p.drives.iter().enumerate() {
-                let speed = state.qd[j];
-                let new_speed = speed + h * acceleration[j];
-                // As for the motors: sliding friction must not reverse the link by itself.
-                let friction_stops = (h * friction[j] * mass_inverse[(j, j)]).abs() >= speed.abs();
-                let reverses = friction[j] != 0.0 && new_speed * speed < 0.0 && friction_stops;
-                state.qd[j] = if stuck[j] || reverses { 0.0 } else { new_speed };
-                state.q[j] += h * state.qd[j];
-                let range = p.kinematics.geometry.limits[j];
-                if !range.contains(state.q[j]) {
-                    state.q[j] = state.q[j].clamp(range.min, range.max);
-                    state.qd[j] = 0.0;
-                    fault.get_or_insert(ArmFault::JointLimit {
-                        joint: j,
-                        q: state.q[j],
-                    });
-                }
-                if d.spring.is_none() {
-                    state.motor_angle[j] = d.gear_ratio * state.q[j];
-                    state.motor_speed[j] = d.gear_ratio * state.qd[j];
-                }
-            }
+            self.integrate_links(&acceleration, &friction, &stuck, &mass_inverse, &mut fault);
         }
         (fault, wrench_finite)
+    }
+
+    /// One sub-step of every drive: the servo (the MSL cascade in motor
+    /// coordinates, its reference `fraction` of the way from `q_from` to
+    /// the command), the current loop and, on an elastic axis, the motor;
+    /// the torque each drive applies to its link.
+    fn drive_torques(
+        &mut self,
+        cmd: &JointCommand,
+        q_from: &Vector6<f64>,
+        fraction: f64,
+        mass: &Matrix6<f64>,
+    ) -> Vector6<f64> {
+        let p = &self.params;
+        let h = self.h;
+        let state = &mut self.state;
+        let mut link_torque = Vector6::zeros();
+        for (j, d) in p.drives.iter().enumerate() {
+            let gains = &p.gains[j];
+            let ratio = d.gear_ratio;
+            // Servo: the MSL cascade in motor coordinates.
+            let q_ref = q_from[j] + (cmd.q_des[j] - q_from[j]) * fraction;
+            let error = ratio * q_ref - state.motor_angle[j];
+            let v = gains.kp * error + ratio * cmd.qd_des[j] - state.motor_speed[j];
+            let inertia = d.motor_inertia + (mass[(j, j)] - self.reflected[j]) / (ratio * ratio);
+            let feed_forward = inertia * ratio * cmd.qdd_des[j] / d.torque_constant;
+            let unlimited = gains.ks * (v + state.integral[j] / gains.ts) + feed_forward;
+            let reference = unlimited.clamp(-d.max_current, d.max_current);
+            if reference == unlimited || reference.signum() != v.signum() {
+                state.integral[j] += v * h;
+            }
+            let current = state.current[j][0].clamp(-d.max_current, d.max_current);
+            state.current[j] = self.current_loops[j].step(&state.current[j], reference);
+            let motor_torque = d.torque_constant * current;
+            link_torque[j] = match d.spring {
+                Some(spring) => elastic_drive(d, &spring, state, j, motor_torque, h),
+                None => ratio * motor_torque,
+            };
+        }
+        link_torque
+    }
+
+    /// The friction of the rigid drives at their links, from the links'
+    /// acceleration `free` without it; and whether each sticks.
+    fn link_friction(
+        &self,
+        mass_inverse: &Matrix6<f64>,
+        free: &Vector6<f64>,
+    ) -> (Vector6<f64>, [bool; 6]) {
+        let mut friction = Vector6::zeros();
+        let mut stuck = [false; 6];
+        for (j, d) in self.params.drives.iter().enumerate() {
+            if d.spring.is_none() {
+                let effective = 1.0 / mass_inverse[(j, j)];
+                let (torque, sticks) = friction_torque(
+                    &d.friction,
+                    effective,
+                    self.state.qd[j],
+                    effective * free[j],
+                    self.h,
+                );
+                friction[j] = torque;
+                stuck[j] = sticks;
+            }
+        }
+        (friction, stuck)
+    }
+
+    /// Integrates the links over one sub-step, holding each in its range
+    /// (the first joint-limit fault goes into `fault`); a rigid drive's
+    /// motor follows its link.
+    fn integrate_links(
+        &mut self,
+        acceleration: &Vector6<f64>,
+        friction: &Vector6<f64>,
+        stuck: &[bool; 6],
+        mass_inverse: &Matrix6<f64>,
+        fault: &mut Option<ArmFault>,
+    ) {
+        let p = &self.params;
+        let h = self.h;
+        let state = &mut self.state;
+        for (j, d) in p.drives.iter().enumerate() {
+            let speed = state.qd[j];
+            let new_speed = speed + h * acceleration[j];
+            // As for the motors: sliding friction must not reverse the link by itself.
+            let friction_stops = (h * friction[j] * mass_inverse[(j, j)]).abs() >= speed.abs();
+            let reverses = friction[j] != 0.0 && new_speed * speed < 0.0 && friction_stops;
+            state.qd[j] = if stuck[j] || reverses { 0.0 } else { new_speed };
+            state.q[j] += h * state.qd[j];
+            let range = p.kinematics.geometry.limits[j];
+            if !range.contains(state.q[j]) {
+                state.q[j] = state.q[j].clamp(range.min, range.max);
+                state.qd[j] = 0.0;
+                fault.get_or_insert(ArmFault::JointLimit {
+                    joint: j,
+                    q: state.q[j],
+                });
+            }
+            if d.spring.is_none() {
+                state.motor_angle[j] = d.gear_ratio * state.q[j];
+                state.motor_speed[j] = d.gear_ratio * state.qd[j];
+            }
+        }
     }
 
     /// Link angles (rad), including the gear deflection of axes 1-3.
@@ -418,4 +438,37 @@ impl Arm {
     pub fn cycles(&self) -> u64 {
         self.cycles
     }
+}
+
+/// One sub-step of an elastic drive's motor: motor -> friction ->
+/// spring-damper -> gear -> link. The torque the spring applies to the
+/// link.
+fn elastic_drive(
+    d: &DriveParams,
+    spring: &GearSpring,
+    state: &mut State,
+    j: usize,
+    motor_torque: f64,
+    h: f64,
+) -> f64 {
+    let ratio = d.gear_ratio;
+    let spring_torque = spring.stiffness * (state.motor_angle[j] - ratio * state.q[j])
+        + spring.damping * (state.motor_speed[j] - ratio * state.qd[j]);
+    let driving = motor_torque - spring_torque;
+    let speed = state.motor_speed[j];
+    let (friction, stuck) = friction_torque(&d.friction, d.motor_inertia, speed, driving, h);
+    let new_speed = if stuck {
+        0.0
+    } else {
+        speed + h * (driving - friction) / d.motor_inertia
+    };
+    // Sliding friction that alone would stop the motor within the step stops it.
+    let friction_stops = (h * friction / d.motor_inertia).abs() >= speed.abs();
+    state.motor_speed[j] = if new_speed * speed < 0.0 && friction_stops {
+        0.0
+    } else {
+        new_speed
+    };
+    state.motor_angle[j] += h * state.motor_speed[j];
+    ratio * spring_torque
 }
