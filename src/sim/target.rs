@@ -78,6 +78,60 @@ fn gcd(a: u64, b: u64) -> u64 {
     }
 }
 
+/// The fine tick (ns): the greatest common divisor of the cycle and every
+/// sensor period and delay, at least [`MIN_TICK_NS`]; a sensor delay at
+/// most [`MAX_SENSOR_DELAY`].
+fn common_tick(config: &Setup, cycle_ns: u64) -> Result<u64, SimError> {
+    let mut tick_ns = cycle_ns;
+    let mut times: Vec<(&'static str, f64)> = Vec::new();
+    if let Some(s) = &config.force_sensor {
+        times.push(("the force sensor's period", s.period));
+        times.push(("the force sensor's delay", s.delay));
+    }
+    for s in &config.distance_sensors {
+        times.push(("the distance sensor's period", s.period));
+        times.push(("the distance sensor's delay", s.delay));
+    }
+    for (what, value) in times {
+        if what.ends_with("delay") && value > MAX_SENSOR_DELAY {
+            return Err(SimError::DelayTooLong {
+                what,
+                value_ms: value * 1e3,
+            });
+        }
+        let g = gcd(tick_ns, nanos(value));
+        if g < MIN_TICK_NS {
+            return Err(SimError::NoCommonTick {
+                what,
+                value_ms: value * 1e3,
+                cycle_ms: config.cycle * 1e3,
+            });
+        }
+        tick_ns = g;
+    }
+    Ok(tick_ns)
+}
+
+/// The robot's dynamics as declared, the decoupled plant on the fine tick.
+fn plant(config: &Setup, tick: f64) -> Result<Plant, SimError> {
+    Ok(match config.robot {
+        RobotConfig::Decoupled { omega, zeta } => {
+            if !SecondOrder::new(omega, zeta, tick).is_finite() {
+                return Err(SimError::PlantOverflow { omega, zeta });
+            }
+            Plant::Decoupled(Decoupled::new(omega, zeta, tick))
+        }
+        RobotConfig::ManutecR2 {
+            load,
+            load_com,
+            tip_radius,
+            friction,
+        } => Plant::Arm(Box::new(
+            ArmPlant::new(config.cycle, load, load_com, friction).with_tip_radius(tip_radius),
+        )),
+    })
+}
+
 /// The simulated target.
 #[derive(Clone, Debug)]
 pub struct Sim {
@@ -116,51 +170,10 @@ impl Sim {
             return Err(SimError::TooManySensors);
         }
         let cycle_ns = nanos(config.cycle);
-        let mut tick_ns = cycle_ns;
-        let mut times: Vec<(&'static str, f64)> = Vec::new();
-        if let Some(s) = &config.force_sensor {
-            times.push(("the force sensor's period", s.period));
-            times.push(("the force sensor's delay", s.delay));
-        }
-        for s in &config.distance_sensors {
-            times.push(("the distance sensor's period", s.period));
-            times.push(("the distance sensor's delay", s.delay));
-        }
-        for (what, value) in times {
-            if what.ends_with("delay") && value > MAX_SENSOR_DELAY {
-                return Err(SimError::DelayTooLong {
-                    what,
-                    value_ms: value * 1e3,
-                });
-            }
-            let g = gcd(tick_ns, nanos(value));
-            if g < MIN_TICK_NS {
-                return Err(SimError::NoCommonTick {
-                    what,
-                    value_ms: value * 1e3,
-                    cycle_ms: config.cycle * 1e3,
-                });
-            }
-            tick_ns = g;
-        }
+        let tick_ns = common_tick(config, cycle_ns)?;
         let tick = tick_ns as f64 * 1e-9;
         let ticks = |s: f64| (nanos(s) / tick_ns) as u32;
-        let plant = match config.robot {
-            RobotConfig::Decoupled { omega, zeta } => {
-                if !SecondOrder::new(omega, zeta, tick).is_finite() {
-                    return Err(SimError::PlantOverflow { omega, zeta });
-                }
-                Plant::Decoupled(Decoupled::new(omega, zeta, tick))
-            }
-            RobotConfig::ManutecR2 {
-                load,
-                load_com,
-                tip_radius,
-                friction,
-            } => Plant::Arm(Box::new(
-                ArmPlant::new(config.cycle, load, load_com, friction).with_tip_radius(tip_radius),
-            )),
-        };
+        let plant = plant(config, tick)?;
         let tip = match &plant {
             Plant::Decoupled(_) => [0.0; 3],
             Plant::Arm(a) => a.tip_in_flange(),
