@@ -311,11 +311,7 @@ impl Ctx {
             .map(|s| s.name.as_str())
             .collect();
         let s = suggest(&id.name, names.iter().copied()).map(str::to_string);
-        let d = self.error(
-            "fprog::name",
-            span,
-            format!("unknown sensor `{}`", id.name),
-        );
+        let d = self.error("fprog::name", span, format!("unknown sensor `{}`", id.name));
         d.label = "not declared".into();
         d.help = Some(match s {
             Some(s) => format!("did you mean `{s}`?"),

@@ -28,17 +28,6 @@ const ALLOWED: &[(&str, &str)] = &[
     ("src/check/builtins.rs", "build_world_objects"),
     ("src/check/decls.rs", "signature_call"),
     ("crates/fprog-core/src/control/axis.rs", "step"),
-    ("src/interp/eval.rs", "builtin"),
-    ("src/interp/exec.rs", "exec"),
-    ("src/interp/exec.rs", "assign_world"),
-    ("src/interp/motion.rs", "cycle_once"),
-    ("src/interp/motion.rs", "move_to"),
-    ("src/interp/setup.rs", "declare_robot"),
-    ("src/interp/setup.rs", "declare_sensor"),
-    ("src/interp/setup.rs", "controller_spec"),
-    ("src/interp/zero.rs", "zero"),
-    ("src/sim/manutec.rs", "advance"),
-    ("src/sim/target.rs", "new"),
 ];
 
 /// A function with a body found in a source text.
