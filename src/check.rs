@@ -27,6 +27,7 @@ pub mod stdlib;
 pub mod stmts;
 pub mod types;
 
+use crate::diag::code;
 use std::path::{Path, PathBuf};
 
 use crate::diag::{self, Diag, Kind};
@@ -138,7 +139,7 @@ impl Session {
         };
         if let (None, Some(span)) = (&ctx.robot, ctx.robotless) {
             let d = ctx.error(
-                "fprog::robot",
+                code::ROBOT,
                 span,
                 "this program moves the robot but declares none",
             );
@@ -241,7 +242,7 @@ pub fn check_path(path: &Path, options: &Options) -> Result<Checked, Rejected> {
             let id = sources.add(name.clone(), "");
             let d = Diag::error(
                 Kind::Check,
-                "fprog::io",
+                code::IO,
                 Span::new(id, 0, 0),
                 format!("cannot read {name}: {e}"),
             );

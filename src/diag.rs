@@ -34,6 +34,95 @@ pub enum Kind {
     Internal,
 }
 
+/// A diagnostic's stable code, such as `fprog::unit`: one constant per
+/// code in [`code`], so that a misspelt code does not compile (it would
+/// otherwise be a new code that no documentation or test knows).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub struct Code(&'static str);
+
+impl Code {
+    /// The code as users see it.
+    pub fn as_str(self) -> &'static str {
+        self.0
+    }
+}
+
+/// Every diagnostic code fprog reports.
+pub mod code {
+    use super::Code;
+
+    /// `fprog::arg`.
+    pub const ARG: Code = Code("fprog::arg");
+    /// `fprog::arity`.
+    pub const ARITY: Code = Code("fprog::arity");
+    /// `fprog::assert`.
+    pub const ASSERT: Code = Code("fprog::assert");
+    /// `fprog::assign`.
+    pub const ASSIGN: Code = Code("fprog::assign");
+    /// `fprog::axis`.
+    pub const AXIS: Code = Code("fprog::axis");
+    /// `fprog::choice`.
+    pub const CHOICE: Code = Code("fprog::choice");
+    /// `fprog::controller`.
+    pub const CONTROLLER: Code = Code("fprog::controller");
+    /// `fprog::fault`.
+    pub const FAULT: Code = Code("fprog::fault");
+    /// `fprog::field`.
+    pub const FIELD: Code = Code("fprog::field");
+    /// `fprog::inactive`.
+    pub const INACTIVE: Code = Code("fprog::inactive");
+    /// `fprog::internal`.
+    pub const INTERNAL: Code = Code("fprog::internal");
+    /// `fprog::interrupted`.
+    pub const INTERRUPTED: Code = Code("fprog::interrupted");
+    /// `fprog::io`.
+    pub const IO: Code = Code("fprog::io");
+    /// `fprog::kind`.
+    pub const KIND: Code = Code("fprog::kind");
+    /// `fprog::limit`.
+    pub const LIMIT: Code = Code("fprog::limit");
+    /// `fprog::max_wait`.
+    pub const MAX_WAIT: Code = Code("fprog::max_wait");
+    /// `fprog::missing`.
+    pub const MISSING: Code = Code("fprog::missing");
+    /// `fprog::module`.
+    pub const MODULE: Code = Code("fprog::module");
+    /// `fprog::move`.
+    pub const MOVE: Code = Code("fprog::move");
+    /// `fprog::name`.
+    pub const NAME: Code = Code("fprog::name");
+    /// `fprog::no_effect`.
+    pub const NO_EFFECT: Code = Code("fprog::no_effect");
+    /// `fprog::param`.
+    pub const PARAM: Code = Code("fprog::param");
+    /// `fprog::parse`.
+    pub const PARSE: Code = Code("fprog::parse");
+    /// `fprog::place`.
+    pub const PLACE: Code = Code("fprog::place");
+    /// `fprog::range`.
+    pub const RANGE: Code = Code("fprog::range");
+    /// `fprog::redeclared`.
+    pub const REDECLARED: Code = Code("fprog::redeclared");
+    /// `fprog::robot`.
+    pub const ROBOT: Code = Code("fprog::robot");
+    /// `fprog::runtime`.
+    pub const RUNTIME: Code = Code("fprog::runtime");
+    /// `fprog::sensor`.
+    pub const SENSOR: Code = Code("fprog::sensor");
+    /// `fprog::setpoint`.
+    pub const SETPOINT: Code = Code("fprog::setpoint");
+    /// `fprog::timeout`.
+    pub const TIMEOUT: Code = Code("fprog::timeout");
+    /// `fprog::unit`.
+    pub const UNIT: Code = Code("fprog::unit");
+    /// `fprog::with`.
+    pub const WITH: Code = Code("fprog::with");
+    /// `fprog::world`.
+    pub const WORLD: Code = Code("fprog::world");
+    /// `fprog::zero`.
+    pub const ZERO: Code = Code("fprog::zero");
+}
+
 /// One diagnostic: a message, a primary span with a label, optional secondary
 /// labels in the same file and a help line.
 #[derive(Clone, PartialEq, Debug)]
@@ -58,11 +147,11 @@ pub struct Diag {
 
 impl Diag {
     /// An error of `kind` at `span`.
-    pub fn error(kind: Kind, code: &'static str, span: Span, message: impl Into<String>) -> Diag {
+    pub fn error(kind: Kind, code: Code, span: Span, message: impl Into<String>) -> Diag {
         Diag {
             severity: Severity::Error,
             kind,
-            code,
+            code: code.as_str(),
             message: message.into(),
             span,
             label: String::new(),
@@ -72,7 +161,7 @@ impl Diag {
     }
 
     /// A warning at `span`.
-    pub fn warning(code: &'static str, span: Span, message: impl Into<String>) -> Diag {
+    pub fn warning(code: Code, span: Span, message: impl Into<String>) -> Diag {
         Diag {
             severity: Severity::Warning,
             ..Diag::error(Kind::Check, code, span, message)
@@ -257,14 +346,9 @@ mod tests {
     fn renders_label_and_help_without_colour() {
         let mut map = SourceMap::new();
         let f = map.add("t.fprog", "let x = 10 mm\n");
-        let d = Diag::error(
-            Kind::Check,
-            "fprog::unit",
-            Span::new(f, 8, 13),
-            "wrong unit",
-        )
-        .with_label("this is a length")
-        .with_help("write a force");
+        let d = Diag::error(Kind::Check, code::UNIT, Span::new(f, 8, 13), "wrong unit")
+            .with_label("this is a length")
+            .with_help("write a force");
         let text = render(&[d], &map, Style::PLAIN);
         assert!(text.contains("wrong unit"), "{text}");
         assert!(text.contains("this is a length"), "{text}");

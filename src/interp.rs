@@ -21,6 +21,7 @@ pub mod supervise;
 pub mod value;
 mod zero;
 
+use crate::diag::code;
 use std::io::Write;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -154,7 +155,7 @@ impl Stop {
     fn error(span: Span, message: impl Into<String>) -> Stop {
         Stop::Error(Box::new(Diag::error(
             Kind::Runtime,
-            "fprog::runtime",
+            code::RUNTIME,
             span,
             message,
         )))
@@ -163,7 +164,7 @@ impl Stop {
     fn internal(span: Span, message: impl Into<String>) -> Stop {
         Stop::Error(Box::new(Diag::error(
             Kind::Internal,
-            "fprog::internal",
+            code::INTERNAL,
             span,
             format!("internal error: {}", message.into()),
         )))
@@ -440,19 +441,19 @@ pub fn run_with(
                 Stop::Error(d) => *d,
                 Stop::Interrupted { span, t } => Diag::error(
                     Kind::Runtime,
-                    "fprog::interrupted",
+                    code::INTERRUPTED,
                     span,
                     format!("interrupted at t = {t:.3} s; the robot was halted"),
                 ),
                 Stop::Return(_) => Diag::error(
                     Kind::Internal,
-                    "fprog::internal",
+                    code::INTERNAL,
                     Span::default(),
                     "`return` outside a function",
                 ),
                 Stop::Jump(_) => Diag::error(
                     Kind::Internal,
-                    "fprog::internal",
+                    code::INTERNAL,
                     Span::default(),
                     "`break` or `continue` outside a loop",
                 ),

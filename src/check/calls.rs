@@ -6,6 +6,7 @@ use super::builtins;
 use super::context::{Ctx, Item};
 use super::exprs::Val;
 use super::types::{describe_dim, Ty};
+use crate::diag::code;
 use crate::diag::suggest;
 use crate::syntax::ast::Call;
 use crate::syntax::span::Span;
@@ -21,7 +22,7 @@ impl Ctx {
                 _ => {
                     let what = item.word();
                     let d = self.error(
-                        "fprog::kind",
+                        code::KIND,
                         call.callee.span,
                         format!("`{name}` is a {what}, not a function"),
                     );
@@ -40,7 +41,7 @@ impl Ctx {
             || builtins::find(builtins::world_objects(), name).is_some()
         {
             let d = self.error(
-                "fprog::kind",
+                code::KIND,
                 call.callee.span,
                 format!("`{name}(...)` cannot be used as a value here"),
             );
@@ -56,7 +57,7 @@ impl Ctx {
         candidates.extend(builtins::FUNCTIONS.iter().map(|(f, _)| *f));
         let s = suggest(name, candidates).map(str::to_string);
         let d = self.error(
-            "fprog::name",
+            code::NAME,
             call.callee.span,
             format!("unknown function `{name}`"),
         );
@@ -75,7 +76,7 @@ impl Ctx {
         for arg in &call.args {
             if let Some(n) = &arg.name {
                 let d = self.error(
-                    "fprog::arg",
+                    code::ARG,
                     n.span,
                     format!("`{name}` takes no named arguments"),
                 );
@@ -150,7 +151,7 @@ impl Ctx {
             return true;
         }
         let d = self.error(
-            "fprog::arity",
+            code::ARITY,
             call.span,
             format!(
                 "`{name}` takes {words} {}, given {given}",
@@ -197,7 +198,7 @@ impl Ctx {
             ),
             None => {
                 let e = self.error(
-                    "fprog::unit",
+                    code::UNIT,
                     args[0].1,
                     format!("the square root of {} has no dimension", describe_dim(d)),
                 );
@@ -239,11 +240,7 @@ impl Ctx {
         self.want_bool(args[0].0, args[0].1, "the condition of `assert`");
         if let Some(m) = args.get(1) {
             if m.0.ty != Ty::Str {
-                let d = self.error(
-                    "fprog::kind",
-                    m.1,
-                    "the message of `assert` must be a string",
-                );
+                let d = self.error(code::KIND, m.1, "the message of `assert` must be a string");
                 d.label = format!("this is {}", m.0.ty);
             }
         }
@@ -254,7 +251,7 @@ impl Ctx {
     fn print_args(&mut self, args: &[(&Val, Span)]) -> Val {
         for a in args {
             if a.0.ty == Ty::Nothing {
-                self.error("fprog::kind", a.1, "this gives no value to print")
+                self.error(code::KIND, a.1, "this gives no value to print")
                     .label = "no value".into();
             }
         }
@@ -266,7 +263,7 @@ impl Ctx {
             Ty::Quantity(d) => Some(d),
             Ty::Unknown => None,
             ref other => {
-                let d = self.error("fprog::kind", arg.1, format!("`{name}` takes a quantity"));
+                let d = self.error(code::KIND, arg.1, format!("`{name}` takes a quantity"));
                 d.label = format!("this is {other}");
                 None
             }

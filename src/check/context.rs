@@ -7,6 +7,7 @@
 //! holds nothing that cannot be cloned. Lookup order is fixed (innermost
 //! scope first) and nothing is iterated in hash order.
 
+use crate::diag::code;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -320,7 +321,7 @@ impl Ctx {
     /// Records an error.
     pub fn error(
         &mut self,
-        code: &'static str,
+        code: crate::diag::Code,
         span: Span,
         message: impl Into<String>,
     ) -> &mut Diag {
@@ -391,7 +392,7 @@ impl Ctx {
             || builtins::FUNCTIONS.iter().any(|(f, _)| *f == name.name)
         {
             self.error(
-                "fprog::name",
+                code::NAME,
                 name.span,
                 format!("`{}` is a built-in name and cannot be declared", name.name),
             )
@@ -407,7 +408,7 @@ impl Ctx {
         };
         if let Some(first) = existing {
             let d = self.error(
-                "fprog::redeclared",
+                code::REDECLARED,
                 name.span,
                 format!("`{}` is declared twice", name.name),
             );
@@ -467,7 +468,7 @@ impl Ctx {
             Some(a) => format!("{what} `{name}` while task `{a}` is active"),
             None => format!("{what} `{name}` outside its `with`"),
         };
-        let d = self.error("fprog::inactive", span, message);
+        let d = self.error(code::INACTIVE, span, message);
         d.label = format!("`{name}` is not active here");
         d.related.push((decl, "declared here".into()));
         d.help = Some(format!(

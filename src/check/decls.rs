@@ -7,6 +7,7 @@ use super::builtins::{self, Effect, Need, Param, Range, Signature, ValueRule};
 use super::context::{Ctx, Item};
 use super::exprs::{unit_help, Val};
 use super::types::{describe_dim, Ty};
+use crate::diag::code;
 use crate::diag::{suggest, Diag};
 use crate::syntax::ast::{Arg, Expr, ExprKind, Ident};
 use crate::syntax::span::Span;
@@ -47,7 +48,7 @@ impl Ctx {
                     None => {
                         let names: Vec<&str> = sig.positional().map(|p| p.name).collect();
                         let d = self.error(
-                            "fprog::arg",
+                            code::ARG,
                             arg.span,
                             match names.len() {
                                 0 => format!("`{}` takes only named arguments", sig.name),
@@ -89,7 +90,7 @@ impl Ctx {
             if let Some(first) = given.iter().find(|g| g.param.name == param.name) {
                 let first = first.span;
                 let d = self.error(
-                    "fprog::arg",
+                    code::ARG,
                     arg.span,
                     format!("`{}` is given twice", param.name),
                 );
@@ -120,7 +121,7 @@ impl Ctx {
             .iter()
             .any(|c| c.param(&name.name).is_some());
         let d = self.error(
-            "fprog::param",
+            code::PARAM,
             name.span,
             if elsewhere && sig.group == builtins::Group::Controller {
                 format!("`{}` does not apply to `{}` control", name.name, sig.name)
@@ -185,7 +186,7 @@ impl Ctx {
                     format!("`{}`", param.name)
                 };
                 let d = self.error(
-                    "fprog::unit",
+                    code::UNIT,
                     e.span,
                     format!("{what} expects {}, found {found}", describe_dim(want)),
                 );
@@ -216,7 +217,7 @@ impl Ctx {
                     _ => None,
                 };
                 let d = self.error(
-                    "fprog::choice",
+                    code::CHOICE,
                     e.span,
                     format!("`{}` is one of {}", param.name, words.join(", ")),
                 );
@@ -247,7 +248,7 @@ impl Ctx {
     ) -> (Val, Option<String>) {
         let ExprKind::Name(id) = &e.kind else {
             self.error(
-                "fprog::kind",
+                code::KIND,
                 e.span,
                 format!(
                     "`{}` takes the name of a {} sensor",
@@ -267,7 +268,7 @@ impl Ctx {
             Some((Item::Sensor(i), decl)) => {
                 let other = self.sensors[i].kind;
                 let d = self.error(
-                    "fprog::kind",
+                    code::KIND,
                     e.span,
                     format!(
                         "`{}` is a {} sensor, but `{}` needs a {} sensor",
@@ -287,7 +288,7 @@ impl Ctx {
             }
             Some((item, decl)) => {
                 let d = self.error(
-                    "fprog::kind",
+                    code::KIND,
                     e.span,
                     format!("`{}` is a {}, not a sensor", id.name, item.word()),
                 );
@@ -311,7 +312,7 @@ impl Ctx {
             .map(|s| s.name.as_str())
             .collect();
         let s = suggest(&id.name, names.iter().copied()).map(str::to_string);
-        let d = self.error("fprog::name", span, format!("unknown sensor `{}`", id.name));
+        let d = self.error(code::NAME, span, format!("unknown sensor `{}`", id.name));
         d.label = "not declared".into();
         d.help = Some(match s {
             Some(s) => format!("did you mean `{s}`?"),
@@ -335,7 +336,7 @@ impl Ctx {
             }
             _ => {
                 self.error(
-                    "fprog::kind",
+                    code::KIND,
                     e.span,
                     format!("`{}` takes a bare axis name", param.name),
                 )
@@ -359,7 +360,7 @@ impl Ctx {
                     format!(" {dim}")
                 };
                 let d = self.error(
-                    "fprog::kind",
+                    code::KIND,
                     e.span,
                     format!(
                         "`{}` expects a vector of three, each {}, found {found}",
@@ -383,7 +384,7 @@ impl Ctx {
         };
         if c * cycle >= 1.0 {
             let d = self.error(
-                "fprog::range",
+                code::RANGE,
                 span,
                 "`c` is too fast for the control cycle: c * cycle must be below 1",
             );
@@ -405,7 +406,7 @@ impl Ctx {
         let cycles = (delay / cycle).round();
         if cycles > MAX_DELAY_CYCLES as f64 {
             let d = self.error(
-                "fprog::range",
+                code::RANGE,
                 span,
                 format!(
                     "the sensor dead time of {cycles} cycles exceeds the {MAX_DELAY_CYCLES} cycles the predictor models"
@@ -434,7 +435,7 @@ impl Ctx {
         if !range.contains(x) {
             let shown = show(x, *dim);
             let d = self.error(
-                "fprog::range",
+                code::RANGE,
                 span,
                 format!("{name} must be {}", range.describe()),
             );
@@ -477,7 +478,7 @@ impl Ctx {
                     _ => String::new(),
                 };
                 let d = self.error(
-                    "fprog::missing",
+                    code::MISSING,
                     callee.span,
                     format!("`{}` needs `{}`{why}", sig.name, p.name),
                 );
@@ -500,7 +501,7 @@ impl Ctx {
         match present.len() {
             0 => {
                 let d = self.error(
-                    "fprog::missing",
+                    code::MISSING,
                     callee.span,
                     format!("`{}` needs {list}", sig.name),
                 );
@@ -510,7 +511,7 @@ impl Ctx {
             1 => {}
             _ => {
                 let d = self.error(
-                    "fprog::arg",
+                    code::ARG,
                     present[1].span,
                     format!("`{}` takes {list}, not both", sig.name),
                 );
@@ -531,7 +532,7 @@ impl Ctx {
         }
         self.push(
             Diag::warning(
-                "fprog::no_effect",
+                code::NO_EFFECT,
                 g.span,
                 format!("`{param}` has no effect without `{partner}`"),
             )
@@ -567,7 +568,7 @@ impl Ctx {
             if let Some(why) = why {
                 self.push(
                     Diag::warning(
-                        "fprog::no_effect",
+                        code::NO_EFFECT,
                         g.span,
                         format!("`{}` has no effect {why}", g.param.name),
                     )
@@ -592,7 +593,7 @@ impl Ctx {
             ExprKind::Name(id) => (id, &[]),
             ExprKind::Call(call) => (&call.callee, &call.args),
             _ => {
-                let d = self.error("fprog::kind", e.span, "expected a controller");
+                let d = self.error(code::KIND, e.span, "expected a controller");
                 d.label = "not a controller".into();
                 d.help = Some(
                     "write position, velocity(...), force(...), impedance(...) or distance(...)"
@@ -605,7 +606,7 @@ impl Ctx {
             let names = builtins::controllers().iter().map(|c| c.name);
             let s = suggest(&callee.name, names.clone());
             let d = self.error(
-                "fprog::controller",
+                code::CONTROLLER,
                 callee.span,
                 format!("unknown controller `{}`", callee.name),
             );
@@ -622,7 +623,7 @@ impl Ctx {
         let rot = builtins::is_rotational(axis);
         if sig.translational_only && rot {
             let d = self.error(
-                "fprog::axis",
+                code::AXIS,
                 callee.span,
                 format!("`{}` control works on translational axes only", sig.name),
             );
@@ -681,7 +682,7 @@ impl Ctx {
         let dim = limit_dim(accel, rot);
         let kind = if accel { "acceleration" } else { "velocity" };
         let d = self.error(
-            "fprog::limit",
+            code::LIMIT,
             span,
             format!(
                 "{what} of {} is beyond the robot's {kind} limit of {}",

@@ -8,6 +8,7 @@
 use super::builtins::{self, SensorKind};
 use super::context::Ctx;
 use super::types::{describe_dim, dim_div, dim_mul, dim_pow, Ty};
+use crate::diag::code;
 use crate::diag::suggest;
 use crate::syntax::ast::{BinaryOp, Expr, ExprKind, Ident, UnaryOp, UnitExpr};
 use crate::syntax::span::Span;
@@ -76,12 +77,8 @@ impl Ctx {
                         Ty::Quantity(d) => dims.push(d),
                         Ty::Unknown => unknown = true,
                         other => {
-                            self.error(
-                                "fprog::kind",
-                                item.span,
-                                "a vector holds quantities only",
-                            )
-                            .label = format!("this is {other}");
+                            self.error(code::KIND, item.span, "a vector holds quantities only")
+                                .label = format!("this is {other}");
                             unknown = true;
                         }
                     }
@@ -111,7 +108,7 @@ impl Ctx {
         for factor in &unit.factors {
             let Some(u) = units::unit(&factor.name.name) else {
                 let d = self.error(
-                    "fprog::unit",
+                    code::UNIT,
                     factor.name.span,
                     format!("unknown unit `{}`", factor.name.name),
                 );
@@ -126,7 +123,7 @@ impl Ctx {
                 return Val::unknown();
             };
             let Some(d) = dim_pow(u.dim, factor.power.into()).and_then(|p| dim_mul(dim, p)) else {
-                self.error("fprog::unit", unit.span, "this unit's powers are too large")
+                self.error(code::UNIT, unit.span, "this unit's powers are too large")
                     .label = "too large".into();
                 return Val::unknown();
             };
@@ -171,7 +168,7 @@ impl Ctx {
                 } else {
                     "infinite"
                 };
-                let d = self.error("fprog::range", span, format!("this value is {what}"));
+                let d = self.error(code::RANGE, span, format!("this value is {what}"));
                 d.label = what.to_string();
                 d.help = Some(
                     "every value must be a finite number; is there a division by zero?".into(),
@@ -194,7 +191,7 @@ impl Ctx {
             "until_fired" => Val::of(Ty::Bool),
             "force" | "pos" => {
                 let d = self.error(
-                    "fprog::kind",
+                    code::KIND,
                     id.span,
                     format!("`{}` is a reading of six axes, not one value", id.name),
                 );
@@ -203,7 +200,7 @@ impl Ctx {
                 Val::unknown()
             }
             "world" => {
-                self.error("fprog::kind", id.span, "`world` is not a value")
+                self.error(code::KIND, id.span, "`world` is not a value")
                     .help = Some("write `world.NAME.PARAM` for a world object's parameter".into());
                 Val::unknown()
             }
@@ -219,7 +216,7 @@ impl Ctx {
         if let Some(&later) = self.later.get(&id.name) {
             if later.file == id.span.file && later.start > id.span.start {
                 let d = self.error(
-                    "fprog::name",
+                    code::NAME,
                     id.span,
                     format!("`{}` is used before it is declared", id.name),
                 );
@@ -230,11 +227,7 @@ impl Ctx {
             }
         }
         let suggestion = suggest(&id.name, self.visible_names()).map(str::to_string);
-        let d = self.error(
-            "fprog::name",
-            id.span,
-            format!("unknown name `{}`", id.name),
-        );
+        let d = self.error(code::NAME, id.span, format!("unknown name `{}`", id.name));
         d.label = "not declared".into();
         d.help = if id.name == "home" {
             Some("`home` comes from the standard library: add `use std.manutec_r2`".into())
@@ -276,7 +269,7 @@ impl Ctx {
         if root.name == "world" && self.lookup("world").is_none() {
             // the interpreter reads no world parameter
             let d = self.error(
-                "fprog::world",
+                code::WORLD,
                 span,
                 "a world object's parameters can be assigned, not read",
             );
@@ -301,7 +294,7 @@ impl Ctx {
             Ty::Sensor(SensorKind::Distance) if field.name == "value" => Val::quantity(Dim::LENGTH),
             Ty::Sensor(SensorKind::Distance) => {
                 let d = self.error(
-                    "fprog::field",
+                    code::FIELD,
                     field.span,
                     format!("a distance sensor has no `{}`", field.name),
                 );
@@ -311,7 +304,7 @@ impl Ctx {
             }
             Ty::Sensor(SensorKind::ForceTorque) => {
                 let d = self.error(
-                    "fprog::field",
+                    code::FIELD,
                     field.span,
                     "a force-torque sensor is read through `force`",
                 );
@@ -320,7 +313,7 @@ impl Ctx {
                 Val::unknown()
             }
             Ty::Task(_) => {
-                let d = self.error("fprog::field", span, "a task axis is not a value");
+                let d = self.error(code::FIELD, span, "a task axis is not a value");
                 d.label = "a task axis".into();
                 d.help =
                     Some("read a parameter, e.g. `T.z.setpoint`, or the pose with `pos.z`".into());
@@ -328,7 +321,7 @@ impl Ctx {
             }
             other => {
                 let d = self.error(
-                    "fprog::field",
+                    code::FIELD,
                     field.span,
                     format!("{other} has no field `{}`", field.name),
                 );
@@ -352,11 +345,7 @@ impl Ctx {
     /// Reports a word that is not an axis name.
     pub fn bad_axis(&mut self, id: &Ident) {
         let s = suggest(&id.name, builtins::AXES);
-        let d = self.error(
-            "fprog::axis",
-            id.span,
-            format!("unknown axis `{}`", id.name),
-        );
+        let d = self.error(code::AXIS, id.span, format!("unknown axis `{}`", id.name));
         d.label = "not an axis".into();
         d.help = Some(match s {
             Some(s) => format!("did you mean `{s}`? (axes are {READING_AXES})"),
@@ -375,12 +364,12 @@ impl Ctx {
             (UnaryOp::Neg, Ty::Vector(_)) => Val::of(v.ty),
             (UnaryOp::Not, Ty::Bool) => Val::of(Ty::Bool),
             (UnaryOp::Neg, other) => {
-                self.error("fprog::kind", span, format!("cannot negate {other}"))
+                self.error(code::KIND, span, format!("cannot negate {other}"))
                     .label = "needs a quantity".into();
                 Val::unknown()
             }
             (UnaryOp::Not, other) => {
-                self.error("fprog::kind", operand.span, "`not` needs a truth value")
+                self.error(code::KIND, operand.span, "`not` needs a truth value")
                     .label = format!("this is {other}");
                 Val::unknown()
             }
@@ -399,7 +388,7 @@ impl Ctx {
                 for (v, e) in [(&a, lhs), (&b, rhs)] {
                     if v.ty != Ty::Bool {
                         self.error(
-                            "fprog::kind",
+                            code::KIND,
                             e.span,
                             format!("`{}` needs truth values", op.symbol()),
                         )
@@ -431,12 +420,8 @@ impl Ctx {
             Rem => match self.same_dims(op, op_span, &a, lhs, &b, rhs) {
                 Some(d) => {
                     if b.konst == Some(0.0) {
-                        self.error(
-                            "fprog::range",
-                            rhs.span,
-                            "the remainder of a division by zero",
-                        )
-                        .label = "zero".into();
+                        self.error(code::RANGE, rhs.span, "the remainder of a division by zero")
+                            .label = "zero".into();
                         return Val::unknown();
                     }
                     self.folded(d, a.konst, b.konst, floored_rem, span)
@@ -467,7 +452,7 @@ impl Ctx {
                     _ => "compare",
                 };
                 let d = self.error(
-                    "fprog::unit",
+                    code::UNIT,
                     op_span,
                     format!(
                         "cannot {verb} {} and {}",
@@ -496,7 +481,7 @@ impl Ctx {
                     (b, rhs)
                 };
                 self.error(
-                    "fprog::kind",
+                    code::KIND,
                     bad.1.span,
                     format!("`{}` needs quantities", op.symbol()),
                 )
@@ -526,7 +511,7 @@ impl Ctx {
                     dim_div(*x, *y)
                 };
                 let Some(d) = d else {
-                    self.error("fprog::unit", span, "this dimension's powers are too large")
+                    self.error(code::UNIT, span, "this dimension's powers are too large")
                         .label = "too large".into();
                     return Val::unknown();
                 };
@@ -549,7 +534,7 @@ impl Ctx {
             (Ty::Vector(v), Ty::Quantity(s)) => self.scale_vector(*s, v, op == BinaryOp::Div, span),
             _ => {
                 let d = self.error(
-                    "fprog::kind",
+                    code::KIND,
                     op_span,
                     format!("cannot apply `{}` to {} and {}", op.symbol(), a.ty, b.ty),
                 );
@@ -580,7 +565,7 @@ impl Ctx {
         match dims {
             Some(dims) => Val::of(Ty::Vector(dims)),
             None => {
-                self.error("fprog::unit", span, "this dimension's powers are too large");
+                self.error(code::UNIT, span, "this dimension's powers are too large");
                 Val::unknown()
             }
         }
@@ -588,13 +573,13 @@ impl Ctx {
 
     fn power(&mut self, a: &Val, lhs: &Expr, b: &Val, rhs: &Expr, span: Span) -> Val {
         let Ty::Quantity(base) = a.ty else {
-            self.error("fprog::kind", lhs.span, "`^` needs a quantity")
+            self.error(code::KIND, lhs.span, "`^` needs a quantity")
                 .label = format!("this is {}", a.ty);
             return Val::unknown();
         };
         if b.ty != Ty::Quantity(Dim::NONE) {
             self.error(
-                "fprog::unit",
+                code::UNIT,
                 rhs.span,
                 "an exponent must be a number without unit",
             )
@@ -604,7 +589,7 @@ impl Ctx {
         match b.konst {
             Some(k) if k.fract() == 0.0 && k.abs() <= 64.0 => {
                 let Some(d) = dim_pow(base, k as i64) else {
-                    self.error("fprog::unit", span, "this dimension's powers are too large");
+                    self.error(code::UNIT, span, "this dimension's powers are too large");
                     return Val::unknown();
                 };
                 let konst = a.konst.map(|x| x.powi(k as i32));
@@ -631,7 +616,7 @@ impl Ctx {
             }
             _ => {
                 let d = self.error(
-                    "fprog::unit",
+                    code::UNIT,
                     rhs.span,
                     format!(
                         "{} can only be raised to a constant whole power",
@@ -652,7 +637,7 @@ impl Ctx {
             Ty::Unknown => {}
             found => {
                 let d = self.error(
-                    "fprog::unit",
+                    code::UNIT,
                     arg.1,
                     format!("{message}: expected {}, found {found}", describe_dim(want)),
                 );
@@ -665,7 +650,7 @@ impl Ctx {
     /// Checks that a value is a truth value.
     pub fn want_bool(&mut self, v: &Val, span: Span, what: &str) {
         if !matches!(v.ty, Ty::Bool | Ty::Unknown) {
-            let d = self.error("fprog::kind", span, format!("{what} must be a truth value"));
+            let d = self.error(code::KIND, span, format!("{what} must be a truth value"));
             d.label = format!("this is {}", v.ty);
             if matches!(v.ty, Ty::Quantity(_)) {
                 d.help = Some("compare it, e.g. `force.z > 5 N`".into());

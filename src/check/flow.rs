@@ -6,6 +6,7 @@ use super::context::{Ctx, Item};
 use super::decls::example_of;
 use super::exprs::Val;
 use super::types::{describe_dim, Ty};
+use crate::diag::code;
 use crate::syntax::ast::{Block, Expr, Ident, Stmt, StmtKind};
 use crate::syntax::span::Span;
 use crate::units::Dim;
@@ -16,7 +17,7 @@ impl Ctx {
     pub(super) fn let_stmt(&mut self, name: &Ident, value: &Expr) {
         let v = self.expr(value);
         if v.ty == Ty::Nothing {
-            self.error("fprog::kind", value.span, "this gives no value")
+            self.error(code::KIND, value.span, "this gives no value")
                 .label = "no value".into();
         }
         let konst = if self.reassigned.contains(&name.name) {
@@ -83,7 +84,7 @@ impl Ctx {
                     end.span
                 };
                 let d = self.error(
-                    "fprog::unit",
+                    code::UNIT,
                     at,
                     "a `for` range counts in steps of 1: its bounds are plain numbers",
                 );
@@ -102,7 +103,7 @@ impl Ctx {
                 Ty::Unknown
             }
             _ => {
-                self.error("fprog::kind", start.span, "a `for` range runs over numbers")
+                self.error(code::KIND, start.span, "a `for` range runs over numbers")
                     .label = format!("this is {}", a.ty);
                 Ty::Unknown
             }
@@ -118,7 +119,7 @@ impl Ctx {
             } else {
                 "continue"
             };
-            let d = self.error("fprog::place", s.span, format!("`{word}` outside a loop"));
+            let d = self.error(code::PLACE, s.span, format!("`{word}` outside a loop"));
             d.label = "not in a `while`, `repeat` or `for`".into();
             if in_fn {
                 d.help = Some(
@@ -134,7 +135,7 @@ impl Ctx {
     pub(super) fn return_stmt(&mut self, span: Span, value: Option<&Expr>) {
         let v = value.map(|e| (self.expr(e), e.span));
         let Some(slot) = self.returns.last_mut() else {
-            self.error("fprog::place", span, "`return` outside a function")
+            self.error(code::PLACE, span, "`return` outside a function")
                 .label = "not in a function".into();
             return;
         };
@@ -155,7 +156,7 @@ impl Ctx {
                 } else if *first != ty && !ty.is_unknown() {
                     let (first, first_span) = (first.clone(), *first_span);
                     let d = self.error(
-                        "fprog::kind",
+                        code::KIND,
                         span,
                         format!("this function returns {ty} here but {first} elsewhere"),
                     );

@@ -9,6 +9,7 @@
 //! kept in [`Ctx::module_stmts`]. A module used again while it is still being
 //! checked is an import cycle, reported with the chain.
 
+use crate::diag::code;
 use std::path::{Path, PathBuf};
 
 use super::context::{Ctx, FileState, ModuleInfo};
@@ -91,7 +92,7 @@ impl Ctx {
                     self.modules[i..].iter().map(|m| m.name.clone()).collect();
                 chain.push(dotted.clone());
                 let d = self.error(
-                    "fprog::module",
+                    code::MODULE,
                     path_span,
                     format!("import cycle: {}", chain.join(" -> ")),
                 );
@@ -106,7 +107,7 @@ impl Ctx {
                 Ok(t) => t,
                 Err(e) => {
                     let d = self.error(
-                        "fprog::module",
+                        code::MODULE,
                         path_span,
                         format!("cannot read module `{dotted}`: {e}"),
                     );
@@ -219,7 +220,7 @@ impl Ctx {
         available: &[String],
     ) {
         let s = suggest(last, available.iter().map(String::as_str)).map(str::to_string);
-        let d = self.error("fprog::module", span, format!("no module `{dotted}`"));
+        let d = self.error(code::MODULE, span, format!("no module `{dotted}`"));
         d.label = format!("no file `{last}.fprog` {place}");
         d.help = Some(match (s, available.is_empty()) {
             (Some(s), _) => format!(

@@ -7,6 +7,7 @@ use super::context::{Active, Ctx, Item};
 use super::decls::{example_of, show};
 use super::exprs::Val;
 use super::types::{describe_dim, Ty};
+use crate::diag::code;
 use crate::diag::suggest;
 use crate::syntax::ast::{Block, Expr, Ident, MoveKind};
 use crate::syntax::span::Span;
@@ -48,7 +49,7 @@ impl Ctx {
             (_, Ty::Unknown | Ty::Frame) | (MoveKind::Ptp, Ty::Joints) => {}
             (MoveKind::Lin, Ty::Joints) => {
                 let d = self.error(
-                    "fprog::kind",
+                    code::KIND,
                     target.span,
                     "`move lin` needs a frame, found a joint vector",
                 );
@@ -62,7 +63,7 @@ impl Ctx {
                     "a frame"
                 };
                 let d = self.error(
-                    "fprog::kind",
+                    code::KIND,
                     target.span,
                     format!("a move target must be {want}, found {other}"),
                 );
@@ -78,7 +79,7 @@ impl Ctx {
         let v = self.expr(e);
         let Ty::Quantity(d) = v.ty else {
             if !v.ty.is_unknown() {
-                self.error("fprog::kind", e.span, format!("`{what}` takes a quantity"))
+                self.error(code::KIND, e.span, format!("`{what}` takes a quantity"))
                     .label = format!("this is {}", v.ty);
             }
             return;
@@ -86,7 +87,7 @@ impl Ctx {
         match kind {
             MoveKind::Lin if d != lin => {
                 let err = self.error(
-                    "fprog::unit",
+                    code::UNIT,
                     e.span,
                     format!(
                         "`{what}` of `move lin` expects {}, found {}",
@@ -99,7 +100,7 @@ impl Ctx {
             }
             MoveKind::Ptp if d != joint && !d.is_none() => {
                 let err = self.error(
-                    "fprog::unit",
+                    code::UNIT,
                     e.span,
                     format!("`{what}` of `move ptp` expects a fraction of the joints' maximum (a number in (0, 1]) or {}, found {}", describe_dim(joint), describe_dim(d)),
                 );
@@ -137,7 +138,7 @@ impl Ctx {
         if let (true, Some(x)) = (arm, v.konst) {
             if x > fastest {
                 let err = self.error(
-                    "fprog::limit",
+                    code::LIMIT,
                     e.span,
                     format!(
                         "a `{what}` of {} is beyond the fastest joint's limit, {}",
@@ -157,7 +158,7 @@ impl Ctx {
         if let Some(x) = v.konst {
             if !(x > 0.0 && x <= 1.0) {
                 let err = self.error(
-                    "fprog::range",
+                    code::RANGE,
                     e.span,
                     format!("a `{what}` fraction must be greater than 0 and at most 1"),
                 );
@@ -220,7 +221,7 @@ impl Ctx {
         );
         let decl = self.tasks[t].axes[i].declared.unwrap_or(self.tasks[t].span);
         let d = self.error(
-            "fprog::move",
+            code::MOVE,
             span,
             format!("`move ptp` while task `{name}` holds axis {axis} under {ctl} control"),
         );
@@ -247,7 +248,7 @@ impl Ctx {
             Some((Item::Sensor(i), decl)) => {
                 let kind = self.sensors[i].kind.name();
                 let d = self.error(
-                    "fprog::kind",
+                    code::KIND,
                     sensor.span,
                     format!(
                         "`{}` is a {kind} sensor; `zero` tares a force-torque sensor",
@@ -260,7 +261,7 @@ impl Ctx {
             }
             Some((item, decl)) => {
                 let d = self.error(
-                    "fprog::kind",
+                    code::KIND,
                     sensor.span,
                     format!(
                         "`{}` is a {}, not a sensor; `zero` tares a force-torque sensor",
@@ -287,7 +288,7 @@ impl Ctx {
                     .collect();
                 let s = suggest(&sensor.name, ft.iter().copied()).map(str::to_string);
                 let d = self.error(
-                    "fprog::name",
+                    code::NAME,
                     sensor.span,
                     format!("unknown sensor `{}`", sensor.name),
                 );

@@ -6,6 +6,7 @@
 use super::builtins::{self, Param, Signature, ValueRule};
 use super::context::{Ctx, Item, TaskRef, WorldInfo, WorldObjectInfo};
 use super::types::Ty;
+use crate::diag::code;
 use crate::diag::suggest;
 use crate::syntax::ast::{Expr, Ident};
 use crate::syntax::span::Span;
@@ -29,7 +30,7 @@ impl Ctx {
             [_, _, _] => self.assign_param(target, value, span),
             _ => {
                 self.expr(value);
-                self.error("fprog::assign", span, "this place cannot be assigned")
+                self.error(code::ASSIGN, span, "this place cannot be assigned")
                     .label = "not assignable".into();
             }
         }
@@ -48,7 +49,7 @@ impl Ctx {
                 let tasks = matches!((&ty, &v.ty), (Ty::Task(_), Ty::Task(_)));
                 if ty != v.ty && !ty.is_unknown() && !v.ty.is_unknown() && !tasks {
                     let d = self.error(
-                        "fprog::unit",
+                        code::UNIT,
                         value.span,
                         format!("`{}` holds {ty}, but this is {}", var.name, v.ty),
                     );
@@ -62,7 +63,7 @@ impl Ctx {
             }
             item => {
                 let d = self.error(
-                    "fprog::assign",
+                    code::ASSIGN,
                     var.span,
                     format!("`{}` is a {} and cannot be assigned", var.name, item.word()),
                 );
@@ -77,7 +78,7 @@ impl Ctx {
     fn assign_undeclared(&mut self, var: &Ident) {
         if builtins::builtin_values().any(|n| n == var.name) {
             let d = self.error(
-                "fprog::assign",
+                code::ASSIGN,
                 var.span,
                 format!("`{}` is built in and cannot be assigned", var.name),
             );
@@ -91,7 +92,7 @@ impl Ctx {
         } else {
             let s = suggest(&var.name, self.visible_names()).map(str::to_string);
             let d = self.error(
-                "fprog::assign",
+                code::ASSIGN,
                 var.span,
                 format!("assignment to undeclared variable `{}`", var.name),
             );
@@ -116,7 +117,7 @@ impl Ctx {
         let what = match self.lookup(&root.name).map(|b| b.item.clone()) {
             Some(Item::Task(_) | Item::Var(Ty::Task(_))) => {
                 let d = self.error(
-                    "fprog::assign",
+                    code::ASSIGN,
                     span,
                     "a task axis is given a controller with `switch`",
                 );
@@ -131,7 +132,7 @@ impl Ctx {
                 return;
             }
         };
-        let d = self.error("fprog::assign", span, format!("{what} cannot be assigned"));
+        let d = self.error(code::ASSIGN, span, format!("{what} cannot be assigned"));
         d.label = format!("`{}.{}` is read only", root.name, field.name);
     }
 
@@ -147,7 +148,7 @@ impl Ctx {
                 None => self.unknown_task(root),
                 Some((word, decl)) => {
                     let d = self.error(
-                        "fprog::assign",
+                        code::ASSIGN,
                         span,
                         format!("`{}` is a {word}; only a task's or the world's parameters can be assigned", root.name),
                     );
@@ -201,7 +202,7 @@ impl Ctx {
                     .map(|p| p.name)
                     .collect();
                 let d = self.error(
-                    "fprog::assign",
+                    code::ASSIGN,
                     field.span,
                     format!(
                         "`{}.{}` cannot be assigned while the program runs",
@@ -230,7 +231,7 @@ impl Ctx {
                 } => Some(if rot { rotational } else { translational }),
                 _ => {
                     let d = self.error(
-                        "fprog::kind",
+                        code::KIND,
                         path[2].span,
                         format!("`{}` is not a quantity and cannot be read", param.name),
                     );
@@ -279,7 +280,7 @@ impl Ctx {
         };
         if assign && !param.assignable {
             let d = self.error(
-                "fprog::assign",
+                code::ASSIGN,
                 name.span,
                 format!("`{}` cannot be changed while the program runs", param.name),
             );
@@ -303,7 +304,7 @@ impl Ctx {
         }
         let declared = self.tasks[t].axes[a].declared;
         let d = self.error(
-            "fprog::setpoint",
+            code::SETPOINT,
             name.span,
             format!(
                 "`{}.{}` is under `{}` control, which has no set point",
@@ -338,7 +339,7 @@ impl Ctx {
         }
         let s = suggest(&name.name, names.iter().copied());
         let d = self.error(
-            "fprog::param",
+            code::PARAM,
             name.span,
             format!(
                 "`{}` control of `{}.{}` has no parameter `{}`",
@@ -365,7 +366,7 @@ impl Ctx {
             return None;
         }
         let Some(world) = self.world.clone() else {
-            let d = self.error("fprog::world", root.span, "the program has no world");
+            let d = self.error(code::WORLD, root.span, "the program has no world");
             d.label = "no world declared".into();
             d.help = Some(
                 "declare it: `world { spring(axis: z, at: 0 mm, stiffness: 1000 N/m) }`".into(),
@@ -404,7 +405,7 @@ impl Ctx {
             .collect();
         let s = suggest(&middle.name, names.iter().copied());
         let d = self.error(
-            "fprog::world",
+            code::WORLD,
             middle.span,
             format!("the world has no object `{}`", middle.name),
         );
@@ -434,7 +435,7 @@ impl Ctx {
             1 => Some(unnamed[0].clone()),
             0 => {
                 let d = self.error(
-                    "fprog::world",
+                    code::WORLD,
                     middle.span,
                     format!("the world has no unnamed {}", middle.name),
                 );
@@ -445,7 +446,7 @@ impl Ctx {
             _ => {
                 let spans: Vec<Span> = unnamed.iter().map(|o| o.span).collect();
                 let d = self.error(
-                    "fprog::world",
+                    code::WORLD,
                     middle.span,
                     format!("the world has several unnamed {}s: which one?", middle.name),
                 );
@@ -475,7 +476,7 @@ impl Ctx {
             let names: Vec<&str> = sig.params.iter().map(|p| p.name).collect();
             let s = suggest(&name.name, names.iter().copied());
             let d = self.error(
-                "fprog::param",
+                code::PARAM,
                 name.span,
                 format!("a {} has no parameter `{}`", sig.name, name.name),
             );
@@ -488,7 +489,7 @@ impl Ctx {
         };
         if assign && !param.assignable {
             let d = self.error(
-                "fprog::assign",
+                code::ASSIGN,
                 name.span,
                 format!(
                     "the `{}` of a {} cannot be changed while the program runs",

@@ -2,6 +2,7 @@
 //! motions, waits, `with`, `switch`, and user functions (checked at each
 //! call with the arguments' kinds, memoised). Assignments are in `places`.
 
+use crate::diag::code;
 use std::mem;
 
 use super::builtins::{self, Signature};
@@ -56,7 +57,7 @@ impl Ctx {
     fn top_only(&mut self, s: &Stmt, top: bool, what: &str) -> bool {
         if !top || !self.locals.is_empty() {
             let d = self.error(
-                "fprog::place",
+                code::PLACE,
                 s.span,
                 format!("{what} is declared at the top level of a file only"),
             );
@@ -70,7 +71,7 @@ impl Ctx {
     fn module_forbids(&mut self, s: &Stmt, what: &str) -> bool {
         if self.file.in_module && self.returns.is_empty() && self.locals.is_empty() {
             let d = self.error(
-                "fprog::module",
+                code::MODULE,
                 s.span,
                 format!("a module cannot contain {what}"),
             );
@@ -255,7 +256,7 @@ impl Ctx {
     fn want_kind(&mut self, v: &Val, span: Span, want: Ty, what: &str) {
         if v.ty != want && !v.ty.is_unknown() {
             let d = self.error(
-                "fprog::kind",
+                code::KIND,
                 span,
                 format!("{what} needs {want}, found {}", v.ty),
             );
@@ -269,14 +270,14 @@ impl Ctx {
     fn robot_decl(&mut self, call: &Call, span: Span) {
         if let Some(first) = &self.robot {
             let first = first.span;
-            let d = self.error("fprog::robot", span, "a program declares exactly one robot");
+            let d = self.error(code::ROBOT, span, "a program declares exactly one robot");
             d.label = "second robot".into();
             d.related.push((first, "first robot declared here".into()));
             return;
         }
         if let Some(user) = self.first_robot_user {
             let d = self.error(
-                "fprog::robot",
+                code::ROBOT,
                 span,
                 "the robot must be declared before sensors, the world, tasks and motions",
             );
@@ -333,7 +334,7 @@ impl Ctx {
         let names: Vec<&str> = table.iter().map(|s| s.name).collect();
         let s = suggest(&callee.name, names.iter().copied());
         let d = self.error(
-            "fprog::name",
+            code::NAME,
             callee.span,
             format!("unknown {what} `{}`", callee.name),
         );
@@ -390,7 +391,7 @@ impl Ctx {
             for g in given.iter().filter(|g| g.param.name.starts_with("tool_")) {
                 self.push(
                     crate::diag::Diag::warning(
-                        "fprog::no_effect",
+                        code::NO_EFFECT,
                         g.span,
                         format!(
                             "`{}`: no gravity acts on the decoupled robot's sensor",
@@ -414,7 +415,7 @@ impl Ctx {
                 if p > 0.0 && p < cycle {
                     let robot_span = self.robot.as_ref().map(|r| r.span);
                     let d = self.error(
-                        "fprog::range",
+                        code::RANGE,
                         period.value_span,
                         "a sensor's period must be at least the control cycle",
                     );
@@ -434,7 +435,7 @@ impl Ctx {
             let max = crate::spec::MAX_SENSOR_DELAY;
             if let Some(x) = g.val.konst.filter(|x| *x > max) {
                 let d = self.error(
-                    "fprog::range",
+                    code::RANGE,
                     g.value_span,
                     format!(
                         "a sensor's dead time must be at most {}",
@@ -456,7 +457,7 @@ impl Ctx {
             .map(|s| s.span)
         {
             let d = self.error(
-                "fprog::sensor",
+                code::SENSOR,
                 call.callee.span,
                 "only one force-torque sensor can be simulated",
             );
@@ -474,11 +475,7 @@ impl Ctx {
         };
         if let Some(w) = &self.world {
             let first = w.span;
-            let d = self.error(
-                "fprog::world",
-                span,
-                "a program has at most one world block",
-            );
+            let d = self.error(code::WORLD, span, "a program has at most one world block");
             d.label = "second world".into();
             d.related.push((first, "first world here".into()));
             d.help = Some("put every object into one `world { }`".into());
@@ -486,7 +483,7 @@ impl Ctx {
         }
         if self.robot.is_none() {
             let d = self.error(
-                "fprog::world",
+                code::WORLD,
                 span,
                 "a world needs a robot declared before it",
             );
@@ -543,7 +540,7 @@ impl Ctx {
             {
                 let first = first.span;
                 let d = self.error(
-                    "fprog::redeclared",
+                    code::REDECLARED,
                     n.span,
                     format!("world object `{}` is declared twice", n.name),
                 );
@@ -582,7 +579,7 @@ impl Ctx {
             };
             if let Some(first) = info.axes[i].declared {
                 let d = self.error(
-                    "fprog::axis",
+                    code::AXIS,
                     a.axis.span,
                     format!("axis `{}` is given two controllers", a.axis.name),
                 );
@@ -607,7 +604,7 @@ impl Ctx {
         for (i, p) in params.iter().enumerate() {
             if let Some(first) = params[..i].iter().find(|q| q.name == p.name) {
                 let d = self.error(
-                    "fprog::redeclared",
+                    code::REDECLARED,
                     p.span,
                     format!("parameter `{}` is named twice", p.name),
                 );
@@ -640,16 +637,12 @@ impl Ctx {
         let mut tys = Vec::new();
         for arg in &call.args {
             if let Some(n) = &arg.name {
-                let d = self.error(
-                    "fprog::arg",
-                    n.span,
-                    "functions take unnamed arguments only",
-                );
+                let d = self.error(code::ARG, n.span, "functions take unnamed arguments only");
                 d.label = "named".into();
             }
             let v = self.expr(&arg.value);
             if v.ty == Ty::Nothing {
-                self.error("fprog::kind", arg.value.span, "this gives no value")
+                self.error(code::KIND, arg.value.span, "this gives no value")
                     .label = "no value".into();
             }
             tys.push(v.ty);
@@ -659,7 +652,7 @@ impl Ctx {
             let (n, decl, fname) = (info.params.len(), info.name.span, info.name.name.clone());
             let names: Vec<String> = info.params.iter().map(|p| p.name.clone()).collect();
             let d = self.error(
-                "fprog::arity",
+                code::ARITY,
                 call.span,
                 format!(
                     "`{fname}` takes {}, given {}",
@@ -728,7 +721,7 @@ impl Ctx {
             TaskRef::Unknown => Active::Unknown,
             TaskRef::Other(item, decl) => {
                 let d = self.error(
-                    "fprog::kind",
+                    code::KIND,
                     task.span,
                     format!("`{}` is a {}, not a task", task.name, item.word()),
                 );
@@ -742,7 +735,7 @@ impl Ctx {
             }
         };
         if let Some(outer) = self.active_with {
-            let d = self.error("fprog::with", span, "a task is already active");
+            let d = self.error(code::WITH, span, "a task is already active");
             d.label = "nested `with`".into();
             d.related.push((outer, "this `with` is active here".into()));
             d.help = Some("leave the outer `with` first; one task is active at a time".into());
@@ -767,7 +760,7 @@ impl Ctx {
 
     fn module_forbids_span(&mut self, span: Span) -> bool {
         if self.file.in_module && self.returns.is_empty() && self.locals.is_empty() {
-            let d = self.error("fprog::module", span, "a module cannot contain `with`");
+            let d = self.error(code::MODULE, span, "a module cannot contain `with`");
             d.label = "not allowed in a module".into();
             return true;
         }
@@ -786,7 +779,7 @@ impl Ctx {
         let names: Vec<String> = self.tasks.iter().map(|t| t.name.clone()).collect();
         let s = suggest(&task.name, names.iter().map(String::as_str)).map(str::to_string);
         let d = self.error(
-            "fprog::name",
+            code::NAME,
             task.span,
             format!("unknown task `{}`", task.name),
         );
@@ -804,7 +797,7 @@ impl Ctx {
             TaskRef::Unknown => return None,
             TaskRef::Other(item, _) => {
                 self.error(
-                    "fprog::kind",
+                    code::KIND,
                     task.span,
                     format!("`{}` is a {}, not a task", task.name, item.word()),
                 )

@@ -1,6 +1,7 @@
 //! Expression evaluation: arithmetic with units, comparisons, built-in
 //! functions, frames, and the readings of the robot's sensors.
 
+use crate::diag::code;
 use std::rc::Rc;
 
 use nalgebra::Vector3;
@@ -382,7 +383,7 @@ impl Interpreter<'_> {
         Err(Stop::Error(Box::new(
             crate::diag::Diag::error(
                 crate::diag::Kind::Runtime,
-                "fprog::assert",
+                code::ASSERT,
                 call.args[0].value.span,
                 format!("{message} (at t = {:.3} s)", self.time()),
             )

@@ -6,6 +6,7 @@ use super::setup::{axis_index, set_param, TaskDecl};
 use super::value::{Anchor, Frame, Value};
 use super::{Exec, FnDef, Interpreter, Jump, Stop};
 use crate::control::{ControllerSpec, AXES};
+use crate::diag::code;
 use crate::diag::{Diag, Kind};
 use crate::spec::world::Shape;
 use crate::syntax::ast::{Block, Expr, Ident, Stmt, StmtKind, WorldObject};
@@ -406,7 +407,7 @@ impl Interpreter<'_> {
                     let message = format!("axis {}: {}", AXES[i], crate::units::ParamMessage(&e));
                     match decl.controller_spans[i] {
                         Some(at) => Stop::Error(Box::new(
-                            Diag::error(Kind::Runtime, "fprog::runtime", at, message)
+                            Diag::error(Kind::Runtime, code::RUNTIME, at, message)
                                 .with_related(span, format!("task `{}` activated here", decl.name)),
                         )),
                         None => Stop::error(span, message),

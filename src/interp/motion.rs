@@ -2,6 +2,7 @@
 //! `wait until`, and the one place where a control cycle is run and
 //! observed.
 
+use crate::diag::code;
 use nalgebra::{Isometry3, Translation3};
 
 use super::planner::{Motion, Path, Profile, DEFAULT_ACCEL, DEFAULT_SPEED, ROT_ACCEL, ROT_SPEED};
@@ -200,7 +201,7 @@ impl Interpreter<'_> {
             Fault::BadIncrement => (format!("axis {name}{task} faulted at t = {t:.3} s: the control law computed no number"), "its gains overflow: lower `kp`, `kd`, `k_rel` or `stiffness`"),
         };
         Stop::Error(Box::new(
-            Diag::error(Kind::Runtime, "fprog::fault", span, message)
+            Diag::error(Kind::Runtime, code::FAULT, span, message)
                 .with_label("the robot was halted here")
                 .with_help(help),
         ))
@@ -223,7 +224,7 @@ impl Interpreter<'_> {
         Stop::Error(Box::new(
             Diag::error(
                 Kind::Runtime,
-                "fprog::fault",
+                code::FAULT,
                 span,
                 format!("the force sensor saturated at t = {t:.3} s{task}: a reading reached its range{range}, so the force control no longer sees the force"),
             )
@@ -298,7 +299,7 @@ impl Interpreter<'_> {
                     return Err(Stop::Error(Box::new(
                         Diag::error(
                             Kind::Runtime,
-                            "fprog::timeout",
+                            code::TIMEOUT,
                             span,
                             format!(
                                 "timed out after {} at t = {:.3} s",
@@ -323,7 +324,7 @@ impl Interpreter<'_> {
         Stop::Error(Box::new(
             Diag::error(
                 Kind::Runtime,
-                "fprog::max_wait",
+                code::MAX_WAIT,
                 span,
                 format!(
                     "waited {} at t = {:.3} s without a `timeout`: the robot's `max_wait`",

@@ -12,6 +12,7 @@
 //! a loop then has at most [`MAX_PASSES_WITHOUT_ROBOT`] passes.
 
 use super::{Exec, Interpreter, Stop};
+use crate::diag::code;
 use crate::diag::{Diag, Kind};
 use crate::syntax::span::Span;
 use crate::units::{Dim, Quantity};
@@ -87,7 +88,7 @@ impl Interpreter<'_> {
         Stop::Error(Box::new(
             Diag::error(
                 Kind::Runtime,
-                "fprog::max_wait",
+                code::MAX_WAIT,
                 span,
                 format!(
                     "the loop `{text}` waited {} at t = {:.3} s with passes that let no time pass: the robot's `max_wait`",

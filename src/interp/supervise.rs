@@ -2,6 +2,7 @@
 //! an alarm becomes a diagnostic that says what happened, where and when;
 //! a tolerated dropout and an injected fault become events of the trace.
 
+use crate::diag::code;
 use crate::runtime::supervise::{Alarm, Note};
 
 impl super::Interpreter<'_> {
@@ -43,7 +44,7 @@ impl super::Interpreter<'_> {
             Alarm::Oscillation { axis, reversals, duration } => self.oscillation_text(axis, reversals, duration),
         };
         super::Stop::Error(Box::new(
-            crate::diag::Diag::error(crate::diag::Kind::Runtime, "fprog::fault", span, message)
+            crate::diag::Diag::error(crate::diag::Kind::Runtime, code::FAULT, span, message)
                 .with_label("the robot was halted here")
                 .with_help(help),
         ))

@@ -16,6 +16,7 @@
 
 use super::{Exec, Interpreter, Stop};
 use crate::control::Six;
+use crate::diag::code;
 use crate::diag::{Diag, Kind};
 use crate::syntax::ast::{Expr, Ident};
 use crate::syntax::span::Span;
@@ -181,7 +182,7 @@ fn in_contact(
         sensor.name
     );
     Stop::Error(Box::new(
-        Diag::error(Kind::Runtime, "fprog::zero", span, message)
+        Diag::error(Kind::Runtime, code::ZERO, span, message)
             .with_label("refused here; the robot was halted")
             .with_help(help),
     ))

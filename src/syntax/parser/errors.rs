@@ -8,6 +8,7 @@
 //! other constructors here build the token-level diagnostics shared by the
 //! lexical pass and the lowering, so both report a problem identically.
 
+use crate::diag::code;
 use pest::error::{Error, ErrorVariant, InputLocation};
 
 use super::grammar::Rule;
@@ -17,7 +18,7 @@ use crate::syntax::span::{FileId, Span};
 use crate::units::unit_names;
 
 /// The code of every parse diagnostic.
-pub(super) const CODE: &str = "fprog::parse";
+pub(super) const CODE: crate::diag::Code = code::PARSE;
 
 /// Words that begin a statement, for "did you mean" on a misspelt one.
 const STATEMENT_WORDS: &[&str] = &[
