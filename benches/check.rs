@@ -2,6 +2,12 @@
 //! realistic block (frames, a task, a function, motions, a `with`) repeated
 //! with fresh names. The contract is < 100 ms per run.
 //!
+//! Also: the fuzz targets' entry functions (`fprog::fuzzing::{parse,
+//! check}`) over their seed corpus (`programs/`, `programs/examples/`,
+//! `stdlib/`) and over mutants of it as libFuzzer makes them (bytes and
+//! dictionary words inserted, deleted, copied, cuts), most of which fail
+//! to parse: the error paths (recovery, diagnostics) with the rest.
+//!
 //! Also: running straight-line programs of 2,500, 5,000 and 10,000
 //! `wait 2 ms` statements, whose time must grow linearly with their length
 //! (each statement's trace event once searched its line from the start of
@@ -104,5 +110,72 @@ fn bench_run(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench, bench_run);
+/// The fuzz targets' seed corpus, as the fuzzer is started with it.
+fn seeds() -> Vec<Vec<u8>> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut out = Vec::new();
+    for dir in ["programs", "programs/examples", "stdlib"] {
+        let mut files: Vec<_> = std::fs::read_dir(root.join(dir))
+            .expect("the seed directory")
+            .map(|e| e.expect("an entry").path())
+            .filter(|p| p.extension().is_some_and(|x| x == "fprog"))
+            .collect();
+        files.sort();
+        out.extend(files.iter().map(|f| std::fs::read(f).expect("a seed")));
+    }
+    out
+}
+
+/// Words a mutation inserts (a few of `fuzz/fprog.dict`, brackets, a
+/// comment start).
+const WORDS: &[&str] = &[
+    "{", "}", "(", ")", "\n", "move", "task", "with", "=", ".", ",", ":", "mm", "N", "1", "\"",
+    "/*", "//", "wait", "if", "else", "let", "fn", "world", "robot", "0.5e9", "*", "-",
+];
+
+/// `seed` after one to six random edits of the kinds libFuzzer makes; ASCII
+/// only, so that the text stays UTF-8 as the targets require.
+fn mutant(seed: &[u8], rng: &mut impl rand::Rng) -> Vec<u8> {
+    let mut v = seed.to_vec();
+    for _ in 0..rng.random_range(1..=6) {
+        let at = rng.random_range(0..=v.len());
+        let rest = v.len() - at;
+        match rng.random_range(0..5) {
+            0 => drop(v.drain(at..at + rng.random_range(0..=16).min(rest))),
+            1 if rest > 0 => v[at] = rng.random_range(b' '..=b'~'),
+            2 => drop(v.splice(at..at, WORDS[rng.random_range(0..WORDS.len())].bytes())),
+            3 => {
+                let from = rng.random_range(0..=v.len());
+                let len = rng.random_range(0..=64).min(v.len() - from);
+                let chunk = v[from..from + len].to_vec();
+                drop(v.splice(at..at, chunk));
+            }
+            _ => v.truncate(at),
+        }
+    }
+    v
+}
+
+fn bench_fuzz(c: &mut Criterion) {
+    use rand::SeedableRng;
+    let seeds = seeds();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(14);
+    let mutants: Vec<Vec<u8>> = seeds
+        .iter()
+        .flat_map(|s| (0..20).map(|_| mutant(s, &mut rng)).collect::<Vec<_>>())
+        .collect();
+    let mut group = c.benchmark_group("fuzz targets");
+    for (name, inputs) in [("seeds", &seeds), ("mutants", &mutants)] {
+        group.throughput(criterion::Throughput::Elements(inputs.len() as u64));
+        group.bench_function(format!("parse {name}"), |b| {
+            b.iter(|| inputs.iter().for_each(|i| fprog::fuzzing::parse(i)))
+        });
+        group.bench_function(format!("check {name}"), |b| {
+            b.iter(|| inputs.iter().for_each(|i| fprog::fuzzing::check(i)))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench, bench_run, bench_fuzz);
 criterion_main!(benches);
