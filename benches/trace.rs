@@ -2,8 +2,12 @@
 //! (one AxesRecord and one JointsRecord), the CDR encoding, and the writer
 //! thread's throughput end to end (encode, compress, write), per compression,
 //! and the file writers alone: the `mcap` crate's against fprog's chunk writer.
+//! `compression/` compares the chunk compressions on axes + joints + wrench
+//! cycles and prints the file's bytes per cycle for each; `program/` records
+//! whole programs with each of them too.
 //!
-//! Run: `cargo bench --bench trace`.
+//! Run: `cargo bench --bench trace` (the comparison of the default's choice:
+//! `cargo bench --bench trace -- 'compression/|program/'`).
 
 use std::sync::mpsc::sync_channel;
 use std::time::{Duration, Instant};
@@ -12,6 +16,18 @@ use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criteri
 use fprog::trace::channels::{encode_axes, encode_joints};
 use fprog::trace::writer::ChunkedWriter;
 use fprog::trace::{synthetic, Compression, OnFull, Recorder, RecorderOptions};
+
+/// The compressions compared for the recorder's default: zstd around its
+/// former default -3, lz4 at its default fast mode and its accelerations.
+const COMPRESSIONS: [(&str, Compression); 7] = [
+    ("zstd -3", Compression::Zstd(-3)),
+    ("zstd 1", Compression::Zstd(1)),
+    ("zstd 3", Compression::Zstd(3)),
+    ("lz4 0", Compression::Lz4(0)),
+    ("lz4 -1", Compression::Lz4(-1)),
+    ("lz4 -4", Compression::Lz4(-4)),
+    ("lz4 -8", Compression::Lz4(-8)),
+];
 
 fn temp(name: &str) -> std::path::PathBuf {
     std::env::temp_dir().join(format!("fprog-bench-{}-{name}", std::process::id()))
@@ -115,6 +131,66 @@ fn writer(c: &mut Criterion) {
     group.finish();
 }
 
+/// Records `records` (a cycle each, with its wrench) with `compression`
+/// through a waiting queue and finishes: returns the file's bytes.
+fn record_cycles(
+    records: &[(
+        fprog::trace::AxesRecord,
+        fprog::trace::JointsRecord,
+        fprog::trace::WrenchRecord,
+    )],
+    compression: Compression,
+) -> u64 {
+    let options = RecorderOptions {
+        on_full: OnFull::Wait,
+        compression,
+        ..RecorderOptions::default()
+    };
+    let mut recorder =
+        Recorder::create_with(&temp("compression.mcap"), &synthetic::metadata(), options)
+            .expect("create");
+    for (a, j, w) in records {
+        recorder.cycle(a, j, Some(w)).expect("cycle");
+    }
+    let cycles = records.len() as u64;
+    recorder
+        .finish(&synthetic::final_state(cycles))
+        .expect("finish")
+        .bytes
+}
+
+/// The writer thread end to end per compression, on cycles of axes, joints
+/// and a wrench each; prints each file's bytes per cycle once.
+fn compression(c: &mut Criterion) {
+    let cycles = 20_000u64;
+    let records: Vec<_> = (0..cycles)
+        .map(|k| {
+            (
+                synthetic::axes_at(k),
+                synthetic::joints_at(k),
+                synthetic::wrench_at(k),
+            )
+        })
+        .collect();
+    let mut group = c.benchmark_group("compression");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(cycles));
+    for (name, compression) in COMPRESSIONS
+        .into_iter()
+        .chain([("none", Compression::None)])
+    {
+        let bytes = record_cycles(&records, compression);
+        println!(
+            "compression/{name}: {bytes} bytes, {:.1} bytes per cycle",
+            bytes as f64 / cycles as f64
+        );
+        group.bench_with_input(BenchmarkId::new("cycles", name), &compression, |b, &c| {
+            b.iter(|| black_box(record_cycles(&records, c)))
+        });
+    }
+    group.finish();
+}
+
 /// Encoding and writing `cycles` cycles on this thread, without the queue:
 /// the `mcap` crate's writer against fprog's chunk writer, same messages.
 fn file_writers(c: &mut Criterion) {
@@ -205,9 +281,32 @@ fn file_writers(c: &mut Criterion) {
     group.finish();
 }
 
+/// Runs `checked` as `fprog run --trace` does (recorder start, every cycle,
+/// finish) with `compression`; returns the file's bytes.
+fn run_traced(checked: &fprog::check::Checked, file: &str, compression: Compression) -> u64 {
+    let run = fprog::run::RunOptions::default();
+    let meta = fprog::trace::Metadata::new(file, "", 1);
+    let recorder_options = RecorderOptions {
+        on_full: OnFull::Wait,
+        compression,
+        ..RecorderOptions::default()
+    };
+    let mut recorder =
+        Recorder::create_with(&temp("program.mcap"), &meta, recorder_options).expect("recorder");
+    let outcome =
+        fprog::run::run_checked(checked, &run, &mut recorder, &mut std::io::sink()).expect("runs");
+    let state = fprog::trace::FinalState {
+        t: outcome.time,
+        p_act: [0.0; 6],
+        outcome: fprog::trace::Outcome::Ok,
+    };
+    recorder.finish(&state).expect("finish").bytes
+}
+
 /// Whole programs as `fprog run` runs them, once without a trace and once
-/// recording one (recorder start, every cycle, finish): the cost of recording
-/// is the ratio of the two.
+/// recording one (recorder start, every cycle, finish) with the default
+/// compression, then with each of [`COMPRESSIONS`]: the cost of recording
+/// is the ratio to the untraced run.
 fn programs(c: &mut Criterion) {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let options = fprog::check::Options::default();
@@ -219,6 +318,10 @@ fn programs(c: &mut Criterion) {
             "switch_over (decoupled, 1.7 s)",
             "programs/examples/switch_over.fprog",
         ),
+        (
+            "six_axis (decoupled, 120 s)",
+            "benches/peers/six_axis.fprog",
+        ),
     ] {
         let checked = fprog::check::check_path(&root.join(file), &options).expect("checks");
         let run = fprog::run::RunOptions::default();
@@ -229,30 +332,28 @@ fn programs(c: &mut Criterion) {
                     .expect("runs")
             })
         });
+        let default = RecorderOptions::default().compression;
         group.bench_function(BenchmarkId::new(name, "trace"), |b| {
-            b.iter(|| {
-                let meta = fprog::trace::Metadata::new(file, "", 1);
-                let recorder_options = RecorderOptions {
-                    on_full: OnFull::Wait,
-                    ..RecorderOptions::default()
-                };
-                let mut recorder =
-                    Recorder::create_with(&temp("program.mcap"), &meta, recorder_options)
-                        .expect("recorder");
-                let outcome =
-                    fprog::run::run_checked(&checked, &run, &mut recorder, &mut std::io::sink())
-                        .expect("runs");
-                let state = fprog::trace::FinalState {
-                    t: outcome.time,
-                    p_act: [0.0; 6],
-                    outcome: fprog::trace::Outcome::Ok,
-                };
-                black_box(recorder.finish(&state).expect("finish").bytes)
-            })
+            b.iter(|| black_box(run_traced(&checked, file, default)))
         });
+        for (label, compression) in COMPRESSIONS {
+            let bytes = run_traced(&checked, file, compression);
+            println!("program/{name}/trace {label}: {bytes} bytes");
+            group.bench_function(BenchmarkId::new(name, format!("trace {label}")), |b| {
+                b.iter(|| black_box(run_traced(&checked, file, compression)))
+            });
+        }
     }
     group.finish();
 }
 
-criterion_group!(benches, push, encode, writer, file_writers, programs);
+criterion_group!(
+    benches,
+    push,
+    encode,
+    writer,
+    compression,
+    file_writers,
+    programs
+);
 criterion_main!(benches);

@@ -65,9 +65,10 @@ pub struct RecorderOptions {
     /// full.
     pub chunk_size: u64,
     /// Chunk compression and its level. The default, zstd's fast mode -3,
-    /// compresses a run's CDR messages about 2.7 to 1 at a third less writer
-    /// time than level 1 (`cargo bench --bench trace -- writer/`); golden
-    /// files use zstd 19.
+    /// compresses a run's CDR messages about 2.5 to 1 at less writer time
+    /// than zstd 1 or 3, and at no more than lz4 at any level, whose files
+    /// are 7 to 18 % larger (`cargo bench --bench trace -- compression/`,
+    /// docs/performance.md); golden files use zstd 19.
     pub compression: Compression,
     /// What a push does on a full queue (default [`OnFull::Error`]).
     pub on_full: OnFull,

@@ -35,8 +35,10 @@ use mcap::records::{self, op};
 pub enum Compression {
     /// zstd at a level (negative levels are zstd's fast modes).
     Zstd(i32),
-    /// lz4 frames at a level.
-    Lz4(u32),
+    /// lz4 frames at a level: 0 (as 1 and 2) is lz4's default fast mode,
+    /// a negative level -N its acceleration (`lz4 --fast=N`), 3 and above
+    /// its slow high-compression modes.
+    Lz4(i32),
     /// Stored uncompressed.
     None,
 }
@@ -100,6 +102,24 @@ where
 {
     out.clear();
     value.write_le(&mut Cursor::new(out)).map_err(binrw_error)
+}
+
+/// `raw` as one lz4 frame at `level`, appended to `out` (cleared first).
+fn lz4_frame(raw: &[u8], level: i32, mut out: Vec<u8>) -> io::Result<Vec<u8>> {
+    out.clear();
+    // The crate takes the level as `u32`; liblz4 reads the same field as
+    // `int`, so a negative level passes through as its two's-complement
+    // bits. No frame checksum: the chunk's uncompressed CRC-32 already
+    // covers the data.
+    let mut encoder = lz4::EncoderBuilder::new()
+        .level(level as u32)
+        .checksum(lz4::liblz4::ContentChecksum::NoChecksum)
+        .block_checksum(lz4::liblz4::BlockChecksum::NoBlockChecksum)
+        .build(out)?;
+    encoder.write_all(raw)?;
+    let (out, result) = encoder.finish();
+    result?;
+    Ok(out)
 }
 
 impl<W: Write> ChunkedWriter<W> {
@@ -289,14 +309,7 @@ impl<W: Write> ChunkedWriter<W> {
                 &self.compressed
             }
             Compression::Lz4(level) => {
-                let mut encoder = lz4::EncoderBuilder::new()
-                    .level(level)
-                    .block_checksum(lz4::liblz4::BlockChecksum::NoBlockChecksum)
-                    .build(std::mem::take(&mut self.compressed))?;
-                encoder.write_all(raw)?;
-                let (buffer, result) = encoder.finish();
-                result?;
-                self.compressed = buffer;
+                self.compressed = lz4_frame(raw, level, std::mem::take(&mut self.compressed))?;
                 &self.compressed
             }
         };

@@ -54,6 +54,27 @@ fn python_mcap_reads_a_trace_with_stock_decoding() {
     assert!(stdout.contains("/fprog/axes 1200"), "{stdout}");
 }
 
+/// lz4 chunks (the recorder's alternative to its zstd default) as the
+/// official reader decompresses them, with the `lz4` package.
+#[test]
+fn python_mcap_reads_lz4_chunks() {
+    let Some(python) = python() else { return };
+    let path = temp("contract-lz4.mcap");
+    let options = RecorderOptions {
+        compression: trace::Compression::Lz4(-4),
+        ..RecorderOptions::default()
+    };
+    trace::write_trace(&synthetic::trace(1200), &path, options).expect("write");
+    let out = run_contract(&python, &path);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "contract check failed:\n{stdout}{stderr}"
+    );
+    assert!(stdout.contains("/fprog/axes 1200"), "{stdout}");
+}
+
 #[test]
 fn python_contract_check_can_fail() {
     let Some(python) = python() else { return };

@@ -79,6 +79,7 @@ fn summary_and_indexes_agree_with_the_data() {
     for compression in [
         trace::Compression::Zstd(-3),
         trace::Compression::Lz4(0),
+        trace::Compression::Lz4(-4),
         trace::Compression::None,
     ] {
         let path = temp(&format!("indexed-{compression:?}.mcap"));
