@@ -118,6 +118,8 @@ fn summary_and_indexes_agree_with_the_data() {
             }
         }
         assert_eq!(through_index, st.message_count);
+        let read = trace::read(&path).expect("fprog's reader reads it");
+        assert_eq!(read.axes.len() as u64, cycles, "{compression:?}");
         let names: Vec<&str> = summary
             .metadata_indexes
             .iter()
