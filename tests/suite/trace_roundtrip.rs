@@ -79,6 +79,7 @@ fn summary_and_indexes_agree_with_the_data() {
     for compression in [
         trace::Compression::Zstd(-3),
         trace::Compression::Lz4(0),
+        trace::Compression::Lz4(-4),
         trace::Compression::None,
     ] {
         let path = temp(&format!("indexed-{compression:?}.mcap"));
@@ -117,6 +118,8 @@ fn summary_and_indexes_agree_with_the_data() {
             }
         }
         assert_eq!(through_index, st.message_count);
+        let read = trace::read(&path).expect("fprog's reader reads it");
+        assert_eq!(read.axes.len() as u64, cycles, "{compression:?}");
         let names: Vec<&str> = summary
             .metadata_indexes
             .iter()
