@@ -32,9 +32,10 @@ pub use crate::spec::MAX_DISTANCE_SENSORS;
 pub struct SetPoints {
     /// Joint set points q_des (rad; m and rad for the decoupled plant).
     pub q_des: Vector6<f64>,
-    /// Their velocity, for feed-forward.
+    /// Their velocity, for feed-forward (0 for the decoupled plant, whose
+    /// position loops take none).
     pub qd_des: Vector6<f64>,
-    /// Their acceleration, for feed-forward.
+    /// Their acceleration, for feed-forward (0 for the decoupled plant).
     pub qdd_des: Vector6<f64>,
 }
 

@@ -7,7 +7,8 @@
 //! and acceleration as feed-forward. A target receives only these joint
 //! set points, as a real robot's joint servos do.
 //!
-//! The decoupled plant's "joints" are its six coordinates: the identity.
+//! The decoupled plant's "joints" are its six coordinates: the identity;
+//! its position loops, the paper's G(s), take no feed-forward.
 //!
 //! Nothing here allocates.
 
@@ -29,8 +30,8 @@ pub struct JointInterface {
     cycle: f64,
     q_pln: Vector6<f64>,
     q_cor: Vector6<f64>,
-    q_des: Vector6<f64>,
-    qd_des: Vector6<f64>,
+    /// The last cycle's set points (q_des, and its feed-forward).
+    set: SetPoints,
     /// Whether the last correction was mapped within the tolerance of a
     /// singularity (damped); the fault is reported on entering only.
     in_singularity: bool,
@@ -46,30 +47,37 @@ impl JointInterface {
             cycle,
             q_pln: q,
             q_cor: Vector6::zeros(),
-            q_des: q,
-            qd_des: Vector6::zeros(),
+            set: SetPoints {
+                q_des: q,
+                ..SetPoints::default()
+            },
             in_singularity: false,
         }
     }
 
-    /// The set points of one cycle towards the plan (`plan_joints`, or the
-    /// pose `plan` solved near the last plan) plus the summed correction
-    /// with this cycle's `increment`. `Err`: the plan cannot be solved, and
-    /// nothing changed. The second value is a fault to report once the
-    /// cycle ran: the increment was damped near a singularity.
+    /// Makes the set points of one cycle ([`JointInterface::set_points`])
+    /// towards the plan (`plan_joints`, or the pose `plan` solved near the
+    /// last plan) plus the summed correction with this cycle's
+    /// `increment`. `Err`: the plan cannot be solved, and nothing changed.
+    /// `Ok(Some(fault))`: a fault to report once the cycle ran (the
+    /// increment was damped near a singularity).
     pub fn step(
         &mut self,
         plan: &Six,
         plan_joints: Option<&[f64; 6]>,
         increment: &Six,
-    ) -> Result<(SetPoints, Option<TargetFault>), TargetFault> {
+    ) -> Result<Option<TargetFault>, TargetFault> {
         let mut singular = None;
         match &self.model {
             RobotModel::Decoupled => {
+                // The paper's decoupled position loops take no feed-forward:
+                // their set points are the plan plus the correction.
                 self.q_pln = Vector6::from_column_slice(plan);
                 for (c, d) in self.q_cor.iter_mut().zip(increment) {
                     *c += d;
                 }
+                self.set.q_des = self.q_pln + self.q_cor;
+                return Ok(None);
             }
             RobotModel::Arm(kinematics) => {
                 self.q_pln = match plan_joints {
@@ -80,7 +88,7 @@ impl JointInterface {
                 };
                 let twist = Vector6::from_column_slice(increment);
                 if twist.iter().any(|v| *v != 0.0) {
-                    match kinematics.twist_to_joint(&self.q_des, &twist) {
+                    match kinematics.twist_to_joint(&self.set.q_des, &twist) {
                         Ok(dq) => {
                             self.q_cor += dq;
                             self.in_singularity = false;
@@ -94,7 +102,7 @@ impl JointInterface {
                             // freezing the set point at speed). The first
                             // cycle within the tolerance reports the fault.
                             self.q_cor +=
-                                kinematics.dls_step(&self.q_des, &twist, SINGULAR_DAMPING);
+                                kinematics.dls_step(&self.set.q_des, &twist, SINGULAR_DAMPING);
                             if !self.in_singularity {
                                 self.in_singularity = true;
                                 singular = Some(TargetFault::Singular(s));
@@ -105,18 +113,19 @@ impl JointInterface {
             }
         }
         let q_des = self.q_pln + self.q_cor;
-        let qd_des = (q_des - self.q_des) / self.cycle;
-        let qdd_des = (qd_des - self.qd_des) / self.cycle;
-        self.q_des = q_des;
-        self.qd_des = qd_des;
-        Ok((
-            SetPoints {
-                q_des,
-                qd_des,
-                qdd_des,
-            },
-            singular,
-        ))
+        let qd_des = (q_des - self.set.q_des) / self.cycle;
+        let qdd_des = (qd_des - self.set.qd_des) / self.cycle;
+        self.set = SetPoints {
+            q_des,
+            qd_des,
+            qdd_des,
+        };
+        Ok(singular)
+    }
+
+    /// The set points the last [`JointInterface::step`] made.
+    pub fn set_points(&self) -> &SetPoints {
+        &self.set
     }
 
     /// Takes the correction into the plan; returns the new planned pose

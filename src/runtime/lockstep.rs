@@ -201,10 +201,10 @@ impl<T: Target> Lockstep<T> {
             servo_error: m.servo_error,
         };
         let out = self.core.step(&input);
-        let (set_points, singular) =
+        let singular =
             self.joints
                 .step(&self.plan, self.plan_joints.as_ref(), &out.increment_base)?;
-        let stepped = match self.target.step(&set_points) {
+        let stepped = match self.target.step(self.joints.set_points()) {
             // the target refused the cycle before moving
             Cycle::Refused(fault) => return Err(fault),
             Cycle::Fault(fault) => Err(fault),
