@@ -340,11 +340,7 @@ impl<'o> Interpreter<'o> {
 
     /// 1-based line of a span.
     fn line(&self, span: Span) -> u32 {
-        if (span.file.0 as usize) < self.sources.len() {
-            self.sources.line_col(span).0 as u32
-        } else {
-            0
-        }
+        line_of(&self.sources, span)
     }
 
     fn time(&self) -> f64 {
@@ -410,6 +406,15 @@ impl<'o> Interpreter<'o> {
             Stop::Return(_) | Stop::Jump(_) => {}
         }
         stop
+    }
+}
+
+/// 1-based line of a span in `sources`, 0 for a span of no file there.
+fn line_of(sources: &SourceMap, span: Span) -> u32 {
+    if (span.file.0 as usize) < sources.len() {
+        sources.line_col(span).0 as u32
+    } else {
+        0
     }
 }
 
@@ -552,7 +557,7 @@ impl<'o> Interpreter<'o> {
             mm(&meas.p_act[..3]),
             deg(&meas.p_act[3..])
         );
-        if m.model.has_joints() {
+        if m.model().has_joints() {
             let _ = writeln!(s, "joints:        ({}) deg", deg(&meas.q_act));
         } else {
             let _ = writeln!(

@@ -73,8 +73,8 @@ pub enum RobotConfig {
 /// joint servos. The simulator has its own, physical, model of it.
 #[derive(Clone, Copy, PartialEq, Debug)]
 pub struct RobotDescription {
-    /// The name a program declares it by.
-    pub name: &'static str,
+    /// Which robot it describes (its name: [`RobotKind::name`]).
+    pub kind: RobotKind,
     /// Corrective limits in task space, translational (m/s, m/s²) and
     /// rotational (rad/s, rad/s²): a `move lin` and every controller of a
     /// task keep within them; the checker refuses a constant beyond them.
@@ -105,7 +105,7 @@ pub struct RobotDescription {
 /// its tuned joint servos resemble the paper's model with omega_r 50/s and
 /// zeta_r 0.75.
 pub const MANUTEC_R2: RobotDescription = RobotDescription {
-    name: "manutec_r2",
+    kind: RobotKind::ManutecR2,
     v_max: 0.25,
     a_max: 2.0,
     rot_v_max: 0.5,

@@ -326,12 +326,11 @@ impl<T: Target> Target for Paced<T> {
     fn step(&mut self, set_points: &SetPoints) -> Cycle {
         let outcome = self.inner.step(set_points);
         let cycles = self.inner.measurement().cycles;
-        if self.pacing.restart.swap(false, Ordering::Relaxed)
-            || !self.pacing.real_time.load(Ordering::Relaxed)
-        {
+        let real_time = self.pacing.real_time.load(Ordering::Relaxed);
+        if self.pacing.restart.swap(false, Ordering::Relaxed) || !real_time {
             self.anchor = None;
         }
-        if self.pacing.real_time.load(Ordering::Relaxed) {
+        if real_time {
             let (wall, start) = *self.anchor.get_or_insert((Instant::now(), cycles));
             let ahead = (cycles - start) as f64 * self.inner.cycle() - wall.elapsed().as_secs_f64();
             if ahead > PACING_SLACK {

@@ -201,13 +201,9 @@ impl Interpreter<'_> {
     fn while_loop(&mut self, cond: &Expr, body: &Block, span: Span) -> Exec<()> {
         let mut pacer = self.pacer();
         while self.truth(cond)? {
-            self.check_interrupt()?;
-            self.pass_begins(&mut pacer);
-            let pass = self.block(body);
-            if !next_pass(pass)? {
+            if !self.loop_pass(&mut pacer, span, |s| s.block(body))? {
                 break;
             }
-            self.pass_ends(&mut pacer, span)?;
         }
         Ok(())
     }
@@ -223,13 +219,9 @@ impl Interpreter<'_> {
         }
         let mut pacer = self.pacer();
         for _ in 0..n as u64 {
-            self.check_interrupt()?;
-            self.pass_begins(&mut pacer);
-            let pass = self.block(body);
-            if !next_pass(pass)? {
+            if !self.loop_pass(&mut pacer, span, |s| s.block(body))? {
                 break;
             }
-            self.pass_ends(&mut pacer, span)?;
         }
         Ok(())
     }
@@ -256,19 +248,37 @@ impl Interpreter<'_> {
         let mut pacer = self.pacer();
         let mut i = a.value;
         while i < b.value {
-            self.check_interrupt()?;
-            self.pass_begins(&mut pacer);
-            self.scopes
-                .push(vec![(var.name.clone(), Value::num(i, a.dim))]);
-            let r = self.exec_block_in_scope(&body.stmts);
-            self.scopes.pop();
-            if !next_pass(r)? {
+            let pass = |s: &mut Self| {
+                s.scopes
+                    .push(vec![(var.name.clone(), Value::num(i, a.dim))]);
+                let r = s.exec_block_in_scope(&body.stmts);
+                s.scopes.pop();
+                r
+            };
+            if !self.loop_pass(&mut pacer, span, pass)? {
                 break;
             }
-            self.pass_ends(&mut pacer, span)?;
             i += 1.0;
         }
         Ok(())
+    }
+
+    /// One pass of a loop: the interrupt checked, `pass` run (the body)
+    /// and paced (see [`super::pacing`]). False when the loop ends
+    /// (`break`).
+    fn loop_pass(
+        &mut self,
+        pacer: &mut super::pacing::Pacer,
+        span: Span,
+        pass: impl FnOnce(&mut Self) -> Exec<()>,
+    ) -> Exec<bool> {
+        self.check_interrupt()?;
+        self.pass_begins(pacer);
+        if !next_pass(pass(self))? {
+            return Ok(false);
+        }
+        self.pass_ends(pacer, span)?;
+        Ok(true)
     }
 
     /// `wait D`.

@@ -73,7 +73,7 @@ impl Interpreter<'_> {
             m.plan_joints = sample.joints;
             m.plan = match (sample.pose, sample.joints) {
                 (Some(pose), _) => pose,
-                (None, Some(q)) => m.model.joints_to_pose(&q).unwrap_or(m.plan),
+                (None, Some(q)) => m.model().joints_to_pose(&q).unwrap_or(m.plan),
                 (None, None) => m.plan,
             };
             m.plan_velocity = sample.velocity;
@@ -354,7 +354,7 @@ impl Interpreter<'_> {
             MoveStart {
                 pose: m.plan,
                 joints,
-                arm: m.model.has_joints(),
+                arm: m.model().has_joints(),
             }
         };
         let target_value = self.eval(target)?;
@@ -423,7 +423,7 @@ impl Interpreter<'_> {
                 let near = from_joints.unwrap_or([0.0; 6]);
                 let m = self.machine.as_ref().expect("machine built");
                 let q = m
-                    .model
+                    .model()
                     .pose_to_joints(&six_of(&to_pose(f)), &near)
                     .map_err(|e| Stop::error(at, format!("cannot move there: {e}")))?;
                 Path::Joints { from: near, to: q }
@@ -432,7 +432,7 @@ impl Interpreter<'_> {
                 self.check_joint_ranges(&q, at)?;
                 let m = self.machine.as_ref().expect("machine built");
                 let to = m
-                    .model
+                    .model()
                     .joints_to_pose(&q)
                     .ok_or_else(|| Stop::internal(at, "no kinematics"))?;
                 Path::Cartesian {
@@ -540,7 +540,7 @@ impl Interpreter<'_> {
     /// Refuses a joint target outside the arm's joint ranges before anything moves.
     fn check_joint_ranges(&self, q: &[f64; 6], span: Span) -> Exec<()> {
         let m = self.machine.as_ref().expect("machine built");
-        let Some(ranges) = m.model.joint_ranges() else {
+        let Some(ranges) = m.model().joint_ranges() else {
             return Ok(());
         };
         for (i, (&value, &(min, max))) in q.iter().zip(ranges.iter()).enumerate() {
@@ -585,7 +585,7 @@ impl Interpreter<'_> {
             if let Some(floor) = m.supervisor.bounds.floor.filter(|f| pose[2] < *f) {
                 return Err(below_floor(pose[2], floor, &where_(motion.t()), span));
             }
-            let q = m.model.pose_to_joints(&pose, &previous).map_err(|e| {
+            let q = m.model().pose_to_joints(&pose, &previous).map_err(|e| {
                 Stop::error(
                     span,
                     format!("cannot move along this line: {}: {e}", where_(motion.t())),
@@ -596,7 +596,7 @@ impl Interpreter<'_> {
                 if speed > JOINT_SPEED[i] {
                     let near = [0.05, 0.1, 0.2, 0.4]
                         .iter()
-                        .find_map(|&tol| m.model.singularity_near(&q, tol))
+                        .find_map(|&tol| m.model().singularity_near(&q, tol))
                         .map_or(String::new(), |s| {
                             format!(", near the {} singularity", singularity_name(s))
                         });
@@ -630,7 +630,7 @@ impl Interpreter<'_> {
         let mut motion = motion.clone();
         loop {
             let sample = motion.advance();
-            let pose = sample.joints.and_then(|q| m.model.joints_to_pose(&q));
+            let pose = sample.joints.and_then(|q| m.model().joints_to_pose(&q));
             if let Some(z) = pose.map(|p| p[2]).filter(|z| *z < floor) {
                 let at = format!(
                     "{:.0} ms into the move ({:.0} ms in all)",

@@ -492,7 +492,7 @@ impl Interpreter<'_> {
         machine.compensation = Compensation {
             load: self.decls.tool_load,
             // the point the wrist sensor's readings are referred to
-            tip: match machine.model {
+            tip: match machine.model() {
                 RobotModel::Decoupled => Vector3::zeros(),
                 RobotModel::Arm(k) => Vector3::new(0.0, 0.0, k.geometry.tool),
             },

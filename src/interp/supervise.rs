@@ -102,13 +102,10 @@ impl super::Interpreter<'_> {
             return;
         };
         let t = m.time();
-        let line = if (self.current.file.0 as usize) < self.sources.len() {
-            self.sources.line_col(self.current).0 as u32
-        } else {
-            0
-        };
-        let observer = &mut self.observer;
-        m.target.notices(&mut |text| observer.event(t, line, text));
+        let (observer, sources, span) = (&mut self.observer, &self.sources, self.current);
+        // the line only when there is a notice: this runs every cycle
+        m.target
+            .notices(&mut |text| observer.event(t, super::line_of(sources, span), text));
     }
 }
 

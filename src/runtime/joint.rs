@@ -146,6 +146,11 @@ impl JointInterface {
         }
     }
 
+    /// The robot's model it maps with.
+    pub fn model(&self) -> &RobotModel {
+        &self.model
+    }
+
     /// The planned joints now, `None` without joints.
     pub fn planned_joints(&self) -> Option<[f64; 6]> {
         self.model.has_joints().then(|| six(&self.q_pln))

@@ -30,8 +30,6 @@ pub struct Lockstep<T> {
     pub core: TaskCore,
     /// The robot.
     pub target: T,
-    /// The robot's model, as the target gave it.
-    pub model: RobotModel,
     /// The joint-space interface of Fig. 1: plan and correction to joint
     /// set points.
     pub joints: JointInterface,
@@ -171,7 +169,6 @@ impl<T: Target> Lockstep<T> {
             .unwrap_or([0.0; 6]);
         Lockstep {
             core,
-            model,
             joints,
             plan,
             plan_velocity: [0.0; 6],
@@ -264,7 +261,7 @@ impl<T: Target> Lockstep<T> {
     /// whose tool frame is parallel to base.
     pub fn sensor_rotation(&self) -> Matrix3<f64> {
         let q = self.target.measurement().q_act;
-        self.model
+        self.model()
             .joints_to_pose(&q)
             .map_or_else(Matrix3::identity, |p| {
                 pose_of(&p).rotation.to_rotation_matrix().into_inner()
@@ -324,6 +321,11 @@ impl<T: Target> Lockstep<T> {
     fn relative_rotations(&self) -> bool {
         self.true_rotations
             && (self.rotation != Matrix3::identity() || self.origin[3..6] != [0.0; 3])
+    }
+
+    /// The robot's model, as the target gave it.
+    pub fn model(&self) -> &RobotModel {
+        self.joints.model()
     }
 
     /// Takes the correction summed so far into the plan and returns the

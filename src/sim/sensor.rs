@@ -26,8 +26,6 @@ use rand_distr::{Distribution, StandardNormal};
 use crate::control::Six;
 use crate::sim::fault::{FaultKind, Injection};
 
-pub use crate::spec::MAX_SENSOR_DELAY;
-
 /// Parameters of the force-torque sensor, in ticks of the simulation.
 #[derive(Clone, Copy, PartialEq, Debug)]
 pub struct ForceSensorConfig {
