@@ -56,6 +56,7 @@ use crate::interp::{Interpreter, Observer, Stop};
 use crate::trace::{self, AxesRecord, JointsRecord, WrenchRecord};
 
 mod progress;
+mod serial;
 mod test;
 mod tuning;
 
@@ -144,9 +145,12 @@ enum Command {
         /// Record the run as an MCAP trace.
         #[arg(long, value_name = "OUT.mcap")]
         trace: Option<PathBuf>,
-        /// Where to run: `sim` (the simulation; the default) or `serial:PATH`.
+        /// Where to run: `sim` (the simulation; the default) or `serial:PATH[,baud=B]` (a robot behind a serial line, docs/link.md).
         #[arg(long, default_value = "sim")]
         target: String,
+        /// On a serial target, skip the preflight (the whole program run in-process on the robot's model first).
+        #[arg(long)]
+        no_preflight: bool,
         /// Seed of the simulated sensor noise.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -244,6 +248,8 @@ enum Command {
     },
     /// Serve the language server protocol over standard input and output.
     Lsp,
+    /// Serve a simulated robot over a serial line or a pseudo-terminal, for `fprog run --target serial:...`.
+    RobotSim(serial::RobotSimArgs),
     /// Try statements out one at a time on the simulated robot.
     Repl {
         /// A program whose declarations and statements are run first.
@@ -290,14 +296,16 @@ fn command(command: Command, options: &check::Options) -> Exit {
             seed,
             max_trace_size,
             inject,
+            no_preflight,
         } => run(
             &file,
             (trace.as_deref(), max_trace_size),
-            &target,
+            (&target, !no_preflight),
             seed,
             &inject,
             options,
         ),
+        Command::RobotSim(args) => serial::robot_sim(&args, options),
         Command::Trace {
             diff:
                 Some(TraceCommand::Diff {
@@ -493,14 +501,36 @@ fn parse_size(text: &str) -> Result<u64, String> {
 fn run(
     file: &Path,
     (trace_path, max_trace_size): (Option<&Path>, u64),
-    target: &str,
+    (target, preflight): (&str, bool),
     seed: u64,
     inject: &[crate::sim::fault::Injection],
     options: &check::Options,
 ) -> Exit {
-    let checked = match accepted(file, trace_path, target, options) {
+    let serial = match serial::parse_target(target) {
+        Ok(s) => s,
+        Err(e) => {
+            say!("error: {e}");
+            return Exit::Usage;
+        }
+    };
+    if serial.is_some() && !inject.is_empty() {
+        say!("error: --inject acts on a simulation: give it to `fprog robot-sim`, not to a run on a serial target");
+        return Exit::Usage;
+    }
+    let checked = match accepted(file, trace_path, options) {
         Ok(checked) => checked,
         Err(exit) => return exit,
+    };
+    let link_report = std::sync::Arc::new(std::sync::Mutex::new(None));
+    let builder: Box<dyn crate::target::Builder> = match &serial {
+        Some(spec) => match serial::builder(&checked, spec, seed, preflight, link_report.clone()) {
+            Ok(b) => b,
+            Err(exit) => return exit,
+        },
+        None => Box::new(crate::sim::target::Simulator {
+            inject: inject.to_vec(),
+            pacing: None,
+        }),
     };
     let recorder = match trace_path {
         Some(path) => match record(path, max_trace_size, file, &checked, target, seed, inject) {
@@ -517,12 +547,15 @@ fn run(
         progress,
         cycles: 0,
     };
-    let simulator = crate::sim::target::Simulator {
-        inject: inject.to_vec(),
-        pacing: None,
-    };
     let (result, outcome, sources, p_act, output_lost) =
-        interpret(&checked, Box::new(simulator), seed, &mut observer);
+        interpret(&checked, builder, seed, &mut observer);
+    if let Some(report) = link_report
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .as_ref()
+    {
+        serial::print_report(report);
+    }
     if let Some(p) = &observer.progress {
         p.finish_and_clear();
     }
@@ -607,13 +640,8 @@ fn interpret(
 fn accepted(
     file: &Path,
     trace_path: Option<&Path>,
-    target: &str,
     options: &check::Options,
 ) -> Result<Checked, Exit> {
-    if target != "sim" {
-        say!("error: target `{target}` is not available yet; use `--target sim`");
-        return Err(Exit::Usage);
-    }
     readable(file)?;
     if let Some(path) = trace_path.filter(|t| same_file(t, file)) {
         say!(

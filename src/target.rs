@@ -64,8 +64,12 @@ pub struct Measurement {
     pub distances: [f64; MAX_DISTANCE_SENSORS],
     /// Joint set points (rad); the decoupled plant reports its coordinates.
     pub q_des: [f64; 6],
-    /// Actual joint angles (rad).
+    /// Actual joint angles (rad): the motor encoders over the gear ratio.
     pub q_act: [f64; 6],
+    /// The link-side joint angles (rad), from which the actual tool pose
+    /// is computed (the elastic gears twist between them and `q_act`); the
+    /// decoupled plant reports its coordinates.
+    pub q_link: [f64; 6],
 }
 
 /// The plan after the correction was taken into it.
@@ -128,15 +132,83 @@ pub enum TargetFault {
     /// A value in the simulation became non-finite.
     #[error("the simulation diverged")]
     Diverged,
-    /// The link to the robot is lost: no answer within its bound.
-    #[error("the link to the robot is lost")]
-    LinkLost,
+    /// The link to the robot is lost: what happened, when, and the last
+    /// good frame.
+    #[error("the link to the robot is lost: {0}")]
+    LinkLost(LinkLoss),
     /// The robot's answer came too late for its cycle.
     #[error("the robot's answer came too late")]
     Late,
     /// The robot reports an emergency stop.
     #[error("the robot is at an emergency stop")]
     EStop,
+}
+
+/// Why a link to a robot counts as lost, when, and the last good frame.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub struct LinkLoss {
+    /// What happened.
+    pub reason: LossReason,
+    /// The host's cycle at which it happened.
+    pub cycle: u64,
+    /// The control cycle (ns), for the time in the message.
+    pub cycle_ns: u64,
+    /// The robot's counter of the last state frame taken, if any.
+    pub last_good: Option<u32>,
+}
+
+/// What ended a link.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum LossReason {
+    /// Cycles in a row without a usable state frame.
+    Silent(u32),
+    /// Damaged frames within the last second.
+    Damaged(u32),
+    /// The port failed (the cable pulled, the robot side gone).
+    Port,
+    /// The robot side ended the session.
+    Bye,
+    /// The robot side's watchdog latched a fault.
+    Latched,
+}
+
+impl std::fmt::Display for LinkLoss {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.reason {
+            LossReason::Silent(n) => write!(f, "no usable state frame for {n} cycles in a row")?,
+            LossReason::Damaged(n) => write!(f, "{n} damaged frames within a second")?,
+            LossReason::Port => f.write_str("the port failed")?,
+            LossReason::Bye => f.write_str("the robot side ended the session")?,
+            LossReason::Latched => f.write_str("the robot side's watchdog latched a fault")?,
+        }
+        let t = self.cycle as f64 * self.cycle_ns as f64 * 1e-9;
+        write!(f, " (host cycle {}, t = {t:.3} s", self.cycle)?;
+        match self.last_good {
+            Some(c) => write!(f, "; last good frame: robot cycle {c})"),
+            None => write!(f, "; no good frame yet)"),
+        }
+    }
+}
+
+/// One cycle of a link's statistics, for the trace's `/fprog/link`.
+#[derive(Clone, Copy, PartialEq, Debug, Default)]
+pub struct LinkSample {
+    /// Round trip as the robot side measured it: from sending a state to
+    /// receiving its answer (s); 0 before the first answer.
+    pub round_trip: f64,
+    /// The host's compute: from the state's arrival to the command's
+    /// writing (s).
+    pub compute: f64,
+    /// Time between this state's arrival and the last one's (s).
+    pub interval: f64,
+    /// Cycles without a usable state frame, so far.
+    pub late: u64,
+    /// State frames lost (counter jumps), so far.
+    pub missed: u64,
+    /// Frames that failed their CRC or message check, so far.
+    pub damaged: u64,
+    /// Frames received twice or out of order, so far.
+    pub duplicates: u64,
 }
 
 /// A singularity's name in diagnostics: `wrist`, `elbow`, `shoulder`.
@@ -233,6 +305,10 @@ pub trait Target {
     /// injected fault starting, a link's statistics) to `notice`, as text
     /// for the trace's events. Called once per cycle.
     fn notices(&mut self, _notice: &mut dyn FnMut(&str)) {}
+    /// This cycle's link statistics, for a target behind a link.
+    fn link_sample(&self) -> Option<LinkSample> {
+        None
+    }
 }
 
 /// What only a simulator has.
@@ -277,6 +353,9 @@ impl<T: Target + ?Sized> Target for Box<T> {
     }
     fn notices(&mut self, notice: &mut dyn FnMut(&str)) {
         (**self).notices(notice)
+    }
+    fn link_sample(&self) -> Option<LinkSample> {
+        (**self).link_sample()
     }
 }
 

@@ -12,7 +12,7 @@
 //! payloads; it never allocates and never panics, whatever it is fed.
 
 /// The largest payload a frame may carry (bytes).
-pub const MAX_PAYLOAD: usize = 192;
+pub const MAX_PAYLOAD: usize = 256;
 /// The CRC's size (bytes).
 const CRC: usize = 4;
 /// The largest frame on the wire: COBS of payload and CRC, and the zero.

@@ -7,10 +7,12 @@
 //! [`Monitor::damaged`] for every frame that failed its CRC or its message
 //! check. A frame with the expected counter is taken; a duplicate or an
 //! older frame is dropped and counted; a jump forward counts the frames
-//! missed. The link is lost ([`Lost`]) when more than
+//! missed. The link is lost ([`LinkLoss`]) when more than
 //! [`MonitorLimits::missing`] cycles in a row bring no usable frame, or more
 //! than [`MonitorLimits::damaged_per_second`] damaged frames arrive within a
 //! second. The thresholds are documented in `docs/link.md`.
+
+use crate::target::{LinkLoss, LossReason};
 
 /// The monitor's thresholds.
 #[derive(Clone, Copy, PartialEq, Debug)]
@@ -63,46 +65,13 @@ pub struct LinkStats {
     pub out_of_order: u64,
 }
 
-/// Why the link counts as lost.
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
-pub enum LostReason {
-    /// Cycles in a row without a usable frame.
-    Silent(u32),
-    /// Damaged frames within the last second.
-    Damaged(u32),
-}
-
-/// The link is lost: what happened, when, and the last good frame.
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
-pub struct Lost {
-    /// What happened.
-    pub reason: LostReason,
-    /// The host's cycle at which the threshold was crossed.
-    pub cycle: u64,
-    /// The robot counter of the last frame taken, if any.
-    pub last_good: Option<u32>,
-}
-
-impl std::fmt::Display for Lost {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self.reason {
-            LostReason::Silent(n) => write!(f, "no usable state frame for {n} cycles in a row")?,
-            LostReason::Damaged(n) => write!(f, "{n} damaged frames within a second")?,
-        }
-        write!(f, " (host cycle {}", self.cycle)?;
-        match self.last_good {
-            Some(c) => write!(f, "; last good frame: robot cycle {c})"),
-            None => write!(f, "; no good frame yet)"),
-        }
-    }
-}
-
 /// The host side's monitor; see the module documentation.
 #[derive(Clone, Debug)]
 pub struct Monitor {
     limits: MonitorLimits,
     /// Cycles in a second, for the damaged-frame window.
     per_second: u64,
+    cycle_ns: u64,
     cycle: u64,
     last: Option<u32>,
     silent: u32,
@@ -126,6 +95,7 @@ impl Monitor {
         Monitor {
             limits,
             per_second: (1.0 / cycle).round().max(1.0) as u64,
+            cycle_ns: (cycle * 1e9).round() as u64,
             cycle: 0,
             last: None,
             silent: 0,
@@ -168,7 +138,7 @@ impl Monitor {
     }
 
     /// A frame failed its CRC or its message check in this cycle.
-    pub fn damaged(&mut self) -> Result<(), Lost> {
+    pub fn damaged(&mut self) -> Result<(), LinkLoss> {
         self.stats.damaged += 1;
         let since = self.cycle.saturating_sub(self.per_second);
         let kept = self.damaged_at[..self.damaged_len]
@@ -180,14 +150,14 @@ impl Monitor {
         self.damaged_at[self.damaged_len] = self.cycle;
         self.damaged_len += 1;
         if self.damaged_len as u32 > self.limits.damaged_per_second {
-            return Err(self.lost(LostReason::Damaged(self.damaged_len as u32)));
+            return Err(self.lost(LossReason::Damaged(self.damaged_len as u32)));
         }
         Ok(())
     }
 
     /// The cycle ends: whether a usable frame came decides if the link is
     /// still up.
-    pub fn end_cycle(&mut self) -> Result<(), Lost> {
+    pub fn end_cycle(&mut self) -> Result<(), LinkLoss> {
         let got = std::mem::take(&mut self.got_this_cycle);
         self.cycle += 1;
         if got {
@@ -197,20 +167,22 @@ impl Monitor {
         self.stats.late += 1;
         self.silent += 1;
         if self.silent > self.limits.missing {
-            return Err(self.lost(LostReason::Silent(self.silent)));
+            return Err(self.lost(LossReason::Silent(self.silent)));
         }
         Ok(())
     }
 
     /// No frame at all arrived in this cycle: the same as ending it.
-    pub fn nothing(&mut self) -> Result<(), Lost> {
+    pub fn nothing(&mut self) -> Result<(), LinkLoss> {
         self.end_cycle()
     }
 
-    fn lost(&self, reason: LostReason) -> Lost {
-        Lost {
+    /// The link is lost for `reason` now.
+    pub fn lost(&self, reason: LossReason) -> LinkLoss {
+        LinkLoss {
             reason,
             cycle: self.cycle,
+            cycle_ns: self.cycle_ns,
             last_good: self.last,
         }
     }
@@ -255,11 +227,11 @@ mod tests {
             m.nothing().unwrap();
         }
         let lost = m.nothing().unwrap_err();
-        assert_eq!(lost.reason, LostReason::Silent(6));
+        assert_eq!(lost.reason, LossReason::Silent(6));
         assert_eq!(lost.last_good, Some(7));
         assert_eq!(
             lost.to_string(),
-            "no usable state frame for 6 cycles in a row (host cycle 7; last good frame: robot cycle 7)"
+            "no usable state frame for 6 cycles in a row (host cycle 7, t = 0.014 s; last good frame: robot cycle 7)"
         );
         // A duplicate is no usable frame: it does not keep the link up.
         let mut m = monitor();
@@ -296,8 +268,8 @@ mod tests {
         assert!(
             matches!(
                 result,
-                Err(Lost {
-                    reason: LostReason::Damaged(11),
+                Err(LinkLoss {
+                    reason: LossReason::Damaged(11),
                     ..
                 })
             ),

@@ -144,6 +144,11 @@ impl Watchdog {
         self.mode
     }
 
+    /// The joint velocities of the last cycle's set points (rad/s).
+    pub fn velocity(&self) -> [f64; JOINTS] {
+        self.v
+    }
+
     /// Missing commands in a row.
     pub fn missing_in_a_row(&self) -> u32 {
         self.missing
@@ -187,19 +192,21 @@ impl Watchdog {
 
     /// Moves towards the command, within the speed and acceleration
     /// limits: at its feed-forward velocity plus a correction of the error
-    /// no faster than it can be braked to rest within the error.
+    /// no faster than it can be braked to rest within the error. A command
+    /// within every limit is taken as it is, to the bit.
     fn follow(&mut self, command: &Command) {
         for j in 0..JOINTS {
             let error = command.q_des[j] - self.q[j];
-            let correction = error / self.cycle - command.qd_ff[j];
+            let asked = error / self.cycle - command.qd_ff[j];
             let correction = if error >= 0.0 {
-                correction.min(self.brake(j, error))
+                asked.min(self.brake(j, error))
             } else {
-                correction.max(-self.brake(j, -error))
+                asked.max(-self.brake(j, -error))
             };
-            let wanted = (command.qd_ff[j] + correction)
-                .clamp(-self.joints.speeds[j], self.joints.speeds[j]);
-            self.step(j, wanted);
+            let velocity = command.qd_ff[j] + correction;
+            let wanted = velocity.clamp(-self.joints.speeds[j], self.joints.speeds[j]);
+            let within = correction == asked && wanted == velocity;
+            self.step(j, wanted, within.then_some(command.q_des[j]));
         }
     }
 
@@ -227,7 +234,7 @@ impl Watchdog {
     /// Halves the velocity each cycle (within the acceleration limit).
     fn decay(&mut self) {
         for j in 0..JOINTS {
-            self.step(j, 0.5 * self.v[j]);
+            self.step(j, 0.5 * self.v[j], None);
         }
     }
 
@@ -236,23 +243,27 @@ impl Watchdog {
         for j in 0..JOINTS {
             let dv = self.joints.accels[j] * self.cycle;
             let v = self.v[j] - self.v[j].clamp(-dv, dv);
-            self.step(j, v);
+            self.step(j, v, None);
         }
     }
 
     /// Moves joint `j` at `v` for one cycle: no faster than it can brake to
     /// rest at its range's end, its change of velocity within a·T, inside
-    /// its range.
-    fn step(&mut self, j: usize, v: f64) {
+    /// its range. `exact`: where `v` was meant to take it; if no bound
+    /// changed `v`, the joint goes there to the bit.
+    fn step(&mut self, j: usize, v: f64, exact: Option<f64>) {
         let [lo, hi] = self.joints.ranges[j];
         let dv = self.joints.accels[j] * self.cycle;
-        let v = v
+        let bounded = v
             .clamp(
                 -self.brake(j, self.q[j] - lo),
                 self.brake(j, hi - self.q[j]),
             )
             .clamp(self.v[j] - dv, self.v[j] + dv);
-        let q = (self.q[j] + v * self.cycle).clamp(lo, hi);
+        let q = match exact {
+            Some(target) if bounded == v && (lo..=hi).contains(&target) => target,
+            _ => (self.q[j] + bounded * self.cycle).clamp(lo, hi),
+        };
         self.v[j] = (q - self.q[j]) / self.cycle;
         self.q[j] = q;
     }
@@ -389,5 +400,20 @@ mod tests {
             last = q;
         }
         assert_eq!(last, [3.0; JOINTS]);
+    }
+
+    #[test]
+    fn a_command_within_the_limits_is_taken_to_the_bit() {
+        let mut w = Watchdog::new(WatchdogLimits::default(), joints(), CYCLE, [0.0; JOINTS]);
+        // A smooth path from rest, 0.2 rad/s at most: every set point as
+        // commanded.
+        for k in 1..=500 {
+            let t = k as f64 * CYCLE;
+            let c = Command {
+                q_des: std::array::from_fn(|j| (0.1 + 0.02 * j as f64) * (1.0 - (2.0 * t).cos())),
+                qd_ff: std::array::from_fn(|j| (0.2 + 0.04 * j as f64) * (2.0 * t).sin()),
+            };
+            assert_eq!(w.cycle(Some(&c)), c.q_des, "cycle {k}");
+        }
     }
 }

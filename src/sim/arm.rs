@@ -264,6 +264,11 @@ impl ArmPlant {
         (six(&self.q_des), six(&self.arm.q_measured()))
     }
 
+    /// The link-side joint angles (rad).
+    pub fn link_angles(&self) -> [f64; 6] {
+        six(&self.arm.q())
+    }
+
     /// Makes joint `joint` (0-based) stop following its set point, holding
     /// its present angle (`Some`), or follow it again (`None`): an injected
     /// drive fault.

@@ -340,10 +340,12 @@ impl Sim {
                 m.servo_error = core::array::from_fn(|i| p_des[i] - p_act[i]);
                 m.q_des = *p_des;
                 m.q_act = p_act;
+                m.q_link = p_act;
             }
             Plant::Arm(a) => {
                 (m.p_act, m.p_des, m.servo_error) = a.poses();
                 (m.q_des, m.q_act) = a.joints();
+                m.q_link = a.link_angles();
             }
         }
         m.wrench_sample = None;

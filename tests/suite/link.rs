@@ -4,25 +4,36 @@
 //! frame is the message sent, and taking it is right.)
 
 use fprog::link::message::MAX_MESSAGE;
-use fprog::link::{encode_frame, Command, FrameReader, Message, State, MAX_WIRE};
+use fprog::link::{encode_frame, Command, FrameReader, Message, RobotMode, State, MAX_WIRE};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 fn random_message(rng: &mut ChaCha8Rng) -> Message {
     let six = |rng: &mut ChaCha8Rng| std::array::from_fn(|_| rng.random_range(-3.0..3.0));
     if rng.random_bool(0.5) {
-        let q = six(rng);
-        let wrench = six(rng);
-        Message::State(State {
-            q,
-            servo: [0; 6],
-            wrench: Some(wrench),
-        })
+        Message::State(state(six(rng), rng.random_bool(0.3).then(|| six(rng))))
     } else {
         Message::Command(Command {
             q_des: six(rng),
             qd_ff: six(rng),
         })
+    }
+}
+
+/// A state at `q`, with a new sample `wrench` if any.
+fn state(q: [f64; 6], wrench: Option<[f64; 6]>) -> State {
+    State {
+        q,
+        q_link: q,
+        q_des: q,
+        servo: [0; 6],
+        mode: RobotMode::Following,
+        wrench,
+        fresh: wrench.is_some(),
+        round_trip_us: 250,
+        saturated: false,
+        distances: [0.0; 4],
+        distances_len: 0,
     }
 }
 
@@ -109,20 +120,20 @@ fn a_million_corrupted_frames_none_accepted() {
 /// them.
 #[test]
 fn frames_have_the_documented_sizes() {
-    use fprog::link::Hello;
+    use fprog::link::{Clock, Hello, SensorTiming};
     let hello = Message::Hello(Hello {
         model: 2,
         joints: 6,
-        sensor: true,
+        sensor: Some(SensorTiming {
+            period: 0.007,
+            delay: 0.01,
+        }),
+        distances: 0,
         delay_cycles: 1,
+        clock: Clock::Robot,
         cycle: 0.002,
         ranges: [[-1.0, 1.0]; 6],
         speeds: [1.0; 6],
-    });
-    let state = Message::State(State {
-        q: [0.5; 6],
-        servo: [0; 6],
-        wrench: Some([1.0; 6]),
     });
     let command = Message::Command(Command {
         q_des: [0.5; 6],
@@ -133,11 +144,20 @@ fn frames_have_the_documented_sizes() {
         let n = m.encode(1, &mut payload);
         encode_frame(&payload[..n], &mut [0u8; MAX_WIRE])
     };
+    let bare = Message::State(state([0.5; 6], None));
+    let sampled = Message::State(state([0.5; 6], Some([1.0; 6])));
     assert_eq!(
-        [wire(hello), wire(state), wire(command), wire(Message::Bye)],
-        [168, 115, 108, 12]
+        [
+            wire(hello),
+            wire(bare),
+            wire(sampled),
+            wire(command),
+            wire(Message::Bye)
+        ],
+        [187, 167, 215, 108, 12]
     );
-    // 8N1: ten bits a byte. A state and its command in sequence at 2 Mbaud.
-    let seconds = (wire(state) + wire(command)) as f64 * 10.0 / 2e6;
-    assert!((seconds - 1.115e-3).abs() < 1e-9, "{seconds}");
+    // 8N1: ten bits a byte. A state with a sample and its command in
+    // sequence at 2 Mbaud: 1.615 ms of a 2 ms cycle.
+    let seconds = (wire(sampled) + wire(command)) as f64 * 10.0 / 2e6;
+    assert!((seconds - 1.615e-3).abs() < 1e-9, "{seconds}");
 }
