@@ -343,12 +343,17 @@ impl SerialTarget {
     /// `deadline`; the newest of those already there. Damaged frames,
     /// duplicates and older states are counted by the monitor.
     fn next_state(&mut self, deadline: Instant) -> std::io::Result<Option<State>> {
+        // until the robot follows, the states of its wait are counted but
+        // not taken: the first command's effect is in the first state after
+        let skip_waiting = self.engaged && self.last_mode == RobotMode::Waiting;
         let mut newest: Option<(u32, State)> = None;
         let mut damaged = 0u32;
         let monitor = &mut self.monitor;
         let mut take = |incoming: Incoming, newest: &mut Option<(u32, State)>| match incoming {
             Incoming::Message(counter, Message::State(state)) => match monitor.state(counter) {
-                super::monitor::Received::Next | super::monitor::Received::After { .. } => {
+                super::monitor::Received::Next | super::monitor::Received::After { .. }
+                    if !(skip_waiting && state.mode == RobotMode::Waiting) =>
+                {
                     *newest = Some((counter, state));
                     true
                 }

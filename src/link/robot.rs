@@ -237,12 +237,16 @@ impl Session<'_> {
             Clock::Host => Instant::now() + self.side.options.silence.max(Duration::from_secs(1)),
         };
         let counter = self.counter;
+        // the first command may answer any state of the wait: they are all
+        // the pose at rest
+        let waiting = self.mode == RobotMode::Waiting;
+        let answers = |c: u32| c == counter || waiting && counter.wrapping_sub(c) < u32::MAX / 2;
         let mut answer = Answer::Nothing;
         let mut late = 0;
         let mut damaged = 0;
         self.receiver
             .read_until(self.port, deadline, &mut |incoming| match incoming {
-                Incoming::Message(c, Message::Command(command)) if c == counter => {
+                Incoming::Message(c, Message::Command(command)) if answers(c) => {
                     answer = Answer::Command(command);
                     true
                 }
