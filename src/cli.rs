@@ -463,6 +463,13 @@ impl Observer for RunObserver {
             Observer::event(r, t, line, text);
         }
     }
+
+    fn link(&mut self, record: &trace::LinkRecord) -> Result<(), String> {
+        match &mut self.recorder {
+            Some(r) => Observer::link(r, record),
+            None => Ok(()),
+        }
+    }
 }
 
 /// `--inject SPEC`, a usage error when malformed.
@@ -689,8 +696,14 @@ fn record(
         path,
         &meta,
         trace::RecorderOptions {
-            on_full: trace::OnFull::Wait,
+            // a real robot's cycle never waits for the disk
+            on_full: if target == "sim" {
+                trace::OnFull::Wait
+            } else {
+                trace::OnFull::Error
+            },
             max_bytes: Some(max_bytes),
+            link: target != "sim",
             ..Default::default()
         },
     )

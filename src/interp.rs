@@ -49,6 +49,12 @@ pub trait Observer {
     ) -> Result<(), String>;
     /// A program event: a statement started, a switch-over, a print, an error.
     fn event(&mut self, t: f64, line: u32, text: &str);
+    /// One cycle's statistics of the link to a robot behind one (after
+    /// [`Observer::cycle`]). Called inside the loop: must not block or
+    /// allocate.
+    fn link(&mut self, _record: &crate::trace::LinkRecord) -> Result<(), String> {
+        Ok(())
+    }
 }
 
 /// An observer that keeps nothing.
@@ -107,6 +113,9 @@ impl Observer for crate::trace::Recorder {
         // An event that cannot be queued shows up as a trace error at the next cycle.
         let _ = crate::trace::Recorder::event(self, t, line, text);
     }
+    fn link(&mut self, record: &crate::trace::LinkRecord) -> Result<(), String> {
+        crate::trace::Recorder::link(self, record).map_err(|e| e.to_string())
+    }
 }
 
 impl<O: Observer + ?Sized> Observer for &mut O {
@@ -120,6 +129,9 @@ impl<O: Observer + ?Sized> Observer for &mut O {
     }
     fn event(&mut self, t: f64, line: u32, text: &str) {
         (**self).event(t, line, text)
+    }
+    fn link(&mut self, record: &crate::trace::LinkRecord) -> Result<(), String> {
+        (**self).link(record)
     }
 }
 

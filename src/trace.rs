@@ -27,5 +27,5 @@ pub use export::{summary, write_csv};
 pub use meta::{FinalState, Metadata, Outcome};
 pub use plot::{plot, PlotOptions};
 pub use reader::{read, Trace};
-pub use record::{AxesRecord, EventRecord, JointsRecord, WrenchRecord, AXIS_NAMES};
+pub use record::{AxesRecord, EventRecord, JointsRecord, LinkRecord, WrenchRecord, AXIS_NAMES};
 pub use recorder::{write_trace, Compression, OnFull, Recorder, RecorderOptions, TraceStats};

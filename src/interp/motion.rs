@@ -16,7 +16,7 @@ use crate::runtime::supervise::{Alarm, Note};
 use crate::syntax::ast::{Block, Expr, MoveKind};
 use crate::syntax::span::Span;
 use crate::target::{singularity_name, TargetFault};
-use crate::trace::{JointsRecord, WrenchRecord};
+use crate::trace::{JointsRecord, LinkRecord, WrenchRecord};
 use crate::units::{Dim, Quantity};
 
 /// What one cycle left for its judgement, once observed.
@@ -126,9 +126,24 @@ impl Interpreter<'_> {
                 .mode
                 .iter()
                 .any(|k| matches!(k, ModeKind::Force | ModeKind::Impedance));
+        let link = m.target.link_sample().map(|s| LinkRecord {
+            t: axes.t,
+            round_trip: s.round_trip,
+            compute: s.compute,
+            interval: s.interval,
+            late: counter(s.late),
+            missed: counter(s.missed),
+            crc_errors: counter(s.damaged),
+            duplicates: counter(s.duplicates),
+        });
+        let trace_failed =
+            |e| Stop::error(span, format!("the trace failed at t = {time:.3} s: {e}"));
         self.observer
             .cycle(&axes, &joints, wrench.as_ref())
-            .map_err(|e| Stop::error(span, format!("the trace failed at t = {time:.3} s: {e}")))?;
+            .map_err(trace_failed)?;
+        if let Some(link) = &link {
+            self.observer.link(link).map_err(trace_failed)?;
+        }
         Ok(Observed {
             modes,
             fault: out.fault,
@@ -794,4 +809,9 @@ impl Stop {
             other => other,
         }
     }
+}
+
+/// A link counter as the trace keeps it (saturating).
+fn counter(n: u64) -> u32 {
+    n.min(u64::from(u32::MAX)) as u32
 }

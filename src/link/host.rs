@@ -487,7 +487,10 @@ impl Target for SerialTarget {
             qd_ff: core::array::from_fn(|j| set_points.qd_des[j]),
         };
         self.sample.compute = self.arrived.elapsed().as_secs_f64();
-        self.report.compute.add(self.arrived.elapsed());
+        if self.last_mode != RobotMode::Waiting {
+            // (before the first command the robot waits: no cycle to keep)
+            self.report.compute.add(self.arrived.elapsed());
+        }
         if send(&mut self.port, self.counter, &Message::Command(command)).is_err() {
             return self.lose(LossReason::Port);
         }
@@ -510,7 +513,9 @@ impl Target for SerialTarget {
             Some(state) => {
                 let now = Instant::now();
                 self.sample.interval = (now - self.arrived).as_secs_f64();
-                self.report.interval.add(now - self.arrived);
+                if self.report.compute.count() > 0 {
+                    self.report.interval.add(now - self.arrived);
+                }
                 self.arrived = now;
                 self.sample.round_trip = f64::from(state.round_trip_us) * 1e-6;
                 self.report

@@ -11,7 +11,7 @@
 use serde::Deserialize;
 
 use super::cdr;
-use super::record::{AxesRecord, JointsRecord, WrenchRecord};
+use super::record::{AxesRecord, JointsRecord, LinkRecord, WrenchRecord};
 use super::TraceError;
 use crate::control::ModeKind;
 
@@ -23,8 +23,83 @@ pub const JOINTS: &str = "/fprog/joints";
 pub const WRENCH: &str = "/fprog/wrench";
 /// Topic of the program events.
 pub const EVENTS: &str = "/fprog/events";
-/// All topics, in the order of their channel ids (1..=4).
+/// Topic of the serial link's per-cycle statistics (only in the traces of
+/// runs on a serial target).
+pub const LINK: &str = "/fprog/link";
+/// All topics every trace has, in the order of their channel ids (1..=4);
+/// [`LINK`] follows in the traces of a serial target.
 pub const ALL: [&str; 4] = [AXES, JOINTS, WRENCH, EVENTS];
+
+/// Names of the signals of a link record.
+pub const LINK_SIGNALS: [&str; 7] = [
+    "round_trip",
+    "compute",
+    "interval",
+    "late",
+    "missed",
+    "crc_errors",
+    "duplicates",
+];
+
+/// The signals of a link record, in [`LINK_SIGNALS`] order.
+pub fn link_values(r: &LinkRecord) -> [f64; 7] {
+    [
+        r.round_trip,
+        r.compute,
+        r.interval,
+        f64::from(r.late),
+        f64::from(r.missed),
+        f64::from(r.crc_errors),
+        f64::from(r.duplicates),
+    ]
+}
+
+/// Refuses a link record holding a NaN or an infinity.
+pub fn check_link(r: &LinkRecord) -> Result<(), TraceError> {
+    check_values(LINK, r.t, &link_values(r), &LINK_SIGNALS)
+}
+
+/// The `ros2msg` schema (name, text) of [`LINK`].
+pub fn link_schema() -> (&'static str, String) {
+    (
+        "fprog/msg/Link",
+        "# One control cycle of the serial link (docs/link.md).\n\
+         float64 t  # seconds since the start of the run\n\
+         float64 round_trip  # robot's state sent to its answer received (s)\n\
+         float64 compute  # host: state received to answer sent (s)\n\
+         float64 interval  # between this state's arrival and the last one's (s)\n\
+         uint32 late  # cycles without a usable state frame, so far\n\
+         uint32 missed  # state frames lost, so far\n\
+         uint32 crc_errors  # frames that failed their CRC or check, so far\n\
+         uint32 duplicates  # frames received twice or out of order, so far\n"
+            .to_string(),
+    )
+}
+
+/// Writes the CDR message of a link record into `out` (cleared first).
+pub fn encode_link(r: &LinkRecord, out: &mut Vec<u8>) {
+    let mut w = cdr::Writer::new(out);
+    w.f64s(&[r.t, r.round_trip, r.compute, r.interval]);
+    for v in [r.late, r.missed, r.crc_errors, r.duplicates] {
+        w.u32(v);
+    }
+}
+
+/// Reads a link message (CDR only: no JSON trace ever had one).
+pub fn decode_link(data: &[u8]) -> Result<LinkRecord, String> {
+    let mut r = cdr::Reader::new(data)?;
+    let [t, round_trip, compute, interval] = r.f64s()?;
+    Ok(LinkRecord {
+        t,
+        round_trip,
+        compute,
+        interval,
+        late: r.u32()?,
+        missed: r.u32()?,
+        crc_errors: r.u32()?,
+        duplicates: r.u32()?,
+    })
+}
 
 /// The 6-array fields of an axes message, in message order.
 pub const AXES_ARRAYS: [&str; 6] = ["f_des", "f_act", "p_pln", "p_cor", "p_des", "p_act"];

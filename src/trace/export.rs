@@ -9,7 +9,7 @@
 use std::fmt::Write as _;
 use std::io::Write;
 
-use super::channels::{self, AXES, EVENTS, JOINTS, WRENCH};
+use super::channels::{self, AXES, EVENTS, JOINTS, LINK, WRENCH};
 use super::meta::{FINAL, PARAMETERS, PROGRAM, RUN};
 use super::reader::Trace;
 use super::TraceError;
@@ -86,7 +86,14 @@ fn summary_channels(s: &mut String, trace: &Trace) {
             trace.events.last().map(|r| r.t),
         ),
     ];
-    for (name, count, first, last) in spans {
+    let link = (
+        LINK,
+        trace.link.len(),
+        trace.link.first().map(|r| r.t),
+        trace.link.last().map(|r| r.t),
+    );
+    let link = (!trace.link.is_empty()).then_some(link);
+    for (name, count, first, last) in spans.into_iter().chain(link) {
         let span = match (first, last) {
             (Some(a), Some(b)) => format!("  {a:.3} s .. {b:.3} s"),
             _ => String::new(),
@@ -240,6 +247,16 @@ pub fn write_csv(trace: &Trace, channel: &str, out: &mut dyn Write) -> Result<()
             put(out, &format!("t [s],{}\n", header.join(",")))?;
             for r in &trace.wrench {
                 float_row(&mut line, r.t, &channels::wrench_values(r));
+                put(out, &line)?;
+            }
+        }
+        "link" => {
+            put(
+                out,
+                "t [s],round_trip [s],compute [s],interval [s],late,missed,crc_errors,duplicates\n",
+            )?;
+            for r in &trace.link {
+                float_row(&mut line, r.t, &channels::link_values(r));
                 put(out, &line)?;
             }
         }

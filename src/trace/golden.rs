@@ -475,6 +475,7 @@ pub fn reduce(trace: &Trace, every: usize, exact: bool) -> Trace {
             torque: if exact { w.torque } else { round_all(w.torque) },
         }),
         events: trace.events.clone(),
+        link: Vec::new(),
         truncated: None,
     };
     reduced.metadata.insert(

@@ -16,8 +16,8 @@ use mcap::read::{ChunkReader, LinearReader, Options};
 use mcap::records::{ChunkHeader, Record};
 use mcap::McapError;
 
-use super::channels::{self, Encoding, AXES, EVENTS, JOINTS, WRENCH};
-use super::record::{AxesRecord, EventRecord, JointsRecord, WrenchRecord};
+use super::channels::{self, Encoding, AXES, EVENTS, JOINTS, LINK, WRENCH};
+use super::record::{AxesRecord, EventRecord, JointsRecord, LinkRecord, WrenchRecord};
 use super::TraceError;
 
 /// A trace read back: its metadata records and the messages of each channel
@@ -34,6 +34,8 @@ pub struct Trace {
     pub wrench: Vec<WrenchRecord>,
     /// `/fprog/events`.
     pub events: Vec<EventRecord>,
+    /// `/fprog/link` (a serial target's runs only).
+    pub link: Vec<LinkRecord>,
     /// `Some(why)` when the file ended early or was damaged: the records are
     /// those before that point.
     pub truncated: Option<String>,
@@ -256,6 +258,12 @@ fn add_message(
             let r = channels::decode_wrench(data, encoding).map_err(|e| bad(WRENCH, i, e))?;
             finite(WRENCH, i, channels::check_wrench(&r))?;
             trace.wrench.push(r);
+        }
+        LINK if encoding == Encoding::Cdr => {
+            let i = trace.link.len();
+            let r = channels::decode_link(data).map_err(|e| bad(LINK, i, e))?;
+            finite(LINK, i, channels::check_link(&r))?;
+            trace.link.push(r);
         }
         EVENTS => {
             let i = trace.events.len();

@@ -50,6 +50,29 @@ pub struct WrenchRecord {
     pub torque: [f64; 3],
 }
 
+/// `/fprog/link`: one per control cycle of a run on a robot behind a
+/// serial link (docs/link.md); times in s, counters since the start.
+#[derive(Clone, Copy, PartialEq, Debug, Default)]
+pub struct LinkRecord {
+    /// Seconds since the start of the run.
+    pub t: f64,
+    /// Round trip as the robot measured it: its state sent to the answer
+    /// received.
+    pub round_trip: f64,
+    /// The host's compute: the state received to the answer sent.
+    pub compute: f64,
+    /// Time between this state's arrival and the last one's.
+    pub interval: f64,
+    /// Cycles without a usable state frame.
+    pub late: u32,
+    /// State frames lost (counter jumps).
+    pub missed: u32,
+    /// Frames that failed their CRC or message check.
+    pub crc_errors: u32,
+    /// Frames received twice or out of order.
+    pub duplicates: u32,
+}
+
 /// `/fprog/events`: a program event (a statement started, a switch-over, a
 /// print, an error).
 #[derive(Clone, PartialEq, Debug, Default)]

@@ -32,7 +32,7 @@ use std::time::Duration;
 use super::channels::{self, ALL};
 use super::meta::{FinalState, Metadata, FINAL};
 use super::reader::Trace;
-use super::record::{AxesRecord, EventRecord, JointsRecord, WrenchRecord};
+use super::record::{AxesRecord, EventRecord, JointsRecord, LinkRecord, WrenchRecord};
 use super::writer::ChunkedWriter;
 pub use super::writer::Compression;
 use super::TraceError;
@@ -81,6 +81,8 @@ pub struct RecorderOptions {
     /// (or the sender is dropped) on this: a stalled writer, for tests and
     /// benchmarks of the push side.
     pub start_gate: Option<Receiver<()>>,
+    /// Whether the trace has the serial link's channel `/fprog/link`.
+    pub link: bool,
 }
 
 impl Default for RecorderOptions {
@@ -92,6 +94,7 @@ impl Default for RecorderOptions {
             on_full: OnFull::Error,
             max_bytes: None,
             start_gate: None,
+            link: false,
         }
     }
 }
@@ -122,6 +125,7 @@ enum Item {
     Axes(AxesRecord),
     Joints(JointsRecord),
     Wrench(WrenchRecord),
+    Link(LinkRecord),
     Event(EventRecord),
     /// Write the final-state metadata (`None`: aborted) and the summary, then stop.
     Finish(Option<BTreeMap<String, String>>),
@@ -232,13 +236,15 @@ impl Recorder {
         let path_buf = path.to_owned();
         let chunk_size = options.chunk_size;
         let gate = options.start_gate;
+        let link = options.link;
         let writer = std::thread::Builder::new()
             .name("fprog-trace".to_owned())
             .spawn(move || {
                 if let Some(gate) = gate {
                     let _ = gate.recv();
                 }
-                WriterState::start(file, path_buf, metadata, compression, chunk_size)?.run(receiver)
+                let layout = (compression, chunk_size, link);
+                WriterState::start(file, path_buf, metadata, layout)?.run(receiver)
             })
             .map_err(io)?;
         Ok(Recorder {
@@ -330,6 +336,13 @@ impl Recorder {
         self.push(Item::Wrench(*r), channels::WRENCH, r.t)
     }
 
+    /// Queues one `/fprog/link` message (per cycle of a serial target; no
+    /// I/O, no allocation). Dropped when the trace has no such channel.
+    pub fn link(&mut self, r: &LinkRecord) -> Result<(), TraceError> {
+        channels::check_link(r)?;
+        self.push(Item::Link(*r), channels::LINK, r.t)
+    }
+
     /// Queues one `/fprog/events` message (outside the cycle: allocates, and
     /// waits for room in the queue rather than failing).
     pub fn event(&mut self, t: f64, line: u32, text: &str) -> Result<(), TraceError> {
@@ -400,8 +413,10 @@ impl Drop for Recorder {
 struct WriterState {
     mcap: ChunkedWriter<BufWriter<File>>,
     path: PathBuf,
-    ids: [u16; 4],
-    sequence: [u32; 4],
+    /// The channels of [`channels::ALL`], then `/fprog/link` if it has one.
+    ids: [u16; 5],
+    sequence: [u32; 5],
+    link: bool,
     buffer: Vec<u8>,
     /// Target uncompressed size of a chunk.
     chunk_size: u64,
@@ -414,8 +429,7 @@ impl WriterState {
         file: File,
         path: PathBuf,
         metadata: Vec<(String, BTreeMap<String, String>)>,
-        compression: Compression,
-        chunk_size: u64,
+        (compression, chunk_size, link): (Compression, u64, bool),
     ) -> Result<WriterState, TraceError> {
         let io = |source| TraceError::Io {
             path: path.clone(),
@@ -436,8 +450,10 @@ impl WriterState {
         let file = BufWriter::with_capacity(64 * 1024, file);
         let library = format!("fprog-{}", env!("CARGO_PKG_VERSION"));
         let mut mcap = ChunkedWriter::new(file, "", &library, compression).map_err(io)?;
-        let mut ids = [0u16; 4];
-        for ((topic, (name, schema)), id) in ALL.iter().zip(channels::schemas()).zip(&mut ids) {
+        let mut ids = [0u16; 5];
+        let extra = link.then(|| (channels::LINK, channels::link_schema()));
+        let all = ALL.iter().copied().zip(channels::schemas()).chain(extra);
+        for ((topic, (name, schema)), id) in all.zip(&mut ids) {
             let schema_id = mcap
                 .add_schema(name, channels::SCHEMA_ENCODING, schema.as_bytes())
                 .map_err(io)?;
@@ -452,7 +468,8 @@ impl WriterState {
             mcap,
             path,
             ids,
-            sequence: [0; 4],
+            sequence: [0; 5],
+            link,
             buffer: Vec::with_capacity(1024),
             chunk_size,
         })
@@ -523,6 +540,11 @@ impl WriterState {
                 channels::encode_event(e.t, e.line, &e.text, &mut self.buffer);
                 (3, e.t)
             }
+            Item::Link(r) if self.link => {
+                channels::encode_link(r, &mut self.buffer);
+                (4, r.t)
+            }
+            Item::Link(_) => return Ok(()),
             Item::Cycle(..) | Item::Finish(_) => return Ok(()),
         };
         let time = nanoseconds(t);

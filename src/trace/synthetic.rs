@@ -118,6 +118,7 @@ pub fn trace(cycles: u64) -> Trace {
         joints: (0..cycles).map(joints_at).collect(),
         wrench: (0..cycles).map(wrench_at).collect(),
         events: events(cycles),
+        link: Vec::new(),
         truncated: None,
     }
 }
