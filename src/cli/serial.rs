@@ -182,6 +182,7 @@ pub fn builder(
     match connect_port(port, &expected, model) {
         Ok(mut target) => {
             target.report_to(report_to);
+            real_time();
             Ok(Box::new(Connected {
                 target: Some(target),
                 setup,
@@ -193,6 +194,36 @@ pub fn builder(
         }
     }
 }
+
+/// Locks the process's memory as it is once connected (`MCL_CURRENT`:
+/// with `MCL_FUTURE` an allocation between two statements could fail past
+/// the lock limit) and puts the calling thread, the cycle's, under
+/// `SCHED_FIFO` where the system permits it, with a warning for each that
+/// is refused: never a silent fallback.
+fn real_time() {
+    // SAFETY: mlockall takes flags only and touches no memory of ours.
+    if unsafe { libc::mlockall(libc::MCL_CURRENT) } != 0 {
+        say!(
+            "warning: mlockall refused ({}): a page fault can delay a cycle",
+            std::io::Error::last_os_error()
+        );
+    }
+    let param = libc::sched_param {
+        sched_priority: REAL_TIME_PRIORITY,
+    };
+    // SAFETY: `param` is a valid sched_param for the call's duration; 0 is
+    // the calling thread.
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) } != 0 {
+        say!(
+            "warning: SCHED_FIFO refused ({}): the cycle runs at normal priority and shares the machine's jitter (docs/link.md)",
+            std::io::Error::last_os_error()
+        );
+    }
+}
+
+/// The cycle thread's `SCHED_FIFO` priority: above ordinary real-time
+/// work, below the kernel's own threads (99).
+const REAL_TIME_PRIORITY: i32 = 80;
 
 /// Prints the link's figures at the end of a run.
 pub fn print_report(report: &LinkReport) {

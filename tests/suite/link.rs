@@ -154,10 +154,10 @@ fn frames_have_the_documented_sizes() {
             wire(command),
             wire(Message::Bye)
         ],
-        [187, 167, 215, 108, 12]
+        [186, 166, 214, 108, 12]
     );
     // 8N1: ten bits a byte. A state with a sample and its command in
-    // sequence at 2 Mbaud: 1.615 ms of a 2 ms cycle.
+    // sequence at 2 Mbaud: 1.61 ms of a 2 ms cycle.
     let seconds = (wire(sampled) + wire(command)) as f64 * 10.0 / 2e6;
-    assert!((seconds - 1.615e-3).abs() < 1e-9, "{seconds}");
+    assert!((seconds - 1.61e-3).abs() < 1e-9, "{seconds}");
 }

@@ -23,6 +23,7 @@ mod identification;
 mod kinematics;
 mod layers;
 mod link;
+mod link_pty;
 mod lsp;
 mod manutec_arm;
 mod paper;

@@ -1,0 +1,240 @@
+//! The serial target through a real pseudo-terminal pair: `fprog robot-sim
+//! --pty PROGRAM` on one end, `fprog run PROGRAM --target serial:PTY` on
+//! the other, each its own process.
+//!
+//! With the robot waiting for each answer (`--wait-for-host`: no frame lost
+//! or late, whatever the load on the machine), the trace over the link
+//! equals the in-process simulation's to the last bit, every channel: the
+//! link's delay of one cycle is the lock step's, the watchdog takes every
+//! command as it is, and the host computes the poses and the servo error
+//! from the joint angles sent exactly as the simulation does. That is
+//! stronger than the 1e-9 the issue asks for; `fprog trace diff --exact`
+//! is the comparison.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use fprog::trace::{self, diff::diff};
+
+fn fprog() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_fprog"))
+}
+
+fn program(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("programs")
+        .join(name)
+}
+
+/// A `fprog robot-sim --pty` serving until dropped.
+pub struct RobotSim {
+    child: Child,
+    /// The pseudo-terminal it serves.
+    pub pty: String,
+}
+
+impl RobotSim {
+    /// Starts it on `program` with `args`, and waits for its `pty:` line.
+    pub fn start(program: &Path, args: &[&str]) -> RobotSim {
+        let mut child = fprog()
+            .arg("robot-sim")
+            .arg("--pty")
+            .arg(program)
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("robot-sim starts");
+        let stdout = child.stdout.take().expect("piped");
+        let (tx, rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            let mut line = String::new();
+            let _ = BufReader::new(stdout).read_line(&mut line);
+            let _ = tx.send(line);
+        });
+        let line = rx
+            .recv_timeout(Duration::from_secs(30))
+            .expect("robot-sim prints its pty within 30 s");
+        let pty = line
+            .strip_prefix("pty: ")
+            .unwrap_or_else(|| panic!("first line `{line}`"))
+            .trim()
+            .to_string();
+        assert!(pty.starts_with("/dev/"), "{pty}");
+        RobotSim { child, pty }
+    }
+}
+
+impl Drop for RobotSim {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Runs `command` to its end, at most `limit`: a hang fails the test.
+pub fn run_bounded(command: &mut Command, limit: Duration) -> Output {
+    let child = command
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("fprog starts");
+    let id = child.id();
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(child.wait_with_output());
+    });
+    match rx.recv_timeout(limit) {
+        Ok(output) => output.expect("waited"),
+        Err(_) => {
+            let _ = Command::new("kill").arg("-9").arg(id.to_string()).status();
+            panic!("fprog did not end within {limit:?}");
+        }
+    }
+}
+
+/// Runs `name` over the link against a robot-sim waiting for each answer,
+/// and in-process; the two traces.
+fn both(name: &str, dir: &Path) -> (trace::Trace, trace::Trace, String) {
+    let path = program(name);
+    let robot = RobotSim::start(&path, &["--wait-for-host"]);
+    let serial = dir.join("serial.mcap");
+    let started = Instant::now();
+    let out = run_bounded(
+        fprog()
+            .arg("run")
+            .arg(&path)
+            .arg("--target")
+            .arg(format!("serial:{}", robot.pty))
+            .arg("--trace")
+            .arg(&serial),
+        Duration::from_secs(300),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(out.status.success(), "over the link: {stderr}");
+    eprintln!("{name} over the link: {:?}", started.elapsed());
+    let sim = dir.join("sim.mcap");
+    let out = run_bounded(
+        fprog().arg("run").arg(&path).arg("--trace").arg(&sim),
+        Duration::from_secs(300),
+    );
+    assert!(out.status.success());
+    let read = |p: &Path| trace::read(p).expect("a readable trace");
+    (read(&sim), read(&serial), stderr)
+}
+
+fn equal_over_the_link(name: &str) {
+    let dir = tempfile_dir(name);
+    let (sim, serial, stderr) = both(name, &dir);
+    let d = diff(&sim, &serial, None);
+    assert!(d.is_same(), "{name}: {d:?}");
+    assert!(d.messages > 100, "{name}: {} messages", d.messages);
+    // the link's own channel: one record a cycle, nothing lost or damaged
+    assert_eq!(serial.link.len(), serial.axes.len());
+    let last = serial.link.last().expect("link records");
+    assert_eq!(
+        (last.late, last.missed, last.crc_errors, last.duplicates),
+        (0, 0, 0, 0),
+        "{name}"
+    );
+    assert!(sim.link.is_empty());
+    // the figures at the end of the run
+    for what in [
+        "round trip p50",
+        "host compute p50",
+        "late 0, missed 0, damaged 0",
+    ] {
+        assert!(stderr.contains(what), "`{what}` in {stderr}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn tempfile_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "fprog-link-{}-{}",
+        name.replace('/', "-"),
+        std::process::id()
+    ));
+    std::fs::create_dir_all(&dir).expect("a temporary folder");
+    dir
+}
+
+#[test]
+fn a_decoupled_force_step_over_the_link_equals_the_simulation_bit_for_bit() {
+    equal_over_the_link("press_and_comply.fprog");
+}
+
+#[test]
+fn grinding_over_the_link_equals_the_simulation_bit_for_bit() {
+    equal_over_the_link("examples/grinding.fprog");
+}
+
+#[test]
+fn an_r2_force_step_over_the_link_equals_the_simulation_bit_for_bit() {
+    equal_over_the_link("r2_force_step.fprog");
+}
+
+/// The preflight finds what fails in simulation before the first frame:
+/// the arm never moves, and the robot side never sees a command.
+#[test]
+fn a_program_that_faults_in_preflight_never_moves_the_arm() {
+    let dir = tempfile_dir("preflight");
+    let path = dir.join("faults.fprog");
+    std::fs::write(
+        &path,
+        "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\n\
+         move lin to trans(0 mm, 0 mm, 10 mm) speed 10 mm/s\n\
+         assert(false, \"fails after the move\")\n",
+    )
+    .expect("written");
+    let robot = RobotSim::start(&path, &[]);
+    let out = run_bounded(
+        fprog()
+            .arg("run")
+            .arg(&path)
+            .arg("--target")
+            .arg(format!("serial:{}", robot.pty)),
+        Duration::from_secs(60),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("fails after the move"), "{stderr}");
+    assert!(stderr.contains("the arm never moved"), "{stderr}");
+    // without the preflight it runs, moves and fails at the assert: exit 3
+    let out = run_bounded(
+        fprog()
+            .arg("run")
+            .arg(&path)
+            .arg("--no-preflight")
+            .arg("--target")
+            .arg(format!("serial:{}", robot.pty)),
+        Duration::from_secs(60),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains("fails after the move"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_bad_serial_target_is_a_usage_error() {
+    for target in [
+        "serial:",
+        "serial:/dev/null,baud=fast",
+        "serial:/dev/x,parity=odd",
+        "tcp:1",
+    ] {
+        let out = run_bounded(
+            fprog()
+                .arg("run")
+                .arg(program("press_and_comply.fprog"))
+                .arg("--target")
+                .arg(target),
+            Duration::from_secs(30),
+        );
+        assert_eq!(out.status.code(), Some(2), "{target}");
+    }
+}
