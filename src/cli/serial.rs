@@ -195,11 +195,12 @@ pub fn builder(
     }
 }
 
-/// Locks the process's memory as it is once connected (`MCL_CURRENT`:
-/// with `MCL_FUTURE` an allocation between two statements could fail past
-/// the lock limit) and puts the calling thread, the cycle's, under
-/// `SCHED_FIFO` where the system permits it, with a warning for each that
-/// is refused: never a silent fallback.
+/// Locks the process's memory as it is (`MCL_CURRENT`: with `MCL_FUTURE`
+/// an allocation between two statements could fail past the lock limit)
+/// and puts the calling thread, the cycle's, under `SCHED_FIFO` where the
+/// system permits it, with a warning for each that is refused: never a
+/// silent fallback. Both ends call it: the host once connected, the robot
+/// side before it serves.
 fn real_time() {
     // SAFETY: mlockall takes flags only and touches no memory of ours.
     if unsafe { libc::mlockall(libc::MCL_CURRENT) } != 0 {
@@ -323,6 +324,7 @@ pub fn robot_sim(args: &RobotSimArgs, options: &check::Options) -> Exit {
             ..RobotOptions::default()
         },
     };
+    real_time();
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
@@ -373,12 +375,13 @@ fn serve(
             Ok((end, stats)) => {
                 session += 1;
                 say!(
-                    "session {session}: {} cycles, {} commands, {} missing, {} late, {} damaged; {}",
+                    "session {session}: {} cycles, {} commands, {} missing, {} late, {} damaged, {} overruns; {}",
                     stats.cycles,
                     stats.commands,
                     stats.missing,
                     stats.late,
                     stats.damaged,
+                    stats.overruns,
                     match end {
                         SessionEnd::Bye => "the host said goodbye",
                         SessionEnd::NewHello => "the host started anew",

@@ -126,6 +126,10 @@ pub struct SerialTarget {
     /// The counter of the last state taken.
     counter: u32,
     arrived: Instant,
+    /// Whether the last state taken still waits for its answer (a cycle
+    /// without a new state has none to answer: a command echoing an old
+    /// counter would only be dropped by the robot as late).
+    unanswered: bool,
     engaged: bool,
     lost: Option<LinkLoss>,
     sample: LinkSample,
@@ -210,6 +214,7 @@ pub fn connect_port(
         measurement: Measurement::default(),
         counter: 0,
         arrived: Instant::now(),
+        unanswered: false,
         engaged: false,
         lost: None,
         sample: LinkSample::default(),
@@ -318,6 +323,7 @@ impl SerialTarget {
             }
         }
         self.measurement.cycles = 0;
+        self.unanswered = true;
         Ok(())
     }
 
@@ -486,19 +492,25 @@ impl Target for SerialTarget {
             q_des: core::array::from_fn(|j| set_points.q_des[j]),
             qd_ff: core::array::from_fn(|j| set_points.qd_des[j]),
         };
-        self.sample.compute = self.arrived.elapsed().as_secs_f64();
-        if self.last_mode != RobotMode::Waiting {
-            // (before the first command the robot waits: no cycle to keep)
-            self.report.compute.add(self.arrived.elapsed());
+        let answering = std::mem::take(&mut self.unanswered);
+        if answering {
+            self.sample.compute = self.arrived.elapsed().as_secs_f64();
+            if self.last_mode != RobotMode::Waiting {
+                // (before the first command the robot waits: no cycle to keep)
+                self.report.compute.add(self.arrived.elapsed());
+            }
+            if send(&mut self.port, self.counter, &Message::Command(command)).is_err() {
+                return self.lose(LossReason::Port);
+            }
         }
-        if send(&mut self.port, self.counter, &Message::Command(command)).is_err() {
-            return self.lose(LossReason::Port);
-        }
+        let cycle = Duration::from_secs_f64(self.hello.cycle);
         let deadline = match self.hello.clock {
-            Clock::Robot => {
-                let cycle = Duration::from_secs_f64(self.hello.cycle);
+            // the next state is due a cycle after the last; a cycle
+            // without one waits up to a cycle more
+            Clock::Robot if answering => {
                 (self.arrived + cycle + cycle / 2).max(Instant::now() + cycle / 4)
             }
+            Clock::Robot => Instant::now() + cycle,
             Clock::Host => Instant::now() + HOST_CLOCK_TIMEOUT,
         };
         let state = match self.next_state(deadline) {
@@ -517,6 +529,7 @@ impl Target for SerialTarget {
                     self.report.interval.add(now - self.arrived);
                 }
                 self.arrived = now;
+                self.unanswered = true;
                 self.sample.round_trip = f64::from(state.round_trip_us) * 1e-6;
                 self.report
                     .round_trip

@@ -78,6 +78,9 @@ pub struct SessionStats {
     pub late: u64,
     /// Frames damaged.
     pub damaged: u64,
+    /// Cycles that started more than half a cycle after their time (the
+    /// clock then starts again from there).
+    pub overruns: u64,
 }
 
 /// The robot side: its handshake figures, its limits and options.
@@ -195,8 +198,12 @@ impl Session<'_> {
                 let now = Instant::now();
                 if tick > now {
                     std::thread::sleep(tick - now);
-                } else if now - tick > 10 * self.cycle() {
-                    tick = now; // far behind (stopped, swapped out): no burst
+                } else if now - tick > self.cycle() / 2 {
+                    // behind its clock (the robot side or the line stalled):
+                    // the clock starts again from now, never a burst of
+                    // cycles the host could not answer in time
+                    tick = now;
+                    self.stats.overruns += 1;
                 }
             } else {
                 tick = Instant::now();
@@ -352,8 +359,10 @@ impl Session<'_> {
             distances,
             distances_len: n,
         };
-        send(self.port, self.counter, &Message::State(state))?;
+        // the round trip starts before the write: a robot side swapped out
+        // right after it must not hide the host's time
         self.sent_at = Instant::now();
+        send(self.port, self.counter, &Message::State(state))?;
         Ok(())
     }
 }
