@@ -262,3 +262,71 @@ fn the_interpreter_cycle_with_until_conditions_allocates_nothing() {
         );
     }
 }
+
+/// Both ends of the serial link over a pseudo-terminal: the robot side's
+/// session (watchdog, simulation, frames) on its thread, the host's cycle
+/// (the runtime on the serial target) on this one, 2000 cycles each,
+/// allocate nothing; and the force over the link is the simulation's.
+#[test]
+fn both_ends_of_the_serial_link_allocate_nothing() {
+    use fprog::link::host::connect_port;
+    use fprog::link::io::Receiver;
+    use fprog::link::robot::{RobotOptions, RobotSide};
+    use fprog::link::{hello_of, Clock};
+    use fprog::target::Target;
+    use std::sync::atomic::AtomicBool;
+
+    let setup = common::six_axis_setup();
+    let mut sim = fprog::sim::target::Sim::new(&setup).expect("valid setup");
+    let model = sim.model();
+    let (hello, joints) = hello_of(&setup, &model, Clock::Host);
+    let (mut robot_port, host_port) = serialport::TTYPort::pair().expect("a pty pair");
+    // the slave stays open until the robot side is done, as robot-sim keeps
+    // it: the host's leaving is no broken pipe
+    let _slave = host_port.try_clone_native().expect("a second descriptor");
+    let robot = std::thread::spawn(move || {
+        let side = RobotSide {
+            hello,
+            joints,
+            options: RobotOptions {
+                clock: Clock::Host,
+                ..RobotOptions::default()
+            },
+        };
+        let stop = AtomicBool::new(false);
+        let mut receiver = Receiver::default();
+        let before = allocations();
+        let (_, stats) = side
+            .serve(&mut robot_port, &mut receiver, &mut sim, &stop)
+            .expect("the session runs");
+        (allocations() - before, stats)
+    });
+    let target = connect_port(host_port, &hello, model).expect("connected");
+    let mut ls = common::six_axis_force_task_on(target);
+    let before = allocations();
+    for _ in 0..2000 {
+        let out = ls.cycle().expect("cycle");
+        assert!(out.fault.is_none());
+    }
+    let after = allocations();
+    let over_the_link = ls.task_measurement();
+    drop(ls); // the host says goodbye: the session ends
+    let (robot_allocations, stats) = robot.join().expect("the robot side");
+    assert_eq!(
+        after - before,
+        0,
+        "{} allocations on the host",
+        after - before
+    );
+    assert_eq!(
+        robot_allocations, 0,
+        "{robot_allocations} on the robot side"
+    );
+    assert_eq!((stats.cycles, stats.missing), (2000, 0), "{stats:?}");
+    // the same cycles in process: the same forces, to the bit
+    let mut ls = common::six_axis_force_task();
+    for _ in 0..2000 {
+        ls.cycle().expect("cycle");
+    }
+    assert_eq!(over_the_link, ls.task_measurement());
+}

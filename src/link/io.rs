@@ -3,10 +3,12 @@
 //! Both ends keep one [`FrameReader`] per port and fixed buffers; nothing
 //! here allocates.
 
-use std::io;
+use std::io::{self, Read};
 use std::time::{Duration, Instant};
 
-use serialport::SerialPort;
+use std::os::fd::AsRawFd;
+
+use serialport::{SerialPort, TTYPort};
 
 use super::frame::{encode_frame, FrameReader, MAX_WIRE};
 use super::message::{Message, MAX_MESSAGE};
@@ -18,6 +20,36 @@ pub enum Incoming {
     Message(u32, Message),
     /// A frame that failed its CRC, its encoding or its message check.
     Damaged,
+}
+
+/// Whether bytes can be read from `port` within `wait` (`ppoll`, without
+/// allocating). A hang-up or an error of the port is reported as readable:
+/// the read that follows says what happened.
+fn readable(port: &TTYPort, wait: Duration) -> io::Result<bool> {
+    let mut fd = libc::pollfd {
+        fd: port.as_raw_fd(),
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    let timeout = libc::timespec {
+        tv_sec: wait.as_secs() as libc::time_t,
+        tv_nsec: wait.subsec_nanos() as libc::c_long,
+    };
+    loop {
+        // SAFETY: one valid pollfd, a valid timespec, no signal mask; all
+        // live for the call.
+        let n = unsafe { libc::ppoll(&mut fd, 1, &timeout, std::ptr::null()) };
+        match n {
+            0 => return Ok(false),
+            n if n > 0 => return Ok(true),
+            _ => {
+                let e = io::Error::last_os_error();
+                if e.kind() != io::ErrorKind::Interrupted {
+                    return Err(e);
+                }
+            }
+        }
+    }
 }
 
 /// Writes `message` with `counter` as one frame.
@@ -62,7 +94,7 @@ impl Receiver {
     /// call). `Err`: the port failed (closed, the cable pulled).
     pub fn read_until(
         &mut self,
-        port: &mut dyn SerialPort,
+        port: &mut TTYPort,
         deadline: Instant,
         take: &mut dyn FnMut(Incoming) -> bool,
     ) -> io::Result<Ended> {
@@ -70,9 +102,13 @@ impl Receiver {
             if self.drain(take) {
                 return Ok(Ended::Taken);
             }
-            let now = Instant::now();
-            let wait = deadline.saturating_duration_since(now);
-            port.set_timeout(wait.max(Duration::from_micros(1)))
+            let wait = deadline.saturating_duration_since(Instant::now());
+            if !readable(port, wait)? {
+                return Ok(Ended::Deadline);
+            }
+            // bytes are waiting: the read returns at once (and serialport's
+            // timeout, whose error allocates, never fires)
+            port.set_timeout(Duration::from_millis(100))
                 .map_err(io::Error::other)?;
             match port.read(&mut self.buffer) {
                 Ok(0) => {
@@ -82,16 +118,8 @@ impl Receiver {
                     ))
                 }
                 Ok(n) => self.pending = (0, n),
-                Err(e) if e.kind() == io::ErrorKind::TimedOut => {
-                    if Instant::now() >= deadline {
-                        return Ok(Ended::Deadline);
-                    }
-                }
                 Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
                 Err(e) => return Err(e),
-            }
-            if wait.is_zero() && self.pending.0 == self.pending.1 {
-                return Ok(Ended::Deadline);
             }
         }
     }

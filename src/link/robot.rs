@@ -17,7 +17,7 @@ use std::io;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use serialport::SerialPort;
+use serialport::TTYPort;
 
 use super::io::{send, Incoming, Receiver};
 use super::message::{Clock, Command, Hello, Message, RobotMode, State, JOINTS, MAX_DISTANCES};
@@ -97,7 +97,7 @@ pub struct RobotSide {
 /// The state of one session between cycles.
 struct Session<'a> {
     side: &'a RobotSide,
-    port: &'a mut dyn SerialPort,
+    port: &'a mut TTYPort,
     receiver: &'a mut Receiver,
     target: &'a mut dyn Target,
     counter: u32,
@@ -124,7 +124,7 @@ impl RobotSide {
     /// serves the session on `target`, fresh at rest.
     pub fn serve(
         &self,
-        port: &mut dyn SerialPort,
+        port: &mut TTYPort,
         receiver: &mut Receiver,
         target: &mut dyn Target,
         stop: &AtomicBool,

@@ -44,6 +44,12 @@ pub fn force_spec(f_des: f64) -> ControllerSpec {
 /// Six axes, each against a spring at 0, every axis force-controlled with
 /// the second-order predictive controller, a 7 ms / 10 ms / 120/s sensor.
 pub fn six_axis_force_task() -> Lockstep<Sim> {
+    six_axis_force_task_on(Sim::new(&six_axis_setup()).expect("valid config"))
+}
+
+/// The decoupled plant of [`six_axis_force_task`] with its springs and
+/// sensor.
+pub fn six_axis_setup() -> Setup {
     let sensor = ForceSensorSpec {
         range: 1e4,
         ..ForceSensorSpec::new(0.007, 0.010, Some(120.0))
@@ -71,15 +77,18 @@ pub fn six_axis_force_task() -> Lockstep<Sim> {
         },
         seed: 7,
     };
+    config
+}
+
+/// The force task of [`six_axis_force_task`] on `target` (built from
+/// [`six_axis_setup`]).
+pub fn six_axis_force_task_on<T: fprog::target::Target>(target: T) -> Lockstep<T> {
     let defaults = AxisDefaults {
         sensor_delay: 0.010,
         sensor_bandwidth: Some(120.0),
         ..BARE_AXIS
     };
-    let mut ls = Lockstep::new(
-        TaskCore::new(0.002, |_| defaults),
-        Sim::new(&config).expect("valid config"),
-    );
+    let mut ls = Lockstep::new(TaskCore::new(0.002, |_| defaults), target);
     for i in 0..6 {
         ls.core
             .switch(i, &force_spec(1.0 + i as f64))
