@@ -224,6 +224,10 @@ pub struct Interpreter<'o> {
     decls: setup::Declarations,
     machine: Option<Lockstep<Box<dyn Target>>>,
     motion: Option<planner::Motion>,
+    /// The rest of the running line's check, on a target whose clock runs
+    /// on its own (see `Target::paced`): checked ahead a few samples a
+    /// cycle instead of all before the move.
+    path_check: Option<motion::PathCheck>,
     active: Option<usize>,
     /// The active task's controllers as changed inside its `with` (its
     /// declaration stays as declared: the next `with` starts from it).
@@ -266,6 +270,7 @@ impl<'o> Interpreter<'o> {
             decls: setup::Declarations::default(),
             machine: None,
             motion: None,
+            path_check: None,
             active: None,
             live: [crate::control::ControllerSpec::new(crate::control::Mode::Position); 6],
             observer,

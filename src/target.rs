@@ -305,6 +305,12 @@ pub trait Target {
     /// injected fault starting, a link's statistics) to `notice`, as text
     /// for the trace's events. Called once per cycle.
     fn notices(&mut self, _notice: &mut dyn FnMut(&str)) {}
+    /// Whether the target's clock runs on its own, so that the work between
+    /// two of its cycles must stay within one (a robot behind a link);
+    /// `false` for a simulation, which waits.
+    fn paced(&self) -> bool {
+        false
+    }
     /// This cycle's link statistics, for a target behind a link.
     fn link_sample(&self) -> Option<LinkSample> {
         None
@@ -356,6 +362,9 @@ impl<T: Target + ?Sized> Target for Box<T> {
     }
     fn link_sample(&self) -> Option<LinkSample> {
         (**self).link_sample()
+    }
+    fn paced(&self) -> bool {
+        (**self).paced()
     }
 }
 

@@ -392,7 +392,14 @@ impl Interpreter<'_> {
         let cycle = self.machine.as_ref().map_or(0.002, |m| m.target.cycle());
         let motion = Motion::new(path, profile, cycle);
         if let (Path::Cartesian { .. }, Some(near)) = (&motion.path, start.joints) {
-            self.check_cartesian_path(&motion, near, target.span)?;
+            let mut check = PathCheck {
+                motion: motion.clone(),
+                previous: near,
+                span: target.span,
+            };
+            let paced = self.machine.as_ref().is_some_and(|m| m.target.paced());
+            let done = self.check_cartesian_path(&mut check, paced.then_some(CHECK_FIRST))?;
+            self.path_check = (!done).then_some(check);
         }
         if let Path::Joints { .. } = &motion.path {
             self.check_joint_path_floor(&motion, target.span)?;
@@ -473,6 +480,11 @@ impl Interpreter<'_> {
         self.motion = Some(motion);
         self.last_until = None;
         while self.motion.is_some() {
+            if let Some(mut check) = self.path_check.take() {
+                if !self.check_cartesian_path(&mut check, Some(CHECK_PER_CYCLE))? {
+                    self.path_check = Some(check);
+                }
+            }
             self.cycle_once()?;
             if let (Some(cond), Some(m)) = (until, &self.motion) {
                 if !m.stopping() && self.truth(cond)? {
@@ -485,6 +497,7 @@ impl Interpreter<'_> {
                 }
             }
         }
+        self.path_check = None;
         Ok(())
     }
 
@@ -572,19 +585,20 @@ impl Interpreter<'_> {
         Ok(())
     }
 
-    /// Follows a `move lin` of an arm through its cycles before anything
-    /// moves, solving every cycle's pose as the arm will (inverse kinematics
-    /// near the previous cycle's joints): refuses a path that leaves the
-    /// arm's reach or its joint ranges, meets a singularity, or needs a joint
-    /// faster than its reference speed (near a singularity, where a small
-    /// step of the tool turns the wrist or the shoulder by much). A fault in
-    /// mid-path could not halt the robot along its path.
-    fn check_cartesian_path(&self, motion: &Motion, near: [f64; 6], span: Span) -> Exec<()> {
+    /// Follows a Cartesian move through its cycles: refuses one that
+    /// leaves the workspace floor, cannot be solved, or turns a joint
+    /// faster than its limit, naming where. `budget`: at most so many
+    /// samples now (on a paced target, whose clock does not wait: the
+    /// first [`CHECK_FIRST`] before the move, [`CHECK_PER_CYCLE`] each
+    /// cycle after, so that the check stays far ahead of the motion; a
+    /// failure ahead halts it, within its limits, before it gets there);
+    /// `None`: the whole path before anything moves. True once the path is
+    /// checked to its end.
+    fn check_cartesian_path(&self, check: &mut PathCheck, budget: Option<usize>) -> Exec<bool> {
         let m = self.machine.as_ref().expect("machine built");
         let dt = m.target.cycle();
-        let duration = motion.profile.duration();
-        let mut motion = motion.clone();
-        let mut previous = near;
+        let duration = check.motion.profile.duration();
+        let span = check.span;
         let where_ = |t: f64| {
             format!(
                 "{:.0} ms into the move ({:.0} ms in all)",
@@ -592,22 +606,28 @@ impl Interpreter<'_> {
                 duration * 1e3
             )
         };
-        loop {
-            let sample = motion.advance();
+        for _ in 0..budget.unwrap_or(usize::MAX) {
+            let sample = check.motion.advance();
             let Some(pose) = sample.pose else {
-                return Ok(());
+                return Ok(true);
             };
             if let Some(floor) = m.supervisor.bounds.floor.filter(|f| pose[2] < *f) {
-                return Err(below_floor(pose[2], floor, &where_(motion.t()), span));
+                return Err(below_floor(pose[2], floor, &where_(check.motion.t()), span));
             }
-            let q = m.model().pose_to_joints(&pose, &previous).map_err(|e| {
-                Stop::error(
-                    span,
-                    format!("cannot move along this line: {}: {e}", where_(motion.t())),
-                )
-            })?;
+            let q = m
+                .model()
+                .pose_to_joints(&pose, &check.previous)
+                .map_err(|e| {
+                    Stop::error(
+                        span,
+                        format!(
+                            "cannot move along this line: {}: {e}",
+                            where_(check.motion.t())
+                        ),
+                    )
+                })?;
             for i in 0..6 {
-                let speed = (q[i] - previous[i]).abs() / dt;
+                let speed = (q[i] - check.previous[i]).abs() / dt;
                 if speed > JOINT_SPEED[i] {
                     let near = [0.05, 0.1, 0.2, 0.4]
                         .iter()
@@ -619,7 +639,7 @@ impl Interpreter<'_> {
                         span,
                         format!(
                             "cannot move along this line: {}: joint {} would turn at {speed:.2} rad/s, beyond its {} rad/s{near}",
-                            where_(motion.t()),
+                            where_(check.motion.t()),
                             i + 1,
                             JOINT_SPEED[i]
                         ),
@@ -627,11 +647,12 @@ impl Interpreter<'_> {
                     .with_help("pass farther from the singularity, move slower, or move ptp"));
                 }
             }
-            previous = q;
+            check.previous = q;
             if sample.done {
-                return Ok(());
+                return Ok(true);
             }
         }
+        Ok(false)
     }
 
     /// Follows a joint-space move through its cycles before anything
@@ -815,3 +836,21 @@ impl Stop {
 fn counter(n: u64) -> u32 {
     n.min(u64::from(u32::MAX)) as u32
 }
+
+/// The check of a Cartesian move as far as it got: the motion's copy at the
+/// sample checked last, and the joints there.
+#[derive(Clone, Debug)]
+pub(super) struct PathCheck {
+    motion: Motion,
+    previous: [f64; 6],
+    span: Span,
+}
+
+/// Samples (cycles) of a Cartesian move checked before it starts on a
+/// paced target: 1 s at 2 ms, more than any halt from a speed within the
+/// limits takes (v_max / a_max: 0.125 s on the r2).
+const CHECK_FIRST: usize = 500;
+
+/// Samples checked each cycle after that: the check runs 8 times as fast
+/// as the motion (about 7 us a cycle on the r2).
+const CHECK_PER_CYCLE: usize = 8;

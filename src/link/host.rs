@@ -572,6 +572,10 @@ impl Target for SerialTarget {
     fn link_sample(&self) -> Option<LinkSample> {
         Some(self.sample)
     }
+
+    fn paced(&self) -> bool {
+        true
+    }
 }
 
 impl Drop for SerialTarget {
