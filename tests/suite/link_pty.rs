@@ -238,3 +238,64 @@ fn a_bad_serial_target_is_a_usage_error() {
         assert_eq!(out.status.code(), Some(2), "{target}");
     }
 }
+
+/// On the serial target a `move lin`'s path is checked ahead of the motion
+/// (docs/link.md, "Work between two cycles"): a line that fails 12 s into
+/// the move starts, and is halted as soon as the check gets there, more
+/// than a metre before the arm would; in simulation the same line is
+/// refused before it moves. Both with the same diagnostic.
+#[test]
+fn a_line_that_fails_ahead_halts_long_before_the_arm_gets_there() {
+    let dir = tempfile_dir("ahead");
+    let path = dir.join("far.fprog");
+    std::fs::write(
+        &path,
+        "use std.manutec_r2\n\
+         robot = manutec_r2(cycle: 2 ms)\n\
+         frame start = base * trans(600 mm, -150 mm, 500 mm) * rot_x(180 deg)\n\
+         move ptp to start\n\
+         move lin to start * trans(0 mm, -1500 mm, 0 mm) speed 100 mm/s\n",
+    )
+    .expect("written");
+    let why = "cannot move along this line: 12270 ms into the move";
+    let sim = dir.join("sim.mcap");
+    let out = run_bounded(
+        fprog().arg("run").arg(&path).arg("--trace").arg(&sim),
+        Duration::from_secs(120),
+    );
+    assert_eq!(out.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&out.stderr).contains(why));
+    let robot = RobotSim::start(&path, &["--wait-for-host"]);
+    let serial = dir.join("serial.mcap");
+    let out = run_bounded(
+        fprog()
+            .arg("run")
+            .arg(&path)
+            .arg("--no-preflight")
+            .arg("--target")
+            .arg(format!("serial:{}", robot.pty))
+            .arg("--trace")
+            .arg(&serial),
+        Duration::from_secs(300),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains(why), "{stderr}");
+    let (sim, serial) = (
+        trace::read(&sim).expect("readable"),
+        trace::read(&serial).expect("readable"),
+    );
+    let y = |t: &trace::Trace| t.axes.last().expect("cycles").p_act[1];
+    // in simulation nothing moved along the line; over the link the arm
+    // went a little way, then halted: 0.15 m of the 1.5 m
+    let start = y(&sim);
+    let travelled = y(&serial) - start;
+    assert!(
+        (0.05..0.3).contains(&travelled),
+        "travelled {travelled} m along the line"
+    );
+    let end = serial.axes.last().expect("cycles").t;
+    let began = sim.axes.last().expect("cycles").t;
+    assert!(end - began < 3.0, "halted {} s into the move", end - began);
+    let _ = std::fs::remove_dir_all(&dir);
+}
