@@ -177,7 +177,7 @@ pub fn builder(
         .open_native()
         .map_err(|e| {
             say!("error: cannot open {}: {e}; nothing moved", spec.path);
-            Exit::Runtime
+            Exit::Io
         })?;
     match connect_port(port, &expected, model) {
         Ok(mut target) => {
