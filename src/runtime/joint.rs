@@ -1,21 +1,38 @@
 //! The control signal interface in joint space of the paper's Fig. 1, on
 //! the controller side, shared by every target: the plan (a pose solved by
-//! inverse kinematics near the last plan, or joints) gives q_pln; each
-//! cycle's correction increment (base coordinates, from the core) goes
-//! through the inverse Jacobian at the last set point into a joint
-//! increment summed into q_cor; q_des = q_pln + q_cor, with its velocity
-//! and acceleration as feed-forward. A target receives only these joint
-//! set points, as a real robot's joint servos do.
+//! inverse kinematics near the last plan, or joints) gives q_pln, and
+//! q_des = q_pln + q_cor, with its velocity and acceleration as
+//! feed-forward. A target receives only these joint set points, as a real
+//! robot's joint servos do.
 //!
-//! The decoupled plant's "joints" are its six coordinates: the identity;
-//! its position loops, the paper's G(s), take no feed-forward.
+//! For an arm the interface sums the core's correction increments (base
+//! coordinates) in task space, p_cor, as the core does, and closes the loop
+//! on the pose: each cycle q_cor takes one Newton step, through the inverse
+//! Jacobian at the last correction carried onto this cycle's plan, towards
+//! the pose `p_pln ⊕ p_cor` (translation added, rotation vector turning the
+//! plan's orientation in base). Summing the increments in joint space
+//! instead (q_cor += J⁻¹(q) Δp) is not the task-space sum: a q_cor held
+//! while the plan moves is a different pose offset at every plan, and over
+//! a path back and forth the difference accumulates, the core's correction
+//! drifting away from the set point's (docs/reliability.md, the soak). The
+//! invariant: fk(q_des) = p_pln ⊕ p_cor up to the second-order residual of
+//! one Newton step on one cycle's error; without a correction, q_des is
+//! q_pln exactly. Within the tolerance of a singularity the step is damped,
+//! and p_cor becomes the pose the damped step reached (what it could not
+//! reach is dropped, as it would be open loop, never made up later at
+//! speed).
+//!
+//! The decoupled plant's "joints" are its six coordinates: the identity,
+//! the increments summed; its position loops, the paper's G(s), take no
+//! feed-forward.
 //!
 //! Nothing here allocates.
 
-use nalgebra::Vector6;
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
 
 use crate::control::Six;
-use crate::robot::six_of;
+use crate::robot::manutec::Kinematics;
+use crate::robot::{pose_of, six_of};
 use crate::target::{ik_fault, Folded, RobotModel, SetPoints, TargetFault};
 
 /// Damping (mixed m and rad) of the joint increment within the tolerance of
@@ -23,13 +40,16 @@ use crate::target::{ik_fault, Folded, RobotModel, SetPoints, TargetFault};
 /// correction at 0.3 rad/s (or m/s) turns no joint faster than 3 rad/s.
 const SINGULAR_DAMPING: f64 = 0.05;
 
-/// The joint-space summation of corrections.
+/// The mapping of the plan and the summed correction to joint set points.
 #[derive(Clone, Debug)]
 pub struct JointInterface {
     model: RobotModel,
     cycle: f64,
     q_pln: Vector6<f64>,
     q_cor: Vector6<f64>,
+    /// For an arm, the correction increments summed in task space (base:
+    /// translation, rotation vector), the pose offset q_cor realises.
+    p_cor: Vector6<f64>,
     /// The last cycle's set points (q_des, and its feed-forward).
     set: SetPoints,
     /// Whether the last correction was mapped within the tolerance of a
@@ -47,6 +67,7 @@ impl JointInterface {
             cycle,
             q_pln: q,
             q_cor: Vector6::zeros(),
+            p_cor: Vector6::zeros(),
             set: SetPoints {
                 q_des: q,
                 ..SetPoints::default()
@@ -58,7 +79,8 @@ impl JointInterface {
     /// Makes the set points of one cycle ([`JointInterface::set_points`])
     /// towards the plan (`plan_joints`, or the pose `plan` solved near the
     /// last plan) plus the summed correction with this cycle's
-    /// `increment`. `Err`: the plan cannot be solved, and nothing changed.
+    /// `increment` (for an arm, the pose `plan ⊕ p_cor`, one Newton step a
+    /// cycle). `Err`: the plan cannot be solved, and nothing changed.
     /// `Ok(Some(fault))`: a fault to report once the cycle ran (the
     /// increment was damped near a singularity).
     pub fn step(
@@ -80,35 +102,25 @@ impl JointInterface {
                 return Ok(None);
             }
             RobotModel::Arm(kinematics) => {
+                let kinematics = *kinematics;
+                let mut plan_pose = None;
                 self.q_pln = match plan_joints {
                     Some(q) => Vector6::from_column_slice(q),
-                    None => kinematics
-                        .ik(&crate::robot::pose_of(plan), &self.q_pln)
-                        .map_err(ik_fault)?,
-                };
-                let twist = Vector6::from_column_slice(increment);
-                if twist.iter().any(|v| *v != 0.0) {
-                    match kinematics.twist_to_joint(&self.set.q_des, &twist) {
-                        Ok(dq) => {
-                            self.q_cor += dq;
-                            self.in_singularity = false;
-                        }
-                        Err(s) => {
-                            // Within the tolerance of a singularity J^-1 is
-                            // refused: a damped least-squares step bounds the
-                            // joint increment, so that the arm goes on (and
-                            // the halt that follows the fault brings the
-                            // correction to rest along its ramp instead of
-                            // freezing the set point at speed). The first
-                            // cycle within the tolerance reports the fault.
-                            self.q_cor +=
-                                kinematics.dls_step(&self.set.q_des, &twist, SINGULAR_DAMPING);
-                            if !self.in_singularity {
-                                self.in_singularity = true;
-                                singular = Some(TargetFault::Singular(s));
-                            }
-                        }
+                    None => {
+                        let pose = pose_of(plan);
+                        let q = kinematics.ik(&pose, &self.q_pln).map_err(ik_fault)?;
+                        plan_pose = Some(pose);
+                        q
                     }
+                };
+                for (c, d) in self.p_cor.iter_mut().zip(increment) {
+                    *c += d;
+                }
+                let zero = Vector6::zeros();
+                if self.p_cor != zero || self.q_cor != zero {
+                    // a plan of joints is the pose they reach
+                    let plan_pose = plan_pose.unwrap_or_else(|| kinematics.fk(&self.q_pln));
+                    singular = self.close_the_loop(&kinematics, &plan_pose);
                 }
             }
         }
@@ -123,6 +135,41 @@ impl JointInterface {
         Ok(singular)
     }
 
+    /// One Newton step of q_cor towards the pose `plan ⊕ p_cor`, from the
+    /// last correction carried onto this cycle's plan; `Some`: the fault of
+    /// entering the tolerance of a singularity.
+    fn close_the_loop(
+        &mut self,
+        kinematics: &Kinematics,
+        plan: &Isometry3<f64>,
+    ) -> Option<TargetFault> {
+        let q = self.q_pln + self.q_cor;
+        let error = pose_error(&corrected(plan, &self.p_cor), &kinematics.fk(&q));
+        match kinematics.twist_to_joint(&q, &error) {
+            Ok(dq) => {
+                self.q_cor += dq;
+                self.in_singularity = false;
+                None
+            }
+            Err(s) => {
+                // Within the tolerance of a singularity J^-1 is refused: a
+                // damped least-squares step bounds the joint increment, so
+                // that the arm goes on (and the halt that follows the fault
+                // brings the correction to rest along its ramp instead of
+                // freezing the set point at speed). What the damped step
+                // did not reach is dropped: p_cor becomes the pose reached,
+                // so that the closed loop never makes it up at speed later.
+                // The first cycle within the tolerance reports the fault.
+                self.q_cor += kinematics.dls_step(&q, &error, SINGULAR_DAMPING);
+                let reached = kinematics.fk(&(self.q_pln + self.q_cor));
+                self.p_cor = pose_error(&reached, plan);
+                let entering = !self.in_singularity;
+                self.in_singularity = true;
+                entering.then_some(TargetFault::Singular(s))
+            }
+        }
+    }
+
     /// The set points the last [`JointInterface::step`] made.
     pub fn set_points(&self) -> &SetPoints {
         &self.set
@@ -133,6 +180,7 @@ impl JointInterface {
     pub fn fold(&mut self) -> Folded {
         self.q_pln += self.q_cor;
         self.q_cor = Vector6::zeros();
+        self.p_cor = Vector6::zeros();
         let q = six(&self.q_pln);
         match &self.model {
             RobotModel::Decoupled => Folded {
@@ -155,6 +203,29 @@ impl JointInterface {
     pub fn planned_joints(&self) -> Option<[f64; 6]> {
         self.model.has_joints().then(|| six(&self.q_pln))
     }
+}
+
+/// The pose `plan ⊕ p_cor`: the plan moved by the translation of `p_cor`
+/// and turned (in base) by its rotation vector.
+fn corrected(plan: &Isometry3<f64>, p_cor: &Vector6<f64>) -> Isometry3<f64> {
+    let turn = UnitQuaternion::from_scaled_axis(Vector3::new(p_cor[3], p_cor[4], p_cor[5]));
+    Isometry3::from_parts(
+        Translation3::new(
+            plan.translation.x + p_cor[0],
+            plan.translation.y + p_cor[1],
+            plan.translation.z + p_cor[2],
+        ),
+        turn * plan.rotation,
+    )
+}
+
+/// The twist `[dp; dphi]` (base) that takes pose `from` to pose `to`: the
+/// difference of the positions and the rotation vector of `to · from⁻¹`,
+/// so that `to = from ⊕ twist` ([`corrected`]).
+fn pose_error(to: &Isometry3<f64>, from: &Isometry3<f64>) -> Vector6<f64> {
+    let dp = to.translation.vector - from.translation.vector;
+    let dphi = (to.rotation * from.rotation.inverse()).scaled_axis();
+    Vector6::new(dp.x, dp.y, dp.z, dphi.x, dphi.y, dphi.z)
 }
 
 fn six(v: &Vector6<f64>) -> [f64; 6] {

@@ -27,6 +27,7 @@ mod lsp;
 mod manutec_arm;
 mod paper;
 mod parse;
+mod r2_correction;
 mod r2_force_step;
 mod r2_limits;
 mod r2_rotational;
