@@ -1,4 +1,4 @@
-//! The soak (ignored by default; about a quarter of an hour of wall time):
+//! The soak (ignored by default; under a minute of wall time):
 //! one simulated hour of grinding on the r2, `programs/soak/r2_grinding_hour.fprog`,
 //! recorded to a trace by the command line as a user runs it. Memory must
 //! stay flat (the resident set sampled while it runs), the controller's
@@ -23,6 +23,9 @@ fn one_simulated_hour_of_grinding_on_the_r2() {
         .args([
             "run",
             program.to_str().unwrap(),
+            // 1.8 million cycles of messages: beyond the default 1 GB
+            "--max-trace-size",
+            "2GB",
             "--trace",
             trace.to_str().unwrap(),
         ])
@@ -68,13 +71,15 @@ fn one_simulated_hour_of_grinding_on_the_r2() {
     assert!(t.axes.last().unwrap().t >= 3600.0);
     assert!(fprog::fuzzing::non_finite(&t).is_none());
     let in_contact = t.axes.iter().filter(|a| a.mode[2].name() == "force");
-    let (mut f_max, mut cor_max) = (0.0f64, 0.0f64);
+    let (mut f_max, mut cor_min, mut cor_max) = (0.0f64, f64::INFINITY, f64::NEG_INFINITY);
     for a in in_contact {
         f_max = f_max.max(a.f_act[2].abs());
-        cor_max = cor_max.max(a.p_cor[2].abs());
+        cor_min = cor_min.min(a.p_cor[2]);
+        cor_max = cor_max.max(a.p_cor[2]);
     }
     println!(
-        "soak: |f_act.z| up to {f_max:.1} N, |p_cor.z| up to {:.2} mm",
+        "soak: |f_act.z| up to {f_max:.1} N, p_cor.z from {:.3} mm to {:.3} mm",
+        cor_min * 1e3,
         cor_max * 1e3
     );
     // 30 N on 12000 N/m is 2.5 mm of press; noise of 1.5 N on top
@@ -95,8 +100,37 @@ fn one_simulated_hour_of_grinding_on_the_r2() {
         lo > -0.001 && hi < 0.004,
         "the tool left the contact: {lo} .. {hi} m"
     );
-    // the task-space correction drifts (about 15 um/s, docs/reliability.md):
-    // bounded here by the program's max_correction only
-    assert!(cor_max < 0.1, "{cor_max} m");
+    // the correction is bounded by the physics: within the press into the
+    // table (2.5 mm, 30 N on 12000 N/m, with the noise on top), and on the
+    // mean the same in the hour's last six minutes as in its second six (the
+    // means of six-minute windows scatter by a few um with the noise of the
+    // force; summed in joint space the correction crept by about 15 um/s,
+    // 54 mm over the hour, while the tool stayed where the contact put it)
+    assert!(
+        cor_min > -0.004 && cor_max < 0.004,
+        "p_cor.z from {cor_min} m to {cor_max} m"
+    );
+    let in_force = || t.axes.iter().filter(|a| a.mode[2].name() == "force");
+    let lag = in_force()
+        .map(|a| (a.p_des[2] - a.p_act[2]).abs())
+        .fold(0.0f64, f64::max);
+    let mean = |from: f64, to: f64| {
+        let window: Vec<f64> = in_force()
+            .filter(|a| a.t >= from && a.t < to)
+            .map(|a| a.p_cor[2])
+            .collect();
+        window.iter().sum::<f64>() / window.len() as f64
+    };
+    let (early, late) = (mean(360.0, 720.0), mean(3240.0, 3600.0));
+    println!(
+        "soak: |p_des.z - p_act.z| up to {:.3} mm; mean p_cor.z {:.4} mm (t 360-720 s), {:.4} mm (t 3240-3600 s)",
+        lag * 1e3,
+        early * 1e3,
+        late * 1e3
+    );
+    assert!(
+        (late - early).abs() < 20e-6,
+        "p_cor.z crept from {early} m to {late} m"
+    );
     let _ = std::fs::remove_file(&trace);
 }
