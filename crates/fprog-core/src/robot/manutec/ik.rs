@@ -76,7 +76,7 @@ impl Kinematics {
         if sin_q3_abs < IK_SINGULAR_TOLERANCE {
             return Err(IkError::Singular(Singularity::Elbow));
         }
-        let arms = self.arm_solutions(wx, wy, wz, cos_q3, sin_q3_abs, q_near);
+        let arms = self.arm_solutions(wx, wy, wz, radial, cos_q3, sin_q3_abs, q_near);
         let mut order = [0, 1, 2, 3];
         // By distance, ties by index: the order of a stable sort, without its buffer.
         order.sort_unstable_by(|&i, &j| {
@@ -115,33 +115,49 @@ impl Kinematics {
     /// elbow up, down), each moved within its range nearest to `q_near`
     /// (`None` where one has no angle in range), with the orientation of
     /// link 3 and the squared distance of joints 1-3 from `q_near`.
+    ///
+    /// Four `atan2` for all four: q1 backward is q1 forward turned by half a
+    /// turn, and atan2 is odd in its first argument, so the shoulder's sign
+    /// only flips the angle of the wrist centre seen from the shoulder.
+    /// With the elbow angle ψ = atan2(b sin q3, a + b cos q3) and the reach
+    /// ρ, the law of cosines ρ² = a² + b² + 2ab cos q3 gives the sine and
+    /// cosine of δ = q3 − ψ (the forearm's direction from the upper arm's)
+    /// without one: sin δ = a sin q3 / ρ, cos δ = (a cos q3 + b) / ρ.
+    #[allow(clippy::too_many_arguments)]
     fn arm_solutions(
         &self,
         wx: f64,
         wy: f64,
         wz: f64,
+        radial: f64,
         cos_q3: f64,
         sin_q3_abs: f64,
         q_near: &Vector6<f64>,
     ) -> [Option<ArmSolution>; 4] {
         let (a, b) = (self.geometry.upper_arm, self.geometry.forearm);
-        let radial = math::hypot(wx, wy);
-        let reach = math::hypot(radial, wz);
+        let reach = math::sqrt(radial * radial + wz * wz);
         let q3_up = math::atan2(sin_q3_abs, cos_q3);
         // q2 = atan2(r, wz) - elbow psi, and q2 + q3 = atan2(r, wz) + elbow delta.
         let psi = math::atan2(b * sin_q3_abs, a + b * cos_q3);
-        let (sin_delta, cos_delta) = math::sin_cos(q3_up - psi);
+        let (sin_delta, cos_delta) = (a * sin_q3_abs / reach, (a * cos_q3 + b) / reach);
+        let q1_forward = math::atan2(wy, wx);
+        let q1_backward = if q1_forward > 0.0 {
+            q1_forward - PI
+        } else {
+            q1_forward + PI
+        };
+        let phi_forward = math::atan2(radial, wz);
         let limits = &self.geometry.limits;
         core::array::from_fn(|k| {
             let (shoulder, elbow) = ([1.0, -1.0][k / 2], [1.0, -1.0][k % 2]);
             // Reach forward (q1 towards the wrist centre) or backward over the top.
             let q1 = if shoulder > 0.0 {
-                math::atan2(wy, wx)
+                q1_forward
             } else {
-                math::atan2(-wy, -wx)
+                q1_backward
             };
             let r = shoulder * radial;
-            let q2 = math::atan2(r, wz) - elbow * psi;
+            let q2 = shoulder * phi_forward - elbow * psi;
             let q3 = elbow * q3_up;
             let raw = [q1, q2, q3];
             let mut joints = [0.0; 3];
@@ -213,7 +229,7 @@ fn wrist_solutions(
     // m = frame^T rotation, the wrist's rotation Rz(q4) Ry(q5) Rz(q6).
     let m = |i: usize, j: usize| frame[i].dot(&rotation.column(j));
     let (m02, m12, m22) = (m(0, 2), m(1, 2), m(2, 2));
-    let sin_q5_abs = math::hypot(m02, m12);
+    let sin_q5_abs = math::sqrt(m02 * m02 + m12 * m12);
     if sin_q5_abs < IK_SINGULAR_TOLERANCE {
         // Axes 4 and 6 aligned: only q4 + q6 is determined; keep q4.
         let q5 = if m22 > 0.0 { 0.0 } else { PI };
@@ -232,7 +248,13 @@ fn wrist_solutions(
 /// `raw` moved by whole turns into `range`, as close to `near` as possible;
 /// `None` if no such angle lies in the range.
 fn nearest_angle(raw: f64, near: f64, range: &JointRange) -> Option<f64> {
-    let turns = math::round((near - raw) / TAU);
+    let turns = round_turns((near - raw) / TAU);
+    // Within half a turn of `near`; the others are a turn further less
+    // that, so this one is the nearest unless it (almost) ties with one.
+    let nearest = raw + turns * TAU;
+    if range.contains(nearest) && (nearest - near).abs() < PI - 1e-9 {
+        return Some(nearest);
+    }
     let mut chosen: Option<f64> = None;
     for k in [turns - 1.0, turns, turns + 1.0] {
         let angle = raw + k * TAU;
@@ -241,4 +263,72 @@ fn nearest_angle(raw: f64, near: f64, range: &JointRange) -> Option<f64> {
         }
     }
     chosen
+}
+
+/// `x` rounded to a whole number, halves away from zero: [`math::round`]
+/// to the bit (the sign of a zero included), by the conversion to an
+/// integer that truncates (one instruction, where `round` is a call
+/// without SSE4.1) for the counts of turns this module rounds.
+fn round_turns(x: f64) -> f64 {
+    const EXACT: f64 = 4_503_599_627_370_496.0; // 2^52: beyond, x is whole
+    if x.is_nan() || x.abs() >= EXACT {
+        return math::round(x);
+    }
+    let whole = (x as i64 as f64).copysign(x);
+    // exact: the fraction of a double is a double
+    let fraction = x - whole;
+    if fraction >= 0.5 {
+        whole + 1.0
+    } else if fraction <= -0.5 {
+        whole - 1.0
+    } else {
+        whole
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The truncating round is `math::round` to the bit, halves, zeros and
+    /// large values included.
+    #[test]
+    fn round_turns_is_round() {
+        let fixed = [
+            0.0,
+            -0.0,
+            0.3,
+            -0.3,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            -2.5,
+            0.49999999999999994,
+            -0.49999999999999994,
+            1e15 + 0.5,
+            -(1e15 + 0.5),
+            4_503_599_627_370_495.5,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::MIN_POSITIVE,
+        ];
+        let same = |x: f64| {
+            let (fast, slow) = (round_turns(x), math::round(x));
+            assert_eq!(fast.to_bits(), slow.to_bits(), "{x}: {fast} against {slow}");
+        };
+        fixed.into_iter().for_each(same);
+        let mut state = 0x7e57_u64;
+        for _ in 0..20000 {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let unit = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            same(unit * 8.0);
+            same(unit * 1e6);
+        }
+        assert!(round_turns(f64::NAN).is_nan());
+    }
 }

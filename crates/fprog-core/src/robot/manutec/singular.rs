@@ -8,7 +8,7 @@
 
 use super::{Chain, Kinematics};
 use crate::math;
-use nalgebra::{Matrix6, Vector3, Vector6};
+use nalgebra::{Matrix6, Point3, Vector3, Vector6};
 
 /// Default tolerance of [`Kinematics::twist_to_joint`] (see [`Kinematics::singularity`]).
 pub const SINGULAR_TOLERANCE: f64 = 1e-3;
@@ -90,19 +90,29 @@ impl Kinematics {
         q: &Vector6<f64>,
         twist: &Vector6<f64>,
     ) -> Result<Vector6<f64>, Singularity> {
-        let chain = self.chain(q);
-        if let Some(singularity) = self.singularity_of(q, &chain, SINGULAR_TOLERANCE) {
+        let chain = self.wrist_chain(q);
+        if let Some(singularity) = self.singularity_of_wrist_chain(q, &chain, SINGULAR_TOLERANCE) {
             return Err(singularity);
         }
         let dp = Vector3::new(twist[0], twist[1], twist[2]);
         let dphi = Vector3::new(twist[3], twist[4], twist[5]);
-        let wrist = chain.wrist_centre;
-        let axes = &chain.axes;
-        let arm = [0, 1, 2].map(|i| axes[i].cross(&(wrist - chain.origins[i])));
-        let v_wrist = dp - dphi.cross(&(chain.tip - wrist));
+        let WristChain {
+            axes,
+            shoulder,
+            elbow,
+            wrist,
+            tip,
+            ..
+        } = chain;
+        let arm = [
+            axes[0].cross(&(wrist - shoulder)),
+            axes[1].cross(&(wrist - shoulder)),
+            axes[1].cross(&(wrist - elbow)),
+        ];
+        let v_wrist = dp - dphi.cross(&(tip - wrist));
         let dq_arm = solve3(&arm, &v_wrist);
-        let w_wrist = dphi - axes[0] * dq_arm[0] - axes[1] * dq_arm[1] - axes[2] * dq_arm[2];
-        let dq_wrist = solve3(&[axes[3], axes[4], axes[5]], &w_wrist);
+        let w_wrist = dphi - axes[0] * dq_arm[0] - axes[1] * (dq_arm[1] + dq_arm[2]);
+        let dq_wrist = solve3(&[axes[2], axes[3], axes[4]], &w_wrist);
         let dq = Vector6::new(
             dq_arm[0],
             dq_arm[1],
@@ -116,6 +126,64 @@ impl Kinematics {
         } else {
             Err(Singularity::Wrist)
         }
+    }
+
+    /// What [`Kinematics::twist_to_joint`] needs of the chain at `q`: the
+    /// chain of [`Kinematics::chain`] without joint 6 (its turn about the
+    /// tool axis moves neither the tip nor any axis) and without the link
+    /// orientations, written out for the layout: five `sin_cos`, and the
+    /// sines of q3 and q5 kept for the singularity check.
+    fn wrist_chain(&self, q: &Vector6<f64>) -> WristChain {
+        let g = &self.geometry;
+        let [(s1, c1), (s2, c2), (s3, c3), (s4, c4), (s5, c5)] =
+            core::array::from_fn(|i| math::sin_cos(q[i]));
+        let shoulder = Point3::new(0.0, 0.0, g.shoulder_height);
+        // link 2: Rz(q1) Ry(q2); axes 2 and 3 are its y, that of link 1
+        let y1 = Vector3::new(-s1, c1, 0.0);
+        let x2 = Vector3::new(c1 * c2, s1 * c2, -s2);
+        let z2 = Vector3::new(c1 * s2, s1 * s2, c2);
+        let elbow = shoulder + z2 * g.upper_arm;
+        // link 3: turned by q3 about y; axis 4 is its z
+        let x3 = x2 * c3 - z2 * s3;
+        let z3 = x2 * s3 + z2 * c3;
+        let wrist = elbow + z3 * g.forearm;
+        // link 4: turned by q4 about z; axis 5 is its y
+        let x4 = x3 * c4 + y1 * s4;
+        let y4 = y1 * c4 - x3 * s4;
+        // link 5: turned by q5 about y; axis 6 is its z, along the tool
+        let z5 = x4 * s5 + z3 * c5;
+        WristChain {
+            axes: [Vector3::z(), y1, z3, y4, z5],
+            shoulder,
+            elbow,
+            wrist,
+            tip: wrist + z5 * g.wrist_to_tip(),
+            sin_q3: s3,
+            sin_q5: s5,
+        }
+    }
+
+    /// [`Kinematics::singularity`] on a [`WristChain`]: the same checks, in
+    /// the same order, with the sines the chain computed.
+    fn singularity_of_wrist_chain(
+        &self,
+        q: &Vector6<f64>,
+        chain: &WristChain,
+        tolerance: f64,
+    ) -> Option<Singularity> {
+        if !q.iter().all(|x| x.is_finite()) || chain.sin_q5.abs() < tolerance {
+            return Some(Singularity::Wrist);
+        }
+        if chain.sin_q3.abs() < tolerance {
+            return Some(Singularity::Elbow);
+        }
+        let g = &self.geometry;
+        let (x, y) = (chain.wrist.x, chain.wrist.y);
+        let reach = tolerance * (g.upper_arm + g.forearm);
+        if x * x + y * y < reach * reach {
+            return Some(Singularity::Shoulder);
+        }
+        None
     }
 
     /// Damped least-squares joint increment `J^T (J J^T + lambda^2 I)^-1 twist`:
@@ -135,6 +203,24 @@ impl Kinematics {
             None => Vector6::zeros(),
         }
     }
+}
+
+/// The part of a chain [`Kinematics::twist_to_joint`] uses.
+struct WristChain {
+    /// Unit axes of joints 1, 2 (= 3), 4, 5 and 6 in base.
+    axes: [Vector3<f64>; 5],
+    /// The intersection of axes 1 and 2.
+    shoulder: Point3<f64>,
+    /// A point on axis 3.
+    elbow: Point3<f64>,
+    /// The wrist centre, where axes 4-6 meet.
+    wrist: Point3<f64>,
+    /// The tool tip.
+    tip: Point3<f64>,
+    /// sin q3 (the elbow singularity at 0).
+    sin_q3: f64,
+    /// sin q5 (the wrist singularity at 0).
+    sin_q5: f64,
 }
 
 /// `x` with `[c0 c1 c2] x = y` by Cramer's rule: `x = (c1 x c2, c2 x c0,
@@ -174,6 +260,68 @@ mod tests {
             }
         }
         assert!(worst < 1e-9, "worst relative difference from LU: {worst:e}");
+    }
+
+    /// The lean chain of the solve is the full chain's (axes, points, tip,
+    /// to rounding), and its singularity check finds what
+    /// [`Kinematics::singularity`] finds, also right at the tolerance.
+    #[test]
+    fn the_wrist_chain_is_the_chain_and_finds_the_same_singularities() {
+        let kin = Kinematics::manutec_r2();
+        let mut state = 0x5eed_u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let close = |a: &Vector3<f64>, b: &Vector3<f64>| (a - b).amax() < 1e-14;
+        for k in 0..4000 {
+            let mut q = Vector6::from_fn(|_, _| next() * 8.0);
+            // near and within the tolerance of each singularity, and on it
+            let offset = [0.0, 2e-3, 1.0001e-3, 0.9999e-3, 1e-6][k % 5] * (next() + 0.5).signum();
+            match k % 3 {
+                0 => q[4] = offset,
+                1 => q[2] = offset,
+                _ => {}
+            }
+            let (lean, full) = (kin.wrist_chain(&q), kin.chain(&q));
+            let axes = [0, 1, 3, 4, 5].map(|i| full.axes[i]);
+            for (a, b) in lean.axes.iter().zip(&axes) {
+                assert!(close(a, b), "{q}: axis {a} against {b}");
+            }
+            assert!(close(&full.axes[2], &lean.axes[1]));
+            assert!(close(&lean.elbow.coords, &full.origins[2].coords));
+            assert!(close(&lean.wrist.coords, &full.wrist_centre.coords));
+            assert!(close(&lean.tip.coords, &full.tip.coords));
+            assert_eq!(
+                kin.singularity_of_wrist_chain(&q, &lean, SINGULAR_TOLERANCE),
+                kin.singularity(&q, SINGULAR_TOLERANCE),
+                "{q}"
+            );
+        }
+        // the shoulder: the wrist centre on axis 1 (and a little off it)
+        let g = &kin.geometry;
+        let psi = math::atan2(
+            g.forearm * math::sin(1.0),
+            g.upper_arm + g.forearm * math::cos(1.0),
+        );
+        for off in [0.0, 1e-4, 2e-3] {
+            let over_the_top = Vector6::new(0.3, off - psi, 1.0, 0.2, 1.0, 0.0);
+            let lean = kin.wrist_chain(&over_the_top);
+            let found = kin.singularity(&over_the_top, SINGULAR_TOLERANCE);
+            assert_eq!(found.is_some(), off < 1e-3, "{off}: {found:?}");
+            assert_eq!(
+                kin.singularity_of_wrist_chain(&over_the_top, &lean, SINGULAR_TOLERANCE),
+                found
+            );
+        }
+        let nan = Vector6::new(f64::NAN, 0.1, 0.2, 0.3, 0.4, 0.5);
+        let lean = kin.wrist_chain(&nan);
+        assert_eq!(
+            kin.singularity_of_wrist_chain(&nan, &lean, SINGULAR_TOLERANCE),
+            Some(Singularity::Wrist)
+        );
     }
 
     #[test]
