@@ -231,3 +231,99 @@ fn pose_error(to: &Isometry3<f64>, from: &Isometry3<f64>) -> Vector6<f64> {
 fn six(v: &Vector6<f64>) -> [f64; 6] {
     core::array::from_fn(|i| v[i])
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::manutec::Singularity;
+
+    fn arm() -> Kinematics {
+        Kinematics::manutec_r2()
+    }
+
+    fn at(q: &Vector6<f64>) -> JointInterface {
+        JointInterface::new(RobotModel::Arm(arm()), 0.002, &six(q))
+    }
+
+    /// The pose of the set points against `plan ⊕ p_cor`: (m, rad).
+    fn gap(ji: &JointInterface, plan: &Isometry3<f64>) -> (f64, f64) {
+        let set = arm().fk(&ji.set_points().q_des);
+        let wanted = corrected(plan, &ji.p_cor);
+        (
+            (set.translation.vector - wanted.translation.vector).norm(),
+            set.rotation.angle_to(&wanted.rotation),
+        )
+    }
+
+    /// Without a correction the set points are the plan's joints, bit for
+    /// bit; with one, fk(q_des) is the plan plus the summed correction after
+    /// every cycle, also while the plan moves (joints 1 and 2 sweeping back
+    /// and forth) and the correction turns the tool.
+    #[test]
+    fn the_set_point_pose_is_the_plan_plus_the_summed_correction() {
+        let q0 = Vector6::new(0.1, 0.4, 1.9, 0.2, 0.8, -0.3);
+        let mut ji = at(&q0);
+        let plan_of = |k: usize| {
+            let s = (k as f64 * 0.01).sin();
+            Vector6::new(0.1 + 0.2 * s, 0.4 - 0.1 * s, 1.9, 0.2, 0.8, -0.3)
+        };
+        for k in 0..100 {
+            let q = six(&plan_of(k));
+            ji.step(&[0.0; 6], Some(&q), &[0.0; 6]).expect("regular");
+            assert_eq!(six(&ji.set_points().q_des), q);
+        }
+        let mut worst = (0.0f64, 0.0f64);
+        for k in 100..3000 {
+            let q = six(&plan_of(k));
+            let increment = [2e-6, -1e-6, 3e-6, 1e-5, 0.0, -2e-5];
+            assert_eq!(ji.step(&[0.0; 6], Some(&q), &increment), Ok(None));
+            let (dp, dphi) = gap(&ji, &arm().fk(&plan_of(k)));
+            worst = (worst.0.max(dp), worst.1.max(dphi));
+        }
+        // one Newton step on a cycle's error leaves a residual of the
+        // order of its square: the error is about the plan's step (2 mrad
+        // of joint 1) times the correction carried over (up to 60 mrad of
+        // rz), 1e-4, so a few 1e-9 (m, rad)
+        assert!(worst.0 < 2e-8 && worst.1 < 2e-8, "{worst:?}");
+        // the correction summed: 2900 increments
+        assert!(
+            (ji.p_cor[2] - 2900.0 * 3e-6).abs() < 1e-12,
+            "{}",
+            ji.p_cor[2]
+        );
+    }
+
+    /// Within the tolerance of the wrist singularity the step is damped,
+    /// the fault reported on entering only, and p_cor becomes the pose the
+    /// damped step reached: once the increments stop, the set points stay
+    /// where they are instead of making up the rest.
+    #[test]
+    fn a_damped_step_drops_what_it_did_not_reach() {
+        let q0 = Vector6::new(0.1, 0.4, 1.9, 0.2, 5e-4, -0.3);
+        let mut ji = at(&q0);
+        let plan = six(&q0);
+        // along the twist the arm loses at q5 = 0: the singular vector of
+        // the Jacobian's smallest singular value
+        let svd = arm().jacobian(&q0).svd(true, false);
+        let (weakest, _) = svd.singular_values.argmin();
+        let lost = svd.u.expect("computed").column(weakest).into_owned();
+        let increment: [f64; 6] = core::array::from_fn(|i| 1e-5 * lost[i]);
+        let first = ji.step(&[0.0; 6], Some(&plan), &increment);
+        assert_eq!(first, Ok(Some(TargetFault::Singular(Singularity::Wrist))));
+        for _ in 0..20 {
+            assert_eq!(ji.step(&[0.0; 6], Some(&plan), &increment), Ok(None));
+            assert!(ji.in_singularity, "q5 = {}", ji.set_points().q_des[4]);
+            let (dp, dphi) = gap(&ji, &arm().fk(&q0));
+            assert!(dp < 1e-12 && dphi < 1e-12, "{dp:e} {dphi:e}");
+        }
+        // the damped steps reached only a small part of the 21 increments
+        let reached = ji.p_cor.dot(&lost);
+        assert!(reached.abs() < 0.1 * 21.0 * 1e-5, "{reached}");
+        let held = ji.set_points().q_des;
+        for _ in 0..20 {
+            ji.step(&[0.0; 6], Some(&plan), &[0.0; 6]).expect("plan");
+            let moved = (ji.set_points().q_des - held).amax();
+            assert!(moved < 1e-12, "the set points moved by {moved:e} rad");
+        }
+    }
+}
