@@ -529,15 +529,10 @@ fn run(
         Err(exit) => return exit,
     };
     let link_report = std::sync::Arc::new(std::sync::Mutex::new(None));
-    let builder: Box<dyn crate::target::Builder> = match &serial {
-        Some(spec) => match serial::builder(&checked, spec, seed, preflight, link_report.clone()) {
-            Ok(b) => b,
-            Err(exit) => return exit,
-        },
-        None => Box::new(crate::sim::target::Simulator {
-            inject: inject.to_vec(),
-            pacing: None,
-        }),
+    let on = (serial.as_ref(), preflight, link_report.clone());
+    let builder = match target_builder(&checked, on, seed, inject) {
+        Ok(b) => b,
+        Err(exit) => return exit,
     };
     let recorder = match trace_path {
         Some(path) => match record(path, max_trace_size, file, &checked, target, seed, inject) {
@@ -595,6 +590,24 @@ fn run(
         return Exit::Io;
     }
     exit
+}
+
+/// The builder of the target a run is on: the serial robot `spec` (with
+/// or without the preflight, its link's figures into `report`), or the
+/// simulation with the faults `inject`. `Err`: the exit of a refusal.
+fn target_builder(
+    checked: &Checked,
+    (spec, preflight, report): (Option<&serial::SerialSpec>, bool, serial::ReportSink),
+    seed: u64,
+    inject: &[crate::sim::fault::Injection],
+) -> Result<Box<dyn crate::target::Builder>, Exit> {
+    match spec {
+        Some(spec) => serial::builder(checked, spec, seed, preflight, report),
+        None => Ok(Box::new(crate::sim::target::Simulator {
+            inject: inject.to_vec(),
+            pacing: None,
+        })),
+    }
 }
 
 /// What a run of the interpreter on the target `builder` builds left:

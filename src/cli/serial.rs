@@ -145,6 +145,9 @@ impl Builder for Connected {
     }
 }
 
+/// Where the link's figures of a run go when its target is dropped.
+pub type ReportSink = Arc<Mutex<Option<LinkReport>>>;
+
 /// The builder of a run on the serial robot `spec`: preflight, connect.
 /// `Err`: the exit of a refusal, reported; nothing moved.
 pub fn builder(
@@ -152,7 +155,7 @@ pub fn builder(
     spec: &SerialSpec,
     seed: u64,
     preflight: bool,
-    report_to: Arc<Mutex<Option<LinkReport>>>,
+    report_to: ReportSink,
 ) -> Result<Box<dyn Builder>, Exit> {
     let Some(setup) = declared(checked, seed, preflight)? else {
         // the program never needs the robot: nothing to connect
