@@ -391,18 +391,20 @@ impl Interpreter<'_> {
         }
         let cycle = self.machine.as_ref().map_or(0.002, |m| m.target.cycle());
         let motion = Motion::new(path, profile, cycle);
-        if let (Path::Cartesian { .. }, Some(near)) = (&motion.path, start.joints) {
+        let kind = match (&motion.path, start.joints) {
+            (Path::Cartesian { .. }, Some(near)) => Some(CheckKind::Line { previous: near }),
+            (Path::Joints { .. }, _) => Some(CheckKind::Floor),
+            _ => None,
+        };
+        if let Some(kind) = kind {
             let mut check = PathCheck {
                 motion: motion.clone(),
-                previous: near,
+                kind,
                 span: target.span,
             };
             let paced = self.machine.as_ref().is_some_and(|m| m.target.paced());
-            let done = self.check_cartesian_path(&mut check, paced.then_some(CHECK_FIRST))?;
+            let done = self.check_path(&mut check, paced.then_some(CHECK_FIRST))?;
             self.path_check = (!done).then_some(check);
-        }
-        if let Path::Joints { .. } = &motion.path {
-            self.check_joint_path_floor(&motion, target.span)?;
         }
         self.run_motion(motion, until, span)
     }
@@ -481,7 +483,7 @@ impl Interpreter<'_> {
         self.last_until = None;
         while self.motion.is_some() {
             if let Some(mut check) = self.path_check.take() {
-                if !self.check_cartesian_path(&mut check, Some(CHECK_PER_CYCLE))? {
+                if !self.check_path(&mut check, Some(CHECK_PER_CYCLE))? {
                     self.path_check = Some(check);
                 }
             }
@@ -585,16 +587,28 @@ impl Interpreter<'_> {
         Ok(())
     }
 
-    /// Follows a Cartesian move through its cycles: refuses one that
+    /// Follows a move through its cycles: refuses a Cartesian line that
     /// leaves the workspace floor, cannot be solved, or turns a joint
-    /// faster than its limit, naming where. `budget`: at most so many
+    /// faster than its limit, and a joint-space move whose tool tip passes
+    /// below the floor, naming where. `budget`: at most so many
     /// samples now (on a paced target, whose clock does not wait: the
     /// first [`CHECK_FIRST`] before the move, [`CHECK_PER_CYCLE`] each
     /// cycle after, so that the check stays far ahead of the motion; a
     /// failure ahead halts it, within its limits, before it gets there);
     /// `None`: the whole path before anything moves. True once the path is
     /// checked to its end.
+    fn check_path(&self, check: &mut PathCheck, budget: Option<usize>) -> Exec<bool> {
+        match check.kind {
+            CheckKind::Line { .. } => self.check_cartesian_path(check, budget),
+            CheckKind::Floor => self.check_joint_path_floor(check, budget),
+        }
+    }
+
+    /// [`Interpreter::check_path`] of a Cartesian line.
     fn check_cartesian_path(&self, check: &mut PathCheck, budget: Option<usize>) -> Exec<bool> {
+        let CheckKind::Line { mut previous } = check.kind else {
+            return Ok(true);
+        };
         let m = self.machine.as_ref().expect("machine built");
         let dt = m.target.cycle();
         let duration = check.motion.profile.duration();
@@ -614,20 +628,17 @@ impl Interpreter<'_> {
             if let Some(floor) = m.supervisor.bounds.floor.filter(|f| pose[2] < *f) {
                 return Err(below_floor(pose[2], floor, &where_(check.motion.t()), span));
             }
-            let q = m
-                .model()
-                .pose_to_joints(&pose, &check.previous)
-                .map_err(|e| {
-                    Stop::error(
-                        span,
-                        format!(
-                            "cannot move along this line: {}: {e}",
-                            where_(check.motion.t())
-                        ),
-                    )
-                })?;
+            let q = m.model().pose_to_joints(&pose, &previous).map_err(|e| {
+                Stop::error(
+                    span,
+                    format!(
+                        "cannot move along this line: {}: {e}",
+                        where_(check.motion.t())
+                    ),
+                )
+            })?;
             for i in 0..6 {
-                let speed = (q[i] - check.previous[i]).abs() / dt;
+                let speed = (q[i] - previous[i]).abs() / dt;
                 if speed > JOINT_SPEED[i] {
                     let near = [0.05, 0.1, 0.2, 0.4]
                         .iter()
@@ -647,7 +658,8 @@ impl Interpreter<'_> {
                     .with_help("pass farther from the singularity, move slower, or move ptp"));
                 }
             }
-            check.previous = q;
+            previous = q;
+            check.kind = CheckKind::Line { previous };
             if sample.done {
                 return Ok(true);
             }
@@ -655,30 +667,30 @@ impl Interpreter<'_> {
         Ok(false)
     }
 
-    /// Follows a joint-space move through its cycles before anything
-    /// moves: refuses one whose tool tip passes below the workspace floor.
-    fn check_joint_path_floor(&self, motion: &Motion, span: Span) -> Exec<()> {
+    /// [`Interpreter::check_path`] of a joint-space move: refuses one whose
+    /// tool tip passes below the workspace floor.
+    fn check_joint_path_floor(&self, check: &mut PathCheck, budget: Option<usize>) -> Exec<bool> {
         let m = self.machine.as_ref().expect("machine built");
         let Some(floor) = m.supervisor.bounds.floor else {
-            return Ok(());
+            return Ok(true);
         };
-        let duration = motion.profile.duration();
-        let mut motion = motion.clone();
-        loop {
-            let sample = motion.advance();
+        let duration = check.motion.profile.duration();
+        for _ in 0..budget.unwrap_or(usize::MAX) {
+            let sample = check.motion.advance();
             let pose = sample.joints.and_then(|q| m.model().joints_to_pose(&q));
             if let Some(z) = pose.map(|p| p[2]).filter(|z| *z < floor) {
                 let at = format!(
                     "{:.0} ms into the move ({:.0} ms in all)",
-                    motion.t() * 1e3,
+                    check.motion.t() * 1e3,
                     duration * 1e3
                 );
-                return Err(below_floor(z, floor, &at, span));
+                return Err(below_floor(z, floor, &at, check.span));
             }
             if sample.done || pose.is_none() {
-                return Ok(());
+                return Ok(true);
             }
         }
+        Ok(false)
     }
 
     /// The condition of an `until` with the values it had when it fired.
@@ -837,13 +849,23 @@ fn counter(n: u64) -> u32 {
     n.min(u64::from(u32::MAX)) as u32
 }
 
-/// The check of a Cartesian move as far as it got: the motion's copy at the
-/// sample checked last, and the joints there.
+/// The check of a move's path as far as it got: the motion's copy at the
+/// sample checked last.
 #[derive(Clone, Debug)]
 pub(super) struct PathCheck {
     motion: Motion,
-    previous: [f64; 6],
+    kind: CheckKind,
     span: Span,
+}
+
+/// What a [`PathCheck`] checks.
+#[derive(Clone, Copy, Debug)]
+enum CheckKind {
+    /// A Cartesian line: reach, joint speeds, the floor; the joints at the
+    /// sample checked last.
+    Line { previous: [f64; 6] },
+    /// A joint-space move: the floor.
+    Floor,
 }
 
 /// Samples (cycles) of a Cartesian move checked before it starts on a
