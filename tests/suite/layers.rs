@@ -98,6 +98,17 @@ fn the_target_interface_knows_no_simulator() {
     assert_layer_avoids("spec", &["sim", "interp", "check", "syntax", "runtime"]);
 }
 
+/// The serial link is a target like the simulation: both ends drive the
+/// target interface; the front end (`cli::serial`) hands `robot-sim` its
+/// simulation.
+#[test]
+fn the_link_knows_no_simulator_and_no_program() {
+    assert_layer_avoids(
+        "link",
+        &["sim", "interp", "check", "syntax", "runtime", "run", "cli", "repl"],
+    );
+}
+
 #[test]
 fn the_reader_finds_what_it_must_and_nothing_else() {
     let text = "use crate::sim::world::World;\n\
