@@ -27,7 +27,6 @@ const ALLOWED: &[(&str, &str)] = &[
     ("src/check/builtins.rs", "build_sensors"),
     ("src/check/builtins.rs", "build_world_objects"),
     ("src/check/decls.rs", "signature_call"),
-    ("crates/fprog-core/src/control/axis.rs", "step"),
 ];
 
 /// A function with a body found in a source text.

@@ -105,7 +105,9 @@ fn the_target_interface_knows_no_simulator() {
 fn the_link_knows_no_simulator_and_no_program() {
     assert_layer_avoids(
         "link",
-        &["sim", "interp", "check", "syntax", "runtime", "run", "cli", "repl"],
+        &[
+            "sim", "interp", "check", "syntax", "runtime", "run", "cli", "repl",
+        ],
     );
 }
 

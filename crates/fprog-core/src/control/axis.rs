@@ -290,20 +290,7 @@ impl Axis {
     /// Advances the axis by one cycle.
     pub fn step(&mut self, input: &AxisInput) -> AxisOutput {
         let t = self.cycle;
-        // Predictor: the actual position (relative to the plan) the sensor
-        // sees now, eq. 19 or 20 followed by G_s.
-        self.servo.step(&mut self.servo_state, self.x2);
-        let feedback = self
-            .settings
-            .mode
-            .loop_params()
-            .map_or(Feedback::ServoError, |p| p.feedback);
-        let p_act_hat = match feedback {
-            Feedback::ServoError => self.x2 - input.servo_error,
-            Feedback::Model => self.servo_state[0],
-        };
-        let p_act_sensed = self.sensor.step(p_act_hat);
-
+        let p_act_sensed = self.predict(input);
         let mut fault = None;
         if !input.f_act.is_finite() || !input.servo_error.is_finite() {
             fault = Some(Fault::BadMeasurement);
@@ -313,24 +300,7 @@ impl Axis {
         } else {
             0.0
         };
-
-        let mut wanted = match self.settings.mode {
-            Mode::Position => 0.0,
-            Mode::Velocity { v } => v * t,
-            Mode::Force { f_des, params } => {
-                self.loop_increment(&params, 0.0, f_des - f_act, p_act_sensed)
-            }
-            Mode::Impedance {
-                k_rel,
-                f_des,
-                params,
-            } => self.loop_increment(&params, k_rel, f_des - f_act, p_act_sensed),
-            // eq. 1 with forces replaced by distances and the stiffness by
-            // -1: Δp = (d_des - d_act) / -1.
-            Mode::Distance { d_des, params } => {
-                self.loop_increment(&params, 0.0, d_des - f_act, p_act_sensed)
-            }
-        };
+        let mut wanted = self.wanted(f_act, p_act_sensed);
         if wanted.is_nan() {
             // the limiter cannot bound a NaN: stop the axis instead
             fault = fault.or(Some(Fault::BadIncrement));
@@ -352,25 +322,69 @@ impl Axis {
         };
         self.x1 = x1;
         self.x2 = out.p_cor;
-
-        // Supervision.
-        let s = &self.settings;
-        if fault.is_none() && self.x2.abs() > s.max_correction {
-            fault = Some(Fault::MaxCorrection {
-                value: self.x2,
-                limit: s.max_correction,
-            });
-        }
-        if fault.is_none() && s.mode.kind() != ModeKind::Distance && f_act.abs() > s.max_force {
-            fault = Some(Fault::ForceLimit {
-                value: f_act,
-                limit: s.max_force,
-            });
-        }
+        let fault = fault.or_else(|| self.supervise(f_act));
         if let Some(f) = fault {
             self.halt_for(f);
         }
         AxisOutput { fault, ..out }
+    }
+
+    /// The predictor: the actual position (relative to the plan) the sensor
+    /// sees now, eq. 19 or 20 followed by G_s.
+    fn predict(&mut self, input: &AxisInput) -> f64 {
+        self.servo.step(&mut self.servo_state, self.x2);
+        let feedback = self
+            .settings
+            .mode
+            .loop_params()
+            .map_or(Feedback::ServoError, |p| p.feedback);
+        let p_act_hat = match feedback {
+            Feedback::ServoError => self.x2 - input.servo_error,
+            Feedback::Model => self.servo_state[0],
+        };
+        self.sensor.step(p_act_hat)
+    }
+
+    /// The increment the mode's law asks for this cycle, before the
+    /// limiter.
+    fn wanted(&mut self, f_act: f64, p_act_sensed: f64) -> f64 {
+        let t = self.cycle;
+        match self.settings.mode {
+            Mode::Position => 0.0,
+            Mode::Velocity { v } => v * t,
+            Mode::Force { f_des, params } => {
+                self.loop_increment(&params, 0.0, f_des - f_act, p_act_sensed)
+            }
+            Mode::Impedance {
+                k_rel,
+                f_des,
+                params,
+            } => self.loop_increment(&params, k_rel, f_des - f_act, p_act_sensed),
+            // eq. 1 with forces replaced by distances and the stiffness by
+            // -1: Δp = (d_des - d_act) / -1.
+            Mode::Distance { d_des, params } => {
+                self.loop_increment(&params, 0.0, d_des - f_act, p_act_sensed)
+            }
+        }
+    }
+
+    /// The supervision of the cycle just run: the correction and the force
+    /// within their bounds.
+    fn supervise(&self, f_act: f64) -> Option<Fault> {
+        let s = &self.settings;
+        if self.x2.abs() > s.max_correction {
+            return Some(Fault::MaxCorrection {
+                value: self.x2,
+                limit: s.max_correction,
+            });
+        }
+        if s.mode.kind() != ModeKind::Distance && f_act.abs() > s.max_force {
+            return Some(Fault::ForceLimit {
+                value: f_act,
+                limit: s.max_force,
+            });
+        }
+        None
     }
 
     /// The increment wanted by a force, impedance or distance loop.
