@@ -125,7 +125,13 @@ pub struct SerialTarget {
     measurement: Measurement,
     /// The counter of the last state taken.
     counter: u32,
+    /// When the last state taken arrived.
     arrived: Instant,
+    /// When the next state is due: a cycle after the last one taken, one
+    /// more for every cycle that brought none.
+    due: Instant,
+    /// When the last wait for a state ended: the host's compute starts.
+    woke: Instant,
     engaged: bool,
     lost: Option<LinkLoss>,
     sample: LinkSample,
@@ -210,6 +216,8 @@ pub fn connect_port(
         measurement: Measurement::default(),
         counter: 0,
         arrived: Instant::now(),
+        due: Instant::now(),
+        woke: Instant::now(),
         engaged: false,
         lost: None,
         sample: LinkSample::default(),
@@ -311,6 +319,7 @@ impl SerialTarget {
             match self.next_state(Instant::now() + Duration::from_millis(100)) {
                 Ok(Some(state)) if state.mode == RobotMode::Waiting => {
                     self.take(&state);
+                    self.arrived = Instant::now();
                     good += 1;
                 }
                 Ok(_) => good = 0,
@@ -318,6 +327,8 @@ impl SerialTarget {
             }
         }
         self.measurement.cycles = 0;
+        self.woke = self.arrived;
+        self.due = self.arrived + Duration::from_secs_f64(self.hello.cycle);
         Ok(())
     }
 
@@ -486,21 +497,26 @@ impl Target for SerialTarget {
             q_des: core::array::from_fn(|j| set_points.q_des[j]),
             qd_ff: core::array::from_fn(|j| set_points.qd_des[j]),
         };
-        self.sample.compute = self.arrived.elapsed().as_secs_f64();
-        self.report.compute.add(self.arrived.elapsed());
+        self.sample.compute = self.woke.elapsed().as_secs_f64();
+        self.report.compute.add(self.woke.elapsed());
         if send(&mut self.port, self.counter, &Message::Command(command)).is_err() {
             return self.lose(LossReason::Port);
         }
+        let cycle = Duration::from_secs_f64(self.hello.cycle);
         let deadline = match self.hello.clock {
-            Clock::Robot => {
-                let cycle = Duration::from_secs_f64(self.hello.cycle);
-                (self.arrived + cycle + cycle / 2).max(Instant::now() + cycle / 4)
-            }
+            // half a cycle's grace after the state is due: a state missing
+            // leaves the next one due a cycle later, not sooner
+            Clock::Robot => (self.due + cycle / 2).max(Instant::now() + cycle / 4),
             Clock::Host => Instant::now() + HOST_CLOCK_TIMEOUT,
         };
         let state = match self.next_state(deadline) {
             Ok(state) => state,
             Err(_) => return self.lose(LossReason::Port),
+        };
+        self.woke = Instant::now();
+        self.due = match state {
+            Some(_) => self.woke + cycle,
+            None => self.due + cycle,
         };
         if let Some(loss) = self.lost {
             return Cycle::Fault(TargetFault::LinkLost(loss));
