@@ -445,6 +445,16 @@ impl SerialTarget {
         }
     }
 
+    /// The monitor's counters into the cycle's sample and the report.
+    fn count(&mut self) {
+        let stats = self.monitor.stats();
+        self.sample.late = stats.late;
+        self.sample.missed = stats.missed;
+        self.sample.damaged = stats.damaged;
+        self.sample.duplicates = stats.duplicates + stats.out_of_order;
+        self.report.last = self.sample;
+    }
+
     fn lose(&mut self, reason: LossReason) -> Cycle {
         let loss = self.monitor.lost(reason);
         self.lost = Some(loss);
@@ -544,12 +554,7 @@ impl Target for SerialTarget {
         if state.is_some_and(|s| s.mode == RobotMode::Latched) {
             return self.lose(LossReason::Latched);
         }
-        let stats = self.monitor.stats();
-        self.sample.late = stats.late;
-        self.sample.missed = stats.missed;
-        self.sample.damaged = stats.damaged;
-        self.sample.duplicates = stats.duplicates + stats.out_of_order;
-        self.report.last = self.sample;
+        self.count();
         outcome
     }
 
@@ -575,6 +580,8 @@ impl Target for SerialTarget {
 impl Drop for SerialTarget {
     fn drop(&mut self) {
         self.close();
+        // the counters of a cycle that lost the link count too
+        self.count();
         if let Some(sink) = &self.report_to {
             *sink.lock().unwrap_or_else(|e| e.into_inner()) = Some(self.report.clone());
         }
