@@ -342,12 +342,13 @@ fn serve(
             Ok((end, stats)) => {
                 session += 1;
                 say!(
-                    "session {session}: {} cycles, {} commands, {} missing, {} late, {} damaged; {}",
+                    "session {session}: {} cycles, {} commands, {} missing, {} late, {} damaged{}; {}",
                     stats.cycles,
                     stats.commands,
                     stats.missing,
                     stats.late,
                     stats.damaged,
+                    if stats.latched { ", latched" } else { "" },
                     match end {
                         SessionEnd::Bye => "the host said goodbye",
                         SessionEnd::NewHello => "the host started anew",

@@ -78,6 +78,8 @@ pub struct SessionStats {
     pub late: u64,
     /// Frames damaged.
     pub damaged: u64,
+    /// Whether the watchdog latched a fault.
+    pub latched: bool,
 }
 
 /// The robot side: its handshake figures, its limits and options.
@@ -288,6 +290,7 @@ impl Session<'_> {
             Mode::Stopping => RobotMode::Stopping,
             Mode::Latched => RobotMode::Latched,
         };
+        self.stats.latched |= self.mode == RobotMode::Latched;
         match command {
             Some(_) if following => self.stats.commands += 1,
             _ => self.stats.missing += 1,
