@@ -23,6 +23,7 @@ mod identification;
 mod kinematics;
 mod layers;
 mod link;
+mod link_faults;
 mod lsp;
 mod manutec_arm;
 mod paper;
