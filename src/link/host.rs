@@ -322,6 +322,11 @@ impl SerialTarget {
                     self.arrived = Instant::now();
                     good += 1;
                 }
+                Ok(_) if self.lost.is_some() => {
+                    return Err(ConnectError::Silent(
+                        "the robot side ended the session".into(),
+                    ))
+                }
                 Ok(_) => good = 0,
                 Err(e) => return Err(ConnectError::Port(format!("the port failed: {e}"))),
             }
@@ -359,6 +364,7 @@ impl SerialTarget {
         let skip_waiting = self.engaged && self.last_mode == RobotMode::Waiting;
         let mut newest: Option<(u32, State)> = None;
         let mut damaged = 0u32;
+        let mut bye = false;
         let monitor = &mut self.monitor;
         let mut take = |incoming: Incoming, newest: &mut Option<(u32, State)>| match incoming {
             Incoming::Message(counter, Message::State(state)) => match monitor.state(counter) {
@@ -370,6 +376,10 @@ impl SerialTarget {
                 }
                 _ => false,
             },
+            Incoming::Message(_, Message::Bye) => {
+                bye = true;
+                true
+            }
             Incoming::Message(..) => false,
             Incoming::Damaged => {
                 damaged += 1;
@@ -390,6 +400,9 @@ impl SerialTarget {
             if let Err(loss) = self.monitor.damaged() {
                 self.lost = Some(loss);
             }
+        }
+        if bye {
+            self.lost = Some(self.monitor.lost(LossReason::Bye));
         }
         Ok(newest.map(|(counter, state)| {
             self.counter = counter;

@@ -24,6 +24,9 @@ use super::message::{Clock, Command, Hello, Message, RobotMode, State, JOINTS, M
 use super::watchdog::{JointLimits, Mode, Watchdog, WatchdogLimits};
 use crate::target::{Cycle, Measurement, SetPoints, Target, TargetFault};
 
+/// How long a robot side that stops keeps the line up after its goodbye.
+const BYE_LINGER: Duration = Duration::from_millis(50);
+
 /// How the robot side runs.
 #[derive(Clone, Copy, PartialEq, Debug)]
 pub struct RobotOptions {
@@ -188,6 +191,10 @@ impl Session<'_> {
         self.send_state()?;
         loop {
             if stop.load(Ordering::Relaxed) {
+                // the host hears it at once, not by the silence; the line
+                // stays up a moment, for a pty's hang-up would overtake it
+                let _ = send(self.port, self.counter, &Message::Bye);
+                std::thread::sleep(BYE_LINGER);
                 return Ok(SessionEnd::Stopped);
             }
             tick += self.cycle();
