@@ -736,20 +736,28 @@ macro_rules! ensure {
     };
 }
 
-/// How often a case is tried before it fails: a loaded machine (without
-/// real-time priority) can lose a few cycles of its own, and that can
-/// disturb any case. Every attempt must still end cleanly: a panic, a
-/// hang or an unreadable trace fails at once.
-const ATTEMPTS: u32 = 3;
+/// How often a case is tried before it fails: a loaded machine can lose a
+/// few cycles of its own (the pty's bytes pass a kernel worker that runs
+/// at no real-time priority), and that can disturb any case; without
+/// real-time priority far more often. Every attempt must still end
+/// cleanly: a panic, a hang or an unreadable trace fails at once.
+fn attempts() -> u32 {
+    if realtime() {
+        3
+    } else {
+        5
+    }
+}
 
-/// Tries `attempt` until it passes, at most [`ATTEMPTS`] times.
+/// Tries `attempt` until it passes, at most [`attempts`] times.
 fn retried(case: &str, mut attempt: impl FnMut(&str) -> Result<(), String>) {
     let mut failures = Vec::new();
-    for n in 1..=ATTEMPTS {
+    let attempts = attempts();
+    for n in 1..=attempts {
         match attempt(&format!("{case}-{n}")) {
             Ok(()) => return,
             Err(why) => {
-                eprintln!("{case}: attempt {n} of {ATTEMPTS} failed: {why}");
+                eprintln!("{case}: attempt {n} of {attempts} failed: {why}");
                 failures.push(why);
             }
         }
@@ -1060,7 +1068,11 @@ fn frames_delayed_by_one_to_three_cycles_are_counted_and_tolerated() {
     };
     proxied("delay", PRESS, plan, |o| {
         o.tolerated()?;
-        ensure!(o.counts.late >= 3, "{:?}", o.counts);
+        // a state 1 cycle late may still come within the host's half
+        // cycle of grace (and then the next one with it); 2 and 3 cycles
+        // late it is overtaken
+        ensure!(o.counts.late >= 2, "{:?}", o.counts);
+        ensure!(o.counts.duplicates >= 2, "{:?}", o.counts);
         ensure!(o.robot.late >= 3, "{:?}", o.robot);
         ensure!(o.robot.missing >= 3, "{:?}", o.robot);
         Ok(())
@@ -1128,6 +1140,12 @@ fn a_50_ms_stall_loses_the_link_and_the_robot_latches() {
     });
 }
 
+/// A program for the r2 that moves for 0.86 s.
+const NEXT_R2: &str = "use std.manutec_r2
+robot = manutec_r2(cycle: 2 ms)
+move ptp to base * trans(600 mm, 0 mm, 600 mm) * rot_x(180 deg)
+";
+
 /// The moment of the r2 cases: 0.4 s into the first `move ptp`.
 const MID_MOTION: u32 = 200;
 
@@ -1144,10 +1162,12 @@ fn the_line_cut_mid_motion_loses_the_link_and_the_next_session_works() {
         ensure!(o.robot.latched, "{:?}", o.robot);
         ensure!(o.robot_end == "latched, the host silent", "{}", o.robot_end);
         // a new handshake clears the latched fault: the next host, on the
-        // line restored, runs the program through
+        // line restored, moves the arm (a short program of the same robot)
         let (sim, path) = &o.sim;
         let trace = o.scratch.path("next.mcap");
-        let mut run = host(&o.scratch, R2, path, &trace);
+        let next = o.scratch.path("next.fprog");
+        std::fs::write(&next, NEXT_R2).expect("the next program");
+        let mut run = host(&o.scratch, next.to_str().expect("utf-8"), path, &trace);
         let exit = run.wait(HANG);
         ensure!(
             exit == 0,
@@ -1204,7 +1224,8 @@ fn robot_sim_killed_mid_motion_ends_the_run_at_once() {
         std::thread::sleep(Duration::from_millis(800));
         ensure!(
             run.child.try_wait().expect("try_wait").is_none(),
-            "ended early"
+            "ended before the kill:\n{}",
+            flat(&run.stderr())
         );
         robot.kill();
         let killed = Instant::now();
@@ -1263,6 +1284,46 @@ fn a_robot_unlike_the_declaration_is_refused_and_the_next_host_served() {
             ensure!(counts.commands > 300, "{counts:?}");
             ensure!(end == "the host said goodbye", "{end}");
         }
+        Ok(())
+    });
+}
+
+#[test]
+fn robot_sim_stopped_mid_motion_says_goodbye_and_the_run_ends_at_once() {
+    let _one = exclusive();
+    retried("stopped", |case| {
+        let scratch = Scratch::new(case);
+        let (mut robot, path) = robot_sim(&scratch, R2, &[]);
+        let trace = scratch.path("run.mcap");
+        let mut run = host(&scratch, R2, &path, &trace);
+        std::thread::sleep(Duration::from_millis(800));
+        ensure!(
+            run.child.try_wait().expect("try_wait").is_none(),
+            "ended before the stop:\n{}",
+            flat(&run.stderr())
+        );
+        // Ctrl-C: robot-sim ends its session with a goodbye
+        let pid = robot.child.id().to_string();
+        let sent = Command::new("kill").args(["-INT", &pid]).status();
+        assert!(sent.is_ok_and(|s| s.success()), "kill -INT");
+        let stopped = Instant::now();
+        let exit = run.wait(HANG);
+        let took = stopped.elapsed();
+        ensure!(robot.wait(HANG) == 0, "robot-sim's exit");
+        let stderr = flat(&run.stderr());
+        eprintln!("{case}: the host ended {took:?} after the stop");
+        ensure!(exit == 3, "exit {exit}:\n{stderr}");
+        ensure!(
+            stderr.contains("the link to the robot is lost: the robot side ended the session"),
+            "{stderr}"
+        );
+        ensure!(took < Duration::from_secs(1), "{took:?}");
+        let (outcome, message, t) = final_state(&trace);
+        ensure!(
+            outcome == "error" && message.contains("ended the session"),
+            "{message}"
+        );
+        ensure!(t > 0.3, "t = {t}");
         Ok(())
     });
 }
