@@ -11,8 +11,12 @@
 //! final state.
 //!
 //! The robot side keeps the wall clock (2 ms cycles) on a shared machine:
-//! counters are asserted to be at least what was injected, never exactly,
-//! and the cases run one at a time.
+//! counters are asserted to be at least what was injected, never exactly;
+//! the cases run one at a time, the children and the proxy's threads at
+//! SCHED_FIFO when `chrt` may set it, and a case that the machine's own
+//! lost cycles disturbed is tried again (three attempts, five without
+//! real-time priority). `LINK_FAULTS_KEEP=1` keeps each case's scratch
+//! directory (traces, outputs) in the temporary directory.
 
 use std::fs::File;
 use std::path::{Path, PathBuf};
