@@ -362,7 +362,12 @@ impl Session<'_> {
             distances,
             distances_len: n,
         };
-        send(self.port, self.counter, &Message::State(state))?;
+        match send(self.port, self.counter, &Message::State(state)) {
+            // the line is full, nobody reads it (a pty whose host is gone):
+            // the state is lost, as on a wire, and the watchdog goes on
+            Err(e) if e.kind() == io::ErrorKind::TimedOut => {}
+            sent => sent?,
+        }
         self.sent_at = Instant::now();
         Ok(())
     }
