@@ -1331,3 +1331,43 @@ fn robot_sim_stopped_mid_motion_says_goodbye_and_the_run_ends_at_once() {
         Ok(())
     });
 }
+
+#[test]
+fn the_host_killed_mid_motion_latches_the_robot_and_the_next_host_is_served() {
+    let _one = exclusive();
+    retried("host-killed", |case| {
+        let scratch = Scratch::new(case);
+        let (robot, path) = robot_sim(&scratch, R2, &[]);
+        let mut run = host(&scratch, R2, &path, &scratch.path("run.mcap"));
+        std::thread::sleep(Duration::from_millis(800));
+        ensure!(
+            run.child.try_wait().expect("try_wait").is_none(),
+            "ended before the kill:\n{}",
+            flat(&run.stderr())
+        );
+        run.kill();
+        // ten answers missing latch the watchdog; a second of silence
+        // after, the session ends
+        let killed = Instant::now();
+        let err = robot.wait_for_stderr("session 1:", Duration::from_secs(10));
+        let took = killed.elapsed();
+        let (counts, end) = robot_counts(&err, 1);
+        eprintln!("{case}: {counts:?} ({end}) {took:?} after the kill");
+        ensure!(counts.latched && end == "latched, the host silent", "{err}");
+        ensure!(counts.commands > 300, "{counts:?}");
+        ensure!(took < Duration::from_secs(3), "{took:?}");
+        let next = scratch.path("next.fprog");
+        std::fs::write(&next, NEXT_R2).expect("the next program");
+        let trace = scratch.path("next.mcap");
+        let mut run = host(&scratch, next.to_str().expect("utf-8"), &path, &trace);
+        let exit = run.wait(HANG);
+        ensure!(
+            exit == 0,
+            "the next session: exit {exit}:\n{}",
+            run.stderr()
+        );
+        let (outcome, message, _) = final_state(&trace);
+        ensure!(outcome == "ok", "{message}");
+        Ok(())
+    });
+}
