@@ -513,17 +513,10 @@ fn run(
     inject: &[crate::sim::fault::Injection],
     options: &check::Options,
 ) -> Exit {
-    let serial = match serial::parse_target(target) {
+    let serial = match run_target(target, inject) {
         Ok(s) => s,
-        Err(e) => {
-            say!("error: {e}");
-            return Exit::Usage;
-        }
+        Err(exit) => return exit,
     };
-    if serial.is_some() && !inject.is_empty() {
-        say!("error: --inject acts on a simulation: give it to `fprog robot-sim`, not to a run on a serial target");
-        return Exit::Usage;
-    }
     let checked = match accepted(file, trace_path, options) {
         Ok(checked) => checked,
         Err(exit) => return exit,
@@ -590,6 +583,23 @@ fn run(
         return Exit::Io;
     }
     exit
+}
+
+/// `--target` of `fprog run`: `None` for the simulation; a usage error
+/// (reported) for a malformed one, or faults to inject into a robot.
+fn run_target(
+    target: &str,
+    inject: &[crate::sim::fault::Injection],
+) -> Result<Option<serial::SerialSpec>, Exit> {
+    let serial = serial::parse_target(target).map_err(|e| {
+        say!("error: {e}");
+        Exit::Usage
+    })?;
+    if serial.is_some() && !inject.is_empty() {
+        say!("error: --inject acts on a simulation: give it to `fprog robot-sim`, not to a run on a serial target");
+        return Err(Exit::Usage);
+    }
+    Ok(serial)
 }
 
 /// The builder of the target a run is on: the serial robot `spec` (with

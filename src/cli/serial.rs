@@ -378,13 +378,14 @@ fn serve(
             Ok((end, stats)) => {
                 session += 1;
                 say!(
-                    "session {session}: {} cycles, {} commands, {} missing, {} late, {} damaged, {} overruns; {}",
+                    "session {session}: {} cycles, {} commands, {} missing, {} late, {} damaged, {} overruns{}; {}",
                     stats.cycles,
                     stats.commands,
                     stats.missing,
                     stats.late,
                     stats.damaged,
                     stats.overruns,
+                    if stats.latched { ", latched" } else { "" },
                     match end {
                         SessionEnd::Bye => "the host said goodbye",
                         SessionEnd::NewHello => "the host started anew",

@@ -125,11 +125,17 @@ pub struct SerialTarget {
     measurement: Measurement,
     /// The counter of the last state taken.
     counter: u32,
+    /// When the last state taken arrived.
     arrived: Instant,
     /// Whether the last state taken still waits for its answer (a cycle
     /// without a new state has none to answer: a command echoing an old
     /// counter would only be dropped by the robot as late).
     unanswered: bool,
+    /// When the next state is due: a cycle after the last one taken, one
+    /// more for every cycle that brought none.
+    due: Instant,
+    /// When the last wait for a state ended: the host's compute starts.
+    woke: Instant,
     engaged: bool,
     lost: Option<LinkLoss>,
     sample: LinkSample,
@@ -215,6 +221,8 @@ pub fn connect_port(
         counter: 0,
         arrived: Instant::now(),
         unanswered: false,
+        due: Instant::now(),
+        woke: Instant::now(),
         engaged: false,
         lost: None,
         sample: LinkSample::default(),
@@ -316,7 +324,13 @@ impl SerialTarget {
             match self.next_state(Instant::now() + Duration::from_millis(100)) {
                 Ok(Some(state)) if state.mode == RobotMode::Waiting => {
                     self.take(&state);
+                    self.arrived = Instant::now();
                     good += 1;
+                }
+                Ok(_) if self.lost.is_some() => {
+                    return Err(ConnectError::Silent(
+                        "the robot side ended the session".into(),
+                    ))
                 }
                 Ok(_) => good = 0,
                 Err(e) => return Err(ConnectError::Port(format!("the port failed: {e}"))),
@@ -324,6 +338,8 @@ impl SerialTarget {
         }
         self.measurement.cycles = 0;
         self.unanswered = true;
+        self.woke = self.arrived;
+        self.due = self.arrived + Duration::from_secs_f64(self.hello.cycle);
         Ok(())
     }
 
@@ -354,6 +370,7 @@ impl SerialTarget {
         let skip_waiting = self.engaged && self.last_mode == RobotMode::Waiting;
         let mut newest: Option<(u32, State)> = None;
         let mut damaged = 0u32;
+        let mut bye = false;
         let monitor = &mut self.monitor;
         let mut take = |incoming: Incoming, newest: &mut Option<(u32, State)>| match incoming {
             Incoming::Message(counter, Message::State(state)) => match monitor.state(counter) {
@@ -365,6 +382,10 @@ impl SerialTarget {
                 }
                 _ => false,
             },
+            Incoming::Message(_, Message::Bye) => {
+                bye = true;
+                true
+            }
             Incoming::Message(..) => false,
             Incoming::Damaged => {
                 damaged += 1;
@@ -385,6 +406,9 @@ impl SerialTarget {
             if let Err(loss) = self.monitor.damaged() {
                 self.lost = Some(loss);
             }
+        }
+        if bye {
+            self.lost = Some(self.monitor.lost(LossReason::Bye));
         }
         Ok(newest.map(|(counter, state)| {
             self.counter = counter;
@@ -440,10 +464,53 @@ impl SerialTarget {
         }
     }
 
+    /// The monitor's counters into the cycle's sample and the report.
+    fn count(&mut self) {
+        let stats = self.monitor.stats();
+        self.sample.late = stats.late;
+        self.sample.missed = stats.missed;
+        self.sample.damaged = stats.damaged;
+        self.sample.duplicates = stats.duplicates + stats.out_of_order;
+        self.report.last = self.sample;
+    }
+
     fn lose(&mut self, reason: LossReason) -> Cycle {
         let loss = self.monitor.lost(reason);
         self.lost = Some(loss);
         Cycle::Fault(TargetFault::LinkLost(loss))
+    }
+
+    /// The first command: refused unless every joint lies within
+    /// [`ENGAGE_TOLERANCE`] of the measured one (bumpless engaging).
+    fn engage(&mut self, set_points: &SetPoints) -> Result<(), Cycle> {
+        let m = &self.measurement;
+        if let Some(j) =
+            (0..JOINTS).find(|&j| (set_points.q_des[j] - m.q_act[j]).abs() > ENGAGE_TOLERANCE)
+        {
+            return Err(Cycle::Refused(TargetFault::JointOutOfRange {
+                joint: j + 1,
+                value: set_points.q_des[j],
+                min: m.q_act[j] - ENGAGE_TOLERANCE,
+                max: m.q_act[j] + ENGAGE_TOLERANCE,
+            }));
+        }
+        self.engaged = true;
+        Ok(())
+    }
+
+    /// A state taken this cycle: its times into the link's figures.
+    fn arrival(&mut self, state: &State) {
+        let now = Instant::now();
+        self.sample.interval = (now - self.arrived).as_secs_f64();
+        if self.report.compute.count() > 0 {
+            self.report.interval.add(now - self.arrived);
+        }
+        self.arrived = now;
+        self.unanswered = true;
+        self.sample.round_trip = f64::from(state.round_trip_us) * 1e-6;
+        self.report
+            .round_trip
+            .add(Duration::from_micros(u64::from(state.round_trip_us)));
     }
 
     /// What the robot's servo status says of the cycle.
@@ -475,18 +542,9 @@ impl Target for SerialTarget {
             return Cycle::Refused(TargetFault::LinkLost(loss));
         }
         if !self.engaged {
-            let m = &self.measurement;
-            if let Some(j) =
-                (0..JOINTS).find(|&j| (set_points.q_des[j] - m.q_act[j]).abs() > ENGAGE_TOLERANCE)
-            {
-                return Cycle::Refused(TargetFault::JointOutOfRange {
-                    joint: j + 1,
-                    value: set_points.q_des[j],
-                    min: m.q_act[j] - ENGAGE_TOLERANCE,
-                    max: m.q_act[j] + ENGAGE_TOLERANCE,
-                });
+            if let Err(refused) = self.engage(set_points) {
+                return refused;
             }
-            self.engaged = true;
         }
         let command = Command {
             q_des: core::array::from_fn(|j| set_points.q_des[j]),
@@ -494,10 +552,10 @@ impl Target for SerialTarget {
         };
         let answering = std::mem::take(&mut self.unanswered);
         if answering {
-            self.sample.compute = self.arrived.elapsed().as_secs_f64();
+            self.sample.compute = self.woke.elapsed().as_secs_f64();
             if self.last_mode != RobotMode::Waiting {
                 // (before the first command the robot waits: no cycle to keep)
-                self.report.compute.add(self.arrived.elapsed());
+                self.report.compute.add(self.woke.elapsed());
             }
             if send(&mut self.port, self.counter, &Message::Command(command)).is_err() {
                 return self.lose(LossReason::Port);
@@ -505,17 +563,19 @@ impl Target for SerialTarget {
         }
         let cycle = Duration::from_secs_f64(self.hello.cycle);
         let deadline = match self.hello.clock {
-            // the next state is due a cycle after the last; a cycle
-            // without one waits up to a cycle more
-            Clock::Robot if answering => {
-                (self.arrived + cycle + cycle / 2).max(Instant::now() + cycle / 4)
-            }
-            Clock::Robot => Instant::now() + cycle,
+            // half a cycle's grace after the state is due: a state missing
+            // leaves the next one due a cycle later, not sooner
+            Clock::Robot => (self.due + cycle / 2).max(Instant::now() + cycle / 4),
             Clock::Host => Instant::now() + HOST_CLOCK_TIMEOUT,
         };
         let state = match self.next_state(deadline) {
             Ok(state) => state,
             Err(_) => return self.lose(LossReason::Port),
+        };
+        self.woke = Instant::now();
+        self.due = match state {
+            Some(_) => self.woke + cycle,
+            None => self.due + cycle,
         };
         if let Some(loss) = self.lost {
             return Cycle::Fault(TargetFault::LinkLost(loss));
@@ -523,17 +583,7 @@ impl Target for SerialTarget {
         let mut outcome = Cycle::Done;
         match &state {
             Some(state) => {
-                let now = Instant::now();
-                self.sample.interval = (now - self.arrived).as_secs_f64();
-                if self.report.compute.count() > 0 {
-                    self.report.interval.add(now - self.arrived);
-                }
-                self.arrived = now;
-                self.unanswered = true;
-                self.sample.round_trip = f64::from(state.round_trip_us) * 1e-6;
-                self.report
-                    .round_trip
-                    .add(Duration::from_micros(u64::from(state.round_trip_us)));
+                self.arrival(state);
                 self.take(state);
                 outcome = self.outcome(state);
             }
@@ -546,12 +596,7 @@ impl Target for SerialTarget {
         if state.is_some_and(|s| s.mode == RobotMode::Latched) {
             return self.lose(LossReason::Latched);
         }
-        let stats = self.monitor.stats();
-        self.sample.late = stats.late;
-        self.sample.missed = stats.missed;
-        self.sample.damaged = stats.damaged;
-        self.sample.duplicates = stats.duplicates + stats.out_of_order;
-        self.report.last = self.sample;
+        self.count();
         outcome
     }
 
@@ -581,6 +626,8 @@ impl Target for SerialTarget {
 impl Drop for SerialTarget {
     fn drop(&mut self) {
         self.close();
+        // the counters of a cycle that lost the link count too
+        self.count();
         if let Some(sink) = &self.report_to {
             *sink.lock().unwrap_or_else(|e| e.into_inner()) = Some(self.report.clone());
         }

@@ -24,6 +24,9 @@ use super::message::{Clock, Command, Hello, Message, RobotMode, State, JOINTS, M
 use super::watchdog::{JointLimits, Mode, Watchdog, WatchdogLimits};
 use crate::target::{Cycle, Measurement, SetPoints, Target, TargetFault};
 
+/// How long a robot side that stops keeps the line up after its goodbye.
+const BYE_LINGER: Duration = Duration::from_millis(50);
+
 /// How the robot side runs.
 #[derive(Clone, Copy, PartialEq, Debug)]
 pub struct RobotOptions {
@@ -81,6 +84,8 @@ pub struct SessionStats {
     /// Cycles that started more than half a cycle after their time (the
     /// clock then starts again from there).
     pub overruns: u64,
+    /// Whether the watchdog latched a fault.
+    pub latched: bool,
 }
 
 /// The robot side: its handshake figures, its limits and options.
@@ -189,6 +194,10 @@ impl Session<'_> {
         self.send_state()?;
         loop {
             if stop.load(Ordering::Relaxed) {
+                // the host hears it at once, not by the silence; the line
+                // stays up a moment, for a pty's hang-up would overtake it
+                let _ = send(self.port, self.counter, &Message::Bye);
+                std::thread::sleep(BYE_LINGER);
                 return Ok(SessionEnd::Stopped);
             }
             tick += self.cycle();
@@ -295,6 +304,7 @@ impl Session<'_> {
             Mode::Stopping => RobotMode::Stopping,
             Mode::Latched => RobotMode::Latched,
         };
+        self.stats.latched |= self.mode == RobotMode::Latched;
         match command {
             Some(_) if following => self.stats.commands += 1,
             _ => self.stats.missing += 1,
@@ -362,7 +372,12 @@ impl Session<'_> {
         // the round trip starts before the write: a robot side swapped out
         // right after it must not hide the host's time
         self.sent_at = Instant::now();
-        send(self.port, self.counter, &Message::State(state))?;
+        match send(self.port, self.counter, &Message::State(state)) {
+            // the line is full, nobody reads it (a pty whose host is gone):
+            // the state is lost, as on a wire, and the watchdog goes on
+            Err(e) if e.kind() == io::ErrorKind::TimedOut => {}
+            sent => sent?,
+        }
         Ok(())
     }
 }
