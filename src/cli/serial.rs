@@ -352,7 +352,28 @@ pub fn robot_sim(args: &RobotSimArgs, options: &check::Options) -> Exit {
     } else {
         say_out!("serial: {}", args.serial.as_deref().unwrap_or_default());
     }
-    serve(&side, &mut port, &simulator, &setup, &stop)
+    let ends = Ends {
+        slave: slave.as_ref(),
+        stop: &stop,
+    };
+    serve(&side, &mut port, &simulator, &setup, ends)
+}
+
+/// What `robot-sim` keeps beside its end of the line.
+struct Ends<'a> {
+    /// The pseudo-terminal's slave end, kept open.
+    slave: Option<&'a serialport::TTYPort>,
+    /// Set when it is to stop.
+    stop: &'a AtomicBool,
+}
+
+/// Takes the exclusive use a host's open set (`TIOCEXCL`) off the
+/// pseudo-terminal: a host that was killed never released it, and the next
+/// one, unless privileged, would find the line busy.
+fn release_exclusive(slave: &serialport::TTYPort) {
+    use std::os::fd::AsRawFd;
+    // SAFETY: TIOCNXCL takes no argument; the descriptor is open.
+    let _ = unsafe { libc::ioctl(slave.as_raw_fd(), libc::TIOCNXCL) };
 }
 
 /// Serves sessions on `port`, each on a fresh simulation, until `stop`.
@@ -361,7 +382,7 @@ fn serve(
     port: &mut serialport::TTYPort,
     simulator: &Simulator,
     setup: &Setup,
-    stop: &AtomicBool,
+    Ends { slave, stop }: Ends,
 ) -> Exit {
     let mut receiver = Receiver::default();
     let mut session = 0;
@@ -373,7 +394,11 @@ fn serve(
                 return Exit::Rejected;
             }
         };
-        match side.serve(port, &mut receiver, target.as_mut(), stop) {
+        let served = side.serve(port, &mut receiver, target.as_mut(), stop);
+        if let Some(slave) = slave {
+            release_exclusive(slave);
+        }
+        match served {
             Ok((SessionEnd::Stopped, _)) => break,
             Ok((end, stats)) => {
                 session += 1;
