@@ -221,12 +221,16 @@ const COMMAND_LEN: usize = HEADER + 8 * JOINTS * 2;
 
 /// The flags byte of a state, its last before the values that follow: bit
 /// 0 a reading follows, bit 1 the sensor is saturated, bits 2-4 the number
-/// of distance readings that follow, bit 5 the reading is a new sample.
+/// of distance readings that follow, bit 5 the reading is a new sample,
+/// bit 6 the sensor reported a value that is not a number in it (passed on
+/// as it is, for the host's supervision to halt on: the one NaN a frame may
+/// carry).
 const SAMPLE: u8 = 1;
 const SATURATED: u8 = 2;
 const DISTANCES_SHIFT: u32 = 2;
 const FRESH: u8 = 32;
-const FLAGS: u8 = SAMPLE | SATURATED | 7 << DISTANCES_SHIFT | FRESH;
+const SENSOR_NAN: u8 = 64;
+const FLAGS: u8 = SAMPLE | SATURATED | 7 << DISTANCES_SHIFT | FRESH | SENSOR_NAN;
 
 /// The largest message payload (bytes).
 pub const MAX_MESSAGE: usize = max(max(HELLO_LEN, STATE_MAX), COMMAND_LEN);
@@ -295,6 +299,20 @@ impl Reader<'_> {
         }
         Ok(out)
     }
+    /// Six values, finite or, where `nan` allows it, NaN.
+    fn reading(&mut self, nan: bool) -> Result<[f64; 6], MessageError> {
+        let mut out = [0.0; 6];
+        for v in &mut out {
+            let mut b = [0u8; 8];
+            b.copy_from_slice(&self.data[self.at..self.at + 8]);
+            self.at += 8;
+            *v = f64::from_le_bytes(b);
+            if !(v.is_finite() || nan && v.is_nan()) {
+                return Err(MessageError::Value);
+            }
+        }
+        Ok(out)
+    }
 }
 
 impl Message {
@@ -337,7 +355,8 @@ impl Message {
                 let flags = u8::from(s.wrench.is_some()) * SAMPLE
                     | u8::from(s.saturated) * SATURATED
                     | (distances as u8) << DISTANCES_SHIFT
-                    | u8::from(s.fresh && s.wrench.is_some()) * FRESH;
+                    | u8::from(s.fresh && s.wrench.is_some()) * FRESH
+                    | u8::from(s.wrench.is_some_and(|w| w.iter().any(|v| v.is_nan()))) * SENSOR_NAN;
                 w.f64s(&s.q);
                 w.f64s(&s.q_link);
                 w.f64s(&s.q_des);
@@ -380,7 +399,8 @@ impl Message {
             k if k == Kind::Hello as u8 => HELLO_LEN,
             k if k == Kind::State as u8 => match payload.get(STATE_BASE - 1) {
                 Some(&flags)
-                    if flags & !FLAGS == 0 && (flags & FRESH == 0 || flags & SAMPLE != 0) =>
+                    if flags & !FLAGS == 0
+                        && (flags & (FRESH | SENSOR_NAN) == 0 || flags & SAMPLE != 0) =>
                 {
                     state_len(flags)?
                 }
@@ -456,7 +476,11 @@ fn decode_state(r: &mut Reader) -> Result<State, MessageError> {
     let mode = RobotMode::of(r.u8())?;
     let flags = r.u8();
     let wrench = if flags & SAMPLE != 0 {
-        Some(r.f64s()?)
+        let reading = r.reading(flags & SENSOR_NAN != 0)?;
+        if flags & SENSOR_NAN != 0 && !reading.iter().any(|v| v.is_nan()) {
+            return Err(MessageError::Value);
+        }
+        Some(reading)
     } else {
         None
     };
@@ -582,6 +606,35 @@ mod tests {
         bad = buf;
         bad[STATE_BASE - 2] = 5; // the mode
         assert_eq!(Message::decode(&bad[..n]), Err(MessageError::Value));
+    }
+
+    #[test]
+    fn a_sensor_nan_passes_only_with_its_flag() {
+        let mut s = state(true, 0);
+        s.wrench = Some([0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0]);
+        let mut buf = [0u8; MAX_MESSAGE];
+        let n = Message::State(s).encode(3, &mut buf);
+        match Message::decode(&buf[..n]) {
+            Ok((3, Message::State(got))) => {
+                let w = got.wrench.expect("the reading");
+                assert!(w[2].is_nan() && w[0] == 0.0);
+            }
+            other => panic!("{other:?}"),
+        }
+        // without the flag a NaN is refused; the flag without a NaN too
+        let mut bad = buf;
+        bad[STATE_BASE - 1] &= !SENSOR_NAN;
+        assert_eq!(Message::decode(&bad[..n]), Err(MessageError::Value));
+        let n = Message::State(state(true, 0)).encode(3, &mut buf);
+        let mut bad = buf;
+        bad[STATE_BASE - 1] |= SENSOR_NAN;
+        assert_eq!(Message::decode(&bad[..n]), Err(MessageError::Value));
+        // a NaN in the joints is refused whatever the flags
+        let mut s = state(true, 0);
+        s.q[0] = f64::NAN;
+        s.wrench = Some([f64::NAN; 6]);
+        let n = Message::State(s).encode(3, &mut buf);
+        assert_eq!(Message::decode(&buf[..n]), Err(MessageError::Value));
     }
 
     #[test]

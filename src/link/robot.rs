@@ -387,13 +387,15 @@ pub const SERVO_LIMIT: u8 = 1;
 /// [`State::servo`]: the simulation diverged (every joint); it runs no more.
 pub const SERVO_DIVERGED: u8 = 2;
 
-/// Whether every value a state carries is finite.
+/// Whether the simulation's values a state carries are finite (a NaN the
+/// force-torque sensor reports is its fault, passed on for the host's
+/// supervision).
 fn finite(m: &Measurement) -> bool {
     m.q_act
         .iter()
         .chain(&m.q_link)
         .chain(&m.q_des)
-        .chain(&m.wrench)
         .chain(&m.distances)
         .all(|v| v.is_finite())
+        && !m.wrench.iter().any(|v| v.is_infinite())
 }

@@ -299,3 +299,59 @@ fn a_line_that_fails_ahead_halts_long_before_the_arm_gets_there() {
     assert!(end - began < 3.0, "halted {} s into the move", end - began);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `robot-sim --inject`: a NaN sample from the robot's sensor reaches the
+/// host as the sensor reported it (the one NaN a state may carry, under its
+/// flag), and the host's supervision halts on it as in simulation: the same
+/// diagnostic, the same axes, joints and wrench to the bit (the events
+/// differ only by the injection's notice, which robot-sim's side keeps).
+#[test]
+fn an_injected_nan_sample_halts_the_run_over_the_link_as_in_simulation() {
+    let dir = tempfile_dir("nan");
+    let path = program("press_and_comply.fprog");
+    let why = "has a z force that is not a number; it never\n";
+    let sim = dir.join("sim.mcap");
+    let out = run_bounded(
+        fprog()
+            .arg("run")
+            .arg(&path)
+            .args(["--inject", "ft-nan@0.3s", "--trace"])
+            .arg(&sim),
+        Duration::from_secs(120),
+    );
+    assert_eq!(out.status.code(), Some(3));
+    let in_process = String::from_utf8_lossy(&out.stderr).to_string();
+    let robot = RobotSim::start(&path, &["--wait-for-host", "--inject", "ft-nan@0.3s"]);
+    let serial = dir.join("serial.mcap");
+    let out = run_bounded(
+        fprog()
+            .arg("run")
+            .arg(&path)
+            .arg("--target")
+            .arg(format!("serial:{}", robot.pty))
+            .arg("--trace")
+            .arg(&serial),
+        Duration::from_secs(300),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    for text in [&in_process, &stderr.to_string()] {
+        assert!(
+            text.contains("the force-torque sensor's sample at t = 0.302 s"),
+            "{text}"
+        );
+        assert!(
+            text.contains(why) || text.contains("not a number"),
+            "{text}"
+        );
+    }
+    let (sim, serial) = (
+        trace::read(&sim).expect("readable"),
+        trace::read(&serial).expect("readable"),
+    );
+    assert!(sim.axes.len() > 100);
+    assert_eq!(sim.axes, serial.axes);
+    assert_eq!(sim.joints, serial.joints);
+    assert_eq!(sim.wrench, serial.wrench);
+    let _ = std::fs::remove_dir_all(&dir);
+}
