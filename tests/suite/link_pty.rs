@@ -355,3 +355,96 @@ fn an_injected_nan_sample_halts_the_run_over_the_link_as_in_simulation() {
     assert_eq!(sim.wrench, serial.wrench);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Engaging is bumpless: the host listens to the robot at rest, and a first
+/// command farther than 1e-3 rad from the measured joints is refused
+/// before it is sent, the robot never moving; one at the measured joints
+/// starts the robot's cycles.
+#[test]
+fn a_first_command_away_from_the_measured_pose_is_refused_and_nothing_moves() {
+    use fprog::link::host::{connect_port, ENGAGE_TOLERANCE};
+    use fprog::link::io::Receiver;
+    use fprog::link::robot::{RobotOptions, RobotSide};
+    use fprog::link::{hello_of, Clock};
+    use fprog::target::{Cycle, SetPoints, Target, TargetFault};
+    use std::sync::atomic::AtomicBool;
+
+    let checked = fprog::check::check_path(
+        &program("r2_force_step.fprog"),
+        &fprog::check::Options::default(),
+    )
+    .expect("accepted");
+    // the setup the program declares, as the simulation builds it
+    type Kept = std::sync::Arc<std::sync::Mutex<Option<fprog::spec::Setup>>>;
+    struct Keep(Kept);
+    impl fprog::target::Builder for Keep {
+        fn build(
+            &mut self,
+            setup: &fprog::spec::Setup,
+        ) -> Result<Box<dyn Target>, fprog::target::BuildError> {
+            *self.0.lock().expect("not poisoned") = Some(setup.clone());
+            Err(fprog::target::BuildError::Target("kept".into()))
+        }
+    }
+    let kept = Kept::default();
+    let _ = fprog::interp::run_with(
+        &checked,
+        Box::new(Keep(kept.clone())),
+        None,
+        None,
+        &mut fprog::interp::NoObserver,
+        &mut std::io::sink(),
+    );
+    let setup = kept
+        .lock()
+        .expect("not poisoned")
+        .take()
+        .expect("the program declares its robot");
+    let mut sim = fprog::sim::target::Sim::new(&setup).expect("a simulation");
+    let model = sim.model();
+    let (hello, joints) = hello_of(&setup, &model, Clock::Host);
+    let (mut robot_port, host_port) = serialport::TTYPort::pair().expect("a pty pair");
+    let _slave = host_port.try_clone_native().expect("a second descriptor");
+    let robot = std::thread::spawn(move || {
+        let side = RobotSide {
+            hello,
+            joints,
+            options: RobotOptions {
+                clock: Clock::Host,
+                ..RobotOptions::default()
+            },
+        };
+        let stats = side
+            .serve(
+                &mut robot_port,
+                &mut Receiver::default(),
+                &mut sim,
+                &AtomicBool::new(false),
+            )
+            .map(|(_, stats)| stats);
+        (stats, sim.measurement().cycles)
+    });
+    let mut target = connect_port(host_port, &hello, model).expect("connected");
+    let at = target.measurement().q_act;
+    let mut away = SetPoints::default();
+    for j in 0..6 {
+        away.q_des[j] = at[j];
+    }
+    away.q_des[2] += 2.0 * ENGAGE_TOLERANCE;
+    match target.step(&away) {
+        Cycle::Refused(TargetFault::JointOutOfRange { joint: 3, .. }) => {}
+        other => panic!("{other:?}"),
+    }
+    // at the measured joints: the robot's first cycle runs
+    away.q_des[2] = at[2];
+    assert_eq!(target.step(&away), Cycle::Done);
+    assert_eq!(target.measurement().cycles, 1);
+    drop(target);
+    let (stats, cycles) = robot.join().expect("the robot side");
+    let stats = stats.expect("the session ran");
+    assert_eq!(
+        (stats.cycles, stats.commands, cycles),
+        (1, 1, 1),
+        "{stats:?}"
+    );
+}
