@@ -25,6 +25,7 @@ pub mod places;
 pub mod query;
 pub mod stdlib;
 pub mod stmts;
+pub mod typed;
 pub mod types;
 
 use crate::diag::code;
@@ -68,6 +69,8 @@ pub struct Checked {
     pub sources: SourceMap,
     /// The statements to run, modules first. `use` statements are left out.
     pub stmts: Vec<Stmt>,
+    /// The declarations, typed, by the span of their statements.
+    pub decls: typed::Decls,
     /// Warnings (the program runs despite them).
     pub warnings: Vec<Diag>,
 }
@@ -89,6 +92,7 @@ pub struct Rejected {
 pub struct Session {
     ctx: Ctx,
     warnings: Vec<Diag>,
+    decls: typed::Decls,
 }
 
 impl Session {
@@ -97,6 +101,7 @@ impl Session {
         Session {
             ctx: Ctx::new(options),
             warnings: Vec::new(),
+            decls: typed::Decls::default(),
         }
     }
 
@@ -119,6 +124,7 @@ impl Session {
         ctx.diags.clear();
         ctx.top_kinds.clear();
         ctx.module_stmts.clear();
+        ctx.typed = typed::Decls::default();
         ctx.robotless = None;
         // The robot must come before its users within one input; a REPL may
         // declare it after earlier inputs declared tasks.
@@ -163,12 +169,19 @@ impl Session {
         let mut out = std::mem::take(&mut ctx.module_stmts);
         out.append(&mut stmts);
         self.warnings.extend(diags);
+        self.decls.extend(std::mem::take(&mut ctx.typed));
         Ok(out)
     }
 
     /// Every source file read so far.
     pub fn sources(&self) -> &SourceMap {
         &self.ctx.sources
+    }
+
+    /// Takes the typed declarations of the inputs accepted since the last
+    /// call: what the interpreter runs their statements with.
+    pub fn take_decls(&mut self) -> typed::Decls {
+        std::mem::take(&mut self.decls)
     }
 
     /// Takes the warnings of the inputs accepted since the last call.
@@ -258,6 +271,7 @@ pub fn check_path(path: &Path, options: &Options) -> Result<Checked, Rejected> {
     Ok(Checked {
         sources: session.ctx.sources.clone(),
         stmts,
+        decls: session.take_decls(),
         warnings: session.take_warnings(),
     })
 }
@@ -269,6 +283,7 @@ pub fn check_source(name: &str, text: &str, options: &Options) -> Result<Checked
     Ok(Checked {
         sources: session.ctx.sources.clone(),
         stmts,
+        decls: session.take_decls(),
         warnings: session.take_warnings(),
     })
 }

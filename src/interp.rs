@@ -10,6 +10,7 @@
 //! error halts the robot bumplessly (plan and corrections decelerate within
 //! their limits) before it is reported.
 
+mod declare;
 mod eval;
 mod exec;
 mod motion;
@@ -210,6 +211,9 @@ pub struct Interpreter<'o> {
     frame_base: usize,
     fns: Vec<FnDef>,
     decls: setup::Declarations,
+    /// The typed declarations the checker resolved, by their statements'
+    /// spans.
+    typed: std::rc::Rc<check::typed::Decls>,
     machine: Option<Lockstep<Box<dyn Target>>>,
     motion: Option<planner::Motion>,
     active: Option<usize>,
@@ -252,6 +256,7 @@ impl<'o> Interpreter<'o> {
             frame_base: 0,
             fns: Vec::new(),
             decls: setup::Declarations::default(),
+            typed: Default::default(),
             machine: None,
             motion: None,
             active: None,
@@ -286,6 +291,12 @@ impl<'o> Interpreter<'o> {
         self.interrupt.clone()
     }
 
+    /// Adds the typed declarations of more checked input (the REPL's, from
+    /// [`check::Session::take_decls`]).
+    pub fn add_decls(&mut self, decls: check::typed::Decls) {
+        std::rc::Rc::make_mut(&mut self.typed).extend(decls);
+    }
+
     /// Replaces the sources (the REPL adds a file per input).
     pub fn set_sources(&mut self, sources: SourceMap) {
         self.sources = sources;
@@ -294,6 +305,7 @@ impl<'o> Interpreter<'o> {
     /// Runs a checked program from its first statement to its last.
     pub fn run(&mut self, program: &Checked) -> Result<Outcome, Stop> {
         self.sources = program.sources.clone();
+        self.add_decls(program.decls.clone());
         self.exec_stmts(&program.stmts)?;
         self.finish()
     }

@@ -9,6 +9,7 @@
 
 use std::sync::OnceLock;
 
+use crate::spec::world::DEFAULT_REFERENCE_DEPTH;
 use crate::spec::MANUTEC_R2;
 use crate::units::Dim;
 
@@ -147,6 +148,16 @@ pub enum Range {
 /// interpreter a computed one.
 pub const MAX_DURATION: f64 = 3600.0;
 
+/// How long a `wait until` without `timeout`, or a loop whose passes let no
+/// time pass, waits by default before it is a runtime error (s): the
+/// robot's `max_wait` by default.
+pub const DEFAULT_MAX_WAIT: f64 = 60.0;
+
+/// The force above which `zero` finds the tool in contact, by default (N):
+/// above the residual of a tool load declared within 10 % of 2 kg, below
+/// the smallest set point a force-controlled task usually presses with.
+pub const CONTACT_THRESHOLD: f64 = 2.0;
+
 /// The largest load of the simulated Manutec r2 (kg): the r3's rated 15 kg
 /// (`docs/manutec.md`); 500 kg drops the wrist into joint 5's limit.
 pub const MAX_LOAD: f64 = MANUTEC_R2.max_load;
@@ -243,8 +254,23 @@ pub struct Param {
     /// True if it can be assigned while the program runs (`T.z.c = 30/s`,
     /// `world.table.stiffness = 2000 N/m`).
     pub assignable: bool,
+    /// The value it has when not given: the one table of defaults the
+    /// checker applies to the declarations it hands the interpreter.
+    pub default: Fallback,
     /// What it means.
     pub doc: &'static str,
+}
+
+/// What a parameter that is not given stands for.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub enum Fallback {
+    /// Nothing: it is required, or leaving it out means something of its
+    /// own (a default computed from the robot, the sensor or the axis).
+    None,
+    /// This quantity, in SI units.
+    Num(f64),
+    /// This word of a choice.
+    Word(&'static str),
 }
 
 /// Which declaration a signature belongs to.
@@ -322,7 +348,24 @@ const fn param(
         range,
         effect: Effect::Always,
         assignable: true,
+        default: Fallback::None,
         doc,
+    }
+}
+
+/// `p` with the default `x` (SI units).
+const fn or(p: Param, x: f64) -> Param {
+    Param {
+        default: Fallback::Num(x),
+        ..p
+    }
+}
+
+/// `p` (a choice) with the default word `w`.
+const fn or_word(p: Param, w: &'static str) -> Param {
+    Param {
+        default: Fallback::Word(w),
+        ..p
     }
 }
 
@@ -391,35 +434,44 @@ fn common(distance: bool) -> Vec<Param> {
     };
     let mut params = vec![
         effect(
-            param(
-                "c",
-                same(Dim::RATE),
-                Optional,
-                Range::Positive,
-                "double pole of the closed loop (default 50/s)",
+            or(
+                param(
+                    "c",
+                    same(Dim::RATE),
+                    Optional,
+                    Range::Positive,
+                    "double pole of the closed loop (default 50/s)",
+                ),
+                50.0,
             ),
             Effect::Predictive,
         ),
         a_max(),
         v_max(),
         effect(
-            fixed(param(
-                "filter",
-                ValueRule::Choice(FILTERS),
-                Optional,
-                Range::Any,
-                "first or second order prediction (sections 4-5)",
-            )),
+            or_word(
+                fixed(param(
+                    "filter",
+                    ValueRule::Choice(FILTERS),
+                    Optional,
+                    Range::Any,
+                    "first or second order prediction (sections 4-5)",
+                )),
+                "second",
+            ),
             Effect::Predictive,
         ),
         effect(
-            fixed(param(
-                "feedback",
-                ValueRule::Choice(FEEDBACKS),
-                Optional,
-                Range::Any,
-                "feedback of the position loop error (eq. 20) or of its model (eq. 19)",
-            )),
+            or_word(
+                fixed(param(
+                    "feedback",
+                    ValueRule::Choice(FEEDBACKS),
+                    Optional,
+                    Range::Any,
+                    "feedback of the position loop error (eq. 20) or of its model (eq. 19)",
+                )),
+                FEEDBACKS[0],
+            ),
             Effect::Predictive,
         ),
         effect(
@@ -462,13 +514,16 @@ fn common(distance: bool) -> Vec<Param> {
             ),
             Effect::Predictive,
         ),
-        fixed(param(
-            "law",
-            ValueRule::Choice(LAWS),
-            Optional,
-            Range::Any,
-            "predictive (default) or a baseline of section 3",
-        )),
+        or_word(
+            fixed(param(
+                "law",
+                ValueRule::Choice(LAWS),
+                Optional,
+                Range::Any,
+                "predictive (default) or a baseline of section 3",
+            )),
+            LAWS[0],
+        ),
         effect(
             param(
                 "kp",
@@ -584,12 +639,15 @@ fn build_controllers() -> Vec<Signature> {
             "robot stiffness k_r (k_r' = k_r / k_s)",
         ),
         stiffness(),
-        param(
-            "bias",
-            q(Dim::FORCE, Dim::TORQUE),
-            Optional,
-            Range::Any,
-            "force offset f_des",
+        or(
+            param(
+                "bias",
+                q(Dim::FORCE, Dim::TORQUE),
+                Optional,
+                Range::Any,
+                "force offset f_des",
+            ),
+            0.0,
         ),
     ];
     impedance.extend(common(false));
@@ -661,13 +719,16 @@ fn seed() -> Param {
 }
 
 fn max_wait() -> Param {
-    fixed(param(
-        "max_wait",
-        same(Dim::TIME),
-        Optional,
-        Range::PositiveDuration,
-        "the longest wait on a condition: `wait until` without `timeout`, a loop whose passes let no time pass (default 60 s)",
-    ))
+    or(
+        fixed(param(
+            "max_wait",
+            same(Dim::TIME),
+            Optional,
+            Range::PositiveDuration,
+            "the longest wait on a condition: `wait until` without `timeout`, a loop whose passes let no time pass (default 60 s)",
+        )),
+        DEFAULT_MAX_WAIT,
+    )
 }
 
 fn following_error() -> Param {
@@ -699,8 +760,8 @@ fn build_robots() -> Vec<Signature> {
                 fixed(param("omega", same(Dim::RATE), Required, Range::Positive, "position loop omega_r")),
                 fixed(param("zeta", same(Dim::NONE), Required, Range::Positive, "position loop damping")),
                 cycle(),
-                fixed(param("a_max", same(Dim::ACCELERATION), Optional, Range::Positive, "acceleration limit")),
-                fixed(param("v_max", same(Dim::VELOCITY), Optional, Range::Positive, "velocity limit")),
+                or(fixed(param("a_max", same(Dim::ACCELERATION), Optional, Range::Positive, "acceleration limit")), 1000.0),
+                or(fixed(param("v_max", same(Dim::VELOCITY), Optional, Range::Positive, "velocity limit")), 1.0),
                 max_wait(),
                 following_error(),
                 joint_following_error(),
@@ -715,12 +776,12 @@ fn build_robots() -> Vec<Signature> {
             group: Group::Robot,
             params: vec![
                 cycle(),
-                fixed(param("load", same(Dim::MASS), Optional, Range::Payload, "mass of the simulated load (tool and payload)")),
+                or(fixed(param("load", same(Dim::MASS), Optional, Range::Payload, "mass of the simulated load (tool and payload)")), 0.0),
                 fixed(param("load_com", ValueRule::Vector3(Dim::LENGTH), Optional, Range::Any, "the simulated load's centre of mass in the flange frame (default 150 mm along tool z)")),
-                fixed(param("tip_radius", same(Dim::LENGTH), Optional, Range::TipRadius, "radius of a sphere tip ending at the tool tip (0: a point)")),
-                fixed(param("friction", same(Dim::NONE), Optional, Range::NonNegative, "scale of every joint's friction (1: the r3's figures, 0: none)")),
+                or(fixed(param("tip_radius", same(Dim::LENGTH), Optional, Range::TipRadius, "radius of a sphere tip ending at the tool tip (0: a point)")), 0.0),
+                or(fixed(param("friction", same(Dim::NONE), Optional, Range::NonNegative, "scale of every joint's friction (1: the r3's figures, 0: none)")), 1.0),
                 max_wait(),
-                fixed(param("floor", same(Dim::LENGTH), Optional, Range::Any, "lowest height of the tool tip in base (default 0 mm: the mounting surface)")),
+                or(fixed(param("floor", same(Dim::LENGTH), Optional, Range::Any, "lowest height of the tool tip in base (default 0 mm: the mounting surface)")), 0.0),
                 following_error(),
                 joint_following_error(),
                 seed(),
@@ -743,13 +804,16 @@ fn build_sensors() -> Vec<Signature> {
         ))
     };
     let delay = |need| {
-        fixed(param(
-            "delay",
-            same(Dim::TIME),
-            need,
-            Range::NonNegative,
-            "dead time",
-        ))
+        or(
+            fixed(param(
+                "delay",
+                same(Dim::TIME),
+                need,
+                Range::NonNegative,
+                "dead time",
+            )),
+            0.0,
+        )
     };
     vec![
         Signature {
@@ -765,20 +829,26 @@ fn build_sensors() -> Vec<Signature> {
                     Range::Positive,
                     "first-order bandwidth a_s (eq. 6)",
                 )),
-                fixed(param(
-                    "noise",
-                    same(Dim::FORCE),
-                    Optional,
-                    Range::NonNegative,
-                    "noise standard deviation",
-                )),
-                fixed(param(
-                    "range",
-                    same(Dim::FORCE),
-                    Optional,
-                    Range::Positive,
-                    "measuring range of each force component",
-                )),
+                or(
+                    fixed(param(
+                        "noise",
+                        same(Dim::FORCE),
+                        Optional,
+                        Range::NonNegative,
+                        "noise standard deviation",
+                    )),
+                    0.0,
+                ),
+                or(
+                    fixed(param(
+                        "range",
+                        same(Dim::FORCE),
+                        Optional,
+                        Range::Positive,
+                        "measuring range of each force component",
+                    )),
+                    1e4,
+                ),
                 fixed(param(
                     "torque_range",
                     same(Dim::TORQUE),
@@ -814,12 +884,15 @@ fn build_sensors() -> Vec<Signature> {
                     Range::Any,
                     "simulated linear torque drift from the start, in the sensor frame",
                 )),
-                param(
-                    "tool_mass",
-                    same(Dim::MASS),
-                    Optional,
-                    Range::NonNegative,
-                    "the tool load the program declares: its weight is subtracted from the readings",
+                or(
+                    param(
+                        "tool_mass",
+                        same(Dim::MASS),
+                        Optional,
+                        Range::NonNegative,
+                        "the tool load the program declares: its weight is subtracted from the readings",
+                    ),
+                    0.0,
                 ),
                 param(
                     "tool_com",
@@ -828,12 +901,15 @@ fn build_sensors() -> Vec<Signature> {
                     Range::Any,
                     "the declared tool load's centre of mass in the flange frame",
                 ),
-                param(
-                    "contact_threshold",
-                    same(Dim::FORCE),
-                    Optional,
-                    Range::Positive,
-                    "`zero` refuses when the mean or the spread of the force over its window exceeds this (default 2 N)",
+                or(
+                    param(
+                        "contact_threshold",
+                        same(Dim::FORCE),
+                        Optional,
+                        Range::Positive,
+                        "`zero` refuses when the mean or the spread of the force over its window exceeds this (default 2 N)",
+                    ),
+                    CONTACT_THRESHOLD,
                 ),
                 fixed(param(
                     "timeout",
@@ -854,20 +930,26 @@ fn build_sensors() -> Vec<Signature> {
             params: vec![
                 period(),
                 delay(Optional),
-                fixed(param(
-                    "range",
-                    same(Dim::LENGTH),
-                    Optional,
-                    Range::Positive,
-                    "measuring range",
-                )),
-                fixed(param(
-                    "noise",
-                    same(Dim::LENGTH),
-                    Optional,
-                    Range::NonNegative,
-                    "noise standard deviation",
-                )),
+                or(
+                    fixed(param(
+                        "range",
+                        same(Dim::LENGTH),
+                        Optional,
+                        Range::Positive,
+                        "measuring range",
+                    )),
+                    0.1,
+                ),
+                or(
+                    fixed(param(
+                        "noise",
+                        same(Dim::LENGTH),
+                        Optional,
+                        Range::NonNegative,
+                        "noise standard deviation",
+                    )),
+                    0.0,
+                ),
             ],
             translational_only: false,
             set_point: None,
@@ -878,23 +960,29 @@ fn build_sensors() -> Vec<Signature> {
 
 /// The exponent n of a progressive stiffness law `k d0 (d / d0)^n`.
 fn exponent() -> Param {
-    param(
-        "exponent",
-        same(Dim::NONE),
-        Optional,
-        Range::Exponent,
-        "exponent n of the stiffness law k * d0 * (d / d0)^n (1: linear, 1.5: Hertz)",
+    or(
+        param(
+            "exponent",
+            same(Dim::NONE),
+            Optional,
+            Range::Exponent,
+            "exponent n of the stiffness law k * d0 * (d / d0)^n (1: linear, 1.5: Hertz)",
+        ),
+        1.0,
     )
 }
 
 /// The reference depth d0 of the stiffness law, where the force is k * d0.
 fn reference_depth(rule: ValueRule) -> Param {
-    param(
-        "reference_depth",
-        rule,
-        Optional,
-        Range::Positive,
-        "depth d0 where the progressive law's force is stiffness * d0 (default 1 mm or 1 mrad)",
+    or(
+        param(
+            "reference_depth",
+            rule,
+            Optional,
+            Range::Positive,
+            "depth d0 where the progressive law's force is stiffness * d0 (default 1 mm or 1 mrad)",
+        ),
+        DEFAULT_REFERENCE_DEPTH,
     )
 }
 
@@ -957,28 +1045,37 @@ fn build_world_objects() -> Vec<Signature> {
                     Range::Positive,
                     "its stiffness",
                 ),
-                param(
-                    "friction",
-                    same(Dim::NONE),
-                    Optional,
-                    Range::NonNegative,
-                    "friction coefficient",
+                or(
+                    param(
+                        "friction",
+                        same(Dim::NONE),
+                        Optional,
+                        Range::NonNegative,
+                        "friction coefficient",
+                    ),
+                    0.0,
                 ),
                 exponent(),
                 reference_depth(same(Dim::LENGTH)),
-                param(
-                    "vibration",
-                    same(Dim::FORCE),
-                    Optional,
-                    Range::NonNegative,
-                    "amplitude of a vibration of the normal force in contact (grinding)",
+                or(
+                    param(
+                        "vibration",
+                        same(Dim::FORCE),
+                        Optional,
+                        Range::NonNegative,
+                        "amplitude of a vibration of the normal force in contact (grinding)",
+                    ),
+                    0.0,
                 ),
-                param(
-                    "frequency",
-                    same(Dim::RATE),
-                    Optional,
-                    Range::NonNegative,
-                    "frequency of the vibration",
+                or(
+                    param(
+                        "frequency",
+                        same(Dim::RATE),
+                        Optional,
+                        Range::NonNegative,
+                        "frequency of the vibration",
+                    ),
+                    0.0,
                 ),
             ],
             translational_only: false,

@@ -265,6 +265,8 @@ pub struct Ctx {
     pub modules: Vec<ModuleInfo>,
     /// The modules' statements, each module once, in first-use order.
     pub module_stmts: Vec<Stmt>,
+    /// The typed declarations of the current input (see [`super::typed`]).
+    pub typed: super::typed::Decls,
     /// The file being checked.
     pub file: FileState,
     /// Kinds of top-level expression statements of the last input.
@@ -306,6 +308,7 @@ impl Ctx {
             first_robot_user: None,
             modules: Vec::new(),
             module_stmts: Vec::new(),
+            typed: super::typed::Decls::default(),
             file: FileState {
                 dir: None,
                 in_module: false,
@@ -339,6 +342,30 @@ impl Ctx {
     /// Records a finished diagnostic.
     pub fn push(&mut self, diag: Diag) {
         self.diags.push(diag);
+    }
+
+    /// Records the typed declaration of the statement at `span`; `None`
+    /// (the call did not resolve) must follow an error already reported.
+    pub fn record(&mut self, span: Span, decl: Option<super::typed::Decl>) {
+        match decl {
+            Some(d) => {
+                self.typed.decls.insert(span, d);
+            }
+            None => self.unresolved(span),
+        }
+    }
+
+    /// An internal error unless an error is reported: a declaration that
+    /// passed the checks but did not resolve.
+    pub fn unresolved(&mut self, span: Span) {
+        if !self.diags.iter().any(Diag::is_error) {
+            self.push(Diag::error(
+                Kind::Internal,
+                crate::diag::code::INTERNAL,
+                span,
+                "the checker did not resolve this declaration",
+            ));
+        }
     }
 
     /// The binding of a visible name: innermost scope first, then globals.

@@ -26,6 +26,8 @@ pub struct Given {
     pub span: Span,
     /// The value.
     pub value_span: Span,
+    /// The value as written: what the interpreter evaluates.
+    pub expr: Expr,
 }
 
 impl Ctx {
@@ -106,6 +108,7 @@ impl Ctx {
                 word,
                 span: arg.span,
                 value_span: arg.value.span,
+                expr: arg.value.clone(),
             });
         }
         self.required(sig, callee, &given, &misspelled);
@@ -633,6 +636,12 @@ impl Ctx {
             return None;
         }
         let given = self.signature_call(sig, callee, args, rot);
+        match super::typed::controller(sig, &given, e.span) {
+            Some(c) => {
+                self.typed.controllers.insert(e.span, c);
+            }
+            None => self.unresolved(e.span),
+        }
         self.default_delay(sig, args, &given, callee.span);
         for g in &given {
             self.param_within_robot_limit(g.param.name, &g.val, rot, g.value_span);

@@ -200,7 +200,7 @@ impl Ctx {
     fn sensor_stmt(&mut self, s: &Stmt, top: bool, name: &Ident, call: &Call) {
         if self.top_only(s, top, "a sensor") && !self.module_forbids(s, "a sensor declaration") {
             self.needs_robot(s.span, false);
-            self.sensor_decl(name, call);
+            self.sensor_decl(name, call, s.span);
         }
     }
 
@@ -226,7 +226,7 @@ impl Ctx {
     fn task_stmt(&mut self, s: &Stmt, top: bool, name: &Ident, frame: &Expr, axes: &[AxisDecl]) {
         if self.top_only(s, top, "a task") {
             self.needs_robot(s.span, false);
-            self.task_decl(name, frame, axes);
+            self.task_decl(name, frame, axes, s.span);
         }
     }
 
@@ -296,13 +296,19 @@ impl Ctx {
             return;
         };
         let given = self.signature_call(sig, &call.callee, &call.args, false);
+        let decl = super::typed::robot(sig, &given, call.span).map(super::typed::Decl::Robot);
+        self.record(span, decl);
         let cycle = given
             .iter()
             .find(|g| g.param.name == "cycle")
             .and_then(|g| g.val.konst);
-        let konst = |name: &str, default: f64| match given.iter().find(|g| g.param.name == name) {
+        // a constant given, or the table's default
+        let konst = |name: &str| match given.iter().find(|g| g.param.name == name) {
             Some(g) => g.val.konst,
-            None => Some(default),
+            None => match sig.param(name).map(|p| p.default) {
+                Some(builtins::Fallback::Num(x)) => Some(x),
+                _ => None,
+            },
         };
         let limits = match sig.name {
             "manutec_r2" => [
@@ -310,7 +316,7 @@ impl Ctx {
                 [Some(builtins::ARM_A_MAX), Some(builtins::ARM_ROT_A_MAX)],
             ],
             _ => {
-                let (v, a) = (konst("v_max", 1.0), konst("a_max", 1000.0));
+                let (v, a) = (konst("v_max"), konst("a_max"));
                 [[v, v], [a, a]]
             }
         };
@@ -346,7 +352,7 @@ impl Ctx {
         None
     }
 
-    fn sensor_decl(&mut self, name: &Ident, call: &Call) {
+    fn sensor_decl(&mut self, name: &Ident, call: &Call, span: Span) {
         let Some(sig) = self.constructor(builtins::sensors(), &call.callee, "sensor") else {
             for a in &call.args {
                 self.expr(&a.value);
@@ -359,6 +365,13 @@ impl Ctx {
             builtins::SensorKind::ForceTorque
         };
         let given = self.signature_call(sig, &call.callee, &call.args, false);
+        let distance_index = self
+            .sensors
+            .iter()
+            .filter(|s| s.kind == builtins::SensorKind::Distance)
+            .count();
+        let decl = super::typed::sensor(sig, &given, distance_index, call.span);
+        self.record(span, decl.map(super::typed::Decl::Sensor));
         self.tool_load_without_gravity(&given);
         self.sensor_period(&given);
         self.sensor_delay(&given);
@@ -467,11 +480,11 @@ impl Ctx {
         }
     }
 
-    fn world_decl(&mut self, objects: &[WorldObject], span: Span) {
+    fn world_decl(&mut self, objects: &[WorldObject], stmt: Span) {
         // Point at the keyword `world`, not the whole block.
         let span = Span {
-            end: (span.start + 5).min(span.end),
-            ..span
+            end: (stmt.start + 5).min(stmt.end),
+            ..stmt
         };
         if let Some(w) = &self.world {
             let first = w.span;
@@ -493,24 +506,29 @@ impl Ctx {
             );
         }
         let mut infos: Vec<WorldObjectInfo> = Vec::new();
+        let mut typed = Vec::new();
         for o in objects {
-            if let Some(info) = self.world_object(o, &infos) {
+            if let Some((info, decl)) = self.world_object(o, &infos) {
                 infos.push(info);
+                typed.push(decl);
             }
         }
+        let typed: Option<Vec<_>> = typed.into_iter().collect();
+        self.record(stmt, typed.map(super::typed::Decl::World));
         self.world = Some(WorldInfo {
             span,
             objects: infos,
         });
     }
 
-    /// One object of the world block, after the objects `before` it; `None`
-    /// for an unknown kind of object.
+    /// One object of the world block, after the objects `before` it, with
+    /// its typed declaration (`None` if it did not resolve); `None` for an
+    /// unknown kind of object.
     fn world_object(
         &mut self,
         o: &WorldObject,
         before: &[WorldObjectInfo],
-    ) -> Option<WorldObjectInfo> {
+    ) -> Option<(WorldObjectInfo, Option<super::typed::WorldObjectDecl>)> {
         let Some(sig) = self.constructor(builtins::world_objects(), &o.call.callee, "world object")
         else {
             for a in &o.call.args {
@@ -531,6 +549,8 @@ impl Ctx {
             });
         let rot = axis.is_some_and(builtins::is_rotational);
         let given = self.signature_call(sig, &o.call.callee, &o.call.args, rot);
+        let name = o.name.as_ref().map(|n| n.name.clone());
+        let decl = super::typed::world_object(sig, &given, name, o.call.span);
         self.needs_partner(&given, "vibration", "frequency", "frequency: 40 Hz");
         self.needs_partner(&given, "frequency", "vibration", "vibration: 2 N");
         if let Some(n) = &o.name {
@@ -548,15 +568,16 @@ impl Ctx {
                 d.related.push((first, "first declared here".into()));
             }
         }
-        Some(WorldObjectInfo {
+        let info = WorldObjectInfo {
             name: o.name.as_ref().map(|n| n.name.clone()),
             signature: sig,
             axis,
             span: o.span,
-        })
+        };
+        Some((info, decl))
     }
 
-    fn task_decl(&mut self, name: &Ident, frame: &Expr, axes: &[AxisDecl]) {
+    fn task_decl(&mut self, name: &Ident, frame: &Expr, axes: &[AxisDecl], span: Span) {
         let f = self.expr(frame);
         self.want_kind(&f, frame.span, Ty::Frame, "`task ... in`");
         let position =
@@ -595,9 +616,31 @@ impl Ctx {
                 info.axes[i].controller = sig;
             }
         }
+        self.record_task(name, frame, axes, span);
         let index = self.tasks.len();
         self.tasks.push(info);
         self.declare(name, Item::Task(index), None);
+    }
+
+    /// The typed declaration of a task: each axis's controller, as
+    /// [`Ctx::controller`] resolved it.
+    fn record_task(&mut self, name: &Ident, frame: &Expr, axes: &[AxisDecl], span: Span) {
+        let mut typed: [Option<super::typed::ControllerDecl>; 6] = Default::default();
+        for a in axes {
+            let Some(i) = builtins::axis_index(&a.axis.name) else {
+                return self.unresolved(a.axis.span);
+            };
+            match self.typed.controllers.get(&a.controller.span) {
+                Some(c) => typed[i] = Some(c.clone()),
+                None => return self.unresolved(a.controller.span),
+            }
+        }
+        let decl = super::typed::TaskDecl {
+            name: name.name.clone(),
+            frame: frame.clone(),
+            axes: typed,
+        };
+        self.record(span, Some(super::typed::Decl::Task(decl)));
     }
 
     fn fn_decl(&mut self, name: &Ident, params: &[Ident], body: &Block) {

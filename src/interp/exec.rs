@@ -2,14 +2,14 @@
 //! switch-overs, parameter and world assignments. Motion and waiting are in
 //! `motion`.
 
-use super::setup::{axis_index, set_param, TaskDecl};
+use super::setup::{axis_index, set_param};
 use super::value::{Anchor, Frame, Value};
 use super::{Exec, FnDef, Interpreter, Jump, Stop};
 use crate::control::{ControllerSpec, AXES};
 use crate::diag::code;
 use crate::diag::{Diag, Kind};
 use crate::spec::world::Shape;
-use crate::syntax::ast::{Block, Expr, Ident, Stmt, StmtKind, WorldObject};
+use crate::syntax::ast::{Block, Expr, Ident, Stmt, StmtKind};
 use crate::syntax::span::Span;
 
 impl Interpreter<'_> {
@@ -71,13 +71,13 @@ impl Interpreter<'_> {
         }
         match &stmt.kind {
             StmtKind::Use { .. } => Ok(()),
-            StmtKind::Robot { call } => self.declare_robot(call, span),
-            StmtKind::Sensor { name, call } => self.declare_sensor(&name.name, call),
-            StmtKind::World { objects } => self.declare_world(objects, span),
+            StmtKind::Robot { .. } => self.declare_robot(span),
+            StmtKind::Sensor { name, .. } => self.declare_sensor(&name.name, span),
+            StmtKind::World { .. } => self.declare_world(span),
             StmtKind::Frame { name, value } | StmtKind::Let { name, value } => {
                 self.bind(name, value)
             }
-            StmtKind::Task { name, frame, axes } => self.declare_task(name, frame, axes, span),
+            StmtKind::Task { .. } => self.declare_task(span),
             StmtKind::Fn { name, params, body } => {
                 self.declare_fn(name, params, body);
                 Ok(())
@@ -152,20 +152,6 @@ impl Interpreter<'_> {
                     limits.statements
                 ),
             ));
-        }
-        Ok(())
-    }
-
-    /// `world { ... }`: every object, before the robot first moves.
-    fn declare_world(&mut self, objects: &[WorldObject], span: Span) -> Exec<()> {
-        if self.machine.is_some() {
-            return Err(Stop::error(
-                span,
-                "the world must be declared before the robot first moves",
-            ));
-        }
-        for o in objects {
-            self.declare_world_object(o.name.as_ref().map(|n| n.name.as_str()), &o.call)?;
         }
         Ok(())
     }
@@ -304,46 +290,6 @@ impl Interpreter<'_> {
                 t: self.time(),
             });
         }
-        Ok(())
-    }
-
-    fn declare_task(
-        &mut self,
-        name: &Ident,
-        frame: &Expr,
-        axes: &[crate::syntax::ast::AxisDecl],
-        span: Span,
-    ) -> Exec<()> {
-        let frame = match self.eval(frame)? {
-            Value::Frame(f) => f,
-            other => {
-                return Err(Stop::internal(
-                    span,
-                    format!("a task frame must be a frame, not a {}", other.kind()),
-                ))
-            }
-        };
-        if self.decls.robot.is_none() {
-            return Err(Stop::error(span, "declare the robot before its tasks"));
-        }
-        let mut specs = [ControllerSpec::new(crate::control::Mode::Position); 6];
-        let mut distance_sensor = [None; 6];
-        let mut controller_spans = [None; 6];
-        for a in axes {
-            let i = axis_index(&a.axis.name)
-                .ok_or_else(|| Stop::internal(a.axis.span, "unknown axis"))?;
-            let (spec, sensor) = self.controller_spec(&a.controller, i)?;
-            specs[i] = spec;
-            distance_sensor[i] = sensor;
-            controller_spans[i] = Some(a.controller.span);
-        }
-        self.decls.tasks.push(TaskDecl {
-            name: name.name.clone(),
-            frame,
-            specs,
-            distance_sensor,
-            controller_spans,
-        });
         Ok(())
     }
 
@@ -527,7 +473,7 @@ impl Interpreter<'_> {
         let t = self.task_index(task)?;
         self.require_active(t, task.span)?;
         let i = axis_index(&axis.name).ok_or_else(|| Stop::internal(axis.span, "unknown axis"))?;
-        let (spec, sensor) = self.controller_spec(controller, i)?;
+        let (spec, sensor) = self.controller_at(controller.span, i)?;
         self.live[i] = spec;
         let m = self.machine.as_mut().expect("an active task has a machine");
         m.distance_sensor[i] = sensor;

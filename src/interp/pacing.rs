@@ -20,7 +20,7 @@ use crate::units::{Dim, Quantity};
 /// How long a `wait until` without `timeout`, or a loop whose passes let no
 /// time pass, waits by default before it is a runtime error (s): the
 /// robot's `max_wait` sets it.
-pub const DEFAULT_MAX_WAIT: f64 = 60.0;
+pub use crate::check::builtins::DEFAULT_MAX_WAIT;
 
 pub use crate::check::builtins::MAX_DURATION;
 

@@ -211,6 +211,7 @@ impl Engine {
             }
         };
         let warnings = self.session.take_warnings();
+        self.interp.add_decls(self.session.take_decls());
         let sources = self.session.sources().clone();
         self.report(&warnings, &sources);
         self.interp.set_sources(sources);

@@ -1,0 +1,547 @@
+//! The declarations of a checked program, typed: what the checker hands the
+//! interpreter besides the statements. Each robot, sensor, world and task
+//! declaration, and each controller a task or a `switch` names, is resolved
+//! once here: its constructor is a variant, each parameter a field, every
+//! word of a choice an enum, every parameter not given its default from the
+//! one table of [`builtins`]. A value is kept as the expression the program
+//! wrote (it may be computed while running); the interpreter evaluates it
+//! and looks nothing up by name.
+//!
+//! [`Decls`] holds them by the span of their statement (a controller by the
+//! span of its expression), the identity of a statement in the sources.
+
+use std::collections::BTreeMap;
+
+use super::builtins::{self, Fallback, Signature};
+use super::decls::Given;
+use crate::control::{Feedback, Filter};
+use crate::spec::RobotKind;
+use crate::syntax::ast::Expr;
+use crate::syntax::span::Span;
+
+/// A quantity parameter that has a default.
+#[derive(Clone, PartialEq, Debug)]
+pub enum Num {
+    /// As the program gives it: evaluated when the declaration runs.
+    Given(Expr),
+    /// Not given: the table's default, in SI units.
+    Default(f64),
+}
+
+/// `robot = ...`.
+#[derive(Clone, PartialEq, Debug)]
+pub struct RobotDecl {
+    /// The robot and its own parameters.
+    pub model: RobotParams,
+    /// The control cycle.
+    pub cycle: Expr,
+    /// The seed of the random generator, if given.
+    pub seed: Option<Expr>,
+    /// The longest wait on a condition.
+    pub max_wait: Num,
+    /// The bound on the tool's following error, if given.
+    pub following_error: Option<Expr>,
+    /// The bound on a joint's following error, if given.
+    pub joint_following_error: Option<Expr>,
+    /// The constructor's call.
+    pub span: Span,
+}
+
+/// The parameters of one kind of robot.
+#[derive(Clone, PartialEq, Debug)]
+pub enum RobotParams {
+    /// `decoupled(...)`.
+    Decoupled {
+        /// omega_r.
+        omega: Expr,
+        /// zeta_r.
+        zeta: Expr,
+        /// The velocity limit.
+        v_max: Num,
+        /// The acceleration limit.
+        a_max: Num,
+    },
+    /// `manutec_r2(...)`.
+    ManutecR2 {
+        /// The simulated load's mass.
+        load: Num,
+        /// Its centre of mass, if given.
+        load_com: Option<Expr>,
+        /// The sphere tip's radius.
+        tip_radius: Num,
+        /// The scale of the joints' friction.
+        friction: Num,
+        /// The lowest height of the tool tip.
+        floor: Num,
+    },
+}
+
+impl RobotParams {
+    /// Which robot.
+    pub fn kind(&self) -> RobotKind {
+        match self {
+            RobotParams::Decoupled { .. } => RobotKind::Decoupled,
+            RobotParams::ManutecR2 { .. } => RobotKind::ManutecR2,
+        }
+    }
+}
+
+/// `sensor NAME = ...`.
+#[derive(Clone, PartialEq, Debug)]
+pub enum SensorDecl {
+    /// `force_torque(...)`.
+    Force(ForceSensorDecl),
+    /// `distance(...)`.
+    Distance(DistanceSensorDecl),
+}
+
+/// `force_torque(...)`.
+#[derive(Clone, PartialEq, Debug)]
+pub struct ForceSensorDecl {
+    /// Sample period.
+    pub period: Expr,
+    /// Dead time.
+    pub delay: Num,
+    /// Bandwidth a_s.
+    pub bandwidth: Expr,
+    /// Noise standard deviation.
+    pub noise: Num,
+    /// Range of the forces.
+    pub range: Num,
+    /// Range of the torques, if given (else a tenth of a metre of lever).
+    pub torque_range: Option<Expr>,
+    /// Force bias, torque bias, force drift and torque drift, if given:
+    /// vectors of three.
+    pub bias: [Option<Expr>; 4],
+    /// The declared tool load's mass.
+    pub tool_mass: Num,
+    /// Its centre of mass, if given.
+    pub tool_com: Option<Expr>,
+    /// The contact threshold of `zero`.
+    pub contact_threshold: Num,
+    /// The timeout, if given.
+    pub timeout: Option<Expr>,
+    /// The constructor's call.
+    pub span: Span,
+}
+
+/// `distance(...)`.
+#[derive(Clone, PartialEq, Debug)]
+pub struct DistanceSensorDecl {
+    /// Sample period.
+    pub period: Expr,
+    /// Dead time.
+    pub delay: Num,
+    /// Range.
+    pub range: Num,
+    /// Noise standard deviation.
+    pub noise: Num,
+    /// Its index among the distance sensors, in declaration order.
+    pub index: usize,
+    /// The constructor's call.
+    pub span: Span,
+}
+
+/// One object of `world { }`.
+#[derive(Clone, PartialEq, Debug)]
+pub struct WorldObjectDecl {
+    /// Its name, if it has one.
+    pub name: Option<String>,
+    /// What it is.
+    pub shape: ShapeDecl,
+    /// The constructor's call.
+    pub span: Span,
+}
+
+/// The kinds of world objects.
+#[derive(Clone, PartialEq, Debug)]
+pub enum ShapeDecl {
+    /// `spring(...)`.
+    Spring {
+        /// The axis it acts along (index into `AXES`).
+        axis: usize,
+        /// Where contact begins.
+        at: Expr,
+        /// Its stiffness.
+        stiffness: Expr,
+        /// The stiffness law's exponent and reference depth.
+        law: [Num; 2],
+    },
+    /// `plane(...)`.
+    Plane {
+        /// A point of the surface.
+        point: Expr,
+        /// The outward normal.
+        normal: Expr,
+        /// Its stiffness.
+        stiffness: Expr,
+        /// Friction coefficient.
+        friction: Num,
+        /// The stiffness law's exponent and reference depth.
+        law: [Num; 2],
+        /// The vibration's amplitude and frequency.
+        vibration: [Num; 2],
+    },
+}
+
+/// `task NAME in FRAME { ... }`.
+#[derive(Clone, PartialEq, Debug)]
+pub struct TaskDecl {
+    /// The task's name, for messages.
+    pub name: String,
+    /// The frame expression.
+    pub frame: Expr,
+    /// Each declared axis's controller; position for the others.
+    pub axes: [Option<ControllerDecl>; 6],
+}
+
+/// A controller of one axis.
+#[derive(Clone, PartialEq, Debug)]
+pub struct ControllerDecl {
+    /// The controller and its own parameters.
+    pub mode: ModeDecl,
+    /// Corrective acceleration limit, if given.
+    pub a_max: Option<Expr>,
+    /// Corrective velocity limit, if given.
+    pub v_max: Option<Expr>,
+    /// Largest correction, if given.
+    pub max_correction: Option<Expr>,
+    /// Largest force, if given.
+    pub max_force: Option<Expr>,
+    /// The controller's expression.
+    pub span: Span,
+}
+
+/// The kinds of controllers with the parameters of each.
+#[derive(Clone, PartialEq, Debug)]
+pub enum ModeDecl {
+    /// `position`.
+    Position,
+    /// `velocity(v)`.
+    Velocity {
+        /// The velocity.
+        v: Expr,
+    },
+    /// `force(f, stiffness: ...)`.
+    Force {
+        /// The force set point.
+        f: Expr,
+        /// The assumed contact stiffness.
+        stiffness: Expr,
+        /// The loop.
+        params: LoopDecl,
+    },
+    /// `impedance(k_rel or k_r, stiffness: ..., bias: ...)`.
+    Impedance {
+        /// The robot's stiffness, relative or absolute.
+        k: Stiffness,
+        /// The assumed contact stiffness.
+        stiffness: Expr,
+        /// The bias force.
+        bias: Num,
+        /// The loop.
+        params: LoopDecl,
+    },
+    /// `distance(d, sensor: ...)`.
+    Distance {
+        /// The distance set point.
+        d: Expr,
+        /// The distance sensor it reads.
+        sensor: Expr,
+        /// The loop.
+        params: LoopDecl,
+    },
+}
+
+/// An impedance controller's robot stiffness.
+#[derive(Clone, PartialEq, Debug)]
+pub enum Stiffness {
+    /// `k_rel`: k_r' itself.
+    Relative(Expr),
+    /// `k_r`: k_r' = k_r / k_s.
+    Absolute(Expr),
+}
+
+/// The loop of a force, impedance or distance controller.
+#[derive(Clone, PartialEq, Debug)]
+pub struct LoopDecl {
+    /// Double pole c.
+    pub c: Num,
+    /// First- or second-order filter.
+    pub filter: Filter,
+    /// Eq. 20 or eq. 19.
+    pub feedback: Feedback,
+    /// The predictor's position-loop model, if given (else the robot's).
+    pub servo_omega: Option<Expr>,
+    /// See [`LoopDecl::servo_omega`].
+    pub servo_zeta: Option<Expr>,
+    /// The predictor's sensor dead time, if given (else the sensor's).
+    pub sensor_delay: Option<Expr>,
+    /// The predictor's sensor bandwidth, if given (else the sensor's).
+    pub sensor_bandwidth: Option<Expr>,
+    /// The control law with its gains.
+    pub law: LawDecl,
+}
+
+/// A control law with its gains.
+#[derive(Clone, PartialEq, Debug)]
+pub enum LawDecl {
+    /// The paper's predictive controller.
+    Predictive,
+    /// Proportional.
+    P {
+        /// k_p.
+        kp: Expr,
+    },
+    /// Proportional plus derivative.
+    Pd {
+        /// k_p.
+        kp: Expr,
+        /// k_D.
+        kd: Expr,
+    },
+    /// Proportional behind a low-pass.
+    Lowpass {
+        /// k_p.
+        kp: Expr,
+        /// The pole.
+        pole: Expr,
+    },
+}
+
+/// A declaration statement, typed.
+#[derive(Clone, PartialEq, Debug)]
+pub enum Decl {
+    /// `robot = ...`.
+    Robot(RobotDecl),
+    /// `sensor NAME = ...`.
+    Sensor(SensorDecl),
+    /// `world { ... }`.
+    World(Vec<WorldObjectDecl>),
+    /// `task NAME in FRAME { ... }`.
+    Task(TaskDecl),
+}
+
+/// The typed declarations of a checked program.
+#[derive(Clone, PartialEq, Debug, Default)]
+pub struct Decls {
+    /// Every declaration statement, by its span.
+    pub decls: BTreeMap<Span, Decl>,
+    /// Every controller of a task or a `switch`, by its expression's span.
+    pub controllers: BTreeMap<Span, ControllerDecl>,
+}
+
+impl Decls {
+    /// Adds the declarations of another input (a REPL's).
+    pub fn extend(&mut self, more: Decls) {
+        self.decls.extend(more.decls);
+        self.controllers.extend(more.controllers);
+    }
+}
+
+/// A call's checked arguments, read by the parameter names of its
+/// signature; the defaults are the signature's.
+struct Args<'a> {
+    sig: &'static Signature,
+    given: &'a [Given],
+}
+
+impl Args<'_> {
+    /// The expression given for `name`.
+    fn expr(&self, name: &str) -> Option<Expr> {
+        self.given
+            .iter()
+            .find(|g| g.param.name == name)
+            .map(|g| g.expr.clone())
+    }
+
+    /// The quantity `name`, given or by default; `None` when neither (the
+    /// checker has reported it missing).
+    fn num(&self, name: &str) -> Option<Num> {
+        if let Some(e) = self.expr(name) {
+            return Some(Num::Given(e));
+        }
+        match self.sig.param(name)?.default {
+            Fallback::Num(x) => Some(Num::Default(x)),
+            Fallback::None | Fallback::Word(_) => None,
+        }
+    }
+
+    /// The word of the choice `name`, given or by default.
+    fn word(&self, name: &str) -> Option<&str> {
+        if let Some(g) = self.given.iter().find(|g| g.param.name == name) {
+            return g.word.as_deref();
+        }
+        match self.sig.param(name)?.default {
+            Fallback::Word(w) => Some(w),
+            Fallback::None | Fallback::Num(_) => None,
+        }
+    }
+}
+
+/// `robot = NAME(...)` from its checked arguments.
+pub fn robot(sig: &'static Signature, given: &[Given], span: Span) -> Option<RobotDecl> {
+    let a = Args { sig, given };
+    let model = match RobotKind::from_name(sig.name)? {
+        RobotKind::Decoupled => RobotParams::Decoupled {
+            omega: a.expr("omega")?,
+            zeta: a.expr("zeta")?,
+            v_max: a.num("v_max")?,
+            a_max: a.num("a_max")?,
+        },
+        RobotKind::ManutecR2 => RobotParams::ManutecR2 {
+            load: a.num("load")?,
+            load_com: a.expr("load_com"),
+            tip_radius: a.num("tip_radius")?,
+            friction: a.num("friction")?,
+            floor: a.num("floor")?,
+        },
+    };
+    Some(RobotDecl {
+        model,
+        cycle: a.expr("cycle")?,
+        seed: a.expr("seed"),
+        max_wait: a.num("max_wait")?,
+        following_error: a.expr("following_error"),
+        joint_following_error: a.expr("joint_following_error"),
+        span,
+    })
+}
+
+/// `sensor NAME = force_torque(...)` or `distance(...)` from its checked
+/// arguments (`span`: the call); a distance sensor is the
+/// `distance_index`th.
+pub fn sensor(
+    sig: &'static Signature,
+    given: &[Given],
+    distance_index: usize,
+    span: Span,
+) -> Option<SensorDecl> {
+    let a = Args { sig, given };
+    Some(match sig.name {
+        "force_torque" => SensorDecl::Force(ForceSensorDecl {
+            period: a.expr("period")?,
+            delay: a.num("delay")?,
+            bandwidth: a.expr("bandwidth")?,
+            noise: a.num("noise")?,
+            range: a.num("range")?,
+            torque_range: a.expr("torque_range"),
+            bias: ["bias", "torque_bias", "drift", "torque_drift"].map(|n| a.expr(n)),
+            tool_mass: a.num("tool_mass")?,
+            tool_com: a.expr("tool_com"),
+            contact_threshold: a.num("contact_threshold")?,
+            timeout: a.expr("timeout"),
+            span,
+        }),
+        "distance" => SensorDecl::Distance(DistanceSensorDecl {
+            period: a.expr("period")?,
+            delay: a.num("delay")?,
+            range: a.num("range")?,
+            noise: a.num("noise")?,
+            index: distance_index,
+            span,
+        }),
+        _ => return None,
+    })
+}
+
+/// One object of `world { }` from its checked arguments.
+pub fn world_object(
+    sig: &'static Signature,
+    given: &[Given],
+    name: Option<String>,
+    span: Span,
+) -> Option<WorldObjectDecl> {
+    let a = Args { sig, given };
+    let law = [a.num("exponent")?, a.num("reference_depth")?];
+    let shape = match sig.name {
+        "spring" => ShapeDecl::Spring {
+            axis: builtins::axis_index(a.word("axis")?)?,
+            at: a.expr("at")?,
+            stiffness: a.expr("stiffness")?,
+            law,
+        },
+        "plane" => ShapeDecl::Plane {
+            point: a.expr("point")?,
+            normal: a.expr("normal")?,
+            stiffness: a.expr("stiffness")?,
+            friction: a.num("friction")?,
+            law,
+            vibration: [a.num("vibration")?, a.num("frequency")?],
+        },
+        _ => return None,
+    };
+    Some(WorldObjectDecl { name, shape, span })
+}
+
+/// A controller from its checked arguments; `span` is its expression.
+pub fn controller(sig: &'static Signature, given: &[Given], span: Span) -> Option<ControllerDecl> {
+    let a = Args { sig, given };
+    let mode = match sig.name {
+        "position" => ModeDecl::Position,
+        "velocity" => ModeDecl::Velocity { v: a.expr("v")? },
+        "force" => ModeDecl::Force {
+            f: a.expr("f")?,
+            stiffness: a.expr("stiffness")?,
+            params: loop_decl(&a)?,
+        },
+        "impedance" => ModeDecl::Impedance {
+            k: match (a.expr("k_rel"), a.expr("k_r")) {
+                (Some(k), None) => Stiffness::Relative(k),
+                (None, Some(k)) => Stiffness::Absolute(k),
+                _ => return None,
+            },
+            stiffness: a.expr("stiffness")?,
+            bias: a.num("bias")?,
+            params: loop_decl(&a)?,
+        },
+        "distance" => ModeDecl::Distance {
+            d: a.expr("d")?,
+            sensor: a.expr("sensor")?,
+            params: loop_decl(&a)?,
+        },
+        _ => return None,
+    };
+    Some(ControllerDecl {
+        mode,
+        a_max: a.expr("a_max"),
+        v_max: a.expr("v_max"),
+        max_correction: a.expr("max_correction"),
+        max_force: a.expr("max_force"),
+        span,
+    })
+}
+
+/// The loop parameters of a force, impedance or distance controller.
+fn loop_decl(a: &Args) -> Option<LoopDecl> {
+    Some(LoopDecl {
+        c: a.num("c")?,
+        filter: match a.word("filter")? {
+            "first" => Filter::First,
+            "second" => Filter::Second,
+            _ => return None,
+        },
+        feedback: match a.word("feedback")? {
+            "servo_error" => Feedback::ServoError,
+            "model" => Feedback::Model,
+            _ => return None,
+        },
+        servo_omega: a.expr("servo_omega"),
+        servo_zeta: a.expr("servo_zeta"),
+        sensor_delay: a.expr("sensor_delay"),
+        sensor_bandwidth: a.expr("sensor_bandwidth"),
+        law: match a.word("law")? {
+            "predictive" => LawDecl::Predictive,
+            "p" => LawDecl::P { kp: a.expr("kp")? },
+            "pd" => LawDecl::Pd {
+                kp: a.expr("kp")?,
+                kd: a.expr("kd")?,
+            },
+            "lowpass" => LawDecl::Lowpass {
+                kp: a.expr("kp")?,
+                pole: a.expr("pole")?,
+            },
+            _ => return None,
+        },
+    })
+}

@@ -1,0 +1,520 @@
+//! Declarations as they run: the typed declarations the checker resolved
+//! ([`crate::check::typed`]), their expressions evaluated, into the robot,
+//! the sensors, the world and the tasks with each axis's controller spec.
+//! Every default is the checker's table's; what is checked here is only
+//! what a computed value can break.
+
+use std::rc::Rc;
+
+use nalgebra::Vector3;
+
+use super::setup::{RobotDecl, SensorDecl, TaskDecl};
+use super::value::Value;
+use super::{Exec, Interpreter, Stop};
+use crate::check::builtins::{MAX_DURATION, MAX_LOAD, MAX_TIP_RADIUS};
+use crate::check::typed::{
+    self, ControllerDecl, Decl, Decls, DistanceSensorDecl, ForceSensorDecl, LawDecl, LoopDecl,
+    ModeDecl, Num, RobotParams, ShapeDecl, Stiffness, WorldObjectDecl,
+};
+use crate::control::{AxisDefaults, ControllerSpec, Law, LoopParams, Mode, AXES};
+use crate::robot::load::ToolLoad;
+use crate::spec::world::{ContactLaw, Object, Shape, Vibration};
+use crate::spec::{DistanceSensorSpec, ForceSensorSpec, RobotConfig, MAX_DISTANCE_SENSORS};
+use crate::syntax::ast::Expr;
+use crate::syntax::span::Span;
+
+/// A declaration the checker did not resolve: a bug of the checker.
+fn unresolved(span: Span) -> Stop {
+    Stop::internal(span, "the checker resolved no declaration here")
+}
+
+impl Interpreter<'_> {
+    /// The typed declarations, shared so that one can be read while its
+    /// expressions are evaluated.
+    fn typed(&self) -> Rc<Decls> {
+        Rc::clone(&self.typed)
+    }
+
+    /// A quantity in SI units.
+    fn value(&mut self, e: &Expr) -> Exec<f64> {
+        Ok(self.quantity(e)?.value)
+    }
+
+    /// A parameter with a default: given or the table's.
+    fn num(&mut self, n: &Num) -> Exec<f64> {
+        match n {
+            Num::Given(e) => self.value(e),
+            Num::Default(x) => Ok(*x),
+        }
+    }
+
+    /// A parameter without a default, if given.
+    fn given(&mut self, e: &Option<Expr>) -> Exec<Option<f64>> {
+        e.as_ref().map(|e| self.value(e)).transpose()
+    }
+
+    /// A vector of three quantities, in SI units.
+    fn vector3(&mut self, e: &Expr) -> Exec<[f64; 3]> {
+        match self.eval(e)? {
+            Value::Vector(v) if v.len() == 3 => Ok([v[0].value, v[1].value, v[2].value]),
+            other => Err(Stop::internal(
+                e.span,
+                format!("expected a vector of three, found a {}", other.kind()),
+            )),
+        }
+    }
+
+    /// `robot = decoupled(...)` or `robot = manutec_r2(...)`.
+    pub(super) fn declare_robot(&mut self, span: Span) -> Exec<()> {
+        let typed = self.typed();
+        let Some(Decl::Robot(r)) = typed.decls.get(&span) else {
+            return Err(unresolved(span));
+        };
+        let cycle = self.value(&r.cycle)?;
+        let seed = self.given(&r.seed)?;
+        let max_wait = self.num(&r.max_wait)?;
+        if !(max_wait > 0.0 && max_wait <= MAX_DURATION) {
+            return Err(Stop::error(
+                r.span,
+                format!("`max_wait` must be greater than 0 and at most 1 h, not {max_wait} s"),
+            ));
+        }
+        let (config, v_max, a_max, floor) = self.robot_config(&r.model, r.span)?;
+        let following_error = self.given(&r.following_error)?;
+        let joint_following_error = self.given(&r.joint_following_error)?;
+        let positive = |v: Option<f64>| v.is_none_or(|v| v > 0.0 && v.is_finite());
+        if !(positive(following_error) && positive(joint_following_error) && floor.is_finite()) {
+            return Err(Stop::error(
+                r.span,
+                "the following error bounds must be positive and the floor finite",
+            ));
+        }
+        self.decls.robot = Some(RobotDecl {
+            config,
+            cycle,
+            v_max,
+            a_max,
+            max_wait,
+            seed: seed.filter(|s| s.is_finite()).map(|s| s as u64),
+            span,
+            following_error,
+            joint_following_error,
+            floor,
+        });
+        Ok(())
+    }
+
+    /// The robot a declaration names, with its speed and acceleration
+    /// limits and its floor; `span` is its call.
+    fn robot_config(
+        &mut self,
+        model: &RobotParams,
+        span: Span,
+    ) -> Exec<(RobotConfig, f64, f64, f64)> {
+        let non_negative = |v: f64, what: &str, unit: &str| {
+            if v >= 0.0 && v.is_finite() {
+                Ok(v)
+            } else {
+                Err(Stop::error(
+                    span,
+                    format!("{what} must be 0 or more, not {v}{unit}"),
+                ))
+            }
+        };
+        match model {
+            RobotParams::Decoupled {
+                omega,
+                zeta,
+                v_max,
+                a_max,
+            } => Ok((
+                RobotConfig::Decoupled {
+                    omega: self.value(omega)?,
+                    zeta: self.value(zeta)?,
+                },
+                self.num(v_max)?,
+                self.num(a_max)?,
+                0.0,
+            )),
+            RobotParams::ManutecR2 {
+                load,
+                load_com,
+                tip_radius,
+                friction,
+                floor,
+            } => {
+                let load = non_negative(self.num(load)?, "the load", " kg")?;
+                if load > MAX_LOAD {
+                    return Err(Stop::error(
+                        span,
+                        format!("the load must be at most {MAX_LOAD} kg, not {load} kg"),
+                    ));
+                }
+                let load_com = match load_com {
+                    Some(e) => Some(self.vector3(e)?),
+                    None => None,
+                };
+                let tip_radius = non_negative(self.num(tip_radius)?, "the tip radius", " m")?;
+                if tip_radius > MAX_TIP_RADIUS {
+                    return Err(Stop::error(
+                        span,
+                        format!(
+                            "the tip radius must be at most {} mm (the tool's length), not {} mm",
+                            MAX_TIP_RADIUS * 1e3,
+                            tip_radius * 1e3
+                        ),
+                    ));
+                }
+                let friction = non_negative(self.num(friction)?, "the friction scale", "")?;
+                let config = RobotConfig::ManutecR2 {
+                    load,
+                    load_com,
+                    tip_radius,
+                    friction,
+                };
+                let limits = crate::spec::MANUTEC_R2;
+                Ok((config, limits.v_max, limits.a_max, self.num(floor)?))
+            }
+        }
+    }
+
+    /// `sensor NAME = force_torque(...)` or `distance(...)`.
+    pub(super) fn declare_sensor(&mut self, name: &str, span: Span) -> Exec<()> {
+        let typed = self.typed();
+        let decl = match typed.decls.get(&span) {
+            Some(Decl::Sensor(typed::SensorDecl::Force(f))) => self.declare_force_torque(f)?,
+            Some(Decl::Sensor(typed::SensorDecl::Distance(d))) => self.declare_distance(d)?,
+            _ => return Err(unresolved(span)),
+        };
+        self.decls.sensors.push((name.to_string(), decl));
+        Ok(())
+    }
+
+    /// `force_torque(...)`: the sensor, the tool load on it, its contact
+    /// threshold and timeout.
+    fn declare_force_torque(&mut self, d: &ForceSensorDecl) -> Exec<SensorDecl> {
+        let bandwidth = self.value(&d.bandwidth)?;
+        let range = self.num(&d.range)?;
+        let mut offsets = [[0.0; 6]; 2];
+        for (k, e) in d.bias.iter().enumerate() {
+            if let Some(e) = e {
+                // bias, torque bias, drift, torque drift
+                let at = 3 * (k % 2);
+                offsets[k / 2][at..at + 3].copy_from_slice(&self.vector3(e)?);
+            }
+        }
+        let com = match &d.tool_com {
+            Some(e) => self.vector3(e)?,
+            None => [0.0; 3],
+        };
+        self.decls.tool_load = ToolLoad {
+            mass: self.num(&d.tool_mass)?,
+            com: Vector3::from(com),
+        };
+        let threshold = self.num(&d.contact_threshold)?;
+        let spec = ForceSensorSpec {
+            period: self.value(&d.period)?,
+            delay: self.num(&d.delay)?,
+            bandwidth: bandwidth.is_finite().then_some(bandwidth),
+            noise: self.num(&d.noise)?,
+            range,
+            // a tenth of a metre of lever at full force, if not given
+            torque_range: self.given(&d.torque_range)?.unwrap_or(range * 0.1),
+            bias: offsets[0],
+            drift: offsets[1],
+        };
+        self.force_sensor_valid(&spec, threshold, d.span)?;
+        self.decls.contact_threshold = Some(threshold);
+        if let Some(timeout) = self.given(&d.timeout)? {
+            if !(timeout > 0.0 && timeout.is_finite()) {
+                return Err(Stop::error(d.span, "the sensor's timeout must be positive"));
+            }
+            self.decls.sensor_timeout = Some(timeout);
+        }
+        Ok(SensorDecl::Force(spec))
+    }
+
+    /// The checker's ranges of a force-torque sensor again, for computed
+    /// values: no NaN may reach the sensor or the compensation.
+    fn force_sensor_valid(&self, spec: &ForceSensorSpec, threshold: f64, span: Span) -> Exec<()> {
+        let load = &self.decls.tool_load;
+        let finite = spec.bias.iter().chain(&spec.drift).chain(load.com.iter());
+        if !(finite.into_iter().all(|v| v.is_finite())
+            && load.mass >= 0.0
+            && load.mass.is_finite()
+            && threshold > 0.0
+            && threshold.is_finite()
+            && spec.torque_range > 0.0
+            && spec.torque_range.is_finite())
+        {
+            return Err(Stop::error(
+                span,
+                "the sensor's bias, drift, tool load, contact threshold and torque range must be finite, the mass 0 or more, the threshold and range positive",
+            ));
+        }
+        Ok(())
+    }
+
+    /// `distance(...)`: the next of the distance sensors.
+    fn declare_distance(&mut self, d: &DistanceSensorDecl) -> Exec<SensorDecl> {
+        if d.index >= MAX_DISTANCE_SENSORS {
+            return Err(Stop::error(
+                d.span,
+                format!("at most {MAX_DISTANCE_SENSORS} distance sensors are supported"),
+            ));
+        }
+        let spec = DistanceSensorSpec {
+            period: self.value(&d.period)?,
+            delay: self.num(&d.delay)?,
+            range: self.num(&d.range)?,
+            noise: self.num(&d.noise)?,
+        };
+        Ok(SensorDecl::Distance(spec, d.index))
+    }
+
+    /// `world { ... }`: every object, before the robot first moves.
+    pub(super) fn declare_world(&mut self, span: Span) -> Exec<()> {
+        if self.machine.is_some() {
+            return Err(Stop::error(
+                span,
+                "the world must be declared before the robot first moves",
+            ));
+        }
+        let typed = self.typed();
+        let Some(Decl::World(objects)) = typed.decls.get(&span) else {
+            return Err(unresolved(span));
+        };
+        for o in objects {
+            self.declare_world_object(o)?;
+        }
+        Ok(())
+    }
+
+    /// One object of `world { }`.
+    fn declare_world_object(&mut self, o: &WorldObjectDecl) -> Exec<()> {
+        let shape = match &o.shape {
+            ShapeDecl::Spring {
+                axis,
+                at,
+                stiffness,
+                law,
+            } => Shape::Spring {
+                axis: *axis,
+                at: self.value(at)?,
+                stiffness: self.value(stiffness)?,
+                law: self.contact_law(law)?,
+            },
+            ShapeDecl::Plane {
+                point,
+                normal,
+                stiffness,
+                friction,
+                law,
+                vibration,
+            } => {
+                let normal = Vector3::from(self.vector3(normal)?);
+                let norm = normal.norm();
+                if !(norm > 0.0) {
+                    return Err(Stop::error(o.span, "the plane's normal must not be zero"));
+                }
+                Shape::Plane {
+                    point: Vector3::from(self.vector3(point)?),
+                    normal: normal / norm,
+                    stiffness: self.value(stiffness)?,
+                    friction: self.num(friction)?,
+                    law: self.contact_law(law)?,
+                    vibration: Vibration {
+                        amplitude: self.num(&vibration[0])?,
+                        frequency: self.num(&vibration[1])?,
+                    },
+                }
+            }
+        };
+        super::setup::validate_shape(&shape).map_err(|e| Stop::error(o.span, e))?;
+        self.decls.world.objects.push(Object {
+            name: o.name.clone(),
+            shape,
+        });
+        Ok(())
+    }
+
+    /// The stiffness law of a world object from its exponent and reference
+    /// depth.
+    fn contact_law(&mut self, [exponent, reference]: &[Num; 2]) -> Exec<ContactLaw> {
+        Ok(ContactLaw {
+            exponent: self.num(exponent)?,
+            reference: self.num(reference)?,
+        })
+    }
+
+    /// `task NAME in FRAME { ... }`.
+    pub(super) fn declare_task(&mut self, span: Span) -> Exec<()> {
+        let typed = self.typed();
+        let Some(Decl::Task(task)) = typed.decls.get(&span) else {
+            return Err(unresolved(span));
+        };
+        let frame = match self.eval(&task.frame)? {
+            Value::Frame(f) => f,
+            other => {
+                return Err(Stop::internal(
+                    span,
+                    format!("a task frame must be a frame, not a {}", other.kind()),
+                ))
+            }
+        };
+        if self.decls.robot.is_none() {
+            return Err(Stop::error(span, "declare the robot before its tasks"));
+        }
+        let mut specs = [ControllerSpec::new(Mode::Position); 6];
+        let mut distance_sensor = [None; 6];
+        let mut controller_spans = [None; 6];
+        for (i, c) in task.axes.iter().enumerate() {
+            let Some(c) = c else { continue };
+            let (spec, sensor) = self.controller_spec(c, i)?;
+            specs[i] = spec;
+            distance_sensor[i] = sensor;
+            controller_spans[i] = Some(c.span);
+        }
+        self.decls.tasks.push(TaskDecl {
+            name: task.name.clone(),
+            frame,
+            specs,
+            distance_sensor,
+            controller_spans,
+        });
+        Ok(())
+    }
+
+    /// The controller the checker resolved at `span` (a `switch`'s).
+    pub(super) fn controller_at(
+        &mut self,
+        span: Span,
+        axis: usize,
+    ) -> Exec<(ControllerSpec, Option<usize>)> {
+        let typed = self.typed();
+        let c = typed
+            .controllers
+            .get(&span)
+            .ok_or_else(|| unresolved(span))?;
+        self.controller_spec(c, axis)
+    }
+
+    /// The controller spec of axis `axis` and the distance sensor it reads.
+    fn controller_spec(
+        &mut self,
+        c: &ControllerDecl,
+        axis: usize,
+    ) -> Exec<(ControllerSpec, Option<usize>)> {
+        let defaults = self.axis_defaults(axis);
+        let (mode, sensor) = self.mode(&c.mode, &defaults)?;
+        let mut spec = ControllerSpec::new(mode);
+        spec.a_max = self.given(&c.a_max)?;
+        spec.v_max = self.given(&c.v_max)?;
+        spec.max_correction = self.given(&c.max_correction)?;
+        spec.max_force = self.given(&c.max_force)?;
+        let robot = self.decls.robot.expect("robot declared");
+        spec.validate(robot.cycle).map_err(|e| {
+            Stop::error(
+                c.span,
+                format!("axis {}: {}", AXES[axis], crate::units::ParamMessage(&e)),
+            )
+        })?;
+        Ok((spec, sensor))
+    }
+
+    /// A controller's mode with its set point and loop, and the distance
+    /// sensor it reads.
+    fn mode(&mut self, m: &ModeDecl, defaults: &AxisDefaults) -> Exec<(Mode, Option<usize>)> {
+        let sensor = (defaults.sensor_delay, defaults.sensor_bandwidth);
+        Ok(match m {
+            ModeDecl::Position => (Mode::Position, None),
+            ModeDecl::Velocity { v } => (Mode::Velocity { v: self.value(v)? }, None),
+            ModeDecl::Force {
+                f,
+                stiffness,
+                params,
+            } => {
+                let f_des = self.value(f)?;
+                let k = self.value(stiffness)?;
+                let params = self.loop_params(params, k, sensor, defaults)?;
+                (Mode::Force { f_des, params }, None)
+            }
+            ModeDecl::Impedance {
+                k,
+                stiffness,
+                bias,
+                params,
+            } => {
+                let k_s = self.value(stiffness)?;
+                let k_rel = match k {
+                    Stiffness::Relative(e) => self.value(e)?,
+                    Stiffness::Absolute(e) => self.value(e)? / k_s,
+                };
+                let f_des = self.num(bias)?;
+                let params = self.loop_params(params, k_s, sensor, defaults)?;
+                let mode = Mode::Impedance {
+                    k_rel,
+                    f_des,
+                    params,
+                };
+                (mode, None)
+            }
+            ModeDecl::Distance { d, sensor, params } => {
+                let d_des = self.value(d)?;
+                let (delay, index) = self.distance_sensor(sensor)?;
+                let params = self.loop_params(params, -1.0, (delay, None), defaults)?;
+                (Mode::Distance { d_des, params }, Some(index))
+            }
+        })
+    }
+
+    /// The dead time and index of the distance sensor `e` names.
+    fn distance_sensor(&mut self, e: &Expr) -> Exec<(f64, usize)> {
+        let Value::Sensor(s) = self.eval(e)? else {
+            return Err(Stop::internal(e.span, "`sensor` must name a sensor"));
+        };
+        match &self.decls.sensors[s].1 {
+            SensorDecl::Distance(d, index) => Ok((d.delay, *index)),
+            SensorDecl::Force(_) => Err(Stop::internal(
+                e.span,
+                "distance control needs a distance sensor",
+            )),
+        }
+    }
+
+    /// The loop of a force, impedance or distance controller with the
+    /// contact stiffness `stiffness`; `(delay, bandwidth)` is the model of
+    /// the sensor it reads, unless the controller gives one.
+    fn loop_params(
+        &mut self,
+        l: &LoopDecl,
+        stiffness: f64,
+        (delay, bandwidth): (f64, Option<f64>),
+        defaults: &AxisDefaults,
+    ) -> Exec<LoopParams> {
+        Ok(LoopParams {
+            stiffness,
+            c: self.num(&l.c)?,
+            filter: l.filter,
+            feedback: l.feedback,
+            servo_omega: self.given(&l.servo_omega)?.unwrap_or(defaults.servo_omega),
+            servo_zeta: self.given(&l.servo_zeta)?.unwrap_or(defaults.servo_zeta),
+            sensor_delay: self.given(&l.sensor_delay)?.unwrap_or(delay),
+            sensor_bandwidth: self.given(&l.sensor_bandwidth)?.or(bandwidth),
+            law: match &l.law {
+                LawDecl::Predictive => Law::Predictive,
+                LawDecl::P { kp } => Law::P {
+                    kp: self.value(kp)?,
+                },
+                LawDecl::Pd { kp, kd } => Law::Pd {
+                    kp: self.value(kp)?,
+                    kd: self.value(kd)?,
+                },
+                LawDecl::Lowpass { kp, pole } => Law::Lowpass {
+                    kp: self.value(kp)?,
+                    pole: self.value(pole)?,
+                },
+            },
+        })
+    }
+}
