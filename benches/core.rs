@@ -20,7 +20,7 @@ fn cycle(c: &mut Criterion) {
     let input = TaskInput {
         rotation: Matrix3::identity(),
         wrench: [1.0, 2.0, 3.0, 0.1, 0.2, 0.3],
-        distance: [0.0; 6],
+        distance: [None; 6],
         servo_error: [1e-6; 6],
     };
     c.bench_function("core: one six-axis cycle", |b| {

@@ -663,11 +663,10 @@ fn describe_mode(mode: &crate::control::Mode, u: &AxisUnits) -> String {
             Feedback::ServoError => "servo_error",
             Feedback::Model => "model",
         };
-        let stiffness = if p.stiffness < 0.0 {
+        let stiffness = match p.contact.stiffness() {
+            Some(k) => format!("k_s {}, ", q(k, u.force.div(u.position))),
             // distance control: no contact stiffness
-            String::new()
-        } else {
-            format!("k_s {}, ", q(p.stiffness, u.force.div(u.position)))
+            None => String::new(),
         };
         format!(
             "{stiffness}c {}, filter {filter}, feedback {feedback}, law {law}",

@@ -17,7 +17,7 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::control::{
-    AxisDefaults, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, TaskCore,
+    AxisDefaults, Contact, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, TaskCore,
 };
 use crate::ident::Identification;
 use crate::runtime::Lockstep;
@@ -193,7 +193,7 @@ pub fn cases(request: &Request) -> Vec<Case> {
 /// The controller the tuner suggests for `plant` with `c` and `a_max`.
 pub fn controller(plant: &Plant, goal: Goal, setpoint: f64, c: f64, a_max: f64) -> ControllerSpec {
     let params = LoopParams {
-        stiffness: plant.stiffness,
+        contact: Contact::Stiffness(plant.stiffness),
         c,
         filter: Filter::Second,
         feedback: Feedback::ServoError,

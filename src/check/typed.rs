@@ -545,3 +545,106 @@ fn loop_decl(a: &Args) -> Option<LoopDecl> {
         },
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::check::{check_source, Options, Session};
+
+    const PROGRAM: &str = "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)
+sensor ft = force_torque(period: 2 ms, delay: 0 ms, bandwidth: 200/s)
+sensor near = distance(period: 2 ms)
+sensor far = distance(period: 2 ms, range: 50 mm)
+world { table = spring(axis: z, at: 0 mm, stiffness: 1000 N/m) }
+task press in base {
+    z: force(2 N, stiffness: 1000 N/m, law: pd, kp: 0.01 m/(N*s), kd: 0 m/N)
+    x: distance(5 mm, sensor: far)
+}
+";
+
+    fn decls() -> Vec<Decl> {
+        let checked = check_source("<t>", PROGRAM, &Options::default()).expect("checks");
+        checked.decls.decls.into_values().collect()
+    }
+
+    #[test]
+    fn the_defaults_come_from_the_table() {
+        let decls = decls();
+        let Some(Decl::Robot(r)) = decls.first() else {
+            panic!("the robot first: {decls:?}");
+        };
+        let RobotParams::Decoupled { v_max, a_max, .. } = &r.model else {
+            panic!("decoupled");
+        };
+        assert_eq!((v_max, a_max), (&Num::Default(1.0), &Num::Default(1000.0)));
+        assert_eq!(r.max_wait, Num::Default(60.0));
+        assert!(r.seed.is_none() && r.following_error.is_none());
+        let Some(Decl::Sensor(SensorDecl::Force(f))) = decls.get(1) else {
+            panic!("the force-torque sensor second");
+        };
+        assert_eq!(f.range, Num::Default(1e4));
+        assert_eq!(f.contact_threshold, Num::Default(2.0));
+        assert!(f.torque_range.is_none() && f.timeout.is_none());
+    }
+
+    #[test]
+    fn distance_sensors_are_numbered_and_controllers_resolved() {
+        let decls = decls();
+        let index = |d: &Decl| match d {
+            Decl::Sensor(SensorDecl::Distance(d)) => Some((d.index, d.range.clone())),
+            _ => None,
+        };
+        let found: Vec<_> = decls.iter().filter_map(index).collect();
+        assert_eq!(found.len(), 2);
+        assert_eq!((found[0].0, &found[0].1), (0, &Num::Default(0.1)));
+        assert_eq!(found[1].0, 1);
+        assert!(matches!(found[1].1, Num::Given(_)));
+        let Some(Decl::Task(t)) = decls.last() else {
+            panic!("the task last");
+        };
+        let z = t.axes[2].as_ref().expect("z declared");
+        let ModeDecl::Force { params, .. } = &z.mode else {
+            panic!("force on z");
+        };
+        assert_eq!(params.c, Num::Default(50.0));
+        assert_eq!(
+            (params.filter, params.feedback),
+            (Filter::Second, Feedback::ServoError)
+        );
+        assert!(matches!(params.law, LawDecl::Pd { .. }));
+        assert!(params.sensor_delay.is_none() && params.servo_omega.is_none());
+        let x = t.axes[0].as_ref().expect("x declared");
+        assert!(matches!(x.mode, ModeDecl::Distance { .. }));
+        assert!(t.axes[1].is_none() && t.axes[3..].iter().all(Option::is_none));
+    }
+
+    #[test]
+    fn a_session_hands_each_accepted_input_its_own() {
+        let mut s = Session::new(Options::default());
+        s.check_more(
+            "<1>",
+            "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)",
+        )
+        .expect("robot");
+        assert_eq!(s.take_decls().decls.len(), 1);
+        assert!(s
+            .check_more("<2>", "sensor d = distance(period: 1 ms, range: -1 mm)")
+            .is_err());
+        assert!(s.take_decls().decls.is_empty(), "a rejected input has none");
+        s.check_more(
+            "<3>",
+            "sensor d = distance(period: 2 ms)\nsensor e = distance(period: 2 ms)",
+        )
+        .expect("sensors");
+        let more = s.take_decls();
+        let indices: Vec<usize> = more
+            .decls
+            .values()
+            .filter_map(|d| match d {
+                Decl::Sensor(SensorDecl::Distance(d)) => Some(d.index),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(indices, [0, 1]);
+    }
+}

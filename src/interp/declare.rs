@@ -16,7 +16,7 @@ use crate::check::typed::{
     self, ControllerDecl, Decl, Decls, DistanceSensorDecl, ForceSensorDecl, LawDecl, LoopDecl,
     ModeDecl, Num, RobotParams, ShapeDecl, Stiffness, WorldObjectDecl,
 };
-use crate::control::{AxisDefaults, ControllerSpec, Law, LoopParams, Mode, AXES};
+use crate::control::{AxisDefaults, Contact, ControllerSpec, Law, LoopParams, Mode, AXES};
 use crate::robot::load::ToolLoad;
 use crate::spec::world::{ContactLaw, Object, Shape, Vibration};
 use crate::spec::{DistanceSensorSpec, ForceSensorSpec, RobotConfig, MAX_DISTANCE_SENSORS};
@@ -436,7 +436,7 @@ impl Interpreter<'_> {
             } => {
                 let f_des = self.value(f)?;
                 let k = self.value(stiffness)?;
-                let params = self.loop_params(params, k, sensor, defaults)?;
+                let params = self.loop_params(params, Contact::Stiffness(k), sensor, defaults)?;
                 (Mode::Force { f_des, params }, None)
             }
             ModeDecl::Impedance {
@@ -451,7 +451,7 @@ impl Interpreter<'_> {
                     Stiffness::Absolute(e) => self.value(e)? / k_s,
                 };
                 let f_des = self.num(bias)?;
-                let params = self.loop_params(params, k_s, sensor, defaults)?;
+                let params = self.loop_params(params, Contact::Stiffness(k_s), sensor, defaults)?;
                 let mode = Mode::Impedance {
                     k_rel,
                     f_des,
@@ -462,7 +462,8 @@ impl Interpreter<'_> {
             ModeDecl::Distance { d, sensor, params } => {
                 let d_des = self.value(d)?;
                 let (delay, index) = self.distance_sensor(sensor)?;
-                let params = self.loop_params(params, -1.0, (delay, None), defaults)?;
+                let contact = Contact::Distance;
+                let params = self.loop_params(params, contact, (delay, None), defaults)?;
                 (Mode::Distance { d_des, params }, Some(index))
             }
         })
@@ -482,18 +483,18 @@ impl Interpreter<'_> {
         }
     }
 
-    /// The loop of a force, impedance or distance controller with the
-    /// contact stiffness `stiffness`; `(delay, bandwidth)` is the model of
+    /// The loop of a force, impedance or distance controller on `contact`;
+    /// `(delay, bandwidth)` is the model of
     /// the sensor it reads, unless the controller gives one.
     fn loop_params(
         &mut self,
         l: &LoopDecl,
-        stiffness: f64,
+        contact: Contact,
         (delay, bandwidth): (f64, Option<f64>),
         defaults: &AxisDefaults,
     ) -> Exec<LoopParams> {
         Ok(LoopParams {
-            stiffness,
+            contact,
             c: self.num(&l.c)?,
             filter: l.filter,
             feedback: l.feedback,

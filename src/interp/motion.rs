@@ -706,24 +706,14 @@ fn joint_profile(
     speed: Option<Quantity>,
     accel: Option<Quantity>,
 ) -> Option<Profile> {
-    let fraction =
-        |q: Option<Quantity>| q.map_or(1.0, |q| if q.dim.is_none() { q.value } else { f64::NAN });
-    let (fv, fa) = (fraction(speed), fraction(accel));
+    let (speed, accel) = (JointLimit::of(speed), JointLimit::of(accel));
     let mut vn = f64::INFINITY;
     let mut an = f64::INFINITY;
     for i in 0..6 {
         let d = (to[i] - from[i]).abs();
         if d > 0.0 {
-            let v = if fv.is_nan() {
-                speed.map_or(JOINT_SPEED[i], |q| q.value.min(JOINT_SPEED[i]))
-            } else {
-                fv * JOINT_SPEED[i]
-            };
-            let a = if fa.is_nan() {
-                accel.map_or(JOINT_ACCEL[i], |q| q.value.min(JOINT_ACCEL[i]))
-            } else {
-                fa * JOINT_ACCEL[i]
-            };
+            let v = speed.at(JOINT_SPEED[i]);
+            let a = accel.at(JOINT_ACCEL[i]);
             vn = vn.min(v / d);
             an = an.min(a / d);
         }
@@ -732,6 +722,37 @@ fn joint_profile(
         return None;
     }
     Some(Profile::new(vn, an))
+}
+
+/// What a `move ptp` asks of each joint's speed or acceleration.
+#[derive(Clone, Copy)]
+enum JointLimit {
+    /// Nothing: the joint's reference limit.
+    Reference,
+    /// A plain number: this fraction of the reference limit.
+    Fraction(f64),
+    /// A quantity (rad/s, rad/s²): at most this, and at most the reference.
+    At(f64),
+}
+
+impl JointLimit {
+    fn of(q: Option<Quantity>) -> JointLimit {
+        match q {
+            None => JointLimit::Reference,
+            Some(q) if q.dim.is_none() => JointLimit::Fraction(q.value),
+            Some(q) => JointLimit::At(q.value),
+        }
+    }
+
+    /// The limit of a joint whose reference limit is `reference`.
+    fn at(self, reference: f64) -> f64 {
+        match self {
+            // 1 * reference, exactly
+            JointLimit::Reference => reference,
+            JointLimit::Fraction(f) => f * reference,
+            JointLimit::At(x) => x.min(reference),
+        }
+    }
 }
 
 /// The profile of a Cartesian move: speed and acceleration (m/s, m/s², or a

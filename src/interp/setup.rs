@@ -10,7 +10,7 @@ use super::{Exec, Interpreter, Stop};
 use crate::check::builtins::{ARM_ROT_A_MAX, ARM_ROT_V_MAX};
 use crate::control::task::is_rotational;
 use crate::control::{
-    AxisDefaults, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, TaskCore,
+    AxisDefaults, Contact, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, TaskCore,
 };
 use crate::robot::load::ToolLoad;
 use crate::runtime::lockstep::Compensation;
@@ -372,7 +372,10 @@ pub(super) fn set_param(
 /// in the language.
 fn set_loop_param(params: &mut LoopParams, name: &str, value: &Value, span: Span) -> Exec<()> {
     match name {
-        "stiffness" => params.stiffness = num(value, span)?,
+        "stiffness" => match &mut params.contact {
+            Contact::Stiffness(k) => *k = num(value, span)?,
+            Contact::Distance => return Err(no_param(name, span)),
+        },
         "c" => params.c = num(value, span)?,
         "servo_omega" => params.servo_omega = num(value, span)?,
         "servo_zeta" => params.servo_zeta = num(value, span)?,
@@ -392,40 +395,24 @@ fn set_loop_param(params: &mut LoopParams, name: &str, value: &Value, span: Span
                 w => return Err(Stop::internal(span, format!("unknown feedback `{w}`"))),
             }
         }
-        "law" => {
-            let (kp, kd, pole) = law_gains(&params.law);
-            params.law = match word(value, span)? {
-                "predictive" => Law::Predictive,
-                "p" => Law::P { kp },
-                "pd" => Law::Pd { kp, kd },
-                "lowpass" => Law::Lowpass { kp, pole },
-                w => return Err(Stop::internal(span, format!("unknown law `{w}`"))),
-            }
-        }
         "kp" | "kd" | "pole" => {
             let v = num(value, span)?;
-            let (mut kp, mut kd, mut pole) = law_gains(&params.law);
-            match name {
-                "kp" => kp = v,
-                "kd" => kd = v,
-                _ => pole = v,
+            // a gain the law does not have has no effect
+            match (&mut params.law, name) {
+                (Law::P { kp } | Law::Pd { kp, .. } | Law::Lowpass { kp, .. }, "kp") => *kp = v,
+                (Law::Pd { kd, .. }, "kd") => *kd = v,
+                (Law::Lowpass { pole, .. }, "pole") => *pole = v,
+                _ => {}
             }
-            params.law = match params.law {
-                // gains have no effect on the predictive law
-                Law::Predictive => Law::Predictive,
-                Law::P { .. } => Law::P { kp },
-                Law::Pd { .. } => Law::Pd { kp, kd },
-                Law::Lowpass { .. } => Law::Lowpass { kp, pole },
-            };
         }
-        _ => {
-            return Err(Stop::error(
-                span,
-                format!("the controller has no parameter `{name}`"),
-            ))
-        }
+        // the law is fixed: `switch` to another controller to change it
+        _ => return Err(no_param(name, span)),
     }
     Ok(())
+}
+
+fn no_param(name: &str, span: Span) -> Stop {
+    Stop::error(span, format!("the controller has no parameter `{name}`"))
 }
 
 /// The value of parameter `name` of `spec` in SI units, for `T.AXIS.PARAM`
@@ -449,28 +436,30 @@ pub(super) fn get_param(spec: &ControllerSpec, name: &str) -> Option<f64> {
         _ => {}
     }
     let params = loop_params_mut(&mut spec.mode)?;
-    let (kp, kd, pole) = law_gains(&params.law);
-    let v = match name {
-        "stiffness" => params.stiffness,
-        "c" => params.c,
-        "servo_omega" => params.servo_omega,
-        "servo_zeta" => params.servo_zeta,
-        "sensor_delay" => params.sensor_delay,
-        "sensor_bandwidth" => params.sensor_bandwidth?,
+    let [kp, kd, pole] = law_gains(&params.law);
+    match name {
+        "stiffness" => params.contact.stiffness(),
+        "c" => Some(params.c),
+        "servo_omega" => Some(params.servo_omega),
+        "servo_zeta" => Some(params.servo_zeta),
+        "sensor_delay" => Some(params.sensor_delay),
+        "sensor_bandwidth" => params.sensor_bandwidth,
         "kp" => kp,
         "kd" => kd,
         "pole" => pole,
-        _ => return None,
-    };
-    v.is_finite().then_some(v)
+        _ => None,
+    }
 }
 
-fn law_gains(law: &Law) -> (f64, f64, f64) {
+/// The gains kp, kd and pole of a law as `T.AXIS.PARAM` reads them: the
+/// predictive law has no kp and no pole; kd is 0 and the pole 50/s where
+/// the law has none of its own.
+fn law_gains(law: &Law) -> [Option<f64>; 3] {
     match *law {
-        Law::Predictive => (f64::NAN, 0.0, f64::NAN),
-        Law::P { kp } => (kp, 0.0, 50.0),
-        Law::Pd { kp, kd } => (kp, kd, 50.0),
-        Law::Lowpass { kp, pole } => (kp, 0.0, pole),
+        Law::Predictive => [None, Some(0.0), None],
+        Law::P { kp } => [Some(kp), Some(0.0), Some(50.0)],
+        Law::Pd { kp, kd } => [Some(kp), Some(kd), Some(50.0)],
+        Law::Lowpass { kp, pole } => [Some(kp), Some(0.0), Some(pole)],
     }
 }
 

@@ -57,28 +57,30 @@ impl super::Interpreter<'_> {
         let task = self
             .active_task()
             .map_or(String::new(), |n| format!(" of task `{n}`"));
-        let (v_max, stiffness) = self.machine.as_ref().map_or((f64::NAN, f64::NAN), |m| {
-            let s = m.core.axis(axis).settings();
-            (
-                s.v_max,
-                s.mode.loop_params().map_or(f64::NAN, |p| p.stiffness),
-            )
-        });
+        // only a force or impedance axis oscillates: it has a stiffness
+        let settings = self.machine.as_ref().map(|m| m.core.axis(axis).settings());
+        let v_max = settings.map(|s| s.v_max);
+        let stiffness = settings
+            .and_then(|s| s.mode.loop_params())
+            .and_then(|p| p.contact.stiffness());
         let v_dim = if rot {
             Dim::ANGULAR_VELOCITY
         } else {
             Dim::VELOCITY
         };
         let k_unit = if rot { "Nm/rad" } else { "N/m" };
+        let limit = v_max.map_or(String::new(), |v| {
+            format!(" of {}", Quantity::new(v, v_dim))
+        });
+        let assumed = stiffness.map_or(String::new(), |k| format!(" ({k:e} {k_unit})"));
         (
             format!(
-                "axis {}{task} oscillates at t = {t:.3} s: its correction hit the speed limit of {} back and forth {reversals} times in {}",
+                "axis {}{task} oscillates at t = {t:.3} s: its correction hit the speed limit{limit} back and forth {reversals} times in {}",
                 crate::control::AXES[axis],
-                Quantity::new(v_max, v_dim),
                 Quantity::new(duration, Dim::TIME)
             ),
             format!(
-                "the assumed contact stiffness ({stiffness:e} {k_unit}) is likely far from the real one: identify the contact's stiffness and declare it in `stiffness:`"
+                "the assumed contact stiffness{assumed} is likely far from the real one: identify the contact's stiffness and declare it in `stiffness:`"
             ),
         )
     }

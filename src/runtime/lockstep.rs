@@ -279,24 +279,21 @@ impl<T: Target> Lockstep<T> {
         self.compensation.apply(&raw, &self.sensor_rotation())
     }
 
-    /// For each axis, the reading of the distance sensor it uses (NaN for none).
-    fn distances(&self) -> Six {
+    /// For each axis, the reading of the distance sensor it uses, if any.
+    fn distances(&self) -> [Option<f64>; 6] {
         let m = self.target.measurement();
-        core::array::from_fn(|i| self.distance_sensor[i].map_or(f64::NAN, |s| m.distances[s]))
+        core::array::from_fn(|i| self.distance_sensor[i].map(|s| m.distances[s]))
     }
 
     /// What each axis measures now, in the task frame: the wrench the robot
-    /// exerts, or the distance on a distance axis.
+    /// exerts, or the distance on a distance axis (which reads a sensor).
     pub fn task_measurement(&self) -> Six {
         let wrench = rotate(&self.rotation.transpose(), &self.wrench());
         let distance = self.distances();
         let modes = self.core.modes();
-        core::array::from_fn(|i| {
-            if modes[i] == ModeKind::Distance {
-                distance[i]
-            } else {
-                wrench[i]
-            }
+        core::array::from_fn(|i| match (modes[i], distance[i]) {
+            (ModeKind::Distance, Some(d)) => d,
+            _ => wrench[i],
         })
     }
 

@@ -8,7 +8,7 @@
 //! filters from their transfer functions.
 
 use fprog::control::{
-    AxisDefaults, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, TaskCore,
+    AxisDefaults, Contact, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, TaskCore,
 };
 use fprog::runtime::Lockstep;
 use fprog::sim::target::Sim;
@@ -83,7 +83,7 @@ fn lockstep(setup: &Setup) -> Lockstep<Sim> {
 
 fn loop_params(stiffness: f64, c: f64) -> LoopParams {
     LoopParams {
-        stiffness,
+        contact: Contact::Stiffness(stiffness),
         c,
         filter: Filter::Second,
         feedback: Feedback::ServoError,

@@ -3,7 +3,9 @@
 
 use crate::common;
 
-use fprog::control::{ControllerSpec, Fault, Filter, LoopParams, Mode, ModeKind, ParamError};
+use fprog::control::{
+    Contact, ControllerSpec, Fault, Filter, LoopParams, Mode, ModeKind, ParamError,
+};
 use fprog::sim::world::Shape;
 use fprog::target::Simulation;
 
@@ -160,7 +162,7 @@ fn bad_parameters_are_refused_before_they_take_effect() {
             ControllerSpec::new(Mode::Force {
                 f_des: 1.0,
                 params: LoopParams {
-                    stiffness: 0.0,
+                    contact: Contact::Stiffness(0.0),
                     ..params(50.0)
                 },
             }),
@@ -170,7 +172,28 @@ fn bad_parameters_are_refused_before_they_take_effect() {
             ControllerSpec::new(Mode::Force {
                 f_des: 1.0,
                 params: LoopParams {
-                    stiffness: -5.0,
+                    contact: Contact::Stiffness(-5.0),
+                    ..params(50.0)
+                },
+            }),
+            "stiffness",
+        ),
+        // a force loop must have a contact stiffness, a distance loop none
+        (
+            ControllerSpec::new(Mode::Force {
+                f_des: 1.0,
+                params: LoopParams {
+                    contact: Contact::Distance,
+                    ..params(50.0)
+                },
+            }),
+            "stiffness",
+        ),
+        (
+            ControllerSpec::new(Mode::Distance {
+                d_des: 0.005,
+                params: LoopParams {
+                    contact: Contact::Stiffness(1000.0),
                     ..params(50.0)
                 },
             }),
@@ -343,7 +366,7 @@ fn a_control_law_that_computes_nan_faults_instead_of_moving_by_nan() {
         k_rel: 1e308,
         f_des: 0.0,
         params: LoopParams {
-            stiffness: 1e308,
+            contact: Contact::Stiffness(1e308),
             law: Law::P { kp: 1e308 },
             ..params(50.0)
         },

@@ -21,5 +21,5 @@ pub mod task;
 
 pub use axis::{Axis, AxisDefaults, AxisInput, AxisOutput, Fault};
 pub use mode::ModeKind;
-pub use params::{ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, ParamError};
+pub use params::{Contact, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, ParamError};
 pub use task::{Six, TaskCore, TaskInput, TaskOutput, AXES};

@@ -3,7 +3,7 @@
 #![allow(dead_code)]
 
 use fprog::control::{
-    AxisDefaults, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, TaskCore,
+    AxisDefaults, Contact, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, TaskCore,
 };
 use fprog::runtime::Lockstep;
 use fprog::sim::target::Sim;
@@ -28,7 +28,7 @@ pub fn force_spec(f_des: f64) -> ControllerSpec {
     ControllerSpec::new(Mode::Force {
         f_des,
         params: LoopParams {
-            stiffness: 1000.0,
+            contact: Contact::Stiffness(1000.0),
             c: 50.0,
             filter: Filter::Second,
             feedback: Feedback::ServoError,
@@ -170,7 +170,7 @@ pub fn r2_hybrid_task_with_tip(tip_radius: f64) -> Lockstep<Sim> {
             Mode::Force { params, .. } => params,
             _ => unreachable!(),
         };
-        params.stiffness = 50.0;
+        params.contact = Contact::Stiffness(50.0);
         ls.core
             .switch(
                 i,

@@ -14,7 +14,7 @@ use crate::math;
 
 use super::filter::{eq18_velocity_limit, first_order_gain, second_order_gains, Limiter};
 use super::model::{SecondOrder, SensorModel};
-use super::params::{ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, ParamError};
+use super::params::{Contact, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, ParamError};
 use super::ModeKind;
 
 /// What an axis falls back to when a controller does not say: the robot's
@@ -171,9 +171,9 @@ impl Axis {
 
     /// The loop parameters a controller gets when it names none: the robot's
     /// model and the declared sensor, c = 50/s, second order, eq. 20.
-    pub fn default_loop(&self, stiffness: f64) -> LoopParams {
+    pub fn default_loop(&self, contact: Contact) -> LoopParams {
         LoopParams {
-            stiffness,
+            contact,
             c: 50.0,
             filter: Filter::Second,
             feedback: Feedback::ServoError,
@@ -389,7 +389,7 @@ impl Axis {
             Law::Predictive => {
                 // eq. 7 and, for impedance, the stiffness of section 8 acting
                 // on the correction since the switch (eq. 22-25).
-                let dp_des = force_error / p.stiffness;
+                let dp_des = force_error / p.contact.k_s();
                 let p_star = p_act_sensed + dp_des;
                 let e = p_star - self.x2 - k_rel * (self.x2 - self.x2_switch);
                 match p.filter {
@@ -407,7 +407,7 @@ impl Axis {
                     // the set point it switched to
                     PdMemory::Switched { set_point } => {
                         let now = self.settings.mode.setpoint();
-                        let step = if p.stiffness < 0.0 {
+                        let step = if p.contact == Contact::Distance {
                             set_point - now
                         } else {
                             now - set_point
@@ -431,8 +431,8 @@ impl Axis {
     /// impedance stiffness term (Fig. 12); for distance (k_s = -1) the
     /// position error d_act - d_des, so that a positive gain closes the gap.
     fn baseline_error(&self, p: &LoopParams, k_rel: f64, force_error: f64) -> f64 {
-        let e = force_error - k_rel * p.stiffness * (self.x2 - self.x2_switch);
-        if p.stiffness < 0.0 {
+        let e = force_error - k_rel * p.contact.k_s() * (self.x2 - self.x2_switch);
+        if p.contact == Contact::Distance {
             -e
         } else {
             e

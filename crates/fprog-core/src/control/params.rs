@@ -49,11 +49,40 @@ pub enum Law {
     },
 }
 
+/// What the loop's error is turned into a position by (eq. 1,
+/// Δp_des = e / k_s).
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub enum Contact {
+    /// A force or impedance loop: the assumed contact stiffness k_s (N/m or
+    /// Nm/rad).
+    Stiffness(f64),
+    /// A distance loop: eq. 1 with distances for forces and k_s = -1.
+    Distance,
+}
+
+impl Contact {
+    /// k_s of eq. 1: the stiffness, or -1 for distance control.
+    pub fn k_s(self) -> f64 {
+        match self {
+            Contact::Stiffness(k) => k,
+            Contact::Distance => -1.0,
+        }
+    }
+
+    /// The assumed contact stiffness of a force or impedance loop.
+    pub fn stiffness(self) -> Option<f64> {
+        match self {
+            Contact::Stiffness(k) => Some(k),
+            Contact::Distance => None,
+        }
+    }
+}
+
 /// What a force, impedance or distance axis closes its loop with.
 #[derive(Clone, Copy, PartialEq, Debug)]
 pub struct LoopParams {
-    /// Assumed contact stiffness k_s (N/m or Nm/rad); -1 for distance control.
-    pub stiffness: f64,
+    /// The contact stiffness k_s, or distance control.
+    pub contact: Contact,
     /// Double pole c (1/s).
     pub c: f64,
     /// First- or second-order filter.
@@ -102,7 +131,7 @@ pub enum Mode {
     Distance {
         /// Distance set point (m).
         d_des: f64,
-        /// Loop parameters (stiffness is -1).
+        /// Loop parameters (`Contact::Distance`).
         params: LoopParams,
     },
 }
@@ -253,12 +282,16 @@ pub(crate) fn non_negative(name: &'static str, v: f64) -> Result<f64, ParamError
 }
 
 impl LoopParams {
-    /// Checks every parameter's range; `distance` allows the stiffness -1.
+    /// Checks every parameter's range; `distance` for a distance loop,
+    /// which has no contact stiffness (a loop of the other kind is refused
+    /// as a stiffness that is not finite).
     pub fn validate(&self, distance: bool, cycle: f64) -> Result<(), ParamError> {
-        if distance {
-            finite("stiffness", self.stiffness)?;
-        } else {
-            positive("stiffness", self.stiffness)?;
+        match (self.contact, distance) {
+            (Contact::Distance, true) => {}
+            (Contact::Stiffness(k), false) => {
+                positive("stiffness", k)?;
+            }
+            _ => return Err(ParamError::NotFinite { name: "stiffness" }),
         }
         positive("c", self.c)?;
         if self.c * cycle >= 1.0 {

@@ -34,8 +34,9 @@ pub struct TaskInput {
     pub rotation: Matrix3<f64>,
     /// Measured wrench the robot exerts on the world, in base (N, Nm).
     pub wrench: Six,
-    /// For each axis in distance control, its sensor's reading (m).
-    pub distance: Six,
+    /// For each axis in distance control, its sensor's reading (m); `None`
+    /// for an axis that reads no distance sensor.
+    pub distance: [Option<f64>; 6],
     /// Position loop error p_des - p_act in base (m, rad).
     pub servo_error: Six,
 }
@@ -106,7 +107,9 @@ impl TaskCore {
         let mut out = TaskOutput::default();
         for i in 0..6 {
             let f_act = if self.axes[i].kind() == ModeKind::Distance {
-                input.distance[i]
+                // a distance axis without a reading has a bad measurement,
+                // as one with a sample that is not a number: it halts
+                input.distance[i].unwrap_or(f64::NAN)
             } else {
                 wrench[i]
             };
