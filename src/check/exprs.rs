@@ -280,6 +280,9 @@ impl Ctx {
             return Some(Val::unknown());
         }
         let rule = self.param_place(&path)?;
+        if let Some(place) = super::typed::place(&path) {
+            self.typed.places.insert(span, place);
+        }
         Some(match rule {
             Some(d) => Val::quantity(d),
             None => Val::unknown(),

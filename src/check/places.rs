@@ -24,6 +24,9 @@ impl Ctx {
     /// Checks `target = value`: a variable (same kind as declared), or a
     /// parameter place `T.AXIS.PARAM` / `world.NAME.PARAM`.
     pub fn assign(&mut self, target: &[Ident], value: &Expr, span: Span) {
+        if let Some(place) = super::typed::place(target) {
+            self.typed.places.insert(span, place);
+        }
         match target {
             [var] => self.assign_var(var, value),
             [root, field] => self.assign_field(root, field, value, span),

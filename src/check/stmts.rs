@@ -239,6 +239,9 @@ impl Ctx {
 
     /// `switch T.AXIS to CONTROLLER`: the axis's controller from here on.
     fn switch(&mut self, span: Span, task: &Ident, axis: &Ident, controller: &Expr) {
+        if let Some(a) = builtins::axis_index(&axis.name) {
+            self.typed.switches.insert(span, a);
+        }
         if let Some((t, a)) = self.task_axis(task, axis) {
             let whole = Span {
                 end: axis.span.end,

@@ -309,6 +309,170 @@ pub enum LawDecl {
     },
 }
 
+/// A place a program assigns to (or, for a controller's parameter, reads),
+/// resolved.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Place {
+    /// `NAME = V`: a variable.
+    Var,
+    /// `S.PARAM = V`: a parameter of a force-torque sensor.
+    Sensor(SensorParam),
+    /// `world.OBJECT.PARAM = V`: a parameter of a world object.
+    World(ShapeParam),
+    /// `T.AXIS.PARAM`: a parameter of an axis's controller.
+    Axis {
+        /// The axis (index into `AXES`).
+        axis: usize,
+        /// The parameter.
+        param: CtrlParam,
+    },
+}
+
+/// The parameters of a force-torque sensor a program may change.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum SensorParam {
+    /// `tool_mass`.
+    ToolMass,
+    /// `tool_com`.
+    ToolCom,
+    /// `contact_threshold`.
+    ContactThreshold,
+}
+
+/// The parameters of a world object a program may change.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum ShapeParam {
+    /// A spring's `at`.
+    At,
+    /// `stiffness`.
+    Stiffness,
+    /// A plane's `friction`.
+    Friction,
+    /// The stiffness law's `exponent`.
+    Exponent,
+    /// The stiffness law's `reference_depth`.
+    ReferenceDepth,
+    /// A plane's `vibration` amplitude.
+    Vibration,
+    /// A plane's vibration `frequency`.
+    Frequency,
+    /// A plane's `point`.
+    Point,
+    /// A plane's `normal`.
+    Normal,
+}
+
+/// The parameters of a controller a program may change and read (the
+/// choices `filter`, `feedback`, `law` and the distance `sensor` are
+/// fixed by the declaration).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum CtrlParam {
+    /// `setpoint`, or the set point by its own name (`v`, `f`, `d`,
+    /// `bias`).
+    SetPoint,
+    /// `k_rel`.
+    KRel,
+    /// `k_r`: k_rel times the stiffness.
+    KR,
+    /// `stiffness`.
+    Stiffness,
+    /// `c`.
+    C,
+    /// `a_max`.
+    AMax,
+    /// `v_max`.
+    VMax,
+    /// `max_correction`.
+    MaxCorrection,
+    /// `max_force`.
+    MaxForce,
+    /// `servo_omega`.
+    ServoOmega,
+    /// `servo_zeta`.
+    ServoZeta,
+    /// `sensor_delay`.
+    SensorDelay,
+    /// `sensor_bandwidth`.
+    SensorBandwidth,
+    /// `kp`.
+    Kp,
+    /// `kd`.
+    Kd,
+    /// `pole`.
+    Pole,
+}
+
+impl CtrlParam {
+    const NAMES: [(CtrlParam, &'static str); 16] = [
+        (CtrlParam::SetPoint, "setpoint"),
+        (CtrlParam::KRel, "k_rel"),
+        (CtrlParam::KR, "k_r"),
+        (CtrlParam::Stiffness, "stiffness"),
+        (CtrlParam::C, "c"),
+        (CtrlParam::AMax, "a_max"),
+        (CtrlParam::VMax, "v_max"),
+        (CtrlParam::MaxCorrection, "max_correction"),
+        (CtrlParam::MaxForce, "max_force"),
+        (CtrlParam::ServoOmega, "servo_omega"),
+        (CtrlParam::ServoZeta, "servo_zeta"),
+        (CtrlParam::SensorDelay, "sensor_delay"),
+        (CtrlParam::SensorBandwidth, "sensor_bandwidth"),
+        (CtrlParam::Kp, "kp"),
+        (CtrlParam::Kd, "kd"),
+        (CtrlParam::Pole, "pole"),
+    ];
+
+    /// The parameter a name in the language stands for.
+    pub fn from_name(name: &str) -> Option<CtrlParam> {
+        match name {
+            "v" | "f" | "d" | "bias" => Some(CtrlParam::SetPoint),
+            _ => Self::NAMES
+                .iter()
+                .find(|(_, n)| *n == name)
+                .map(|(p, _)| *p),
+        }
+    }
+
+    /// Its name in the language, as the controller tables have it
+    /// (`setpoint` for the set point, whatever the controller calls it).
+    pub fn name(self) -> &'static str {
+        Self::NAMES
+            .iter()
+            .find(|(p, _)| *p == self)
+            .map_or("setpoint", |(_, n)| n)
+    }
+}
+
+/// The place `target` names, if its names are those of one.
+pub fn place(target: &[crate::syntax::ast::Ident]) -> Option<Place> {
+    Some(match target {
+        [_] => Place::Var,
+        [_, param] => Place::Sensor(match param.name.as_str() {
+            "tool_mass" => SensorParam::ToolMass,
+            "tool_com" => SensorParam::ToolCom,
+            "contact_threshold" => SensorParam::ContactThreshold,
+            _ => return None,
+        }),
+        [world, _, param] if world.name == "world" => Place::World(match param.name.as_str() {
+            "at" => ShapeParam::At,
+            "stiffness" => ShapeParam::Stiffness,
+            "friction" => ShapeParam::Friction,
+            "exponent" => ShapeParam::Exponent,
+            "reference_depth" => ShapeParam::ReferenceDepth,
+            "vibration" => ShapeParam::Vibration,
+            "frequency" => ShapeParam::Frequency,
+            "point" => ShapeParam::Point,
+            "normal" => ShapeParam::Normal,
+            _ => return None,
+        }),
+        [_, axis, param] => Place::Axis {
+            axis: builtins::axis_index(&axis.name)?,
+            param: CtrlParam::from_name(&param.name)?,
+        },
+        _ => return None,
+    })
+}
+
 /// A declaration statement, typed.
 #[derive(Clone, PartialEq, Debug)]
 pub enum Decl {
@@ -329,6 +493,11 @@ pub struct Decls {
     pub decls: BTreeMap<Span, Decl>,
     /// Every controller of a task or a `switch`, by its expression's span.
     pub controllers: BTreeMap<Span, ControllerDecl>,
+    /// Every place assigned, by its statement's span, and every
+    /// controller parameter read, by its expression's span.
+    pub places: BTreeMap<Span, Place>,
+    /// The axis of every `switch`, by its statement's span.
+    pub switches: BTreeMap<Span, usize>,
 }
 
 impl Decls {
@@ -336,6 +505,8 @@ impl Decls {
     pub fn extend(&mut self, more: Decls) {
         self.decls.extend(more.decls);
         self.controllers.extend(more.controllers);
+        self.places.extend(more.places);
+        self.switches.extend(more.switches);
     }
 }
 

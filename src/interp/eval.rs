@@ -9,6 +9,7 @@ use nalgebra::Vector3;
 use super::setup::{axis_index, SensorDecl};
 use super::value::{Anchor, Frame, Value};
 use super::{Exec, Interpreter, Stop};
+use crate::check::typed::{CtrlParam, Place};
 use crate::control::task::rotate;
 use crate::syntax::ast::{BinaryOp, Call, Expr, ExprKind, UnaryOp, UnitExpr};
 use crate::syntax::span::Span;
@@ -240,7 +241,13 @@ impl Interpreter<'_> {
     /// `T.AXIS.PARAM` read in an expression: the active task's value as
     /// changed in its `with`, else the declaration's.
     fn task_param(&mut self, t: usize, axis: &str, param: &str, span: Span) -> Exec<Value> {
-        let i = axis_index(axis).ok_or_else(|| Stop::internal(span, "unknown axis"))?;
+        let Some(&Place::Axis {
+            axis: i,
+            param: which,
+        }) = self.typed.places.get(&span)
+        else {
+            return Err(Stop::internal(span, "the checker resolved no place here"));
+        };
         let spec = if self.active == Some(t) {
             self.live[i]
         } else {
@@ -248,9 +255,9 @@ impl Interpreter<'_> {
         };
         let sig = crate::check::builtins::controller(spec.mode.kind().name())
             .ok_or_else(|| Stop::internal(span, "unknown controller"))?;
-        let name = match param {
-            "setpoint" => sig.set_point.unwrap_or(param),
-            other => other,
+        let name = match which {
+            CtrlParam::SetPoint => sig.set_point.unwrap_or("setpoint"),
+            other => other.name(),
         };
         let dim = match sig.param(name).map(|p| &p.rule) {
             Some(crate::check::builtins::ValueRule::Quantity {
@@ -274,7 +281,7 @@ impl Interpreter<'_> {
                 ))
             }
         };
-        match super::setup::get_param(&spec, param) {
+        match super::setup::get_param(&spec, which) {
             Some(v) => Ok(Value::num(v, dim)),
             None => Err(Stop::error(
                 span,

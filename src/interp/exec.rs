@@ -2,9 +2,10 @@
 //! switch-overs, parameter and world assignments. Motion and waiting are in
 //! `motion`.
 
-use super::setup::{axis_index, set_param};
+use super::setup::set_param;
 use super::value::{Anchor, Frame, Value};
 use super::{Exec, FnDef, Interpreter, Jump, Stop};
+use crate::check::typed::{CtrlParam, Place, ShapeParam};
 use crate::control::{ControllerSpec, AXES};
 use crate::diag::code;
 use crate::diag::{Diag, Kind};
@@ -101,7 +102,7 @@ impl Interpreter<'_> {
                 task,
                 axis,
                 controller,
-            } => self.switch(task, axis, controller),
+            } => self.switch(task, axis, controller, span),
             StmtKind::Move {
                 kind,
                 target,
@@ -469,10 +470,14 @@ impl Interpreter<'_> {
         )
     }
 
-    fn switch(&mut self, task: &Ident, axis: &Ident, controller: &Expr) -> Exec<()> {
+    fn switch(&mut self, task: &Ident, axis: &Ident, controller: &Expr, span: Span) -> Exec<()> {
         let t = self.task_index(task)?;
         self.require_active(t, task.span)?;
-        let i = axis_index(&axis.name).ok_or_else(|| Stop::internal(axis.span, "unknown axis"))?;
+        let i = *self
+            .typed
+            .switches
+            .get(&span)
+            .ok_or_else(|| unresolved(axis.span))?;
         let (spec, sensor) = self.controller_at(controller.span, i)?;
         self.live[i] = spec;
         let m = self.machine.as_mut().expect("an active task has a machine");
@@ -486,9 +491,14 @@ impl Interpreter<'_> {
     }
 
     fn assign(&mut self, target: &[Ident], value: &Expr, span: Span) -> Exec<()> {
+        let place = *self
+            .typed
+            .places
+            .get(&span)
+            .ok_or_else(|| unresolved(span))?;
         let v = self.eval(value)?;
-        match target {
-            [name] => {
+        match (place, target) {
+            (Place::Var, [name]) => {
                 if let Some(slot) = self.lookup_mut(&name.name) {
                     *slot = v;
                     return Ok(());
@@ -498,52 +508,55 @@ impl Interpreter<'_> {
                     format!("assignment to undeclared `{}`", name.name),
                 ))
             }
-            [sensor, param] => self.assign_sensor(sensor, param, &v, span),
-            [world, object, param] if world.name == "world" => {
-                self.assign_world(object, param, &v, span)
+            (Place::Sensor(p), [sensor, param]) => self.assign_sensor([sensor, param], p, &v, span),
+            (Place::World(p), [_, object, param]) => {
+                self.assign_world([object, param], p, &v, span)
             }
-            [task, axis, param] => self.assign_controller(task, axis, param, &v, value.span, span),
-            _ => Err(Stop::internal(span, "cannot assign to this")),
+            (Place::Axis { axis, param }, [task, ..]) => {
+                self.assign_controller(task, (axis, param), target, &v, (value.span, span))
+            }
+            _ => Err(unresolved(span)),
         }
     }
 
-    /// `TASK.AXIS.PARAM = V` (the value written at `at`): the active task's
-    /// controller retuned, bumplessly.
+    /// `TASK.AXIS.PARAM = V` (`target` as written; the value written at
+    /// `at`, in the statement `span`): the active task's controller
+    /// retuned, bumplessly.
     fn assign_controller(
         &mut self,
         task: &Ident,
-        axis: &Ident,
-        param: &Ident,
+        (i, param): (usize, CtrlParam),
+        target: &[Ident],
         v: &Value,
-        at: Span,
-        span: Span,
+        (at, span): (Span, Span),
     ) -> Exec<()> {
         let t = self.task_index(task)?;
         self.require_active(t, span)?;
-        let i = axis_index(&axis.name).ok_or_else(|| Stop::internal(axis.span, "unknown axis"))?;
         let mut spec = self.live[i];
-        set_param(&mut spec, &param.name, v, at)?;
+        set_param(&mut spec, param, v, at)?;
         let cycle = self.decls.robot.map_or(0.002, |r| r.cycle);
-        spec.validate(cycle).map_err(|e| {
-            Stop::error(
-                at,
-                format!("axis {}: {}", AXES[i], crate::units::ParamMessage(&e)),
-            )
-        })?;
+        let message = |e| format!("axis {}: {}", AXES[i], crate::units::ParamMessage(&e));
+        spec.validate(cycle)
+            .map_err(|e| Stop::error(at, message(e)))?;
         self.live[i] = spec;
         let m = self.machine.as_mut().expect("an active task has a machine");
-        m.core.retune(i, &spec).map_err(|e| {
-            Stop::error(
-                at,
-                format!("axis {}: {}", AXES[i], crate::units::ParamMessage(&e)),
-            )
-        })?;
-        let text = format!("{}.{}.{} = {v}", task.name, axis.name, param.name);
+        m.core
+            .retune(i, &spec)
+            .map_err(|e| Stop::error(at, message(e)))?;
+        let names: Vec<&str> = target.iter().map(|n| n.name.as_str()).collect();
+        let text = format!("{} = {v}", names.join("."));
         self.event(span, &text);
         Ok(())
     }
 
-    fn assign_world(&mut self, object: &Ident, param: &Ident, v: &Value, span: Span) -> Exec<()> {
+    /// `world.OBJECT.PARAM = V`.
+    fn assign_world(
+        &mut self,
+        [object, param]: [&Ident; 2],
+        which: ShapeParam,
+        v: &Value,
+        span: Span,
+    ) -> Exec<()> {
         let world = match self.machine.as_mut() {
             Some(m) => m.target.simulation().map(|s| s.world_mut()),
             None => Some(&mut self.decls.world),
@@ -552,85 +565,89 @@ impl Interpreter<'_> {
         let obj = world.find_mut(&object.name).ok_or_else(|| {
             Stop::error(object.span, format!("no world object `{}`", object.name))
         })?;
-        set_shape_param(&mut obj.shape, param, v, span)?;
+        set_shape_param(&mut obj.shape, which, param, v, span)?;
         let text = format!("world.{}.{} = {v}", object.name, param.name);
         self.event(span, &text);
         Ok(())
     }
 }
 
-/// `world.OBJECT.PARAM = V`: one parameter of a world object's shape, in
-/// the ranges the checker enforces on constants.
-fn set_shape_param(shape: &mut Shape, param: &Ident, v: &Value, span: Span) -> Exec<()> {
-    let num = match v {
-        Value::Num(q) => Some(q.value),
-        _ => None,
+/// A place the checker resolved nothing for: a bug of the checker.
+fn unresolved(span: Span) -> Stop {
+    Stop::internal(span, "the checker resolved no place here")
+}
+
+/// `world.OBJECT.PARAM = V`: one parameter of a world object's shape
+/// (`param` as written), in the ranges the checker enforces on constants.
+fn set_shape_param(
+    shape: &mut Shape,
+    which: ShapeParam,
+    param: &Ident,
+    v: &Value,
+    span: Span,
+) -> Exec<()> {
+    let bad = |what: &str| Stop::error(span, format!("{what}, not {v}"));
+    let num = |v: &Value| match v {
+        Value::Num(q) => Ok(q.value),
+        _ => Err(Stop::internal(
+            span,
+            format!("`{}` takes a quantity", param.name),
+        )),
     };
-    match (shape, param.name.as_str(), num) {
-        (Shape::Spring { at, .. }, "at", Some(x)) => *at = x,
+    let vector = |v: &Value| match v {
+        Value::Vector(p) if p.len() == 3 => {
+            Ok(nalgebra::Vector3::new(p[0].value, p[1].value, p[2].value))
+        }
+        _ => Err(Stop::internal(
+            span,
+            format!("`{}` takes a vector of three", param.name),
+        )),
+    };
+    match (shape, which) {
+        (Shape::Spring { at, .. }, ShapeParam::At) => *at = num(v)?,
         (
             Shape::Spring { stiffness, .. } | Shape::Plane { stiffness, .. },
-            "stiffness",
-            Some(x),
-        ) => {
-            if !(x > 0.0) {
-                return Err(Stop::error(
-                    span,
-                    format!("stiffness must be positive, not {v}"),
-                ));
-            }
-            *stiffness = x
-        }
-        (Shape::Plane { friction, .. }, "friction", Some(x)) => {
+            ShapeParam::Stiffness,
+        ) => match num(v)? {
+            x if x > 0.0 => *stiffness = x,
+            _ => return Err(bad("stiffness must be positive")),
+        },
+        (Shape::Plane { friction, .. }, ShapeParam::Friction) => match num(v)? {
+            x if x >= 0.0 && x.is_finite() => *friction = x,
+            _ => return Err(bad("the friction coefficient must be 0 or more")),
+        },
+        (shape, ShapeParam::Exponent) => match num(v)? {
+            x if (1.0..=4.0).contains(&x) => shape.law_mut().exponent = x,
+            _ => return Err(bad("the exponent must be from 1 to 4")),
+        },
+        (shape, ShapeParam::ReferenceDepth) => match num(v)? {
+            x if x > 0.0 && x.is_finite() => shape.law_mut().reference = x,
+            _ => return Err(bad("the reference depth must be positive")),
+        },
+        (Shape::Plane { vibration, .. }, ShapeParam::Vibration | ShapeParam::Frequency) => {
+            let x = num(v)?;
             if !(x >= 0.0 && x.is_finite()) {
-                return Err(Stop::error(
-                    span,
-                    format!("the friction coefficient must be 0 or more, not {v}"),
-                ));
+                return Err(bad(&format!("`{}` must be 0 or more", param.name)));
             }
-            *friction = x
-        }
-        (shape, "exponent", Some(x)) => {
-            if !(1.0..=4.0).contains(&x) {
-                return Err(Stop::error(
-                    span,
-                    format!("the exponent must be from 1 to 4, not {v}"),
-                ));
-            }
-            shape.law_mut().exponent = x
-        }
-        (shape, "reference_depth", Some(x)) => {
-            if !(x > 0.0 && x.is_finite()) {
-                return Err(Stop::error(
-                    span,
-                    format!("the reference depth must be positive, not {v}"),
-                ));
-            }
-            shape.law_mut().reference = x
-        }
-        (Shape::Plane { vibration, .. }, "vibration" | "frequency", Some(x)) => {
-            if !(x >= 0.0 && x.is_finite()) {
-                return Err(Stop::error(
-                    span,
-                    format!("`{}` must be 0 or more, not {v}", param.name),
-                ));
-            }
-            if param.name == "vibration" {
+            if which == ShapeParam::Vibration {
                 vibration.amplitude = x
             } else {
                 vibration.frequency = x
             }
         }
-        (Shape::Plane { point, .. }, "point", None) => match v {
-            Value::Vector(p) if p.len() == 3 => {
-                *point = nalgebra::Vector3::new(p[0].value, p[1].value, p[2].value)
+        (Shape::Plane { point, .. }, ShapeParam::Point) => *point = vector(v)?,
+        (Shape::Plane { normal, .. }, ShapeParam::Normal) => {
+            let n = vector(v)?;
+            let norm = n.norm();
+            if !(norm > 0.0 && norm.is_finite()) {
+                return Err(bad("the plane's normal must not be zero"));
             }
-            _ => return Err(Stop::internal(span, "a point is a vector of three lengths")),
-        },
+            *normal = n / norm
+        }
         _ => {
-            return Err(Stop::internal(
+            return Err(Stop::error(
                 param.span,
-                format!("a world object has no parameter `{}`", param.name),
+                format!("this world object has no parameter `{}`", param.name),
             ))
         }
     }

@@ -8,10 +8,9 @@ use nalgebra::Vector3;
 use super::value::{Frame, Value};
 use super::{Exec, Interpreter, Stop};
 use crate::check::builtins::{ARM_ROT_A_MAX, ARM_ROT_V_MAX};
+use crate::check::typed::{CtrlParam, SensorParam};
 use crate::control::task::is_rotational;
-use crate::control::{
-    AxisDefaults, Contact, ControllerSpec, Feedback, Filter, Law, LoopParams, Mode, TaskCore,
-};
+use crate::control::{AxisDefaults, Contact, ControllerSpec, Law, LoopParams, Mode, TaskCore};
 use crate::robot::load::ToolLoad;
 use crate::runtime::lockstep::Compensation;
 use crate::runtime::supervise::{Bounds, Supervisor};
@@ -115,8 +114,8 @@ impl Interpreter<'_> {
     /// up); the compensation uses it from the next cycle on.
     pub(super) fn assign_sensor(
         &mut self,
-        sensor: &Ident,
-        param: &Ident,
+        [sensor, param]: [&Ident; 2],
+        which: SensorParam,
         v: &Value,
         span: Span,
     ) -> Exec<()> {
@@ -135,31 +134,27 @@ impl Interpreter<'_> {
                 format!("`{}.{}` {what}, not {v}", sensor.name, param.name),
             )
         };
-        match (param.name.as_str(), v) {
-            ("tool_mass", Value::Num(q)) => {
-                if !(q.value >= 0.0 && q.value.is_finite()) {
+        match which {
+            SensorParam::ToolMass => {
+                let mass = num(v, span)?;
+                if !(mass >= 0.0 && mass.is_finite()) {
                     return Err(bad("must be 0 kg or more"));
                 }
-                self.decls.tool_load.mass = q.value;
+                self.decls.tool_load.mass = mass;
             }
-            ("tool_com", _) => {
+            SensorParam::ToolCom => {
                 let com = vector3(v, span)?;
                 if !com.iter().all(|c| c.is_finite()) {
                     return Err(bad("must be finite"));
                 }
                 self.decls.tool_load.com = Vector3::from(com);
             }
-            ("contact_threshold", Value::Num(q)) => {
-                if !(q.value > 0.0 && q.value.is_finite()) {
+            SensorParam::ContactThreshold => {
+                let threshold = num(v, span)?;
+                if !(threshold > 0.0 && threshold.is_finite()) {
                     return Err(bad("must be positive"));
                 }
-                self.decls.contact_threshold = Some(q.value);
-            }
-            _ => {
-                return Err(Stop::internal(
-                    param.span,
-                    format!("a force-torque sensor has no assignable `{}`", param.name),
-                ))
+                self.decls.contact_threshold = Some(threshold);
             }
         }
         if let Some(m) = &mut self.machine {
@@ -324,129 +319,97 @@ fn num(value: &Value, span: Span) -> Exec<f64> {
     }
 }
 
-fn word(value: &Value, span: Span) -> Exec<&str> {
-    match value {
-        Value::Word(w) => Ok(w),
-        other => Err(Stop::internal(
-            span,
-            format!("expected a word, found a {}", other.kind()),
-        )),
-    }
-}
-
-/// Sets one parameter of a controller spec by its name in the language.
+/// Sets one parameter of a controller spec.
 pub(super) fn set_param(
     spec: &mut ControllerSpec,
-    name: &str,
+    param: CtrlParam,
     value: &Value,
     span: Span,
 ) -> Exec<()> {
-    let bad = || Stop::error(span, format!("the controller has no parameter `{name}`"));
-    match name {
-        "a_max" => spec.a_max = Some(num(value, span)?),
-        "v_max" => spec.v_max = Some(num(value, span)?),
-        "max_correction" => spec.max_correction = Some(num(value, span)?),
-        "max_force" => spec.max_force = Some(num(value, span)?),
-        "setpoint" | "bias" | "k_rel" => {
-            let v = num(value, span)?;
-            match (&mut spec.mode, name) {
-                (Mode::Velocity { v: target }, "setpoint") => *target = v,
-                (Mode::Force { f_des, .. }, "setpoint") => *f_des = v,
-                (Mode::Impedance { f_des, .. }, "setpoint" | "bias") => *f_des = v,
-                (Mode::Impedance { k_rel, .. }, "k_rel") => *k_rel = v,
-                (Mode::Distance { d_des, .. }, "setpoint") => *d_des = v,
-                _ => return Err(bad()),
-            }
+    let v = num(value, span)?;
+    let bad = || no_param(param.name(), span);
+    match (param, &mut spec.mode) {
+        (CtrlParam::AMax, _) => spec.a_max = Some(v),
+        (CtrlParam::VMax, _) => spec.v_max = Some(v),
+        (CtrlParam::MaxCorrection, _) => spec.max_correction = Some(v),
+        (CtrlParam::MaxForce, _) => spec.max_force = Some(v),
+        (CtrlParam::SetPoint, Mode::Velocity { v: target }) => *target = v,
+        (CtrlParam::SetPoint, Mode::Force { f_des, .. } | Mode::Impedance { f_des, .. }) => {
+            *f_des = v
         }
-        _ => {
-            let Some(params) = loop_params_mut(&mut spec.mode) else {
-                return Err(bad());
-            };
-            set_loop_param(params, name, value, span)?;
+        (CtrlParam::SetPoint, Mode::Distance { d_des, .. }) => *d_des = v,
+        (CtrlParam::KRel, Mode::Impedance { k_rel, .. }) => *k_rel = v,
+        (CtrlParam::KR, Mode::Impedance { k_rel, params, .. }) => {
+            *k_rel = v / params.contact.k_s();
+        }
+        (_, mode) => {
+            let params = loop_params_mut(mode).ok_or_else(bad)?;
+            set_loop_param(params, param, v).ok_or_else(bad)?;
         }
     }
     Ok(())
 }
 
-/// Sets one parameter of a force, impedance or distance loop by its name
-/// in the language.
-fn set_loop_param(params: &mut LoopParams, name: &str, value: &Value, span: Span) -> Exec<()> {
-    match name {
-        "stiffness" => match &mut params.contact {
-            Contact::Stiffness(k) => *k = num(value, span)?,
-            Contact::Distance => return Err(no_param(name, span)),
-        },
-        "c" => params.c = num(value, span)?,
-        "servo_omega" => params.servo_omega = num(value, span)?,
-        "servo_zeta" => params.servo_zeta = num(value, span)?,
-        "sensor_delay" => params.sensor_delay = num(value, span)?,
-        "sensor_bandwidth" => params.sensor_bandwidth = Some(num(value, span)?),
-        "filter" => {
-            params.filter = match word(value, span)? {
-                "first" => Filter::First,
-                "second" => Filter::Second,
-                w => return Err(Stop::internal(span, format!("unknown filter `{w}`"))),
-            }
-        }
-        "feedback" => {
-            params.feedback = match word(value, span)? {
-                "servo_error" => Feedback::ServoError,
-                "model" => Feedback::Model,
-                w => return Err(Stop::internal(span, format!("unknown feedback `{w}`"))),
-            }
-        }
-        "kp" | "kd" | "pole" => {
-            let v = num(value, span)?;
+/// Sets one parameter of a force, impedance or distance loop; `None` if
+/// the loop has no such parameter.
+fn set_loop_param(params: &mut LoopParams, param: CtrlParam, v: f64) -> Option<()> {
+    match (param, &mut params.contact) {
+        (CtrlParam::Stiffness, Contact::Stiffness(k)) => *k = v,
+        (CtrlParam::C, _) => params.c = v,
+        (CtrlParam::ServoOmega, _) => params.servo_omega = v,
+        (CtrlParam::ServoZeta, _) => params.servo_zeta = v,
+        (CtrlParam::SensorDelay, _) => params.sensor_delay = v,
+        (CtrlParam::SensorBandwidth, _) => params.sensor_bandwidth = Some(v),
+        (CtrlParam::Kp | CtrlParam::Kd | CtrlParam::Pole, _) => {
             // a gain the law does not have has no effect
-            match (&mut params.law, name) {
-                (Law::P { kp } | Law::Pd { kp, .. } | Law::Lowpass { kp, .. }, "kp") => *kp = v,
-                (Law::Pd { kd, .. }, "kd") => *kd = v,
-                (Law::Lowpass { pole, .. }, "pole") => *pole = v,
+            match (&mut params.law, param) {
+                (Law::P { kp } | Law::Pd { kp, .. } | Law::Lowpass { kp, .. }, CtrlParam::Kp) => {
+                    *kp = v
+                }
+                (Law::Pd { kd, .. }, CtrlParam::Kd) => *kd = v,
+                (Law::Lowpass { pole, .. }, CtrlParam::Pole) => *pole = v,
                 _ => {}
             }
         }
-        // the law is fixed: `switch` to another controller to change it
-        _ => return Err(no_param(name, span)),
+        _ => return None,
     }
-    Ok(())
+    Some(())
 }
 
 fn no_param(name: &str, span: Span) -> Stop {
     Stop::error(span, format!("the controller has no parameter `{name}`"))
 }
 
-/// The value of parameter `name` of `spec` in SI units, for `T.AXIS.PARAM`
+/// The value of parameter `param` of `spec` in SI units, for `T.AXIS.PARAM`
 /// in an expression; `None` when the program gave it no value (a default
 /// the controller computes) or the controller has no such parameter.
-pub(super) fn get_param(spec: &ControllerSpec, name: &str) -> Option<f64> {
+pub(super) fn get_param(spec: &ControllerSpec, param: CtrlParam) -> Option<f64> {
     let mut spec = *spec;
-    match name {
-        "a_max" => return spec.a_max,
-        "v_max" => return spec.v_max,
-        "max_correction" => return spec.max_correction,
-        "max_force" => return spec.max_force,
-        _ => {}
-    }
-    match (&spec.mode, name) {
-        (Mode::Velocity { v }, "setpoint") => return Some(*v),
-        (Mode::Force { f_des, .. }, "setpoint") => return Some(*f_des),
-        (Mode::Impedance { f_des, .. }, "setpoint" | "bias") => return Some(*f_des),
-        (Mode::Impedance { k_rel, .. }, "k_rel") => return Some(*k_rel),
-        (Mode::Distance { d_des, .. }, "setpoint") => return Some(*d_des),
+    match (param, &spec.mode) {
+        (CtrlParam::AMax, _) => return spec.a_max,
+        (CtrlParam::VMax, _) => return spec.v_max,
+        (CtrlParam::MaxCorrection, _) => return spec.max_correction,
+        (CtrlParam::MaxForce, _) => return spec.max_force,
+        (CtrlParam::SetPoint, Mode::Position) => return None,
+        (CtrlParam::SetPoint, mode) => return Some(mode.setpoint()),
+        (CtrlParam::KRel, Mode::Impedance { k_rel, .. }) => return Some(*k_rel),
+        (CtrlParam::KR, Mode::Impedance { k_rel, params, .. }) => {
+            return Some(k_rel * params.contact.k_s())
+        }
         _ => {}
     }
     let params = loop_params_mut(&mut spec.mode)?;
     let [kp, kd, pole] = law_gains(&params.law);
-    match name {
-        "stiffness" => params.contact.stiffness(),
-        "c" => Some(params.c),
-        "servo_omega" => Some(params.servo_omega),
-        "servo_zeta" => Some(params.servo_zeta),
-        "sensor_delay" => Some(params.sensor_delay),
-        "sensor_bandwidth" => params.sensor_bandwidth,
-        "kp" => kp,
-        "kd" => kd,
-        "pole" => pole,
+    match param {
+        CtrlParam::Stiffness => params.contact.stiffness(),
+        CtrlParam::C => Some(params.c),
+        CtrlParam::ServoOmega => Some(params.servo_omega),
+        CtrlParam::ServoZeta => Some(params.servo_zeta),
+        CtrlParam::SensorDelay => Some(params.sensor_delay),
+        CtrlParam::SensorBandwidth => params.sensor_bandwidth,
+        CtrlParam::Kp => kp,
+        CtrlParam::Kd => kd,
+        CtrlParam::Pole => pole,
         _ => None,
     }
 }

@@ -391,3 +391,46 @@ fn a_world_parameter_read_is_refused_at_check_time() {
         "{errors:?}"
     );
 }
+
+/// A set point is assigned and read by its own name (`f`, `v`, `d`,
+/// `bias`) as by `setpoint`, and an impedance's `k_r` as `k_rel` times
+/// the stiffness: the checker accepted these, and the interpreter refused
+/// them with "no parameter" before it ran the checker's places.
+#[test]
+fn a_set_point_and_k_r_are_assigned_and_read_by_their_own_names() {
+    let text = program(
+        "world { spring(axis: z, at: 0 mm, stiffness: 1000 N/m) }
+task press in base { z: force(2 N, stiffness: 1000 N/m) }
+task soft in base { z: impedance(k_rel: 1, stiffness: 1000 N/m) }
+with press {
+    press.z.f = 3 N
+    print(press.z.setpoint)
+    press.z.setpoint = 4 N
+    print(press.z.f)
+}
+with soft {
+    soft.z.k_r = 500 N/m
+    print(soft.z.k_rel)
+    soft.z.bias = 1 N
+    print(soft.z.setpoint)
+    print(soft.z.k_r)
+}
+",
+    );
+    let (_, printed) = run_ok(&text);
+    let lines: Vec<&str> = printed.lines().map(str::trim).collect();
+    assert_eq!(lines, ["3 N", "4 N", "0.5", "1 N", "500 N/m"], "{printed}");
+}
+
+/// A plane's normal can be changed while running, as the checker allows:
+/// made a unit vector like the declared one; a zero normal is refused.
+#[test]
+fn a_planes_normal_is_assigned_and_a_zero_one_refused() {
+    let plane = "world { table = plane(point: (0 mm, 0 mm, -1 mm), normal: (0, 0, 1), stiffness: 1000 N/m) }\n";
+    let ok = program(&format!("{plane}world.table.normal = (0, 0, 2)\nwait 10 ms\n"));
+    run_ok(&ok);
+    let zero = program(&format!("{plane}let n = 0\nworld.table.normal = (0, 0, n)\n"));
+    let (_, message, line) = crate::common::run_failing(&zero);
+    assert!(message.contains("normal must not be zero"), "{message}");
+    assert_eq!(line, 4);
+}
