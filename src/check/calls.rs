@@ -15,6 +15,7 @@ use crate::units::Dim;
 impl Ctx {
     /// A call in an expression: of a user function, or of a built-in one.
     pub(super) fn call(&mut self, call: &Call) -> Val {
+        self.note_slot(&call.callee);
         let name = call.callee.name.as_str();
         if let Some((item, decl)) = self.lookup(name).map(|b| (b.item.clone(), b.span)) {
             return match item {

@@ -355,6 +355,19 @@ impl Ctx {
         }
     }
 
+    /// Records what `id` stands for when it names a declared task, sensor
+    /// or function (not a variable holding one).
+    pub fn note_slot(&mut self, id: &crate::syntax::ast::Ident) {
+        use super::typed::Slot;
+        let slot = match self.lookup(&id.name).map(|b| &b.item) {
+            Some(Item::Task(i)) => Slot::Task(*i),
+            Some(Item::Sensor(i)) => Slot::Sensor(*i),
+            Some(Item::Function(i)) => Slot::Function(*i),
+            _ => return,
+        };
+        self.typed.names.insert(id.span, slot);
+    }
+
     /// An internal error unless an error is reported: a declaration that
     /// passed the checks but did not resolve.
     pub fn unresolved(&mut self, span: Span) {

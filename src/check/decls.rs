@@ -262,6 +262,7 @@ impl Ctx {
             .label = "not a sensor name".into();
             return (Val::unknown(), None);
         };
+        self.note_slot(id);
         match self.lookup(&id.name).map(|b| (b.item.clone(), b.span)) {
             Some((Item::Sensor(i), _)) if self.sensors[i].kind == kind => {
                 (Val::of(Ty::Sensor(kind)), None)

@@ -180,6 +180,7 @@ impl Ctx {
     }
 
     fn name(&mut self, id: &Ident) -> Val {
+        self.note_slot(id);
         if let Some(b) = self.lookup(&id.name) {
             let konst = b.konst;
             let ty = b.item.ty(self);

@@ -176,6 +176,7 @@ impl Ctx {
     /// tool load, the contact threshold of `zero`); false if `root` is not a
     /// force-torque sensor.
     fn sensor_place(&mut self, root: &Ident, field: &Ident, value: &Expr) -> bool {
+        self.note_slot(root);
         let kind = match self.lookup(&root.name).map(|b| b.item.clone()) {
             Some(Item::Sensor(i)) => self.sensors[i].kind,
             // a sensor passed to a function or held by a variable

@@ -386,6 +386,9 @@ impl Ctx {
             .find(|g| g.param.name == "delay")
             .and_then(|g| g.val.konst.map(|x| (x, g.value_span)));
         let index = self.sensors.len();
+        self.typed
+            .names
+            .insert(name.span, super::typed::Slot::Sensor(index));
         self.sensors.push(SensorInfo {
             name: name.name.clone(),
             kind,
@@ -623,6 +626,9 @@ impl Ctx {
         let index = self.tasks.len();
         self.tasks.push(info);
         self.declare(name, Item::Task(index), None);
+        self.typed
+            .names
+            .insert(name.span, super::typed::Slot::Task(index));
     }
 
     /// The typed declaration of a task: each axis's controller, as
@@ -660,6 +666,9 @@ impl Ctx {
         }
         let index = self.fns.len();
         self.declare(name, Item::Function(index), None);
+        self.typed
+            .names
+            .insert(name.span, super::typed::Slot::Function(index));
         self.fns.push(FnInfo {
             name: name.clone(),
             params: params.to_vec(),
@@ -762,6 +771,7 @@ impl Ctx {
             return;
         }
         self.needs_robot(span, true);
+        self.note_slot(task);
         let active = match self.task_ref(&task.name) {
             TaskRef::Task(t) => Active::Task(t),
             TaskRef::Unknown => Active::Unknown,
@@ -838,6 +848,7 @@ impl Ctx {
 
     /// Resolves `T.AXIS` to a task and axis index, reporting errors.
     pub fn task_axis(&mut self, task: &Ident, axis: &Ident) -> Option<(usize, usize)> {
+        self.note_slot(task);
         let t = match self.task_ref(&task.name) {
             TaskRef::Task(t) => t,
             TaskRef::Unknown => return None,

@@ -473,6 +473,19 @@ pub fn place(target: &[crate::syntax::ast::Ident]) -> Option<Place> {
     })
 }
 
+/// What a name stands for when it is a declaration's: the task, sensor or
+/// function the checker numbered so (index into the checker's tables, in
+/// the order of their declarations as checked).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Slot {
+    /// A task.
+    Task(usize),
+    /// A sensor.
+    Sensor(usize),
+    /// A function.
+    Function(usize),
+}
+
 /// A declaration statement, typed.
 #[derive(Clone, PartialEq, Debug)]
 pub enum Decl {
@@ -498,6 +511,9 @@ pub struct Decls {
     pub places: BTreeMap<Span, Place>,
     /// The axis of every `switch`, by its statement's span.
     pub switches: BTreeMap<Span, usize>,
+    /// Every name that stands for a declared task, sensor or function, and
+    /// the name of each such declaration, by the name's span.
+    pub names: BTreeMap<Span, Slot>,
 }
 
 impl Decls {
@@ -507,6 +523,7 @@ impl Decls {
         self.controllers.extend(more.controllers);
         self.places.extend(more.places);
         self.switches.extend(more.switches);
+        self.names.extend(more.names);
     }
 }
 

@@ -12,6 +12,7 @@ use super::setup::{RobotDecl, SensorDecl, TaskDecl};
 use super::value::Value;
 use super::{Exec, Interpreter, Stop};
 use crate::check::builtins::{MAX_DURATION, MAX_LOAD, MAX_TIP_RADIUS};
+use crate::check::typed::Slot;
 use crate::check::typed::{
     self, ControllerDecl, Decl, Decls, DistanceSensorDecl, ForceSensorDecl, LawDecl, LoopDecl,
     ModeDecl, Num, RobotParams, ShapeDecl, Stiffness, WorldObjectDecl,
@@ -20,8 +21,46 @@ use crate::control::{AxisDefaults, Contact, ControllerSpec, Law, LoopParams, Mod
 use crate::robot::load::ToolLoad;
 use crate::spec::world::{ContactLaw, Object, Shape, Vibration};
 use crate::spec::{DistanceSensorSpec, ForceSensorSpec, RobotConfig, MAX_DISTANCE_SENSORS};
-use crate::syntax::ast::Expr;
+use crate::syntax::ast::{Expr, Ident};
 use crate::syntax::span::Span;
+
+/// Where each task, sensor and function the checker numbered (its
+/// [`Slot`]) is among those declared while running: the same, unless a
+/// module's declarations ran before the program's that were checked
+/// first, or (in the REPL) an input stopped before a declaration it holds.
+#[derive(Clone, Debug, Default)]
+pub(super) struct Slots {
+    tasks: Vec<Option<usize>>,
+    sensors: Vec<Option<usize>>,
+    fns: Vec<Option<usize>>,
+}
+
+impl Slots {
+    fn table(&mut self, slot: Slot) -> (&mut Vec<Option<usize>>, usize) {
+        match slot {
+            Slot::Task(s) => (&mut self.tasks, s),
+            Slot::Sensor(s) => (&mut self.sensors, s),
+            Slot::Function(s) => (&mut self.fns, s),
+        }
+    }
+
+    fn set(&mut self, slot: Slot, index: usize) {
+        let (table, s) = self.table(slot);
+        if table.len() <= s {
+            table.resize(s + 1, None);
+        }
+        table[s] = Some(index);
+    }
+
+    fn get(&self, slot: Slot) -> Option<usize> {
+        let (table, s) = match slot {
+            Slot::Task(s) => (&self.tasks, s),
+            Slot::Sensor(s) => (&self.sensors, s),
+            Slot::Function(s) => (&self.fns, s),
+        };
+        table.get(s).copied().flatten()
+    }
+}
 
 /// A declaration the checker did not resolve: a bug of the checker.
 fn unresolved(span: Span) -> Stop {
@@ -29,6 +68,38 @@ fn unresolved(span: Span) -> Stop {
 }
 
 impl Interpreter<'_> {
+    /// Records that the declaration named `name` is the `index`th of its
+    /// kind declared while running.
+    pub(super) fn bind_slot(&mut self, name: &Ident, index: usize) -> Exec<()> {
+        let slot = *self
+            .typed
+            .names
+            .get(&name.span)
+            .ok_or_else(|| unresolved(name.span))?;
+        self.decls.slots.set(slot, index);
+        Ok(())
+    }
+
+    /// The declared task, sensor or function the name `id` stands for, as
+    /// the checker resolved it; `None` for any other name (a variable, a
+    /// built-in).
+    pub(super) fn declared(&self, id: &Ident) -> Exec<Option<Value>> {
+        let Some(&slot) = self.typed.names.get(&id.span) else {
+            return Ok(None);
+        };
+        let Some(i) = self.decls.slots.get(slot) else {
+            return Err(Stop::error(
+                id.span,
+                format!("`{}` is not declared: its declaration did not run", id.name),
+            ));
+        };
+        Ok(Some(match slot {
+            Slot::Task(_) => Value::Task(i),
+            Slot::Sensor(_) => Value::Sensor(i),
+            Slot::Function(_) => Value::Func(i),
+        }))
+    }
+
     /// The typed declarations, shared so that one can be read while its
     /// expressions are evaluated.
     fn typed(&self) -> Rc<Decls> {
@@ -179,14 +250,15 @@ impl Interpreter<'_> {
     }
 
     /// `sensor NAME = force_torque(...)` or `distance(...)`.
-    pub(super) fn declare_sensor(&mut self, name: &str, span: Span) -> Exec<()> {
+    pub(super) fn declare_sensor(&mut self, name: &Ident, span: Span) -> Exec<()> {
         let typed = self.typed();
         let decl = match typed.decls.get(&span) {
             Some(Decl::Sensor(typed::SensorDecl::Force(f))) => self.declare_force_torque(f)?,
             Some(Decl::Sensor(typed::SensorDecl::Distance(d))) => self.declare_distance(d)?,
             _ => return Err(unresolved(span)),
         };
-        self.decls.sensors.push((name.to_string(), decl));
+        self.bind_slot(name, self.decls.sensors.len())?;
+        self.decls.sensors.push((name.name.clone(), decl));
         Ok(())
     }
 
@@ -348,7 +420,7 @@ impl Interpreter<'_> {
     }
 
     /// `task NAME in FRAME { ... }`.
-    pub(super) fn declare_task(&mut self, span: Span) -> Exec<()> {
+    pub(super) fn declare_task(&mut self, name: &Ident, span: Span) -> Exec<()> {
         let typed = self.typed();
         let Some(Decl::Task(task)) = typed.decls.get(&span) else {
             return Err(unresolved(span));
@@ -375,6 +447,7 @@ impl Interpreter<'_> {
             distance_sensor[i] = sensor;
             controller_spans[i] = Some(c.span);
         }
+        self.bind_slot(name, self.decls.tasks.len())?;
         self.decls.tasks.push(TaskDecl {
             name: task.name.clone(),
             frame,

@@ -11,7 +11,7 @@ use super::value::{Anchor, Frame, Value};
 use super::{Exec, Interpreter, Stop};
 use crate::check::typed::{CtrlParam, Place};
 use crate::control::task::rotate;
-use crate::syntax::ast::{BinaryOp, Call, Expr, ExprKind, UnaryOp, UnitExpr};
+use crate::syntax::ast::{BinaryOp, Call, Expr, ExprKind, Ident, UnaryOp, UnitExpr};
 use crate::syntax::span::Span;
 use crate::units::{unit, Dim, Quantity};
 
@@ -54,23 +54,30 @@ impl Interpreter<'_> {
         Some(&mut self.scopes[s][i].1)
     }
 
-    /// The task a name stands for: a variable or parameter holding a task
-    /// (by value), else the task declared with that name.
-    pub(super) fn task_value(&self, name: &str) -> Option<usize> {
-        match self.lookup(name) {
-            Some(Value::Task(i)) => Some(*i),
-            Some(_) => None,
-            None => self.decls.tasks.iter().position(|t| t.name == name),
+    /// What a name stands for: the declaration the checker resolved it to,
+    /// else the variable or parameter of that name (by value).
+    fn value_of(&self, id: &Ident) -> Exec<Option<Value>> {
+        match self.declared(id)? {
+            Some(v) => Ok(Some(v)),
+            None => Ok(self.lookup(&id.name).cloned()),
         }
     }
 
+    /// The task a name stands for: a declared task, or a variable or
+    /// parameter holding one.
+    pub(super) fn task_value(&self, id: &Ident) -> Exec<Option<usize>> {
+        Ok(match self.value_of(id)? {
+            Some(Value::Task(i)) => Some(i),
+            _ => None,
+        })
+    }
+
     /// The sensor a name stands for, as [`Self::task_value`] finds a task.
-    pub(super) fn sensor_value(&self, name: &str) -> Option<usize> {
-        match self.lookup(name) {
-            Some(Value::Sensor(i)) => Some(*i),
-            Some(_) => None,
-            None => self.decls.sensors.iter().position(|(n, _)| n == name),
-        }
+    pub(super) fn sensor_value(&self, id: &Ident) -> Exec<Option<usize>> {
+        Ok(match self.value_of(id)? {
+            Some(Value::Sensor(i)) => Some(i),
+            _ => None,
+        })
     }
 
     /// Evaluates an expression.
@@ -87,7 +94,7 @@ impl Interpreter<'_> {
             }
             ExprKind::Bool(b) => Ok(Value::Bool(*b)),
             ExprKind::Str(s) => Ok(Value::Str(Rc::from(s.as_str()))),
-            ExprKind::Name(id) => self.name(&id.name, id.span),
+            ExprKind::Name(id) => self.name(id),
             ExprKind::Field { base, field } => self.field(base, &field.name, expr.span),
             ExprKind::Call(call) => self.call(call),
             ExprKind::Unary { op, operand } => {
@@ -155,28 +162,18 @@ impl Interpreter<'_> {
         }
     }
 
-    fn name(&mut self, name: &str, span: Span) -> Exec<Value> {
-        if let Some(v) = self.lookup(name) {
-            return Ok(v.clone());
+    fn name(&mut self, id: &Ident) -> Exec<Value> {
+        if let Some(v) = self.value_of(id)? {
+            return Ok(v);
         }
+        let (name, span) = (id.name.as_str(), id.span);
         match name {
             "base" => Ok(Value::Frame(Frame::identity(Anchor::Base))),
             "tool" => Ok(Value::Frame(Frame::identity(Anchor::Tool))),
             "time" => Ok(Value::num(self.time(), Dim::TIME)),
             // true when the last motion was ended by its `until`
             "until_fired" => Ok(Value::Bool(self.last_until.is_some())),
-            _ => {
-                if let Some(i) = self.decls.tasks.iter().position(|t| t.name == name) {
-                    return Ok(Value::Task(i));
-                }
-                if let Some(i) = self.decls.sensors.iter().position(|(n, _)| n == name) {
-                    return Ok(Value::Sensor(i));
-                }
-                if let Some(i) = self.fns.iter().position(|f| f.name == name) {
-                    return Ok(Value::Func(i));
-                }
-                Err(Stop::internal(span, format!("unknown name `{name}`")))
-            }
+            _ => Err(Stop::internal(span, format!("unknown name `{name}`"))),
         }
     }
 
@@ -187,7 +184,7 @@ impl Interpreter<'_> {
         } = &base.kind
         {
             if let ExprKind::Name(root) = &inner.kind {
-                if let Some(t) = self.task_value(&root.name) {
+                if let Some(t) = self.task_value(root)? {
                     return self.task_param(t, &axis.name, field, span);
                 }
             }
@@ -317,13 +314,7 @@ impl Interpreter<'_> {
     }
 
     fn call(&mut self, call: &Call) -> Exec<Value> {
-        let name = call.callee.name.as_str();
-        if let Some(Value::Func(f)) = self.lookup(name).cloned().or_else(|| {
-            self.fns
-                .iter()
-                .position(|f| f.name == name)
-                .map(Value::Func)
-        }) {
+        if let Some(Value::Func(f)) = self.value_of(&call.callee)? {
             return self.call_fn(f, call);
         }
         // the argument lists come from a pool: a condition evaluated every

@@ -73,16 +73,13 @@ impl Interpreter<'_> {
         match &stmt.kind {
             StmtKind::Use { .. } => Ok(()),
             StmtKind::Robot { .. } => self.declare_robot(span),
-            StmtKind::Sensor { name, .. } => self.declare_sensor(&name.name, span),
+            StmtKind::Sensor { name, .. } => self.declare_sensor(name, span),
             StmtKind::World { .. } => self.declare_world(span),
             StmtKind::Frame { name, value } | StmtKind::Let { name, value } => {
                 self.bind(name, value)
             }
-            StmtKind::Task { .. } => self.declare_task(span),
-            StmtKind::Fn { name, params, body } => {
-                self.declare_fn(name, params, body);
-                Ok(())
-            }
+            StmtKind::Task { name, .. } => self.declare_task(name, span),
+            StmtKind::Fn { name, params, body } => self.declare_fn(name, params, body),
             StmtKind::Assign { target, value } => self.assign(target, value, span),
             StmtKind::If {
                 cond,
@@ -165,12 +162,14 @@ impl Interpreter<'_> {
     }
 
     /// `fn NAME(PARAMS) { BODY }`.
-    fn declare_fn(&mut self, name: &Ident, params: &[Ident], body: &Block) {
+    fn declare_fn(&mut self, name: &Ident, params: &[Ident], body: &Block) -> Exec<()> {
+        self.bind_slot(name, self.fns.len())?;
         self.fns.push(FnDef {
             name: name.name.clone(),
             params: params.to_vec(),
             body: body.clone(),
         });
+        Ok(())
     }
 
     /// `if COND { ... } [else { ... }]`.
@@ -297,7 +296,7 @@ impl Interpreter<'_> {
     /// The task `task` names, by value: a parameter or variable holding a
     /// task, or a declared task.
     fn task_index(&self, task: &Ident) -> Exec<usize> {
-        self.task_value(&task.name)
+        self.task_value(task)?
             .ok_or_else(|| Stop::internal(task.span, format!("`{}` is no task", task.name)))
     }
 

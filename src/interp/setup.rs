@@ -88,6 +88,9 @@ pub(super) struct Declarations {
     pub contact_threshold: Option<f64>,
     /// The force-torque sensor's declared timeout (s).
     pub sensor_timeout: Option<f64>,
+    /// Where each task, sensor and function the checker numbered is among
+    /// those declared so far.
+    pub slots: super::declare::Slots,
 }
 
 /// The force above which `zero` finds the tool in contact, by default (N).
@@ -120,7 +123,7 @@ impl Interpreter<'_> {
         span: Span,
     ) -> Exec<()> {
         let is_force = self
-            .sensor_value(&sensor.name)
+            .sensor_value(sensor)?
             .is_some_and(|i| matches!(self.decls.sensors[i].1, SensorDecl::Force(_)));
         if !is_force {
             return Err(Stop::internal(

@@ -335,3 +335,27 @@ fn a_pasted_block_shows_its_last_value() {
     assert_eq!(String::from_utf8_lossy(&out.borrow()), "7 mm\n");
     assert!(err.borrow().is_empty());
 }
+
+/// A declaration the checker accepted but the input never reached (a
+/// runtime error stopped it first) is not there in later inputs: a clear
+/// error, not another task of the checker's numbering.
+#[test]
+fn a_declaration_an_input_did_not_reach_is_not_declared() {
+    let (mut e, _out, err) = crate::common::buffered_engine();
+    e.input("robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)");
+    e.input("task a in base { z: velocity(1 mm/s) }");
+    e.input(
+        "let s = 2 m/s + force.z * 0 m/(N*s)\nmove lin to trans(0 mm, 0 mm, 1 mm) speed s\ntask b in base { z: velocity(2 mm/s) }",
+    );
+    let first = String::from_utf8_lossy(&err.borrow()).to_string();
+    assert!(first.contains("beyond the robot's limit"), "{first}");
+    e.input("with b { wait 10 ms }");
+    let second = String::from_utf8_lossy(&err.borrow()).to_string();
+    assert!(
+        second.contains("`b` is not declared: its declaration did not run"),
+        "{second}"
+    );
+    e.input("with a { wait 10 ms }\nprint(a.z.setpoint)");
+    let out = String::from_utf8_lossy(&_out.borrow()).to_string();
+    assert!(out.contains("1 mm/s"), "{out}");
+}

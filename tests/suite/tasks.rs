@@ -427,10 +427,24 @@ with soft {
 #[test]
 fn a_planes_normal_is_assigned_and_a_zero_one_refused() {
     let plane = "world { table = plane(point: (0 mm, 0 mm, -1 mm), normal: (0, 0, 1), stiffness: 1000 N/m) }\n";
-    let ok = program(&format!("{plane}world.table.normal = (0, 0, 2)\nwait 10 ms\n"));
+    let ok = program(&format!(
+        "{plane}world.table.normal = (0, 0, 2)\nwait 10 ms\n"
+    ));
     run_ok(&ok);
-    let zero = program(&format!("{plane}let n = 0\nworld.table.normal = (0, 0, n)\n"));
+    let zero = program(&format!(
+        "{plane}let n = 0\nworld.table.normal = (0, 0, n)\n"
+    ));
     let (_, message, line) = crate::common::run_failing(&zero);
     assert!(message.contains("normal must not be zero"), "{message}");
     assert_eq!(line, 4);
+}
+
+/// A module's declarations run before the program's, though a `use` after
+/// the program's own is checked after them: each name still reaches its
+/// own declaration.
+#[test]
+fn a_function_declared_before_a_use_is_its_own() {
+    let text = program("fn mine(x) { return x * 2 }\nuse std.force\nprint(mine(21))\n");
+    let (_, printed) = run_ok(&text);
+    assert_eq!(printed.trim(), "42", "{printed}");
 }
