@@ -12,18 +12,29 @@
 
 use std::collections::BTreeMap;
 
-use super::builtins::{self, Fallback, Signature};
+use super::builtins::{self, Fallback, Param, Signature};
 use super::decls::Given;
 use crate::control::{Feedback, Filter};
 use crate::spec::RobotKind;
 use crate::syntax::ast::Expr;
 use crate::syntax::span::Span;
 
+/// A declaration's argument: the expression the program wrote and the
+/// parameter of the table it is given for, whose range a computed value is
+/// held to when it runs (the checker holds a constant to it).
+#[derive(Clone, PartialEq, Debug)]
+pub struct Arg {
+    /// The value as written.
+    pub expr: Expr,
+    /// Its parameter.
+    pub param: &'static Param,
+}
+
 /// A quantity parameter that has a default.
 #[derive(Clone, PartialEq, Debug)]
 pub enum Num {
     /// As the program gives it: evaluated when the declaration runs.
-    Given(Expr),
+    Given(Arg),
     /// Not given: the table's default, in SI units.
     Default(f64),
 }
@@ -34,15 +45,15 @@ pub struct RobotDecl {
     /// The robot and its own parameters.
     pub model: RobotParams,
     /// The control cycle.
-    pub cycle: Expr,
+    pub cycle: Arg,
     /// The seed of the random generator, if given.
-    pub seed: Option<Expr>,
+    pub seed: Option<Arg>,
     /// The longest wait on a condition.
     pub max_wait: Num,
     /// The bound on the tool's following error, if given.
-    pub following_error: Option<Expr>,
+    pub following_error: Option<Arg>,
     /// The bound on a joint's following error, if given.
-    pub joint_following_error: Option<Expr>,
+    pub joint_following_error: Option<Arg>,
     /// The constructor's call.
     pub span: Span,
 }
@@ -53,9 +64,9 @@ pub enum RobotParams {
     /// `decoupled(...)`.
     Decoupled {
         /// omega_r.
-        omega: Expr,
+        omega: Arg,
         /// zeta_r.
-        zeta: Expr,
+        zeta: Arg,
         /// The velocity limit.
         v_max: Num,
         /// The acceleration limit.
@@ -66,7 +77,7 @@ pub enum RobotParams {
         /// The simulated load's mass.
         load: Num,
         /// Its centre of mass, if given.
-        load_com: Option<Expr>,
+        load_com: Option<Arg>,
         /// The sphere tip's radius.
         tip_radius: Num,
         /// The scale of the joints' friction.
@@ -99,28 +110,28 @@ pub enum SensorDecl {
 #[derive(Clone, PartialEq, Debug)]
 pub struct ForceSensorDecl {
     /// Sample period.
-    pub period: Expr,
+    pub period: Arg,
     /// Dead time.
     pub delay: Num,
     /// Bandwidth a_s.
-    pub bandwidth: Expr,
+    pub bandwidth: Arg,
     /// Noise standard deviation.
     pub noise: Num,
     /// Range of the forces.
     pub range: Num,
     /// Range of the torques, if given (else a tenth of a metre of lever).
-    pub torque_range: Option<Expr>,
+    pub torque_range: Option<Arg>,
     /// Force bias, torque bias, force drift and torque drift, if given:
     /// vectors of three.
-    pub bias: [Option<Expr>; 4],
+    pub bias: [Option<Arg>; 4],
     /// The declared tool load's mass.
     pub tool_mass: Num,
     /// Its centre of mass, if given.
-    pub tool_com: Option<Expr>,
+    pub tool_com: Option<Arg>,
     /// The contact threshold of `zero`.
     pub contact_threshold: Num,
     /// The timeout, if given.
-    pub timeout: Option<Expr>,
+    pub timeout: Option<Arg>,
     /// The constructor's call.
     pub span: Span,
 }
@@ -129,7 +140,7 @@ pub struct ForceSensorDecl {
 #[derive(Clone, PartialEq, Debug)]
 pub struct DistanceSensorDecl {
     /// Sample period.
-    pub period: Expr,
+    pub period: Arg,
     /// Dead time.
     pub delay: Num,
     /// Range.
@@ -161,20 +172,20 @@ pub enum ShapeDecl {
         /// The axis it acts along (index into `AXES`).
         axis: usize,
         /// Where contact begins.
-        at: Expr,
+        at: Arg,
         /// Its stiffness.
-        stiffness: Expr,
+        stiffness: Arg,
         /// The stiffness law's exponent and reference depth.
         law: [Num; 2],
     },
     /// `plane(...)`.
     Plane {
         /// A point of the surface.
-        point: Expr,
+        point: Arg,
         /// The outward normal.
-        normal: Expr,
+        normal: Arg,
         /// Its stiffness.
-        stiffness: Expr,
+        stiffness: Arg,
         /// Friction coefficient.
         friction: Num,
         /// The stiffness law's exponent and reference depth.
@@ -535,19 +546,27 @@ struct Args<'a> {
 }
 
 impl Args<'_> {
-    /// The expression given for `name`.
-    fn expr(&self, name: &str) -> Option<Expr> {
+    /// The argument given for `name`.
+    fn arg(&self, name: &str) -> Option<Arg> {
         self.given
             .iter()
             .find(|g| g.param.name == name)
-            .map(|g| g.expr.clone())
+            .map(|g| Arg {
+                expr: g.expr.clone(),
+                param: g.param,
+            })
+    }
+
+    /// The expression given for `name`.
+    fn expr(&self, name: &str) -> Option<Expr> {
+        self.arg(name).map(|a| a.expr)
     }
 
     /// The quantity `name`, given or by default; `None` when neither (the
     /// checker has reported it missing).
     fn num(&self, name: &str) -> Option<Num> {
-        if let Some(e) = self.expr(name) {
-            return Some(Num::Given(e));
+        if let Some(a) = self.arg(name) {
+            return Some(Num::Given(a));
         }
         match self.sig.param(name)?.default {
             Fallback::Num(x) => Some(Num::Default(x)),
@@ -572,14 +591,14 @@ pub fn robot(sig: &'static Signature, given: &[Given], span: Span) -> Option<Rob
     let a = Args { sig, given };
     let model = match RobotKind::from_name(sig.name)? {
         RobotKind::Decoupled => RobotParams::Decoupled {
-            omega: a.expr("omega")?,
-            zeta: a.expr("zeta")?,
+            omega: a.arg("omega")?,
+            zeta: a.arg("zeta")?,
             v_max: a.num("v_max")?,
             a_max: a.num("a_max")?,
         },
         RobotKind::ManutecR2 => RobotParams::ManutecR2 {
             load: a.num("load")?,
-            load_com: a.expr("load_com"),
+            load_com: a.arg("load_com"),
             tip_radius: a.num("tip_radius")?,
             friction: a.num("friction")?,
             floor: a.num("floor")?,
@@ -587,11 +606,11 @@ pub fn robot(sig: &'static Signature, given: &[Given], span: Span) -> Option<Rob
     };
     Some(RobotDecl {
         model,
-        cycle: a.expr("cycle")?,
-        seed: a.expr("seed"),
+        cycle: a.arg("cycle")?,
+        seed: a.arg("seed"),
         max_wait: a.num("max_wait")?,
-        following_error: a.expr("following_error"),
-        joint_following_error: a.expr("joint_following_error"),
+        following_error: a.arg("following_error"),
+        joint_following_error: a.arg("joint_following_error"),
         span,
     })
 }
@@ -608,21 +627,21 @@ pub fn sensor(
     let a = Args { sig, given };
     Some(match sig.name {
         "force_torque" => SensorDecl::Force(ForceSensorDecl {
-            period: a.expr("period")?,
+            period: a.arg("period")?,
             delay: a.num("delay")?,
-            bandwidth: a.expr("bandwidth")?,
+            bandwidth: a.arg("bandwidth")?,
             noise: a.num("noise")?,
             range: a.num("range")?,
-            torque_range: a.expr("torque_range"),
-            bias: ["bias", "torque_bias", "drift", "torque_drift"].map(|n| a.expr(n)),
+            torque_range: a.arg("torque_range"),
+            bias: ["bias", "torque_bias", "drift", "torque_drift"].map(|n| a.arg(n)),
             tool_mass: a.num("tool_mass")?,
-            tool_com: a.expr("tool_com"),
+            tool_com: a.arg("tool_com"),
             contact_threshold: a.num("contact_threshold")?,
-            timeout: a.expr("timeout"),
+            timeout: a.arg("timeout"),
             span,
         }),
         "distance" => SensorDecl::Distance(DistanceSensorDecl {
-            period: a.expr("period")?,
+            period: a.arg("period")?,
             delay: a.num("delay")?,
             range: a.num("range")?,
             noise: a.num("noise")?,
@@ -645,14 +664,14 @@ pub fn world_object(
     let shape = match sig.name {
         "spring" => ShapeDecl::Spring {
             axis: builtins::axis_index(a.word("axis")?)?,
-            at: a.expr("at")?,
-            stiffness: a.expr("stiffness")?,
+            at: a.arg("at")?,
+            stiffness: a.arg("stiffness")?,
             law,
         },
         "plane" => ShapeDecl::Plane {
-            point: a.expr("point")?,
-            normal: a.expr("normal")?,
-            stiffness: a.expr("stiffness")?,
+            point: a.arg("point")?,
+            normal: a.arg("normal")?,
+            stiffness: a.arg("stiffness")?,
             friction: a.num("friction")?,
             law,
             vibration: [a.num("vibration")?, a.num("frequency")?],

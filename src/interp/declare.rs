@@ -11,10 +11,9 @@ use nalgebra::Vector3;
 use super::setup::{RobotDecl, SensorDecl, TaskDecl};
 use super::value::Value;
 use super::{Exec, Interpreter, Stop};
-use crate::check::builtins::{MAX_DURATION, MAX_LOAD, MAX_TIP_RADIUS};
 use crate::check::typed::Slot;
 use crate::check::typed::{
-    self, ControllerDecl, Decl, Decls, DistanceSensorDecl, ForceSensorDecl, LawDecl, LoopDecl,
+    self, Arg, ControllerDecl, Decl, Decls, DistanceSensorDecl, ForceSensorDecl, LawDecl, LoopDecl,
     ModeDecl, Num, RobotParams, ShapeDecl, Stiffness, WorldObjectDecl,
 };
 use crate::control::{AxisDefaults, Contact, ControllerSpec, Law, LoopParams, Mode, AXES};
@@ -111,25 +110,55 @@ impl Interpreter<'_> {
         Ok(self.quantity(e)?.value)
     }
 
-    /// A parameter with a default: given or the table's.
+    /// A declaration's argument in SI units, within its parameter's range:
+    /// the table's rule, which the checker holds a constant to, held to a
+    /// computed value (every computed value is finite: see `eval`).
+    fn checked(&mut self, a: &Arg) -> Exec<f64> {
+        let q = self.quantity(&a.expr)?;
+        let range = a.param.range;
+        if !range.contains(q.value) {
+            return Err(Stop::error(
+                a.expr.span,
+                format!("`{}` must be {}, not {q}", a.param.name, range.describe()),
+            ));
+        }
+        Ok(q.value)
+    }
+
+    /// A declaration's parameter with a default: given (within its range)
+    /// or the table's.
     fn num(&mut self, n: &Num) -> Exec<f64> {
         match n {
-            Num::Given(e) => self.value(e),
+            Num::Given(a) => self.checked(a),
             Num::Default(x) => Ok(*x),
         }
     }
 
-    /// A parameter without a default, if given.
-    fn given(&mut self, e: &Option<Expr>) -> Exec<Option<f64>> {
+    /// A controller's parameter with a default: given or the table's (the
+    /// core validates the controller as a whole).
+    fn loop_num(&mut self, n: &Num) -> Exec<f64> {
+        match n {
+            Num::Given(a) => self.value(&a.expr),
+            Num::Default(x) => Ok(*x),
+        }
+    }
+
+    /// A declaration's parameter without a default, if given.
+    fn given(&mut self, a: &Option<Arg>) -> Exec<Option<f64>> {
+        a.as_ref().map(|a| self.checked(a)).transpose()
+    }
+
+    /// A controller's parameter without a default, if given.
+    fn given_expr(&mut self, e: &Option<Expr>) -> Exec<Option<f64>> {
         e.as_ref().map(|e| self.value(e)).transpose()
     }
 
     /// A vector of three quantities, in SI units.
-    fn vector3(&mut self, e: &Expr) -> Exec<[f64; 3]> {
-        match self.eval(e)? {
+    fn vector3(&mut self, a: &Arg) -> Exec<[f64; 3]> {
+        match self.eval(&a.expr)? {
             Value::Vector(v) if v.len() == 3 => Ok([v[0].value, v[1].value, v[2].value]),
             other => Err(Stop::internal(
-                e.span,
+                a.expr.span,
                 format!("expected a vector of three, found a {}", other.kind()),
             )),
         }
@@ -141,57 +170,28 @@ impl Interpreter<'_> {
         let Some(Decl::Robot(r)) = typed.decls.get(&span) else {
             return Err(unresolved(span));
         };
-        let cycle = self.value(&r.cycle)?;
+        let cycle = self.checked(&r.cycle)?;
         let seed = self.given(&r.seed)?;
         let max_wait = self.num(&r.max_wait)?;
-        if !(max_wait > 0.0 && max_wait <= MAX_DURATION) {
-            return Err(Stop::error(
-                r.span,
-                format!("`max_wait` must be greater than 0 and at most 1 h, not {max_wait} s"),
-            ));
-        }
-        let (config, v_max, a_max, floor) = self.robot_config(&r.model, r.span)?;
-        let following_error = self.given(&r.following_error)?;
-        let joint_following_error = self.given(&r.joint_following_error)?;
-        let positive = |v: Option<f64>| v.is_none_or(|v| v > 0.0 && v.is_finite());
-        if !(positive(following_error) && positive(joint_following_error) && floor.is_finite()) {
-            return Err(Stop::error(
-                r.span,
-                "the following error bounds must be positive and the floor finite",
-            ));
-        }
+        let (config, v_max, a_max, floor) = self.robot_config(&r.model)?;
         self.decls.robot = Some(RobotDecl {
             config,
             cycle,
             v_max,
             a_max,
             max_wait,
-            seed: seed.filter(|s| s.is_finite()).map(|s| s as u64),
+            seed: seed.map(|s| s as u64),
             span,
-            following_error,
-            joint_following_error,
+            following_error: self.given(&r.following_error)?,
+            joint_following_error: self.given(&r.joint_following_error)?,
             floor,
         });
         Ok(())
     }
 
     /// The robot a declaration names, with its speed and acceleration
-    /// limits and its floor; `span` is its call.
-    fn robot_config(
-        &mut self,
-        model: &RobotParams,
-        span: Span,
-    ) -> Exec<(RobotConfig, f64, f64, f64)> {
-        let non_negative = |v: f64, what: &str, unit: &str| {
-            if v >= 0.0 && v.is_finite() {
-                Ok(v)
-            } else {
-                Err(Stop::error(
-                    span,
-                    format!("{what} must be 0 or more, not {v}{unit}"),
-                ))
-            }
-        };
+    /// limits and its floor.
+    fn robot_config(&mut self, model: &RobotParams) -> Exec<(RobotConfig, f64, f64, f64)> {
         match model {
             RobotParams::Decoupled {
                 omega,
@@ -200,8 +200,8 @@ impl Interpreter<'_> {
                 a_max,
             } => Ok((
                 RobotConfig::Decoupled {
-                    omega: self.value(omega)?,
-                    zeta: self.value(zeta)?,
+                    omega: self.checked(omega)?,
+                    zeta: self.checked(zeta)?,
                 },
                 self.num(v_max)?,
                 self.num(a_max)?,
@@ -214,34 +214,14 @@ impl Interpreter<'_> {
                 friction,
                 floor,
             } => {
-                let load = non_negative(self.num(load)?, "the load", " kg")?;
-                if load > MAX_LOAD {
-                    return Err(Stop::error(
-                        span,
-                        format!("the load must be at most {MAX_LOAD} kg, not {load} kg"),
-                    ));
-                }
-                let load_com = match load_com {
-                    Some(e) => Some(self.vector3(e)?),
-                    None => None,
-                };
-                let tip_radius = non_negative(self.num(tip_radius)?, "the tip radius", " m")?;
-                if tip_radius > MAX_TIP_RADIUS {
-                    return Err(Stop::error(
-                        span,
-                        format!(
-                            "the tip radius must be at most {} mm (the tool's length), not {} mm",
-                            MAX_TIP_RADIUS * 1e3,
-                            tip_radius * 1e3
-                        ),
-                    ));
-                }
-                let friction = non_negative(self.num(friction)?, "the friction scale", "")?;
                 let config = RobotConfig::ManutecR2 {
-                    load,
-                    load_com,
-                    tip_radius,
-                    friction,
+                    load: self.num(load)?,
+                    load_com: match load_com {
+                        Some(a) => Some(self.vector3(a)?),
+                        None => None,
+                    },
+                    tip_radius: self.num(tip_radius)?,
+                    friction: self.num(friction)?,
                 };
                 let limits = crate::spec::MANUTEC_R2;
                 Ok((config, limits.v_max, limits.a_max, self.num(floor)?))
@@ -265,29 +245,28 @@ impl Interpreter<'_> {
     /// `force_torque(...)`: the sensor, the tool load on it, its contact
     /// threshold and timeout.
     fn declare_force_torque(&mut self, d: &ForceSensorDecl) -> Exec<SensorDecl> {
-        let bandwidth = self.value(&d.bandwidth)?;
+        let bandwidth = self.checked(&d.bandwidth)?;
         let range = self.num(&d.range)?;
         let mut offsets = [[0.0; 6]; 2];
-        for (k, e) in d.bias.iter().enumerate() {
-            if let Some(e) = e {
+        for (k, a) in d.bias.iter().enumerate() {
+            if let Some(a) = a {
                 // bias, torque bias, drift, torque drift
                 let at = 3 * (k % 2);
-                offsets[k / 2][at..at + 3].copy_from_slice(&self.vector3(e)?);
+                offsets[k / 2][at..at + 3].copy_from_slice(&self.vector3(a)?);
             }
         }
         let com = match &d.tool_com {
-            Some(e) => self.vector3(e)?,
+            Some(a) => self.vector3(a)?,
             None => [0.0; 3],
         };
         self.decls.tool_load = ToolLoad {
             mass: self.num(&d.tool_mass)?,
             com: Vector3::from(com),
         };
-        let threshold = self.num(&d.contact_threshold)?;
         let spec = ForceSensorSpec {
-            period: self.value(&d.period)?,
+            period: self.checked(&d.period)?,
             delay: self.num(&d.delay)?,
-            bandwidth: bandwidth.is_finite().then_some(bandwidth),
+            bandwidth: Some(bandwidth),
             noise: self.num(&d.noise)?,
             range,
             // a tenth of a metre of lever at full force, if not given
@@ -295,36 +274,9 @@ impl Interpreter<'_> {
             bias: offsets[0],
             drift: offsets[1],
         };
-        self.force_sensor_valid(&spec, threshold, d.span)?;
-        self.decls.contact_threshold = Some(threshold);
-        if let Some(timeout) = self.given(&d.timeout)? {
-            if !(timeout > 0.0 && timeout.is_finite()) {
-                return Err(Stop::error(d.span, "the sensor's timeout must be positive"));
-            }
-            self.decls.sensor_timeout = Some(timeout);
-        }
+        self.decls.contact_threshold = Some(self.num(&d.contact_threshold)?);
+        self.decls.sensor_timeout = self.given(&d.timeout)?;
         Ok(SensorDecl::Force(spec))
-    }
-
-    /// The checker's ranges of a force-torque sensor again, for computed
-    /// values: no NaN may reach the sensor or the compensation.
-    fn force_sensor_valid(&self, spec: &ForceSensorSpec, threshold: f64, span: Span) -> Exec<()> {
-        let load = &self.decls.tool_load;
-        let finite = spec.bias.iter().chain(&spec.drift).chain(load.com.iter());
-        if !(finite.into_iter().all(|v| v.is_finite())
-            && load.mass >= 0.0
-            && load.mass.is_finite()
-            && threshold > 0.0
-            && threshold.is_finite()
-            && spec.torque_range > 0.0
-            && spec.torque_range.is_finite())
-        {
-            return Err(Stop::error(
-                span,
-                "the sensor's bias, drift, tool load, contact threshold and torque range must be finite, the mass 0 or more, the threshold and range positive",
-            ));
-        }
-        Ok(())
     }
 
     /// `distance(...)`: the next of the distance sensors.
@@ -336,7 +288,7 @@ impl Interpreter<'_> {
             ));
         }
         let spec = DistanceSensorSpec {
-            period: self.value(&d.period)?,
+            period: self.checked(&d.period)?,
             delay: self.num(&d.delay)?,
             range: self.num(&d.range)?,
             noise: self.num(&d.noise)?,
@@ -372,8 +324,8 @@ impl Interpreter<'_> {
                 law,
             } => Shape::Spring {
                 axis: *axis,
-                at: self.value(at)?,
-                stiffness: self.value(stiffness)?,
+                at: self.checked(at)?,
+                stiffness: self.checked(stiffness)?,
                 law: self.contact_law(law)?,
             },
             ShapeDecl::Plane {
@@ -392,7 +344,7 @@ impl Interpreter<'_> {
                 Shape::Plane {
                     point: Vector3::from(self.vector3(point)?),
                     normal: normal / norm,
-                    stiffness: self.value(stiffness)?,
+                    stiffness: self.checked(stiffness)?,
                     friction: self.num(friction)?,
                     law: self.contact_law(law)?,
                     vibration: Vibration {
@@ -402,7 +354,6 @@ impl Interpreter<'_> {
                 }
             }
         };
-        super::setup::validate_shape(&shape).map_err(|e| Stop::error(o.span, e))?;
         self.decls.world.objects.push(Object {
             name: o.name.clone(),
             shape,
@@ -481,10 +432,10 @@ impl Interpreter<'_> {
         let defaults = self.axis_defaults(axis);
         let (mode, sensor) = self.mode(&c.mode, &defaults)?;
         let mut spec = ControllerSpec::new(mode);
-        spec.a_max = self.given(&c.a_max)?;
-        spec.v_max = self.given(&c.v_max)?;
-        spec.max_correction = self.given(&c.max_correction)?;
-        spec.max_force = self.given(&c.max_force)?;
+        spec.a_max = self.given_expr(&c.a_max)?;
+        spec.v_max = self.given_expr(&c.v_max)?;
+        spec.max_correction = self.given_expr(&c.max_correction)?;
+        spec.max_force = self.given_expr(&c.max_force)?;
         let robot = self.decls.robot.expect("robot declared");
         spec.validate(robot.cycle).map_err(|e| {
             Stop::error(
@@ -523,7 +474,7 @@ impl Interpreter<'_> {
                     Stiffness::Relative(e) => self.value(e)?,
                     Stiffness::Absolute(e) => self.value(e)? / k_s,
                 };
-                let f_des = self.num(bias)?;
+                let f_des = self.loop_num(bias)?;
                 let params = self.loop_params(params, Contact::Stiffness(k_s), sensor, defaults)?;
                 let mode = Mode::Impedance {
                     k_rel,
@@ -568,13 +519,17 @@ impl Interpreter<'_> {
     ) -> Exec<LoopParams> {
         Ok(LoopParams {
             contact,
-            c: self.num(&l.c)?,
+            c: self.loop_num(&l.c)?,
             filter: l.filter,
             feedback: l.feedback,
-            servo_omega: self.given(&l.servo_omega)?.unwrap_or(defaults.servo_omega),
-            servo_zeta: self.given(&l.servo_zeta)?.unwrap_or(defaults.servo_zeta),
-            sensor_delay: self.given(&l.sensor_delay)?.unwrap_or(delay),
-            sensor_bandwidth: self.given(&l.sensor_bandwidth)?.or(bandwidth),
+            servo_omega: self
+                .given_expr(&l.servo_omega)?
+                .unwrap_or(defaults.servo_omega),
+            servo_zeta: self
+                .given_expr(&l.servo_zeta)?
+                .unwrap_or(defaults.servo_zeta),
+            sensor_delay: self.given_expr(&l.sensor_delay)?.unwrap_or(delay),
+            sensor_bandwidth: self.given_expr(&l.sensor_bandwidth)?.or(bandwidth),
             law: match &l.law {
                 LawDecl::Predictive => Law::Predictive,
                 LawDecl::P { kp } => Law::P {

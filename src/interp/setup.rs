@@ -14,7 +14,7 @@ use crate::control::{AxisDefaults, Contact, ControllerSpec, Law, LoopParams, Mod
 use crate::robot::load::ToolLoad;
 use crate::runtime::lockstep::Compensation;
 use crate::runtime::supervise::{Bounds, Supervisor};
-use crate::spec::world::{Shape, World};
+use crate::spec::world::World;
 use crate::spec::{DistanceSensorSpec, ForceSensorSpec, RobotConfig, Setup};
 use crate::syntax::ast::Ident;
 use crate::syntax::span::Span;
@@ -282,34 +282,6 @@ fn vector3(value: &Value, span: Span) -> Exec<[f64; 3]> {
             format!("expected a vector of three, found a {}", other.kind()),
         )),
     }
-}
-
-/// The ranges of a world object's law and vibration that the checker
-/// enforces on constants, again for computed values: a NaN or an infinite
-/// force must never reach the simulation.
-pub(super) fn validate_shape(shape: &Shape) -> Result<(), String> {
-    let law = match shape {
-        Shape::Spring { law, .. } | Shape::Plane { law, .. } => law,
-    };
-    if !(1.0..=4.0).contains(&law.exponent) {
-        return Err(format!(
-            "the exponent must be from 1 to 4, not {}",
-            law.exponent
-        ));
-    }
-    if !(law.reference > 0.0 && law.reference.is_finite()) {
-        return Err(format!(
-            "the reference depth must be positive, not {}",
-            law.reference
-        ));
-    }
-    if let Shape::Plane { vibration, .. } = shape {
-        let valid = |x: f64| x >= 0.0 && x.is_finite();
-        if !valid(vibration.amplitude) || !valid(vibration.frequency) {
-            return Err("the vibration and its frequency must be 0 or more".into());
-        }
-    }
-    Ok(())
 }
 
 fn num(value: &Value, span: Span) -> Exec<f64> {

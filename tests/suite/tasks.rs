@@ -448,3 +448,28 @@ fn a_function_declared_before_a_use_is_its_own() {
     let (_, printed) = run_ok(&text);
     assert_eq!(printed.trim(), "42", "{printed}");
 }
+
+/// A computed declaration argument is held to its parameter's range in
+/// the table, the rule the checker holds a constant to, in the same words;
+/// the run stops before anything moves.
+#[test]
+fn a_computed_declaration_argument_is_held_to_the_tables_range() {
+    let cases = [
+        ("robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms, max_wait: k * 0 s)\n", "`max_wait` must be greater than 0 and at most 1 h (3600 s), not 0 ms"),
+        ("robot = manutec_r2(cycle: 2 ms, load: k * 20 kg)\n", "`load` must be from 0 to 15 kg (the rated load), not 20 kg"),
+        (
+            "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\nworld { spring(axis: z, at: 0 mm, stiffness: k * -1 N/m) }\nmove lin to trans(0 mm, 0 mm, 1 mm)\n",
+            "`stiffness` must be greater than 0, not -1 N/m",
+        ),
+        (
+            "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\nsensor d = distance(period: 2 ms, range: k * -1 mm)\nmove lin to trans(0 mm, 0 mm, 1 mm)\n",
+            "`range` must be greater than 0, not -1 mm",
+        ),
+    ];
+    for (declarations, message) in cases {
+        let text = format!("let k = 1 + time / 1 s\n{declarations}");
+        let (trace, found, _) = crate::common::run_failing(&text);
+        assert!(found.contains(message), "{found}\n{text}");
+        assert!(trace.axes.is_empty(), "nothing moved: {text}");
+    }
+}

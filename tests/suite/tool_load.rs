@@ -271,7 +271,11 @@ fn a_computed_negative_tool_mass_stops_the_run() {
     );
     let r = run(&program);
     let (message, _) = r.error.expect("refused");
-    assert!(message.contains("the mass 0 or more"), "{message}");
+    // the table's rule, in the words the checker gives a constant
+    assert!(
+        message.contains("`tool_mass` must be 0 or more, not -2 kg"),
+        "{message}"
+    );
     assert!(r.trace.axes.is_empty(), "the robot never moved");
 }
 
