@@ -6,7 +6,9 @@
 //! reports every error of a program in one run, sorted by position, and warns
 //! about parameters that have no effect. A [`Checked`] program is guaranteed
 //! to be free of such errors: the interpreter may treat a violation of these
-//! guarantees as an internal error.
+//! guarantees as an internal error. Besides its statements it carries their
+//! declarations, places and names resolved ([`typed`]): what the interpreter
+//! runs them with instead of looking anything up by name.
 //!
 //! [`Session`] keeps the checked context (names, robot, sensors, world,
 //! tasks) so that a REPL can check one input at a time; [`check_source`] and
@@ -61,8 +63,8 @@ impl Default for Options {
 }
 
 /// A program that passed the checker: its statements, with those of the
-/// modules it uses first (each module once, in the order first used), and
-/// the warnings found.
+/// modules it uses first (each module once, in the order first used), their
+/// typed declarations, and the warnings found.
 #[derive(Clone, Debug)]
 pub struct Checked {
     /// All source files: the program's and its modules'.
