@@ -322,14 +322,16 @@ pub enum LawDecl {
 
 /// A place a program assigns to (or, for a controller's parameter, reads),
 /// resolved.
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+#[derive(Clone, Copy, PartialEq, Debug)]
 pub enum Place {
     /// `NAME = V`: a variable.
     Var,
-    /// `S.PARAM = V`: a parameter of a force-torque sensor.
-    Sensor(SensorParam),
-    /// `world.OBJECT.PARAM = V`: a parameter of a world object.
-    World(ShapeParam),
+    /// `S.PARAM = V`: a parameter of a force-torque sensor, with its
+    /// parameter of the table (whose range the value is held to).
+    Sensor(SensorParam, &'static Param),
+    /// `world.OBJECT.PARAM = V`: a parameter of a world object, with its
+    /// parameter of the table.
+    World(ShapeParam, &'static Param),
     /// `T.AXIS.PARAM`: a parameter of an axis's controller.
     Axis {
         /// The axis (index into `AXES`).
@@ -458,28 +460,43 @@ impl CtrlParam {
 pub fn place(target: &[crate::syntax::ast::Ident]) -> Option<Place> {
     Some(match target {
         [_] => Place::Var,
-        [_, param] => Place::Sensor(match param.name.as_str() {
-            "tool_mass" => SensorParam::ToolMass,
-            "tool_com" => SensorParam::ToolCom,
-            "contact_threshold" => SensorParam::ContactThreshold,
-            _ => return None,
-        }),
-        [world, _, param] if world.name == "world" => Place::World(match param.name.as_str() {
-            "at" => ShapeParam::At,
-            "stiffness" => ShapeParam::Stiffness,
-            "friction" => ShapeParam::Friction,
-            "exponent" => ShapeParam::Exponent,
-            "reference_depth" => ShapeParam::ReferenceDepth,
-            "vibration" => ShapeParam::Vibration,
-            "frequency" => ShapeParam::Frequency,
-            "point" => ShapeParam::Point,
-            "normal" => ShapeParam::Normal,
-            _ => return None,
-        }),
+        [_, param] => {
+            let sensor = builtins::find(builtins::sensors(), "force_torque")?;
+            let which = match param.name.as_str() {
+                "tool_mass" => SensorParam::ToolMass,
+                "tool_com" => SensorParam::ToolCom,
+                "contact_threshold" => SensorParam::ContactThreshold,
+                _ => return None,
+            };
+            Place::Sensor(which, sensor.param(&param.name)?)
+        }
+        [world, _, param] if world.name == "world" => {
+            // the parameters of a name mean the same for every object
+            let rule = builtins::world_objects()
+                .iter()
+                .find_map(|o| o.param(&param.name))?;
+            Place::World(world_param(&param.name)?, rule)
+        }
         [_, axis, param] => Place::Axis {
             axis: builtins::axis_index(&axis.name)?,
             param: CtrlParam::from_name(&param.name)?,
         },
+        _ => return None,
+    })
+}
+
+/// A world object's parameter by its name.
+fn world_param(name: &str) -> Option<ShapeParam> {
+    Some(match name {
+        "at" => ShapeParam::At,
+        "stiffness" => ShapeParam::Stiffness,
+        "friction" => ShapeParam::Friction,
+        "exponent" => ShapeParam::Exponent,
+        "reference_depth" => ShapeParam::ReferenceDepth,
+        "vibration" => ShapeParam::Vibration,
+        "frequency" => ShapeParam::Frequency,
+        "point" => ShapeParam::Point,
+        "normal" => ShapeParam::Normal,
         _ => return None,
     })
 }

@@ -11,6 +11,7 @@ use nalgebra::Vector3;
 use super::setup::{RobotDecl, SensorDecl, TaskDecl};
 use super::value::Value;
 use super::{Exec, Interpreter, Stop};
+use crate::check::builtins::Param;
 use crate::check::typed::Slot;
 use crate::check::typed::{
     self, Arg, ControllerDecl, Decl, Decls, DistanceSensorDecl, ForceSensorDecl, LawDecl, LoopDecl,
@@ -22,6 +23,7 @@ use crate::spec::world::{ContactLaw, Object, Shape, Vibration};
 use crate::spec::{DistanceSensorSpec, ForceSensorSpec, RobotConfig, MAX_DISTANCE_SENSORS};
 use crate::syntax::ast::{Expr, Ident};
 use crate::syntax::span::Span;
+use crate::units::Quantity;
 
 /// Where each task, sensor and function the checker numbered (its
 /// [`Slot`]) is among those declared while running: the same, unless a
@@ -59,6 +61,20 @@ impl Slots {
         };
         table.get(s).copied().flatten()
     }
+}
+
+/// `q` in SI units if it is within the range of `param` of the table (the
+/// rule the checker holds a constant to), else the error at `span` in the
+/// checker's words.
+pub(super) fn within(param: &Param, q: Quantity, span: Span) -> Exec<f64> {
+    let range = param.range;
+    if !range.contains(q.value) {
+        return Err(Stop::error(
+            span,
+            format!("`{}` must be {}, not {q}", param.name, range.describe()),
+        ));
+    }
+    Ok(q.value)
 }
 
 /// A declaration the checker did not resolve: a bug of the checker.
@@ -115,14 +131,7 @@ impl Interpreter<'_> {
     /// computed value (every computed value is finite: see `eval`).
     fn checked(&mut self, a: &Arg) -> Exec<f64> {
         let q = self.quantity(&a.expr)?;
-        let range = a.param.range;
-        if !range.contains(q.value) {
-            return Err(Stop::error(
-                a.expr.span,
-                format!("`{}` must be {}, not {q}", a.param.name, range.describe()),
-            ));
-        }
-        Ok(q.value)
+        within(a.param, q, a.expr.span)
     }
 
     /// A declaration's parameter with a default: given (within its range)

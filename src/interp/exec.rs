@@ -2,9 +2,11 @@
 //! switch-overs, parameter and world assignments. Motion and waiting are in
 //! `motion`.
 
+use super::declare::within;
 use super::setup::set_param;
 use super::value::{Anchor, Frame, Value};
 use super::{Exec, FnDef, Interpreter, Jump, Stop};
+use crate::check::builtins::Param;
 use crate::check::typed::{CtrlParam, Place, ShapeParam};
 use crate::control::{ControllerSpec, AXES};
 use crate::diag::code;
@@ -507,9 +509,11 @@ impl Interpreter<'_> {
                     format!("assignment to undeclared `{}`", name.name),
                 ))
             }
-            (Place::Sensor(p), [sensor, param]) => self.assign_sensor([sensor, param], p, &v, span),
-            (Place::World(p), [_, object, param]) => {
-                self.assign_world([object, param], p, &v, span)
+            (Place::Sensor(p, rule), [sensor, param]) => {
+                self.assign_sensor([sensor, param], (p, rule), &v, span)
+            }
+            (Place::World(p, rule), [_, object, param]) => {
+                self.assign_world([object, param], (p, rule), &v, span)
             }
             (Place::Axis { axis, param }, [task, ..]) => {
                 self.assign_controller(task, (axis, param), target, &v, (value.span, span))
@@ -552,7 +556,7 @@ impl Interpreter<'_> {
     fn assign_world(
         &mut self,
         [object, param]: [&Ident; 2],
-        which: ShapeParam,
+        which: (ShapeParam, &Param),
         v: &Value,
         span: Span,
     ) -> Exec<()> {
@@ -577,23 +581,22 @@ fn unresolved(span: Span) -> Stop {
 }
 
 /// `world.OBJECT.PARAM = V`: one parameter of a world object's shape
-/// (`param` as written), in the ranges the checker enforces on constants.
+/// (`param` as written), within its range of the table (`rule`).
 fn set_shape_param(
     shape: &mut Shape,
-    which: ShapeParam,
+    (which, rule): (ShapeParam, &Param),
     param: &Ident,
     v: &Value,
     span: Span,
 ) -> Exec<()> {
-    let bad = |what: &str| Stop::error(span, format!("{what}, not {v}"));
-    let num = |v: &Value| match v {
-        Value::Num(q) => Ok(q.value),
+    let num = || match v {
+        Value::Num(q) => within(rule, *q, span),
         _ => Err(Stop::internal(
             span,
             format!("`{}` takes a quantity", param.name),
         )),
     };
-    let vector = |v: &Value| match v {
+    let vector = || match v {
         Value::Vector(p) if p.len() == 3 => {
             Ok(nalgebra::Vector3::new(p[0].value, p[1].value, p[2].value))
         }
@@ -603,43 +606,22 @@ fn set_shape_param(
         )),
     };
     match (shape, which) {
-        (Shape::Spring { at, .. }, ShapeParam::At) => *at = num(v)?,
+        (Shape::Spring { at, .. }, ShapeParam::At) => *at = num()?,
         (
             Shape::Spring { stiffness, .. } | Shape::Plane { stiffness, .. },
             ShapeParam::Stiffness,
-        ) => match num(v)? {
-            x if x > 0.0 => *stiffness = x,
-            _ => return Err(bad("stiffness must be positive")),
-        },
-        (Shape::Plane { friction, .. }, ShapeParam::Friction) => match num(v)? {
-            x if x >= 0.0 && x.is_finite() => *friction = x,
-            _ => return Err(bad("the friction coefficient must be 0 or more")),
-        },
-        (shape, ShapeParam::Exponent) => match num(v)? {
-            x if (1.0..=4.0).contains(&x) => shape.law_mut().exponent = x,
-            _ => return Err(bad("the exponent must be from 1 to 4")),
-        },
-        (shape, ShapeParam::ReferenceDepth) => match num(v)? {
-            x if x > 0.0 && x.is_finite() => shape.law_mut().reference = x,
-            _ => return Err(bad("the reference depth must be positive")),
-        },
-        (Shape::Plane { vibration, .. }, ShapeParam::Vibration | ShapeParam::Frequency) => {
-            let x = num(v)?;
-            if !(x >= 0.0 && x.is_finite()) {
-                return Err(bad(&format!("`{}` must be 0 or more", param.name)));
-            }
-            if which == ShapeParam::Vibration {
-                vibration.amplitude = x
-            } else {
-                vibration.frequency = x
-            }
-        }
-        (Shape::Plane { point, .. }, ShapeParam::Point) => *point = vector(v)?,
+        ) => *stiffness = num()?,
+        (Shape::Plane { friction, .. }, ShapeParam::Friction) => *friction = num()?,
+        (shape, ShapeParam::Exponent) => shape.law_mut().exponent = num()?,
+        (shape, ShapeParam::ReferenceDepth) => shape.law_mut().reference = num()?,
+        (Shape::Plane { vibration, .. }, ShapeParam::Vibration) => vibration.amplitude = num()?,
+        (Shape::Plane { vibration, .. }, ShapeParam::Frequency) => vibration.frequency = num()?,
+        (Shape::Plane { point, .. }, ShapeParam::Point) => *point = vector()?,
         (Shape::Plane { normal, .. }, ShapeParam::Normal) => {
-            let n = vector(v)?;
+            let n = vector()?;
             let norm = n.norm();
-            if !(norm > 0.0 && norm.is_finite()) {
-                return Err(bad("the plane's normal must not be zero"));
+            if !(norm > 0.0) {
+                return Err(Stop::error(span, "the plane's normal must not be zero"));
             }
             *normal = n / norm
         }

@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 
 use super::value::{Frame, Value};
 use super::{Exec, Interpreter, Stop};
-use crate::check::builtins::{ARM_ROT_A_MAX, ARM_ROT_V_MAX};
+use crate::check::builtins::{Param, ARM_ROT_A_MAX, ARM_ROT_V_MAX};
 use crate::check::typed::{CtrlParam, SensorParam};
 use crate::control::task::is_rotational;
 use crate::control::{AxisDefaults, Contact, ControllerSpec, Law, LoopParams, Mode, TaskCore};
@@ -118,7 +118,7 @@ impl Interpreter<'_> {
     pub(super) fn assign_sensor(
         &mut self,
         [sensor, param]: [&Ident; 2],
-        which: SensorParam,
+        (which, rule): (SensorParam, &Param),
         v: &Value,
         span: Span,
     ) -> Exec<()> {
@@ -131,34 +131,18 @@ impl Interpreter<'_> {
                 format!("`{}` is no force-torque sensor", sensor.name),
             ));
         }
-        let bad = |what: &str| {
-            Stop::error(
+        let num = || match v {
+            Value::Num(q) => super::declare::within(rule, *q, span),
+            _ => Err(Stop::internal(
                 span,
-                format!("`{}.{}` {what}, not {v}", sensor.name, param.name),
-            )
+                format!("`{}` takes a quantity", param.name),
+            )),
         };
         match which {
-            SensorParam::ToolMass => {
-                let mass = num(v, span)?;
-                if !(mass >= 0.0 && mass.is_finite()) {
-                    return Err(bad("must be 0 kg or more"));
-                }
-                self.decls.tool_load.mass = mass;
-            }
-            SensorParam::ToolCom => {
-                let com = vector3(v, span)?;
-                if !com.iter().all(|c| c.is_finite()) {
-                    return Err(bad("must be finite"));
-                }
-                self.decls.tool_load.com = Vector3::from(com);
-            }
-            SensorParam::ContactThreshold => {
-                let threshold = num(v, span)?;
-                if !(threshold > 0.0 && threshold.is_finite()) {
-                    return Err(bad("must be positive"));
-                }
-                self.decls.contact_threshold = Some(threshold);
-            }
+            SensorParam::ToolMass => self.decls.tool_load.mass = num()?,
+            // every component is finite (see `eval`)
+            SensorParam::ToolCom => self.decls.tool_load.com = Vector3::from(vector3(v, span)?),
+            SensorParam::ContactThreshold => self.decls.contact_threshold = Some(num()?),
         }
         if let Some(m) = &mut self.machine {
             m.compensation.load = self.decls.tool_load;

@@ -163,19 +163,19 @@ fn computed_law_parameters_out_of_range_stop_the_run() {
     let cases = [
         (
             "world.table.exponent = 0.5 + time / 1 s",
-            "exponent must be from 1 to 4",
+            "`exponent` must be from 1 (linear) to 4, not 0.5",
         ),
         (
             "world.table.reference_depth = time * 0 mm/s",
-            "reference depth must be positive",
+            "`reference_depth` must be greater than 0, not 0 mm",
         ),
         (
             "world.table.vibration = -1 N - time * 1 N/s",
-            "must be 0 or more",
+            "`vibration` must be 0 or more, not -1 N",
         ),
         (
             "world.table.friction = -0.5 - time / 1 s",
-            "friction coefficient must be 0 or more",
+            "`friction` must be 0 or more, not -0.5",
         ),
     ];
     for (line, message) in cases {
