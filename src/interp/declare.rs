@@ -164,13 +164,8 @@ impl Interpreter<'_> {
 
     /// A vector of three quantities, in SI units.
     fn vector3(&mut self, a: &Arg) -> Exec<[f64; 3]> {
-        match self.eval(&a.expr)? {
-            Value::Vector(v) if v.len() == 3 => Ok([v[0].value, v[1].value, v[2].value]),
-            other => Err(Stop::internal(
-                a.expr.span,
-                format!("expected a vector of three, found a {}", other.kind()),
-            )),
-        }
+        let v = self.eval(&a.expr)?;
+        super::setup::vector3(&v, a.expr.span)
     }
 
     /// `robot = decoupled(...)` or `robot = manutec_r2(...)`.

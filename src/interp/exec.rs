@@ -589,22 +589,8 @@ fn set_shape_param(
     v: &Value,
     span: Span,
 ) -> Exec<()> {
-    let num = || match v {
-        Value::Num(q) => within(rule, *q, span),
-        _ => Err(Stop::internal(
-            span,
-            format!("`{}` takes a quantity", param.name),
-        )),
-    };
-    let vector = || match v {
-        Value::Vector(p) if p.len() == 3 => {
-            Ok(nalgebra::Vector3::new(p[0].value, p[1].value, p[2].value))
-        }
-        _ => Err(Stop::internal(
-            span,
-            format!("`{}` takes a vector of three", param.name),
-        )),
-    };
+    let num = || within(rule, super::setup::quantity(v, span)?, span);
+    let vector = || super::setup::vector3(v, span).map(nalgebra::Vector3::from);
     match (shape, which) {
         (Shape::Spring { at, .. }, ShapeParam::At) => *at = num()?,
         (

@@ -131,13 +131,7 @@ impl Interpreter<'_> {
                 format!("`{}` is no force-torque sensor", sensor.name),
             ));
         }
-        let num = || match v {
-            Value::Num(q) => super::declare::within(rule, *q, span),
-            _ => Err(Stop::internal(
-                span,
-                format!("`{}` takes a quantity", param.name),
-            )),
-        };
+        let num = || super::declare::within(rule, quantity(v, span)?, span);
         match which {
             SensorParam::ToolMass => self.decls.tool_load.mass = num()?,
             // every component is finite (see `eval`)
@@ -258,7 +252,7 @@ impl Interpreter<'_> {
 }
 
 /// A vector of three quantities, in SI units.
-fn vector3(value: &Value, span: Span) -> Exec<[f64; 3]> {
+pub(super) fn vector3(value: &Value, span: Span) -> Exec<[f64; 3]> {
     match value {
         Value::Vector(v) if v.len() == 3 => Ok([v[0].value, v[1].value, v[2].value]),
         other => Err(Stop::internal(
@@ -268,14 +262,19 @@ fn vector3(value: &Value, span: Span) -> Exec<[f64; 3]> {
     }
 }
 
-fn num(value: &Value, span: Span) -> Exec<f64> {
+/// A quantity assigned (the checker knows its kind).
+pub(super) fn quantity(value: &Value, span: Span) -> Exec<crate::units::Quantity> {
     match value {
-        Value::Num(q) => Ok(q.value),
+        Value::Num(q) => Ok(*q),
         other => Err(Stop::internal(
             span,
             format!("expected a quantity, found a {}", other.kind()),
         )),
     }
+}
+
+fn num(value: &Value, span: Span) -> Exec<f64> {
+    Ok(quantity(value, span)?.value)
 }
 
 /// Sets one parameter of a controller spec.
