@@ -1119,9 +1119,37 @@ pub fn controller(name: &str) -> Option<&'static Signature> {
     find(controllers(), name)
 }
 
+/// The signature of a kind of controller: the table lists every kind, in
+/// the order of [`crate::control::ModeKind`].
+pub fn controller_of(kind: crate::control::ModeKind) -> &'static Signature {
+    use crate::control::ModeKind as K;
+    let at = match kind {
+        K::Position => 0,
+        K::Velocity => 1,
+        K::Force => 2,
+        K::Impedance => 3,
+        K::Distance => 4,
+    };
+    &controllers()[at]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn each_kind_of_controller_has_its_signature() {
+        use crate::control::ModeKind as K;
+        for kind in [
+            K::Position,
+            K::Velocity,
+            K::Force,
+            K::Impedance,
+            K::Distance,
+        ] {
+            assert_eq!(controller_of(kind).name, kind.name());
+        }
+    }
 
     #[test]
     fn kp_of_force_control_is_length_per_force_time() {

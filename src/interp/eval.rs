@@ -250,8 +250,7 @@ impl Interpreter<'_> {
         } else {
             self.decls.tasks[t].specs[i]
         };
-        let sig = crate::check::builtins::controller(spec.mode.kind().name())
-            .ok_or_else(|| Stop::internal(span, "unknown controller"))?;
+        let sig = crate::check::builtins::controller_of(spec.mode.kind());
         let name = match which {
             CtrlParam::SetPoint => sig.set_point.unwrap_or("setpoint"),
             other => other.name(),
