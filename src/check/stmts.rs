@@ -634,13 +634,13 @@ impl Ctx {
     /// The typed declaration of a task: each axis's controller, as
     /// [`Ctx::controller`] resolved it.
     fn record_task(&mut self, name: &Ident, frame: &Expr, axes: &[AxisDecl], span: Span) {
-        let mut typed: [Option<super::typed::ControllerDecl>; 6] = Default::default();
+        let mut typed = Vec::with_capacity(axes.len());
         for a in axes {
             let Some(i) = builtins::axis_index(&a.axis.name) else {
                 return self.unresolved(a.axis.span);
             };
             match self.typed.controllers.get(&a.controller.span) {
-                Some(c) => typed[i] = Some(c.clone()),
+                Some(c) => typed.push((i, c.clone())),
                 None => return self.unresolved(a.controller.span),
             }
         }

@@ -202,8 +202,10 @@ pub struct TaskDecl {
     pub name: String,
     /// The frame expression.
     pub frame: Expr,
-    /// Each declared axis's controller; position for the others.
-    pub axes: [Option<ControllerDecl>; 6],
+    /// Each declared axis (index into `AXES`) with its controller, in the
+    /// order written (the order they are evaluated in); the others are
+    /// under position control.
+    pub axes: Vec<(usize, ControllerDecl)>,
 }
 
 /// A controller of one axis.
@@ -826,7 +828,8 @@ task press in base {
         let Some(Decl::Task(t)) = decls.last() else {
             panic!("the task last");
         };
-        let z = t.axes[2].as_ref().expect("z declared");
+        let axis = |i: usize| t.axes.iter().find(|(a, _)| *a == i).map(|(_, c)| c);
+        let z = axis(2).expect("z declared");
         let ModeDecl::Force { params, .. } = &z.mode else {
             panic!("force on z");
         };
@@ -837,9 +840,10 @@ task press in base {
         );
         assert!(matches!(params.law, LawDecl::Pd { .. }));
         assert!(params.sensor_delay.is_none() && params.servo_omega.is_none());
-        let x = t.axes[0].as_ref().expect("x declared");
+        let x = axis(0).expect("x declared");
         assert!(matches!(x.mode, ModeDecl::Distance { .. }));
-        assert!(t.axes[1].is_none() && t.axes[3..].iter().all(Option::is_none));
+        let written: Vec<usize> = t.axes.iter().map(|(a, _)| *a).collect();
+        assert_eq!(written, [2, 0], "in the order written");
     }
 
     #[test]

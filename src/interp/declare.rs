@@ -395,8 +395,7 @@ impl Interpreter<'_> {
         let mut specs = [ControllerSpec::new(Mode::Position); 6];
         let mut distance_sensor = [None; 6];
         let mut controller_spans = [None; 6];
-        for (i, c) in task.axes.iter().enumerate() {
-            let Some(c) = c else { continue };
+        for &(i, ref c) in &task.axes {
             let (spec, sensor) = self.controller_spec(c, i)?;
             specs[i] = spec;
             distance_sensor[i] = sensor;
