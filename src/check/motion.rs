@@ -17,10 +17,10 @@ impl Ctx {
     /// `move ptp|lin to TARGET [speed S] [accel A] [until C]`.
     pub(super) fn motion(
         &mut self,
+        span: Span,
         kind: MoveKind,
         target: &Expr,
-        speed: Option<&Expr>,
-        accel: Option<&Expr>,
+        [speed, accel]: [Option<&Expr>; 2],
         until: Option<&Expr>,
     ) {
         if kind == MoveKind::Ptp {
@@ -31,11 +31,21 @@ impl Ctx {
             (speed, "speed", Dim::VELOCITY, Dim::ANGULAR_VELOCITY),
             (accel, "accel", Dim::ACCELERATION, Dim::ANGULAR_ACCELERATION),
         ];
-        for (e, what, lin, joint) in limits {
+        let mut units = [None; 2];
+        for (k, (e, what, lin, joint)) in limits.into_iter().enumerate() {
             if let Some(e) = e {
-                self.move_limit(kind, e, what, lin, joint);
+                units[k] = Some(self.move_limit(kind, e, what, lin, joint));
             }
         }
+        let decl = super::typed::MoveDecl {
+            speed: units[0],
+            accel: units[1],
+        };
+        let merged = match self.typed.moves.get(&span) {
+            Some(before) => before.merge(decl),
+            None => decl,
+        };
+        self.typed.moves.insert(span, merged);
         if let Some(c) = until {
             let v = self.expr(c);
             self.want_bool(&v, c.span, "the condition of `until`");
@@ -75,14 +85,22 @@ impl Ctx {
     /// One `speed` or `accel` clause `e` (`what`): of dimension `lin` for
     /// `move lin`; for `move ptp` of dimension `joint` or a plain fraction
     /// of the joints' maximum.
-    fn move_limit(&mut self, kind: MoveKind, e: &Expr, what: &str, lin: Dim, joint: Dim) {
+    fn move_limit(
+        &mut self,
+        kind: MoveKind,
+        e: &Expr,
+        what: &str,
+        lin: Dim,
+        joint: Dim,
+    ) -> super::typed::LimitUnit {
         let v = self.expr(e);
+        let unit = super::typed::LimitUnit::of(&v.ty);
         let Ty::Quantity(d) = v.ty else {
             if !v.ty.is_unknown() {
                 self.error(code::KIND, e.span, format!("`{what}` takes a quantity"))
                     .label = format!("this is {}", v.ty);
             }
-            return;
+            return unit;
         };
         match kind {
             MoveKind::Lin if d != lin => {
@@ -117,6 +135,7 @@ impl Ctx {
                 }
             }
         }
+        unit
     }
 
     /// A `move ptp` `speed` or `accel` `v` of the joints' dimension `d`:

@@ -139,10 +139,10 @@ impl Ctx {
             } => {
                 if self.robot_action(s, "a motion") {
                     self.motion(
+                        s.span,
                         *kind,
                         target,
-                        speed.as_ref(),
-                        accel.as_ref(),
+                        [speed.as_ref(), accel.as_ref()],
                         until.as_ref(),
                     );
                 }

@@ -503,6 +503,62 @@ fn world_param(name: &str) -> Option<ShapeParam> {
     })
 }
 
+/// How a move's `speed` or `accel` is given, as the checker found its unit.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum LimitUnit {
+    /// A plain number: a fraction of the maxima.
+    Fraction,
+    /// A speed or an acceleration.
+    Absolute,
+    /// Either, as the value's unit says when it runs (a function's
+    /// parameter, called with both or checked without a kind).
+    ByValue,
+}
+
+impl LimitUnit {
+    /// The unit of a limit of kind `ty`.
+    pub fn of(ty: &super::Ty) -> LimitUnit {
+        match ty {
+            super::Ty::Quantity(d) if d.is_none() => LimitUnit::Fraction,
+            super::Ty::Quantity(_) => LimitUnit::Absolute,
+            _ => LimitUnit::ByValue,
+        }
+    }
+
+    /// One unit for a statement checked more than once (in a function).
+    fn merge(self, other: LimitUnit) -> LimitUnit {
+        if self == other {
+            self
+        } else {
+            LimitUnit::ByValue
+        }
+    }
+}
+
+/// A move's `speed` and `accel`, typed (its target and `until` are the
+/// statement's expressions).
+#[derive(Clone, Copy, PartialEq, Eq, Debug, Default)]
+pub struct MoveDecl {
+    /// The unit of `speed`, if given.
+    pub speed: Option<LimitUnit>,
+    /// The unit of `accel`, if given.
+    pub accel: Option<LimitUnit>,
+}
+
+impl MoveDecl {
+    /// The move as checked once more (a function's body, for other kinds).
+    pub fn merge(self, other: MoveDecl) -> MoveDecl {
+        let one = |a: Option<LimitUnit>, b: Option<LimitUnit>| match (a, b) {
+            (Some(a), Some(b)) => Some(a.merge(b)),
+            (a, b) => a.or(b),
+        };
+        MoveDecl {
+            speed: one(self.speed, other.speed),
+            accel: one(self.accel, other.accel),
+        }
+    }
+}
+
 /// What a name stands for when it is a declaration's: the task, sensor or
 /// function the checker numbered so (index into the checker's tables, in
 /// the order of their declarations as checked).
@@ -541,6 +597,8 @@ pub struct Decls {
     pub places: BTreeMap<Span, Place>,
     /// The axis of every `switch`, by its statement's span.
     pub switches: BTreeMap<Span, usize>,
+    /// Every move, by its statement's span.
+    pub moves: BTreeMap<Span, MoveDecl>,
     /// Every name that stands for a declared task, sensor or function, and
     /// the name of each such declaration, by the name's span.
     pub names: BTreeMap<Span, Slot>,
@@ -553,6 +611,15 @@ impl Decls {
         self.controllers.extend(more.controllers);
         self.places.extend(more.places);
         self.switches.extend(more.switches);
+        // a function's move checked again in a later input, for other
+        // kinds: its units as all its checks found them
+        for (span, m) in more.moves {
+            let merged = match self.moves.get(&span) {
+                Some(before) => before.merge(m),
+                None => m,
+            };
+            self.moves.insert(span, merged);
+        }
         self.names.extend(more.names);
     }
 }
@@ -874,5 +941,39 @@ task press in base {
             })
             .collect();
         assert_eq!(indices, [0, 1]);
+    }
+
+    #[test]
+    fn a_moves_units_are_the_checkers_or_by_value_where_a_function_takes_both() {
+        const ARM: &str = "robot = manutec_r2(cycle: 2 ms)\nlet home = joints(0 deg, 0 deg, 0 deg, 0 deg, 0 deg, 0 deg)\n";
+        let units = |text: &str| -> Vec<MoveDecl> {
+            let program = format!("{ARM}{text}");
+            let checked = check_source("<t>", &program, &Options::default()).expect("checks");
+            checked.decls.moves.into_values().collect()
+        };
+        let fixed = units("move ptp to home speed 0.5 accel 1 rad/s^2\n");
+        assert_eq!(
+            fixed,
+            [MoveDecl {
+                speed: Some(LimitUnit::Fraction),
+                accel: Some(LimitUnit::Absolute)
+            }]
+        );
+        let both = units("fn go(s) { move ptp to home speed s }\ngo(0.5)\ngo(1 rad/s)\n");
+        assert_eq!(both[0].speed, Some(LimitUnit::ByValue));
+        assert_eq!(both[0].accel, None);
+        // across a session's inputs: a later call's check does not narrow it
+        let mut session = Session::new(Options::default());
+        session
+            .check_more(
+                "<1>",
+                &format!("{ARM}fn go(s) {{ move ptp to home speed s }}"),
+            )
+            .expect("declared");
+        let mut decls = session.take_decls();
+        session.check_more("<2>", "go(0.5)").expect("called");
+        decls.extend(session.take_decls());
+        let unit = decls.moves.values().next().and_then(|m| m.speed);
+        assert_eq!(unit, Some(LimitUnit::ByValue));
     }
 }

@@ -9,6 +9,7 @@ use super::planner::{Motion, Path, Profile, DEFAULT_ACCEL, DEFAULT_SPEED, ROT_AC
 use super::setup::{JOINT_ACCEL, JOINT_SPEED};
 use super::value::{Anchor, Frame, Value};
 use super::{Exec, Interpreter, Stop};
+use crate::check::typed::LimitUnit;
 use crate::control::{Fault, ModeKind, AXES};
 use crate::diag::{Diag, Kind};
 use crate::robot::{pose_of, six_of};
@@ -367,7 +368,9 @@ impl Interpreter<'_> {
         }
         let path = self.move_path(target_value, kind, &start, target.span)?;
         let path = self.hold_task_axes(path, kind, span)?;
-        let Some(profile) = move_profile(&path, speed, accel, robot.v_max, robot.a_max) else {
+        let units = self.typed.moves.get(&span).copied().unwrap_or_default();
+        let limits = [Limit::of(speed, units.speed), Limit::of(accel, units.accel)];
+        let Some(profile) = move_profile(&path, limits, robot.v_max, robot.a_max) else {
             // nothing to move
             return Ok(());
         };
@@ -680,18 +683,13 @@ struct MoveStart {
 
 /// The profile of a move along `path`; `None` when there is nothing to
 /// move.
-fn move_profile(
-    path: &Path,
-    speed: Option<Quantity>,
-    accel: Option<Quantity>,
-    v_max: f64,
-    a_max: f64,
-) -> Option<Profile> {
+fn move_profile(path: &Path, limits: [Limit; 2], v_max: f64, a_max: f64) -> Option<Profile> {
+    let maxima = (v_max, a_max);
     match path {
-        Path::Joints { from, to } => joint_profile(from, to, speed, accel),
-        Path::Coordinates { from, to } => cartesian_profile(from, to, speed, accel, v_max, a_max),
+        Path::Joints { from, to } => joint_profile(from, to, limits),
+        Path::Coordinates { from, to } => cartesian_profile(from, to, limits, maxima),
         Path::Cartesian { from, to } => {
-            cartesian_profile(&six_of(from), &six_of(to), speed, accel, v_max, a_max)
+            cartesian_profile(&six_of(from), &six_of(to), limits, maxima)
         }
     }
 }
@@ -700,13 +698,7 @@ fn move_profile(
 /// reference speed and acceleration (or the fraction of them a plain
 /// number gives), the slowest joint setting the pace. `None` when no joint
 /// moves.
-fn joint_profile(
-    from: &[f64; 6],
-    to: &[f64; 6],
-    speed: Option<Quantity>,
-    accel: Option<Quantity>,
-) -> Option<Profile> {
-    let (speed, accel) = (JointLimit::of(speed), JointLimit::of(accel));
+fn joint_profile(from: &[f64; 6], to: &[f64; 6], [speed, accel]: [Limit; 2]) -> Option<Profile> {
     let mut vn = f64::INFINITY;
     let mut an = f64::INFINITY;
     for i in 0..6 {
@@ -724,34 +716,52 @@ fn joint_profile(
     Some(Profile::new(vn, an))
 }
 
-/// What a `move ptp` asks of each joint's speed or acceleration.
+/// What a move asks of a speed or an acceleration.
 #[derive(Clone, Copy)]
-enum JointLimit {
-    /// Nothing: the joint's reference limit.
-    Reference,
-    /// A plain number: this fraction of the reference limit.
+enum Limit {
+    /// Nothing: a joint's reference limit, a Cartesian move's default.
+    Default,
+    /// A plain number: this fraction of the limit.
     Fraction(f64),
-    /// A quantity (rad/s, rad/s²): at most this, and at most the reference.
+    /// A quantity: this, and at most the limit.
     At(f64),
 }
 
-impl JointLimit {
-    fn of(q: Option<Quantity>) -> JointLimit {
+impl Limit {
+    /// The limit `q` asks for, of the unit the checker found (or, where it
+    /// found either, as `q`'s unit says).
+    fn of(q: Option<Quantity>, unit: Option<LimitUnit>) -> Limit {
+        let fraction = match (q, unit) {
+            (None, _) => return Limit::Default,
+            (Some(_), Some(LimitUnit::Fraction)) => true,
+            (Some(_), Some(LimitUnit::Absolute)) => false,
+            (Some(q), Some(LimitUnit::ByValue) | None) => q.dim.is_none(),
+        };
         match q {
-            None => JointLimit::Reference,
-            Some(q) if q.dim.is_none() => JointLimit::Fraction(q.value),
-            Some(q) => JointLimit::At(q.value),
+            Some(q) if fraction => Limit::Fraction(q.value),
+            Some(q) => Limit::At(q.value),
+            None => Limit::Default,
         }
     }
 
-    /// The limit of a joint whose reference limit is `reference`.
+    /// A joint's limit, whose reference limit is `reference`.
     fn at(self, reference: f64) -> f64 {
         match self {
             // 1 * reference, exactly
-            JointLimit::Reference => reference,
-            JointLimit::Fraction(f) => f * reference,
-            JointLimit::At(x) => x.min(reference),
+            Limit::Default => reference,
+            Limit::Fraction(f) => f * reference,
+            Limit::At(x) => x.min(reference),
         }
+    }
+
+    /// A Cartesian move's limit: `default` if none is asked, at most `max`.
+    fn pick(self, default: f64, max: f64) -> f64 {
+        match self {
+            Limit::Default => default,
+            Limit::Fraction(f) => f * max,
+            Limit::At(x) => x,
+        }
+        .min(max)
     }
 }
 
@@ -761,23 +771,11 @@ impl JointLimit {
 fn cartesian_profile(
     from: &[f64; 6],
     to: &[f64; 6],
-    speed: Option<Quantity>,
-    accel: Option<Quantity>,
-    v_max: f64,
-    a_max: f64,
+    [speed, accel]: [Limit; 2],
+    (v_max, a_max): (f64, f64),
 ) -> Option<Profile> {
-    let pick = |q: Option<Quantity>, default: f64, limit: f64| {
-        q.map_or(default, |q| {
-            if q.dim.is_none() {
-                q.value * limit
-            } else {
-                q.value
-            }
-        })
-        .min(limit)
-    };
-    let v = pick(speed, DEFAULT_SPEED, v_max);
-    let a = pick(accel, DEFAULT_ACCEL, a_max);
+    let v = speed.pick(DEFAULT_SPEED, v_max);
+    let a = accel.pick(DEFAULT_ACCEL, a_max);
     let lt =
         ((to[0] - from[0]).powi(2) + (to[1] - from[1]).powi(2) + (to[2] - from[2]).powi(2)).sqrt();
     let rotation = pose_of(from).rotation.inverse() * pose_of(to).rotation;
