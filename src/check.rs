@@ -6,7 +6,9 @@
 //! reports every error of a program in one run, sorted by position, and warns
 //! about parameters that have no effect. A [`Checked`] program is guaranteed
 //! to be free of such errors: the interpreter may treat a violation of these
-//! guarantees as an internal error.
+//! guarantees as an internal error. Besides its statements it carries their
+//! declarations, places and names resolved ([`typed`]): what the interpreter
+//! runs them with instead of looking anything up by name.
 //!
 //! [`Session`] keeps the checked context (names, robot, sensors, world,
 //! tasks) so that a REPL can check one input at a time; [`check_source`] and
@@ -25,6 +27,7 @@ pub mod places;
 pub mod query;
 pub mod stdlib;
 pub mod stmts;
+pub mod typed;
 pub mod types;
 
 use crate::diag::code;
@@ -60,14 +63,16 @@ impl Default for Options {
 }
 
 /// A program that passed the checker: its statements, with those of the
-/// modules it uses first (each module once, in the order first used), and
-/// the warnings found.
+/// modules it uses first (each module once, in the order first used), their
+/// typed declarations, and the warnings found.
 #[derive(Clone, Debug)]
 pub struct Checked {
     /// All source files: the program's and its modules'.
     pub sources: SourceMap,
     /// The statements to run, modules first. `use` statements are left out.
     pub stmts: Vec<Stmt>,
+    /// The declarations, typed, by the span of their statements.
+    pub decls: typed::Decls,
     /// Warnings (the program runs despite them).
     pub warnings: Vec<Diag>,
 }
@@ -89,6 +94,7 @@ pub struct Rejected {
 pub struct Session {
     ctx: Ctx,
     warnings: Vec<Diag>,
+    decls: typed::Decls,
 }
 
 impl Session {
@@ -97,6 +103,7 @@ impl Session {
         Session {
             ctx: Ctx::new(options),
             warnings: Vec::new(),
+            decls: typed::Decls::default(),
         }
     }
 
@@ -119,6 +126,7 @@ impl Session {
         ctx.diags.clear();
         ctx.top_kinds.clear();
         ctx.module_stmts.clear();
+        ctx.typed = typed::Decls::default();
         ctx.robotless = None;
         // The robot must come before its users within one input; a REPL may
         // declare it after earlier inputs declared tasks.
@@ -163,12 +171,19 @@ impl Session {
         let mut out = std::mem::take(&mut ctx.module_stmts);
         out.append(&mut stmts);
         self.warnings.extend(diags);
+        self.decls.extend(std::mem::take(&mut ctx.typed));
         Ok(out)
     }
 
     /// Every source file read so far.
     pub fn sources(&self) -> &SourceMap {
         &self.ctx.sources
+    }
+
+    /// Takes the typed declarations of the inputs accepted since the last
+    /// call: what the interpreter runs their statements with.
+    pub fn take_decls(&mut self) -> typed::Decls {
+        std::mem::take(&mut self.decls)
     }
 
     /// Takes the warnings of the inputs accepted since the last call.
@@ -258,6 +273,7 @@ pub fn check_path(path: &Path, options: &Options) -> Result<Checked, Rejected> {
     Ok(Checked {
         sources: session.ctx.sources.clone(),
         stmts,
+        decls: session.take_decls(),
         warnings: session.take_warnings(),
     })
 }
@@ -269,6 +285,7 @@ pub fn check_source(name: &str, text: &str, options: &Options) -> Result<Checked
     Ok(Checked {
         sources: session.ctx.sources.clone(),
         stmts,
+        decls: session.take_decls(),
         warnings: session.take_warnings(),
     })
 }

@@ -180,6 +180,7 @@ impl Ctx {
     }
 
     fn name(&mut self, id: &Ident) -> Val {
+        self.note_slot(id);
         if let Some(b) = self.lookup(&id.name) {
             let konst = b.konst;
             let ty = b.item.ty(self);
@@ -280,6 +281,9 @@ impl Ctx {
             return Some(Val::unknown());
         }
         let rule = self.param_place(&path)?;
+        if let Some(place) = super::typed::place(&path) {
+            self.typed.places.insert(span, place);
+        }
         Some(match rule {
             Some(d) => Val::quantity(d),
             None => Val::unknown(),

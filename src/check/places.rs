@@ -24,6 +24,9 @@ impl Ctx {
     /// Checks `target = value`: a variable (same kind as declared), or a
     /// parameter place `T.AXIS.PARAM` / `world.NAME.PARAM`.
     pub fn assign(&mut self, target: &[Ident], value: &Expr, span: Span) {
+        if let Some(place) = super::typed::place(target) {
+            self.typed.places.insert(span, place);
+        }
         match target {
             [var] => self.assign_var(var, value),
             [root, field] => self.assign_field(root, field, value, span),
@@ -173,6 +176,7 @@ impl Ctx {
     /// tool load, the contact threshold of `zero`); false if `root` is not a
     /// force-torque sensor.
     fn sensor_place(&mut self, root: &Ident, field: &Ident, value: &Expr) -> bool {
+        self.note_slot(root);
         let kind = match self.lookup(&root.name).map(|b| b.item.clone()) {
             Some(Item::Sensor(i)) => self.sensors[i].kind,
             // a sensor passed to a function or held by a variable

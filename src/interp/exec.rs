@@ -2,14 +2,17 @@
 //! switch-overs, parameter and world assignments. Motion and waiting are in
 //! `motion`.
 
-use super::setup::{axis_index, set_param, TaskDecl};
+use super::declare::within;
+use super::setup::set_param;
 use super::value::{Anchor, Frame, Value};
 use super::{Exec, FnDef, Interpreter, Jump, Stop};
+use crate::check::builtins::Param;
+use crate::check::typed::{CtrlParam, Place, ShapeParam};
 use crate::control::{ControllerSpec, AXES};
 use crate::diag::code;
 use crate::diag::{Diag, Kind};
 use crate::spec::world::Shape;
-use crate::syntax::ast::{Block, Expr, Ident, Stmt, StmtKind, WorldObject};
+use crate::syntax::ast::{Block, Expr, Ident, Stmt, StmtKind};
 use crate::syntax::span::Span;
 
 impl Interpreter<'_> {
@@ -71,17 +74,14 @@ impl Interpreter<'_> {
         }
         match &stmt.kind {
             StmtKind::Use { .. } => Ok(()),
-            StmtKind::Robot { call } => self.declare_robot(call, span),
-            StmtKind::Sensor { name, call } => self.declare_sensor(&name.name, call),
-            StmtKind::World { objects } => self.declare_world(objects, span),
+            StmtKind::Robot { .. } => self.declare_robot(span),
+            StmtKind::Sensor { name, .. } => self.declare_sensor(name, span),
+            StmtKind::World { .. } => self.declare_world(span),
             StmtKind::Frame { name, value } | StmtKind::Let { name, value } => {
                 self.bind(name, value)
             }
-            StmtKind::Task { name, frame, axes } => self.declare_task(name, frame, axes, span),
-            StmtKind::Fn { name, params, body } => {
-                self.declare_fn(name, params, body);
-                Ok(())
-            }
+            StmtKind::Task { name, .. } => self.declare_task(name, span),
+            StmtKind::Fn { name, params, body } => self.declare_fn(name, params, body),
             StmtKind::Assign { target, value } => self.assign(target, value, span),
             StmtKind::If {
                 cond,
@@ -101,7 +101,7 @@ impl Interpreter<'_> {
                 task,
                 axis,
                 controller,
-            } => self.switch(task, axis, controller),
+            } => self.switch(task, axis, controller, span),
             StmtKind::Move {
                 kind,
                 target,
@@ -156,20 +156,6 @@ impl Interpreter<'_> {
         Ok(())
     }
 
-    /// `world { ... }`: every object, before the robot first moves.
-    fn declare_world(&mut self, objects: &[WorldObject], span: Span) -> Exec<()> {
-        if self.machine.is_some() {
-            return Err(Stop::error(
-                span,
-                "the world must be declared before the robot first moves",
-            ));
-        }
-        for o in objects {
-            self.declare_world_object(o.name.as_ref().map(|n| n.name.as_str()), &o.call)?;
-        }
-        Ok(())
-    }
-
     /// `let NAME = VALUE` and `frame NAME = VALUE`.
     fn bind(&mut self, name: &Ident, value: &Expr) -> Exec<()> {
         let v = self.eval(value)?;
@@ -178,12 +164,14 @@ impl Interpreter<'_> {
     }
 
     /// `fn NAME(PARAMS) { BODY }`.
-    fn declare_fn(&mut self, name: &Ident, params: &[Ident], body: &Block) {
+    fn declare_fn(&mut self, name: &Ident, params: &[Ident], body: &Block) -> Exec<()> {
+        self.bind_slot(name, self.fns.len())?;
         self.fns.push(FnDef {
             name: name.name.clone(),
             params: params.to_vec(),
             body: body.clone(),
         });
+        Ok(())
     }
 
     /// `if COND { ... } [else { ... }]`.
@@ -307,50 +295,10 @@ impl Interpreter<'_> {
         Ok(())
     }
 
-    fn declare_task(
-        &mut self,
-        name: &Ident,
-        frame: &Expr,
-        axes: &[crate::syntax::ast::AxisDecl],
-        span: Span,
-    ) -> Exec<()> {
-        let frame = match self.eval(frame)? {
-            Value::Frame(f) => f,
-            other => {
-                return Err(Stop::internal(
-                    span,
-                    format!("a task frame must be a frame, not a {}", other.kind()),
-                ))
-            }
-        };
-        if self.decls.robot.is_none() {
-            return Err(Stop::error(span, "declare the robot before its tasks"));
-        }
-        let mut specs = [ControllerSpec::new(crate::control::Mode::Position); 6];
-        let mut distance_sensor = [None; 6];
-        let mut controller_spans = [None; 6];
-        for a in axes {
-            let i = axis_index(&a.axis.name)
-                .ok_or_else(|| Stop::internal(a.axis.span, "unknown axis"))?;
-            let (spec, sensor) = self.controller_spec(&a.controller, i)?;
-            specs[i] = spec;
-            distance_sensor[i] = sensor;
-            controller_spans[i] = Some(a.controller.span);
-        }
-        self.decls.tasks.push(TaskDecl {
-            name: name.name.clone(),
-            frame,
-            specs,
-            distance_sensor,
-            controller_spans,
-        });
-        Ok(())
-    }
-
     /// The task `task` names, by value: a parameter or variable holding a
     /// task, or a declared task.
     fn task_index(&self, task: &Ident) -> Exec<usize> {
-        self.task_value(&task.name)
+        self.task_value(task)?
             .ok_or_else(|| Stop::internal(task.span, format!("`{}` is no task", task.name)))
     }
 
@@ -523,11 +471,15 @@ impl Interpreter<'_> {
         )
     }
 
-    fn switch(&mut self, task: &Ident, axis: &Ident, controller: &Expr) -> Exec<()> {
+    fn switch(&mut self, task: &Ident, axis: &Ident, controller: &Expr, span: Span) -> Exec<()> {
         let t = self.task_index(task)?;
         self.require_active(t, task.span)?;
-        let i = axis_index(&axis.name).ok_or_else(|| Stop::internal(axis.span, "unknown axis"))?;
-        let (spec, sensor) = self.controller_spec(controller, i)?;
+        let i = *self
+            .typed
+            .switches
+            .get(&span)
+            .ok_or_else(|| unresolved(axis.span))?;
+        let (spec, sensor) = self.controller_at(controller.span, i)?;
         self.live[i] = spec;
         let m = self.machine.as_mut().expect("an active task has a machine");
         m.distance_sensor[i] = sensor;
@@ -540,9 +492,14 @@ impl Interpreter<'_> {
     }
 
     fn assign(&mut self, target: &[Ident], value: &Expr, span: Span) -> Exec<()> {
+        let place = *self
+            .typed
+            .places
+            .get(&span)
+            .ok_or_else(|| unresolved(span))?;
         let v = self.eval(value)?;
-        match target {
-            [name] => {
+        match (place, target) {
+            (Place::Var, [name]) => {
                 if let Some(slot) = self.lookup_mut(&name.name) {
                     *slot = v;
                     return Ok(());
@@ -552,52 +509,57 @@ impl Interpreter<'_> {
                     format!("assignment to undeclared `{}`", name.name),
                 ))
             }
-            [sensor, param] => self.assign_sensor(sensor, param, &v, span),
-            [world, object, param] if world.name == "world" => {
-                self.assign_world(object, param, &v, span)
+            (Place::Sensor(p, rule), [sensor, param]) => {
+                self.assign_sensor([sensor, param], (p, rule), &v, span)
             }
-            [task, axis, param] => self.assign_controller(task, axis, param, &v, value.span, span),
-            _ => Err(Stop::internal(span, "cannot assign to this")),
+            (Place::World(p, rule), [_, object, param]) => {
+                self.assign_world([object, param], (p, rule), &v, span)
+            }
+            (Place::Axis { axis, param }, [task, ..]) => {
+                self.assign_controller(task, (axis, param), target, &v, (value.span, span))
+            }
+            _ => Err(unresolved(span)),
         }
     }
 
-    /// `TASK.AXIS.PARAM = V` (the value written at `at`): the active task's
-    /// controller retuned, bumplessly.
+    /// `TASK.AXIS.PARAM = V` (`target` as written; the value written at
+    /// `at`, in the statement `span`): the active task's controller
+    /// retuned, bumplessly.
     fn assign_controller(
         &mut self,
         task: &Ident,
-        axis: &Ident,
-        param: &Ident,
+        (i, param): (usize, CtrlParam),
+        target: &[Ident],
         v: &Value,
-        at: Span,
-        span: Span,
+        (at, span): (Span, Span),
     ) -> Exec<()> {
         let t = self.task_index(task)?;
         self.require_active(t, span)?;
-        let i = axis_index(&axis.name).ok_or_else(|| Stop::internal(axis.span, "unknown axis"))?;
         let mut spec = self.live[i];
-        set_param(&mut spec, &param.name, v, at)?;
+        set_param(&mut spec, param, v, at)?;
         let cycle = self.decls.robot.map_or(0.002, |r| r.cycle);
-        spec.validate(cycle).map_err(|e| {
-            Stop::error(
-                at,
-                format!("axis {}: {}", AXES[i], crate::units::ParamMessage(&e)),
-            )
-        })?;
+        let message = |e| format!("axis {}: {}", AXES[i], crate::units::ParamMessage(&e));
+        spec.validate(cycle)
+            .map_err(|e| Stop::error(at, message(e)))?;
         self.live[i] = spec;
         let m = self.machine.as_mut().expect("an active task has a machine");
-        m.core.retune(i, &spec).map_err(|e| {
-            Stop::error(
-                at,
-                format!("axis {}: {}", AXES[i], crate::units::ParamMessage(&e)),
-            )
-        })?;
-        let text = format!("{}.{}.{} = {v}", task.name, axis.name, param.name);
+        m.core
+            .retune(i, &spec)
+            .map_err(|e| Stop::error(at, message(e)))?;
+        let names: Vec<&str> = target.iter().map(|n| n.name.as_str()).collect();
+        let text = format!("{} = {v}", names.join("."));
         self.event(span, &text);
         Ok(())
     }
 
-    fn assign_world(&mut self, object: &Ident, param: &Ident, v: &Value, span: Span) -> Exec<()> {
+    /// `world.OBJECT.PARAM = V`.
+    fn assign_world(
+        &mut self,
+        [object, param]: [&Ident; 2],
+        which: (ShapeParam, &Param),
+        v: &Value,
+        span: Span,
+    ) -> Exec<()> {
         let world = match self.machine.as_mut() {
             Some(m) => m.target.simulation().map(|s| s.world_mut()),
             None => Some(&mut self.decls.world),
@@ -606,85 +568,53 @@ impl Interpreter<'_> {
         let obj = world.find_mut(&object.name).ok_or_else(|| {
             Stop::error(object.span, format!("no world object `{}`", object.name))
         })?;
-        set_shape_param(&mut obj.shape, param, v, span)?;
+        set_shape_param(&mut obj.shape, which, param, v, span)?;
         let text = format!("world.{}.{} = {v}", object.name, param.name);
         self.event(span, &text);
         Ok(())
     }
 }
 
-/// `world.OBJECT.PARAM = V`: one parameter of a world object's shape, in
-/// the ranges the checker enforces on constants.
-fn set_shape_param(shape: &mut Shape, param: &Ident, v: &Value, span: Span) -> Exec<()> {
-    let num = match v {
-        Value::Num(q) => Some(q.value),
-        _ => None,
-    };
-    match (shape, param.name.as_str(), num) {
-        (Shape::Spring { at, .. }, "at", Some(x)) => *at = x,
+/// A place the checker resolved nothing for: a bug of the checker.
+fn unresolved(span: Span) -> Stop {
+    Stop::internal(span, "the checker resolved no place here")
+}
+
+/// `world.OBJECT.PARAM = V`: one parameter of a world object's shape
+/// (`param` as written), within its range of the table (`rule`).
+fn set_shape_param(
+    shape: &mut Shape,
+    (which, rule): (ShapeParam, &Param),
+    param: &Ident,
+    v: &Value,
+    span: Span,
+) -> Exec<()> {
+    let num = || within(rule, super::setup::quantity(v, span)?, span);
+    let vector = || super::setup::vector3(v, span).map(nalgebra::Vector3::from);
+    match (shape, which) {
+        (Shape::Spring { at, .. }, ShapeParam::At) => *at = num()?,
         (
             Shape::Spring { stiffness, .. } | Shape::Plane { stiffness, .. },
-            "stiffness",
-            Some(x),
-        ) => {
-            if !(x > 0.0) {
-                return Err(Stop::error(
-                    span,
-                    format!("stiffness must be positive, not {v}"),
-                ));
+            ShapeParam::Stiffness,
+        ) => *stiffness = num()?,
+        (Shape::Plane { friction, .. }, ShapeParam::Friction) => *friction = num()?,
+        (shape, ShapeParam::Exponent) => shape.law_mut().exponent = num()?,
+        (shape, ShapeParam::ReferenceDepth) => shape.law_mut().reference = num()?,
+        (Shape::Plane { vibration, .. }, ShapeParam::Vibration) => vibration.amplitude = num()?,
+        (Shape::Plane { vibration, .. }, ShapeParam::Frequency) => vibration.frequency = num()?,
+        (Shape::Plane { point, .. }, ShapeParam::Point) => *point = vector()?,
+        (Shape::Plane { normal, .. }, ShapeParam::Normal) => {
+            let n = vector()?;
+            let norm = n.norm();
+            if !(norm > 0.0) {
+                return Err(Stop::error(span, "the plane's normal must not be zero"));
             }
-            *stiffness = x
+            *normal = n / norm
         }
-        (Shape::Plane { friction, .. }, "friction", Some(x)) => {
-            if !(x >= 0.0 && x.is_finite()) {
-                return Err(Stop::error(
-                    span,
-                    format!("the friction coefficient must be 0 or more, not {v}"),
-                ));
-            }
-            *friction = x
-        }
-        (shape, "exponent", Some(x)) => {
-            if !(1.0..=4.0).contains(&x) {
-                return Err(Stop::error(
-                    span,
-                    format!("the exponent must be from 1 to 4, not {v}"),
-                ));
-            }
-            shape.law_mut().exponent = x
-        }
-        (shape, "reference_depth", Some(x)) => {
-            if !(x > 0.0 && x.is_finite()) {
-                return Err(Stop::error(
-                    span,
-                    format!("the reference depth must be positive, not {v}"),
-                ));
-            }
-            shape.law_mut().reference = x
-        }
-        (Shape::Plane { vibration, .. }, "vibration" | "frequency", Some(x)) => {
-            if !(x >= 0.0 && x.is_finite()) {
-                return Err(Stop::error(
-                    span,
-                    format!("`{}` must be 0 or more, not {v}", param.name),
-                ));
-            }
-            if param.name == "vibration" {
-                vibration.amplitude = x
-            } else {
-                vibration.frequency = x
-            }
-        }
-        (Shape::Plane { point, .. }, "point", None) => match v {
-            Value::Vector(p) if p.len() == 3 => {
-                *point = nalgebra::Vector3::new(p[0].value, p[1].value, p[2].value)
-            }
-            _ => return Err(Stop::internal(span, "a point is a vector of three lengths")),
-        },
         _ => {
-            return Err(Stop::internal(
+            return Err(Stop::error(
                 param.span,
-                format!("a world object has no parameter `{}`", param.name),
+                format!("this world object has no parameter `{}`", param.name),
             ))
         }
     }

@@ -9,6 +9,7 @@ use super::planner::{Motion, Path, Profile, DEFAULT_ACCEL, DEFAULT_SPEED, ROT_AC
 use super::setup::{JOINT_ACCEL, JOINT_SPEED};
 use super::value::{Anchor, Frame, Value};
 use super::{Exec, Interpreter, Stop};
+use crate::check::typed::LimitUnit;
 use crate::control::{Fault, ModeKind, AXES};
 use crate::diag::{Diag, Kind};
 use crate::robot::{pose_of, six_of};
@@ -382,7 +383,9 @@ impl Interpreter<'_> {
         }
         let path = self.move_path(target_value, kind, &start, target.span)?;
         let path = self.hold_task_axes(path, kind, span)?;
-        let Some(profile) = move_profile(&path, speed, accel, robot.v_max, robot.a_max) else {
+        let units = self.typed.moves.get(&span).copied().unwrap_or_default();
+        let limits = [Limit::of(speed, units.speed), Limit::of(accel, units.accel)];
+        let Some(profile) = move_profile(&path, limits, robot.v_max, robot.a_max) else {
             // nothing to move
             return Ok(());
         };
@@ -728,18 +731,13 @@ struct MoveStart {
 
 /// The profile of a move along `path`; `None` when there is nothing to
 /// move.
-fn move_profile(
-    path: &Path,
-    speed: Option<Quantity>,
-    accel: Option<Quantity>,
-    v_max: f64,
-    a_max: f64,
-) -> Option<Profile> {
+fn move_profile(path: &Path, limits: [Limit; 2], v_max: f64, a_max: f64) -> Option<Profile> {
+    let maxima = (v_max, a_max);
     match path {
-        Path::Joints { from, to } => joint_profile(from, to, speed, accel),
-        Path::Coordinates { from, to } => cartesian_profile(from, to, speed, accel, v_max, a_max),
+        Path::Joints { from, to } => joint_profile(from, to, limits),
+        Path::Coordinates { from, to } => cartesian_profile(from, to, limits, maxima),
         Path::Cartesian { from, to } => {
-            cartesian_profile(&six_of(from), &six_of(to), speed, accel, v_max, a_max)
+            cartesian_profile(&six_of(from), &six_of(to), limits, maxima)
         }
     }
 }
@@ -748,30 +746,14 @@ fn move_profile(
 /// reference speed and acceleration (or the fraction of them a plain
 /// number gives), the slowest joint setting the pace. `None` when no joint
 /// moves.
-fn joint_profile(
-    from: &[f64; 6],
-    to: &[f64; 6],
-    speed: Option<Quantity>,
-    accel: Option<Quantity>,
-) -> Option<Profile> {
-    let fraction =
-        |q: Option<Quantity>| q.map_or(1.0, |q| if q.dim.is_none() { q.value } else { f64::NAN });
-    let (fv, fa) = (fraction(speed), fraction(accel));
+fn joint_profile(from: &[f64; 6], to: &[f64; 6], [speed, accel]: [Limit; 2]) -> Option<Profile> {
     let mut vn = f64::INFINITY;
     let mut an = f64::INFINITY;
     for i in 0..6 {
         let d = (to[i] - from[i]).abs();
         if d > 0.0 {
-            let v = if fv.is_nan() {
-                speed.map_or(JOINT_SPEED[i], |q| q.value.min(JOINT_SPEED[i]))
-            } else {
-                fv * JOINT_SPEED[i]
-            };
-            let a = if fa.is_nan() {
-                accel.map_or(JOINT_ACCEL[i], |q| q.value.min(JOINT_ACCEL[i]))
-            } else {
-                fa * JOINT_ACCEL[i]
-            };
+            let v = speed.at(JOINT_SPEED[i]);
+            let a = accel.at(JOINT_ACCEL[i]);
             vn = vn.min(v / d);
             an = an.min(a / d);
         }
@@ -782,29 +764,66 @@ fn joint_profile(
     Some(Profile::new(vn, an))
 }
 
+/// What a move asks of a speed or an acceleration.
+#[derive(Clone, Copy)]
+enum Limit {
+    /// Nothing: a joint's reference limit, a Cartesian move's default.
+    Default,
+    /// A plain number: this fraction of the limit.
+    Fraction(f64),
+    /// A quantity: this, and at most the limit.
+    At(f64),
+}
+
+impl Limit {
+    /// The limit `q` asks for, of the unit the checker found (or, where it
+    /// found either, as `q`'s unit says).
+    fn of(q: Option<Quantity>, unit: Option<LimitUnit>) -> Limit {
+        let fraction = match (q, unit) {
+            (None, _) => return Limit::Default,
+            (Some(_), Some(LimitUnit::Fraction)) => true,
+            (Some(_), Some(LimitUnit::Absolute)) => false,
+            (Some(q), Some(LimitUnit::ByValue) | None) => q.dim.is_none(),
+        };
+        match q {
+            Some(q) if fraction => Limit::Fraction(q.value),
+            Some(q) => Limit::At(q.value),
+            None => Limit::Default,
+        }
+    }
+
+    /// A joint's limit, whose reference limit is `reference`.
+    fn at(self, reference: f64) -> f64 {
+        match self {
+            // 1 * reference, exactly
+            Limit::Default => reference,
+            Limit::Fraction(f) => f * reference,
+            Limit::At(x) => x.min(reference),
+        }
+    }
+
+    /// A Cartesian move's limit: `default` if none is asked, at most `max`.
+    fn pick(self, default: f64, max: f64) -> f64 {
+        match self {
+            Limit::Default => default,
+            Limit::Fraction(f) => f * max,
+            Limit::At(x) => x,
+        }
+        .min(max)
+    }
+}
+
 /// The profile of a Cartesian move: speed and acceleration (m/s, m/s², or a
 /// fraction of the robot's limits), rotation at most ROT_SPEED and ROT_ACCEL.
 /// `None` when there is nothing to move.
 fn cartesian_profile(
     from: &[f64; 6],
     to: &[f64; 6],
-    speed: Option<Quantity>,
-    accel: Option<Quantity>,
-    v_max: f64,
-    a_max: f64,
+    [speed, accel]: [Limit; 2],
+    (v_max, a_max): (f64, f64),
 ) -> Option<Profile> {
-    let pick = |q: Option<Quantity>, default: f64, limit: f64| {
-        q.map_or(default, |q| {
-            if q.dim.is_none() {
-                q.value * limit
-            } else {
-                q.value
-            }
-        })
-        .min(limit)
-    };
-    let v = pick(speed, DEFAULT_SPEED, v_max);
-    let a = pick(accel, DEFAULT_ACCEL, a_max);
+    let v = speed.pick(DEFAULT_SPEED, v_max);
+    let a = accel.pick(DEFAULT_ACCEL, a_max);
     let lt =
         ((to[0] - from[0]).powi(2) + (to[1] - from[1]).powi(2) + (to[2] - from[2]).powi(2)).sqrt();
     let rotation = pose_of(from).rotation.inverse() * pose_of(to).rotation;
