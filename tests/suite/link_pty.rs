@@ -448,3 +448,53 @@ fn a_first_command_away_from_the_measured_pose_is_refused_and_nothing_moves() {
         "{stats:?}"
     );
 }
+
+/// Real-time hygiene never falls back silently: robot-sim started without
+/// the privilege for `SCHED_FIFO` and `mlockall` (as the unprivileged user
+/// `nobody`, where this test runs as root and `setpriv` is at hand) says
+/// so on standard error, and serves all the same.
+#[test]
+fn refused_real_time_priority_is_a_visible_warning() {
+    let root = Command::new("id")
+        .arg("-u")
+        .output()
+        .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0");
+    let setpriv = Path::new("/usr/bin/setpriv");
+    if !root || !setpriv.exists() {
+        eprintln!("skipped: needs root and setpriv to drop the privilege");
+        return;
+    }
+    let dir = tempfile_dir("unprivileged");
+    let path = dir.join("step.fprog");
+    std::fs::copy(program("press_and_comply.fprog"), &path).expect("copied");
+    let world_readable = |p: &Path, mode| {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(p, std::fs::Permissions::from_mode(mode)).expect("chmod");
+    };
+    world_readable(&dir, 0o755);
+    world_readable(&path, 0o644);
+    let mut child = Command::new(setpriv)
+        .args(["--reuid=65534", "--regid=65534", "--clear-groups"])
+        .arg(env!("CARGO_BIN_EXE_fprog"))
+        .arg("robot-sim")
+        .arg("--pty")
+        .arg(&path)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("robot-sim starts");
+    let stdout = child.stdout.take().expect("piped");
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let mut line = String::new();
+        let _ = BufReader::new(stdout).read_line(&mut line);
+        let _ = tx.send(line);
+    });
+    let line = rx.recv_timeout(Duration::from_secs(30)).unwrap_or_default();
+    let _ = child.kill();
+    let out = child.wait_with_output().expect("waited");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(line.starts_with("pty: /dev/"), "`{line}`, {stderr}");
+    assert!(stderr.contains("warning: SCHED_FIFO refused"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
