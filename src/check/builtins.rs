@@ -424,14 +424,24 @@ fn v_max() -> Param {
 
 /// The parameters shared by force, impedance and distance control.
 fn common(distance: bool) -> Vec<Param> {
-    let (kp, kd) = if distance {
-        (same(Dim::RATE), same(Dim::NONE))
-    } else {
-        (
-            q(LEN_PER_FORCE_TIME, ANGLE_PER_TORQUE_TIME),
-            q(Dim::LENGTH.div(Dim::FORCE), Dim::ANGLE.div(Dim::TORQUE)),
-        )
-    };
+    let mut params = predictive_params();
+    params.extend(law_params(distance));
+    params.push(param(
+        "max_correction",
+        q(Dim::LENGTH, Dim::ANGLE),
+        Optional,
+        Range::Positive,
+        "how far the correction may leave the plan before the axis faults",
+    ));
+    if !distance {
+        params.push(max_force());
+    }
+    params
+}
+
+/// The predictive controller's parameters: its pole, limits, filter and
+/// its model of the servo and the sensor.
+fn predictive_params() -> Vec<Param> {
     let mut params = vec![
         effect(
             or(
@@ -474,6 +484,14 @@ fn common(distance: bool) -> Vec<Param> {
             ),
             Effect::Predictive,
         ),
+    ];
+    params.extend(predictor_model());
+    params
+}
+
+/// The predictor's model of the position loop and of the sensor.
+fn predictor_model() -> Vec<Param> {
+    vec![
         effect(
             param(
                 "servo_omega",
@@ -514,6 +532,21 @@ fn common(distance: bool) -> Vec<Param> {
             ),
             Effect::Predictive,
         ),
+    ]
+}
+
+/// The law (predictive or a baseline of section 3) and the baselines'
+/// gains, in the units of a force or (`distance`) a distance loop.
+fn law_params(distance: bool) -> Vec<Param> {
+    let (kp, kd) = if distance {
+        (same(Dim::RATE), same(Dim::NONE))
+    } else {
+        (
+            q(LEN_PER_FORCE_TIME, ANGLE_PER_TORQUE_TIME),
+            q(Dim::LENGTH.div(Dim::FORCE), Dim::ANGLE.div(Dim::TORQUE)),
+        )
+    };
+    vec![
         or_word(
             fixed(param(
                 "law",
@@ -554,18 +587,7 @@ fn common(distance: bool) -> Vec<Param> {
             ),
             Effect::Laws(&["lowpass"]),
         ),
-        param(
-            "max_correction",
-            q(Dim::LENGTH, Dim::ANGLE),
-            Optional,
-            Range::Positive,
-            "how far the correction may leave the plan before the axis faults",
-        ),
-    ];
-    if !distance {
-        params.push(max_force());
-    }
-    params
+    ]
 }
 
 fn stiffness() -> Param {
@@ -579,15 +601,28 @@ fn stiffness() -> Param {
 }
 
 fn build_controllers() -> Vec<Signature> {
-    let position = Signature {
+    vec![
+        position_controller(),
+        velocity_controller(),
+        force_controller(),
+        impedance_controller(),
+        distance_controller(),
+    ]
+}
+
+fn position_controller() -> Signature {
+    Signature {
         name: "position",
         group: Group::Controller,
         params: vec![a_max(), max_force()],
         translational_only: false,
         set_point: None,
         doc: "halt: the planned trajectory is not corrected",
-    };
-    let velocity = Signature {
+    }
+}
+
+fn velocity_controller() -> Signature {
+    Signature {
         name: "velocity",
         group: Group::Controller,
         params: vec![
@@ -611,7 +646,10 @@ fn build_controllers() -> Vec<Signature> {
         translational_only: false,
         set_point: Some("v"),
         doc: "corrective velocity along the axis",
-    };
+    }
+}
+
+fn force_controller() -> Signature {
     let mut force = vec![
         positional(param(
             "f",
@@ -623,6 +661,17 @@ fn build_controllers() -> Vec<Signature> {
         stiffness(),
     ];
     force.extend(common(false));
+    Signature {
+        name: "force",
+        group: Group::Controller,
+        params: force,
+        translational_only: false,
+        set_point: Some("f"),
+        doc: "explicit force control (sections 4-7)",
+    }
+}
+
+fn impedance_controller() -> Signature {
     let mut impedance = vec![
         param(
             "k_rel",
@@ -651,6 +700,17 @@ fn build_controllers() -> Vec<Signature> {
         ),
     ];
     impedance.extend(common(false));
+    Signature {
+        name: "impedance",
+        group: Group::Controller,
+        params: impedance,
+        translational_only: false,
+        set_point: Some("bias"),
+        doc: "impedance control (section 8)",
+    }
+}
+
+fn distance_controller() -> Signature {
     let mut distance = vec![
         positional(param(
             "d",
@@ -668,34 +728,14 @@ fn build_controllers() -> Vec<Signature> {
         )),
     ];
     distance.extend(common(true));
-    vec![
-        position,
-        velocity,
-        Signature {
-            name: "force",
-            group: Group::Controller,
-            params: force,
-            translational_only: false,
-            set_point: Some("f"),
-            doc: "explicit force control (sections 4-7)",
-        },
-        Signature {
-            name: "impedance",
-            group: Group::Controller,
-            params: impedance,
-            translational_only: false,
-            set_point: Some("bias"),
-            doc: "impedance control (section 8)",
-        },
-        Signature {
-            name: "distance",
-            group: Group::Controller,
-            params: distance,
-            translational_only: true,
-            set_point: Some("d"),
-            doc: "distance control (eq. 1 with k_s = -1)",
-        },
-    ]
+    Signature {
+        name: "distance",
+        group: Group::Controller,
+        params: distance,
+        translational_only: true,
+        set_point: Some("d"),
+        doc: "distance control (eq. 1 with k_s = -1)",
+    }
 }
 
 fn cycle() -> Param {
@@ -794,168 +834,190 @@ fn build_robots() -> Vec<Signature> {
 }
 
 fn build_sensors() -> Vec<Signature> {
-    let period = || {
+    vec![force_torque_sensor(), distance_sensor()]
+}
+
+/// A sensor's sample period.
+fn sample_period() -> Param {
+    fixed(param(
+        "period",
+        same(Dim::TIME),
+        Required,
+        Range::Positive,
+        "sample period",
+    ))
+}
+
+/// A sensor's dead time, `need`ed or not.
+fn dead_time(need: Need) -> Param {
+    or(
         fixed(param(
-            "period",
+            "delay",
             same(Dim::TIME),
+            need,
+            Range::NonNegative,
+            "dead time",
+        )),
+        0.0,
+    )
+}
+
+fn force_torque_sensor() -> Signature {
+    let mut params = vec![sample_period(), dead_time(Required)];
+    params.extend(force_torque_signal());
+    params.extend(force_torque_load());
+    params.push(seed());
+    Signature {
+        name: "force_torque",
+        group: Group::Sensor,
+        params,
+        translational_only: false,
+        set_point: None,
+        doc: "the wrist force-torque sensor",
+    }
+}
+
+/// The force-torque sensor's signal: bandwidth, noise, ranges.
+fn force_torque_signal() -> Vec<Param> {
+    vec![
+        fixed(param(
+            "bandwidth",
+            same(Dim::RATE),
             Required,
             Range::Positive,
-            "sample period",
-        ))
-    };
-    let delay = |need| {
+            "first-order bandwidth a_s (eq. 6)",
+        )),
         or(
             fixed(param(
-                "delay",
-                same(Dim::TIME),
-                need,
+                "noise",
+                same(Dim::FORCE),
+                Optional,
                 Range::NonNegative,
-                "dead time",
+                "noise standard deviation",
             )),
             0.0,
-        )
-    };
-    vec![
-        Signature {
-            name: "force_torque",
-            group: Group::Sensor,
-            params: vec![
-                period(),
-                delay(Required),
-                fixed(param(
-                    "bandwidth",
-                    same(Dim::RATE),
-                    Required,
-                    Range::Positive,
-                    "first-order bandwidth a_s (eq. 6)",
-                )),
-                or(
-                    fixed(param(
-                        "noise",
-                        same(Dim::FORCE),
-                        Optional,
-                        Range::NonNegative,
-                        "noise standard deviation",
-                    )),
-                    0.0,
-                ),
-                or(
-                    fixed(param(
-                        "range",
-                        same(Dim::FORCE),
-                        Optional,
-                        Range::Positive,
-                        "measuring range of each force component",
-                    )),
-                    1e4,
-                ),
-                fixed(param(
-                    "torque_range",
-                    same(Dim::TORQUE),
-                    Optional,
-                    Range::Positive,
-                    "measuring range of each torque component (default range * 0.1 m)",
-                )),
-                fixed(param(
-                    "bias",
-                    ValueRule::Vector3(Dim::FORCE),
-                    Optional,
-                    Range::Any,
-                    "simulated constant force offset, in the sensor frame",
-                )),
-                fixed(param(
-                    "torque_bias",
-                    ValueRule::Vector3(Dim::TORQUE),
-                    Optional,
-                    Range::Any,
-                    "simulated constant torque offset, in the sensor frame",
-                )),
-                fixed(param(
-                    "drift",
-                    ValueRule::Vector3(Dim::FORCE.div(Dim::TIME)),
-                    Optional,
-                    Range::Any,
-                    "simulated linear force drift from the start, in the sensor frame",
-                )),
-                fixed(param(
-                    "torque_drift",
-                    ValueRule::Vector3(Dim::TORQUE.div(Dim::TIME)),
-                    Optional,
-                    Range::Any,
-                    "simulated linear torque drift from the start, in the sensor frame",
-                )),
-                or(
-                    param(
-                        "tool_mass",
-                        same(Dim::MASS),
-                        Optional,
-                        Range::NonNegative,
-                        "the tool load the program declares: its weight is subtracted from the readings",
-                    ),
-                    0.0,
-                ),
-                param(
-                    "tool_com",
-                    ValueRule::Vector3(Dim::LENGTH),
-                    Optional,
-                    Range::Any,
-                    "the declared tool load's centre of mass in the flange frame",
-                ),
-                or(
-                    param(
-                        "contact_threshold",
-                        same(Dim::FORCE),
-                        Optional,
-                        Range::Positive,
-                        "`zero` refuses when the mean or the spread of the force over its window exceeds this (default 2 N)",
-                    ),
-                    CONTACT_THRESHOLD,
-                ),
-                fixed(param(
-                    "timeout",
-                    same(Dim::TIME),
-                    Optional,
-                    Range::Positive,
-                    "longest time without a new sample before the robot halts (default 4 periods, at least a period and two cycles)",
-                )),
-                seed(),
-            ],
-            translational_only: false,
-            set_point: None,
-            doc: "the wrist force-torque sensor",
-        },
-        Signature {
-            name: "distance",
-            group: Group::Sensor,
-            params: vec![
-                period(),
-                delay(Optional),
-                or(
-                    fixed(param(
-                        "range",
-                        same(Dim::LENGTH),
-                        Optional,
-                        Range::Positive,
-                        "measuring range",
-                    )),
-                    0.1,
-                ),
-                or(
-                    fixed(param(
-                        "noise",
-                        same(Dim::LENGTH),
-                        Optional,
-                        Range::NonNegative,
-                        "noise standard deviation",
-                    )),
-                    0.0,
-                ),
-            ],
-            translational_only: false,
-            set_point: None,
-            doc: "distance from the tool tip along tool z to the nearest surface",
-        },
+        ),
+        or(
+            fixed(param(
+                "range",
+                same(Dim::FORCE),
+                Optional,
+                Range::Positive,
+                "measuring range of each force component",
+            )),
+            1e4,
+        ),
+        fixed(param(
+            "torque_range",
+            same(Dim::TORQUE),
+            Optional,
+            Range::Positive,
+            "measuring range of each torque component (default range * 0.1 m)",
+        )),
     ]
+}
+
+/// The force-torque sensor's simulated offsets, the declared tool load,
+/// `zero`'s threshold and the timeout.
+fn force_torque_load() -> Vec<Param> {
+    vec![
+        fixed(param(
+            "bias",
+            ValueRule::Vector3(Dim::FORCE),
+            Optional,
+            Range::Any,
+            "simulated constant force offset, in the sensor frame",
+        )),
+        fixed(param(
+            "torque_bias",
+            ValueRule::Vector3(Dim::TORQUE),
+            Optional,
+            Range::Any,
+            "simulated constant torque offset, in the sensor frame",
+        )),
+        fixed(param(
+            "drift",
+            ValueRule::Vector3(Dim::FORCE.div(Dim::TIME)),
+            Optional,
+            Range::Any,
+            "simulated linear force drift from the start, in the sensor frame",
+        )),
+        fixed(param(
+            "torque_drift",
+            ValueRule::Vector3(Dim::TORQUE.div(Dim::TIME)),
+            Optional,
+            Range::Any,
+            "simulated linear torque drift from the start, in the sensor frame",
+        )),
+        or(
+            param(
+                "tool_mass",
+                same(Dim::MASS),
+                Optional,
+                Range::NonNegative,
+                "the tool load the program declares: its weight is subtracted from the readings",
+            ),
+            0.0,
+        ),
+        param(
+            "tool_com",
+            ValueRule::Vector3(Dim::LENGTH),
+            Optional,
+            Range::Any,
+            "the declared tool load's centre of mass in the flange frame",
+        ),
+        or(
+            param(
+                "contact_threshold",
+                same(Dim::FORCE),
+                Optional,
+                Range::Positive,
+                "`zero` refuses when the mean or the spread of the force over its window exceeds this (default 2 N)",
+            ),
+            CONTACT_THRESHOLD,
+        ),
+        fixed(param(
+            "timeout",
+            same(Dim::TIME),
+            Optional,
+            Range::Positive,
+            "longest time without a new sample before the robot halts (default 4 periods, at least a period and two cycles)",
+        )),
+    ]
+}
+
+fn distance_sensor() -> Signature {
+    let mut params = vec![sample_period(), dead_time(Optional)];
+    params.extend(vec![
+        or(
+            fixed(param(
+                "range",
+                same(Dim::LENGTH),
+                Optional,
+                Range::Positive,
+                "measuring range",
+            )),
+            0.1,
+        ),
+        or(
+            fixed(param(
+                "noise",
+                same(Dim::LENGTH),
+                Optional,
+                Range::NonNegative,
+                "noise standard deviation",
+            )),
+            0.0,
+        ),
+    ]);
+    Signature {
+        name: "distance",
+        group: Group::Sensor,
+        params,
+        translational_only: false,
+        set_point: None,
+        doc: "distance from the tool tip along tool z to the nearest surface",
+    }
 }
 
 /// The exponent n of a progressive stiffness law `k d0 (d / d0)^n`.
@@ -987,102 +1049,107 @@ fn reference_depth(rule: ValueRule) -> Param {
 }
 
 fn build_world_objects() -> Vec<Signature> {
-    vec![
-        Signature {
-            name: "spring",
-            group: Group::World,
-            params: vec![
-                fixed(param(
-                    "axis",
-                    ValueRule::Axis,
-                    Required,
-                    Range::Any,
-                    "the axis it acts along",
-                )),
+    vec![spring_object(), plane_object()]
+}
+
+fn spring_object() -> Signature {
+    Signature {
+        name: "spring",
+        group: Group::World,
+        params: vec![
+            fixed(param(
+                "axis",
+                ValueRule::Axis,
+                Required,
+                Range::Any,
+                "the axis it acts along",
+            )),
+            param(
+                "at",
+                q(Dim::LENGTH, Dim::ANGLE),
+                Required,
+                Range::Any,
+                "where contact begins",
+            ),
+            param(
+                "stiffness",
+                q(Dim::STIFFNESS, Dim::ROTATIONAL_STIFFNESS),
+                Required,
+                Range::Positive,
+                "its stiffness",
+            ),
+            exponent(),
+            reference_depth(q(Dim::LENGTH, Dim::ANGLE)),
+        ],
+        translational_only: false,
+        set_point: None,
+        doc: "1-D contact along an axis: force stiffness * (p - at) beyond at (progressive with exponent)",
+    }
+}
+
+fn plane_object() -> Signature {
+    Signature {
+        name: "plane",
+        group: Group::World,
+        params: vec![
+            param(
+                "point",
+                ValueRule::Vector3(Dim::LENGTH),
+                Required,
+                Range::Any,
+                "a point of the surface",
+            ),
+            param(
+                "normal",
+                ValueRule::Vector3(Dim::NONE),
+                Required,
+                Range::Any,
+                "its outward normal",
+            ),
+            param(
+                "stiffness",
+                same(Dim::STIFFNESS),
+                Required,
+                Range::Positive,
+                "its stiffness",
+            ),
+            or(
                 param(
-                    "at",
-                    q(Dim::LENGTH, Dim::ANGLE),
-                    Required,
-                    Range::Any,
-                    "where contact begins",
+                    "friction",
+                    same(Dim::NONE),
+                    Optional,
+                    Range::NonNegative,
+                    "friction coefficient",
                 ),
+                0.0,
+            ),
+            exponent(),
+            reference_depth(same(Dim::LENGTH)),
+            or(
                 param(
-                    "stiffness",
-                    q(Dim::STIFFNESS, Dim::ROTATIONAL_STIFFNESS),
-                    Required,
-                    Range::Positive,
-                    "its stiffness",
+                    "vibration",
+                    same(Dim::FORCE),
+                    Optional,
+                    Range::NonNegative,
+                    "amplitude of a vibration of the normal force in contact (grinding)",
                 ),
-                exponent(),
-                reference_depth(q(Dim::LENGTH, Dim::ANGLE)),
-            ],
-            translational_only: false,
-            set_point: None,
-            doc: "1-D contact along an axis: force stiffness * (p - at) beyond at (progressive with exponent)",
-        },
-        Signature {
-            name: "plane",
-            group: Group::World,
-            params: vec![
+                0.0,
+            ),
+            or(
                 param(
-                    "point",
-                    ValueRule::Vector3(Dim::LENGTH),
-                    Required,
-                    Range::Any,
-                    "a point of the surface",
+                    "frequency",
+                    same(Dim::RATE),
+                    Optional,
+                    Range::NonNegative,
+                    "frequency of the vibration",
                 ),
-                param(
-                    "normal",
-                    ValueRule::Vector3(Dim::NONE),
-                    Required,
-                    Range::Any,
-                    "its outward normal",
-                ),
-                param(
-                    "stiffness",
-                    same(Dim::STIFFNESS),
-                    Required,
-                    Range::Positive,
-                    "its stiffness",
-                ),
-                or(
-                    param(
-                        "friction",
-                        same(Dim::NONE),
-                        Optional,
-                        Range::NonNegative,
-                        "friction coefficient",
-                    ),
-                    0.0,
-                ),
-                exponent(),
-                reference_depth(same(Dim::LENGTH)),
-                or(
-                    param(
-                        "vibration",
-                        same(Dim::FORCE),
-                        Optional,
-                        Range::NonNegative,
-                        "amplitude of a vibration of the normal force in contact (grinding)",
-                    ),
-                    0.0,
-                ),
-                or(
-                    param(
-                        "frequency",
-                        same(Dim::RATE),
-                        Optional,
-                        Range::NonNegative,
-                        "frequency of the vibration",
-                    ),
-                    0.0,
-                ),
-            ],
-            translational_only: false,
-            set_point: None,
-            doc: "a surface; contact where the tool tip is behind it",
-        },
-    ]
+                0.0,
+            ),
+        ],
+        translational_only: false,
+        set_point: None,
+        doc: "a surface; contact where the tool tip is behind it",
+    }
 }
 
 /// Every controller, in a fixed order: position, velocity, force, impedance, distance.

@@ -48,32 +48,7 @@ impl Ctx {
                 None => match positional.next() {
                     Some(p) => p,
                     None => {
-                        let names: Vec<&str> = sig.positional().map(|p| p.name).collect();
-                        let d = self.error(
-                            code::ARG,
-                            arg.span,
-                            match names.len() {
-                                0 => format!("`{}` takes only named arguments", sig.name),
-                                n => format!(
-                                    "`{}` takes {n} unnamed argument(s) ({})",
-                                    sig.name,
-                                    names.join(", ")
-                                ),
-                            },
-                        );
-                        d.label = "name this argument".into();
-                        let named: Vec<&str> = sig
-                            .params
-                            .iter()
-                            .filter(|p| !p.positional)
-                            .map(|p| p.name)
-                            .collect();
-                        d.help = Some(format!(
-                            "write `NAME: value`; `{}` takes {}",
-                            sig.name,
-                            named.join(", ")
-                        ));
-                        self.expr(&arg.value);
+                        self.extra_positional(sig, arg);
                         continue;
                     }
                 },
@@ -116,6 +91,36 @@ impl Ctx {
             self.effects(sig, &given);
         }
         given
+    }
+
+    /// An unnamed argument beyond the signature's positional ones.
+    fn extra_positional(&mut self, sig: &Signature, arg: &Arg) {
+        let names: Vec<&str> = sig.positional().map(|p| p.name).collect();
+        let d = self.error(
+            code::ARG,
+            arg.span,
+            match names.len() {
+                0 => format!("`{}` takes only named arguments", sig.name),
+                n => format!(
+                    "`{}` takes {n} unnamed argument(s) ({})",
+                    sig.name,
+                    names.join(", ")
+                ),
+            },
+        );
+        d.label = "name this argument".into();
+        let named: Vec<&str> = sig
+            .params
+            .iter()
+            .filter(|p| !p.positional)
+            .map(|p| p.name)
+            .collect();
+        d.help = Some(format!(
+            "write `NAME: value`; `{}` takes {}",
+            sig.name,
+            named.join(", ")
+        ));
+        self.expr(&arg.value);
     }
 
     fn unknown_param(&mut self, sig: &Signature, name: &Ident) {

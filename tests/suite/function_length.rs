@@ -21,13 +21,7 @@ const LIMIT: usize = 80;
 /// Functions known to be over [`LIMIT`], as (file, function name); to be
 /// split and removed from here. An entry covers every function of that
 /// name in that file.
-const ALLOWED: &[(&str, &str)] = &[
-    ("src/check/builtins.rs", "common"),
-    ("src/check/builtins.rs", "build_controllers"),
-    ("src/check/builtins.rs", "build_sensors"),
-    ("src/check/builtins.rs", "build_world_objects"),
-    ("src/check/decls.rs", "signature_call"),
-];
+const ALLOWED: &[(&str, &str)] = &[];
 
 /// A function with a body found in a source text.
 #[derive(Debug, PartialEq)]
