@@ -1218,39 +1218,18 @@ fn robot_sim_killed_behind_the_line_loses_the_link() {
 
 #[test]
 fn robot_sim_killed_mid_motion_ends_the_run_at_once() {
-    let _one = exclusive();
-    retried("killed", |case| {
-        let scratch = Scratch::new(case);
-        let (mut robot, path) = robot_sim(&scratch, R2, &[]);
-        let trace = scratch.path("run.mcap");
-        let mut run = host(&scratch, R2, &path, &trace);
-        // the host connects within a few tens of ms; 0.8 s later it moves
-        std::thread::sleep(Duration::from_millis(800));
-        ensure!(
-            run.child.try_wait().expect("try_wait").is_none(),
-            "ended before the kill:\n{}",
-            flat(&run.stderr())
-        );
-        robot.kill();
-        let killed = Instant::now();
-        let exit = run.wait(HANG);
-        let took = killed.elapsed();
-        let stderr = run.stderr();
-        eprintln!("{case}: the host ended {took:?} after the kill");
-        ensure!(exit == 3, "exit {exit}:\n{stderr}");
-        ensure!(
-            flat(&stderr).contains("the link to the robot is lost: the port failed"),
-            "{stderr}"
-        );
-        ensure!(took < Duration::from_secs(1), "{took:?}");
-        let (outcome, message, t) = final_state(&trace);
-        ensure!(
-            outcome == "error" && message.contains("the port failed"),
-            "{message}"
-        );
-        ensure!(t > 0.3, "t = {t}");
-        Ok(())
-    });
+    robot_side_ended_mid_motion(
+        "killed",
+        |robot| {
+            robot.kill();
+            Ok(())
+        },
+        (
+            "the link to the robot is lost: the port failed",
+            "the port failed",
+        ),
+        false,
+    );
 }
 
 #[test]
@@ -1294,38 +1273,62 @@ fn a_robot_unlike_the_declaration_is_refused_and_the_next_host_served() {
 
 #[test]
 fn robot_sim_stopped_mid_motion_says_goodbye_and_the_run_ends_at_once() {
+    robot_side_ended_mid_motion(
+        "stopped",
+        |robot| {
+            // Ctrl-C: robot-sim ends its session with a goodbye
+            let pid = robot.child.id().to_string();
+            let sent = Command::new("kill").args(["-INT", &pid]).status();
+            assert!(sent.is_ok_and(|s| s.success()), "kill -INT");
+            Ok(())
+        },
+        (
+            "the link to the robot is lost: the robot side ended the session",
+            "ended the session",
+        ),
+        true,
+    );
+}
+
+/// robot-sim ended by `end` 0.8 s into an r2 run, mid-motion: the host
+/// ends within a second with exit 3, `lost` in its diagnostic and `message`
+/// in the trace's final state, recorded after the motion began; with
+/// `clean_exit`, robot-sim itself exits 0.
+fn robot_side_ended_mid_motion(
+    case: &str,
+    end: impl Fn(&mut Process) -> Result<(), String>,
+    (lost, message): (&str, &str),
+    clean_exit: bool,
+) {
     let _one = exclusive();
-    retried("stopped", |case| {
+    retried(case, |case| {
         let scratch = Scratch::new(case);
         let (mut robot, path) = robot_sim(&scratch, R2, &[]);
         let trace = scratch.path("run.mcap");
         let mut run = host(&scratch, R2, &path, &trace);
+        // the host connects within a few tens of ms; 0.8 s later it moves
         std::thread::sleep(Duration::from_millis(800));
         ensure!(
             run.child.try_wait().expect("try_wait").is_none(),
-            "ended before the stop:\n{}",
+            "ended before robot-sim did:\n{}",
             flat(&run.stderr())
         );
-        // Ctrl-C: robot-sim ends its session with a goodbye
-        let pid = robot.child.id().to_string();
-        let sent = Command::new("kill").args(["-INT", &pid]).status();
-        assert!(sent.is_ok_and(|s| s.success()), "kill -INT");
-        let stopped = Instant::now();
+        end(&mut robot)?;
+        let ended = Instant::now();
         let exit = run.wait(HANG);
-        let took = stopped.elapsed();
-        ensure!(robot.wait(HANG) == 0, "robot-sim's exit");
+        let took = ended.elapsed();
+        if clean_exit {
+            ensure!(robot.wait(HANG) == 0, "robot-sim's exit");
+        }
         let stderr = flat(&run.stderr());
-        eprintln!("{case}: the host ended {took:?} after the stop");
+        eprintln!("{case}: the host ended {took:?} after robot-sim");
         ensure!(exit == 3, "exit {exit}:\n{stderr}");
-        ensure!(
-            stderr.contains("the link to the robot is lost: the robot side ended the session"),
-            "{stderr}"
-        );
+        ensure!(stderr.contains(lost), "{stderr}");
         ensure!(took < Duration::from_secs(1), "{took:?}");
-        let (outcome, message, t) = final_state(&trace);
+        let (outcome, final_message, t) = final_state(&trace);
         ensure!(
-            outcome == "error" && message.contains("ended the session"),
-            "{message}"
+            outcome == "error" && final_message.contains(message),
+            "{final_message}"
         );
         ensure!(t > 0.3, "t = {t}");
         Ok(())

@@ -96,6 +96,31 @@ pub fn run_bounded(command: &mut Command, limit: Duration) -> Output {
     }
 }
 
+/// `fprog run PATH [ARGS] --target serial:PTY [--trace TRACE]` against
+/// `robot`, to its end (at most 300 s): its exit status and standard error.
+fn run_over(
+    robot: &RobotSim,
+    path: &Path,
+    args: &[&str],
+    trace: Option<&Path>,
+) -> (Option<i32>, String) {
+    let mut command = fprog();
+    command
+        .arg("run")
+        .arg(path)
+        .args(args)
+        .arg("--target")
+        .arg(format!("serial:{}", robot.pty));
+    if let Some(trace) = trace {
+        command.arg("--trace").arg(trace);
+    }
+    let out = run_bounded(&mut command, Duration::from_secs(300));
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).to_string(),
+    )
+}
+
 /// Runs `name` over the link against a robot-sim waiting for each answer,
 /// and in-process; the two traces.
 fn both(name: &str, dir: &Path) -> (trace::Trace, trace::Trace, String) {
@@ -103,18 +128,8 @@ fn both(name: &str, dir: &Path) -> (trace::Trace, trace::Trace, String) {
     let robot = RobotSim::start(&path, &["--wait-for-host"]);
     let serial = dir.join("serial.mcap");
     let started = Instant::now();
-    let out = run_bounded(
-        fprog()
-            .arg("run")
-            .arg(&path)
-            .arg("--target")
-            .arg(format!("serial:{}", robot.pty))
-            .arg("--trace")
-            .arg(&serial),
-        Duration::from_secs(300),
-    );
-    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
-    assert!(out.status.success(), "over the link: {stderr}");
+    let (status, stderr) = run_over(&robot, &path, &[], Some(&serial));
+    assert_eq!(status, Some(0), "over the link: {stderr}");
     eprintln!("{name} over the link: {:?}", started.elapsed());
     let sim = dir.join("sim.mcap");
     let out = run_bounded(
@@ -191,30 +206,13 @@ fn a_program_that_faults_in_preflight_never_moves_the_arm() {
     )
     .expect("written");
     let robot = RobotSim::start(&path, &[]);
-    let out = run_bounded(
-        fprog()
-            .arg("run")
-            .arg(&path)
-            .arg("--target")
-            .arg(format!("serial:{}", robot.pty)),
-        Duration::from_secs(60),
-    );
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    let (status, stderr) = run_over(&robot, &path, &[], None);
+    assert_eq!(status, Some(1), "{stderr}");
     assert!(stderr.contains("fails after the move"), "{stderr}");
     assert!(stderr.contains("the arm never moved"), "{stderr}");
     // without the preflight it runs, moves and fails at the assert: exit 3
-    let out = run_bounded(
-        fprog()
-            .arg("run")
-            .arg(&path)
-            .arg("--no-preflight")
-            .arg("--target")
-            .arg(format!("serial:{}", robot.pty)),
-        Duration::from_secs(60),
-    );
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    let (status, stderr) = run_over(&robot, &path, &["--no-preflight"], None);
+    assert_eq!(status, Some(3), "{stderr}");
     assert!(stderr.contains("fails after the move"), "{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -267,19 +265,8 @@ fn a_line_that_fails_ahead_halts_long_before_the_arm_gets_there() {
     assert!(String::from_utf8_lossy(&out.stderr).contains(why));
     let robot = RobotSim::start(&path, &["--wait-for-host"]);
     let serial = dir.join("serial.mcap");
-    let out = run_bounded(
-        fprog()
-            .arg("run")
-            .arg(&path)
-            .arg("--no-preflight")
-            .arg("--target")
-            .arg(format!("serial:{}", robot.pty))
-            .arg("--trace")
-            .arg(&serial),
-        Duration::from_secs(300),
-    );
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    let (status, stderr) = run_over(&robot, &path, &["--no-preflight"], Some(&serial));
+    assert_eq!(status, Some(3), "{stderr}");
     assert!(stderr.contains(why), "{stderr}");
     let (sim, serial) = (
         trace::read(&sim).expect("readable"),
@@ -323,19 +310,9 @@ fn an_injected_nan_sample_halts_the_run_over_the_link_as_in_simulation() {
     let in_process = String::from_utf8_lossy(&out.stderr).to_string();
     let robot = RobotSim::start(&path, &["--wait-for-host", "--inject", "ft-nan@0.3s"]);
     let serial = dir.join("serial.mcap");
-    let out = run_bounded(
-        fprog()
-            .arg("run")
-            .arg(&path)
-            .arg("--target")
-            .arg(format!("serial:{}", robot.pty))
-            .arg("--trace")
-            .arg(&serial),
-        Duration::from_secs(300),
-    );
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(3), "{stderr}");
-    for text in [&in_process, &stderr.to_string()] {
+    let (status, stderr) = run_over(&robot, &path, &[], Some(&serial));
+    assert_eq!(status, Some(3), "{stderr}");
+    for text in [&in_process, &stderr] {
         assert!(
             text.contains("the force-torque sensor's sample at t = 0.302 s"),
             "{text}"
