@@ -448,14 +448,22 @@ impl Observer for RunObserver {
         if let Some(r) = &mut self.recorder {
             Observer::cycle(r, axes, joints, wrench)?;
         }
+        self.skipped(axes.t);
+        Ok(())
+    }
+
+    fn wants_records(&self) -> bool {
+        self.recorder.is_some()
+    }
+
+    fn skipped(&mut self, t: f64) {
         self.cycles += 1;
         if self.cycles % 500 == 0 {
             if let Some(p) = &self.progress {
                 // A number, not a message: the cycle formats nothing.
-                p.set_position((axes.t * 1000.0) as u64);
+                p.set_position((t * 1000.0) as u64);
             }
         }
-        Ok(())
     }
 
     fn event(&mut self, t: f64, line: u32, text: &str) {

@@ -48,6 +48,16 @@ pub trait Observer {
         joints: &JointsRecord,
         wrench: Option<&WrenchRecord>,
     ) -> Result<(), String>;
+    /// Whether [`Observer::cycle`] reads the records this cycle. An observer
+    /// that reads none (a run without a trace) answers false; the
+    /// interpreter then builds no records and calls [`Observer::skipped`]
+    /// with the time instead. Called inside the loop, once a cycle.
+    fn wants_records(&self) -> bool {
+        true
+    }
+    /// A cycle whose records were not built (see
+    /// [`Observer::wants_records`]), at simulated time `t` (s).
+    fn skipped(&mut self, _t: f64) {}
     /// A program event: a statement started, a switch-over, a print, an error.
     fn event(&mut self, t: f64, line: u32, text: &str);
     /// One cycle's statistics of the link to a robot behind one (after
@@ -70,6 +80,9 @@ impl Observer for NoObserver {
         _: Option<&WrenchRecord>,
     ) -> Result<(), String> {
         Ok(())
+    }
+    fn wants_records(&self) -> bool {
+        false
     }
     fn event(&mut self, _: f64, _: u32, _: &str) {}
 }
@@ -127,6 +140,12 @@ impl<O: Observer + ?Sized> Observer for &mut O {
         w: Option<&WrenchRecord>,
     ) -> Result<(), String> {
         (**self).cycle(a, j, w)
+    }
+    fn wants_records(&self) -> bool {
+        (**self).wants_records()
+    }
+    fn skipped(&mut self, t: f64) {
+        (**self).skipped(t)
     }
     fn event(&mut self, t: f64, line: u32, text: &str) {
         (**self).event(t, line, text)
@@ -610,8 +629,7 @@ impl<'o> Interpreter<'o> {
         }
         let rec = m.record();
         for (i, axis) in crate::control::AXES.iter().enumerate() {
-            let a = m.core.axis(i);
-            let st = a.settings();
+            let st = m.core.settings(i);
             let u = AxisUnits::of(i);
             let _ = writeln!(
                 s,

@@ -106,29 +106,38 @@ impl Interpreter<'_> {
                 format!("the robot stopped at t = {:.3} s: {e}", m.time()),
             )
         })?;
-        let axes = m.record();
-        let meas = m.target.measurement();
-        let joints = JointsRecord {
-            t: axes.t,
-            q_des: meas.q_des,
-            q_act: meas.q_act,
-        };
-        let wrench = meas
-            .wrench_sample
-            .map(|_| m.wrench())
-            .map(|w| WrenchRecord {
-                t: axes.t,
-                force: [w[0], w[1], w[2]],
-                torque: [w[3], w[4], w[5]],
-            });
         let time = m.time();
+        let meas = m.target.measurement();
         let saturated = meas.wrench_saturated
-            && axes
-                .mode
+            && m.core
+                .modes()
                 .iter()
                 .any(|k| matches!(k, ModeKind::Force | ModeKind::Impedance));
+        let trace_failed =
+            |e| Stop::error(span, format!("the trace failed at t = {time:.3} s: {e}"));
+        if self.observer.wants_records() {
+            let axes = m.record();
+            let joints = JointsRecord {
+                t: axes.t,
+                q_des: meas.q_des,
+                q_act: meas.q_act,
+            };
+            let wrench = meas
+                .wrench_sample
+                .map(|_| m.wrench())
+                .map(|w| WrenchRecord {
+                    t: axes.t,
+                    force: [w[0], w[1], w[2]],
+                    torque: [w[3], w[4], w[5]],
+                });
+            self.observer
+                .cycle(&axes, &joints, wrench.as_ref())
+                .map_err(trace_failed)?;
+        } else {
+            self.observer.skipped(time);
+        }
         let link = m.target.link_sample().map(|s| LinkRecord {
-            t: axes.t,
+            t: time,
             round_trip: s.round_trip,
             compute: s.compute,
             interval: s.interval,
@@ -137,11 +146,6 @@ impl Interpreter<'_> {
             crc_errors: counter(s.damaged),
             duplicates: counter(s.duplicates),
         });
-        let trace_failed =
-            |e| Stop::error(span, format!("the trace failed at t = {time:.3} s: {e}"));
-        self.observer
-            .cycle(&axes, &joints, wrench.as_ref())
-            .map_err(trace_failed)?;
         if let Some(link) = &link {
             self.observer.link(link).map_err(trace_failed)?;
         }
