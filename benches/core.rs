@@ -16,13 +16,23 @@ fn cycle(c: &mut Criterion) {
     for _ in 0..500 {
         ls.cycle().unwrap();
     }
+    // the core alone, fed what it converges on in contact: each axis's
+    // set point (1 N ... 6 N) and no servo error, so that it runs its
+    // steady cycle (a measurement it cannot reach would drive every axis
+    // into max_correction and time the halt instead)
     let mut core = ls.core.clone();
     let input = TaskInput {
         rotation: Matrix3::identity(),
-        wrench: [1.0, 2.0, 3.0, 0.1, 0.2, 0.3],
+        wrench: [1.0, 2.0, 3.0, 4.0, 5.0, 6.0],
         distance: [None; 6],
-        servo_error: [1e-6; 6],
+        servo_error: [0.0; 6],
     };
+    for _ in 0..5000 {
+        assert!(
+            core.step(&input).fault.is_none(),
+            "the core faults on its steady input"
+        );
+    }
     c.bench_function("core: one six-axis cycle", |b| {
         b.iter(|| black_box(core.step(black_box(&input))))
     });

@@ -58,7 +58,7 @@ impl super::Interpreter<'_> {
             .active_task()
             .map_or(String::new(), |n| format!(" of task `{n}`"));
         // only a force or impedance axis oscillates: it has a stiffness
-        let settings = self.machine.as_ref().map(|m| m.core.axis(axis).settings());
+        let settings = self.machine.as_ref().map(|m| m.core.settings(axis));
         let v_max = settings.map(|s| s.v_max);
         let stiffness = settings
             .and_then(|s| s.mode.loop_params())

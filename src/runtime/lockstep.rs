@@ -219,8 +219,8 @@ impl<T: Target> Lockstep<T> {
             self.task_anchors = [plan, continuous(relative_rotation(&rt, &act), plan)];
         }
         let modes = self.core.modes();
-        let v_max: Six = core::array::from_fn(|i| self.core.axis(i).settings().v_max);
-        let f_des: Six = core::array::from_fn(|i| self.core.axis(i).settings().mode.setpoint());
+        let v_max: Six = core::array::from_fn(|i| self.core.settings(i).v_max);
+        let f_des: Six = core::array::from_fn(|i| self.core.settings(i).mode.setpoint());
         let arm = self.true_rotations;
         let time = self.time();
         let contact_force = self.contact_force();
@@ -368,7 +368,7 @@ impl<T: Target> Lockstep<T> {
             mode: modes,
             f_des: core::array::from_fn(|i| match modes[i] {
                 ModeKind::Position => 0.0,
-                _ => self.core.axis(i).settings().mode.setpoint(),
+                _ => self.core.settings(i).mode.setpoint(),
             }),
             f_act: self.task_measurement(),
             p_pln,

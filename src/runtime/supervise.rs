@@ -288,7 +288,7 @@ impl Supervisor {
             let f = out.f_act[i];
             bang.f_lo = bang.f_lo.min(f);
             bang.f_hi = bang.f_hi.max(f);
-            let v = out.axes[i].v_cor;
+            let v = out.v_cor[i];
             if v.abs() < 0.99 * v_max[i] {
                 continue;
             }

@@ -267,8 +267,8 @@ fn acceleration_and_velocity_limits_hold_exactly_fig_8() {
     let (mut v_peak, mut a_peak) = (0.0f64, 0.0f64);
     for _ in 0..600 {
         let out = ls.cycle().unwrap();
-        v_peak = v_peak.max(out.axes[Z].v_cor.abs());
-        a_peak = a_peak.max(out.axes[Z].a_cor.abs());
+        v_peak = v_peak.max(out.v_cor[Z].abs());
+        a_peak = a_peak.max(out.a_cor[Z].abs());
     }
     let v_max = std::f64::consts::E * a_max / 50.0; // eq. 18
     assert!(

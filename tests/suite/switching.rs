@@ -82,9 +82,16 @@ fn random_switch_sequences_never_jump_and_hold_the_limits() {
                 ls.core.switch(Z, &spec).unwrap();
                 switches += 1;
             }
-            let settings = *ls.core.axis(Z).settings();
-            let out = ls.cycle().unwrap().axes[Z];
-            assert!(out.fault.is_none(), "cycle {k}: {:?}", out.fault);
+            let settings = *ls.core.settings(Z);
+            let task = ls.cycle().unwrap();
+            assert!(task.fault.is_none(), "cycle {k}: {:?}", task.fault);
+            let out = fprog::control::AxisOutput {
+                increment: task.increment[Z],
+                p_cor: task.p_cor[Z],
+                v_cor: task.v_cor[Z],
+                a_cor: task.a_cor[Z],
+                fault: None,
+            };
             // eq. 4: acceleration within the limit in force, always
             assert!(
                 out.a_cor.abs() <= settings.a_max * (1.0 + 1e-9),
@@ -137,17 +144,17 @@ fn a_force_axis_that_loses_contact_faults_and_stops() {
     assert_eq!(limit, 0.05);
     assert!(value > 0.05 && value < 0.0501, "{value}");
     // every axis halts within its acceleration limit and comes to rest
-    let a_max = ls.core.axis(Z).settings().a_max;
-    let v0 = ls.core.axis(Z).v_cor();
+    let a_max = ls.core.settings(Z).a_max;
+    let v0 = ls.core.v_cor(Z);
     let mut n = 0;
     while !ls.core.at_rest() {
         let out = ls.cycle().unwrap();
-        assert!(out.axes[Z].a_cor.abs() <= a_max * (1.0 + 1e-9));
+        assert!(out.a_cor[Z].abs() <= a_max * (1.0 + 1e-9));
         n += 1;
         assert!(n < 10_000, "did not stop");
     }
     assert_eq!(ls.core.modes()[Z], ModeKind::Position);
-    let stop = ls.core.axis(Z).p_cor();
+    let stop = ls.core.p_cor()[Z];
     // the stopping distance is v0^2 / (2 a_max), at most one cycle more
     let bound = value + v0 * v0 / (2.0 * a_max) + v0.abs() * T;
     assert!(stop <= bound + 1e-12, "stopped at {stop}, bound {bound}");
@@ -156,7 +163,7 @@ fn a_force_axis_that_loses_contact_faults_and_stops() {
 #[test]
 fn bad_parameters_are_refused_before_they_take_effect() {
     let mut ls = common::six_axis_force_task();
-    let before = ls.core.axis(Z).settings().mode;
+    let before = ls.core.settings(Z).mode;
     let cases: Vec<(ControllerSpec, &str)> = vec![
         (
             ControllerSpec::new(Mode::Force {
@@ -280,7 +287,7 @@ fn bad_parameters_are_refused_before_they_take_effect() {
         let message = fprog::units::ParamMessage(&err).to_string();
         assert!(message.contains(word), "{message} should mention {word}");
         assert_eq!(
-            ls.core.axis(Z).settings().mode,
+            ls.core.settings(Z).mode,
             before,
             "a refused spec took effect"
         );

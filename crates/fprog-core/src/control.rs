@@ -13,6 +13,7 @@
 //! [`TaskCore::step`] advances one cycle, deterministically.
 
 pub mod axis;
+pub mod bank;
 pub mod filter;
 pub mod mode;
 pub mod model;

@@ -7,7 +7,8 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::axis::{Axis, AxisDefaults, AxisInput, AxisOutput, Fault};
+use super::axis::{AxisDefaults, Fault, Settings};
+use super::bank::Bank;
 use super::params::{ControllerSpec, ParamError};
 use super::ModeKind;
 
@@ -44,8 +45,15 @@ pub struct TaskInput {
 /// What a cycle of the task produces.
 #[derive(Clone, Copy, PartialEq, Debug, Default)]
 pub struct TaskOutput {
-    /// Per axis, in the task frame.
-    pub axes: [AxisOutput; 6],
+    /// Per axis, in the task frame: the change of p_cor in this cycle,
+    /// (δp_k + δp_{k-1}) / 2.
+    pub increment: Six,
+    /// p_cor after this cycle (task frame).
+    pub p_cor: Six,
+    /// The corrective velocity δp_k / T (eq. 3, task frame).
+    pub v_cor: Six,
+    /// The corrective acceleration (δp_k - δp_{k-1}) / T² (eq. 4, task frame).
+    pub a_cor: Six,
     /// The increment of p_cor rotated into base.
     pub increment_base: Six,
     /// The corrective velocity in base.
@@ -61,7 +69,7 @@ pub struct TaskOutput {
 /// Six axes with their controllers.
 #[derive(Clone, Debug)]
 pub struct TaskCore {
-    axes: [Axis; 6],
+    axes: Bank<6>,
 }
 
 /// Rotates a 6-vector's translational and rotational parts by `r`.
@@ -75,28 +83,38 @@ impl TaskCore {
     /// Six axes at rest in position control; `defaults(i)` gives axis i's.
     pub fn new(cycle: f64, defaults: impl Fn(usize) -> AxisDefaults) -> TaskCore {
         TaskCore {
-            axes: core::array::from_fn(|i| Axis::new(cycle, defaults(i))),
+            axes: Bank::new(cycle, core::array::from_fn(defaults)),
         }
     }
 
     /// Switches axis `i` (bumpless).
     pub fn switch(&mut self, i: usize, spec: &ControllerSpec) -> Result<(), ParamError> {
-        self.axes[i].switch(spec).map_err(|e| on_axis(e, i))
+        self.axes.switch(i, spec).map_err(|e| on_axis(e, i))
     }
 
     /// Changes axis `i`'s parameters on line.
     pub fn retune(&mut self, i: usize, spec: &ControllerSpec) -> Result<(), ParamError> {
-        self.axes[i].retune(spec).map_err(|e| on_axis(e, i))
+        self.axes.retune(i, spec).map_err(|e| on_axis(e, i))
     }
 
-    /// Axis `i`.
-    pub fn axis(&self, i: usize) -> &Axis {
-        &self.axes[i]
+    /// Axis `i`'s settings.
+    pub fn settings(&self, i: usize) -> &Settings {
+        self.axes.settings(i)
+    }
+
+    /// Axis `i`'s defaults.
+    pub fn defaults(&self, i: usize) -> &AxisDefaults {
+        self.axes.defaults(i)
+    }
+
+    /// Axis `i`'s latched fault.
+    pub fn fault(&self, i: usize) -> Option<Fault> {
+        self.axes.fault(i)
     }
 
     /// Every axis's controller kind.
     pub fn modes(&self) -> [ModeKind; 6] {
-        core::array::from_fn(|i| self.axes[i].kind())
+        self.axes.kinds()
     }
 
     /// Advances all six axes by one cycle.
@@ -104,57 +122,59 @@ impl TaskCore {
         let rt = input.rotation.transpose();
         let wrench = rotate(&rt, &input.wrench);
         let servo_error = rotate(&rt, &input.servo_error);
-        let mut out = TaskOutput::default();
-        for i in 0..6 {
-            let f_act = if self.axes[i].kind() == ModeKind::Distance {
-                // a distance axis without a reading has a bad measurement,
-                // as one with a sample that is not a number: it halts
+        let kinds = self.axes.kinds();
+        // a distance axis without a reading has a bad measurement, as one
+        // with a sample that is not a number: it halts
+        let f_act: Six = core::array::from_fn(|i| {
+            if kinds[i] == ModeKind::Distance {
                 input.distance[i].unwrap_or(f64::NAN)
             } else {
                 wrench[i]
-            };
-            out.f_act[i] = f_act;
-            out.axes[i] = self.axes[i].step(&AxisInput {
-                f_act,
-                servo_error: servo_error[i],
-            });
-            if out.fault.is_none() {
-                if let Some(f) = out.axes[i].fault {
-                    out.fault = Some((i, f));
-                }
             }
-        }
+        });
+        let out = self.axes.step(&f_act, &servo_error);
         if out.fault.is_some() {
             self.halt();
         }
-        let pick = |f: fn(&AxisOutput) -> f64| -> Six { core::array::from_fn(|i| f(&out.axes[i])) };
-        out.increment_base = rotate(&input.rotation, &pick(|a| a.increment));
-        out.v_base = rotate(&input.rotation, &pick(|a| a.v_cor));
-        out.a_base = rotate(&input.rotation, &pick(|a| a.a_cor));
-        out
+        TaskOutput {
+            increment: out.increment,
+            p_cor: out.p_cor,
+            v_cor: out.v_cor,
+            a_cor: out.a_cor,
+            increment_base: rotate(&input.rotation, &out.increment),
+            v_base: rotate(&input.rotation, &out.v_cor),
+            a_base: rotate(&input.rotation, &out.a_cor),
+            f_act,
+            fault: out.fault,
+        }
     }
 
     /// Halts every axis within its acceleration limit.
     pub fn halt(&mut self) {
-        for a in &mut self.axes {
-            a.halt();
+        for i in 0..6 {
+            self.axes.halt(i);
         }
     }
 
     /// True when no axis has a corrective velocity.
     pub fn at_rest(&self) -> bool {
-        self.axes.iter().all(Axis::at_rest)
+        self.axes.at_rest()
     }
 
     /// Takes every axis's correction into the plan; returns the corrections
     /// (task frame) that the caller adds to the plan.
     pub fn rebase(&mut self) -> Six {
-        core::array::from_fn(|i| self.axes[i].rebase())
+        core::array::from_fn(|i| self.axes.rebase(i))
     }
 
     /// p_cor of every axis (task frame).
     pub fn p_cor(&self) -> Six {
-        core::array::from_fn(|i| self.axes[i].p_cor())
+        self.axes.p_cor()
+    }
+
+    /// Axis `i`'s corrective velocity of the last cycle.
+    pub fn v_cor(&self, i: usize) -> f64 {
+        self.axes.v_cor(i)
     }
 }
 
