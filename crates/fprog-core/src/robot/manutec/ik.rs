@@ -148,22 +148,21 @@ impl Kinematics {
         };
         let phi_forward = math::atan2(radial, wz);
         let limits = &self.geometry.limits;
+        // q1 is the shoulder's, q3 the elbow's: each of the two values is
+        // placed near the reference once for the two arms that share it
+        let q1 = [q1_forward, q1_backward].map(|q| nearest_angle(q, q_near[0], &limits[0]));
+        let q3 = [q3_up, -q3_up].map(|q| nearest_angle(q, q_near[2], &limits[2]));
         core::array::from_fn(|k| {
             let (shoulder, elbow) = ([1.0, -1.0][k / 2], [1.0, -1.0][k % 2]);
-            // Reach forward (q1 towards the wrist centre) or backward over the top.
-            let q1 = if shoulder > 0.0 {
-                q1_forward
-            } else {
-                q1_backward
-            };
             let r = shoulder * radial;
             let q2 = shoulder * phi_forward - elbow * psi;
-            let q3 = elbow * q3_up;
-            let raw = [q1, q2, q3];
-            let mut joints = [0.0; 3];
+            let joints = [
+                q1[k / 2]?,
+                nearest_angle(q2, q_near[1], &limits[1])?,
+                q3[k % 2]?,
+            ];
             let mut distance = 0.0;
             for i in 0..3 {
-                joints[i] = nearest_angle(raw[i], q_near[i], &limits[i])?;
                 distance += math::powi(joints[i] - q_near[i], 2);
             }
             let (c1, s1) = (shoulder * wx / radial, shoulder * wy / radial);
