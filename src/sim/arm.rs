@@ -110,7 +110,9 @@ impl ArmPlant {
 
     /// The Jacobian, the tool pose and the tool at the arm's link angles.
     fn measure_now(&self) -> Now {
-        let jacobian = self.kinematics.jacobian(&self.arm.q());
+        // the arm's chain at its link angles: the same values as
+        // `self.kinematics.jacobian(&q)` and `fk(&q)`
+        let jacobian = *self.arm.jacobian();
         let pose = self.arm.tool_pose();
         let v = jacobian * self.arm.qd();
         let tool = Tool {
@@ -185,7 +187,8 @@ impl ArmPlant {
         let time = (self.arm.cycles() + 1) as f64 * self.cycle;
         let contact_at = |q: &Vector6<f64>, qd: &Vector6<f64>| {
             let moved = jacobian * (q - q_start);
-            let velocity = jacobian * qd;
+            // the rows of the tip's linear velocity only
+            let velocity = jacobian.fixed_rows::<3>(0) * qd;
             let turned = Vector3::new(moved[3], moved[4], moved[5]);
             let tool = Tool {
                 tip: start.tip + Vector3::new(moved[0], moved[1], moved[2]),

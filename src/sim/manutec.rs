@@ -35,7 +35,7 @@ mod rigid_body;
 
 pub use params::{ArmParams, Body, DriveParams, Friction, GearSpring, ServoGains};
 
-use crate::robot::manutec::{jacobian_of, Kinematics};
+use crate::robot::manutec::{jacobian_of, tip_pose, Chain, Kinematics};
 use drive::{friction_torque, CurrentLoop};
 use nalgebra::{Isometry3, Matrix6, Vector2, Vector6};
 
@@ -120,6 +120,25 @@ pub struct Arm {
     /// The last cycle's command (its `q_des` is where the next cycle's reference starts).
     command: JointCommand,
     cycles: u64,
+    /// The chain at the link angles `state.q`, and its tool tip's Jacobian.
+    chain: Chain,
+    jacobian: Matrix6<f64>,
+}
+
+/// What the sub-steps of one cycle share: the servo's reference and
+/// feed-forward terms, and the links' effective inertias.
+struct CycleTerms {
+    /// Where the position reference starts, and how far it moves over the cycle.
+    q_from: [f64; 6],
+    q_step: [f64; 6],
+    /// The velocity feed-forward on the motor side, `ratio qd_des`.
+    speed: [f64; 6],
+    /// The current of the acceleration feed-forward.
+    feed_forward: [f64; 6],
+    /// The diagonal of `M^-1`, and its reciprocal (a rigid link's
+    /// effective inertia).
+    mobility: [f64; 6],
+    effective: [f64; 6],
 }
 
 impl Arm {
@@ -145,6 +164,7 @@ impl Arm {
             }
         });
         let q0 = params.q_initial;
+        let chain = params.kinematics.chain(&q0);
         let mut arm = Arm {
             params,
             current_loops,
@@ -160,9 +180,18 @@ impl Arm {
             },
             command: JointCommand::hold(q0),
             cycles: 0,
+            chain,
+            jacobian: jacobian_of(&chain),
         };
         arm.balance();
+        arm.update_chain();
         arm
+    }
+
+    /// The chain and the Jacobian at the link angles as they are now.
+    fn update_chain(&mut self) {
+        self.chain = self.params.kinematics.chain(&self.state.q);
+        self.jacobian = jacobian_of(&self.chain);
     }
 
     /// Put the links where gravity deflects the gear springs to, and the
@@ -172,8 +201,8 @@ impl Arm {
         let mut motor_torque = Vector6::zeros();
         for _ in 0..4 {
             let chain = p.kinematics.chain(&self.state.q);
-            let gravity =
-                rigid_body::bias(&chain, &p.bodies, p.load(), &Vector6::zeros(), p.gravity);
+            let world = rigid_body::world_bodies(&chain, &p.bodies, p.load());
+            let gravity = rigid_body::bias(&chain, &world, &Vector6::zeros(), p.gravity);
             for (j, d) in p.drives.iter().enumerate() {
                 motor_torque[j] = gravity[j] / d.gear_ratio;
                 let measured = self.state.motor_angle[j] / d.gear_ratio;
@@ -231,6 +260,7 @@ impl Arm {
             self.state = saved;
             return Err(ArmFault::Diverged);
         }
+        self.update_chain();
         self.command = cmd;
         match limit.or(fault) {
             Some(fault) => Err(fault),
@@ -246,15 +276,14 @@ impl Arm {
     {
         let p = &self.params;
         let n = p.substeps;
-        let chain = p.kinematics.chain(&self.state.q);
-        let mass = rigid_body::mass_matrix(&chain, &p.bodies, p.load(), &self.reflected);
-        let mass_inverse = mass.cholesky().map_or_else(
-            || Matrix6::from_diagonal(&mass.diagonal().map(|m| 1.0 / m.max(1e-9))),
-            |cholesky| cholesky.inverse(),
-        );
-        let bias = rigid_body::bias(&chain, &p.bodies, p.load(), &self.state.qd, p.gravity);
-        let jacobian_transpose = jacobian_of(&chain).transpose();
-        let q_from = self.command.q_des;
+        let chain = &self.chain;
+        let world = rigid_body::world_bodies(chain, &p.bodies, p.load());
+        let mass = rigid_body::mass_matrix(chain, &world, &self.reflected);
+        let mass_inverse = rigid_body::inverse_spd(&mass)
+            .unwrap_or_else(|| Matrix6::from_diagonal(&mass.diagonal().map(|m| 1.0 / m.max(1e-9))));
+        let bias = rigid_body::bias(chain, &world, &self.state.qd, p.gravity);
+        let jacobian_transpose = self.jacobian.transpose();
+        let terms = self.cycle_terms(cmd, &mass, &mass_inverse);
         let mut fault = None;
         let mut wrench_finite = true;
 
@@ -267,26 +296,51 @@ impl Arm {
                 wrench_finite = false;
                 Vector6::zeros()
             };
-            let link_torque = self.drive_torques(cmd, &q_from, fraction, &mass);
+            let link_torque = self.drive_torques(&terms, fraction);
             let free = mass_inverse * (link_torque - bias + external);
-            let (friction, stuck) = self.link_friction(&mass_inverse, &free);
+            let (friction, stuck) = self.link_friction(&terms, &free);
             let acceleration = free - mass_inverse * friction;
-            self.integrate_links(&acceleration, &friction, &stuck, &mass_inverse, &mut fault);
+            self.integrate_links(&acceleration, &friction, &stuck, &terms, &mut fault);
         }
         (fault, wrench_finite)
     }
 
-    /// One sub-step of every drive: the servo (the MSL cascade in motor
-    /// coordinates, its reference `fraction` of the way from `q_from` to
-    /// the command), the current loop and, on an elastic axis, the motor;
-    /// the torque each drive applies to its link.
-    fn drive_torques(
-        &mut self,
+    /// The terms of the cycle towards `cmd` that stay the same over its
+    /// sub-steps, at the mass matrix `mass` and its inverse.
+    fn cycle_terms(
+        &self,
         cmd: &JointCommand,
-        q_from: &Vector6<f64>,
-        fraction: f64,
         mass: &Matrix6<f64>,
-    ) -> Vector6<f64> {
+        mass_inverse: &Matrix6<f64>,
+    ) -> CycleTerms {
+        let p = &self.params;
+        let q_from = self.command.q_des;
+        let mut terms = CycleTerms {
+            q_from: [0.0; 6],
+            q_step: [0.0; 6],
+            speed: [0.0; 6],
+            feed_forward: [0.0; 6],
+            mobility: [0.0; 6],
+            effective: [0.0; 6],
+        };
+        for (j, d) in p.drives.iter().enumerate() {
+            let ratio = d.gear_ratio;
+            terms.q_from[j] = q_from[j];
+            terms.q_step[j] = cmd.q_des[j] - q_from[j];
+            terms.speed[j] = ratio * cmd.qd_des[j];
+            let inertia = d.motor_inertia + (mass[(j, j)] - self.reflected[j]) / (ratio * ratio);
+            terms.feed_forward[j] = inertia * ratio * cmd.qdd_des[j] / d.torque_constant;
+            terms.mobility[j] = mass_inverse[(j, j)];
+            terms.effective[j] = 1.0 / mass_inverse[(j, j)];
+        }
+        terms
+    }
+
+    /// One sub-step of every drive: the servo (the MSL cascade in motor
+    /// coordinates, its reference `fraction` of the way from the last
+    /// command to this one), the current loop and, on an elastic axis, the
+    /// motor; the torque each drive applies to its link.
+    fn drive_torques(&mut self, terms: &CycleTerms, fraction: f64) -> Vector6<f64> {
         let p = &self.params;
         let h = self.h;
         let state = &mut self.state;
@@ -295,12 +349,10 @@ impl Arm {
             let gains = &p.gains[j];
             let ratio = d.gear_ratio;
             // Servo: the MSL cascade in motor coordinates.
-            let q_ref = q_from[j] + (cmd.q_des[j] - q_from[j]) * fraction;
+            let q_ref = terms.q_from[j] + terms.q_step[j] * fraction;
             let error = ratio * q_ref - state.motor_angle[j];
-            let v = gains.kp * error + ratio * cmd.qd_des[j] - state.motor_speed[j];
-            let inertia = d.motor_inertia + (mass[(j, j)] - self.reflected[j]) / (ratio * ratio);
-            let feed_forward = inertia * ratio * cmd.qdd_des[j] / d.torque_constant;
-            let unlimited = gains.ks * (v + state.integral[j] / gains.ts) + feed_forward;
+            let v = gains.kp * error + terms.speed[j] - state.motor_speed[j];
+            let unlimited = gains.ks * (v + state.integral[j] / gains.ts) + terms.feed_forward[j];
             let reference = unlimited.clamp(-d.max_current, d.max_current);
             if reference == unlimited || reference.signum() != v.signum() {
                 state.integral[j] += v * h;
@@ -318,16 +370,12 @@ impl Arm {
 
     /// The friction of the rigid drives at their links, from the links'
     /// acceleration `free` without it; and whether each sticks.
-    fn link_friction(
-        &self,
-        mass_inverse: &Matrix6<f64>,
-        free: &Vector6<f64>,
-    ) -> (Vector6<f64>, [bool; 6]) {
+    fn link_friction(&self, terms: &CycleTerms, free: &Vector6<f64>) -> (Vector6<f64>, [bool; 6]) {
         let mut friction = Vector6::zeros();
         let mut stuck = [false; 6];
         for (j, d) in self.params.drives.iter().enumerate() {
             if d.spring.is_none() {
-                let effective = 1.0 / mass_inverse[(j, j)];
+                let effective = terms.effective[j];
                 let (torque, sticks) = friction_torque(
                     &d.friction,
                     effective,
@@ -350,7 +398,7 @@ impl Arm {
         acceleration: &Vector6<f64>,
         friction: &Vector6<f64>,
         stuck: &[bool; 6],
-        mass_inverse: &Matrix6<f64>,
+        terms: &CycleTerms,
         fault: &mut Option<ArmFault>,
     ) {
         let p = &self.params;
@@ -360,7 +408,7 @@ impl Arm {
             let speed = state.qd[j];
             let new_speed = speed + h * acceleration[j];
             // As for the motors: sliding friction must not reverse the link by itself.
-            let friction_stops = (h * friction[j] * mass_inverse[(j, j)]).abs() >= speed.abs();
+            let friction_stops = (h * friction[j] * terms.mobility[j]).abs() >= speed.abs();
             let reverses = friction[j] != 0.0 && new_speed * speed < 0.0 && friction_stops;
             state.qd[j] = if stuck[j] || reverses { 0.0 } else { new_speed };
             state.q[j] += h * state.qd[j];
@@ -421,7 +469,13 @@ impl Arm {
 
     /// Pose of the tool tip in base, from the link angles.
     pub fn tool_pose(&self) -> Isometry3<f64> {
-        self.params.kinematics.fk(&self.state.q)
+        tip_pose(&self.chain)
+    }
+
+    /// The tool tip's geometric Jacobian at the link angles (see
+    /// [`Kinematics::jacobian`]).
+    pub fn jacobian(&self) -> &Matrix6<f64> {
+        &self.jacobian
     }
 
     /// The arm's kinematics.

@@ -445,3 +445,101 @@ fn step_response_table() {
         );
     }
 }
+
+/// The arm pressing its tool onto a stiff plane (12,000 N/m, the table of
+/// `grinding.fprog`) and sliding along it, with `substeps` sub-steps per
+/// 2 ms cycle: the link angles and the contact force at every cycle, or
+/// `None` if the simulation diverged.
+fn pressing_run(substeps: usize) -> Option<Vec<(Vector6<f64>, f64)>> {
+    let params = ArmParams {
+        substeps,
+        ..ArmParams::r3()
+    };
+    let kinematics = params.kinematics;
+    let mut arm = Arm::new(&params);
+    let start = arm.q_measured();
+    let tip = kinematics.fk(&arm.q()).translation.vector;
+    let (plane, stiffness) = (tip.z - 0.002, 12_000.0);
+    let inverse = kinematics.jacobian(&start).try_inverse().expect("regular");
+    // The tip's path: 7 mm down in 0.4 s, 50 mm along y in 0.6 s, held 0.5 s.
+    let smooth = |t: f64| -> (f64, f64, f64) {
+        let s = t.clamp(0.0, 1.0);
+        let pi = std::f64::consts::PI;
+        let (x, v, a) = (
+            0.5 - 0.5 * (pi * s).cos(),
+            0.5 * pi * (pi * s).sin(),
+            0.5 * pi * pi * (pi * s).cos(),
+        );
+        if (0.0..=1.0).contains(&t) {
+            (x, v, a)
+        } else {
+            (x, 0.0, 0.0)
+        }
+    };
+    let contact = |q: &Vector6<f64>, _: &Vector6<f64>| {
+        let depth = plane - kinematics.fk(q).translation.vector.z;
+        Vector6::new(0.0, 0.0, stiffness * depth.max(0.0), 0.0, 0.0, 0.0)
+    };
+    let mut out = Vec::new();
+    for n in 0..cycles(1.5) {
+        let t = (n + 1) as f64 * CYCLE;
+        let (down, up) = (smooth(t / 0.4), smooth((t - 0.4) / 0.6));
+        let path = |i: usize| {
+            Vector6::new(
+                0.0,
+                0.05 * [up.0, up.1 / 0.6, up.2 / 0.36][i],
+                -0.007 * [down.0, down.1 / 0.4, down.2 / 0.16][i],
+                0.0,
+                0.0,
+                0.0,
+            )
+        };
+        let cmd = JointCommand {
+            q_des: start + inverse * path(0),
+            qd_des: inverse * path(1),
+            qdd_des: inverse * path(2),
+        };
+        if let Err(ArmFault::Diverged) = arm.step_in_contact(&cmd, contact) {
+            return None;
+        }
+        out.push((arm.q(), contact(&arm.q(), &arm.qd())[2]));
+    }
+    Some(out)
+}
+
+/// The default eight sub-steps of 0.25 ms against 64: the link angles
+/// and the contact force of a pressing and sliding tool converge about as
+/// a first-order scheme does as the sub-step shrinks (each halving cuts the
+/// largest difference from the 64-step run by 1.5 to 3.5 as measured;
+/// asserted: by at least 1.4), and eight are within 0.4 mrad and 0.15 N
+/// of it (measured: 0.29 mrad, 0.11 N at a 60 N press). Printed: the
+/// differences with 2 to 32 sub-steps (none diverges).
+#[test]
+fn sub_steps_converge_and_eight_are_near_sixty_four() {
+    let reference = pressing_run(64).expect("stable");
+    let peak = reference.iter().map(|(_, f)| *f).fold(0.0, f64::max);
+    assert!(peak > 50.0, "the tool presses: {peak} N");
+    let mut differences = Vec::new();
+    for substeps in [2, 4, 8, 16, 32] {
+        let Some(run) = pressing_run(substeps) else {
+            println!("{substeps} sub-steps: diverged");
+            differences.push((f64::INFINITY, f64::INFINITY));
+            continue;
+        };
+        let (mut angle, mut force) = (0.0f64, 0.0f64);
+        for ((q, f), (q_ref, f_ref)) in run.iter().zip(&reference) {
+            angle = angle.max((q - q_ref).amax());
+            force = force.max((f - f_ref).abs());
+        }
+        println!("{substeps} sub-steps: link angles within {angle:.2e} rad, force within {force:.3e} N (peak {peak:.1} N)");
+        differences.push((angle, force));
+    }
+    for pair in differences.windows(2) {
+        assert!(
+            pair[1].0 <= pair[0].0 / 1.4 && pair[1].1 <= pair[0].1 / 1.4,
+            "{differences:?}"
+        );
+    }
+    let (angle, force) = differences[2];
+    assert!(angle < 4e-4 && force < 0.15, "{differences:?}");
+}

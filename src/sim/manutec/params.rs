@@ -263,8 +263,11 @@ impl ArmParams {
     /// `J_m + M_jj(q_initial) / i²` (the link's share at the initial pose).
     pub fn tune(&mut self) {
         let chain = self.kinematics.chain(&self.q_initial);
-        let mass =
-            super::rigid_body::mass_matrix(&chain, &self.bodies, self.load(), &Vector6::zeros());
+        let mass = super::rigid_body::mass_matrix(
+            &chain,
+            &super::rigid_body::world_bodies(&chain, &self.bodies, self.load()),
+            &Vector6::zeros(),
+        );
         for (j, drive) in self.drives.iter().enumerate() {
             let inertia =
                 drive.motor_inertia + mass[(j, j)] / (drive.gear_ratio * drive.gear_ratio);

@@ -6,6 +6,12 @@
 //! (`sum m Jv^T Jv + Jw^T I Jw`), `b` by a recursive Newton-Euler pass with
 //! zero joint acceleration and the base accelerated upwards by g. Both are
 //! O(n²) over the six joints and allocate nothing.
+//!
+//! Both take the bodies as [`world_bodies`] places them once per cycle. A
+//! body without mass, or without inertia, leaves out the terms that are
+//! then exact zeros: the sums they would enter start at +0 and never
+//! become -0, so adding a zero changes no bit, and the results are those
+//! of the full sums bit for bit.
 
 use super::params::Body;
 use crate::robot::manutec::Chain;
@@ -26,51 +32,157 @@ fn bodies_with_load<'a>(
     bodies.iter().enumerate().chain(std::iter::once((5, load)))
 }
 
+/// One body in base coordinates.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct WorldBody {
+    /// The link it moves with (0-5).
+    link: usize,
+    mass: f64,
+    /// Centre of mass.
+    centre: Point3<f64>,
+    /// Inertia about the centre, base axes.
+    inertia: Matrix3<f64>,
+    /// Whether the inertia is not all zeros.
+    rotates: bool,
+}
+
+/// The bodies of one configuration (links 1-6, then the load), those
+/// without mass and inertia left out.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct WorldBodies {
+    count: usize,
+    bodies: [WorldBody; 7],
+}
+
+impl WorldBodies {
+    fn iter(&self) -> impl Iterator<Item = &WorldBody> {
+        self.bodies[..self.count].iter()
+    }
+}
+
+/// Every body's centre and inertia at the chain's configuration.
+pub(crate) fn world_bodies(chain: &Chain, bodies: &[Body; 6], load: Body) -> WorldBodies {
+    let mut world = WorldBodies {
+        count: 0,
+        bodies: [WorldBody {
+            link: 0,
+            mass: 0.0,
+            centre: Point3::origin(),
+            inertia: Matrix3::zeros(),
+            rotates: false,
+        }; 7],
+    };
+    for (k, body) in bodies_with_load(bodies, &load) {
+        let rotates = body.inertia != Matrix3::zeros();
+        if body.mass == 0.0 && !rotates {
+            continue;
+        }
+        let (centre, inertia) = world_body(chain, body, k);
+        world.bodies[world.count] = WorldBody {
+            link: k,
+            mass: body.mass,
+            centre,
+            inertia,
+            rotates,
+        };
+        world.count += 1;
+    }
+    world
+}
+
 /// Joint-space mass matrix (kg·m²) with `reflected` (e.g. i² J_motor of rigid
 /// drives) added on the diagonal.
 pub(crate) fn mass_matrix(
     chain: &Chain,
-    bodies: &[Body; 6],
-    load: Body,
+    world: &WorldBodies,
     reflected: &Vector6<f64>,
 ) -> Matrix6<f64> {
-    let mut mass = Matrix6::from_diagonal(reflected);
-    for (k, body) in bodies_with_load(bodies, &load) {
-        let (centre, inertia) = world_body(chain, body, k);
-        // The centre's velocity per unit speed of each joint up to k, once.
+    // The lower triangle, row by row; the upper one is the same sums.
+    let mut lower = [[0.0; 6]; 6];
+    for (j, row) in lower.iter_mut().enumerate() {
+        row[j] = reflected[j];
+    }
+    for body in world.iter() {
+        let k = body.link;
+        // The centre's velocity and the body's angular momentum per unit
+        // speed of each joint up to k, once.
         let mut v = [Vector3::zeros(); 6];
-        for (i, vi) in v.iter_mut().enumerate().take(k + 1) {
-            *vi = chain.axes[i].cross(&(centre - chain.origins[i]));
-        }
+        let mut iw = [Vector3::zeros(); 6];
         for i in 0..=k {
-            let vi = v[i];
-            let iwi = inertia * chain.axes[i];
+            v[i] = chain.axes[i].cross(&(body.centre - chain.origins[i]));
+            iw[i] = body.inertia * chain.axes[i];
+        }
+        let moves = body.mass != 0.0;
+        for i in 0..=k {
             for j in 0..=i {
-                let term = body.mass * vi.dot(&v[j]) + chain.axes[j].dot(&iwi);
-                mass[(i, j)] += term;
-                if i != j {
-                    mass[(j, i)] += term;
-                }
+                lower[i][j] += match (moves, body.rotates) {
+                    (true, true) => body.mass * v[i].dot(&v[j]) + chain.axes[j].dot(&iw[i]),
+                    (true, false) => body.mass * v[i].dot(&v[j]),
+                    _ => chain.axes[j].dot(&iw[i]),
+                };
             }
         }
     }
-    mass
+    Matrix6::from_fn(|i, j| if j <= i { lower[i][j] } else { lower[j][i] })
+}
+
+/// `m^-1` by its Cholesky factor, or `None` where the factor has a zero
+/// or a non-positive pivot: the operations of nalgebra's
+/// `m.cholesky().map(|c| c.inverse())` in its order, so bit for bit its
+/// result, without its generic views.
+pub(crate) fn inverse_spd(m: &Matrix6<f64>) -> Option<Matrix6<f64>> {
+    // Columns of the factor L (lower triangle), as nalgebra stores them.
+    let mut l: [[f64; 6]; 6] = core::array::from_fn(|c| core::array::from_fn(|r| m[(r, c)]));
+    for j in 0..6 {
+        for k in 0..j {
+            let factor = -l[k][j];
+            for r in j..6 {
+                l[j][r] += factor * l[k][r];
+            }
+        }
+        let diag = l[j][j];
+        if diag == 0.0 || !(diag >= 0.0) {
+            return None;
+        }
+        let denom = diag.sqrt();
+        l[j][j] = denom;
+        for x in &mut l[j][j + 1..] {
+            *x /= denom;
+        }
+    }
+    let mut inverse = Matrix6::identity();
+    for c in 0..6 {
+        let mut b: [f64; 6] = core::array::from_fn(|r| inverse[(r, c)]);
+        // L y = e_c
+        for i in 0..6 {
+            let coeff = b[i] / l[i][i];
+            b[i] = coeff;
+            for r in i + 1..6 {
+                b[r] += -coeff * l[i][r];
+            }
+        }
+        // L^T x = y
+        for i in (0..6).rev() {
+            let mut dot = 0.0;
+            for r in i + 1..6 {
+                dot += l[i][r] * b[r];
+            }
+            b[i] = (b[i] - dot) / l[i][i];
+        }
+        for (r, x) in b.iter().enumerate() {
+            inverse[(r, c)] = *x;
+        }
+    }
+    Some(inverse)
 }
 
 /// Bias torques `b(q, qd)` (Nm): gravity (g along -z) plus Coriolis and centrifugal terms.
 pub(crate) fn bias(
     chain: &Chain,
-    bodies: &[Body; 6],
-    load: Body,
+    world: &WorldBodies,
     qd: &Vector6<f64>,
     gravity: f64,
 ) -> Vector6<f64> {
-    // Per body: force on it at its centre, moment about its centre (base axes).
-    let mut forces = [Vector3::zeros(); 7];
-    let mut moments = [Vector3::zeros(); 7];
-    let mut centres = [Point3::origin(); 7];
-    let mut links = [0usize; 7];
-
     let mut omega = Vector3::zeros();
     let mut alpha = Vector3::zeros();
     let mut point = chain.origins[0];
@@ -90,22 +202,35 @@ pub(crate) fn bias(
         link_alpha[k] = alpha;
         link_point_acceleration[k] = point_acceleration;
     }
-    for (n, (k, body)) in bodies_with_load(bodies, &load).enumerate() {
-        let (centre, inertia) = world_body(chain, body, k);
+    // Per body: force on it at its centre, moment about its centre (base
+    // axes); a massless body has no force, one without inertia no moment.
+    let mut forces = [None; 7];
+    let mut moments = [None; 7];
+    for (n, body) in world.iter().enumerate() {
+        let k = body.link;
         let (w, a) = (link_omega[k], link_alpha[k]);
-        let r = centre - chain.origins[k];
-        let acceleration = link_point_acceleration[k] + a.cross(&r) + w.cross(&w.cross(&r));
-        forces[n] = acceleration * body.mass;
-        moments[n] = inertia * a + w.cross(&(inertia * w));
-        centres[n] = centre;
-        links[n] = k;
+        if body.mass != 0.0 {
+            let r = body.centre - chain.origins[k];
+            let acceleration = link_point_acceleration[k] + a.cross(&r) + w.cross(&w.cross(&r));
+            forces[n] = Some(acceleration * body.mass);
+        }
+        if body.rotates {
+            let inertia = body.inertia;
+            moments[n] = Some(inertia * a + w.cross(&(inertia * w)));
+        }
     }
     let mut tau = Vector6::zeros();
     for j in 0..6 {
-        for n in 0..7 {
-            if links[n] >= j {
-                let lever = centres[n] - chain.origins[j];
-                tau[j] += chain.axes[j].dot(&(lever.cross(&forces[n]) + moments[n]));
+        for (n, body) in world.iter().enumerate() {
+            if body.link >= j {
+                let lever = body.centre - chain.origins[j];
+                let total = match (forces[n], moments[n]) {
+                    (Some(f), Some(m)) => lever.cross(&f) + m,
+                    (Some(f), None) => lever.cross(&f),
+                    (None, Some(m)) => m,
+                    (None, None) => continue,
+                };
+                tau[j] += chain.axes[j].dot(&total);
             }
         }
     }
@@ -116,6 +241,131 @@ pub(crate) fn bias(
 mod tests {
     use super::*;
     use crate::sim::manutec::ArmParams;
+
+    /// The mass matrix as it was first written: every body's terms, zeros
+    /// included, both triangles summed.
+    fn full_mass_matrix(
+        chain: &Chain,
+        bodies: &[Body; 6],
+        load: Body,
+        reflected: &Vector6<f64>,
+    ) -> Matrix6<f64> {
+        let mut mass = Matrix6::from_diagonal(reflected);
+        for (k, body) in bodies_with_load(bodies, &load) {
+            let (centre, inertia) = world_body(chain, body, k);
+            let mut v = [Vector3::zeros(); 6];
+            for (i, vi) in v.iter_mut().enumerate().take(k + 1) {
+                *vi = chain.axes[i].cross(&(centre - chain.origins[i]));
+            }
+            for i in 0..=k {
+                let vi = v[i];
+                let iwi = inertia * chain.axes[i];
+                for j in 0..=i {
+                    let term = body.mass * vi.dot(&v[j]) + chain.axes[j].dot(&iwi);
+                    mass[(i, j)] += term;
+                    if i != j {
+                        mass[(j, i)] += term;
+                    }
+                }
+            }
+        }
+        mass
+    }
+
+    /// The bias torques as first written: every body's force and moment,
+    /// zeros included.
+    fn full_bias(
+        chain: &Chain,
+        bodies: &[Body; 6],
+        load: Body,
+        qd: &Vector6<f64>,
+        gravity: f64,
+    ) -> Vector6<f64> {
+        let mut forces = [Vector3::zeros(); 7];
+        let mut moments = [Vector3::zeros(); 7];
+        let mut centres = [Point3::origin(); 7];
+        let mut links = [0usize; 7];
+        let mut omega = Vector3::zeros();
+        let mut alpha = Vector3::zeros();
+        let mut point = chain.origins[0];
+        let mut point_acceleration = Vector3::new(0.0, 0.0, gravity);
+        let mut link_omega = [Vector3::zeros(); 6];
+        let mut link_alpha = [Vector3::zeros(); 6];
+        let mut link_point_acceleration = [Vector3::zeros(); 6];
+        for k in 0..6 {
+            let origin = chain.origins[k];
+            let offset = origin - point;
+            point_acceleration += alpha.cross(&offset) + omega.cross(&omega.cross(&offset));
+            point = origin;
+            let spin = chain.axes[k] * qd[k];
+            alpha += omega.cross(&spin);
+            omega += spin;
+            link_omega[k] = omega;
+            link_alpha[k] = alpha;
+            link_point_acceleration[k] = point_acceleration;
+        }
+        for (n, (k, body)) in bodies_with_load(bodies, &load).enumerate() {
+            let (centre, inertia) = world_body(chain, body, k);
+            let (w, a) = (link_omega[k], link_alpha[k]);
+            let r = centre - chain.origins[k];
+            let acceleration = link_point_acceleration[k] + a.cross(&r) + w.cross(&w.cross(&r));
+            forces[n] = acceleration * body.mass;
+            moments[n] = inertia * a + w.cross(&(inertia * w));
+            centres[n] = centre;
+            links[n] = k;
+        }
+        let mut tau = Vector6::zeros();
+        for j in 0..6 {
+            for n in 0..7 {
+                if links[n] >= j {
+                    let lever = centres[n] - chain.origins[j];
+                    tau[j] += chain.axes[j].dot(&(lever.cross(&forces[n]) + moments[n]));
+                }
+            }
+        }
+        tau
+    }
+
+    fn bits<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> Vec<u64> {
+        m.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// Leaving out the zero terms and the upper triangle's own sums, and
+    /// inverting by hand, changes no bit: the mass matrix, the bias and the
+    /// inverse equal the full sums and nalgebra's Cholesky inverse, with
+    /// and without a load, at random configurations and speeds.
+    #[test]
+    fn dynamics_are_bit_for_bit_the_full_sums() {
+        let mut state = 0x5eed_u64;
+        let mut random = |scale: f64| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * scale
+        };
+        for load in [0.0, 7.5] {
+            let params = ArmParams::r3().with_load(load);
+            for _ in 0..500 {
+                let q = Vector6::from_fn(|_, _| random(6.0));
+                let qd = Vector6::from_fn(|_, _| random(4.0));
+                let reflected =
+                    Vector6::from_fn(|j, _| if j < 3 { 0.0 } else { random(1.0).abs() });
+                let chain = params.kinematics.chain(&q);
+                let world = world_bodies(&chain, &params.bodies, params.load());
+                let mass = mass_matrix(&chain, &world, &reflected);
+                let full = full_mass_matrix(&chain, &params.bodies, params.load(), &reflected);
+                assert_eq!(bits(&mass), bits(&full), "{q}");
+                let b = bias(&chain, &world, &qd, params.gravity);
+                let full = full_bias(&chain, &params.bodies, params.load(), &qd, params.gravity);
+                assert_eq!(bits(&b), bits(&full), "{q} {qd}");
+                let inverse = inverse_spd(&mass).expect("positive definite");
+                let nalgebra = mass.cholesky().expect("positive definite").inverse();
+                assert_eq!(bits(&inverse), bits(&nalgebra), "{mass}");
+            }
+        }
+        assert!(inverse_spd(&Matrix6::zeros()).is_none());
+        assert!(inverse_spd(&-Matrix6::identity()).is_none());
+    }
 
     /// Gravity torques equal the derivative of the potential energy.
     #[test]
@@ -129,13 +379,9 @@ mod tests {
                 .sum::<f64>()
         };
         let q = Vector6::new(0.3, -0.4, 1.1, 0.5, 0.9, -0.2);
-        let g = bias(
-            &kin.chain(&q),
-            &params.bodies,
-            params.load(),
-            &Vector6::zeros(),
-            params.gravity,
-        );
+        let chain = kin.chain(&q);
+        let world = world_bodies(&chain, &params.bodies, params.load());
+        let g = bias(&chain, &world, &Vector6::zeros(), params.gravity);
         for j in 0..6 {
             let h = 1e-6;
             let (mut plus, mut minus) = (q, q);
@@ -157,15 +403,18 @@ mod tests {
         let kin = params.kinematics;
         let q = Vector6::new(0.3, -0.4, 1.1, 0.5, 0.9, -0.2);
         let qd = Vector6::new(0.5, -0.8, 1.2, 2.0, -1.5, 0.7);
-        let b = bias(&kin.chain(&q), &params.bodies, params.load(), &qd, 0.0);
+        let chain = kin.chain(&q);
+        let b = bias(
+            &chain,
+            &world_bodies(&chain, &params.bodies, params.load()),
+            &qd,
+            0.0,
+        );
         let h = 1e-6;
         let mass = |q: Vector6<f64>| {
-            mass_matrix(
-                &kin.chain(&q),
-                &params.bodies,
-                params.load(),
-                &Vector6::zeros(),
-            )
+            let chain = kin.chain(&q);
+            let world = world_bodies(&chain, &params.bodies, params.load());
+            mass_matrix(&chain, &world, &Vector6::zeros())
         };
         let m_dot = (mass(q + qd * h) - mass(q - qd * h)) / (2.0 * h);
         let expected = 0.5 * qd.dot(&(m_dot * qd));

@@ -191,8 +191,7 @@ impl Kinematics {
 
     /// Pose of the tool tip in base (tool z along axis 6, out of the flange).
     pub fn fk(&self, q: &Vector6<f64>) -> Isometry3<f64> {
-        let chain = self.chain(q);
-        pose(chain.tip, &chain.rotations[5])
+        tip_pose(&self.chain(q))
     }
 
     /// Pose of the flange in base (same orientation as the tool).
@@ -208,6 +207,12 @@ impl Kinematics {
     pub fn jacobian(&self, q: &Vector6<f64>) -> Matrix6<f64> {
         jacobian_of(&self.chain(q))
     }
+}
+
+/// The tool tip's pose from an already computed chain (what
+/// [`Kinematics::fk`] gives at its joint angles).
+pub fn tip_pose(chain: &Chain) -> Isometry3<f64> {
+    pose(chain.tip, &chain.rotations[5])
 }
 
 /// The tool tip's geometric Jacobian from an already computed chain.
