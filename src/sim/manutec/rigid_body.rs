@@ -134,11 +134,13 @@ pub(crate) fn inverse_spd(m: &Matrix6<f64>) -> Option<Matrix6<f64>> {
     // Columns of the factor L (lower triangle), as nalgebra stores them.
     let mut l: [[f64; 6]; 6] = core::array::from_fn(|c| core::array::from_fn(|r| m[(r, c)]));
     for j in 0..6 {
-        let (done, rest) = l.split_at_mut(j);
-        for column in done.iter() {
-            let factor = -column[j];
-            for (x, y) in rest[0][j..].iter_mut().zip(&column[j..]) {
-                *x += factor * y;
+        // Indexed: as slices of two columns, the loop was not unrolled and
+        // the inverse took 2.5 times the instructions.
+        #[allow(clippy::needless_range_loop)]
+        for k in 0..j {
+            let factor = -l[k][j];
+            for r in j..6 {
+                l[j][r] += factor * l[k][r];
             }
         }
         let diag = l[j][j];
