@@ -349,9 +349,10 @@ impl Sim {
             }
         }
         m.wrench_sample = None;
-        let truth = match &self.plant {
-            Plant::Decoupled(p) => self.world.wrench(&p.position(), &p.velocity(), self.time()),
-            Plant::Arm(a) => a.wrench(),
+        // without a sensor the controller reads the true wrench
+        let truth = match self.force_sensor {
+            Some(_) => None,
+            None => Some(self.true_wrench()),
         };
         let m = &mut self.measurement;
         match &mut self.force_sensor {
@@ -362,7 +363,7 @@ impl Sim {
                     m.wrench_sample = Some(m.wrench);
                 }
             }
-            None => m.wrench = truth,
+            None => m.wrench = truth.unwrap_or_default(),
         }
         for (slot, s) in m.distances.iter_mut().zip(&self.distance_sensors) {
             *slot = s.reading();
