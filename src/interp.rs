@@ -174,6 +174,12 @@ impl Stop {
         )))
     }
 
+    /// What the checker should have resolved and did not (a bug of the
+    /// checker): `what` names it, for the message.
+    fn unresolved(span: Span, what: &str) -> Stop {
+        Stop::internal(span, format!("the checker resolved no {what} here"))
+    }
+
     fn internal(span: Span, message: impl Into<String>) -> Stop {
         Stop::Error(Box::new(Diag::error(
             Kind::Internal,
@@ -216,12 +222,21 @@ struct FnDef {
 /// The interpreter of one program.
 pub struct Interpreter<'o> {
     sources: SourceMap,
-    scopes: Vec<Vec<(String, Value)>>,
-    /// The first scope of the function running now (0 at the top level):
-    /// a function body sees its own scopes and the globals, never its
+    /// The global variables, by the checker's index of their declarations
+    /// (`check::typed::Var::Global`); `None` for one whose declaration did
+    /// not run (a REPL input stopped by an error before it).
+    globals: Vec<Option<Value>>,
+    /// The local variables of every running function and of the top
+    /// level's blocks, each frame's after its caller's.
+    locals: Vec<Value>,
+    /// Where the running function's locals begin (0 at the top level): a
+    /// function body sees its own locals and the globals, never its
     /// caller's variables.
     frame_base: usize,
-    fns: Vec<FnDef>,
+    /// Blocks, loop passes and calls running, plus one for the top level:
+    /// the bound on nested calls counts them.
+    depth: usize,
+    fns: Vec<std::rc::Rc<FnDef>>,
     decls: setup::Declarations,
     /// The typed declarations the checker resolved, by their statements'
     /// spans.
@@ -268,8 +283,10 @@ impl<'o> Interpreter<'o> {
     ) -> Interpreter<'o> {
         Interpreter {
             sources,
-            scopes: vec![Vec::new()],
+            globals: Vec::new(),
+            locals: Vec::new(),
             frame_base: 0,
+            depth: 1,
             fns: Vec::new(),
             decls: setup::Declarations::default(),
             typed: Default::default(),

@@ -33,7 +33,8 @@ impl Ctx {
                 }
             };
         }
-        if builtins::FUNCTIONS.iter().any(|(f, _)| *f == name) {
+        if let Some(b) = super::typed::Builtin::from_name(name) {
+            self.typed.builtins.insert(call.callee.span, b);
             return self.builtin(call);
         }
         if builtins::controller(name).is_some()

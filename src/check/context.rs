@@ -96,6 +96,8 @@ pub struct Binding {
     pub item: Item,
     /// Its value in SI units when it is a constant quantity.
     pub konst: Option<f64>,
+    /// Where its value lives, for a variable or a frame.
+    pub var: Option<super::typed::Var>,
 }
 
 /// The declared robot.
@@ -357,13 +359,22 @@ impl Ctx {
 
     /// Records what `id` stands for when it names a declared task, sensor
     /// or function (not a variable holding one).
+    /// or function (not a variable holding one); and where its value lives
+    /// when it names a variable.
     pub fn note_slot(&mut self, id: &crate::syntax::ast::Ident) {
         use super::typed::Slot;
-        let slot = match self.lookup(&id.name).map(|b| &b.item) {
-            Some(Item::Task(i)) => Slot::Task(*i),
-            Some(Item::Sensor(i)) => Slot::Sensor(*i),
-            Some(Item::Function(i)) => Slot::Function(*i),
-            _ => return,
+        let Some(b) = self.lookup(&id.name) else {
+            return;
+        };
+        let slot = match (&b.item, b.var) {
+            (_, Some(var)) => {
+                self.typed.vars.insert(id.span, var);
+                return;
+            }
+            (Item::Task(i), None) => Slot::Task(*i),
+            (Item::Sensor(i), None) => Slot::Sensor(*i),
+            (Item::Function(i), None) => Slot::Function(*i),
+            (Item::Var(_) | Item::Frame, None) => return,
         };
         self.typed.names.insert(id.span, slot);
     }
@@ -457,11 +468,16 @@ impl Ctx {
             d.help = Some("choose another name, or assign with `name = value`".into());
             return;
         }
+        let var = matches!(item, Item::Var(_) | Item::Frame).then(|| self.next_var());
+        if let Some(var) = var {
+            self.typed.vars.insert(name.span, var);
+        }
         let binding = Binding {
             name: name.name.clone(),
             span: name.span,
             item,
             konst,
+            var,
         };
         match self.locals.last_mut() {
             Some(scope) => scope.push(binding),
@@ -471,6 +487,18 @@ impl Ctx {
                 self.globals.push(binding);
             }
         }
+    }
+
+    /// Where a variable declared now lives: the next global, or the next
+    /// local of the frame (counting the variables of every enclosing scope
+    /// of the function, or of the top level's blocks).
+    fn next_var(&self) -> super::typed::Var {
+        use super::typed::Var;
+        if self.locals.is_empty() {
+            return Var::Global(self.globals.len());
+        }
+        let declared = self.locals.iter().flatten();
+        Var::Local(declared.filter(|b| b.var.is_some()).count())
     }
 
     /// Every name visible now, for suggestions.

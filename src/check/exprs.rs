@@ -130,6 +130,8 @@ impl Ctx {
             dim = d;
             scale *= u.scale.powi(factor.power.into());
         }
+        let si = crate::units::Quantity::new(value * scale, dim);
+        self.typed.literals.insert(span, si);
         self.finite(
             Val {
                 ty: Ty::Quantity(dim),
@@ -186,6 +188,9 @@ impl Ctx {
             let ty = b.item.ty(self);
             return Val { ty, konst };
         }
+        if let Some(v) = super::typed::BuiltinValue::from_name(&id.name) {
+            self.typed.values.insert(id.span, v);
+        }
         match id.name.as_str() {
             "base" | "tool" => Val::of(Ty::Frame),
             "time" => Val::quantity(Dim::TIME),
@@ -240,9 +245,16 @@ impl Ctx {
     fn field(&mut self, base: &Expr, field: &Ident, span: Span) -> Val {
         if let ExprKind::Name(id) = &base.kind {
             if self.lookup(&id.name).is_none() {
+                use super::typed::Reading;
                 match id.name.as_str() {
-                    "force" => return self.reading_axis(field, Dim::FORCE, Dim::TORQUE),
-                    "pos" => return self.reading_axis(field, Dim::LENGTH, Dim::ANGLE),
+                    "force" => {
+                        let dims = (Dim::FORCE, Dim::TORQUE);
+                        return self.reading_axis(field, dims, Reading::Force, span);
+                    }
+                    "pos" => {
+                        let dims = (Dim::LENGTH, Dim::ANGLE);
+                        return self.reading_axis(field, dims, Reading::Pos, span);
+                    }
                     _ => {}
                 }
             }
@@ -335,8 +347,18 @@ impl Ctx {
         }
     }
 
-    fn reading_axis(&mut self, field: &Ident, translational: Dim, rotational: Dim) -> Val {
-        match builtins::axis_index(&field.name) {
+    fn reading_axis(
+        &mut self,
+        field: &Ident,
+        (translational, rotational): (Dim, Dim),
+        reading: fn(usize) -> super::typed::Reading,
+        span: Span,
+    ) -> Val {
+        let axis = builtins::axis_index(&field.name);
+        if let Some(a) = axis {
+            self.typed.readings.insert(span, reading(a));
+        }
+        match axis {
             Some(a) if builtins::is_rotational(a) => Val::quantity(rotational),
             Some(_) => Val::quantity(translational),
             None => {

@@ -43,6 +43,7 @@ impl Ctx {
     /// task for a variable that holds a task).
     fn assign_var(&mut self, var: &Ident, value: &Expr) {
         let v = self.expr(value);
+        self.note_slot(var);
         let Some(b) = self.lookup(&var.name).map(|b| (b.item.clone(), b.span)) else {
             self.assign_undeclared(var);
             return;

@@ -18,6 +18,7 @@ use crate::control::{Feedback, Filter};
 use crate::spec::RobotKind;
 use crate::syntax::ast::Expr;
 use crate::syntax::span::Span;
+use crate::units::Quantity;
 
 /// A declaration's argument: the expression the program wrote and the
 /// parameter of the table it is given for, whose range a computed value is
@@ -572,6 +573,147 @@ pub enum Slot {
     Function(usize),
 }
 
+/// Where a variable lives (a `let`, a `frame`, a `for` variable, a
+/// function's parameter), as the checker resolved its every declaration
+/// and use: the interpreter keeps its value there and finds it by no name.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Var {
+    /// A global of the program (or of a REPL session): index into the
+    /// checker's global declarations, in the order they were checked (a
+    /// module's where its `use` is), across a session's inputs.
+    Global(usize),
+    /// A local of the running function, or of the top level's blocks: the
+    /// number of the frame's variables declared before it in the scopes
+    /// that enclose it (a function's parameters first, from 0). A block's
+    /// variables end with it, so the next block numbers its own from the
+    /// same place, and a loop's `let` is declared again at each pass.
+    Local(usize),
+}
+
+/// A built-in function, as the checker resolved a call's name.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Builtin {
+    /// `print(...)`.
+    Print,
+    /// `assert(COND [, MESSAGE])`.
+    Assert,
+    /// A function of quantities.
+    Math(MathFn),
+    /// A function making a frame or a joint vector.
+    Geometry(GeometryFn),
+}
+
+/// The built-in functions of quantities.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum MathFn {
+    /// `abs(x)`.
+    Abs,
+    /// `sqrt(x)`.
+    Sqrt,
+    /// `min(a, b)`.
+    Min,
+    /// `max(a, b)`.
+    Max,
+    /// `clamp(x, lo, hi)`.
+    Clamp,
+    /// `sin(a)`.
+    Sin,
+    /// `cos(a)`.
+    Cos,
+    /// `tan(a)`.
+    Tan,
+    /// `atan2(y, x)`.
+    Atan2,
+    /// `floor(x)`.
+    Floor,
+    /// `round(x)`.
+    Round,
+}
+
+/// The built-in functions of frames and joints.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum GeometryFn {
+    /// `trans(x, y, z)`.
+    Trans,
+    /// `rot_x(a)`.
+    RotX,
+    /// `rot_y(a)`.
+    RotY,
+    /// `rot_z(a)`.
+    RotZ,
+    /// `rpy(roll, pitch, yaw)`.
+    Rpy,
+    /// `joints(q1, ..., q6)`.
+    Joints,
+}
+
+impl Builtin {
+    /// The built-in function of a name of [`builtins::FUNCTIONS`].
+    pub fn from_name(name: &str) -> Option<Builtin> {
+        use GeometryFn as G;
+        use MathFn as M;
+        Some(match name {
+            "print" => Builtin::Print,
+            "assert" => Builtin::Assert,
+            "abs" => Builtin::Math(M::Abs),
+            "sqrt" => Builtin::Math(M::Sqrt),
+            "min" => Builtin::Math(M::Min),
+            "max" => Builtin::Math(M::Max),
+            "clamp" => Builtin::Math(M::Clamp),
+            "sin" => Builtin::Math(M::Sin),
+            "cos" => Builtin::Math(M::Cos),
+            "tan" => Builtin::Math(M::Tan),
+            "atan2" => Builtin::Math(M::Atan2),
+            "floor" => Builtin::Math(M::Floor),
+            "round" => Builtin::Math(M::Round),
+            "trans" => Builtin::Geometry(G::Trans),
+            "rot_x" => Builtin::Geometry(G::RotX),
+            "rot_y" => Builtin::Geometry(G::RotY),
+            "rot_z" => Builtin::Geometry(G::RotZ),
+            "rpy" => Builtin::Geometry(G::Rpy),
+            "joints" => Builtin::Geometry(G::Joints),
+            _ => return None,
+        })
+    }
+}
+
+/// A reading of the robot's: `force.AXIS` or `pos.AXIS`, the axis an index
+/// into `AXES`.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Reading {
+    /// `force.x` ... `force.rz`: the measured wrench in the task frame.
+    Force(usize),
+    /// `pos.x` ... `pos.rz`: the actual pose in the task frame.
+    Pos(usize),
+}
+
+/// A built-in name that stands for a value.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum BuiltinValue {
+    /// `base`: the robot's base frame.
+    Base,
+    /// `tool`: the tool frame.
+    Tool,
+    /// `time`: the time since the robot first moved.
+    Time,
+    /// `until_fired`: true when the last motion was ended by its `until`.
+    UntilFired,
+}
+
+impl BuiltinValue {
+    /// The value a name of [`builtins::builtin_values`] stands for, if it
+    /// is one value (not a reading of six axes, not `world`).
+    pub fn from_name(name: &str) -> Option<BuiltinValue> {
+        Some(match name {
+            "base" => BuiltinValue::Base,
+            "tool" => BuiltinValue::Tool,
+            "time" => BuiltinValue::Time,
+            "until_fired" => BuiltinValue::UntilFired,
+            _ => return None,
+        })
+    }
+}
+
 /// A declaration statement, typed.
 #[derive(Clone, PartialEq, Debug)]
 pub enum Decl {
@@ -602,6 +744,18 @@ pub struct Decls {
     /// Every name that stands for a declared task, sensor or function, and
     /// the name of each such declaration, by the name's span.
     pub names: BTreeMap<Span, Slot>,
+    /// Every variable declared and every name that stands for one (read,
+    /// assigned, called, or named as a task or sensor), by the name's span.
+    pub vars: BTreeMap<Span, Var>,
+    /// Every call of a built-in function, by the function name's span.
+    pub builtins: BTreeMap<Span, Builtin>,
+    /// Every reading, by its expression's span.
+    pub readings: BTreeMap<Span, Reading>,
+    /// Every built-in name that stands for a value, by its span.
+    pub values: BTreeMap<Span, BuiltinValue>,
+    /// Every number written with a unit, in SI units, by its expression's
+    /// span.
+    pub literals: BTreeMap<Span, Quantity>,
 }
 
 impl Decls {
@@ -621,6 +775,11 @@ impl Decls {
             self.moves.insert(span, merged);
         }
         self.names.extend(more.names);
+        self.vars.extend(more.vars);
+        self.builtins.extend(more.builtins);
+        self.readings.extend(more.readings);
+        self.values.extend(more.values);
+        self.literals.extend(more.literals);
     }
 }
 
@@ -858,6 +1017,57 @@ task press in base {
     fn decls() -> Vec<Decl> {
         let checked = check_source("<t>", PROGRAM, &Options::default()).expect("checks");
         checked.decls.decls.into_values().collect()
+    }
+
+    #[test]
+    fn variables_resolve_to_globals_and_the_locals_of_their_frame() {
+        const TEXT: &str = "let a = 1
+fn f(x) {
+    let y = x
+    return y + a
+}
+if true {
+    let b = 2
+    let c = b
+}
+if true { let d = a }
+for i in 0..2 { let e = i }
+";
+        let checked = check_source("<t>", TEXT, &Options::default()).expect("checks");
+        let found: Vec<(&str, Var)> = checked
+            .decls
+            .vars
+            .iter()
+            .map(|(s, v)| (&TEXT[s.start as usize..s.end as usize], *v))
+            .collect();
+        let (g, l) = (Var::Global, Var::Local);
+        // `f` is global 1; a function's locals count from its parameters,
+        // a block's from the variables of the blocks around it
+        let expected = [
+            ("a", g(0)),
+            ("x", l(0)),
+            ("y", l(1)),
+            ("x", l(0)),
+            ("y", l(1)),
+            ("a", g(0)),
+            ("b", l(0)),
+            ("c", l(1)),
+            ("b", l(0)),
+            ("d", l(0)),
+            ("a", g(0)),
+            ("i", l(0)),
+            ("e", l(1)),
+            ("i", l(0)),
+        ];
+        assert_eq!(found, expected);
+    }
+
+    #[test]
+    fn every_built_in_function_resolves() {
+        for (name, _) in builtins::FUNCTIONS {
+            assert!(Builtin::from_name(name).is_some(), "`{name}`");
+        }
+        assert_eq!(Builtin::from_name("force"), None);
     }
 
     #[test]

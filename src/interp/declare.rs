@@ -79,7 +79,7 @@ pub(super) fn within(param: &Param, q: Quantity, span: Span) -> Exec<f64> {
 
 /// A declaration the checker did not resolve: a bug of the checker.
 fn unresolved(span: Span) -> Stop {
-    Stop::internal(span, "the checker resolved no declaration here")
+    Stop::unresolved(span, "declaration")
 }
 
 impl Interpreter<'_> {

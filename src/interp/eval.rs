@@ -6,52 +6,40 @@ use std::rc::Rc;
 
 use nalgebra::Vector3;
 
-use super::setup::{axis_index, SensorDecl};
+use super::setup::SensorDecl;
 use super::value::{Anchor, Frame, Value};
 use super::{Exec, Interpreter, Stop};
-use crate::check::typed::{CtrlParam, Place};
+use crate::check::typed::{
+    Builtin, BuiltinValue, CtrlParam, GeometryFn, MathFn, Place, Reading, Var,
+};
 use crate::control::task::rotate;
-use crate::syntax::ast::{BinaryOp, Call, Expr, ExprKind, Ident, UnaryOp, UnitExpr};
+use crate::syntax::ast::{BinaryOp, Call, Expr, ExprKind, Ident, UnaryOp};
 use crate::syntax::span::Span;
-use crate::units::{unit, Dim, Quantity};
-
-/// The value of a unit as written, scale and dimension.
-pub(super) fn unit_value(u: &UnitExpr) -> Option<(f64, Dim)> {
-    let mut scale = 1.0;
-    let mut dim = Dim::NONE;
-    for f in &u.factors {
-        let base = unit(&f.name.name)?;
-        scale *= base.scale.powi(i32::from(f.power));
-        dim = dim.mul(base.dim.powi(f.power));
-    }
-    Some((scale, dim))
-}
+use crate::units::{Dim, Quantity};
 
 impl Interpreter<'_> {
-    /// Looks a variable up, innermost scope first: the running function's
-    /// scopes, then the globals (lexical scope, never the caller's).
-    pub(super) fn lookup(&self, name: &str) -> Option<&Value> {
-        let base = self.frame_base.min(self.scopes.len());
-        let globals = std::iter::once(0).filter(|_| base > 0);
-        (base..self.scopes.len())
-            .rev()
-            .chain(globals)
-            .find_map(|s| self.scopes[s].iter().rev().find(|(n, _)| n == name))
-            .map(|(_, v)| v)
+    /// The value of the variable `id` names, where the checker resolved it
+    /// to live: `None` when `id` names no variable, or one whose
+    /// declaration did not run.
+    pub(super) fn var(&self, id: &Ident) -> Option<&Value> {
+        match *self.typed.vars.get(&id.span)? {
+            Var::Global(i) => self.globals.get(i)?.as_ref(),
+            Var::Local(i) => self.locals.get(self.frame_base + i),
+        }
     }
 
-    /// The slot of a variable for assignment, found as [`Self::lookup`] finds it.
-    pub(super) fn lookup_mut(&mut self, name: &str) -> Option<&mut Value> {
-        let base = self.frame_base.min(self.scopes.len());
-        let globals = std::iter::once(0).filter(|_| base > 0);
-        let (s, i) = (base..self.scopes.len())
-            .rev()
-            .chain(globals)
-            .find_map(|s| {
-                let i = self.scopes[s].iter().rposition(|(n, _)| n == name)?;
-                Some((s, i))
-            })?;
-        Some(&mut self.scopes[s][i].1)
+    /// The variable `id` names, for assignment, found as [`Self::var`]
+    /// finds it.
+    pub(super) fn var_mut(&mut self, id: &Ident) -> Exec<Option<&mut Value>> {
+        let var = *self
+            .typed
+            .vars
+            .get(&id.span)
+            .ok_or_else(|| Stop::unresolved(id.span, "variable"))?;
+        Ok(match var {
+            Var::Global(i) => self.globals.get_mut(i).and_then(Option::as_mut),
+            Var::Local(i) => self.locals.get_mut(self.frame_base + i),
+        })
     }
 
     /// What a name stands for: the declaration the checker resolved it to,
@@ -59,7 +47,7 @@ impl Interpreter<'_> {
     fn value_of(&self, id: &Ident) -> Exec<Option<Value>> {
         match self.declared(id)? {
             Some(v) => Ok(Some(v)),
-            None => Ok(self.lookup(&id.name).cloned()),
+            None => Ok(self.var(id).cloned()),
         }
     }
 
@@ -83,15 +71,13 @@ impl Interpreter<'_> {
     /// Evaluates an expression.
     pub(super) fn eval(&mut self, expr: &Expr) -> Exec<Value> {
         match &expr.kind {
-            ExprKind::Quantity { value, unit } => {
-                let (scale, dim) = match unit {
-                    Some(u) => {
-                        unit_value(u).ok_or_else(|| Stop::internal(u.span, "unknown unit"))?
-                    }
-                    None => (1.0, Dim::NONE),
-                };
-                Ok(Value::num(value * scale, dim))
-            }
+            ExprKind::Quantity { value, unit } => match unit {
+                Some(_) => match self.typed.literals.get(&expr.span) {
+                    Some(q) => Ok(Value::Num(*q)),
+                    None => Err(Stop::unresolved(expr.span, "unit")),
+                },
+                None => Ok(Value::num(*value, Dim::NONE)),
+            },
             ExprKind::Bool(b) => Ok(Value::Bool(*b)),
             ExprKind::Str(s) => Ok(Value::Str(Rc::from(s.as_str()))),
             ExprKind::Name(id) => self.name(id),
@@ -166,14 +152,13 @@ impl Interpreter<'_> {
         if let Some(v) = self.value_of(id)? {
             return Ok(v);
         }
-        let (name, span) = (id.name.as_str(), id.span);
-        match name {
-            "base" => Ok(Value::Frame(Frame::identity(Anchor::Base))),
-            "tool" => Ok(Value::Frame(Frame::identity(Anchor::Tool))),
-            "time" => Ok(Value::num(self.time(), Dim::TIME)),
-            // true when the last motion was ended by its `until`
-            "until_fired" => Ok(Value::Bool(self.last_until.is_some())),
-            _ => Err(Stop::internal(span, format!("unknown name `{name}`"))),
+        match self.typed.values.get(&id.span) {
+            Some(BuiltinValue::Base) => Ok(Value::Frame(Frame::identity(Anchor::Base))),
+            Some(BuiltinValue::Tool) => Ok(Value::Frame(Frame::identity(Anchor::Tool))),
+            Some(BuiltinValue::Time) => Ok(Value::num(self.time(), Dim::TIME)),
+            Some(BuiltinValue::UntilFired) => Ok(Value::Bool(self.last_until.is_some())),
+            None if self.typed.vars.contains_key(&id.span) => Err(not_run(id)),
+            None => Err(Stop::unresolved(id.span, "name")),
         }
     }
 
@@ -189,14 +174,10 @@ impl Interpreter<'_> {
                 }
             }
         }
-        if let ExprKind::Name(id) = &base.kind {
-            if self.lookup(&id.name).is_none() {
-                match id.name.as_str() {
-                    "force" => return self.force_reading(field, span),
-                    "pos" => return self.pos_reading(field, span),
-                    _ => {}
-                }
-            }
+        match self.typed.readings.get(&span) {
+            Some(&Reading::Force(i)) => return self.force_reading(i, span),
+            Some(&Reading::Pos(i)) => return self.pos_reading(i, span),
+            None => {}
         }
         match self.eval(base)? {
             Value::Sensor(s) => match (&self.decls.sensors[s].1, field) {
@@ -243,7 +224,7 @@ impl Interpreter<'_> {
             param: which,
         }) = self.typed.places.get(&span)
         else {
-            return Err(Stop::internal(span, "the checker resolved no place here"));
+            return Err(Stop::unresolved(span, "place"));
         };
         let spec = if self.active == Some(t) {
             self.live[i]
@@ -291,9 +272,7 @@ impl Interpreter<'_> {
     }
 
     /// `force.x` ... `force.rz`: the measured wrench in the active task frame.
-    fn force_reading(&mut self, field: &str, span: Span) -> Exec<Value> {
-        let i = axis_index(field)
-            .ok_or_else(|| Stop::internal(span, format!("`force` has no axis `{field}`")))?;
+    fn force_reading(&mut self, i: usize, span: Span) -> Exec<Value> {
         self.ensure_machine(span)?;
         let m = self.machine.as_ref().expect("machine built");
         let wrench = rotate(&m.rotation.transpose(), &m.wrench());
@@ -302,9 +281,7 @@ impl Interpreter<'_> {
     }
 
     /// `pos.x` ... `pos.rz`: the actual pose in the active task frame.
-    fn pos_reading(&mut self, field: &str, span: Span) -> Exec<Value> {
-        let i = axis_index(field)
-            .ok_or_else(|| Stop::internal(span, format!("`pos` has no axis `{field}`")))?;
+    fn pos_reading(&mut self, i: usize, span: Span) -> Exec<Value> {
         self.ensure_machine(span)?;
         let m = self.machine.as_ref().expect("machine built");
         let p = m.record().p_act;
@@ -337,20 +314,19 @@ impl Interpreter<'_> {
 
     /// A call of a built-in function with its evaluated arguments.
     fn builtin(&mut self, call: &Call, args: &[Value]) -> Exec<Value> {
-        let name = call.callee.name.as_str();
+        let Some(&function) = self.typed.builtins.get(&call.callee.span) else {
+            return Err(Stop::unresolved(call.callee.span, "function"));
+        };
         let args = Args {
-            name,
+            name: call.callee.name.as_str(),
             span: call.span,
-            callee: call.callee.span,
             values: args,
         };
-        match name {
-            "print" => Ok(self.print(&args)),
-            "assert" => self.assert(call, &args),
-            "abs" | "sqrt" | "min" | "max" | "clamp" | "sin" | "cos" | "tan" | "atan2"
-            | "floor" | "round" => math(&args),
-            "trans" | "rot_x" | "rot_y" | "rot_z" | "rpy" | "joints" => geometry(&args),
-            _ => Err(args.unknown()),
+        match function {
+            Builtin::Print => Ok(self.print(&args)),
+            Builtin::Assert => self.assert(call, &args),
+            Builtin::Math(f) => math(f, &args),
+            Builtin::Geometry(f) => geometry(f, &args),
         }
     }
 
@@ -389,28 +365,38 @@ impl Interpreter<'_> {
     }
 
     fn call_fn(&mut self, f: usize, call: &Call) -> Exec<Value> {
-        let def = self.fns[f].clone();
+        let def = std::rc::Rc::clone(&self.fns[f]);
         if def.params.len() != call.args.len() {
             return Err(Stop::internal(
                 call.span,
                 format!("`{}` takes {} arguments", def.name, def.params.len()),
             ));
         }
-        let mut frame = Vec::with_capacity(def.params.len());
-        for (p, a) in def.params.iter().zip(&call.args) {
-            frame.push((p.name.clone(), self.eval(&a.value)?));
+        // the arguments, evaluated in the caller's frame, are the first
+        // locals of the function's (a call among them ends before the next)
+        let base = self.locals.len();
+        for a in &call.args {
+            match self.eval(&a.value) {
+                Ok(v) => self.locals.push(v),
+                Err(stop) => {
+                    self.locals.truncate(base);
+                    return Err(stop);
+                }
+            }
         }
-        if self.scopes.len() > 200 {
+        if self.depth > 200 {
+            self.locals.truncate(base);
             return Err(Stop::error(
                 call.span,
                 "functions nest too deeply (more than 200 calls)",
             ));
         }
-        self.scopes.push(frame);
-        let caller_base = std::mem::replace(&mut self.frame_base, self.scopes.len() - 1);
+        self.depth += 1;
+        let caller_base = std::mem::replace(&mut self.frame_base, base);
         let result = self.exec_block_in_scope(&def.body.stmts);
         self.frame_base = caller_base;
-        self.scopes.pop();
+        self.depth -= 1;
+        self.locals.truncate(base);
         match result {
             Ok(()) => Ok(Value::Unit),
             Err(Stop::Return(v)) => Ok(v),
@@ -432,6 +418,16 @@ impl Interpreter<'_> {
             _ => "this is false".to_string(),
         }
     }
+}
+
+/// A variable of a REPL's earlier input whose declaration did not run (an
+/// error stopped the input before it), like a declaration's in
+/// `declare::declared`.
+pub(super) fn not_run(id: &Ident) -> Stop {
+    Stop::error(
+        id.span,
+        format!("`{}` is not declared: its declaration did not run", id.name),
+    )
 }
 
 /// Refuses an arithmetic result that overflowed: the checker rejects
@@ -529,11 +525,10 @@ fn binary(op: BinaryOp, l: Value, r: Value, span: Span) -> Exec<Value> {
 
 /// The evaluated arguments of a call of a built-in function.
 struct Args<'a> {
+    /// The function's name, for messages.
     name: &'a str,
     /// The call's.
     span: Span,
-    /// The function name's.
-    callee: Span,
     values: &'a [Value],
 }
 
@@ -560,19 +555,15 @@ impl Args<'_> {
             ))
         }
     }
-
-    fn unknown(&self) -> Stop {
-        Stop::internal(self.callee, format!("unknown function `{}`", self.name))
-    }
 }
 
 /// The built-in functions of quantities.
-fn math(args: &Args) -> Exec<Value> {
+fn math(f: MathFn, args: &Args) -> Exec<Value> {
     let q = |i: usize| args.q(i);
     let number = |v: f64| Ok(Value::num(v, Dim::NONE));
-    match args.name {
-        "abs" => q(0).map(|a| Value::num(a.value.abs(), a.dim)),
-        "sqrt" => {
+    match f {
+        MathFn::Abs => q(0).map(|a| Value::num(a.value.abs(), a.dim)),
+        MathFn::Sqrt => {
             let a = q(0)?;
             let dim = a
                 .dim
@@ -586,62 +577,60 @@ fn math(args: &Args) -> Exec<Value> {
             }
             Ok(Value::num(a.value.sqrt(), dim))
         }
-        "min" | "max" => {
+        MathFn::Min | MathFn::Max => {
             let (a, b) = (q(0)?, q(1)?);
             args.same(a, b)?;
-            let v = if args.name == "min" {
+            let v = if f == MathFn::Min {
                 a.value.min(b.value)
             } else {
                 a.value.max(b.value)
             };
             Ok(Value::num(v, a.dim))
         }
-        "clamp" => {
+        MathFn::Clamp => {
             let (x, lo, hi) = (q(0)?, q(1)?, q(2)?);
             args.same(x, lo)?;
             args.same(x, hi)?;
             Ok(Value::num(x.value.max(lo.value).min(hi.value), x.dim))
         }
-        "sin" => number(q(0)?.value.sin()),
-        "cos" => number(q(0)?.value.cos()),
-        "tan" => number(q(0)?.value.tan()),
-        "atan2" => {
+        MathFn::Sin => number(q(0)?.value.sin()),
+        MathFn::Cos => number(q(0)?.value.cos()),
+        MathFn::Tan => number(q(0)?.value.tan()),
+        MathFn::Atan2 => {
             let (a, b) = (q(0)?, q(1)?);
             args.same(a, b)?;
             Ok(Value::num(a.value.atan2(b.value), Dim::ANGLE))
         }
-        "floor" => q(0).map(|a| Value::num(a.value.floor(), a.dim)),
-        "round" => q(0).map(|a| Value::num(a.value.round(), a.dim)),
-        _ => Err(args.unknown()),
+        MathFn::Floor => q(0).map(|a| Value::num(a.value.floor(), a.dim)),
+        MathFn::Round => q(0).map(|a| Value::num(a.value.round(), a.dim)),
     }
 }
 
 /// The built-in functions of frames and joints.
-fn geometry(args: &Args) -> Exec<Value> {
+fn geometry(f: GeometryFn, args: &Args) -> Exec<Value> {
     let q = |i: usize| args.q(i);
-    match args.name {
-        "trans" => Ok(Value::Frame(Frame::trans(
+    match f {
+        GeometryFn::Trans => Ok(Value::Frame(Frame::trans(
             q(0)?.value,
             q(1)?.value,
             q(2)?.value,
         ))),
-        "rot_x" => Ok(Value::Frame(Frame::rot(Vector3::x(), q(0)?.value))),
-        "rot_y" => Ok(Value::Frame(Frame::rot(Vector3::y(), q(0)?.value))),
-        "rot_z" => Ok(Value::Frame(Frame::rot(Vector3::z(), q(0)?.value))),
-        "rpy" => {
+        GeometryFn::RotX => Ok(Value::Frame(Frame::rot(Vector3::x(), q(0)?.value))),
+        GeometryFn::RotY => Ok(Value::Frame(Frame::rot(Vector3::y(), q(0)?.value))),
+        GeometryFn::RotZ => Ok(Value::Frame(Frame::rot(Vector3::z(), q(0)?.value))),
+        GeometryFn::Rpy => {
             let (r, p, y) = (q(0)?.value, q(1)?.value, q(2)?.value);
             let rot = Frame::rot(Vector3::z(), y)
                 .compose(&Frame::rot(Vector3::y(), p))
                 .compose(&Frame::rot(Vector3::x(), r));
             Ok(Value::Frame(rot))
         }
-        "joints" => {
+        GeometryFn::Joints => {
             let mut j = [0.0; 6];
             for (i, slot) in j.iter_mut().enumerate() {
                 *slot = q(i)?.value;
             }
             Ok(Value::Joints(j))
         }
-        _ => Err(args.unknown()),
     }
 }

@@ -7,7 +7,7 @@ use super::setup::set_param;
 use super::value::{Anchor, Frame, Value};
 use super::{Exec, FnDef, Interpreter, Jump, Stop};
 use crate::check::builtins::Param;
-use crate::check::typed::{CtrlParam, Place, ShapeParam};
+use crate::check::typed::{CtrlParam, Place, ShapeParam, Var};
 use crate::control::{ControllerSpec, AXES};
 use crate::diag::code;
 use crate::diag::{Diag, Kind};
@@ -33,9 +33,16 @@ impl Interpreter<'_> {
 
     /// Runs a block in a new scope.
     fn block(&mut self, block: &Block) -> Exec<()> {
-        self.scopes.push(Vec::new());
-        let r = self.exec_block_in_scope(&block.stmts);
-        self.scopes.pop();
+        self.in_scope(|s| s.exec_block_in_scope(&block.stmts))
+    }
+
+    /// Runs `body` in a new scope: the locals it declares end with it.
+    pub(super) fn in_scope<T>(&mut self, body: impl FnOnce(&mut Self) -> Exec<T>) -> Exec<T> {
+        let mark = self.locals.len();
+        self.depth += 1;
+        let r = body(self);
+        self.depth -= 1;
+        self.locals.truncate(mark);
         r
     }
 
@@ -47,11 +54,30 @@ impl Interpreter<'_> {
         Ok(())
     }
 
-    fn define(&mut self, name: &Ident, value: Value) {
-        self.scopes
-            .last_mut()
-            .expect("a scope")
-            .push((name.name.clone(), value));
+    /// Gives the variable `name` declares its value, where the checker
+    /// resolved it to live.
+    fn define(&mut self, name: &Ident, value: Value) -> Exec<()> {
+        let var = *self
+            .typed
+            .vars
+            .get(&name.span)
+            .ok_or_else(|| Stop::unresolved(name.span, "variable"))?;
+        match var {
+            Var::Global(i) => {
+                if self.globals.len() <= i {
+                    self.globals.resize(i + 1, None);
+                }
+                self.globals[i] = Some(value);
+            }
+            Var::Local(i) => {
+                let at = self.frame_base + i;
+                if self.locals.len() <= at {
+                    self.locals.resize(at + 1, Value::Unit);
+                }
+                self.locals[at] = value;
+            }
+        }
+        Ok(())
     }
 
     pub(super) fn statement_text(&self, span: Span) -> String {
@@ -159,18 +185,17 @@ impl Interpreter<'_> {
     /// `let NAME = VALUE` and `frame NAME = VALUE`.
     fn bind(&mut self, name: &Ident, value: &Expr) -> Exec<()> {
         let v = self.eval(value)?;
-        self.define(name, v);
-        Ok(())
+        self.define(name, v)
     }
 
     /// `fn NAME(PARAMS) { BODY }`.
     fn declare_fn(&mut self, name: &Ident, params: &[Ident], body: &Block) -> Exec<()> {
         self.bind_slot(name, self.fns.len())?;
-        self.fns.push(FnDef {
+        self.fns.push(std::rc::Rc::new(FnDef {
             name: name.name.clone(),
             params: params.to_vec(),
             body: body.clone(),
-        });
+        }));
         Ok(())
     }
 
@@ -237,11 +262,10 @@ impl Interpreter<'_> {
         let mut i = a.value;
         while i < b.value {
             let pass = |s: &mut Self| {
-                s.scopes
-                    .push(vec![(var.name.clone(), Value::num(i, a.dim))]);
-                let r = s.exec_block_in_scope(&body.stmts);
-                s.scopes.pop();
-                r
+                s.in_scope(|s| {
+                    s.define(var, Value::num(i, a.dim))?;
+                    s.exec_block_in_scope(&body.stmts)
+                })
             };
             if !self.loop_pass(&mut pacer, span, pass)? {
                 break;
@@ -499,16 +523,13 @@ impl Interpreter<'_> {
             .ok_or_else(|| unresolved(span))?;
         let v = self.eval(value)?;
         match (place, target) {
-            (Place::Var, [name]) => {
-                if let Some(slot) = self.lookup_mut(&name.name) {
+            (Place::Var, [name]) => match self.var_mut(name)? {
+                Some(slot) => {
                     *slot = v;
-                    return Ok(());
+                    Ok(())
                 }
-                Err(Stop::internal(
-                    name.span,
-                    format!("assignment to undeclared `{}`", name.name),
-                ))
-            }
+                None => Err(super::eval::not_run(name)),
+            },
             (Place::Sensor(p, rule), [sensor, param]) => {
                 self.assign_sensor([sensor, param], (p, rule), &v, span)
             }
@@ -577,7 +598,7 @@ impl Interpreter<'_> {
 
 /// A place the checker resolved nothing for: a bug of the checker.
 fn unresolved(span: Span) -> Stop {
-    Stop::internal(span, "the checker resolved no place here")
+    Stop::unresolved(span, "place")
 }
 
 /// `world.OBJECT.PARAM = V`: one parameter of a world object's shape

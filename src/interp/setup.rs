@@ -109,8 +109,6 @@ impl Declarations {
     }
 }
 
-pub(super) use crate::control::task::axis_index;
-
 impl Interpreter<'_> {
     /// `S.tool_mass = M`, `S.tool_com = (x, y, z)`, `S.contact_threshold =
     /// F`: the program's belief about its tool changes (it picked a part

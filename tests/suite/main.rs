@@ -36,6 +36,7 @@ mod r2_rotational;
 mod r2_world;
 mod repl;
 mod run_props;
+mod scoping;
 mod self_contained;
 mod semantics_loops;
 mod soak;
