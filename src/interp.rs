@@ -29,7 +29,7 @@ use std::sync::Arc;
 
 use crate::check::{self, Checked};
 use crate::diag::{Diag, Kind};
-use crate::syntax::ast::{Block, Ident};
+use crate::syntax::ast::Block;
 use crate::syntax::span::{SourceMap, Span};
 use crate::target::{Builder, Target};
 use crate::trace::{AxesRecord, JointsRecord, WrenchRecord};
@@ -211,14 +211,6 @@ pub struct Outcome {
     pub time: f64,
 }
 
-/// A declared function.
-#[derive(Clone, Debug)]
-struct FnDef {
-    name: String,
-    params: Vec<Ident>,
-    body: Block,
-}
-
 /// The interpreter of one program.
 pub struct Interpreter<'o> {
     sources: SourceMap,
@@ -236,7 +228,9 @@ pub struct Interpreter<'o> {
     /// Blocks, loop passes and calls running, plus one for the top level:
     /// the bound on nested calls counts them.
     depth: usize,
-    fns: Vec<std::rc::Rc<FnDef>>,
+    /// The declared functions' bodies: a call's arguments are the first
+    /// locals of its frame.
+    fns: Vec<std::rc::Rc<Block>>,
     decls: setup::Declarations,
     /// The typed declarations the checker resolved, by their statements'
     /// spans.
@@ -551,7 +545,9 @@ impl<'o> Interpreter<'o> {
         self.interrupt.store(false, Ordering::SeqCst);
         if let Some((stmt, before)) = stmts.split_last() {
             if let StmtKind::Expr { expr } = &stmt.kind {
-                let effect = matches!(&expr.kind, ExprKind::Call(c) if matches!(c.callee.name.as_str(), "print" | "assert"));
+                use crate::check::typed::Builtin;
+                let effect = matches!(&expr.kind, ExprKind::Call(c)
+                    if matches!(self.typed.builtins.get(&c.callee.span), Some(Builtin::Print | Builtin::Assert)));
                 if !effect {
                     // a pasted block shows the value of its last expression
                     self.exec_stmts(before)?;

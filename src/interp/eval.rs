@@ -365,15 +365,11 @@ impl Interpreter<'_> {
     }
 
     fn call_fn(&mut self, f: usize, call: &Call) -> Exec<Value> {
-        let def = std::rc::Rc::clone(&self.fns[f]);
-        if def.params.len() != call.args.len() {
-            return Err(Stop::internal(
-                call.span,
-                format!("`{}` takes {} arguments", def.name, def.params.len()),
-            ));
-        }
+        let body = std::rc::Rc::clone(&self.fns[f]);
         // the arguments, evaluated in the caller's frame, are the first
-        // locals of the function's (a call among them ends before the next)
+        // locals of the function's, one for each parameter (the checker
+        // held the call to the declaration); a call among them ends before
+        // the next is evaluated
         let base = self.locals.len();
         for a in &call.args {
             match self.eval(&a.value) {
@@ -393,7 +389,7 @@ impl Interpreter<'_> {
         }
         self.depth += 1;
         let caller_base = std::mem::replace(&mut self.frame_base, base);
-        let result = self.exec_block_in_scope(&def.body.stmts);
+        let result = self.exec_block_in_scope(&body.stmts);
         self.frame_base = caller_base;
         self.depth -= 1;
         self.locals.truncate(base);

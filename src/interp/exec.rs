@@ -5,7 +5,7 @@
 use super::declare::within;
 use super::setup::set_param;
 use super::value::{Anchor, Frame, Value};
-use super::{Exec, FnDef, Interpreter, Jump, Stop};
+use super::{Exec, Interpreter, Jump, Stop};
 use crate::check::builtins::Param;
 use crate::check::typed::{CtrlParam, Place, ShapeParam, Var};
 use crate::control::{ControllerSpec, AXES};
@@ -107,7 +107,7 @@ impl Interpreter<'_> {
                 self.bind(name, value)
             }
             StmtKind::Task { name, .. } => self.declare_task(name, span),
-            StmtKind::Fn { name, params, body } => self.declare_fn(name, params, body),
+            StmtKind::Fn { name, body, .. } => self.declare_fn(name, body),
             StmtKind::Assign { target, value } => self.assign(target, value, span),
             StmtKind::If {
                 cond,
@@ -189,13 +189,9 @@ impl Interpreter<'_> {
     }
 
     /// `fn NAME(PARAMS) { BODY }`.
-    fn declare_fn(&mut self, name: &Ident, params: &[Ident], body: &Block) -> Exec<()> {
+    fn declare_fn(&mut self, name: &Ident, body: &Block) -> Exec<()> {
         self.bind_slot(name, self.fns.len())?;
-        self.fns.push(std::rc::Rc::new(FnDef {
-            name: name.name.clone(),
-            params: params.to_vec(),
-            body: body.clone(),
-        }));
+        self.fns.push(std::rc::Rc::new(body.clone()));
         Ok(())
     }
 

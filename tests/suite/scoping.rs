@@ -35,15 +35,7 @@ if x == 1 {
 print(\"outer\", x)
 ",
     );
-    assert_eq!(
-        out,
-        [
-            "inner 3",
-            "inner assigned 4",
-            "middle 2",
-            "outer 1"
-        ]
-    );
+    assert_eq!(out, ["inner 3", "inner assigned 4", "middle 2", "outer 1"]);
 }
 
 #[test]
@@ -105,8 +97,21 @@ print(\"total\", total)
     assert_eq!(
         out,
         [
-            "k 1", "k 1", "k 1", "for 0", "for 10", "for 20", "even 3", "after 0", "odd 7",
-            "after 100", "even 3", "after 200", "odd 7", "after 300", "total 3"
+            "k 1",
+            "k 1",
+            "k 1",
+            "for 0",
+            "for 10",
+            "for 20",
+            "even 3",
+            "after 0",
+            "odd 7",
+            "after 100",
+            "even 3",
+            "after 200",
+            "odd 7",
+            "after 300",
+            "total 3"
         ]
     );
 }
@@ -144,7 +149,9 @@ fn calls_nest_to_200_scopes_counting_blocks() {
 ";
     // 200 nested calls from the top level run; from inside a block, the
     // block counts and 200 do not
-    let out = printed(&format!("{DEEP}print(deep(199))\nif true {{ print(deep(198)) }}\n"));
+    let out = printed(&format!(
+        "{DEEP}print(deep(199))\nif true {{ print(deep(198)) }}\n"
+    ));
     assert_eq!(out, ["199", "198"]);
     let (_, message, line) = run_failing(&format!("{DEEP}if true {{ print(deep(199)) }}\n"));
     assert!(message.contains("functions nest too deeply"), "{message}");
@@ -177,9 +184,15 @@ fn names_out_of_scope_are_refused_before_anything_runs() {
             "fprog::name",
         ),
         // a global declared after the function
-        ("fn f() { return later }\nlet later = 1\nprint(f())\n", "fprog::name"),
+        (
+            "fn f() { return later }\nlet later = 1\nprint(f())\n",
+            "fprog::name",
+        ),
         // one scope, one name
-        ("if true {\n    let a = 1\n    let a = 2\n}\n", "fprog::redeclared"),
+        (
+            "if true {\n    let a = 1\n    let a = 2\n}\n",
+            "fprog::redeclared",
+        ),
     ] {
         let codes = rejected(program);
         assert!(
