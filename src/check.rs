@@ -127,6 +127,7 @@ impl Session {
         ctx.top_kinds.clear();
         ctx.module_stmts.clear();
         ctx.typed = typed::Decls::default();
+        ctx.resolved = typed::Resolved::default();
         ctx.robotless = None;
         // The robot must come before its users within one input; a REPL may
         // declare it after earlier inputs declared tasks.
@@ -171,7 +172,9 @@ impl Session {
         let mut out = std::mem::take(&mut ctx.module_stmts);
         out.append(&mut stmts);
         self.warnings.extend(diags);
-        self.decls.extend(std::mem::take(&mut ctx.typed));
+        let mut decls = std::mem::take(&mut ctx.typed);
+        std::mem::take(&mut ctx.resolved).into_decls(&mut decls);
+        self.decls.extend(decls);
         Ok(out)
     }
 

@@ -34,7 +34,7 @@ impl Ctx {
             };
         }
         if let Some(b) = super::typed::Builtin::from_name(name) {
-            self.typed.builtins.insert(call.callee.span, b);
+            self.resolved.builtins.push((call.callee.span, b));
             return self.builtin(call);
         }
         if builtins::controller(name).is_some()

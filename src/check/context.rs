@@ -269,6 +269,8 @@ pub struct Ctx {
     pub module_stmts: Vec<Stmt>,
     /// The typed declarations of the current input (see [`super::typed`]).
     pub typed: super::typed::Decls,
+    /// What the current input's names and expressions resolve to, as found.
+    pub resolved: super::typed::Resolved,
     /// The file being checked.
     pub file: FileState,
     /// Kinds of top-level expression statements of the last input.
@@ -311,6 +313,7 @@ impl Ctx {
             modules: Vec::new(),
             module_stmts: Vec::new(),
             typed: super::typed::Decls::default(),
+            resolved: super::typed::Resolved::default(),
             file: FileState {
                 dir: None,
                 in_module: false,
@@ -368,7 +371,7 @@ impl Ctx {
         };
         let slot = match (&b.item, b.var) {
             (_, Some(var)) => {
-                self.typed.vars.insert(id.span, var);
+                self.resolved.vars.push((id.span, var));
                 return;
             }
             (Item::Task(i), None) => Slot::Task(*i),
@@ -470,7 +473,7 @@ impl Ctx {
         }
         let var = matches!(item, Item::Var(_) | Item::Frame).then(|| self.next_var());
         if let Some(var) = var {
-            self.typed.vars.insert(name.span, var);
+            self.resolved.vars.push((name.span, var));
         }
         let binding = Binding {
             name: name.name.clone(),

@@ -131,7 +131,7 @@ impl Ctx {
             scale *= u.scale.powi(factor.power.into());
         }
         let si = crate::units::Quantity::new(value * scale, dim);
-        self.typed.literals.insert(span, si);
+        self.resolved.literals.push((span, si));
         self.finite(
             Val {
                 ty: Ty::Quantity(dim),
@@ -189,7 +189,7 @@ impl Ctx {
             return Val { ty, konst };
         }
         if let Some(v) = super::typed::BuiltinValue::from_name(&id.name) {
-            self.typed.values.insert(id.span, v);
+            self.resolved.values.push((id.span, v));
         }
         match id.name.as_str() {
             "base" | "tool" => Val::of(Ty::Frame),
@@ -356,7 +356,7 @@ impl Ctx {
     ) -> Val {
         let axis = builtins::axis_index(&field.name);
         if let Some(a) = axis {
-            self.typed.readings.insert(span, reading(a));
+            self.resolved.readings.push((span, reading(a)));
         }
         match axis {
             Some(a) if builtins::is_rotational(a) => Val::quantity(rotational),

@@ -253,6 +253,8 @@ impl Ctx {
         let [root, middle, name] = path else {
             return None;
         };
+        // a variable holding some task: where it lives, for the interpreter
+        self.note_slot(root);
         let task = self.task_ref(&root.name);
         if let TaskRef::Unknown = task {
             return Some(None);

@@ -760,11 +760,13 @@ pub struct Decls {
 
 impl Decls {
     /// Adds the declarations of another input (a REPL's).
-    pub fn extend(&mut self, more: Decls) {
-        self.decls.extend(more.decls);
-        self.controllers.extend(more.controllers);
-        self.places.extend(more.places);
-        self.switches.extend(more.switches);
+    pub fn extend(&mut self, mut more: Decls) {
+        // `append` merges two sorted maps in one pass (a key of both takes
+        // `more`'s value, as `extend` would)
+        self.decls.append(&mut more.decls);
+        self.controllers.append(&mut more.controllers);
+        self.places.append(&mut more.places);
+        self.switches.append(&mut more.switches);
         // a function's move checked again in a later input, for other
         // kinds: its units as all its checks found them
         for (span, m) in more.moves {
@@ -774,13 +776,50 @@ impl Decls {
             };
             self.moves.insert(span, merged);
         }
-        self.names.extend(more.names);
-        self.vars.extend(more.vars);
-        self.builtins.extend(more.builtins);
-        self.readings.extend(more.readings);
-        self.values.extend(more.values);
-        self.literals.extend(more.literals);
+        self.names.append(&mut more.names);
+        self.vars.append(&mut more.vars);
+        self.builtins.append(&mut more.builtins);
+        self.readings.append(&mut more.readings);
+        self.values.append(&mut more.values);
+        self.literals.append(&mut more.literals);
     }
+}
+
+/// What the checker resolves by the span of a name or an expression while
+/// it walks an input, in the order it found it (a function's body once for
+/// each of its checks): made [`Decls`]' maps when the input is done, so
+/// that the walk only appends.
+#[derive(Clone, PartialEq, Debug, Default)]
+pub struct Resolved {
+    /// See [`Decls::vars`].
+    pub vars: Vec<(Span, Var)>,
+    /// See [`Decls::builtins`].
+    pub builtins: Vec<(Span, Builtin)>,
+    /// See [`Decls::readings`].
+    pub readings: Vec<(Span, Reading)>,
+    /// See [`Decls::values`].
+    pub values: Vec<(Span, BuiltinValue)>,
+    /// See [`Decls::literals`].
+    pub literals: Vec<(Span, Quantity)>,
+}
+
+impl Resolved {
+    /// Adds what was resolved to `decls` (one entry for each span: the
+    /// checks of one span resolve it alike).
+    pub fn into_decls(self, decls: &mut Decls) {
+        merge(&mut decls.vars, self.vars);
+        merge(&mut decls.builtins, self.builtins);
+        merge(&mut decls.readings, self.readings);
+        merge(&mut decls.values, self.values);
+        merge(&mut decls.literals, self.literals);
+    }
+}
+
+/// Adds `found` to `map`: sorted once and built whole (a span found again
+/// keeps its last entry).
+fn merge<V>(map: &mut BTreeMap<Span, V>, found: Vec<(Span, V)>) {
+    let mut more: BTreeMap<Span, V> = found.into_iter().collect();
+    map.append(&mut more);
 }
 
 /// A call's checked arguments, read by the parameter names of its

@@ -244,3 +244,31 @@ fn a_repl_keeps_its_globals_across_inputs() {
     say("let p = 100\nif true {\n    let p = 1\n    b = p\n}\nlet q = p + b");
     assert_eq!(say("q").0, "101");
 }
+
+#[test]
+fn a_variable_holding_a_task_names_its_parameters() {
+    // found by `run_props`: a variable holding some task as the root of
+    // `T.AXIS.PARAM`, assigned and read, resolved to where it lives
+    let out = printed(
+        "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)
+world { spring(axis: z, at: 0 mm, stiffness: 2000 N/m) }
+task a in base { z: force(1 N, stiffness: 2000 N/m) }
+task t in base { z: force(2 N, stiffness: 2000 N/m) }
+fn pick(k) {
+    if k { return a }
+    return t
+}
+fn retune(x) {
+    x.z.c = 30/s
+    return x.z.c
+}
+let b = pick(false)
+with b {
+    b.z.c = 40/s
+    print(b.z.c, b.z.setpoint)
+    print(retune(b))
+}
+",
+    );
+    assert_eq!(out, ["40/s 2 N", "30/s"]);
+}
