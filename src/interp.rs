@@ -29,7 +29,7 @@ use std::sync::Arc;
 
 use crate::check::{self, Checked};
 use crate::diag::{Diag, Kind};
-use crate::syntax::ast::{Block, Ident};
+use crate::syntax::ast::Block;
 use crate::syntax::span::{SourceMap, Span};
 use crate::target::{Builder, Target};
 use crate::trace::{AxesRecord, JointsRecord, WrenchRecord};
@@ -193,6 +193,12 @@ impl Stop {
         )))
     }
 
+    /// What the checker should have resolved and did not (a bug of the
+    /// checker): `what` names it, for the message.
+    fn unresolved(span: Span, what: &str) -> Stop {
+        Stop::internal(span, format!("the checker resolved no {what} here"))
+    }
+
     fn internal(span: Span, message: impl Into<String>) -> Stop {
         Stop::Error(Box::new(Diag::error(
             Kind::Internal,
@@ -224,23 +230,26 @@ pub struct Outcome {
     pub time: f64,
 }
 
-/// A declared function.
-#[derive(Clone, Debug)]
-struct FnDef {
-    name: String,
-    params: Vec<Ident>,
-    body: Block,
-}
-
 /// The interpreter of one program.
 pub struct Interpreter<'o> {
     sources: SourceMap,
-    scopes: Vec<Vec<(String, Value)>>,
-    /// The first scope of the function running now (0 at the top level):
-    /// a function body sees its own scopes and the globals, never its
+    /// The global variables, by the checker's index of their declarations
+    /// (`check::typed::Var::Global`); `None` for one whose declaration did
+    /// not run (a REPL input stopped by an error before it).
+    globals: Vec<Option<Value>>,
+    /// The local variables of every running function and of the top
+    /// level's blocks, each frame's after its caller's.
+    locals: Vec<Value>,
+    /// Where the running function's locals begin (0 at the top level): a
+    /// function body sees its own locals and the globals, never its
     /// caller's variables.
     frame_base: usize,
-    fns: Vec<FnDef>,
+    /// Blocks, loop passes and calls running, plus one for the top level:
+    /// the bound on nested calls counts them.
+    depth: usize,
+    /// The declared functions' bodies: a call's arguments are the first
+    /// locals of its frame.
+    fns: Vec<std::rc::Rc<Block>>,
     decls: setup::Declarations,
     /// The typed declarations the checker resolved, by their statements'
     /// spans.
@@ -287,8 +296,10 @@ impl<'o> Interpreter<'o> {
     ) -> Interpreter<'o> {
         Interpreter {
             sources,
-            scopes: vec![Vec::new()],
+            globals: Vec::new(),
+            locals: Vec::new(),
             frame_base: 0,
+            depth: 1,
             fns: Vec::new(),
             decls: setup::Declarations::default(),
             typed: Default::default(),
@@ -553,7 +564,9 @@ impl<'o> Interpreter<'o> {
         self.interrupt.store(false, Ordering::SeqCst);
         if let Some((stmt, before)) = stmts.split_last() {
             if let StmtKind::Expr { expr } = &stmt.kind {
-                let effect = matches!(&expr.kind, ExprKind::Call(c) if matches!(c.callee.name.as_str(), "print" | "assert"));
+                use crate::check::typed::Builtin;
+                let effect = matches!(&expr.kind, ExprKind::Call(c)
+                    if matches!(self.typed.builtins.get(&c.callee.span), Some(Builtin::Print | Builtin::Assert)));
                 if !effect {
                     // a pasted block shows the value of its last expression
                     self.exec_stmts(before)?;

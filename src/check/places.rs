@@ -43,6 +43,7 @@ impl Ctx {
     /// task for a variable that holds a task).
     fn assign_var(&mut self, var: &Ident, value: &Expr) {
         let v = self.expr(value);
+        self.note_slot(var);
         let Some(b) = self.lookup(&var.name).map(|b| (b.item.clone(), b.span)) else {
             self.assign_undeclared(var);
             return;
@@ -252,6 +253,8 @@ impl Ctx {
         let [root, middle, name] = path else {
             return None;
         };
+        // a variable holding some task: where it lives, for the interpreter
+        self.note_slot(root);
         let task = self.task_ref(&root.name);
         if let TaskRef::Unknown = task {
             return Some(None);
