@@ -8,30 +8,57 @@
 //!   (at most 8), counted from the end of that header.
 //! - A `string` is a `uint32` length that counts the terminating NUL, the
 //!   UTF-8 bytes, then the NUL. Fixed arrays (`float64[6]`) have no length.
-//! - [`Writer`] appends to a caller's reused buffer and allocates nothing once
-//!   the buffer has grown to a message's size; [`Reader`] reports a short or
+//! - [`Writer`] appends to a caller's reused buffer (alone in it, or at its
+//!   end: alignment counts from the message's own header) and allocates
+//!   nothing once the buffer has grown to a message's size; [`Reader`] reports a short or
 //!   malformed message as an error, never a panic.
 
 /// The encapsulation header: representation CDR_LE, no options.
 const HEADER: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
 
-/// Writes one message into a buffer (cleared first).
+/// Writes one message into a buffer: a buffer of its own ([`Writer::new`])
+/// or the end of a longer one ([`Writer::append`], the open chunk of a trace).
 pub struct Writer<'a> {
     out: &'a mut Vec<u8>,
+    /// Where the message's fields begin in `out` (after its header): the
+    /// origin of the alignment.
+    base: usize,
 }
+
+/// Zero bytes to pad with (at most 7 are needed).
+const ZEROS: [u8; 8] = [0; 8];
 
 impl<'a> Writer<'a> {
     /// Clears `out` and writes the encapsulation header.
     pub fn new(out: &'a mut Vec<u8>) -> Writer<'a> {
         out.clear();
+        Writer::append(out)
+    }
+
+    /// Writes the encapsulation header at the end of `out`: the message
+    /// follows what `out` holds.
+    pub fn append(out: &'a mut Vec<u8>) -> Writer<'a> {
         out.extend_from_slice(&HEADER);
-        Writer { out }
+        let base = out.len();
+        Writer { out, base }
     }
 
     fn align(&mut self, size: usize) {
-        let offset = self.out.len() - HEADER.len();
+        let offset = self.out.len() - self.base;
         let pad = (size - offset % size) % size;
-        self.out.resize(self.out.len() + pad, 0);
+        self.out.extend_from_slice(&ZEROS[..pad]);
+    }
+
+    /// Pads to `size` (a power of two up to 8) as the next field of that
+    /// size would.
+    pub fn pad_to(&mut self, size: usize) {
+        self.align(size);
+    }
+
+    /// Bytes already encoded, as they are: a run of fields encoded before at
+    /// the same offset from the message's start (so with the same padding).
+    pub fn raw(&mut self, bytes: &[u8]) {
+        self.out.extend_from_slice(bytes);
     }
 
     /// A `float64`.
@@ -43,11 +70,22 @@ impl<'a> Writer<'a> {
     /// A fixed array `float64[N]`.
     pub fn f64s(&mut self, values: &[f64]) {
         self.align(8);
-        let start = self.out.len();
-        self.out.resize(start + 8 * values.len(), 0);
-        for (bytes, v) in self.out[start..].chunks_exact_mut(8).zip(values) {
-            bytes.copy_from_slice(&v.to_le_bytes());
+        for v in values {
+            self.out.extend_from_slice(&v.to_le_bytes());
         }
+    }
+
+    /// `N` `float64` values one after another, `M` = 8 `N` bytes: fixed
+    /// arrays `float64[K]` in a row (no padding between them), as
+    /// [`Writer::f64s`] writes each, in one copy.
+    pub fn f64_array<const N: usize, const M: usize>(&mut self, values: &[f64; N]) {
+        const { assert!(M == 8 * N, "M must be 8 N") };
+        self.align(8);
+        let mut bytes = [0u8; M];
+        for (b, v) in bytes.chunks_exact_mut(8).zip(values) {
+            b.copy_from_slice(&v.to_le_bytes());
+        }
+        self.out.extend_from_slice(&bytes);
     }
 
     /// A `uint32`.
@@ -141,6 +179,7 @@ mod tests {
         w.f64(1.5);
         w.string("ab");
         w.f64s(&[2.0]);
+        w.f64_array::<2, 16>(&[3.0, 4.0]);
         let mut expected = vec![0, 1, 0, 0];
         expected.extend_from_slice(&7u32.to_le_bytes());
         expected.extend_from_slice(&[0; 4]); // pad to 8
@@ -149,6 +188,8 @@ mod tests {
         expected.extend_from_slice(b"ab\0");
         expected.extend_from_slice(&[0; 1]); // offset 23 -> 24
         expected.extend_from_slice(&2.0f64.to_le_bytes());
+        expected.extend_from_slice(&3.0f64.to_le_bytes());
+        expected.extend_from_slice(&4.0f64.to_le_bytes());
         assert_eq!(buffer, expected);
 
         let mut r = Reader::new(&buffer).unwrap();
@@ -156,7 +197,24 @@ mod tests {
         assert_eq!(r.f64(), Ok(1.5));
         assert_eq!(r.string(), Ok("ab"));
         assert_eq!(r.f64s::<1>(), Ok([2.0]));
+        assert_eq!(r.f64s::<2>(), Ok([3.0, 4.0]));
         assert!(r.f64().is_err(), "reading past the end is an error");
+    }
+
+    #[test]
+    fn an_appended_message_aligns_from_its_own_header() {
+        let mut alone = Vec::new();
+        let mut w = Writer::new(&mut alone);
+        w.u32(7);
+        w.string("abc");
+        w.f64s(&[1.0, 2.0]);
+        let mut shared = vec![9u8; 3];
+        let mut w = Writer::append(&mut shared);
+        w.u32(7);
+        w.string("abc");
+        w.f64s(&[1.0, 2.0]);
+        assert_eq!(&shared[..3], &[9, 9, 9]);
+        assert_eq!(&shared[3..], &alone[..]);
     }
 
     #[test]

@@ -78,7 +78,13 @@ pub fn link_schema() -> (&'static str, String) {
 
 /// Writes the CDR message of a link record into `out` (cleared first).
 pub fn encode_link(r: &LinkRecord, out: &mut Vec<u8>) {
-    let mut w = cdr::Writer::new(out);
+    out.clear();
+    append_link(r, out);
+}
+
+/// Appends the CDR message of a link record to `out`.
+pub fn append_link(r: &LinkRecord, out: &mut Vec<u8>) {
+    let mut w = cdr::Writer::append(out);
     w.f64s(&[r.t, r.round_trip, r.compute, r.interval]);
     for v in [r.late, r.missed, r.crc_errors, r.duplicates] {
         w.u32(v);
@@ -177,19 +183,44 @@ fn check_values(
     }
 }
 
+/// Whether `t` and every value are finite, without a branch per value (the
+/// control thread's fast path before [`check_values`] names the field):
+/// `v * 0` is ±0 for a finite `v` and a NaN for a NaN or an infinity, so
+/// the bits of all the products ORed together, but the sign, are 0 only if
+/// every value is finite.
+fn all_finite<const N: usize>(t: f64, values: &[f64; N]) -> bool {
+    const SIGN: u64 = 1 << 63;
+    let bits = values
+        .iter()
+        .fold((t * 0.0).to_bits(), |bits, v| bits | (v * 0.0).to_bits());
+    bits & !SIGN == 0
+}
+
 /// Refuses an axes record holding a NaN or an infinity.
 pub fn check_axes(r: &AxesRecord) -> Result<(), TraceError> {
-    check_values(AXES, r.t, &axes_values(r), &AXES_SIGNALS)
+    let values = axes_values(r);
+    if all_finite(r.t, &values) {
+        return Ok(());
+    }
+    check_values(AXES, r.t, &values, &AXES_SIGNALS)
 }
 
 /// Refuses a joints record holding a NaN or an infinity.
 pub fn check_joints(r: &JointsRecord) -> Result<(), TraceError> {
-    check_values(JOINTS, r.t, &joints_values(r), &JOINTS_SIGNALS)
+    let values = joints_values(r);
+    if all_finite(r.t, &values) {
+        return Ok(());
+    }
+    check_values(JOINTS, r.t, &values, &JOINTS_SIGNALS)
 }
 
 /// Refuses a wrench record holding a NaN or an infinity.
 pub fn check_wrench(r: &WrenchRecord) -> Result<(), TraceError> {
-    check_values(WRENCH, r.t, &wrench_values(r), &WRENCH_SIGNALS)
+    let values = wrench_values(r);
+    if all_finite(r.t, &values) {
+        return Ok(());
+    }
+    check_values(WRENCH, r.t, &values, &WRENCH_SIGNALS)
 }
 
 /// The message encoding traces are written in (ROS 2 CDR, see [`super::cdr`]).
@@ -275,25 +306,81 @@ pub fn encode_axes(r: &AxesRecord, out: &mut Vec<u8>) {
     }
 }
 
+/// Appends axes messages as [`encode_axes`] writes them, bit for bit, with
+/// the six mode strings encoded once per change of the modes (a
+/// switch-over) instead of once per message: the writer thread's encoder.
+#[derive(Debug, Default)]
+pub struct AxesEncoder {
+    /// The modes `strings` encode; `None` before the first record.
+    modes: Option<[ModeKind; 6]>,
+    /// Their six strings as they follow `t` in a message, padded to 8.
+    strings: Vec<u8>,
+}
+
+impl AxesEncoder {
+    /// The bytes of the encapsulation header and `t`, before the strings.
+    const BEFORE_STRINGS: usize = 4 + 8;
+
+    /// Appends the CDR message of `r` to `out`.
+    pub fn append(&mut self, r: &AxesRecord, out: &mut Vec<u8>) {
+        if self.modes != Some(r.mode) {
+            self.encode_modes(r.mode);
+        }
+        let mut w = cdr::Writer::append(out);
+        w.f64(r.t);
+        // The strings start 8 bytes into every message and end padded to 8:
+        // the same bytes, and the arrays after them need no padding.
+        w.raw(&self.strings);
+        w.f64_array::<36, 288>(&axes_values(r));
+    }
+
+    fn encode_modes(&mut self, modes: [ModeKind; 6]) {
+        let mut w = cdr::Writer::new(&mut self.strings);
+        w.f64(0.0);
+        for m in &modes {
+            w.string(m.name());
+        }
+        w.pad_to(8);
+        self.strings.drain(..Self::BEFORE_STRINGS);
+        self.modes = Some(modes);
+    }
+}
+
 /// Writes the CDR message of a joints record into `out` (cleared first).
 pub fn encode_joints(r: &JointsRecord, out: &mut Vec<u8>) {
-    let mut w = cdr::Writer::new(out);
+    out.clear();
+    append_joints(r, out);
+}
+
+/// Appends the CDR message of a joints record to `out`.
+pub fn append_joints(r: &JointsRecord, out: &mut Vec<u8>) {
+    let mut w = cdr::Writer::append(out);
     w.f64(r.t);
-    w.f64s(&r.q_des);
-    w.f64s(&r.q_act);
+    w.f64_array::<12, 96>(&joints_values(r));
 }
 
 /// Writes the CDR message of a wrench record into `out` (cleared first).
 pub fn encode_wrench(r: &WrenchRecord, out: &mut Vec<u8>) {
-    let mut w = cdr::Writer::new(out);
+    out.clear();
+    append_wrench(r, out);
+}
+
+/// Appends the CDR message of a wrench record to `out`.
+pub fn append_wrench(r: &WrenchRecord, out: &mut Vec<u8>) {
+    let mut w = cdr::Writer::append(out);
     w.f64(r.t);
-    w.f64s(&r.force);
-    w.f64s(&r.torque);
+    w.f64_array::<6, 48>(&wrench_values(r));
 }
 
 /// Writes the CDR message of an event into `out` (cleared first).
 pub fn encode_event(t: f64, line: u32, text: &str, out: &mut Vec<u8>) {
-    let mut w = cdr::Writer::new(out);
+    out.clear();
+    append_event(t, line, text, out);
+}
+
+/// Appends the CDR message of an event to `out`.
+pub fn append_event(t: f64, line: u32, text: &str, out: &mut Vec<u8>) {
+    let mut w = cdr::Writer::append(out);
     w.f64(t);
     w.u32(line);
     w.string(text);
@@ -429,4 +516,75 @@ pub fn decode_event(data: &[u8], encoding: Encoding) -> Result<super::EventRecor
         line: j.line,
         text: j.text,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_axes_encoder_writes_what_encode_axes_writes() {
+        let mut encoder = AxesEncoder::default();
+        let mut chunk = vec![0xAA; 5];
+        let mut expected = chunk.clone();
+        let mut alone = Vec::new();
+        let kinds = ModeKind::ALL;
+        for k in 0..12usize {
+            let mut r = AxesRecord {
+                t: k as f64 * 0.002,
+                ..AxesRecord::default()
+            };
+            // The modes change every third record, through every kind
+            // (strings of different lengths, so different padding).
+            for (i, m) in r.mode.iter_mut().enumerate() {
+                *m = kinds[(i + k / 3) % kinds.len()];
+            }
+            r.p_act = [k as f64, -1.5, 2.25, 0.0, 1e-300, -0.0];
+            encoder.append(&r, &mut chunk);
+            encode_axes(&r, &mut alone);
+            expected.extend_from_slice(&alone);
+        }
+        assert_eq!(chunk, expected);
+    }
+
+    #[test]
+    fn every_non_finite_value_is_refused_by_name() {
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -f64::NAN] {
+            for i in 0..36 {
+                let mut r = AxesRecord::default();
+                let arrays = [
+                    &mut r.f_des,
+                    &mut r.f_act,
+                    &mut r.p_pln,
+                    &mut r.p_cor,
+                    &mut r.p_des,
+                    &mut r.p_act,
+                ];
+                arrays.into_iter().nth(i / 6).expect("six arrays")[i % 6] = bad;
+                let err = check_axes(&r).expect_err("refused");
+                assert!(
+                    matches!(err, TraceError::NotFinite { field, .. } if field == AXES_SIGNALS[i]),
+                    "{err:?}"
+                );
+            }
+            let r = AxesRecord {
+                t: bad,
+                ..AxesRecord::default()
+            };
+            assert!(check_axes(&r).is_err());
+        }
+        let mut r = AxesRecord::default();
+        r.p_act = [f64::MAX, f64::MIN, f64::MIN_POSITIVE, 5e-324, -0.0, 1.0];
+        assert!(check_axes(&r).is_ok(), "extreme finite values pass");
+        let j = JointsRecord {
+            q_act: [0.0, 0.0, 0.0, 0.0, 0.0, f64::NAN],
+            ..JointsRecord::default()
+        };
+        assert!(check_joints(&j).is_err());
+        let w = WrenchRecord {
+            torque: [f64::INFINITY, 0.0, 0.0],
+            ..WrenchRecord::default()
+        };
+        assert!(check_wrench(&w).is_err());
+    }
 }

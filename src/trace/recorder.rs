@@ -3,15 +3,25 @@
 //! compressed MCAP file.
 //!
 //! Invariants:
-//! - [`Recorder::axes`], [`Recorder::joints`] and [`Recorder::wrench`] do no I/O
-//!   and no allocation on the calling thread: they check the record is finite
-//!   and move the `Copy` record into a queue sized once at
-//!   [`Recorder::create`]. The writer thread polls the queue (parked for
-//!   [`POLL`] when it is empty) instead of blocking on it, so a push never
-//!   has to wake a parked thread (a system call); only `finish` wakes it.
-//! - A full queue is [`TraceError::QueueFull`] with [`OnFull::Error`] (a real
-//!   robot, where the cycle must not wait), or waits with [`OnFull::Wait`] (a
-//!   simulated target, which has no deadline); a record is never dropped.
+//! - [`Recorder::cycle`], [`Recorder::axes`] and the other per-cycle pushes
+//!   do no I/O and no allocation on the calling thread: they check the
+//!   record is finite and move the `Copy` record into the open batch, one of
+//!   a fixed set of batches allocated (and touched) at [`Recorder::create`].
+//!   A full batch goes to the writer thread whole, which sends it back
+//!   emptied: one hand-off per batch of up to [`BATCH`] entries instead of
+//!   one per message. The channel that carries them has room for every
+//!   batch, so handing one off never waits.
+//! - The writer thread polls for batches (parked for [`POLL`] when there is
+//!   none) instead of blocking, so a hand-off never has to wake a parked
+//!   thread (a system call); only `finish` wakes it.
+//! - The writer thread encodes each message straight into the open chunk
+//!   ([`ChunkedWriter::message_with`]), in the order the entries were
+//!   pushed, closing a chunk after the message that fills it.
+//! - The queue holds [`RecorderOptions::queue_capacity`] entries in all (the
+//!   open batch's count). A full queue (no batch left to fill) is
+//!   [`TraceError::QueueFull`] with [`OnFull::Error`] (a real robot, where
+//!   the cycle must not wait), or waits with [`OnFull::Wait`] (a simulated
+//!   target, which has no deadline); a record is never dropped.
 //! - Chunks are built in memory, compressed in one call and written whole
 //!   ([`super::writer`]), and are small (128 KiB by default, under half a
 //!   second of cycles), so a writer killed at any byte leaves every completed
@@ -29,7 +39,7 @@ use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TryRecvError, TrySendE
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use super::channels::{self, ALL};
+use super::channels::{self, AxesEncoder, ALL};
 use super::meta::{FinalState, Metadata, FINAL};
 use super::reader::Trace;
 use super::record::{AxesRecord, EventRecord, JointsRecord, LinkRecord, WrenchRecord};
@@ -41,6 +51,11 @@ use super::TraceError;
 /// that `finish` of a short run does not wait on it, long enough to cost no
 /// measurable CPU when idle.
 pub const POLL: Duration = Duration::from_micros(250);
+
+/// The most entries of a batch handed to the writer thread at once (64
+/// cycles: 128 ms of 2 ms cycles); a queue of fewer than 8 × `BATCH`
+/// entries has batches of an eighth of it, so that there are eight.
+pub const BATCH: usize = 64;
 
 /// What a push does when the queue to the writer is full.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, Default)]
@@ -118,27 +133,60 @@ pub struct TraceStats {
     pub bytes: u64,
 }
 
-/// One queued item.
-enum Item {
-    /// One control cycle: one queue slot instead of two or three.
+/// One queued entry.
+enum Entry {
+    /// One control cycle: one entry instead of two or three.
     Cycle(AxesRecord, JointsRecord, Option<WrenchRecord>),
     Axes(AxesRecord),
     Joints(JointsRecord),
     Wrench(WrenchRecord),
     Link(LinkRecord),
     Event(EventRecord),
+}
+
+/// Entries handed to the writer thread together; its capacity, the batch
+/// length, is reserved once and never exceeded.
+type Batch = Vec<Entry>;
+
+/// What the writer thread receives.
+enum Item {
+    /// Entries to write, in order; the batch goes back emptied.
+    Batch(Batch),
     /// Write the final-state metadata (`None`: aborted) and the summary, then stop.
     Finish(Option<BTreeMap<String, String>>),
 }
 
+/// The batches of a queue of `capacity` entries: (entries per batch, batches).
+fn batches(capacity: usize) -> (usize, usize) {
+    let length = (capacity / 8).clamp(1, BATCH);
+    (length, capacity.div_ceil(length))
+}
+
 /// Records a run into an MCAP file from a writer thread; see the module doc.
-#[derive(Debug)]
 pub struct Recorder {
     sender: Option<SyncSender<Item>>,
+    /// Batches the writer thread has emptied.
+    returned: Receiver<Batch>,
+    /// The batch being filled, if one was taken.
+    open: Option<Batch>,
+    /// Entries per batch.
+    batch_len: usize,
     writer: Option<JoinHandle<Result<TraceStats, TraceError>>>,
     capacity: usize,
     on_full: OnFull,
     size: SizeLimit,
+}
+
+impl std::fmt::Debug for Recorder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Recorder")
+            .field("capacity", &self.capacity)
+            .field("batch_len", &self.batch_len)
+            .field("open", &self.open.as_ref().map(Vec::len))
+            .field("on_full", &self.on_full)
+            .field("size", &self.size)
+            .finish_non_exhaustive()
+    }
 }
 
 /// The bytes a recording has queued, against its limit.
@@ -232,7 +280,13 @@ impl Recorder {
             .map_err(io)?;
         let compression = options.compression;
         let capacity = options.queue_capacity.max(1);
-        let (sender, receiver) = sync_channel(capacity);
+        let (batch_len, count) = batches(capacity);
+        // Room for every batch and the finish: a hand-off never waits.
+        let (sender, receiver) = sync_channel(count + 1);
+        let (give_back, returned) = sync_channel(count);
+        for _ in 0..count {
+            let _ = give_back.try_send(touched_batch(batch_len));
+        }
         let path_buf = path.to_owned();
         let chunk_size = options.chunk_size;
         let gate = options.start_gate;
@@ -244,11 +298,14 @@ impl Recorder {
                     let _ = gate.recv();
                 }
                 let layout = (compression, chunk_size, link);
-                WriterState::start(file, path_buf, metadata, layout)?.run(receiver)
+                WriterState::start(file, path_buf, metadata, layout)?.run(receiver, give_back)
             })
             .map_err(io)?;
         Ok(Recorder {
             sender: Some(sender),
+            returned,
+            open: None,
+            batch_len,
             writer: Some(writer),
             capacity,
             on_full: options.on_full,
@@ -256,51 +313,115 @@ impl Recorder {
         })
     }
 
-    fn push(&mut self, item: Item, channel: &'static str, t: f64) -> Result<(), TraceError> {
-        let Some(sender) = &self.sender else {
+    /// Appends `entry` to the open batch, and hands the batch to the writer
+    /// thread once it is full. `wait`: wait for an empty batch rather than
+    /// fail when there is none.
+    fn push(
+        &mut self,
+        entry: impl FnOnce() -> Entry,
+        channel: &'static str,
+        t: f64,
+        wait: bool,
+    ) -> Result<(), TraceError> {
+        let batch_len = self.batch_len;
+        let batch = self.room(channel, t, wait)?;
+        // Built in its slot rather than moved there.
+        batch.push(entry());
+        if batch.len() >= batch_len {
+            self.hand_off()?;
+        }
+        Ok(())
+    }
+
+    /// The open batch, with room for one more entry: the one open, or an
+    /// empty one from the writer thread.
+    fn room(
+        &mut self,
+        channel: &'static str,
+        t: f64,
+        wait: bool,
+    ) -> Result<&mut Batch, TraceError> {
+        if self.sender.is_none() {
             return Err(TraceError::WriterStopped);
-        };
-        match self.on_full {
-            OnFull::Error => match sender.try_send(item) {
-                Ok(()) => Ok(()),
-                Err(TrySendError::Full(_)) => Err(TraceError::QueueFull {
-                    channel,
-                    t,
-                    capacity: self.capacity,
-                }),
-                Err(TrySendError::Disconnected(_)) => Err(TraceError::WriterStopped),
-            },
-            OnFull::Wait => {
-                // Retry after a pause rather than block in `send`: a sender
-                // parked in the channel would make the writer's every receive
-                // a wake-up system call, which costs more than the message.
-                let mut item = item;
-                loop {
-                    match sender.try_send(item) {
-                        Ok(()) => return Ok(()),
-                        Err(TrySendError::Full(back)) => {
-                            item = back;
-                            std::thread::sleep(Duration::from_micros(200));
-                        }
-                        Err(TrySendError::Disconnected(_)) => {
-                            return Err(TraceError::WriterStopped)
-                        }
-                    }
-                }
+        }
+        if self
+            .open
+            .as_ref()
+            .is_some_and(|b| b.len() >= self.batch_len)
+        {
+            // Only if its hand-off found no room, which cannot happen.
+            self.hand_off()?;
+        }
+        if self.open.is_none() {
+            self.open = self.take_batch(wait)?;
+        }
+        if !self.open.as_ref().is_some_and(|b| b.len() < self.batch_len) {
+            return Err(self.full(channel, t));
+        }
+        self.open.as_mut().ok_or(TraceError::WriterStopped)
+    }
+
+    fn full(&self, channel: &'static str, t: f64) -> TraceError {
+        TraceError::QueueFull {
+            channel,
+            t,
+            capacity: self.capacity,
+        }
+    }
+
+    /// An empty batch back from the writer thread; `None` when there is
+    /// none and `wait` is false.
+    fn take_batch(&mut self, wait: bool) -> Result<Option<Batch>, TraceError> {
+        loop {
+            match self.returned.try_recv() {
+                Ok(batch) => return Ok(Some(batch)),
+                // Retry after a pause rather than block in `recv`: a
+                // receiver parked in the channel would make the writer's
+                // every hand-back a wake-up system call.
+                Err(TryRecvError::Empty) if wait => std::thread::sleep(Duration::from_micros(200)),
+                Err(TryRecvError::Empty) => return Ok(None),
+                Err(TryRecvError::Disconnected) => return Err(TraceError::WriterStopped),
             }
         }
+    }
+
+    /// Sends the open batch (if any) to the writer thread.
+    fn hand_off(&mut self) -> Result<(), TraceError> {
+        let (Some(sender), Some(batch)) = (&self.sender, self.open.take()) else {
+            return Ok(());
+        };
+        match sender.try_send(Item::Batch(batch)) {
+            Ok(()) => Ok(()),
+            // The channel has room for every batch: kept open, retried.
+            Err(TrySendError::Full(Item::Batch(batch))) => {
+                self.open = Some(batch);
+                Ok(())
+            }
+            Err(TrySendError::Full(Item::Finish(_))) => Ok(()),
+            Err(TrySendError::Disconnected(_)) => Err(TraceError::WriterStopped),
+        }
+    }
+
+    fn push_now(
+        &mut self,
+        entry: impl FnOnce() -> Entry,
+        channel: &'static str,
+        t: f64,
+    ) -> Result<(), TraceError> {
+        let wait = self.on_full == OnFull::Wait;
+        self.push(entry, channel, t, wait)
     }
 
     /// Queues one `/fprog/axes` message (per control cycle; no I/O, no allocation).
     pub fn axes(&mut self, r: &AxesRecord) -> Result<(), TraceError> {
         channels::check_axes(r)?;
-        self.push(Item::Axes(*r), channels::AXES, r.t)
+        self.push_now(|| Entry::Axes(*r), channels::AXES, r.t)
     }
 
     /// Queues one `/fprog/joints` message (per control cycle; no I/O, no allocation).
     pub fn joints(&mut self, r: &JointsRecord) -> Result<(), TraceError> {
         channels::check_joints(r)?;
-        self.push(Item::Joints(*r), channels::JOINTS, r.t)
+        self.push_now(|| Entry::Joints(*r), channels::JOINTS, r.t)
     }
 
     /// One control cycle's records: axes, joints and, when the sensor
@@ -317,10 +438,10 @@ impl Recorder {
         if let Some(w) = wrench {
             channels::check_wrench(w)?;
         }
-        let item = Item::Cycle(*axes, *joints, wrench.copied());
+        let entry = || Entry::Cycle(*axes, *joints, wrench.copied());
         let [a, j, w] = self.size.per_message;
         let full = self.size.add(a + j + wrench.map_or(0, |_| w));
-        self.push(item, channels::AXES, axes.t)?;
+        self.push_now(entry, channels::AXES, axes.t)?;
         if full {
             return Err(TraceError::SizeLimit {
                 limit: self.size.max.unwrap_or(0),
@@ -333,14 +454,14 @@ impl Recorder {
     /// Queues one `/fprog/wrench` message (per sensor sample; no I/O, no allocation).
     pub fn wrench(&mut self, r: &WrenchRecord) -> Result<(), TraceError> {
         channels::check_wrench(r)?;
-        self.push(Item::Wrench(*r), channels::WRENCH, r.t)
+        self.push_now(|| Entry::Wrench(*r), channels::WRENCH, r.t)
     }
 
     /// Queues one `/fprog/link` message (per cycle of a serial target; no
     /// I/O, no allocation). Dropped when the trace has no such channel.
     pub fn link(&mut self, r: &LinkRecord) -> Result<(), TraceError> {
         channels::check_link(r)?;
-        self.push(Item::Link(*r), channels::LINK, r.t)
+        self.push_now(|| Entry::Link(*r), channels::LINK, r.t)
     }
 
     /// Queues one `/fprog/events` message (outside the cycle: allocates, and
@@ -353,17 +474,12 @@ impl Recorder {
                 t,
             });
         }
-        let Some(sender) = &self.sender else {
-            return Err(TraceError::WriterStopped);
-        };
         let record = EventRecord {
             t,
             line,
             text: text.to_owned(),
         };
-        sender
-            .send(Item::Event(record))
-            .map_err(|_| TraceError::WriterStopped)
+        self.push(|| Entry::Event(record), channels::EVENTS, t, true)
     }
 
     /// Writes everything queued, the final state and the summary, and closes
@@ -384,8 +500,10 @@ impl Recorder {
         &mut self,
         final_state: Option<BTreeMap<String, String>>,
     ) -> Result<TraceStats, TraceError> {
+        // A hand-off or a send fails only if the writer already stopped;
+        // join tells why.
+        let _ = self.hand_off();
         if let Some(sender) = self.sender.take() {
-            // A send fails only if the writer already stopped; join tells why.
             let _ = sender.send(Item::Finish(final_state));
             if let Some(writer) = &self.writer {
                 // No need to wait out the writer's poll interval.
@@ -417,7 +535,8 @@ struct WriterState {
     ids: [u16; 5],
     sequence: [u32; 5],
     link: bool,
-    buffer: Vec<u8>,
+    /// The axes messages' encoder (with the last modes' strings).
+    axes: AxesEncoder,
     /// Target uncompressed size of a chunk.
     chunk_size: u64,
 }
@@ -470,12 +589,16 @@ impl WriterState {
             ids,
             sequence: [0; 5],
             link,
-            buffer: Vec::with_capacity(1024),
+            axes: AxesEncoder::default(),
             chunk_size,
         })
     }
 
-    fn run(mut self, receiver: Receiver<Item>) -> Result<TraceStats, TraceError> {
+    fn run(
+        mut self,
+        receiver: Receiver<Item>,
+        give_back: SyncSender<Batch>,
+    ) -> Result<TraceStats, TraceError> {
         let mut final_state = None;
         loop {
             match receiver.try_recv() {
@@ -483,12 +606,26 @@ impl WriterState {
                     final_state = state;
                     break;
                 }
-                Ok(item) => self.write(item)?,
+                Ok(Item::Batch(mut batch)) => {
+                    let written = batch.iter().try_for_each(|entry| self.write(entry));
+                    batch.clear();
+                    // Room for every batch: never full.
+                    let _ = give_back.try_send(batch);
+                    written?;
+                }
                 // Parked rather than asleep, so that `stop` can wake it.
                 Err(TryRecvError::Empty) => std::thread::park_timeout(POLL),
                 Err(TryRecvError::Disconnected) => break,
             }
         }
+        self.finish(final_state)
+    }
+
+    /// Writes the final state and the summary; what the file holds.
+    fn finish(
+        mut self,
+        final_state: Option<BTreeMap<String, String>>,
+    ) -> Result<TraceStats, TraceError> {
         let record = final_state.unwrap_or_else(FinalState::aborted_record);
         let io = |source| TraceError::Io {
             path: self.path.clone(),
@@ -514,42 +651,45 @@ impl WriterState {
         })
     }
 
-    fn write(&mut self, item: Item) -> Result<(), TraceError> {
-        if let Item::Cycle(axes, joints, wrench) = item {
-            self.write(Item::Axes(axes))?;
-            self.write(Item::Joints(joints))?;
-            if let Some(w) = wrench {
-                self.write(Item::Wrench(w))?;
+    /// Writes an entry's messages, each encoded straight into the chunk.
+    fn write(&mut self, entry: &Entry) -> Result<(), TraceError> {
+        match entry {
+            Entry::Cycle(axes, joints, wrench) => {
+                self.message(0, axes.t, |out, enc| enc.append(axes, out))?;
+                self.message(1, joints.t, |out, _| channels::append_joints(joints, out))?;
+                if let Some(w) = wrench {
+                    self.message(2, w.t, |out, _| channels::append_wrench(w, out))?;
+                }
+                Ok(())
             }
-            return Ok(());
+            Entry::Axes(r) => self.message(0, r.t, |out, enc| enc.append(r, out)),
+            Entry::Joints(r) => self.message(1, r.t, |out, _| channels::append_joints(r, out)),
+            Entry::Wrench(r) => self.message(2, r.t, |out, _| channels::append_wrench(r, out)),
+            Entry::Event(e) => self.message(3, e.t, |out, _| {
+                channels::append_event(e.t, e.line, &e.text, out)
+            }),
+            Entry::Link(r) if self.link => {
+                self.message(4, r.t, |out, _| channels::append_link(r, out))
+            }
+            Entry::Link(_) => Ok(()),
         }
-        let (index, t) = match &item {
-            Item::Axes(r) => {
-                channels::encode_axes(r, &mut self.buffer);
-                (0, r.t)
-            }
-            Item::Joints(r) => {
-                channels::encode_joints(r, &mut self.buffer);
-                (1, r.t)
-            }
-            Item::Wrench(r) => {
-                channels::encode_wrench(r, &mut self.buffer);
-                (2, r.t)
-            }
-            Item::Event(e) => {
-                channels::encode_event(e.t, e.line, &e.text, &mut self.buffer);
-                (3, e.t)
-            }
-            Item::Link(r) if self.link => {
-                channels::encode_link(r, &mut self.buffer);
-                (4, r.t)
-            }
-            Item::Link(_) => return Ok(()),
-            Item::Cycle(..) | Item::Finish(_) => return Ok(()),
-        };
-        let time = nanoseconds(t);
-        self.mcap
-            .message(self.ids[index], self.sequence[index], time, &self.buffer);
+    }
+
+    /// Appends one message of channel `index` (of `ids`) at `t`, its data
+    /// written by `encode`, and closes the chunk when it is full.
+    fn message(
+        &mut self,
+        index: usize,
+        t: f64,
+        encode: impl FnOnce(&mut Vec<u8>, &mut AxesEncoder),
+    ) -> Result<(), TraceError> {
+        let axes = &mut self.axes;
+        self.mcap.message_with(
+            self.ids[index],
+            self.sequence[index],
+            nanoseconds(t),
+            |out| encode(out, axes),
+        );
         self.sequence[index] = self.sequence[index].wrapping_add(1);
         if self.mcap.chunk_len() as u64 >= self.chunk_size {
             // Close the chunk and push it to the file, so that it survives a kill.
@@ -562,9 +702,30 @@ impl WriterState {
     }
 }
 
-/// A run time in s as MCAP log time in ns (negative times clamp to 0).
+/// An empty batch of room for `length` entries, its memory written once
+/// so that filling it on the control thread does not fault pages in.
+fn touched_batch(length: usize) -> Batch {
+    let mut batch = Vec::with_capacity(length);
+    batch.resize_with(length, || Entry::Axes(AxesRecord::default()));
+    batch.clear();
+    batch
+}
+
+/// A run time in s as MCAP log time in ns (negative times clamp to 0):
+/// `(t * 1e9).round()`, without a call to `round`. Below 2^53 the cast
+/// truncates exactly and the fraction `x - n` is exact; above, every `x` is
+/// an integer (fraction 0), and the cast saturates as `round`'s would.
 fn nanoseconds(t: f64) -> u64 {
-    (t * 1e9).round().max(0.0) as u64
+    let x = t * 1e9;
+    if !(x > 0.0) {
+        return 0; // negative, zero or NaN
+    }
+    let n = x as u64;
+    if x - n as f64 >= 0.5 {
+        n.saturating_add(1)
+    } else {
+        n
+    }
 }
 
 /// Writes a whole [`Trace`] to `path` (its metadata, then its messages), as a
@@ -623,5 +784,56 @@ pub fn write_trace(
     match trace.metadata.get(FINAL) {
         Some(record) => recorder.finish_raw(record.clone()),
         None => recorder.finish_raw(FinalState::aborted_record()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nanoseconds_round_as_round_does() {
+        let by_round = |t: f64| (t * 1e9).round().max(0.0) as u64;
+        let mut times = vec![
+            0.0,
+            -0.0,
+            -1.0,
+            -4e-10,
+            4e-10,
+            5e-10,
+            6e-10,
+            0.49999999999999994e-9,
+            1.5e-9,
+            2.5e-9,
+            f64::MIN_POSITIVE,
+            9007199.254740992,
+            9007199.254740993,
+            1e10,
+            1.8446744073709552e10,
+            1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        // Every cycle time of an hour at 2 ms and at the r2's 1/3 ms.
+        times.extend((0..1_800_000).map(|k| k as f64 * 0.002));
+        times.extend((0..100_000).map(|k| k as f64 / 3000.0));
+        for t in times {
+            assert_eq!(nanoseconds(t), by_round(t), "t = {t:e}");
+        }
+    }
+
+    #[test]
+    fn batches_hold_the_queue_capacity() {
+        assert_eq!(batches(1), (1, 1));
+        assert_eq!(batches(4), (1, 4));
+        assert_eq!(batches(64), (8, 8));
+        assert_eq!(batches(2048), (BATCH, 32));
+        assert_eq!(batches(100), (12, 9));
+        for capacity in 1..5000 {
+            let (length, count) = batches(capacity);
+            assert!(length * count >= capacity && length * (count - 1) < capacity);
+            assert!(count >= capacity.min(8), "{capacity}: {count} batches");
+        }
     }
 }

@@ -8,8 +8,10 @@
 //! finished chunk at once. It writes what the crate's reader and the official
 //! readers expect; the records it writes are the crate's own
 //! ([`mcap::records`]) serialized by the crate's `binrw` definitions, except
-//! the per-message record, which is laid out here (opcode, length, channel,
-//! sequence, times, data: MCAP specification, "Message").
+//! the per-message record and the message index, which are laid out here
+//! (MCAP specification, "Message": opcode, length, channel, sequence, times,
+//! data; "Message Index": channel, the entries' byte length, then each
+//! entry's time and offset), the bytes `binrw` would write.
 //!
 //! Invariants:
 //! - The file is a valid MCAP prefix after every [`ChunkedWriter::close_chunk`]:
@@ -22,7 +24,8 @@
 //! - CRCs: every chunk's uncompressed CRC-32 is written; the data-section and
 //!   summary CRCs are 0, which the specification defines as "not computed".
 //! - The chunk and compression buffers grow to a chunk's size once and are
-//!   reused; the per-channel message index lists are built anew per chunk.
+//!   reused, and so are the per-channel message index lists; a message is
+//!   encoded straight into the open chunk ([`ChunkedWriter::message_with`]).
 
 use std::collections::BTreeMap;
 use std::io::{self, Cursor, Write};
@@ -70,9 +73,13 @@ struct Chunk {
     records: Vec<u8>,
     /// (first, last) log time of its messages.
     times: Option<(u64, u64)>,
-    /// Message index entries per channel id.
-    indexes: BTreeMap<u16, Vec<records::MessageIndexEntry>>,
+    /// Message index entries (log time, offset in `records`) of channel id
+    /// `i + 1` at `i` (ids are given out from 1 in order).
+    indexes: Vec<Vec<(u64, u64)>>,
 }
+
+/// The bytes of a message record before its data: channel, sequence, two times.
+const MESSAGE_HEADER: u64 = 2 + 4 + 8 + 8;
 
 /// Writes an MCAP file; see the module doc.
 pub struct ChunkedWriter<W: Write> {
@@ -89,6 +96,8 @@ pub struct ChunkedWriter<W: Write> {
     chunk_indexes: Vec<records::ChunkIndex>,
     metadata_indexes: Vec<records::MetadataIndex>,
     statistics: records::Statistics,
+    /// Messages of channel id `i + 1` at `i`, moved into `statistics` at the end.
+    message_counts: Vec<u64>,
 }
 
 fn binrw_error(e: binrw::Error) -> io::Error {
@@ -147,6 +156,7 @@ impl<W: Write> ChunkedWriter<W> {
             chunk_indexes: Vec::new(),
             metadata_indexes: Vec::new(),
             statistics: records::Statistics::default(),
+            message_counts: Vec::new(),
         };
         w.put(mcap::MAGIC)?;
         let header = records::Header {
@@ -221,6 +231,9 @@ impl<W: Write> ChunkedWriter<W> {
         self.record(op::CHANNEL, &channel)?;
         let id = channel.id;
         self.statistics.channel_message_counts.insert(id, 0);
+        let slots = usize::from(id).max(self.chunk.indexes.len());
+        self.chunk.indexes.resize(slots, Vec::new());
+        self.message_counts.resize(slots, 0);
         self.channels.push(channel);
         Ok(id)
     }
@@ -249,6 +262,22 @@ impl<W: Write> ChunkedWriter<W> {
 
     /// Appends a message record to the open chunk (no I/O).
     pub fn message(&mut self, channel_id: u16, sequence: u32, log_time: u64, data: &[u8]) {
+        self.message_with(channel_id, sequence, log_time, |out| {
+            out.extend_from_slice(data)
+        });
+    }
+
+    /// Appends a message record to the open chunk, its data written by
+    /// `encode` at the end of the buffer it is handed (which holds the
+    /// chunk so far: `encode` only appends). No I/O, and no allocation
+    /// once the chunk's buffer and index lists have grown.
+    pub fn message_with(
+        &mut self,
+        channel_id: u16,
+        sequence: u32,
+        log_time: u64,
+        encode: impl FnOnce(&mut Vec<u8>),
+    ) {
         debug_assert!(
             self.statistics
                 .channel_message_counts
@@ -256,29 +285,34 @@ impl<W: Write> ChunkedWriter<W> {
             "message on channel {channel_id}, which was never added"
         );
         let chunk = &mut self.chunk;
-        chunk
-            .indexes
-            .entry(channel_id)
-            .or_default()
-            .push(records::MessageIndexEntry {
-                log_time,
-                offset: chunk.records.len() as u64,
-            });
+        let r = &mut chunk.records;
+        let start = r.len();
+        let mut head = [0u8; 31];
+        head[0] = op::MESSAGE;
+        // head[1..9]: the record's length, known once the data is written.
+        head[9..11].copy_from_slice(&channel_id.to_le_bytes());
+        head[11..15].copy_from_slice(&sequence.to_le_bytes());
+        head[15..23].copy_from_slice(&log_time.to_le_bytes());
+        head[23..31].copy_from_slice(&log_time.to_le_bytes()); // publish time
+        r.extend_from_slice(&head);
+        encode(r);
+        let length = MESSAGE_HEADER + (r.len() - start - head.len()) as u64;
+        r[start + 1..start + 9].copy_from_slice(&length.to_le_bytes());
+
+        let slot = usize::from(channel_id).wrapping_sub(1);
+        if slot >= chunk.indexes.len() {
+            // Only for an id never added (see the assertion above).
+            chunk.indexes.resize(slot.saturating_add(1), Vec::new());
+            self.message_counts.resize(chunk.indexes.len(), 0);
+        }
+        chunk.indexes[slot].push((log_time, start as u64));
+        self.message_counts[slot] += 1;
         chunk.times = Some(match chunk.times {
             None => (log_time, log_time),
             Some((first, last)) => (first.min(log_time), last.max(log_time)),
         });
-        let r = &mut chunk.records;
-        r.push(op::MESSAGE);
-        r.extend_from_slice(&(22 + data.len() as u64).to_le_bytes());
-        r.extend_from_slice(&channel_id.to_le_bytes());
-        r.extend_from_slice(&sequence.to_le_bytes());
-        r.extend_from_slice(&log_time.to_le_bytes());
-        r.extend_from_slice(&log_time.to_le_bytes()); // publish time
-        r.extend_from_slice(data);
         let stats = &mut self.statistics;
         stats.message_count += 1;
-        *stats.channel_message_counts.entry(channel_id).or_insert(0) += 1;
         if stats.message_count == 1 {
             stats.message_start_time = log_time;
         }
@@ -336,16 +370,7 @@ impl<W: Write> ChunkedWriter<W> {
         self.scratch = head;
 
         let indexes_start = self.position;
-        let mut offsets = BTreeMap::new();
-        let indexes = std::mem::take(&mut self.chunk.indexes);
-        for (channel_id, entries) in indexes {
-            offsets.insert(channel_id, self.position);
-            let index = records::MessageIndex {
-                channel_id,
-                records: entries,
-            };
-            self.record(op::MESSAGE_INDEX, &index)?;
-        }
+        let offsets = self.write_message_indexes()?;
         self.chunk_indexes.push(records::ChunkIndex {
             message_start_time: start,
             message_end_time: end,
@@ -361,6 +386,37 @@ impl<W: Write> ChunkedWriter<W> {
         self.chunk.records.clear();
         self.chunk.times = None;
         self.out.flush()
+    }
+
+    /// Writes the open chunk's message index records, one per channel with
+    /// messages in it, in the order of the channel ids, and empties the
+    /// lists; returns where each was written.
+    fn write_message_indexes(&mut self) -> io::Result<BTreeMap<u16, u64>> {
+        let mut offsets = BTreeMap::new();
+        let mut indexes = std::mem::take(&mut self.chunk.indexes);
+        let mut result = Ok(());
+        for (slot, entries) in indexes.iter_mut().enumerate() {
+            if entries.is_empty() || result.is_err() {
+                entries.clear();
+                continue;
+            }
+            // `slot` < the number of channel ids, all u16.
+            let channel_id = (slot + 1) as u16;
+            offsets.insert(channel_id, self.position);
+            let mut body = std::mem::take(&mut self.scratch);
+            body.clear();
+            body.extend_from_slice(&channel_id.to_le_bytes());
+            body.extend_from_slice(&((16 * entries.len()) as u32).to_le_bytes());
+            for (log_time, offset) in entries.iter() {
+                body.extend_from_slice(&log_time.to_le_bytes());
+                body.extend_from_slice(&offset.to_le_bytes());
+            }
+            self.scratch = body;
+            result = self.put_scratch(op::MESSAGE_INDEX);
+            entries.clear();
+        }
+        self.chunk.indexes = indexes;
+        result.map(|()| offsets)
     }
 
     /// Closes the open chunk, writes the data end, the summary and the
@@ -394,6 +450,14 @@ impl<W: Write> ChunkedWriter<W> {
 
         let group = self.position;
         self.statistics.schema_count = schemas.len() as u16;
+        for (slot, &count) in self.message_counts.iter().enumerate() {
+            if count > 0 {
+                let channel_id = (slot + 1) as u16;
+                self.statistics
+                    .channel_message_counts
+                    .insert(channel_id, count);
+            }
+        }
         self.statistics.channel_count = self.statistics.channel_message_counts.len() as u32;
         let statistics = self.statistics.clone();
         self.record(op::STATISTICS, &statistics)?;
