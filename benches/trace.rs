@@ -13,7 +13,7 @@ use std::sync::mpsc::sync_channel;
 use std::time::{Duration, Instant};
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use fprog::trace::channels::{encode_axes, encode_joints};
+use fprog::trace::channels::{encode_axes, encode_joints, AxesEncoder};
 use fprog::trace::writer::ChunkedWriter;
 use fprog::trace::{synthetic, Compression, OnFull, Recorder, RecorderOptions};
 
@@ -83,6 +83,14 @@ fn encode(c: &mut Criterion) {
     });
     group.bench_function("joints cdr", |b| {
         b.iter(|| encode_joints(black_box(&j), &mut buffer))
+    });
+    // What the writer thread runs: the mode strings encoded once.
+    let mut encoder = AxesEncoder::default();
+    group.bench_function("axes cdr, writer's encoder", |b| {
+        b.iter(|| {
+            buffer.clear();
+            encoder.append(black_box(&a), &mut buffer)
+        })
     });
     group.finish();
 }

@@ -550,7 +550,7 @@ mod tests {
     #[test]
     fn every_non_finite_value_is_refused_by_name() {
         for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -f64::NAN] {
-            for i in 0..36 {
+            for (i, name) in AXES_SIGNALS.iter().enumerate() {
                 let mut r = AxesRecord::default();
                 let arrays = [
                     &mut r.f_des,
@@ -563,7 +563,7 @@ mod tests {
                 arrays.into_iter().nth(i / 6).expect("six arrays")[i % 6] = bad;
                 let err = check_axes(&r).expect_err("refused");
                 assert!(
-                    matches!(err, TraceError::NotFinite { field, .. } if field == AXES_SIGNALS[i]),
+                    matches!(err, TraceError::NotFinite { field, .. } if field == *name),
                     "{err:?}"
                 );
             }
@@ -573,8 +573,10 @@ mod tests {
             };
             assert!(check_axes(&r).is_err());
         }
-        let mut r = AxesRecord::default();
-        r.p_act = [f64::MAX, f64::MIN, f64::MIN_POSITIVE, 5e-324, -0.0, 1.0];
+        let r = AxesRecord {
+            p_act: [f64::MAX, f64::MIN, f64::MIN_POSITIVE, 5e-324, -0.0, 1.0],
+            ..AxesRecord::default()
+        };
         assert!(check_axes(&r).is_ok(), "extreme finite values pass");
         let j = JointsRecord {
             q_act: [0.0, 0.0, 0.0, 0.0, 0.0, f64::NAN],

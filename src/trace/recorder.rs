@@ -325,7 +325,7 @@ impl Recorder {
     ) -> Result<(), TraceError> {
         let batch_len = self.batch_len;
         let batch = self.room(channel, t, wait)?;
-        // Built in its slot rather than moved there.
+        // Built here rather than passed down by value: fewer copies of it.
         batch.push(entry());
         if batch.len() >= batch_len {
             self.hand_off()?;
@@ -355,7 +355,7 @@ impl Recorder {
         if self.open.is_none() {
             self.open = self.take_batch(wait)?;
         }
-        if !self.open.as_ref().is_some_and(|b| b.len() < self.batch_len) {
+        if self.open.as_ref().is_none_or(|b| b.len() >= self.batch_len) {
             return Err(self.full(channel, t));
         }
         self.open.as_mut().ok_or(TraceError::WriterStopped)
@@ -387,7 +387,10 @@ impl Recorder {
 
     /// Sends the open batch (if any) to the writer thread.
     fn hand_off(&mut self) -> Result<(), TraceError> {
-        let (Some(sender), Some(batch)) = (&self.sender, self.open.take()) else {
+        let Some(sender) = &self.sender else {
+            return Err(TraceError::WriterStopped);
+        };
+        let Some(batch) = self.open.take() else {
             return Ok(());
         };
         match sender.try_send(Item::Batch(batch)) {
@@ -717,8 +720,8 @@ fn touched_batch(length: usize) -> Batch {
 /// an integer (fraction 0), and the cast saturates as `round`'s would.
 fn nanoseconds(t: f64) -> u64 {
     let x = t * 1e9;
-    if !(x > 0.0) {
-        return 0; // negative, zero or NaN
+    if x.is_nan() || x <= 0.0 {
+        return 0;
     }
     let n = x as u64;
     if x - n as f64 >= 0.5 {
@@ -802,7 +805,7 @@ mod tests {
             4e-10,
             5e-10,
             6e-10,
-            0.49999999999999994e-9,
+            4.999_999_999_999e-10,
             1.5e-9,
             2.5e-9,
             f64::MIN_POSITIVE,
