@@ -419,6 +419,41 @@ impl<W: Write> ChunkedWriter<W> {
         result.map(|()| offsets)
     }
 
+    /// Moves the message counts by channel into the statistics record.
+    fn count_messages(&mut self) {
+        for (slot, &count) in self.message_counts.iter().enumerate() {
+            if count > 0 {
+                let channel_id = (slot + 1) as u16;
+                self.statistics
+                    .channel_message_counts
+                    .insert(channel_id, count);
+            }
+        }
+    }
+
+    /// Writes a summary offset record for each non-empty group of the
+    /// summary, given as (opcode, start), which ends where the next begins
+    /// (the last one here).
+    fn write_summary_offsets(&mut self, offsets: Vec<(u8, u64)>) -> io::Result<()> {
+        let ends: Vec<u64> = offsets
+            .iter()
+            .skip(1)
+            .map(|(_, start)| *start)
+            .chain([self.position])
+            .collect();
+        for ((opcode, start), end) in offsets.into_iter().zip(ends) {
+            if end > start {
+                let offset = records::SummaryOffset {
+                    group_opcode: opcode,
+                    group_start: start,
+                    group_length: end - start,
+                };
+                self.record(op::SUMMARY_OFFSET, &offset)?;
+            }
+        }
+        Ok(())
+    }
+
     /// Closes the open chunk, writes the data end, the summary and the
     /// footer, and returns the output and what was written.
     pub fn finish(mut self) -> io::Result<(W, WriterSummary)> {
@@ -450,14 +485,7 @@ impl<W: Write> ChunkedWriter<W> {
 
         let group = self.position;
         self.statistics.schema_count = schemas.len() as u16;
-        for (slot, &count) in self.message_counts.iter().enumerate() {
-            if count > 0 {
-                let channel_id = (slot + 1) as u16;
-                self.statistics
-                    .channel_message_counts
-                    .insert(channel_id, count);
-            }
-        }
+        self.count_messages();
         self.statistics.channel_count = self.statistics.channel_message_counts.len() as u32;
         let statistics = self.statistics.clone();
         self.record(op::STATISTICS, &statistics)?;
@@ -475,24 +503,8 @@ impl<W: Write> ChunkedWriter<W> {
         }
         offsets.push((op::METADATA_INDEX, group));
 
-        // Group lengths: each group ends where the next begins.
         let summary_offset_start = self.position;
-        let ends: Vec<u64> = offsets
-            .iter()
-            .skip(1)
-            .map(|(_, start)| *start)
-            .chain([summary_offset_start])
-            .collect();
-        for ((opcode, start), end) in offsets.into_iter().zip(ends) {
-            if end > start {
-                let offset = records::SummaryOffset {
-                    group_opcode: opcode,
-                    group_start: start,
-                    group_length: end - start,
-                };
-                self.record(op::SUMMARY_OFFSET, &offset)?;
-            }
-        }
+        self.write_summary_offsets(offsets)?;
         let footer = records::Footer {
             summary_start,
             summary_offset_start,
