@@ -36,6 +36,22 @@ fn run_traced(name: &str, source: &str) -> (std::process::Output, PathBuf) {
 }
 
 /// Starts `fprog run PROGRAM --trace TRACE` in the background.
+/// Waits until the trace a run writes holds `bytes`: some chunks are
+/// complete, and the run (an hour of simulated time, stopped at the trace
+/// size bound after about 2860 s) is far from its end. A fixed sleep
+/// instead raced the simulation, which records faster than 2000× real
+/// time.
+fn wait_for_trace(trace: &std::path::Path, bytes: u64) {
+    let start = Instant::now();
+    while std::fs::metadata(trace).map_or(0, |m| m.len()) < bytes {
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "no trace written"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
 fn spawn_long_run(
     program: &std::path::Path,
     trace: &std::path::Path,
@@ -132,7 +148,7 @@ fn ctrl_c_halts_the_robot_and_finishes_the_trace() {
         std::fs::write(&program, LONG).unwrap();
         let trace = temp(&format!("interrupted-{signal}.mcap"));
         let child = spawn_long_run(&program, &trace, Stdio::piped());
-        std::thread::sleep(Duration::from_millis(700));
+        wait_for_trace(&trace, 200_000);
         let kill = Command::new("kill")
             .args([&format!("-{signal}"), &child.id().to_string()])
             .status()
@@ -165,7 +181,7 @@ fn a_killed_run_leaves_every_completed_chunk_readable() {
     std::fs::write(&program, LONG).unwrap();
     let trace = temp("killed.mcap");
     let mut child = spawn_long_run(&program, &trace, Stdio::null());
-    std::thread::sleep(Duration::from_millis(1500));
+    wait_for_trace(&trace, 200_000);
     child.kill().unwrap(); // SIGKILL: no chance to finish the file
     child.wait().unwrap();
     let t = fprog::trace::read(&trace).expect("readable up to the last complete chunk");
