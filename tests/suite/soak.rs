@@ -41,7 +41,8 @@ fn one_simulated_hour_of_grinding_on_the_r2() {
         if let Some(kb) = rss_kb(child.id()) {
             samples.push((start.elapsed().as_secs_f64(), kb));
         }
-        std::thread::sleep(Duration::from_millis(500));
+        // a tenth of a second: the hour takes about 10 s of wall time now
+        std::thread::sleep(Duration::from_millis(100));
     }
     let wall = start.elapsed();
     let output = child.wait_with_output().unwrap();
