@@ -156,9 +156,14 @@ enum Item {
     Finish(Option<BTreeMap<String, String>>),
 }
 
-/// The batches of a queue of `capacity` entries: (entries per batch, batches).
-fn batches(capacity: usize) -> (usize, usize) {
-    let length = (capacity / 8).clamp(1, BATCH);
+/// The batches of a queue of `capacity` entries: (entries per batch,
+/// batches). A run against a robot in real time (`paced`: a serial link)
+/// hands every entry over at once: the writer then works a little each
+/// cycle, never in a burst of a whole batch that can hold up, on a core
+/// shared with it, the kernel worker that flushes the line's bytes.
+fn batches(capacity: usize, paced: bool) -> (usize, usize) {
+    let most = if paced { 1 } else { BATCH };
+    let length = (capacity / 8).clamp(1, most);
     (length, capacity.div_ceil(length))
 }
 
@@ -280,7 +285,7 @@ impl Recorder {
             .map_err(io)?;
         let compression = options.compression;
         let capacity = options.queue_capacity.max(1);
-        let (batch_len, count) = batches(capacity);
+        let (batch_len, count) = batches(capacity, options.link);
         // Room for every batch and the finish: a hand-off never waits.
         let (sender, receiver) = sync_channel(count + 1);
         let (give_back, returned) = sync_channel(count);
@@ -828,13 +833,15 @@ mod tests {
 
     #[test]
     fn batches_hold_the_queue_capacity() {
-        assert_eq!(batches(1), (1, 1));
-        assert_eq!(batches(4), (1, 4));
-        assert_eq!(batches(64), (8, 8));
-        assert_eq!(batches(2048), (BATCH, 32));
-        assert_eq!(batches(100), (12, 9));
+        assert_eq!(batches(1, false), (1, 1));
+        assert_eq!(batches(4, false), (1, 4));
+        assert_eq!(batches(64, false), (8, 8));
+        assert_eq!(batches(2048, false), (BATCH, 32));
+        assert_eq!(batches(100, false), (12, 9));
+        // a run in real time hands over every entry
+        assert_eq!(batches(2048, true), (1, 2048));
         for capacity in 1..5000 {
-            let (length, count) = batches(capacity);
+            let (length, count) = batches(capacity, false);
             assert!(length * count >= capacity && length * (count - 1) < capacity);
             assert!(count >= capacity.min(8), "{capacity}: {count} batches");
         }
