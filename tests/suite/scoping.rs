@@ -9,7 +9,6 @@
 //! across inputs.
 
 use crate::common::{buffered_engine, run_failing, run_ok};
-use fprog::check::{check_source, Options};
 
 /// The lines a program printed.
 fn printed(program: &str) -> Vec<String> {
@@ -158,18 +157,7 @@ fn calls_nest_to_200_scopes_counting_blocks() {
     assert_eq!(line, 3);
 }
 
-/// The codes of the errors the checker reports for `program`.
-fn rejected(program: &str) -> Vec<String> {
-    match check_source("test.fprog", program, &Options::default()) {
-        Ok(_) => Vec::new(),
-        Err(r) => r
-            .diags
-            .iter()
-            .filter(|d| d.is_error())
-            .map(|d| d.code.to_string())
-            .collect(),
-    }
-}
+use crate::common::rejected_codes;
 
 #[test]
 fn names_out_of_scope_are_refused_before_anything_runs() {
@@ -194,7 +182,7 @@ fn names_out_of_scope_are_refused_before_anything_runs() {
             "fprog::redeclared",
         ),
     ] {
-        let codes = rejected(program);
+        let codes = rejected_codes(program);
         assert!(
             codes.iter().any(|c| c == code),
             "expected {code}, got {codes:?} for\n{program}"

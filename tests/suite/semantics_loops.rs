@@ -13,18 +13,7 @@ use fprog::check::{check_source, Options};
 
 const D: &str = "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\n";
 
-/// The codes of the errors the checker reports for `program`.
-fn rejected_codes(program: &str) -> Vec<String> {
-    match check_source("test.fprog", program, &Options::default()) {
-        Ok(_) => Vec::new(),
-        Err(r) => r
-            .diags
-            .iter()
-            .filter(|d| d.is_error())
-            .map(|d| d.code.to_string())
-            .collect(),
-    }
-}
+use crate::common::rejected_codes;
 
 fn assert_rejected(program: &str, code: &str) {
     let codes = rejected_codes(program);

@@ -182,7 +182,15 @@ fn exp_by_squaring(m: &Matrix3<f64>) -> Matrix3<f64> {
 /// Clamps `x` into `[-limit, limit]` (`limit >= 0`).
 #[inline]
 pub fn clamp_abs(x: f64, limit: f64) -> f64 {
-    x.clamp(-limit, limit)
+    // `f64::clamp` for a valid limit, as a select the compiler can
+    // vectorise (clamp asserts its bounds, a branch in every lane)
+    if x < -limit {
+        -limit
+    } else if x > limit {
+        limit
+    } else {
+        x
+    }
 }
 
 #[cfg(test)]

@@ -26,7 +26,7 @@ use super::axis::{delay_cycles, resolve, same_law, AxisDefaults, Fault, PdMemory
 use super::model::{SecondOrder, MAX_DELAY_CYCLES};
 use super::params::{Contact, ControllerSpec, Feedback, Filter, Law, Mode, ParamError};
 use super::ModeKind;
-use crate::math::exp;
+use crate::math::{clamp_abs, exp};
 
 /// Length of the shared delay line: a power of two above the longest delay.
 const RING: usize = 128;
@@ -273,18 +273,6 @@ pub struct Bank<const N: usize> {
     /// The low-pass baseline's state (a velocity).
     lowpass_y: [f64; N],
     fault: [Option<Fault>; N],
-}
-
-/// |x| bounded by `limit`: `f64::clamp` for a valid limit, as a select.
-#[inline]
-fn clamp_abs(x: f64, limit: f64) -> f64 {
-    if x < -limit {
-        -limit
-    } else if x > limit {
-        limit
-    } else {
-        x
-    }
 }
 
 impl<const N: usize> Bank<N> {
@@ -820,26 +808,9 @@ mod tests {
             let mut first = None;
             for i in 0..6 {
                 let one = ones[i].step(&[f_act[i]], &[error[i]]);
-                assert_eq!(
-                    bits(&[out.increment[i]]),
-                    bits(&one.increment),
-                    "cycle {k} axis {i}"
-                );
-                assert_eq!(
-                    bits(&[out.p_cor[i]]),
-                    bits(&one.p_cor),
-                    "cycle {k} axis {i}"
-                );
-                assert_eq!(
-                    bits(&[out.v_cor[i]]),
-                    bits(&one.v_cor),
-                    "cycle {k} axis {i}"
-                );
-                assert_eq!(
-                    bits(&[out.a_cor[i]]),
-                    bits(&one.a_cor),
-                    "cycle {k} axis {i}"
-                );
+                let lane = [out.increment[i], out.p_cor[i], out.v_cor[i], out.a_cor[i]];
+                let alone = [one.increment[0], one.p_cor[0], one.v_cor[0], one.a_cor[0]];
+                assert_eq!(bits(&lane), bits(&alone), "cycle {k} axis {i}");
                 assert_eq!(six.settings(i), ones[i].settings(0), "cycle {k} axis {i}");
                 first = first.or(one.fault.map(|(_, f)| (i, f)));
                 if six.fault(i).is_some() {
