@@ -100,12 +100,15 @@ impl Interpreter<'_> {
         // the controllers before the cycle: a fault switches its axis to
         // position control, and its report names the controller that faulted
         let modes = m.core.modes();
-        let out = m.cycle().map_err(|e| {
-            Stop::error(
-                span,
-                format!("the robot stopped at t = {:.3} s: {e}", m.time()),
-            )
-        })?;
+        let fault = match m.cycle() {
+            Ok(out) => out.fault,
+            Err(e) => {
+                return Err(Stop::error(
+                    span,
+                    format!("the robot stopped at t = {:.3} s: {e}", m.time()),
+                ))
+            }
+        };
         let time = m.time();
         let meas = m.target.measurement();
         let saturated = meas.wrench_saturated
@@ -151,7 +154,7 @@ impl Interpreter<'_> {
         }
         Ok(Observed {
             modes,
-            fault: out.fault,
+            fault,
             saturated,
             time,
             alarm: m.alarm.take(),

@@ -68,6 +68,9 @@ pub struct Lockstep<T> {
     pub alarm: Option<Alarm>,
     /// What it tolerated in the last cycle, for the trace's events.
     pub note: Option<Note>,
+    /// The core's output of the last cycle ([`Lockstep::cycle`] lends it
+    /// rather than copy its 456 bytes out every cycle).
+    output: TaskOutput,
 }
 
 /// Of the rotation vectors that describe the same rotation as `v`,
@@ -184,20 +187,21 @@ impl<T: Target> Lockstep<T> {
             supervisor: Supervisor::new(Bounds::NONE, target.measurement().wrench),
             alarm: None,
             note: None,
+            output: TaskOutput::default(),
             target,
         }
     }
 
     /// Runs one cycle; returns the core's output.
-    pub fn cycle(&mut self) -> Result<TaskOutput, TargetFault> {
-        let m = *self.target.measurement();
+    pub fn cycle(&mut self) -> Result<&TaskOutput, TargetFault> {
         let input = TaskInput {
             rotation: self.rotation,
             wrench: self.wrench(),
             distance: self.distances(),
-            servo_error: m.servo_error,
+            servo_error: self.target.measurement().servo_error,
         };
-        let out = self.core.step(&input);
+        self.core.step_into(&input, &mut self.output);
+        let out = &self.output;
         let singular =
             self.joints
                 .step(&self.plan, self.plan_joints.as_ref(), &out.increment_base)?;
@@ -228,13 +232,13 @@ impl<T: Target> Lockstep<T> {
             self.target.measurement(),
             contact_force,
             time,
-            &out,
+            &self.output,
             &modes,
             &v_max,
             &f_des,
             arm,
         );
-        stepped.map(|_| out)
+        stepped.map(|_| &self.output)
     }
 
     /// The magnitude of the compensated force of a new finite sample, when

@@ -3,45 +3,55 @@
 //! G_r(s) = omega² / (s² + 2 zeta omega s + omega²) from its held set point,
 //! discretised exactly (zero-order hold), not by forward Euler.
 
-use nalgebra::Vector2;
-
 use crate::control::model::SecondOrder;
 use crate::control::Six;
 
 /// Six decoupled position loops.
 #[derive(Clone, Debug)]
 pub struct Decoupled {
-    loop_model: SecondOrder,
-    /// (position, velocity) of each coordinate.
-    state: [Vector2<f64>; 6],
+    /// e^{A dt} by rows, and the held input's gain, of every loop.
+    a: [[f64; 2]; 2],
+    b: [f64; 2],
+    /// Positions and velocities, each in an array of its own (the six
+    /// loops then step together, two to an instruction).
+    position: Six,
+    velocity: Six,
 }
 
 impl Decoupled {
     /// Six loops with `omega` (1/s) and `zeta`, advanced in ticks of `tick`
     /// seconds, at rest at 0.
     pub fn new(omega: f64, zeta: f64, tick: f64) -> Decoupled {
+        let m = SecondOrder::new(omega, zeta, tick);
         Decoupled {
-            loop_model: SecondOrder::new(omega, zeta, tick),
-            state: [Vector2::zeros(); 6],
+            a: [[m.ad[(0, 0)], m.ad[(0, 1)]], [m.ad[(1, 0)], m.ad[(1, 1)]]],
+            b: [m.bd[0], m.bd[1]],
+            position: [0.0; 6],
+            velocity: [0.0; 6],
         }
     }
 
-    /// Advances one tick with the set point `p_des` held.
+    /// Advances one tick with the set point `p_des` held: for each loop
+    /// `SecondOrder::step`'s `ad x + bd u`, the same operations in the same
+    /// order.
     #[inline]
     pub fn tick(&mut self, p_des: &Six) {
-        for (x, &u) in self.state.iter_mut().zip(p_des) {
-            self.loop_model.step(x, u);
+        let ([[a00, a01], [a10, a11]], [b0, b1]) = (self.a, self.b);
+        for i in 0..6 {
+            let (x, v, u) = (self.position[i], self.velocity[i], p_des[i]);
+            self.position[i] = (a00 * x + a01 * v) + b0 * u;
+            self.velocity[i] = (a10 * x + a11 * v) + b1 * u;
         }
     }
 
     /// Actual positions.
     pub fn position(&self) -> Six {
-        core::array::from_fn(|i| self.state[i][0])
+        self.position
     }
 
     /// Actual velocities.
     pub fn velocity(&self) -> Six {
-        core::array::from_fn(|i| self.state[i][1])
+        self.velocity
     }
 }
 
@@ -62,6 +72,32 @@ mod tests {
         }
         for i in 0..6 {
             assert!((fine.position()[i] - coarse.position()[i]).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn a_tick_is_the_loop_models_step_to_the_bit() {
+        let model = SecondOrder::new(50.0, 0.75, 0.001);
+        let mut plant = Decoupled::new(50.0, 0.75, 0.001);
+        let mut loops = [nalgebra::Vector2::zeros(); 6];
+        let mut u = [0.0; 6];
+        for k in 0..2000 {
+            for (i, u) in u.iter_mut().enumerate() {
+                // steps, ramps and a sine: every sign and many magnitudes
+                *u = match (k / 250 + i) % 3 {
+                    0 => 1e-3 * (i as f64 + 1.0),
+                    1 => -2e-4 * k as f64,
+                    _ => (0.01 * (k * (i + 1)) as f64).sin(),
+                };
+            }
+            plant.tick(&u);
+            for (x, &u) in loops.iter_mut().zip(&u) {
+                model.step(x, u);
+            }
+            for i in 0..6 {
+                assert_eq!(plant.position()[i].to_bits(), loops[i][0].to_bits());
+                assert_eq!(plant.velocity()[i].to_bits(), loops[i][1].to_bits());
+            }
         }
     }
 }

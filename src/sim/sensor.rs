@@ -66,6 +66,35 @@ impl ForceSensorConfig {
     }
 }
 
+/// When a sensor samples: every `period` ticks from tick 0, counted
+/// rather than divided out of the tick count.
+#[derive(Clone, Copy, Debug)]
+struct Sampler {
+    period: u32,
+    /// Ticks since the last sample.
+    phase: u32,
+}
+
+impl Sampler {
+    fn new(period_ticks: u32) -> Sampler {
+        Sampler {
+            period: period_ticks.max(1),
+            phase: 0,
+        }
+    }
+
+    /// Whether this tick samples (`ticks % period == 0`); moves on a tick.
+    fn due(&mut self) -> bool {
+        let due = self.phase == 0;
+        self.phase = if self.phase + 1 == self.period {
+            0
+        } else {
+            self.phase + 1
+        };
+        due
+    }
+}
+
 /// A sensor whose output is a held sample of a delayed, filtered signal.
 #[derive(Clone, Debug)]
 struct Channel<const N: usize> {
@@ -98,7 +127,12 @@ impl<const N: usize> Channel<N> {
         }
         let out = self.ring[self.head];
         self.ring[self.head] = self.lag;
-        self.head = (self.head + 1) % self.ring.len();
+        // (a compare, not `%`: a division per tick costs more than the tick)
+        self.head = if self.head + 1 == self.ring.len() {
+            0
+        } else {
+            self.head + 1
+        };
         out
     }
 }
@@ -115,6 +149,7 @@ pub struct ForceSensor {
     offset: Channel<6>,
     offset_active: bool,
     ticks: u64,
+    sampler: Sampler,
     rng: ChaCha8Rng,
     fresh: bool,
     /// Whether the held sample was clipped at the range.
@@ -133,6 +168,7 @@ impl ForceSensor {
             offset: Channel::new(config.bandwidth, config.tick, config.delay_ticks),
             offset_active: config.has_offset(),
             ticks: 0,
+            sampler: Sampler::new(config.period_ticks),
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             fresh: false,
             saturated: false,
@@ -190,7 +226,7 @@ impl ForceSensor {
         } else {
             None
         };
-        let sampling = self.ticks % u64::from(self.config.period_ticks.max(1)) == 0;
+        let sampling = self.sampler.due();
         let (dropped, frozen, added, nan) = if sampling && !self.faults.is_empty() {
             self.faults_at(self.ticks as f64 * self.config.tick)
         } else {
@@ -343,7 +379,7 @@ pub struct DistanceSensorConfig {
 pub struct DistanceSensor {
     config: DistanceSensorConfig,
     channel: Channel<1>,
-    ticks: u64,
+    sampler: Sampler,
     rng: ChaCha8Rng,
 }
 
@@ -358,7 +394,7 @@ impl DistanceSensor {
         DistanceSensor {
             config,
             channel,
-            ticks: 0,
+            sampler: Sampler::new(config.period_ticks),
             rng: ChaCha8Rng::seed_from_u64(config.seed),
         }
     }
@@ -367,7 +403,7 @@ impl DistanceSensor {
     pub fn tick(&mut self, distance: Option<f64>) {
         let d = distance.map_or(self.config.range, |d| d.min(self.config.range));
         let delayed = self.channel.tick(&[d]);
-        if self.ticks % u64::from(self.config.period_ticks.max(1)) == 0 {
+        if self.sampler.due() {
             let noise = if self.config.noise > 0.0 {
                 let z: f64 = StandardNormal.sample(&mut self.rng);
                 self.config.noise * z
@@ -376,7 +412,6 @@ impl DistanceSensor {
             };
             self.channel.held = [(delayed[0] + noise).clamp(0.0, self.config.range)];
         }
-        self.ticks += 1;
     }
 
     /// The held sample (m).

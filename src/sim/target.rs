@@ -226,7 +226,8 @@ impl Sim {
         if let Some(s) = &mut sim.force_sensor {
             s.settle(&load, &rotation);
         }
-        sim.measure(&[0.0; 6]);
+        let truth = sim.true_wrench();
+        sim.measure(&[0.0; 6], &truth);
         Ok(sim)
     }
 
@@ -312,14 +313,17 @@ impl Sim {
         }
     }
 
-    /// Ticks the sensors once with the plant as it is.
-    fn tick_sensors(&mut self) {
+    /// Ticks the sensors once with the plant as it is; returns the true
+    /// wrench when it was needed for the force sensor.
+    fn tick_sensors(&mut self) -> Option<Six> {
+        let mut truth = None;
         if self.force_sensor.is_some() {
             let w = self.true_wrench();
             let (load, rotation) = self.sensor_load();
             if let Some(s) = &mut self.force_sensor {
                 s.tick(&w, &load, &rotation);
             }
+            truth = Some(w);
         }
         if !self.distance_sensors.is_empty() {
             let (tip, dir) = self.tool_ray();
@@ -328,9 +332,12 @@ impl Sim {
                 s.tick(d);
             }
         }
+        truth
     }
 
-    fn measure(&mut self, p_des: &Six) {
+    /// Takes the measurements of the cycle just run; `truth` is the true
+    /// wrench now.
+    fn measure(&mut self, p_des: &Six, truth: &Six) {
         let m = &mut self.measurement;
         match &self.plant {
             Plant::Decoupled(p) => {
@@ -349,12 +356,6 @@ impl Sim {
             }
         }
         m.wrench_sample = None;
-        // without a sensor the controller reads the true wrench
-        let truth = match self.force_sensor {
-            Some(_) => None,
-            None => Some(self.true_wrench()),
-        };
-        let m = &mut self.measurement;
         match &mut self.force_sensor {
             Some(s) => {
                 m.wrench = s.reading();
@@ -363,7 +364,8 @@ impl Sim {
                     m.wrench_sample = Some(m.wrench);
                 }
             }
-            None => m.wrench = truth.unwrap_or_default(),
+            // without a sensor the controller reads the true wrench
+            None => m.wrench = *truth,
         }
         for (slot, s) in m.distances.iter_mut().zip(&self.distance_sensors) {
             *slot = s.reading();
@@ -378,6 +380,8 @@ impl Target for Sim {
 
     fn step(&mut self, set_points: &SetPoints) -> Cycle {
         let mut fault = Ok(());
+        // the true wrench as the last tick left the plant, if it was needed
+        let mut truth = None;
         if !self.faults.is_empty() {
             self.apply_faults();
         }
@@ -394,7 +398,7 @@ impl Target for Sim {
             // the arm moved (a fault says what was clamped): the cycle is
             // completed, sensors and measurements included
             for _ in 0..self.ticks_per_cycle {
-                self.tick_sensors();
+                truth = self.tick_sensors();
                 self.ticks += 1;
             }
             [0.0; 6]
@@ -410,7 +414,7 @@ impl Target for Sim {
                     p.tick(&held);
                 }
                 self.ticks += 1;
-                self.tick_sensors();
+                truth = self.tick_sensors();
             }
             if let Plant::Decoupled(p) = &self.plant {
                 if p.position().iter().any(|v| !v.is_finite()) {
@@ -420,13 +424,13 @@ impl Target for Sim {
             p_des
         };
         self.measurement.cycles += 1;
-        self.measure(&p_des);
+        let truth = truth.unwrap_or_else(|| self.true_wrench());
+        self.measure(&p_des, &truth);
         // a finite world can still overflow its force (1e10 N/m pressed
         // 1e300 m deep): stop before an infinite reading reaches the core
         // or the trace
         // (the true wrench: a sensor's NaN sample is the supervision's to
         // find, see `runtime::supervise`)
-        let truth = self.true_wrench();
         let m = &self.measurement;
         if !truth.iter().chain(&m.distances).all(|v| v.is_finite())
             || m.wrench.iter().any(|v| v.is_infinite())

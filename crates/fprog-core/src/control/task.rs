@@ -119,6 +119,14 @@ impl TaskCore {
 
     /// Advances all six axes by one cycle.
     pub fn step(&mut self, input: &TaskInput) -> TaskOutput {
+        let mut out = TaskOutput::default();
+        self.step_into(input, &mut out);
+        out
+    }
+
+    /// [`TaskCore::step`] writing the output in place (the cycle's caller
+    /// keeps one, and a returned one is copied into it whole).
+    pub fn step_into(&mut self, input: &TaskInput, output: &mut TaskOutput) {
         let rt = input.rotation.transpose();
         let wrench = rotate(&rt, &input.wrench);
         let servo_error = rotate(&rt, &input.servo_error);
@@ -136,17 +144,15 @@ impl TaskCore {
         if out.fault.is_some() {
             self.halt();
         }
-        TaskOutput {
-            increment: out.increment,
-            p_cor: out.p_cor,
-            v_cor: out.v_cor,
-            a_cor: out.a_cor,
-            increment_base: rotate(&input.rotation, &out.increment),
-            v_base: rotate(&input.rotation, &out.v_cor),
-            a_base: rotate(&input.rotation, &out.a_cor),
-            f_act,
-            fault: out.fault,
-        }
+        output.increment = out.increment;
+        output.p_cor = out.p_cor;
+        output.v_cor = out.v_cor;
+        output.a_cor = out.a_cor;
+        output.increment_base = rotate(&input.rotation, &out.increment);
+        output.v_base = rotate(&input.rotation, &out.v_cor);
+        output.a_base = rotate(&input.rotation, &out.a_cor);
+        output.f_act = f_act;
+        output.fault = out.fault;
     }
 
     /// Halts every axis within its acceleration limit.
