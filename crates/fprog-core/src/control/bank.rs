@@ -32,6 +32,23 @@ use crate::math::{clamp_abs, exp};
 const RING: usize = 128;
 const _: () = assert!(RING > MAX_DELAY_CYCLES && RING.is_power_of_two());
 
+/// A [`select`] mask: every bit set for true.
+const fn mask(b: bool) -> u64 {
+    if b {
+        u64::MAX
+    } else {
+        0
+    }
+}
+
+/// `a` where `mask` is all ones, `b` where it is zero, by the bits: a
+/// select the compiler keeps in vector registers (and, and-not, or), where
+/// a `bool` chosen per axis became a branch per axis.
+#[inline(always)]
+fn select(mask: u64, a: f64, b: f64) -> f64 {
+    f64::from_bits((a.to_bits() & mask) | (b.to_bits() & !mask))
+}
+
 /// What the cycle reads of each axis's settings, one array per quantity.
 #[derive(Clone, Copy, Debug)]
 struct Coefficients<const N: usize> {
@@ -39,14 +56,17 @@ struct Coefficients<const N: usize> {
     /// The increment of an axis without a loop: v T in velocity control,
     /// 0 in position control.
     open_step: [f64; N],
-    /// The predictive law of sections 4-8 (force, impedance, distance).
-    predictive: [bool; N],
+    /// The predictive law of sections 4-8 (force, impedance, distance), as
+    /// a [`select`] mask.
+    predictive: [u64; N],
     /// A section 3 baseline (P, PD, low-pass): the scalar pass.
     baseline: [bool; N],
     any_baseline: bool,
-    second_order: [bool; N],
-    /// eq. 19 (the model's prediction) instead of eq. 20 (the servo error).
-    model_feedback: [bool; N],
+    /// The second-order filter (a [`select`] mask).
+    second_order: [u64; N],
+    /// eq. 19 (the model's prediction) instead of eq. 20 (the servo error),
+    /// a [`select`] mask.
+    model_feedback: [u64; N],
     set_point: [f64; N],
     k_s: [f64; N],
     k_rel: [f64; N],
@@ -66,11 +86,11 @@ impl<const N: usize> Coefficients<N> {
     const EMPTY: Self = Coefficients {
         kind: [ModeKind::Position; N],
         open_step: [0.0; N],
-        predictive: [false; N],
+        predictive: [0; N],
         baseline: [false; N],
         any_baseline: false,
-        second_order: [false; N],
-        model_feedback: [false; N],
+        second_order: [0; N],
+        model_feedback: [0; N],
         set_point: [0.0; N],
         k_s: [1.0; N],
         k_rel: [0.0; N],
@@ -92,11 +112,11 @@ impl<const N: usize> Coefficients<N> {
             _ => 0.0,
         };
         let params = mode.loop_params();
-        self.predictive[i] = params.is_some_and(|p| p.law == Law::Predictive);
+        self.predictive[i] = mask(params.is_some_and(|p| p.law == Law::Predictive));
         self.baseline[i] = params.is_some_and(|p| p.law != Law::Predictive);
         self.any_baseline = self.baseline.iter().any(|b| *b);
-        self.second_order[i] = params.is_some_and(|p| p.filter == Filter::Second);
-        self.model_feedback[i] = params.is_some_and(|p| p.feedback == Feedback::Model);
+        self.second_order[i] = mask(params.is_some_and(|p| p.filter == Filter::Second));
+        self.model_feedback[i] = mask(params.is_some_and(|p| p.feedback == Feedback::Model));
         self.set_point[i] = mode.setpoint();
         self.k_s[i] = params.map_or(1.0, |p| p.contact.k_s());
         self.k_rel[i] = match *mode {
@@ -202,7 +222,7 @@ impl<const N: usize> Models<N> {
         &mut self,
         x2: &[f64; N],
         servo_error: &[f64; N],
-        model_feedback: &[bool; N],
+        model_feedback: &[u64; N],
     ) -> [f64; N] {
         let [a00, a01, a10, a11] = &self.ad;
         let [b0, b1] = &self.bd;
@@ -212,13 +232,8 @@ impl<const N: usize> Models<N> {
             s0[i] = a00[i] * x + a01[i] * v + b0[i] * x2[i];
             s1[i] = a10[i] * x + a11[i] * v + b1[i] * x2[i];
         }
-        let p_act_hat: [f64; N] = core::array::from_fn(|i| {
-            if model_feedback[i] {
-                s0[i]
-            } else {
-                x2[i] - servo_error[i]
-            }
-        });
+        let p_act_hat: [f64; N] =
+            core::array::from_fn(|i| select(model_feedback[i], s0[i], x2[i] - servo_error[i]));
         let head = self.head;
         self.ring[head] = p_act_hat;
         self.head = (head + 1) % RING;
@@ -377,8 +392,7 @@ impl<const N: usize> Bank<N> {
             core::array::from_fn(|i| !f_act[i].is_finite() | !servo_error[i].is_finite());
         let f: [f64; N] =
             core::array::from_fn(|i| if f_act[i].is_finite() { f_act[i] } else { 0.0 });
-        let mut wanted: [f64; N] =
-            core::array::from_fn(|i| self.predictive_increment(i, f[i], p_act_sensed[i]));
+        let mut wanted = self.predictive_increments(&f, &p_act_sensed);
         if self.co.any_baseline {
             for (i, w) in wanted.iter_mut().enumerate() {
                 if self.co.baseline[i] {
@@ -393,7 +407,7 @@ impl<const N: usize> Bank<N> {
         for i in 0..N {
             // the limiter cannot bound a NaN: the axis stops instead
             let bad_increment = wanted[i].is_nan();
-            let wanted = if bad_increment { 0.0 } else { wanted[i] };
+            let wanted = select(mask(bad_increment), 0.0, wanted[i]);
             let x1_old = self.x1[i];
             let target = clamp_abs(wanted, co.max_step[i]);
             let x1 = x1_old + clamp_abs(target - x1_old, co.max_step_change[i]);
@@ -450,29 +464,28 @@ impl<const N: usize> Bank<N> {
         first
     }
 
-    /// The increment the predictive law asks for on axis `i` (eq. 7 and,
+    /// The increment the predictive law asks for on each axis (eq. 7 and,
     /// for impedance, the stiffness of section 8 acting on the correction
     /// since the switch, eq. 22-25; eq. 15 with v = k2, k2 divided by
     /// 1 + k_r'), v T on a velocity axis, 0 in position control; before the
     /// limiter. `f_act` is the force (or, with k_s = -1, the distance), so
-    /// that Δp_des = (f_des - f_act) / k_s (eq. 1) for all.
+    /// that Δp_des = (f_des - f_act) / k_s (eq. 1) for all. Both filters
+    /// are computed on every axis and the axis's own selected.
     #[inline(always)]
-    fn predictive_increment(&self, i: usize, f_act: f64, p_act_sensed: f64) -> f64 {
+    fn predictive_increments(&self, f_act: &[f64; N], p_act_sensed: &[f64; N]) -> [f64; N] {
         let co = &self.co;
-        let (x1, x2) = (self.x1[i], self.x2[i]);
-        let dp_des = (co.set_point[i] - f_act) / co.k_s[i];
-        let p_star = p_act_sensed + dp_des;
-        let e = p_star - x2 - co.k_rel[i] * (x2 - self.x2_switch[i]);
-        let law = if co.second_order[i] {
-            x1 + co.gain[i] * e - co.g1[i] * x1
-        } else {
-            co.gain[i] * e
-        };
-        if co.predictive[i] {
-            law
-        } else {
-            co.open_step[i]
+        let mut wanted = [0.0; N];
+        for i in 0..N {
+            let (x1, x2) = (self.x1[i], self.x2[i]);
+            let dp_des = (co.set_point[i] - f_act[i]) / co.k_s[i];
+            let p_star = p_act_sensed[i] + dp_des;
+            let e = p_star - x2 - co.k_rel[i] * (x2 - self.x2_switch[i]);
+            let second = x1 + co.gain[i] * e - co.g1[i] * x1;
+            let first = co.gain[i] * e;
+            let law = select(co.second_order[i], second, first);
+            wanted[i] = select(co.predictive[i], law, co.open_step[i]);
         }
+        wanted
     }
 
     /// The increment of axis `i`'s section 3 baseline (P, PD or low-pass),
@@ -656,6 +669,26 @@ mod tests {
     }
 
     #[test]
+    fn select_takes_every_bit_of_the_chosen_value() {
+        let values = [
+            0.0,
+            -0.0,
+            1.5,
+            -2.25,
+            f64::INFINITY,
+            f64::NAN,
+            -f64::NAN,
+            5e-324,
+        ];
+        for a in values {
+            for b in values {
+                assert_eq!(select(mask(true), a, b).to_bits(), a.to_bits());
+                assert_eq!(select(mask(false), a, b).to_bits(), b.to_bits());
+            }
+        }
+    }
+
+    #[test]
     fn the_models_are_the_scalar_models_to_the_bit() {
         // one delay line shared by six axes of different delays, up to the
         // longest, against six SensorModels and SecondOrders of their own
@@ -674,7 +707,7 @@ mod tests {
         for k in 0..3000 {
             let x2: [f64; 6] = core::array::from_fn(|_| rng.range(-0.01, 0.01));
             let error: [f64; 6] = core::array::from_fn(|_| rng.range(-1e-3, 1e-3));
-            let seen = models.predict(&x2, &error, &feedback);
+            let seen = models.predict(&x2, &error, &feedback.map(mask));
             for i in 0..6 {
                 servo[i].step(&mut servo_state[i], x2[i]);
                 let hat = if feedback[i] {
