@@ -66,6 +66,9 @@ pub enum SimError {
 
 const MIN_TICK_NS: u64 = 10_000;
 
+/// The axes of base, which the decoupled robot's sensor keeps.
+const BASE_AXES: Matrix3<f64> = Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+
 fn nanos(s: f64) -> u64 {
     (s * 1e9).round() as u64
 }
@@ -317,12 +320,22 @@ impl Sim {
     /// wrench when it was needed for the force sensor.
     fn tick_sensors(&mut self) -> Option<Six> {
         let mut truth = None;
-        if self.force_sensor.is_some() {
-            let w = self.true_wrench();
-            let (load, rotation) = self.sensor_load();
-            if let Some(s) = &mut self.force_sensor {
-                s.tick(&w, &load, &rotation);
-            }
+        let t = self.time();
+        if let Some(s) = &mut self.force_sensor {
+            let w = match &self.plant {
+                Plant::Decoupled(p) => {
+                    let w = self.world.wrench(&p.position(), &p.velocity(), t);
+                    // no gravity, its axes those of base
+                    s.tick(&w, &[0.0; 6], &BASE_AXES);
+                    w
+                }
+                Plant::Arm(a) => {
+                    let w = a.wrench();
+                    let (load, rotation) = a.load_on_sensor();
+                    s.tick(&w, &load, &rotation);
+                    w
+                }
+            };
             truth = Some(w);
         }
         if !self.distance_sensors.is_empty() {
