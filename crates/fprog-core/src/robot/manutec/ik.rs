@@ -12,7 +12,7 @@
 
 use super::{JointRange, Kinematics, Singularity};
 use crate::math::{self, PI, TAU};
-use nalgebra::{Isometry3, Matrix3, Vector3, Vector6};
+use nalgebra::{Isometry3, Vector6};
 
 /// Tolerance of [`Kinematics::ik`]: |sin q5|, |sin q3| and the wrist centre's
 /// distance from axis 1 relative to the arm's reach below it count as singular.
@@ -49,15 +49,13 @@ impl Kinematics {
         pose: &Isometry3<f64>,
         q_near: &Vector6<f64>,
     ) -> Result<Vector6<f64>, IkError> {
-        let finite = pose
-            .translation
-            .vector
-            .iter()
-            .chain(pose.rotation.coords.iter())
-            .all(|x| x.is_finite());
-        if !finite || !q_near.iter().all(|x| x.is_finite()) {
+        let (t, u) = (&pose.translation.vector, &pose.rotation.coords);
+        let values = [t.x, t.y, t.z, u.x, u.y, u.z, u.w];
+        let finite = values.iter().chain(q_near.iter()).all(|x| x.is_finite());
+        if !finite {
             return Err(IkError::NotFinite);
         }
+        let near: [f64; 6] = (*q_near).into();
         let g = &self.geometry;
         let rotation = pose.rotation.to_rotation_matrix().into_inner();
         let wrist = pose.translation.vector - g.wrist_to_tip() * rotation.column(2);
@@ -76,45 +74,81 @@ impl Kinematics {
         if sin_q3_abs < IK_SINGULAR_TOLERANCE {
             return Err(IkError::Singular(Singularity::Elbow));
         }
-        let arms = self.arm_solutions(wx, wy, wz, radial, cos_q3, sin_q3_abs, q_near);
-        let mut order = [0, 1, 2, 3];
-        // By distance, ties by index: the order of a stable sort, without its buffer.
-        order.sort_unstable_by(|&i, &j| {
-            let by_distance = arm_distance(&arms[i]).total_cmp(&arm_distance(&arms[j]));
-            by_distance.then(i.cmp(&j))
-        });
-        // The closest candidate so far: distance, index, joints, whether at the wrist singularity.
-        let mut best: Option<(f64, usize, Vector6<f64>, bool)> = None;
-        for i in order {
-            let Some(arm) = &arms[i] else { continue };
-            if best.is_some_and(|(d, _, _, _)| arm.distance > d) {
-                continue;
-            }
-            let (wrists, singular) = wrist_solutions(&arm.frame, &rotation, q_near[3]);
-            let flips = if singular { 1 } else { 2 };
-            for (flip, raw) in wrists.iter().enumerate().take(flips) {
-                let Some((distance, q)) = self.complete(arm, raw, q_near) else {
-                    continue;
-                };
-                let index = 2 * i + flip;
-                let better =
-                    best.is_none_or(|(d, k, _, _)| distance < d || (distance == d && index < k));
-                if better {
-                    best = Some((distance, index, q, singular));
-                }
-            }
-        }
-        match best {
-            Some((_, _, _, true)) => Err(IkError::Singular(Singularity::Wrist)),
-            Some((_, _, q, false)) => Ok(q),
+        let arms = self.arm_solutions([wx, wy, wz], radial, cos_q3, sin_q3_abs, &near);
+        let columns: [[f64; 3]; 3] =
+            core::array::from_fn(|j| [rotation[(0, j)], rotation[(1, j)], rotation[(2, j)]]);
+        match self.closest(&arms, &columns, &near) {
+            Some(Candidate { singular: true, .. }) => Err(IkError::Singular(Singularity::Wrist)),
+            Some(Candidate { joints, .. }) => Ok(Vector6::from(joints)),
             None => Err(IkError::OutOfLimits),
         }
     }
 
+    /// The closest of the (up to) eight candidates of the arm solutions
+    /// `arms` and the tool's orientation (`columns` of its rotation): the
+    /// least distance, ties to the least index.
+    ///
+    /// The arm solutions are taken by the distance of joints 1-3, and one
+    /// farther than the best candidate so far is passed over, as is the rest
+    /// of a candidate once farther: the distance only grows with joints 4-6
+    /// (sums of squares, rounded up or not at all), so neither could win or
+    /// tie. The choice is thus
+    /// the least (distance, index) of all eight whatever the order; the
+    /// order only saves wrists.
+    fn closest(
+        &self,
+        arms: &ArmSolutions,
+        columns: &[[f64; 3]; 3],
+        near: &[f64; 6],
+    ) -> Option<Candidate> {
+        let rank = |k: usize| arms.joints[k].map_or(f64::INFINITY, |_| arms.distance[k]);
+        let mut order = [0, 1, 2, 3];
+        // Insertion sort by distance, ties by index (it is stable).
+        for i in 1..4 {
+            let mut j = i;
+            while j > 0 && rank(order[j - 1]) > rank(order[j]) {
+                order.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+        let mut best: Option<Candidate> = None;
+        for k in order {
+            let Some(joints) = arms.joints[k] else {
+                continue;
+            };
+            if best.is_some_and(|c| arms.distance[k] > c.distance) {
+                continue;
+            }
+            let frame = arms.frame(k);
+            let (wrists, singular) = wrist_solutions(&frame, columns, near[3]);
+            let flips = if singular { 1 } else { 2 };
+            for (flip, raw) in wrists.iter().enumerate().take(flips) {
+                let bound = best.map_or(f64::INFINITY, |c| c.distance);
+                let arm = (joints, arms.distance[k]);
+                let Some((distance, q)) = self.complete(arm, raw, near, bound) else {
+                    continue;
+                };
+                let index = 2 * k + flip;
+                let better = best.is_none_or(|c| {
+                    distance < c.distance || (distance == c.distance && index < c.index)
+                });
+                if better {
+                    best = Some(Candidate {
+                        distance,
+                        index,
+                        joints: q,
+                        singular,
+                    });
+                }
+            }
+        }
+        best
+    }
+
     /// Joints 1-3 of the four arm solutions (shoulder forward, backward;
-    /// elbow up, down), each moved within its range nearest to `q_near`
-    /// (`None` where one has no angle in range), with the orientation of
-    /// link 3 and the squared distance of joints 1-3 from `q_near`.
+    /// elbow up, down), each moved within its range nearest to `near`
+    /// (`None` where one has no angle in range), with the squared distance
+    /// of joints 1-3 from `near` and what [`ArmSolutions::frame`] needs.
     ///
     /// Four `atan2` for all four: q1 backward is q1 forward turned by half a
     /// turn, and atan2 is odd in its first argument, so the shoulder's sign
@@ -123,17 +157,14 @@ impl Kinematics {
     /// ρ, the law of cosines ρ² = a² + b² + 2ab cos q3 gives the sine and
     /// cosine of δ = q3 − ψ (the forearm's direction from the upper arm's)
     /// without one: sin δ = a sin q3 / ρ, cos δ = (a cos q3 + b) / ρ.
-    #[allow(clippy::too_many_arguments)]
     fn arm_solutions(
         &self,
-        wx: f64,
-        wy: f64,
-        wz: f64,
+        [wx, wy, wz]: [f64; 3],
         radial: f64,
         cos_q3: f64,
         sin_q3_abs: f64,
-        q_near: &Vector6<f64>,
-    ) -> [Option<ArmSolution>; 4] {
+        near: &[f64; 6],
+    ) -> ArmSolutions {
         let (a, b) = (self.geometry.upper_arm, self.geometry.forearm);
         let reach = math::sqrt(radial * radial + wz * wz);
         let q3_up = math::atan2(sin_q3_abs, cos_q3);
@@ -150,83 +181,130 @@ impl Kinematics {
         let limits = &self.geometry.limits;
         // q1 is the shoulder's, q3 the elbow's: each of the two values is
         // placed near the reference once for the two arms that share it
-        let q1 = [q1_forward, q1_backward].map(|q| nearest_angle(q, q_near[0], &limits[0]));
-        let q3 = [q3_up, -q3_up].map(|q| nearest_angle(q, q_near[2], &limits[2]));
-        core::array::from_fn(|k| {
-            let (shoulder, elbow) = ([1.0, -1.0][k / 2], [1.0, -1.0][k % 2]);
-            let r = shoulder * radial;
+        let q1 = [q1_forward, q1_backward].map(|q| nearest_angle(q, near[0], &limits[0]));
+        let q3 = [q3_up, -q3_up].map(|q| nearest_angle(q, near[2], &limits[2]));
+        let mut joints = [None; 4];
+        let mut distance = [0.0; 4];
+        for k in 0..4 {
+            let Some(q1) = q1[k / 2] else { continue };
+            let (shoulder, elbow) = (SIGNS[k / 2], SIGNS[k % 2]);
             let q2 = shoulder * phi_forward - elbow * psi;
-            let joints = [
-                q1[k / 2]?,
-                nearest_angle(q2, q_near[1], &limits[1])?,
-                q3[k % 2]?,
-            ];
-            let mut distance = 0.0;
-            for i in 0..3 {
-                distance += math::powi(joints[i] - q_near[i], 2);
+            let Some(q2) = nearest_angle(q2, near[1], &limits[1]) else {
+                continue;
+            };
+            let Some(q3) = q3[k % 2] else { continue };
+            let mut d = 0.0;
+            for (q, n) in [q1, q2, q3].into_iter().zip(near) {
+                d += math::powi(q - n, 2);
             }
-            let (c1, s1) = (shoulder * wx / radial, shoulder * wy / radial);
-            let (s_phi, c_phi) = (r / reach, wz / reach);
-            let s_theta = s_phi * cos_delta + elbow * c_phi * sin_delta;
-            let c_theta = c_phi * cos_delta - elbow * s_phi * sin_delta;
-            // Rz(q1) Ry(q2 + q3), column by column.
-            let frame = [
-                Vector3::new(c1 * c_theta, s1 * c_theta, -s_theta),
-                Vector3::new(-s1, c1, 0.0),
-                Vector3::new(c1 * s_theta, s1 * s_theta, c_theta),
-            ];
-            Some(ArmSolution {
-                joints,
-                frame,
-                distance,
-            })
-        })
+            joints[k] = Some([q1, q2, q3]);
+            distance[k] = d;
+        }
+        ArmSolutions {
+            joints,
+            distance,
+            wrist: [wx, wy, wz],
+            radial,
+            reach,
+            sin_delta,
+            cos_delta,
+        }
     }
 
-    /// The candidate of an arm solution and raw wrist angles: joints 4-6
-    /// moved within range nearest to `q_near`, and the squared distance.
+    /// The candidate of an arm solution (joints 1-3 and their squared
+    /// distance) and raw wrist angles: joints 4-6 moved within range
+    /// nearest to `near`, and the squared distance; `None` also once the
+    /// distance exceeds `bound` (the best so far: it could then neither win
+    /// nor tie, and the rest of its joints is not placed).
     fn complete(
         &self,
-        arm: &ArmSolution,
+        (arm, arm_distance): ([f64; 3], f64),
         wrist: &[f64; 3],
-        q_near: &Vector6<f64>,
-    ) -> Option<(f64, Vector6<f64>)> {
-        let mut q = Vector6::zeros();
-        let mut distance = arm.distance;
+        near: &[f64; 6],
+        bound: f64,
+    ) -> Option<(f64, [f64; 6])> {
+        let limits = &self.geometry.limits;
+        let mut q = [arm[0], arm[1], arm[2], 0.0, 0.0, 0.0];
+        let mut distance = arm_distance;
         for i in 0..3 {
-            q[i] = arm.joints[i];
-            let angle = nearest_angle(wrist[i], q_near[i + 3], &self.geometry.limits[i + 3])?;
+            let angle = nearest_angle(wrist[i], near[i + 3], &limits[i + 3])?;
             q[i + 3] = angle;
-            distance += math::powi(angle - q_near[i + 3], 2);
+            distance += math::powi(angle - near[i + 3], 2);
+            if distance > bound {
+                return None;
+            }
         }
         Some((distance, q))
     }
 }
 
-/// Joints 1-3 of one arm solution, within range.
-struct ArmSolution {
-    joints: [f64; 3],
-    /// Columns of link 3's orientation `Rz(q1) Ry(q2 + q3)` in base.
-    frame: [Vector3<f64>; 3],
-    /// Squared distance of joints 1-3 from the reference.
-    distance: f64,
+/// The signs of the shoulder (forward, backward) and the elbow (up, down).
+const SIGNS: [f64; 2] = [1.0, -1.0];
+
+/// The four arm solutions of one wrist centre.
+struct ArmSolutions {
+    /// Joints 1-3 of each, within range; `None` where one has no angle in range.
+    joints: [Option<[f64; 3]>; 4],
+    /// Squared distance of joints 1-3 from the reference (where `Some`).
+    distance: [f64; 4],
+    /// The wrist centre relative to the shoulder.
+    wrist: [f64; 3],
+    /// Its distance from axis 1.
+    radial: f64,
+    /// Its distance from the shoulder.
+    reach: f64,
+    /// sin δ, δ the forearm's direction from the upper arm's.
+    sin_delta: f64,
+    /// cos δ.
+    cos_delta: f64,
 }
 
-/// The distance by which arm solutions are ranked, infinite for none.
-fn arm_distance(arm: &Option<ArmSolution>) -> f64 {
-    arm.as_ref().map_or(f64::INFINITY, |a| a.distance)
+impl ArmSolutions {
+    /// Columns of link 3's orientation `Rz(q1) Ry(q2 + q3)` in base for
+    /// arm solution `k`, by the angle-sum identities: computed only for the
+    /// arm solutions whose wrist is solved.
+    fn frame(&self, k: usize) -> [[f64; 3]; 3] {
+        let [wx, wy, wz] = self.wrist;
+        let (shoulder, elbow) = (SIGNS[k / 2], SIGNS[k % 2]);
+        let r = shoulder * self.radial;
+        let (c1, s1) = (shoulder * wx / self.radial, shoulder * wy / self.radial);
+        let (s_phi, c_phi) = (r / self.reach, wz / self.reach);
+        let s_theta = s_phi * self.cos_delta + elbow * c_phi * self.sin_delta;
+        let c_theta = c_phi * self.cos_delta - elbow * s_phi * self.sin_delta;
+        [
+            [c1 * c_theta, s1 * c_theta, -s_theta],
+            [-s1, c1, 0.0],
+            [c1 * s_theta, s1 * s_theta, c_theta],
+        ]
+    }
+}
+
+/// One complete candidate.
+#[derive(Clone, Copy)]
+struct Candidate {
+    /// Squared distance of the six joints from the reference.
+    distance: f64,
+    /// Its place among the eight (shoulder, elbow, flip), for ties.
+    index: usize,
+    joints: [f64; 6],
+    /// Whether it lies at the wrist singularity.
+    singular: bool,
 }
 
 /// Raw Z-Y-Z angles q4-q6 of both wrist flips for link 3's `frame` and the
-/// tool's `rotation`, and whether the wrist is singular (then only the
-/// first is meaningful: q4 kept at `q4_near`, q6 takes the rest).
+/// `columns` of the tool's rotation, and whether the wrist is singular (then
+/// only the first is meaningful: q4 kept at `q4_near`, q6 takes the rest).
 fn wrist_solutions(
-    frame: &[Vector3<f64>; 3],
-    rotation: &Matrix3<f64>,
+    frame: &[[f64; 3]; 3],
+    columns: &[[f64; 3]; 3],
     q4_near: f64,
 ) -> ([[f64; 3]; 2], bool) {
-    // m = frame^T rotation, the wrist's rotation Rz(q4) Ry(q5) Rz(q6).
-    let m = |i: usize, j: usize| frame[i].dot(&rotation.column(j));
+    // m = frame^T rotation, the wrist's rotation Rz(q4) Ry(q5) Rz(q6); each
+    // entry summed as nalgebra's dot product of 3-vectors, (x + y) + z.
+    let m = |i: usize, j: usize| {
+        let (f, c) = (&frame[i], &columns[j]);
+        f[0] * c[0] + f[1] * c[1] + f[2] * c[2]
+    };
     let (m02, m12, m22) = (m(0, 2), m(1, 2), m(2, 2));
     let sin_q5_abs = math::sqrt(m02 * m02 + m12 * m12);
     if sin_q5_abs < IK_SINGULAR_TOLERANCE {
@@ -246,7 +324,25 @@ fn wrist_solutions(
 
 /// `raw` moved by whole turns into `range`, as close to `near` as possible;
 /// `None` if no such angle lies in the range.
+///
+/// Mostly `raw` lies within half a turn of `near` already: then the count
+/// of turns [`nearest_by_turns`] rounds is a zero of the sign of
+/// `near - raw`, its angle `raw` plus that zero (the same to the bit,
+/// the sign of a zero included), and it is the answer if in range.
+#[inline]
 fn nearest_angle(raw: f64, near: f64, range: &JointRange) -> Option<f64> {
+    let offset = near - raw;
+    if offset.abs() < PI - 1e-9 {
+        let nearest = raw + offset * 0.0;
+        if range.contains(nearest) {
+            return Some(nearest);
+        }
+    }
+    nearest_by_turns(raw, near, range)
+}
+
+/// [`nearest_angle`] by the count of turns between `raw` and `near`.
+fn nearest_by_turns(raw: f64, near: f64, range: &JointRange) -> Option<f64> {
     let turns = round_turns((near - raw) / TAU);
     // Within half a turn of `near`; the others are a turn further less
     // that, so this one is the nearest unless it (almost) ties with one.
@@ -329,5 +425,57 @@ mod tests {
             same(unit * 1e6);
         }
         assert!(round_turns(f64::NAN).is_nan());
+    }
+
+    /// The short cut of `nearest_angle` is `nearest_by_turns` to the bit,
+    /// `None` included: angles within, at and beyond half a turn of the
+    /// reference, zeros of both signs, ranges of ±120° and ±270°.
+    #[test]
+    fn nearest_angle_is_nearest_by_turns() {
+        let ranges = [
+            JointRange::symmetric_deg(120.0),
+            JointRange::symmetric_deg(270.0),
+        ];
+        let same = |raw: f64, near: f64| {
+            for range in &ranges {
+                let (fast, slow) = (
+                    nearest_angle(raw, near, range),
+                    nearest_by_turns(raw, near, range),
+                );
+                assert_eq!(
+                    fast.map(f64::to_bits),
+                    slow.map(f64::to_bits),
+                    "{raw} near {near}: {fast:?} against {slow:?}"
+                );
+            }
+        };
+        let edges = [0.0, -0.0, 1e-300, -1e-300, PI, -PI, PI - 1e-9, 1.0, -2.0];
+        for raw in edges {
+            for near in edges {
+                same(raw, near);
+                same(raw, near + PI - 1e-9);
+                same(raw, near - PI + 1e-9);
+            }
+        }
+        let mut state = 0x1c_u64;
+        let mut unit = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut near_cases = 0;
+        for _ in 0..40000 {
+            let (raw, near) = (unit() * TAU, unit() * 3.0 * PI);
+            near_cases += usize::from((near - raw).abs() < PI - 1e-9);
+            same(raw, near);
+            // just inside and outside the short cut's bound
+            let edge = raw + (PI - 1e-9) * unit().signum();
+            same(raw, edge);
+            same(raw, edge + 1e-12);
+            same(raw, edge - 1e-12);
+        }
+        // both ways are taken often
+        assert!((10000..30000).contains(&near_cases), "{near_cases}");
     }
 }
