@@ -92,9 +92,8 @@ impl Kinematics {
     /// farther than the best candidate so far is passed over, as is the rest
     /// of a candidate once farther: the distance only grows with joints 4-6
     /// (sums of squares, rounded up or not at all), so neither could win or
-    /// tie. The choice is thus
-    /// the least (distance, index) of all eight whatever the order; the
-    /// order only saves wrists.
+    /// tie. The choice is thus the least (distance, index) of all eight
+    /// whatever the order; the order only saves wrists.
     fn closest(
         &self,
         arms: &ArmSolutions,
