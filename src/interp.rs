@@ -10,6 +10,7 @@
 //! error halts the robot bumplessly (plan and corrections decelerate within
 //! their limits) before it is reported.
 
+mod checked_joints;
 mod declare;
 mod eval;
 mod exec;
@@ -36,6 +37,7 @@ use crate::trace::{AxesRecord, JointsRecord, WrenchRecord};
 use crate::units::{format_number, Dim, Quantity};
 
 pub use crate::runtime::Lockstep;
+pub use checked_joints::DEFAULT_BOUND as CHECKED_JOINTS_BOUND;
 pub use value::Value;
 
 /// Receives what a run produces, cycle by cycle: a trace recorder, an
@@ -260,6 +262,9 @@ pub struct Interpreter<'o> {
     /// on its own (see `Target::paced`): checked ahead a few samples a
     /// cycle instead of all before the move.
     path_check: Option<motion::PathCheck>,
+    /// The joints the running line's check solved, for the joint
+    /// interface's plan.
+    checked_joints: checked_joints::CheckedJoints,
     active: Option<usize>,
     /// The active task's controllers as changed inside its `with` (its
     /// declaration stays as declared: the next `with` starts from it).
@@ -306,6 +311,7 @@ impl<'o> Interpreter<'o> {
             machine: None,
             motion: None,
             path_check: None,
+            checked_joints: Default::default(),
             active: None,
             live: [crate::control::ControllerSpec::new(crate::control::Mode::Position); 6],
             observer,
@@ -321,6 +327,21 @@ impl<'o> Interpreter<'o> {
             limits: None,
             statements: 0,
         }
+    }
+
+    /// Keeps at most `bound` samples of a `move lin`'s joints, as its path
+    /// check solved them, for the joint interface's plan (default
+    /// [`CHECKED_JOINTS_BOUND`]); 0: the joint interface solves
+    /// every sample itself. The set points are the same either way, bit for
+    /// bit; this is for comparing the two.
+    pub fn set_checked_joints_bound(&mut self, bound: usize) {
+        self.checked_joints.set_bound(bound);
+    }
+
+    /// How many plan poses the joint interface solved by inverse
+    /// kinematics so far (0 before the robot is built).
+    pub fn ik_solves(&self) -> u64 {
+        self.machine.as_ref().map_or(0, |m| m.joints.ik_solves())
     }
 
     /// Bounds the run's simulated time and statements.

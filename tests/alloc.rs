@@ -263,6 +263,67 @@ fn the_interpreter_cycle_with_until_conditions_allocates_nothing() {
     }
 }
 
+/// A `move lin` on the r2 allocates nothing while it runs either: the
+/// joints its path check solved are kept in a buffer sized when the move
+/// starts, and the joint interface takes them from it. Counted between the
+/// observer's calls at cycles 500 and 1300, within the 1.9 s line (cycles
+/// 407 to 1356; the move ptp before it takes 0.81 s), and again in a run
+/// whose buffer holds only the line's first 100 samples (the joint
+/// interface solves the rest), and on a target whose clock runs on its own,
+/// where the check runs ahead of the motion in the cycles and fills the
+/// buffer then.
+#[test]
+fn a_line_on_the_r2_allocates_nothing_while_it_runs() {
+    let program = "use std.manutec_r2\n\
+        robot = manutec_r2(cycle: 2 ms)\n\
+        frame above = base * trans(600 mm, 0 mm, 450 mm) * rot_x(180 deg)\n\
+        move ptp to above * trans(0 mm, -150 mm, 0 mm)\n\
+        move lin to above * trans(0 mm, 150 mm, 0 mm) speed 200 mm/s\n";
+    let checked = fprog::check::check_source("alloc.fprog", program, &Default::default())
+        .expect("the program checks");
+    let all = fprog::interp::CHECKED_JOINTS_BOUND;
+    for (bound, paced) in [(all, false), (100, false), (all, true)] {
+        let (from, to) = (500, 1300);
+        let mut window = Window {
+            cycle: 0,
+            from,
+            to,
+            start: 0,
+            counted: None,
+        };
+        let builder: Box<dyn fprog::target::Builder> = if paced {
+            Box::new(common::PacedSimulator)
+        } else {
+            Box::new(fprog::sim::target::Simulator::default())
+        };
+        let mut interp = fprog::interp::Interpreter::new(
+            checked.sources.clone(),
+            builder,
+            Box::new(&mut window),
+            Box::new(std::io::sink()),
+        );
+        interp.set_checked_joints_bound(bound);
+        let outcome = interp
+            .run(&checked)
+            .map_err(|_| "the program fails")
+            .expect("runs");
+        let solved = interp.ik_solves();
+        drop(interp);
+        assert!(outcome.cycles > to as u64, "{} cycles", outcome.cycles);
+        assert_eq!(
+            window.counted,
+            Some(0),
+            "allocations from cycle {from} to {to}, bound {bound}, paced {paced}"
+        );
+        // the line's 950 samples were taken from the check up to the bound,
+        // and solved beyond it
+        match bound {
+            100 => assert!((840..=860).contains(&solved), "{solved} solved"),
+            _ => assert!(solved < 5, "{solved} solved"),
+        }
+    }
+}
+
 /// Both ends of the serial link over a pseudo-terminal: the robot side's
 /// session (watchdog, simulation, frames) on its thread, the host's cycle
 /// (the runtime on the serial target) on this one, 2000 cycles each,

@@ -5,6 +5,7 @@
 use crate::diag::code;
 use nalgebra::{Isometry3, Translation3};
 
+use super::checked_joints::CheckedJoints;
 use super::planner::{Motion, Path, Profile, DEFAULT_ACCEL, DEFAULT_SPEED, ROT_ACCEL, ROT_SPEED};
 use super::setup::{JOINT_ACCEL, JOINT_SPEED};
 use super::value::{Anchor, Frame, Value};
@@ -71,6 +72,11 @@ impl Interpreter<'_> {
         };
         if let Some(motion) = &mut self.motion {
             let sample = motion.advance();
+            if sample.pose.is_some() && sample.joints.is_none() && !motion.stopping() {
+                if let Some(solved) = self.checked_joints.at(motion.steps()) {
+                    m.joints.offer(solved);
+                }
+            }
             m.plan_joints = sample.joints;
             m.plan = match (sample.pose, sample.joints) {
                 (Some(pose), _) => pose,
@@ -403,6 +409,14 @@ impl Interpreter<'_> {
             (Path::Joints { .. }, _) => Some(CheckKind::Floor),
             _ => None,
         };
+        match kind {
+            Some(CheckKind::Line { previous }) => {
+                // as many samples as the motion has, give or take one
+                let samples = (motion.profile.duration() / cycle).ceil() as usize + 1;
+                self.checked_joints.begin(previous, samples);
+            }
+            _ => self.checked_joints.clear(),
+        }
         if let Some(kind) = kind {
             let mut check = PathCheck {
                 motion: motion.clone(),
@@ -410,7 +424,7 @@ impl Interpreter<'_> {
                 span: target.span,
             };
             let paced = self.machine.as_ref().is_some_and(|m| m.target.paced());
-            let done = self.check_path(&mut check, paced.then_some(CHECK_FIRST))?;
+            let done = self.check_ahead(&mut check, paced.then_some(CHECK_FIRST))?;
             self.path_check = (!done).then_some(check);
         }
         self.run_motion(motion, until, span)
@@ -490,7 +504,7 @@ impl Interpreter<'_> {
         self.last_until = None;
         while self.motion.is_some() {
             if let Some(mut check) = self.path_check.take() {
-                if !self.check_path(&mut check, Some(CHECK_PER_CYCLE))? {
+                if !self.check_ahead(&mut check, Some(CHECK_PER_CYCLE))? {
                     self.path_check = Some(check);
                 }
             }
@@ -507,6 +521,7 @@ impl Interpreter<'_> {
             }
         }
         self.path_check = None;
+        self.checked_joints.clear();
         Ok(())
     }
 
@@ -604,15 +619,35 @@ impl Interpreter<'_> {
     /// failure ahead halts it, within its limits, before it gets there);
     /// `None`: the whole path before anything moves. True once the path is
     /// checked to its end.
-    fn check_path(&self, check: &mut PathCheck, budget: Option<usize>) -> Exec<bool> {
+    /// The joints a line's check solves are kept in `kept`.
+    fn check_path(
+        &self,
+        check: &mut PathCheck,
+        budget: Option<usize>,
+        kept: &mut CheckedJoints,
+    ) -> Exec<bool> {
         match check.kind {
-            CheckKind::Line { .. } => self.check_cartesian_path(check, budget),
+            CheckKind::Line { .. } => self.check_cartesian_path(check, budget, kept),
             CheckKind::Floor => self.check_joint_path_floor(check, budget),
         }
     }
 
+    /// [`Interpreter::check_path`], keeping a line's joints in the
+    /// interpreter's [`CheckedJoints`].
+    fn check_ahead(&mut self, check: &mut PathCheck, budget: Option<usize>) -> Exec<bool> {
+        let mut kept = std::mem::take(&mut self.checked_joints);
+        let done = self.check_path(check, budget, &mut kept);
+        self.checked_joints = kept;
+        done
+    }
+
     /// [`Interpreter::check_path`] of a Cartesian line.
-    fn check_cartesian_path(&self, check: &mut PathCheck, budget: Option<usize>) -> Exec<bool> {
+    fn check_cartesian_path(
+        &self,
+        check: &mut PathCheck,
+        budget: Option<usize>,
+        kept: &mut CheckedJoints,
+    ) -> Exec<bool> {
         let CheckKind::Line { mut previous } = check.kind else {
             return Ok(true);
         };
@@ -665,6 +700,7 @@ impl Interpreter<'_> {
                     .with_help("pass farther from the singularity, move slower, or move ptp"));
                 }
             }
+            kept.push(check.motion.steps(), &pose, &q);
             previous = q;
             check.kind = CheckKind::Line { previous };
             if sample.done {

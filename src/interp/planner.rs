@@ -125,6 +125,11 @@ impl Motion {
         self.steps as f64 * self.dt
     }
 
+    /// Cycles since the start: the number of the last sample (1-based).
+    pub(super) fn steps(&self) -> u64 {
+        self.steps
+    }
+
     /// True once a stop has begun.
     pub(super) fn stopping(&self) -> bool {
         self.stopping.is_some()

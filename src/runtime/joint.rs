@@ -26,6 +26,15 @@
 //! the increments summed; its position loops, the paper's G(s), take no
 //! feed-forward.
 //!
+//! A plan's pose is solved near the last plan's joints, and the same pose
+//! solved near the same joints gives the same joints, bit for bit: the
+//! interface does not solve again a pose it solved last (a plan at rest),
+//! nor one whose joints it was handed for this cycle ([`Solved`], the path
+//! check's of a `move lin`), as long as the pose and the joints it is
+//! solved near are bit for bit its own; otherwise it solves. The same holds
+//! for the pose of a plan of joints, which it computes only under a
+//! correction.
+//!
 //! Nothing here allocates.
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
@@ -39,6 +48,26 @@ use crate::target::{ik_fault, Folded, RobotModel, SetPoints, TargetFault};
 /// a singularity: an increment of |dp| maps to at most |dp| / 0.1 rad, so a
 /// correction at 0.3 rad/s (or m/s) turns no joint faster than 3 rad/s.
 const SINGULAR_DAMPING: f64 = 0.05;
+
+/// A plan's pose solved by inverse kinematics: the joints nearest `near`
+/// that put the tool at `pose`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Solved {
+    /// The pose (base: translation, rotation vector), as the plan gives it.
+    pub pose: Six,
+    /// The joints it was solved near.
+    pub near: [f64; 6],
+    /// The solution.
+    pub joints: [f64; 6],
+}
+
+impl Solved {
+    /// Whether this is the solution of `pose` near `near`: both bit for
+    /// bit the same (+0 and -0 differ, as they may for the solver).
+    fn solves(&self, pose: &Six, near: &[f64; 6]) -> bool {
+        same_bits(&self.pose, pose) && same_bits(&self.near, near)
+    }
+}
 
 /// The mapping of the plan and the summed correction to joint set points.
 #[derive(Clone, Debug)]
@@ -55,6 +84,15 @@ pub struct JointInterface {
     /// Whether the last correction was mapped within the tolerance of a
     /// singularity (damped); the fault is reported on entering only.
     in_singularity: bool,
+    /// A solution of this cycle's plan known before it ([`JointInterface::offer`]),
+    /// for the next step only.
+    offered: Option<Solved>,
+    /// The last pose solved.
+    last_solved: Option<Solved>,
+    /// The last plan of joints whose pose was computed, with that pose.
+    last_pose: Option<([f64; 6], Isometry3<f64>)>,
+    /// Poses solved by inverse kinematics so far.
+    ik_solves: u64,
 }
 
 impl JointInterface {
@@ -73,7 +111,26 @@ impl JointInterface {
                 ..SetPoints::default()
             },
             in_singularity: false,
+            offered: None,
+            last_solved: None,
+            last_pose: None,
+            ik_solves: 0,
         }
+    }
+
+    /// Hands the interface a solution of the next cycle's plan, known
+    /// before it (the path check's): the next [`JointInterface::step`]
+    /// takes its joints if its plan is that pose and its last plan's joints
+    /// are the joints it was solved near, both bit for bit, and solves
+    /// otherwise. Only for the next step.
+    pub fn offer(&mut self, solved: Solved) {
+        self.offered = Some(solved);
+    }
+
+    /// How many plan poses [`JointInterface::step`] has solved by inverse
+    /// kinematics (not counting those it knew the joints of).
+    pub fn ik_solves(&self) -> u64 {
+        self.ik_solves
     }
 
     /// Makes the set points of one cycle ([`JointInterface::set_points`])
@@ -90,6 +147,7 @@ impl JointInterface {
         increment: &Six,
     ) -> Result<Option<TargetFault>, TargetFault> {
         let mut singular = None;
+        let offered = self.offered.take();
         match &self.model {
             RobotModel::Decoupled => {
                 // The paper's decoupled position loops take no feed-forward:
@@ -103,23 +161,19 @@ impl JointInterface {
             }
             RobotModel::Arm(kinematics) => {
                 let kinematics = *kinematics;
-                let mut plan_pose = None;
                 self.q_pln = match plan_joints {
                     Some(q) => Vector6::from_column_slice(q),
-                    None => {
-                        let pose = pose_of(plan);
-                        let q = kinematics.ik(&pose, &self.q_pln).map_err(ik_fault)?;
-                        plan_pose = Some(pose);
-                        q
-                    }
+                    None => self.solve(&kinematics, plan, offered)?,
                 };
                 for (c, d) in self.p_cor.iter_mut().zip(increment) {
                     *c += d;
                 }
                 let zero = Vector6::zeros();
                 if self.p_cor != zero || self.q_cor != zero {
-                    // a plan of joints is the pose they reach
-                    let plan_pose = plan_pose.unwrap_or_else(|| kinematics.fk(&self.q_pln));
+                    let plan_pose = match plan_joints {
+                        Some(q) => self.pose_of_joints(&kinematics, q),
+                        None => pose_of(plan),
+                    };
                     singular = self.close_the_loop(&kinematics, &plan_pose);
                 }
             }
@@ -133,6 +187,51 @@ impl JointInterface {
             qdd_des,
         };
         Ok(singular)
+    }
+
+    /// The joints of the plan's pose `plan` nearest the last plan's: the
+    /// offered solution's or the last one's if either is that of `plan`
+    /// near these joints, else solved.
+    fn solve(
+        &mut self,
+        kinematics: &Kinematics,
+        plan: &Six,
+        offered: Option<Solved>,
+    ) -> Result<Vector6<f64>, TargetFault> {
+        let near = six(&self.q_pln);
+        let known = [offered, self.last_solved]
+            .into_iter()
+            .flatten()
+            .find(|s| s.solves(plan, &near));
+        let joints = match known {
+            Some(s) => s.joints,
+            None => {
+                let q = kinematics
+                    .ik(&pose_of(plan), &self.q_pln)
+                    .map_err(ik_fault)?;
+                self.ik_solves += 1;
+                six(&q)
+            }
+        };
+        self.last_solved = Some(Solved {
+            pose: *plan,
+            near,
+            joints,
+        });
+        Ok(Vector6::from_column_slice(&joints))
+    }
+
+    /// The pose a plan of joints reaches: the last one's if `q` is bit for
+    /// bit the last plan of joints, else computed.
+    fn pose_of_joints(&mut self, kinematics: &Kinematics, q: &[f64; 6]) -> Isometry3<f64> {
+        match self.last_pose {
+            Some((last, pose)) if same_bits(&last, q) => pose,
+            _ => {
+                let pose = kinematics.fk(&Vector6::from_column_slice(q));
+                self.last_pose = Some((*q, pose));
+                pose
+            }
+        }
     }
 
     /// One Newton step of q_cor towards the pose `plan ⊕ p_cor`, from the
@@ -230,6 +329,11 @@ fn pose_error(to: &Isometry3<f64>, from: &Isometry3<f64>) -> Vector6<f64> {
 
 fn six(v: &Vector6<f64>) -> [f64; 6] {
     core::array::from_fn(|i| v[i])
+}
+
+/// Whether `a` and `b` are the same numbers bit for bit.
+fn same_bits(a: &[f64; 6], b: &[f64; 6]) -> bool {
+    a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 #[cfg(test)]

@@ -8,6 +8,7 @@ mod common;
 
 mod check;
 mod check_props;
+mod checked_joints;
 mod cli;
 mod cli_runtime;
 mod core_crate;

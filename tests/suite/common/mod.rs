@@ -311,3 +311,46 @@ pub fn rejected_codes(program: &str) -> Vec<String> {
             .collect(),
     }
 }
+
+/// Builds the simulation as a target whose clock runs on its own
+/// (`Target::paced`), as a robot's behind a link does: the interpreter checks
+/// a line ahead of the motion, a few samples a cycle, instead of all before it.
+pub struct PacedSimulator;
+
+impl fprog::target::Builder for PacedSimulator {
+    fn build(
+        &mut self,
+        setup: &fprog::spec::Setup,
+    ) -> Result<Box<dyn fprog::target::Target>, fprog::target::BuildError> {
+        let mut simulator = fprog::sim::target::Simulator::default();
+        let inner = fprog::target::Builder::build(&mut simulator, setup)?;
+        Ok(Box::new(PacedSim(inner)))
+    }
+}
+
+/// A simulation that says its clock runs on its own.
+pub struct PacedSim(Box<dyn fprog::target::Target>);
+
+impl fprog::target::Target for PacedSim {
+    fn cycle(&self) -> f64 {
+        self.0.cycle()
+    }
+    fn step(&mut self, set_points: &fprog::target::SetPoints) -> fprog::target::Cycle {
+        self.0.step(set_points)
+    }
+    fn measurement(&self) -> &fprog::target::Measurement {
+        self.0.measurement()
+    }
+    fn model(&self) -> fprog::target::RobotModel {
+        self.0.model()
+    }
+    fn simulation(&mut self) -> Option<&mut dyn fprog::target::Simulation> {
+        self.0.simulation()
+    }
+    fn notices(&mut self, notice: &mut dyn FnMut(&str)) {
+        self.0.notices(notice)
+    }
+    fn paced(&self) -> bool {
+        true
+    }
+}
