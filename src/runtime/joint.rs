@@ -243,8 +243,9 @@ impl JointInterface {
         plan: &Isometry3<f64>,
     ) -> Option<TargetFault> {
         let q = self.q_pln + self.q_cor;
-        let error = pose_error(&corrected(plan, &self.p_cor), &kinematics.fk(&q));
-        match kinematics.twist_to_joint(&q, &error) {
+        let wanted = corrected(plan, &self.p_cor);
+        let (error, step) = kinematics.fk_then_twist_to_joint(&q, |at| pose_error(&wanted, at));
+        match step {
             Ok(dq) => {
                 self.q_cor += dq;
                 self.in_singularity = false;

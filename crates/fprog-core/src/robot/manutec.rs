@@ -120,6 +120,15 @@ pub fn home() -> Vector6<f64> {
     Vector6::new(0.0, -30.0, 60.0, 0.0, 60.0, 0.0).map(f64::to_radians)
 }
 
+/// `(sin, cos)` of each of the six joint angles: what a chain is computed
+/// from.
+pub type JointSinCos = [(f64, f64); 6];
+
+/// The [`JointSinCos`] of the joint vector `q` (rad).
+pub fn sin_cos(q: &Vector6<f64>) -> JointSinCos {
+    core::array::from_fn(|i| math::sin_cos(q[i]))
+}
+
 /// Every joint's axis, a point on it, and each link's orientation, in base,
 /// for one joint vector: the common ground of kinematics and dynamics.
 #[derive(Clone, Copy, Debug)]
@@ -161,8 +170,13 @@ impl Kinematics {
     /// 3x3 ones with the terms that are exact zeros left out, so the result
     /// is bit for bit that of composing `Rotation3::from_axis_angle`s.
     pub fn chain(&self, q: &Vector6<f64>) -> Chain {
+        self.chain_of(&sin_cos(q))
+    }
+
+    /// [`Kinematics::chain`] from the joint angles' [`sin_cos`].
+    fn chain_of(&self, sin_cos: &JointSinCos) -> Chain {
         let g = &self.geometry;
-        let [c1, c2, c3, c4, c5, c6] = core::array::from_fn(|i| math::sin_cos(q[i]));
+        let [c1, c2, c3, c4, c5, c6] = *sin_cos;
         let shoulder = Point3::new(0.0, 0.0, g.shoulder_height);
         let r1 = Matrix3::new(c1.1, -c1.0, 0.0, c1.0, c1.1, 0.0, 0.0, 0.0, 1.0);
         let r2 = turn_y(&r1, c2);

@@ -8,7 +8,7 @@
 
 use super::{Chain, Kinematics};
 use crate::math;
-use nalgebra::{Matrix6, Point3, Vector3, Vector6};
+use nalgebra::{Isometry3, Matrix6, Point3, Vector3, Vector6};
 
 /// Default tolerance of [`Kinematics::twist_to_joint`] (see [`Kinematics::singularity`]).
 pub const SINGULAR_TOLERANCE: f64 = 1e-3;
@@ -90,7 +90,34 @@ impl Kinematics {
         q: &Vector6<f64>,
         twist: &Vector6<f64>,
     ) -> Result<Vector6<f64>, Singularity> {
-        let chain = self.wrist_chain(q);
+        let sin_cos: [(f64, f64); 5] = core::array::from_fn(|i| math::sin_cos(q[i]));
+        self.twist_to_joint_of(q, &sin_cos, twist)
+    }
+
+    /// [`Kinematics::fk`] at `q`, then [`Kinematics::twist_to_joint`] at `q`
+    /// of the twist `twist_at` makes of that pose: the twist and the joint
+    /// increment, bit for bit those of the two calls, with the joint
+    /// angles' sines and cosines computed once.
+    pub fn fk_then_twist_to_joint(
+        &self,
+        q: &Vector6<f64>,
+        twist_at: impl FnOnce(&Isometry3<f64>) -> Vector6<f64>,
+    ) -> (Vector6<f64>, Result<Vector6<f64>, Singularity>) {
+        let sin_cos = super::sin_cos(q);
+        let twist = twist_at(&super::tip_pose(&self.chain_of(&sin_cos)));
+        let first: [(f64, f64); 5] = core::array::from_fn(|i| sin_cos[i]);
+        let dq = self.twist_to_joint_of(q, &first, &twist);
+        (twist, dq)
+    }
+
+    /// [`Kinematics::twist_to_joint`] with `sin_cos` of joints 1 to 5.
+    fn twist_to_joint_of(
+        &self,
+        q: &Vector6<f64>,
+        sin_cos: &[(f64, f64); 5],
+        twist: &Vector6<f64>,
+    ) -> Result<Vector6<f64>, Singularity> {
+        let chain = self.wrist_chain_of(sin_cos);
         if let Some(singularity) = self.singularity_of_wrist_chain(q, &chain, SINGULAR_TOLERANCE) {
             return Err(singularity);
         }
@@ -128,15 +155,20 @@ impl Kinematics {
         }
     }
 
-    /// What [`Kinematics::twist_to_joint`] needs of the chain at `q`: the
-    /// chain of [`Kinematics::chain`] without joint 6 (its turn about the
-    /// tool axis moves neither the tip nor any axis) and without the link
-    /// orientations, written out for the layout: five `sin_cos`, and the
-    /// sines of q3 and q5 kept for the singularity check.
+    /// [`Kinematics::wrist_chain_of`] the joint vector `q`.
+    #[cfg(test)]
     fn wrist_chain(&self, q: &Vector6<f64>) -> WristChain {
+        self.wrist_chain_of(&core::array::from_fn(|i| math::sin_cos(q[i])))
+    }
+
+    /// What [`Kinematics::twist_to_joint`] needs of the chain, from `(sin,
+    /// cos)` of joints 1 to 5: the chain of [`Kinematics::chain`] without
+    /// joint 6 (its turn about the tool axis moves neither the tip nor any
+    /// axis) and without the link orientations, written out for the
+    /// layout, and the sines of q3 and q5 kept for the singularity check.
+    fn wrist_chain_of(&self, sin_cos: &[(f64, f64); 5]) -> WristChain {
         let g = &self.geometry;
-        let [(s1, c1), (s2, c2), (s3, c3), (s4, c4), (s5, c5)] =
-            core::array::from_fn(|i| math::sin_cos(q[i]));
+        let [(s1, c1), (s2, c2), (s3, c3), (s4, c4), (s5, c5)] = *sin_cos;
         let shoulder = Point3::new(0.0, 0.0, g.shoulder_height);
         // link 2: Rz(q1) Ry(q2); axes 2 and 3 are its y, that of link 1
         let y1 = Vector3::new(-s1, c1, 0.0);
@@ -342,5 +374,49 @@ mod tests {
             kin.twist_to_joint(&over_the_top, &twist),
             Err(Singularity::Elbow)
         );
+    }
+
+    /// The pose and the step of `fk_then_twist_to_joint` are those of `fk`
+    /// and `twist_to_joint` to the bit, at random joints (also within the
+    /// tolerance of a singularity, and not numbers).
+    #[test]
+    fn fk_then_twist_to_joint_is_the_two_calls() {
+        let kin = Kinematics::manutec_r2();
+        let mut state = 0x5eed_u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 6.0
+        };
+        let bits = |v: &Vector6<f64>| v.map(f64::to_bits);
+        let mut refused = 0;
+        for k in 0..3000 {
+            let mut q = Vector6::from_fn(|_, _| next());
+            match k % 10 {
+                0 => q[4] = 1e-4 * next(),
+                1 => q[2] = 1e-4 * next(),
+                2 => q[k % 6] = f64::NAN,
+                _ => {}
+            }
+            let wanted = Vector6::from_fn(|_, _| 1e-3 * next());
+            let twist_at = |pose: &Isometry3<f64>| {
+                let p = pose.translation.vector;
+                let r = pose.rotation.scaled_axis();
+                Vector6::new(p.x, p.y, p.z, r.x, r.y, r.z) * 1e-3 + wanted
+            };
+            let (twist, step) = kin.fk_then_twist_to_joint(&q, twist_at);
+            let alone = twist_at(&kin.fk(&q));
+            assert_eq!(bits(&twist), bits(&alone), "{q}");
+            match (step, kin.twist_to_joint(&q, &alone)) {
+                (Ok(a), Ok(b)) => assert_eq!(bits(&a), bits(&b), "{q}"),
+                (a, b) => {
+                    assert_eq!(a, b, "{q}");
+                    refused += 1;
+                }
+            }
+        }
+        // the singular and not-a-number cases were among them
+        assert!(refused >= 600, "{refused} refused");
     }
 }
