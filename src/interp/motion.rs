@@ -91,8 +91,9 @@ impl Interpreter<'_> {
         }
         if let Some(frame) = self.active.map(|t| self.decls.tasks[t].frame) {
             if frame.anchor == Anchor::Tool {
-                let tool = Frame::from_six(&m.plan).compose(&frame);
-                m.rotation = tool.iso.rotation.to_rotation_matrix().into_inner();
+                // the rotation of the plan composed with the frame
+                let tool = pose_of(&m.plan).rotation * frame.iso.rotation;
+                m.rotation = tool.to_rotation_matrix().into_inner();
             }
         }
     }

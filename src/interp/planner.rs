@@ -4,7 +4,7 @@
 //! (`move lin`: position linearly, orientation by slerp); and the stop
 //! along the path within the profile's acceleration.
 
-use nalgebra::{Isometry3, Translation3};
+use nalgebra::{Isometry3, Translation3, Vector3};
 
 use crate::robot::six_of;
 
@@ -106,17 +106,26 @@ pub(super) struct Motion {
     steps: u64,
     /// (s, ds/dt, cycles since the start) when a stop began.
     stopping: Option<(f64, f64, u64)>,
+    /// A Cartesian path's turn from its start to its end, as a rotation
+    /// vector (in the start's frame): the sample's angular velocity per
+    /// unit ds/dt (zero for the other paths).
+    turn: Vector3<f64>,
 }
 
 impl Motion {
     /// A motion along `path` with `profile`, sampled every `dt` (s).
     pub(super) fn new(path: Path, profile: Profile, dt: f64) -> Motion {
+        let turn = match &path {
+            Path::Cartesian { from, to } => (from.rotation.inverse() * to.rotation).scaled_axis(),
+            _ => Vector3::zeros(),
+        };
         Motion {
             path,
             profile,
             dt,
             steps: 0,
             stopping: None,
+            turn,
         }
     }
 
@@ -195,7 +204,7 @@ impl Motion {
                 let r = from.rotation.slerp(&to.rotation, s);
                 let pose = six_of(&Isometry3::from_parts(Translation3::from(t), r));
                 let dt = (to.translation.vector - from.translation.vector) * v;
-                let dr = (from.rotation.inverse() * to.rotation).scaled_axis() * v;
+                let dr = self.turn * v;
                 let velocity = [dt[0], dt[1], dt[2], dr[0], dr[1], dr[2]];
                 Sample {
                     pose: Some(pose),
