@@ -431,4 +431,48 @@ mod tests {
             assert!(moved < 1e-12, "the set points moved by {moved:e} rad");
         }
     }
+
+    /// An offered solution is taken only for its pose near its joints, bit
+    /// for bit (a -0 for a +0 is another pose), and for the next step only;
+    /// a plan at rest is solved until the joints it is solved near are its
+    /// solution.
+    #[test]
+    fn an_offered_solution_is_taken_only_for_its_own_pose_and_joints() {
+        let q0 = Vector6::new(0.1, 0.4, 1.9, 0.2, 0.8, -0.3);
+        let mut plan = six_of(&arm().fk(&Vector6::new(0.12, 0.41, 1.88, 0.2, 0.8, -0.3)));
+        plan[1] = 0.0;
+        let solution = RobotModel::Arm(arm())
+            .pose_to_joints(&plan, &six(&q0))
+            .expect("reachable");
+        // a marker instead of the solution shows which joints were taken
+        let marker = [0.5; 6];
+        let offer = |pose: Six, near: [f64; 6]| Solved {
+            pose,
+            near,
+            joints: marker,
+        };
+        let mut signed = plan;
+        signed[1] = -0.0;
+        let mut other_near = six(&q0);
+        other_near[0] = f64::from_bits(other_near[0].to_bits() + 1);
+        for wrong in [offer(signed, six(&q0)), offer(plan, other_near)] {
+            let mut ji = at(&q0);
+            ji.offer(wrong);
+            ji.step(&plan, None, &[0.0; 6]).expect("reachable");
+            assert_eq!(six(&ji.set_points().q_des), solution);
+            assert_eq!(ji.ik_solves(), 1);
+        }
+        let mut ji = at(&q0);
+        ji.offer(offer(plan, six(&q0)));
+        ji.step(&plan, None, &[0.0; 6]).expect("reachable");
+        assert_eq!(six(&ji.set_points().q_des), marker);
+        assert_eq!(ji.ik_solves(), 0);
+        // the offer is spent: the plan is solved near the marker, then near
+        // that solution, which gives it again; from then on it is known
+        for _ in 0..5 {
+            ji.step(&plan, None, &[0.0; 6]).expect("reachable");
+        }
+        assert_eq!(six(&ji.set_points().q_des), solution);
+        assert_eq!(ji.ik_solves(), 2);
+    }
 }
