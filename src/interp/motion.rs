@@ -413,7 +413,8 @@ impl Interpreter<'_> {
         match kind {
             Some(CheckKind::Line { previous }) => {
                 // as many samples as the motion has, give or take one
-                let samples = (motion.profile.duration() / cycle).ceil() as usize + 1;
+                let samples =
+                    ((motion.profile.duration() / cycle).ceil() as usize).saturating_add(1);
                 self.checked_joints.begin(previous, samples);
             }
             _ => self.checked_joints.clear(),
