@@ -37,14 +37,14 @@ fn cycle(c: &mut Criterion) {
         b.iter(|| black_box(core.step(black_box(&input))))
     });
     c.bench_function("core + decoupled plant: one six-axis cycle", |b| {
-        b.iter(|| black_box(ls.cycle().unwrap()))
+        b.iter(|| black_box(ls.cycle().unwrap().fault))
     });
     let mut group = c.benchmark_group("simulated second");
     group.sample_size(50);
     group.bench_function("core + decoupled plant: 500 cycles", |b| {
         b.iter(|| {
             for _ in 0..500 {
-                black_box(ls.cycle().unwrap());
+                black_box(ls.cycle().unwrap().fault);
             }
         })
     });
@@ -61,7 +61,7 @@ fn cycle(c: &mut Criterion) {
     group.bench_function("core + decoupled plant + trace: 500 cycles", |b| {
         b.iter(|| {
             for _ in 0..500 {
-                black_box(ls.cycle().unwrap());
+                black_box(ls.cycle().unwrap().fault);
                 let axes = ls.record();
                 let m = ls.target.measurement();
                 let joints = trace::JointsRecord {
@@ -77,7 +77,7 @@ fn cycle(c: &mut Criterion) {
     group.bench_function("core + Manutec r2, six-axis hybrid task: 500 cycles", |b| {
         b.iter(|| {
             for _ in 0..500 {
-                black_box(arm.cycle().unwrap());
+                black_box(arm.cycle().unwrap().fault);
             }
         })
     });
