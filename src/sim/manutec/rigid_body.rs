@@ -108,22 +108,41 @@ pub(crate) fn mass_matrix(
         // speed of each joint up to k, once.
         let mut v = [Vector3::zeros(); 6];
         let mut iw = [Vector3::zeros(); 6];
-        for i in 0..=k {
+        for i in 0..k + 1 {
             v[i] = chain.axes[i].cross(&(body.centre - chain.origins[i]));
             iw[i] = body.inertia * chain.axes[i];
         }
-        let moves = body.mass != 0.0;
-        for i in 0..=k {
-            for j in 0..=i {
-                lower[i][j] += match (moves, body.rotates) {
-                    (true, true) => body.mass * v[i].dot(&v[j]) + chain.axes[j].dot(&iw[i]),
-                    (true, false) => body.mass * v[i].dot(&v[j]),
-                    _ => chain.axes[j].dot(&iw[i]),
-                };
-            }
+        let (mass, axes) = (body.mass, &chain.axes);
+        match (mass != 0.0, body.rotates) {
+            (true, true) => add_lower(&mut lower, k, |i, j| {
+                mass * v[i].dot(&v[j]) + axes[j].dot(&iw[i])
+            }),
+            (true, false) => add_lower(&mut lower, k, |i, j| mass * v[i].dot(&v[j])),
+            _ => add_lower(&mut lower, k, |i, j| axes[j].dot(&iw[i])),
         }
     }
     Matrix6::from_fn(|i, j| if j <= i { lower[i][j] } else { lower[j][i] })
+}
+
+/// Adds `term(i, j)` to the lower triangle's rows and columns up to `k`,
+/// row by row: the same terms in the same order as one loop over both
+/// with the kind of body chosen inside it, which cost 1.6 M instructions
+/// more in grinding's 5,275 cycles.
+#[inline(always)]
+fn add_lower(lower: &mut [[f64; 6]; 6], k: usize, term: impl Fn(usize, usize) -> f64) {
+    for (i, row) in lower.iter_mut().enumerate().take(k + 1) {
+        for (j, x) in row.iter_mut().enumerate().take(i + 1) {
+            *x += term(i, j);
+        }
+    }
+}
+
+/// Adds `term(j)` to the torques of the joints up to `k`.
+#[inline(always)]
+fn add_up_to(tau: &mut [f64; 6], k: usize, term: impl Fn(usize) -> f64) {
+    for (j, x) in tau.iter_mut().enumerate().take(k + 1) {
+        *x += term(j);
+    }
 }
 
 /// `m^-1` by its Cholesky factor, or `None` where the factor has a zero
@@ -207,37 +226,33 @@ pub(crate) fn bias(
     }
     // Per body: force on it at its centre, moment about its centre (base
     // axes); a massless body has no force, one without inertia no moment.
-    let mut forces = [None; 7];
-    let mut moments = [None; 7];
-    for (n, body) in world.iter().enumerate() {
+    // Each joint's torque sums the bodies beyond it in their order, as a
+    // loop over the joints with the bodies inside it would.
+    let mut tau = [0.0; 6];
+    let (axes, origins) = (&chain.axes, &chain.origins);
+    for body in world.iter() {
         let k = body.link;
         let (w, a) = (link_omega[k], link_alpha[k]);
-        if body.mass != 0.0 {
-            let r = body.centre - chain.origins[k];
+        let force = (body.mass != 0.0).then(|| {
+            let r = body.centre - origins[k];
             let acceleration = link_point_acceleration[k] + a.cross(&r) + w.cross(&w.cross(&r));
-            forces[n] = Some(acceleration * body.mass);
-        }
-        if body.rotates {
+            acceleration * body.mass
+        });
+        let moment = body.rotates.then(|| {
             let inertia = body.inertia;
-            moments[n] = Some(inertia * a + w.cross(&(inertia * w)));
-        }
-    }
-    let mut tau = Vector6::zeros();
-    for j in 0..6 {
-        for (n, body) in world.iter().enumerate() {
-            if body.link >= j {
-                let lever = body.centre - chain.origins[j];
-                let total = match (forces[n], moments[n]) {
-                    (Some(f), Some(m)) => lever.cross(&f) + m,
-                    (Some(f), None) => lever.cross(&f),
-                    (None, Some(m)) => m,
-                    (None, None) => continue,
-                };
-                tau[j] += chain.axes[j].dot(&total);
+            inertia * a + w.cross(&(inertia * w))
+        });
+        let lever = |j: usize| body.centre - origins[j];
+        match (force, moment) {
+            (Some(f), Some(m)) => {
+                add_up_to(&mut tau, k, |j| axes[j].dot(&(lever(j).cross(&f) + m)))
             }
+            (Some(f), None) => add_up_to(&mut tau, k, |j| axes[j].dot(&lever(j).cross(&f))),
+            (None, Some(m)) => add_up_to(&mut tau, k, |j| axes[j].dot(&m)),
+            (None, None) => {}
         }
     }
-    tau
+    Vector6::from(tau)
 }
 
 #[cfg(test)]
