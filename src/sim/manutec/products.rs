@@ -30,7 +30,8 @@ pub(crate) fn times_upper(m: &Matrix6<f64>, x: &Vector6<f64>) -> [f64; 3] {
 /// skipped iterators, the loops were not unrolled and the products took
 /// more instructions than nalgebra's.
 #[inline(always)]
-#[allow(clippy::needless_range_loop)]
+// `y[i] = m x + y[i]`, not `y[i] += m x`: nalgebra's operands in its order
+#[allow(clippy::needless_range_loop, clippy::assign_op_pattern)]
 fn columns_times<const R: usize>(columns: &[[f64; 6]; 6], x: &[f64; 6]) -> [f64; R] {
     let mut y = [0.0; R];
     for i in 0..R {
