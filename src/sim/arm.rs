@@ -14,7 +14,6 @@ use crate::control::Six;
 use crate::robot::load::ToolLoad;
 use crate::robot::manutec::Kinematics;
 use crate::robot::six_of;
-use crate::sim::manutec::products::{times, times_upper};
 use crate::sim::manutec::{Arm, ArmFault, ArmParams, JointCommand};
 use crate::sim::world::{Tool, World};
 use crate::target::{SetPoints, TargetFault};
@@ -116,7 +115,7 @@ impl ArmPlant {
         let jacobian = *self.arm.jacobian();
         let pose = self.arm.tool_pose();
         // the rows of the tip's linear velocity only
-        let v = times_upper(&jacobian, &self.arm.qd());
+        let v = jacobian.fixed_rows::<3>(0) * self.arm.qd();
         let tool = Tool {
             tip: pose.translation.vector,
             z_axis: pose.rotation * Vector3::z(),
@@ -188,9 +187,9 @@ impl ArmPlant {
         } = self.now;
         let time = (self.arm.cycles() + 1) as f64 * self.cycle;
         let contact_at = |q: &Vector6<f64>, qd: &Vector6<f64>| {
-            let moved = times(&jacobian, &(q - q_start));
+            let moved = jacobian * (q - q_start);
             // the rows of the tip's linear velocity only
-            let velocity = times_upper(&jacobian, qd);
+            let velocity = jacobian.fixed_rows::<3>(0) * qd;
             let turned = Vector3::new(moved[3], moved[4], moved[5]);
             let tool = Tool {
                 tip: start.tip + Vector3::new(moved[0], moved[1], moved[2]),

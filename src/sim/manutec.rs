@@ -31,7 +31,7 @@
 pub mod params;
 
 mod drive;
-pub(crate) mod products;
+mod finite;
 mod rigid_body;
 
 pub use params::{ArmParams, Body, DriveParams, Friction, GearSpring, ServoGains};
@@ -63,7 +63,7 @@ impl JointCommand {
     }
 
     fn is_finite(&self) -> bool {
-        products::all_finite([&self.q_des, &self.qd_des, &self.qdd_des])
+        finite::all_finite([&self.q_des, &self.qd_des, &self.qdd_des])
     }
 }
 
@@ -245,7 +245,7 @@ impl Arm {
         if !wrench_finite {
             fault = Some(ArmFault::NonFiniteInput);
         }
-        let finite = products::all_finite([&self.state.q, &self.state.qd, &self.state.motor_speed]);
+        let finite = finite::all_finite([&self.state.q, &self.state.qd, &self.state.motor_speed]);
         self.cycles += 1;
         if !finite {
             self.state = saved;
@@ -281,16 +281,16 @@ impl Arm {
         for s in 0..n {
             let fraction = (s + 1) as f64 / n as f64;
             let wrench = wrench_at(&self.state.q, &self.state.qd);
-            let external = if products::all_finite([&wrench]) {
-                products::times(&jacobian_transpose, &wrench)
+            let external = if finite::all_finite([&wrench]) {
+                jacobian_transpose * wrench
             } else {
                 wrench_finite = false;
                 Vector6::zeros()
             };
             let link_torque = self.drive_torques(&terms, fraction);
-            let free = products::times(&mass_inverse, &(link_torque - bias + external));
+            let free = mass_inverse * (link_torque - bias + external);
             let (friction, stuck) = self.link_friction(&terms, &free);
-            let acceleration = free - products::times(&mass_inverse, &friction);
+            let acceleration = free - mass_inverse * friction;
             self.integrate_links(&acceleration, &friction, &stuck, &terms, &mut fault);
         }
         (fault, wrench_finite)
