@@ -114,7 +114,8 @@ impl ArmPlant {
         // `self.kinematics.jacobian(&q)` and `fk(&q)`
         let jacobian = *self.arm.jacobian();
         let pose = self.arm.tool_pose();
-        let v = jacobian * self.arm.qd();
+        // the rows of the tip's linear velocity only
+        let v = jacobian.fixed_rows::<3>(0) * self.arm.qd();
         let tool = Tool {
             tip: pose.translation.vector,
             z_axis: pose.rotation * Vector3::z(),

@@ -31,12 +31,13 @@
 pub mod params;
 
 mod drive;
+mod finite;
 mod rigid_body;
 
 pub use params::{ArmParams, Body, DriveParams, Friction, GearSpring, ServoGains};
 
 use crate::robot::manutec::{jacobian_of, tip_pose, Chain, Kinematics};
-use drive::{friction_torque, CurrentLoop};
+use drive::{friction_torque, within, CurrentLoop};
 use nalgebra::{Isometry3, Matrix6, Vector2, Vector6};
 
 /// The joint-space set point of one control cycle (paper, Fig. 1: `q_des`
@@ -62,11 +63,7 @@ impl JointCommand {
     }
 
     fn is_finite(&self) -> bool {
-        self.q_des
-            .iter()
-            .chain(self.qd_des.iter())
-            .chain(self.qdd_des.iter())
-            .all(|x| x.is_finite())
+        finite::all_finite([&self.q_des, &self.qd_des, &self.qdd_des])
     }
 }
 
@@ -248,13 +245,7 @@ impl Arm {
         if !wrench_finite {
             fault = Some(ArmFault::NonFiniteInput);
         }
-        let finite = self
-            .state
-            .q
-            .iter()
-            .chain(self.state.qd.iter())
-            .chain(self.state.motor_speed.iter())
-            .all(|x| x.is_finite());
+        let finite = finite::all_finite([&self.state.q, &self.state.qd, &self.state.motor_speed]);
         self.cycles += 1;
         if !finite {
             self.state = saved;
@@ -290,7 +281,7 @@ impl Arm {
         for s in 0..n {
             let fraction = (s + 1) as f64 / n as f64;
             let wrench = wrench_at(&self.state.q, &self.state.qd);
-            let external = if wrench.iter().all(|x| x.is_finite()) {
+            let external = if finite::all_finite([&wrench]) {
                 jacobian_transpose * wrench
             } else {
                 wrench_finite = false;
@@ -353,11 +344,11 @@ impl Arm {
             let error = ratio * q_ref - state.motor_angle[j];
             let v = gains.kp * error + terms.speed[j] - state.motor_speed[j];
             let unlimited = gains.ks * (v + state.integral[j] / gains.ts) + terms.feed_forward[j];
-            let reference = unlimited.clamp(-d.max_current, d.max_current);
+            let reference = within(unlimited, d.max_current);
             if reference == unlimited || reference.signum() != v.signum() {
                 state.integral[j] += v * h;
             }
-            let current = state.current[j][0].clamp(-d.max_current, d.max_current);
+            let current = within(state.current[j][0], d.max_current);
             state.current[j] = self.current_loops[j].step(&state.current[j], reference);
             let motor_torque = d.torque_constant * current;
             link_torque[j] = match d.spring {
