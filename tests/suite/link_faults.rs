@@ -1261,7 +1261,11 @@ fn a_robot_unlike_the_declaration_is_refused_and_the_next_host_served() {
         let press = std::fs::read_to_string(program(PRESS)).expect("the press program");
         let served = scratch.path("served.fprog");
         let unchecked: Vec<&str> = press.lines().filter(|l| !l.contains("assert(")).collect();
-        assert_eq!(unchecked.len() + 1, press.lines().count(), "one check left out");
+        assert_eq!(
+            unchecked.len() + 1,
+            press.lines().count(),
+            "one check left out"
+        );
         std::fs::write(&served, unchecked.join("\n")).expect("write the program");
         let served = served.to_str().expect("utf-8 path");
         for n in 2..=3 {
