@@ -37,10 +37,11 @@ impl Decoupled {
     #[inline]
     pub fn tick(&mut self, p_des: &Six) {
         let ([[a00, a01], [a10, a11]], [b0, b1]) = (self.a, self.b);
-        for i in 0..6 {
-            let (x, v, u) = (self.position[i], self.velocity[i], p_des[i]);
-            self.position[i] = (a00 * x + a01 * v) + b0 * u;
-            self.velocity[i] = (a10 * x + a11 * v) + b1 * u;
+        let states = self.position.iter_mut().zip(&mut self.velocity);
+        for ((p, v), &u) in states.zip(p_des) {
+            let x = *p;
+            *p = (a00 * x + a01 * *v) + b0 * u;
+            *v = (a10 * x + a11 * *v) + b1 * u;
         }
     }
 
@@ -94,9 +95,9 @@ mod tests {
             for (x, &u) in loops.iter_mut().zip(&u) {
                 model.step(x, u);
             }
-            for i in 0..6 {
-                assert_eq!(plant.position()[i].to_bits(), loops[i][0].to_bits());
-                assert_eq!(plant.velocity()[i].to_bits(), loops[i][1].to_bits());
+            for (i, x) in loops.iter().enumerate() {
+                assert_eq!(plant.position()[i].to_bits(), x[0].to_bits());
+                assert_eq!(plant.velocity()[i].to_bits(), x[1].to_bits());
             }
         }
     }
