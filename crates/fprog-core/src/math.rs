@@ -193,6 +193,24 @@ pub fn clamp_abs(x: f64, limit: f64) -> f64 {
     }
 }
 
+/// A linear congruential generator for the tests' random cases (Knuth's
+/// MMIX constants): the same numbers from the same seed on every machine,
+/// without a dependency.
+#[cfg(test)]
+pub(crate) struct Lcg(pub u64);
+
+#[cfg(test)]
+impl Lcg {
+    /// The next number, uniform in [-0.5, 0.5).
+    pub fn unit(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -300,14 +300,9 @@ mod tests {
     #[test]
     fn chain_is_bit_for_bit_the_composed_rotations() {
         let kin = Kinematics::manutec_r2();
-        let mut state = 0x2026_u64;
+        let mut random = crate::math::Lcg(0x2026);
         for _ in 0..2000 {
-            let q = Vector6::from_fn(|_, _| {
-                state = state
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 8.0
-            });
+            let q = Vector6::from_fn(|_, _| random.unit() * 8.0);
             let (fast, slow) = (kin.chain(&q), composed(&kin, &q));
             let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x == y);
             for i in 0..6 {

@@ -414,12 +414,9 @@ mod tests {
             assert_eq!(fast.to_bits(), slow.to_bits(), "{x}: {fast} against {slow}");
         };
         fixed.into_iter().for_each(same);
-        let mut state = 0x7e57_u64;
+        let mut random = math::Lcg(0x7e57);
         for _ in 0..20000 {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let unit = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            let unit = random.unit();
             same(unit * 8.0);
             same(unit * 1e6);
         }
@@ -456,13 +453,8 @@ mod tests {
                 same(raw, near - PI + 1e-9);
             }
         }
-        let mut state = 0x1c_u64;
-        let mut unit = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut random = math::Lcg(0x1c);
+        let mut unit = || random.unit();
         let mut near_cases = 0;
         for _ in 0..40000 {
             let (raw, near) = (unit() * TAU, unit() * 3.0 * PI);

@@ -300,13 +300,8 @@ mod tests {
     #[test]
     fn the_wrist_chain_is_the_chain_and_finds_the_same_singularities() {
         let kin = Kinematics::manutec_r2();
-        let mut state = 0x5eed_u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut random = math::Lcg(0x5eed);
+        let mut next = || random.unit();
         let close = |a: &Vector3<f64>, b: &Vector3<f64>| (a - b).amax() < 1e-14;
         for k in 0..4000 {
             let mut q = Vector6::from_fn(|_, _| next() * 8.0);
@@ -382,13 +377,8 @@ mod tests {
     #[test]
     fn fk_then_twist_to_joint_is_the_two_calls() {
         let kin = Kinematics::manutec_r2();
-        let mut state = 0x5eed_u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 6.0
-        };
+        let mut random = math::Lcg(0x5eed);
+        let mut next = || random.unit() * 6.0;
         let bits = |v: &Vector6<f64>| v.map(f64::to_bits);
         let mut refused = 0;
         for k in 0..3000 {
