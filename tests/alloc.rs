@@ -201,6 +201,19 @@ struct Window {
     counted: Option<usize>,
 }
 
+impl Window {
+    /// Counting from the observer's call at cycle `from` to that at `to`.
+    fn between(from: usize, to: usize) -> Window {
+        Window {
+            cycle: 0,
+            from,
+            to,
+            start: 0,
+            counted: None,
+        }
+    }
+}
+
 impl fprog::interp::Observer for Window {
     fn cycle(
         &mut self,
@@ -239,13 +252,7 @@ fn the_interpreter_cycle_with_until_conditions_allocates_nothing() {
     let checked = fprog::check::check_source("alloc.fprog", program, &Default::default())
         .expect("the program checks");
     for (from, to) in [(200, 700), (800, 1300)] {
-        let mut window = Window {
-            cycle: 0,
-            from,
-            to,
-            start: 0,
-            counted: None,
-        };
+        let mut window = Window::between(from, to);
         let outcome = fprog::run::run_checked(
             &checked,
             &Default::default(),
@@ -284,13 +291,7 @@ fn a_line_on_the_r2_allocates_nothing_while_it_runs() {
     let all = fprog::interp::CHECKED_JOINTS_BOUND;
     for (bound, paced) in [(all, false), (100, false), (all, true)] {
         let (from, to) = (500, 1300);
-        let mut window = Window {
-            cycle: 0,
-            from,
-            to,
-            start: 0,
-            counted: None,
-        };
+        let mut window = Window::between(from, to);
         let builder: Box<dyn fprog::target::Builder> = if paced {
             Box::new(common::PacedSimulator)
         } else {
