@@ -37,7 +37,8 @@ mod rigid_body;
 pub use params::{ArmParams, Body, DriveParams, Friction, GearSpring, ServoGains};
 
 use crate::robot::manutec::{jacobian_of, tip_pose, Chain, Kinematics};
-use drive::{friction_torque, within, CurrentLoop};
+use drive::{friction_torque, CurrentLoop};
+use fprog_core::math::clamp_abs;
 use nalgebra::{Isometry3, Matrix6, Vector2, Vector6};
 
 /// The joint-space set point of one control cycle (paper, Fig. 1: `q_des`
@@ -344,11 +345,11 @@ impl Arm {
             let error = ratio * q_ref - state.motor_angle[j];
             let v = gains.kp * error + terms.speed[j] - state.motor_speed[j];
             let unlimited = gains.ks * (v + state.integral[j] / gains.ts) + terms.feed_forward[j];
-            let reference = within(unlimited, d.max_current);
+            let reference = clamp_abs(unlimited, d.max_current);
             if reference == unlimited || reference.signum() != v.signum() {
                 state.integral[j] += v * h;
             }
-            let current = within(state.current[j][0], d.max_current);
+            let current = clamp_abs(state.current[j][0], d.max_current);
             state.current[j] = self.current_loops[j].step(&state.current[j], reference);
             let motor_torque = d.torque_constant * current;
             link_torque[j] = match d.spring {

@@ -180,17 +180,18 @@ fn exp_by_squaring(m: &Matrix3<f64>) -> Matrix3<f64> {
 }
 
 /// Clamps `x` into `[-limit, limit]` (`limit >= 0`).
-#[inline]
+#[inline(always)]
 pub fn clamp_abs(x: f64, limit: f64) -> f64 {
-    // `f64::clamp` for a valid limit, as a select the compiler can
+    // `f64::clamp` for a valid limit, as selects the compiler can
     // vectorise (clamp asserts its bounds, a branch in every lane)
+    let mut x = x;
     if x < -limit {
-        -limit
-    } else if x > limit {
-        limit
-    } else {
-        x
+        x = -limit;
     }
+    if x > limit {
+        x = limit;
+    }
+    x
 }
 
 /// A linear congruential generator for the tests' random cases (Knuth's
@@ -283,6 +284,34 @@ mod tests {
                 let scale = exact.column(j).amax();
                 let error = (series.column(j) - exact.column(j)).amax() / scale;
                 assert!(error < 1e-12, "omega {omega}, column {j}: {error:e}");
+            }
+        }
+    }
+
+    /// `clamp_abs` is `clamp` to the bit: inside, beyond either bound, at
+    /// the bounds, zeros of both signs, infinities and NaN.
+    #[test]
+    fn clamp_abs_is_clamp_bit_for_bit() {
+        let values = [
+            0.0,
+            -0.0,
+            1.5,
+            -1.5,
+            9.0,
+            -9.0,
+            9.000000000000002,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for limit in [0.0, 9.0, 1e-300, f64::INFINITY] {
+            for x in values {
+                assert_eq!(
+                    clamp_abs(x, limit).to_bits(),
+                    x.clamp(-limit, limit).to_bits(),
+                    "{x} within {limit}"
+                );
             }
         }
     }

@@ -65,22 +65,6 @@ pub(crate) fn friction_torque(
     )
 }
 
-/// `x.clamp(-limit, limit)` for a limit that is not negative (a drive's
-/// current limit), the same comparisons in the same order, without
-/// `clamp`'s check that its bounds are ordered (two instructions a
-/// call, 0.6 M in grinding's 42,200 sub-steps).
-#[inline(always)]
-pub(crate) fn within(x: f64, limit: f64) -> f64 {
-    let mut x = x;
-    if x < -limit {
-        x = -limit;
-    }
-    if x > limit {
-        x = limit;
-    }
-    x
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -103,34 +87,6 @@ mod tests {
                 "step {n}: {} vs {exact}",
                 state[0]
             );
-        }
-    }
-
-    /// `within` is `clamp` to the bit: inside, beyond either bound, at
-    /// the bounds, zeros of both signs, infinities and NaN.
-    #[test]
-    fn within_is_clamp_bit_for_bit() {
-        let values = [
-            0.0,
-            -0.0,
-            1.5,
-            -1.5,
-            9.0,
-            -9.0,
-            9.000000000000002,
-            -1e300,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NAN,
-        ];
-        for limit in [0.0, 9.0, 1e-300, f64::INFINITY] {
-            for x in values {
-                assert_eq!(
-                    within(x, limit).to_bits(),
-                    x.clamp(-limit, limit).to_bits(),
-                    "{x} within {limit}"
-                );
-            }
         }
     }
 
