@@ -311,7 +311,7 @@ impl Sim {
     /// frame parallel to base.
     fn sensor_load(&self) -> (Six, Matrix3<f64>) {
         match &self.plant {
-            Plant::Decoupled(_) => ([0.0; 6], Matrix3::identity()),
+            Plant::Decoupled(_) => ([0.0; 6], BASE_AXES),
             Plant::Arm(a) => a.load_on_sensor(),
         }
     }
