@@ -223,8 +223,8 @@ impl<T: Target> Lockstep<T> {
             self.task_anchors = [plan, continuous(relative_rotation(&rt, &act), plan)];
         }
         let modes = self.core.modes();
-        let v_max: Six = core::array::from_fn(|i| self.core.settings(i).v_max);
-        let f_des: Six = core::array::from_fn(|i| self.core.settings(i).mode.setpoint());
+        let v_max = self.core.v_max();
+        let f_des = self.core.set_points();
         let arm = self.true_rotations;
         let time = self.time();
         let contact_force = self.contact_force();

@@ -80,6 +80,8 @@ struct Coefficients<const N: usize> {
     max_force: [f64; N],
     /// f_act is a force, bounded by `max_force` (not a distance).
     force_bounded: [bool; N],
+    /// The speed limit, for the supervision's watch on oscillation.
+    v_max: [f64; N],
 }
 
 impl<const N: usize> Coefficients<N> {
@@ -101,6 +103,7 @@ impl<const N: usize> Coefficients<N> {
         max_correction: [0.0; N],
         max_force: [0.0; N],
         force_bounded: [true; N],
+        v_max: [0.0; N],
     };
 
     /// Axis `i`'s coefficients from its settings.
@@ -131,6 +134,7 @@ impl<const N: usize> Coefficients<N> {
         self.max_correction[i] = s.max_correction;
         self.max_force[i] = s.max_force;
         self.force_bounded[i] = self.kind[i] != ModeKind::Distance;
+        self.v_max[i] = s.v_max;
     }
 }
 
@@ -388,8 +392,6 @@ impl<const N: usize> Bank<N> {
             a_cor: [0.0; N],
             fault: None,
         };
-        let bad_measurement: [bool; N] =
-            core::array::from_fn(|i| !f_act[i].is_finite() | !servo_error[i].is_finite());
         let f: [f64; N] =
             core::array::from_fn(|i| if f_act[i].is_finite() { f_act[i] } else { 0.0 });
         let mut wanted = self.predictive_increments(&f, &p_act_sensed);
@@ -400,9 +402,9 @@ impl<const N: usize> Bank<N> {
                 }
             }
         }
-        // per axis: a bad measurement, a bad increment, over max_correction,
-        // over max_force (bits 0-3)
-        let mut faults = [0u8; N];
+        // any axis with a bad measurement, a bad increment, or over
+        // max_correction or max_force (which, [`Bank::fault_all`] says)
+        let mut any = false;
         let co = &self.co;
         for i in 0..N {
             // the limiter cannot bound a NaN: the axis stops instead
@@ -419,41 +421,49 @@ impl<const N: usize> Bank<N> {
             out.a_cor[i] = (x1 - x1_old) / (t * t);
             self.x1[i] = x1;
             self.x2[i] = x2;
+            let bad_measurement = !f_act[i].is_finite() | !servo_error[i].is_finite();
             let over_correction = x2.abs() > co.max_correction[i];
             let over_force = co.force_bounded[i] & (f[i].abs() > co.max_force[i]);
-            faults[i] = bad_measurement[i] as u8
-                | (bad_increment as u8) << 1
-                | (over_correction as u8) << 2
-                | (over_force as u8) << 3;
+            any |= bad_measurement | bad_increment | over_correction | over_force;
         }
-        let any = faults.iter().fold(0, |a, f| a | f);
         if self.co.any_baseline {
             self.lowpass_anti_windup();
         }
-        if any != 0 {
-            out.fault = self.fault_all(&faults, f_act);
+        if any {
+            out.fault = self.fault_all(f_act, servo_error, &wanted);
         }
         out
     }
 
-    /// Halts every axis with a fault flagged in `faults` (see
-    /// [`Bank::step`]), the first flag of each in order; the first fault.
-    fn fault_all(&mut self, faults: &[u8; N], f_act: &[f64; N]) -> Option<(usize, Fault)> {
+    /// Halts every axis with a bad measurement (`f_act` or `servo_error`
+    /// not a number), a bad increment (`wanted`, the law's, not a number),
+    /// x2 over max_correction or the force over max_force, the first of
+    /// these in that order; the first axis's fault. Called by
+    /// [`Bank::step`] after the cycle's update, with its inputs.
+    fn fault_all(
+        &mut self,
+        f_act: &[f64; N],
+        servo_error: &[f64; N],
+        wanted: &[f64; N],
+    ) -> Option<(usize, Fault)> {
         let mut first = None;
-        for (i, &flags) in faults.iter().enumerate() {
-            let fault = if flags & 1 != 0 {
+        for i in 0..N {
+            // axis i's coefficients, before its halt changes them
+            let co = &self.co;
+            let force = if f_act[i].is_finite() { f_act[i] } else { 0.0 };
+            let fault = if !f_act[i].is_finite() | !servo_error[i].is_finite() {
                 Fault::BadMeasurement
-            } else if flags & 2 != 0 {
+            } else if wanted[i].is_nan() {
                 Fault::BadIncrement
-            } else if flags & 4 != 0 {
+            } else if self.x2[i].abs() > co.max_correction[i] {
                 Fault::MaxCorrection {
                     value: self.x2[i],
-                    limit: self.co.max_correction[i],
+                    limit: co.max_correction[i],
                 }
-            } else if flags & 8 != 0 {
+            } else if co.force_bounded[i] & (force.abs() > co.max_force[i]) {
                 Fault::ForceLimit {
                     value: f_act[i],
-                    limit: self.co.max_force[i],
+                    limit: co.max_force[i],
                 }
             } else {
                 continue;
@@ -609,6 +619,16 @@ impl<const N: usize> Bank<N> {
     /// Every axis's controller kind.
     pub fn kinds(&self) -> [ModeKind; N] {
         self.co.kind
+    }
+
+    /// Every axis's set point ([`Mode::setpoint`]).
+    pub fn set_points(&self) -> [f64; N] {
+        self.co.set_point
+    }
+
+    /// Every axis's speed limit ([`Settings::v_max`]).
+    pub fn v_max(&self) -> [f64; N] {
+        self.co.v_max
     }
 
     /// p_cor = x2 of every axis.

@@ -117,6 +117,16 @@ impl TaskCore {
         self.axes.kinds()
     }
 
+    /// Every axis's set point (`Mode::setpoint`).
+    pub fn set_points(&self) -> Six {
+        self.axes.set_points()
+    }
+
+    /// Every axis's speed limit ([`Settings::v_max`]).
+    pub fn v_max(&self) -> Six {
+        self.axes.v_max()
+    }
+
     /// Advances all six axes by one cycle.
     pub fn step(&mut self, input: &TaskInput) -> TaskOutput {
         let mut out = TaskOutput::default();
