@@ -17,7 +17,7 @@ use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use super::joint::JointInterface;
 use super::supervise::{Alarm, Bounds, Note, Supervisor};
 use crate::control::task::rotate;
-use crate::control::{ModeKind, Six, TaskCore, TaskInput, TaskOutput};
+use crate::control::{ModeKind, Six, TaskCore, TaskOutput};
 use crate::robot::load::ToolLoad;
 use crate::robot::pose_of;
 use crate::target::{Cycle, Folded, RobotModel, Target, TargetFault};
@@ -194,13 +194,15 @@ impl<T: Target> Lockstep<T> {
 
     /// Runs one cycle; returns the core's output.
     pub fn cycle(&mut self) -> Result<&TaskOutput, TargetFault> {
-        let input = TaskInput {
-            rotation: self.rotation,
-            wrench: self.wrench(),
-            distance: self.distances(),
-            servo_error: self.target.measurement().servo_error,
-        };
-        self.core.step_into(&input, &mut self.output);
+        let (wrench, distance) = (self.wrench(), self.distances());
+        let servo_error = &self.target.measurement().servo_error;
+        self.core.step_parts(
+            &self.rotation,
+            &wrench,
+            &distance,
+            servo_error,
+            &mut self.output,
+        );
         let out = &self.output;
         let singular =
             self.joints

@@ -137,15 +137,36 @@ impl TaskCore {
     /// [`TaskCore::step`] writing the output in place (the cycle's caller
     /// keeps one, and a returned one is copied into it whole).
     pub fn step_into(&mut self, input: &TaskInput, output: &mut TaskOutput) {
-        let rt = input.rotation.transpose();
-        let wrench = rotate(&rt, &input.wrench);
-        let servo_error = rotate(&rt, &input.servo_error);
+        let TaskInput {
+            rotation,
+            wrench,
+            distance,
+            servo_error,
+        } = input;
+        self.step_parts(rotation, wrench, distance, servo_error, output);
+    }
+
+    /// [`TaskCore::step_into`] with the input's parts by reference (the
+    /// cycle's caller keeps them apart, and a [`TaskInput`] would copy
+    /// them): the rotation task to base, the wrench and the servo error
+    /// in base, the distance readings.
+    pub fn step_parts(
+        &mut self,
+        rotation: &Matrix3<f64>,
+        wrench: &Six,
+        distance: &[Option<f64>; 6],
+        servo_error: &Six,
+        output: &mut TaskOutput,
+    ) {
+        let rt = rotation.transpose();
+        let wrench = rotate(&rt, wrench);
+        let servo_error = rotate(&rt, servo_error);
         let kinds = self.axes.kinds();
         // a distance axis without a reading has a bad measurement, as one
         // with a sample that is not a number: it halts
         let f_act: Six = core::array::from_fn(|i| {
             if kinds[i] == ModeKind::Distance {
-                input.distance[i].unwrap_or(f64::NAN)
+                distance[i].unwrap_or(f64::NAN)
             } else {
                 wrench[i]
             }
@@ -158,9 +179,9 @@ impl TaskCore {
         output.p_cor = out.p_cor;
         output.v_cor = out.v_cor;
         output.a_cor = out.a_cor;
-        output.increment_base = rotate(&input.rotation, &out.increment);
-        output.v_base = rotate(&input.rotation, &out.v_cor);
-        output.a_base = rotate(&input.rotation, &out.a_cor);
+        output.increment_base = rotate(rotation, &out.increment);
+        output.v_base = rotate(rotation, &out.v_cor);
+        output.a_base = rotate(rotation, &out.a_cor);
         output.f_act = f_act;
         output.fault = out.fault;
     }
