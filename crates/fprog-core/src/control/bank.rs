@@ -380,6 +380,7 @@ impl<const N: usize> Bank<N> {
     /// force (N, Nm) or, on a distance axis, distance (m); `servo_error`
     /// the position loop error Δp = p_des - p_act (eq. 20) for the set
     /// point held during the cycle that just ended. Both in the task frame.
+    #[inline(always)]
     pub fn step(&mut self, f_act: &[f64; N], servo_error: &[f64; N]) -> BankOutput<N> {
         let t = self.cycle;
         let p_act_sensed = self
