@@ -54,12 +54,11 @@ pub struct TaskOutput {
     pub v_cor: Six,
     /// The corrective acceleration (δp_k - δp_{k-1}) / T² (eq. 4, task frame).
     pub a_cor: Six,
-    /// The increment of p_cor rotated into base.
+    /// The increment of p_cor rotated into base (what the joint interface
+    /// adds to the set point). The velocity and acceleration in base, which
+    /// nothing in the cycle reads, are `rotate(rotation, &v_cor)` and
+    /// `rotate(rotation, &a_cor)`.
     pub increment_base: Six,
-    /// The corrective velocity in base.
-    pub v_base: Six,
-    /// The corrective acceleration in base.
-    pub a_base: Six,
     /// The measured force or distance each axis used, in the task frame.
     pub f_act: Six,
     /// The first fault of this cycle, with its axis.
@@ -180,8 +179,6 @@ impl TaskCore {
         output.v_cor = out.v_cor;
         output.a_cor = out.a_cor;
         output.increment_base = rotate(rotation, &out.increment);
-        output.v_base = rotate(rotation, &out.v_cor);
-        output.a_base = rotate(rotation, &out.a_cor);
         output.f_act = f_act;
         output.fault = out.fault;
     }
