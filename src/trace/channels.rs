@@ -187,40 +187,41 @@ fn check_values(
 /// control thread's fast path before [`check_values`] names the field):
 /// `v * 0` is ±0 for a finite `v` and a NaN for a NaN or an infinity, so
 /// the bits of all the products ORed together, but the sign, are 0 only if
-/// every value is finite.
-fn all_finite<const N: usize>(t: f64, values: &[f64; N]) -> bool {
+/// every value is finite. The arrays are read where they are, not copied
+/// into one first.
+fn all_finite<const N: usize, const K: usize>(t: f64, arrays: [&[f64; N]; K]) -> bool {
     const SIGN: u64 = 1 << 63;
-    let bits = values
-        .iter()
-        .fold((t * 0.0).to_bits(), |bits, v| bits | (v * 0.0).to_bits());
+    let bits = arrays.iter().fold((t * 0.0).to_bits(), |bits, values| {
+        values
+            .iter()
+            .fold(bits, |bits, v| bits | (v * 0.0).to_bits())
+    });
     bits & !SIGN == 0
 }
 
 /// Refuses an axes record holding a NaN or an infinity.
 pub fn check_axes(r: &AxesRecord) -> Result<(), TraceError> {
-    let values = axes_values(r);
-    if all_finite(r.t, &values) {
+    let arrays = [&r.f_des, &r.f_act, &r.p_pln, &r.p_cor, &r.p_des, &r.p_act];
+    if all_finite(r.t, arrays) {
         return Ok(());
     }
-    check_values(AXES, r.t, &values, &AXES_SIGNALS)
+    check_values(AXES, r.t, &axes_values(r), &AXES_SIGNALS)
 }
 
 /// Refuses a joints record holding a NaN or an infinity.
 pub fn check_joints(r: &JointsRecord) -> Result<(), TraceError> {
-    let values = joints_values(r);
-    if all_finite(r.t, &values) {
+    if all_finite(r.t, [&r.q_des, &r.q_act]) {
         return Ok(());
     }
-    check_values(JOINTS, r.t, &values, &JOINTS_SIGNALS)
+    check_values(JOINTS, r.t, &joints_values(r), &JOINTS_SIGNALS)
 }
 
 /// Refuses a wrench record holding a NaN or an infinity.
 pub fn check_wrench(r: &WrenchRecord) -> Result<(), TraceError> {
-    let values = wrench_values(r);
-    if all_finite(r.t, &values) {
+    if all_finite(r.t, [&r.force, &r.torque]) {
         return Ok(());
     }
-    check_values(WRENCH, r.t, &values, &WRENCH_SIGNALS)
+    check_values(WRENCH, r.t, &wrench_values(r), &WRENCH_SIGNALS)
 }
 
 /// The message encoding traces are written in (ROS 2 CDR, see [`super::cdr`]).

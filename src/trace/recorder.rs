@@ -5,8 +5,11 @@
 //! Invariants:
 //! - [`Recorder::cycle`], [`Recorder::axes`] and the other per-cycle pushes
 //!   do no I/O and no allocation on the calling thread: they check the
-//!   record is finite and move the `Copy` record into the open batch, one of
-//!   a fixed set of batches allocated (and touched) at [`Recorder::create`].
+//!   record is finite and copy it into the next slot of the open batch, one
+//!   of a fixed set of batches allocated (and touched) at
+//!   [`Recorder::create`]. A cycle is written into a slot that holds a
+//!   cycle already field by field: one copy of the records, no entry built
+//!   on the stack and moved.
 //!   A full batch goes to the writer thread whole, which sends it back
 //!   emptied: one hand-off per batch of up to [`BATCH`] entries instead of
 //!   one per message. The channel that carries them has room for every
@@ -144,9 +147,29 @@ enum Entry {
     Event(EventRecord),
 }
 
-/// Entries handed to the writer thread together; its capacity, the batch
-/// length, is reserved once and never exceeded.
-type Batch = Vec<Entry>;
+/// Entries handed to the writer thread together: the first `len` of
+/// `slots` (the batch length, allocated once). The slots past `len` hold
+/// entries already written, to be overwritten in place; the writer thread
+/// replaces an event's by a cycle, so that overwriting a slot never frees
+/// a string on the control thread.
+struct Batch {
+    slots: Box<[Entry]>,
+    len: usize,
+}
+
+impl Batch {
+    /// True if every slot is taken.
+    fn is_full(&self) -> bool {
+        self.len >= self.slots.len()
+    }
+
+    /// The next free slot, counted as taken; `None` if the batch is full.
+    fn next_slot(&mut self) -> Option<&mut Entry> {
+        let slot = self.slots.get_mut(self.len)?;
+        self.len += 1;
+        Some(slot)
+    }
+}
 
 /// What the writer thread receives.
 enum Item {
@@ -187,7 +210,7 @@ impl std::fmt::Debug for Recorder {
         f.debug_struct("Recorder")
             .field("capacity", &self.capacity)
             .field("batch_len", &self.batch_len)
-            .field("open", &self.open.as_ref().map(Vec::len))
+            .field("open", &self.open.as_ref().map(|b| b.len))
             .field("on_full", &self.on_full)
             .field("size", &self.size)
             .finish_non_exhaustive()
@@ -318,21 +341,42 @@ impl Recorder {
         })
     }
 
-    /// Appends `entry` to the open batch, and hands the batch to the writer
-    /// thread once it is full. `wait`: wait for an empty batch rather than
-    /// fail when there is none.
+    /// Writes the next slot of the open batch with `fill`, and hands the
+    /// batch to the writer thread once it is full. `wait`: wait for an
+    /// empty batch rather than fail when there is none.
     fn push(
         &mut self,
-        entry: impl FnOnce() -> Entry,
+        fill: impl FnOnce(&mut Entry),
         channel: &'static str,
         t: f64,
         wait: bool,
     ) -> Result<(), TraceError> {
-        let batch_len = self.batch_len;
+        // The usual case, without a call: a writer, an open batch with room.
+        if self.sender.is_some() {
+            if let Some(batch) = &mut self.open {
+                if let Some(slot) = batch.next_slot() {
+                    fill(slot);
+                    if batch.is_full() {
+                        self.hand_off()?;
+                    }
+                    return Ok(());
+                }
+            }
+        }
+        let capacity = self.capacity;
         let batch = self.room(channel, t, wait)?;
-        // Built here rather than passed down by value: fewer copies of it.
-        batch.push(entry());
-        if batch.len() >= batch_len {
+        match batch.next_slot() {
+            Some(slot) => fill(slot),
+            // `room` leaves a free slot.
+            None => {
+                return Err(TraceError::QueueFull {
+                    channel,
+                    t,
+                    capacity,
+                })
+            }
+        }
+        if batch.is_full() {
             self.hand_off()?;
         }
         Ok(())
@@ -349,18 +393,14 @@ impl Recorder {
         if self.sender.is_none() {
             return Err(TraceError::WriterStopped);
         }
-        if self
-            .open
-            .as_ref()
-            .is_some_and(|b| b.len() >= self.batch_len)
-        {
+        if self.open.as_ref().is_some_and(Batch::is_full) {
             // Only if its hand-off found no room, which cannot happen.
             self.hand_off()?;
         }
         if self.open.is_none() {
             self.open = self.take_batch(wait)?;
         }
-        if self.open.as_ref().is_none_or(|b| b.len() >= self.batch_len) {
+        if self.open.as_ref().is_none_or(Batch::is_full) {
             return Err(self.full(channel, t));
         }
         self.open.as_mut().ok_or(TraceError::WriterStopped)
@@ -412,24 +452,24 @@ impl Recorder {
 
     fn push_now(
         &mut self,
-        entry: impl FnOnce() -> Entry,
+        fill: impl FnOnce(&mut Entry),
         channel: &'static str,
         t: f64,
     ) -> Result<(), TraceError> {
         let wait = self.on_full == OnFull::Wait;
-        self.push(entry, channel, t, wait)
+        self.push(fill, channel, t, wait)
     }
 
     /// Queues one `/fprog/axes` message (per control cycle; no I/O, no allocation).
     pub fn axes(&mut self, r: &AxesRecord) -> Result<(), TraceError> {
         channels::check_axes(r)?;
-        self.push_now(|| Entry::Axes(*r), channels::AXES, r.t)
+        self.push_now(|e| *e = Entry::Axes(*r), channels::AXES, r.t)
     }
 
     /// Queues one `/fprog/joints` message (per control cycle; no I/O, no allocation).
     pub fn joints(&mut self, r: &JointsRecord) -> Result<(), TraceError> {
         channels::check_joints(r)?;
-        self.push_now(|| Entry::Joints(*r), channels::JOINTS, r.t)
+        self.push_now(|e| *e = Entry::Joints(*r), channels::JOINTS, r.t)
     }
 
     /// One control cycle's records: axes, joints and, when the sensor
@@ -446,10 +486,20 @@ impl Recorder {
         if let Some(w) = wrench {
             channels::check_wrench(w)?;
         }
-        let entry = || Entry::Cycle(*axes, *joints, wrench.copied());
+        // Into the slot's own records when it holds a cycle (it does but
+        // for the first pass and after another entry): no entry on the
+        // stack, one copy of the records.
+        let fill = |slot: &mut Entry| match slot {
+            Entry::Cycle(a, j, w) => {
+                copy_axes(axes, a);
+                *j = *joints;
+                *w = wrench.copied();
+            }
+            other => *other = Entry::Cycle(*axes, *joints, wrench.copied()),
+        };
         let [a, j, w] = self.size.per_message;
         let full = self.size.add(a + j + wrench.map_or(0, |_| w));
-        self.push_now(entry, channels::AXES, axes.t)?;
+        self.push_now(fill, channels::AXES, axes.t)?;
         if full {
             return Err(TraceError::SizeLimit {
                 limit: self.size.max.unwrap_or(0),
@@ -462,14 +512,14 @@ impl Recorder {
     /// Queues one `/fprog/wrench` message (per sensor sample; no I/O, no allocation).
     pub fn wrench(&mut self, r: &WrenchRecord) -> Result<(), TraceError> {
         channels::check_wrench(r)?;
-        self.push_now(|| Entry::Wrench(*r), channels::WRENCH, r.t)
+        self.push_now(|e| *e = Entry::Wrench(*r), channels::WRENCH, r.t)
     }
 
     /// Queues one `/fprog/link` message (per cycle of a serial target; no
     /// I/O, no allocation). Dropped when the trace has no such channel.
     pub fn link(&mut self, r: &LinkRecord) -> Result<(), TraceError> {
         channels::check_link(r)?;
-        self.push_now(|| Entry::Link(*r), channels::LINK, r.t)
+        self.push_now(|e| *e = Entry::Link(*r), channels::LINK, r.t)
     }
 
     /// Queues one `/fprog/events` message (outside the cycle: allocates, and
@@ -487,7 +537,7 @@ impl Recorder {
             line,
             text: text.to_owned(),
         };
-        self.push(|| Entry::Event(record), channels::EVENTS, t, true)
+        self.push(|e| *e = Entry::Event(record), channels::EVENTS, t, true)
     }
 
     /// Writes everything queued, the final state and the summary, and closes
@@ -615,8 +665,15 @@ impl WriterState {
                     break;
                 }
                 Ok(Item::Batch(mut batch)) => {
-                    let written = batch.iter().try_for_each(|entry| self.write(entry));
-                    batch.clear();
+                    let entries = &mut batch.slots[..batch.len];
+                    let written = entries.iter().try_for_each(|entry| self.write(entry));
+                    for entry in entries {
+                        if matches!(entry, Entry::Event(_)) {
+                            // its string freed here, not on the control thread
+                            *entry = empty_cycle();
+                        }
+                    }
+                    batch.len = 0;
                     // Room for every batch: never full.
                     let _ = give_back.try_send(batch);
                     written?;
@@ -710,13 +767,31 @@ impl WriterState {
     }
 }
 
-/// An empty batch of room for `length` entries, its memory written once
-/// so that filling it on the control thread does not fault pages in.
+/// `*to = *from`, field by field: a few moves each rather than a call
+/// to `memcpy` for the whole record.
+fn copy_axes(from: &AxesRecord, to: &mut AxesRecord) {
+    to.t = from.t;
+    to.mode = from.mode;
+    to.f_des = from.f_des;
+    to.f_act = from.f_act;
+    to.p_pln = from.p_pln;
+    to.p_cor = from.p_cor;
+    to.p_des = from.p_des;
+    to.p_act = from.p_act;
+}
+
+/// A cycle entry of default records: what an unused slot holds.
+fn empty_cycle() -> Entry {
+    Entry::Cycle(AxesRecord::default(), JointsRecord::default(), None)
+}
+
+/// An empty batch of `length` slots, its memory written once so that
+/// filling it on the control thread does not fault pages in.
 fn touched_batch(length: usize) -> Batch {
-    let mut batch = Vec::with_capacity(length);
-    batch.resize_with(length, || Entry::Axes(AxesRecord::default()));
-    batch.clear();
-    batch
+    Batch {
+        slots: (0..length).map(|_| empty_cycle()).collect(),
+        len: 0,
+    }
 }
 
 /// A run time in s as MCAP log time in ns (negative times clamp to 0):
