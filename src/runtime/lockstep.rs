@@ -292,9 +292,14 @@ impl<T: Target> Lockstep<T> {
     /// What each axis measures now, in the task frame: the wrench the robot
     /// exerts, or the distance on a distance axis (which reads a sensor).
     pub fn task_measurement(&self) -> Six {
-        let wrench = rotate(&self.rotation.transpose(), &self.wrench());
+        self.measurement_in(&self.rotation.transpose(), &self.core.modes())
+    }
+
+    /// [`Lockstep::task_measurement`] with the task frame's transpose `rt`
+    /// and the axes' modes given.
+    fn measurement_in(&self, rt: &Matrix3<f64>, modes: &[ModeKind; 6]) -> Six {
+        let wrench = rotate(rt, &self.wrench());
         let distance = self.distances();
-        let modes = self.core.modes();
         core::array::from_fn(|i| match (modes[i], distance[i]) {
             (ModeKind::Distance, Some(d)) => d,
             _ => wrench[i],
@@ -346,26 +351,11 @@ impl<T: Target> Lockstep<T> {
     pub fn record(&self) -> AxesRecord {
         let m = self.target.measurement();
         let rt = self.rotation.transpose();
-        let rel = |v: &Six| -> Six {
-            let d: Six = core::array::from_fn(|i| v[i] - self.origin[i]);
-            rotate(&rt, &d)
-        };
         let [plan_anchor, act_anchor] = self.rotation_anchors;
-        let relative = self.relative_rotations();
-        // With true rotations in a task frame, the rotational part is the
-        // relative rotation (a difference of rotation vectors is not one).
-        let in_frame = |pose: &Six, base_anchor: [f64; 3], task_anchor: [f64; 3]| -> Six {
-            let mut p = rel(&with_continuous_rotation(pose, base_anchor));
-            if relative {
-                let r = continuous(relative_rotation(&rt, pose), task_anchor);
-                p[3..6].copy_from_slice(&r);
-            }
-            p
-        };
         let [task_plan, task_act] = self.task_anchors;
-        let p_pln = in_frame(&self.plan, plan_anchor, task_plan);
+        let relative = self.relative_rotations();
+        let p_pln = self.in_frame(&rt, relative, &self.plan, [plan_anchor, task_plan]);
         let p_cor = self.core.p_cor();
-        let p_des: Six = core::array::from_fn(|i| p_pln[i] + p_cor[i]);
         let modes = self.core.modes();
         AxesRecord {
             t: self.time(),
@@ -374,12 +364,37 @@ impl<T: Target> Lockstep<T> {
                 ModeKind::Position => 0.0,
                 _ => self.core.settings(i).mode.setpoint(),
             }),
-            f_act: self.task_measurement(),
+            f_act: self.measurement_in(&rt, &modes),
             p_pln,
             p_cor,
-            p_des,
-            p_act: in_frame(&m.p_act, act_anchor, task_act),
+            p_des: core::array::from_fn(|i| p_pln[i] + p_cor[i]),
+            p_act: self.in_frame(&rt, relative, &m.p_act, [act_anchor, task_act]),
         }
+    }
+
+    /// A pose (base) in the active task frame, whose transpose is `rt`: its
+    /// rotation vector put on the branch nearest `anchors[0]`, less the
+    /// origin, turned into the frame's axes. With true rotations in a task
+    /// frame (`relative`), the rotational part is instead the relative
+    /// rotation nearest `anchors[1]` (a difference of rotation vectors is
+    /// not one), and the rest is not computed only to be replaced.
+    fn in_frame(
+        &self,
+        rt: &Matrix3<f64>,
+        relative: bool,
+        pose: &Six,
+        anchors: [[f64; 3]; 2],
+    ) -> Six {
+        let o = &self.origin;
+        let t = rt * Vector3::new(pose[0] - o[0], pose[1] - o[1], pose[2] - o[2]);
+        let r = if relative {
+            continuous(relative_rotation(rt, pose), anchors[1])
+        } else {
+            let r = continuous([pose[3], pose[4], pose[5]], anchors[0]);
+            let w = rt * Vector3::new(r[0] - o[3], r[1] - o[4], r[2] - o[5]);
+            [w[0], w[1], w[2]]
+        };
+        [t[0], t[1], t[2], r[0], r[1], r[2]]
     }
 }
 
