@@ -183,20 +183,49 @@ fn check_values(
     }
 }
 
-/// Whether `t` and every value are finite, without a branch per value (the
-/// control thread's fast path before [`check_values`] names the field):
-/// `v * 0` is ±0 for a finite `v` and a NaN for a NaN or an infinity, so
-/// the bits of all the products ORed together, but the sign, are 0 only if
-/// every value is finite. The arrays are read where they are, not copied
-/// into one first.
-fn all_finite<const N: usize, const K: usize>(t: f64, arrays: [&[f64; N]; K]) -> bool {
+/// The bits of `t * 0` and of every `v * 0` ORed together, but the sign:
+/// 0 only if `t` and every value are finite, without a branch per value
+/// (the control thread's fast path before [`check_values`] names the
+/// field). `v * 0` is ±0 for a finite `v` and a NaN for a NaN or an
+/// infinity. The arrays are read where they are, not copied into one first.
+#[inline]
+fn non_finite_bits<const N: usize, const K: usize>(t: f64, arrays: [&[f64; N]; K]) -> u64 {
     const SIGN: u64 = 1 << 63;
     let bits = arrays.iter().fold((t * 0.0).to_bits(), |bits, values| {
         values
             .iter()
             .fold(bits, |bits, v| bits | (v * 0.0).to_bits())
     });
-    bits & !SIGN == 0
+    bits & !SIGN
+}
+
+/// Whether `t` and every value are finite (see [`non_finite_bits`]).
+fn all_finite<const N: usize, const K: usize>(t: f64, arrays: [&[f64; N]; K]) -> bool {
+    non_finite_bits(t, arrays) == 0
+}
+
+/// Whether one cycle's records hold only finite values: the fast paths of
+/// [`check_axes`], [`check_joints`] and [`check_wrench`] in one pass, for
+/// the control thread, which calls those (for the error naming the record
+/// and the field) only when this is false.
+#[inline]
+pub fn cycle_finite(
+    axes: &AxesRecord,
+    joints: &JointsRecord,
+    wrench: Option<&WrenchRecord>,
+) -> bool {
+    let a = [
+        &axes.f_des,
+        &axes.f_act,
+        &axes.p_pln,
+        &axes.p_cor,
+        &axes.p_des,
+        &axes.p_act,
+    ];
+    let bits =
+        non_finite_bits(axes.t, a) | non_finite_bits(joints.t, [&joints.q_des, &joints.q_act]);
+    let bits = bits | wrench.map_or(0, |w| non_finite_bits(w.t, [&w.force, &w.torque]));
+    bits == 0
 }
 
 /// Refuses an axes record holding a NaN or an infinity.

@@ -481,10 +481,14 @@ impl Recorder {
         joints: &JointsRecord,
         wrench: Option<&WrenchRecord>,
     ) -> Result<(), TraceError> {
-        channels::check_axes(axes)?;
-        channels::check_joints(joints)?;
-        if let Some(w) = wrench {
-            channels::check_wrench(w)?;
+        // One pass over all three records; the checks one by one (which
+        // then fail) only to name the record and the field.
+        if !channels::cycle_finite(axes, joints, wrench) {
+            channels::check_axes(axes)?;
+            channels::check_joints(joints)?;
+            if let Some(w) = wrench {
+                channels::check_wrench(w)?;
+            }
         }
         // Into the slot's own records when it holds a cycle (it does but
         // for the first pass and after another entry): no entry on the
