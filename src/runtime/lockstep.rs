@@ -298,12 +298,16 @@ impl<T: Target> Lockstep<T> {
     /// [`Lockstep::task_measurement`] with the task frame's transpose `rt`
     /// and the axes' modes given.
     fn measurement_in(&self, rt: &Matrix3<f64>, modes: &[ModeKind; 6]) -> Six {
-        let wrench = rotate(rt, &self.wrench());
-        let distance = self.distances();
-        core::array::from_fn(|i| match (modes[i], distance[i]) {
-            (ModeKind::Distance, Some(d)) => d,
-            _ => wrench[i],
-        })
+        let mut measured = rotate(rt, &self.wrench());
+        let distances = &self.target.measurement().distances;
+        // a sensor read only for an axis that uses it: as `distances()`
+        // and a choice per axis, without building the array of options
+        for (i, value) in measured.iter_mut().enumerate() {
+            if let (ModeKind::Distance, Some(s)) = (modes[i], self.distance_sensor[i]) {
+                *value = distances[s];
+            }
+        }
+        measured
     }
 
     /// Makes a task frame active for the record: its rotation (task to
