@@ -117,6 +117,9 @@ impl Observer for crate::trace::Trace {
 /// A trace recorder is an observer that queues every record for its writer
 /// thread (no I/O, no allocation per cycle).
 impl Observer for crate::trace::Recorder {
+    // Inlined into the observer that holds the recorder (the cli's): one
+    // call a cycle fewer.
+    #[inline]
     fn cycle(
         &mut self,
         axes: &AxesRecord,
