@@ -183,44 +183,74 @@ fn check_values(
     }
 }
 
-/// Whether `t` and every value are finite, without a branch per value (the
-/// control thread's fast path before [`check_values`] names the field):
-/// `v * 0` is ±0 for a finite `v` and a NaN for a NaN or an infinity, so
-/// the bits of all the products ORed together, but the sign, are 0 only if
-/// every value is finite.
-fn all_finite<const N: usize>(t: f64, values: &[f64; N]) -> bool {
+/// The bits of `t * 0` and of every `v * 0` ORed together, but the sign:
+/// 0 only if `t` and every value are finite, without a branch per value
+/// (the control thread's fast path before [`check_values`] names the
+/// field). `v * 0` is ±0 for a finite `v` and a NaN for a NaN or an
+/// infinity. The arrays are read where they are, not copied into one first.
+#[inline]
+fn non_finite_bits<const N: usize, const K: usize>(t: f64, arrays: [&[f64; N]; K]) -> u64 {
     const SIGN: u64 = 1 << 63;
-    let bits = values
-        .iter()
-        .fold((t * 0.0).to_bits(), |bits, v| bits | (v * 0.0).to_bits());
-    bits & !SIGN == 0
+    let bits = arrays.iter().fold((t * 0.0).to_bits(), |bits, values| {
+        values
+            .iter()
+            .fold(bits, |bits, v| bits | (v * 0.0).to_bits())
+    });
+    bits & !SIGN
+}
+
+/// Whether `t` and every value are finite (see [`non_finite_bits`]).
+fn all_finite<const N: usize, const K: usize>(t: f64, arrays: [&[f64; N]; K]) -> bool {
+    non_finite_bits(t, arrays) == 0
+}
+
+/// Whether one cycle's records hold only finite values: the fast paths of
+/// [`check_axes`], [`check_joints`] and [`check_wrench`] in one pass, for
+/// the control thread, which calls those (for the error naming the record
+/// and the field) only when this is false.
+#[inline]
+pub fn cycle_finite(
+    axes: &AxesRecord,
+    joints: &JointsRecord,
+    wrench: Option<&WrenchRecord>,
+) -> bool {
+    let a = [
+        &axes.f_des,
+        &axes.f_act,
+        &axes.p_pln,
+        &axes.p_cor,
+        &axes.p_des,
+        &axes.p_act,
+    ];
+    let bits =
+        non_finite_bits(axes.t, a) | non_finite_bits(joints.t, [&joints.q_des, &joints.q_act]);
+    let bits = bits | wrench.map_or(0, |w| non_finite_bits(w.t, [&w.force, &w.torque]));
+    bits == 0
 }
 
 /// Refuses an axes record holding a NaN or an infinity.
 pub fn check_axes(r: &AxesRecord) -> Result<(), TraceError> {
-    let values = axes_values(r);
-    if all_finite(r.t, &values) {
+    let arrays = [&r.f_des, &r.f_act, &r.p_pln, &r.p_cor, &r.p_des, &r.p_act];
+    if all_finite(r.t, arrays) {
         return Ok(());
     }
-    check_values(AXES, r.t, &values, &AXES_SIGNALS)
+    check_values(AXES, r.t, &axes_values(r), &AXES_SIGNALS)
 }
 
 /// Refuses a joints record holding a NaN or an infinity.
 pub fn check_joints(r: &JointsRecord) -> Result<(), TraceError> {
-    let values = joints_values(r);
-    if all_finite(r.t, &values) {
+    if all_finite(r.t, [&r.q_des, &r.q_act]) {
         return Ok(());
     }
-    check_values(JOINTS, r.t, &values, &JOINTS_SIGNALS)
+    check_values(JOINTS, r.t, &joints_values(r), &JOINTS_SIGNALS)
 }
 
 /// Refuses a wrench record holding a NaN or an infinity.
 pub fn check_wrench(r: &WrenchRecord) -> Result<(), TraceError> {
-    let values = wrench_values(r);
-    if all_finite(r.t, &values) {
+    if all_finite(r.t, [&r.force, &r.torque]) {
         return Ok(());
     }
-    check_values(WRENCH, r.t, &values, &WRENCH_SIGNALS)
+    check_values(WRENCH, r.t, &wrench_values(r), &WRENCH_SIGNALS)
 }
 
 /// The message encoding traces are written in (ROS 2 CDR, see [`super::cdr`]).
