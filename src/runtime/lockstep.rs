@@ -366,10 +366,8 @@ impl<T: Target> Lockstep<T> {
         AxesRecord {
             t: self.time(),
             mode: modes,
-            f_des: core::array::from_fn(|i| match modes[i] {
-                ModeKind::Position => 0.0,
-                _ => self.core.settings(i).mode.setpoint(),
-            }),
+            // (a position axis's set point is 0)
+            f_des: self.core.set_points(),
             f_act: self.measurement_in(&rt, &modes),
             p_pln,
             p_cor,
