@@ -52,17 +52,42 @@ impl World {
     /// decoupled coordinates `p` (x y z and small rotations rx ry rz) moving
     /// with velocity `v` (both in base), at time `t` (s). The decoupled
     /// plant's tool is a point parallel to base.
+    ///
+    /// [`World::tool_wrench`] of that tool to the bit, without its
+    /// geometry: a point's centre is its tip (`tip - z * 0` is `tip`), a
+    /// spring's depth along its axis is `p[axis] - at` (the general form's
+    /// `+ radius` of `+0.0` changes only the sign of a zero depth, which
+    /// presses no more than any depth `<= 0`), and a point exerts no torque
+    /// about itself. Springs, the decoupled plant's usual world, cost a
+    /// compare each; a plane is [`plane_force`] as there.
+    #[inline]
     pub fn wrench(&self, p: &Six, v: &Six, t: f64) -> Six {
-        self.tool_wrench(
-            &Tool {
-                tip: Vector3::new(p[0], p[1], p[2]),
-                z_axis: Vector3::z(),
-                rotation: Vector3::new(p[3], p[4], p[5]),
-                velocity: Vector3::new(v[0], v[1], v[2]),
-                radius: 0.0,
-            },
-            t,
-        )
+        let mut w = [0.0; 6];
+        for o in &self.objects {
+            match o.shape {
+                Shape::Spring {
+                    axis,
+                    at,
+                    stiffness,
+                    law,
+                } => {
+                    let depth = p[axis] - at;
+                    // (NaN is not pressed either)
+                    if depth > 0.0 {
+                        w[axis] += law.force(stiffness, depth);
+                    }
+                }
+                Shape::Plane { .. } => {
+                    let tool = point_tool_at(p, v);
+                    if let Some((force, _)) = plane_force(&o.shape, &tool.tip, &tool, t) {
+                        for i in 0..3 {
+                            w[i] += force[i];
+                        }
+                    }
+                }
+            }
+        }
+        w
     }
 
     /// The wrench `[force; torque]` the tool exerts on the world at time `t`
@@ -164,6 +189,18 @@ impl World {
             }
         }
         best
+    }
+}
+
+/// The decoupled plant's tool at the coordinates `p` moving with `v`: a
+/// point parallel to base.
+fn point_tool_at(p: &Six, v: &Six) -> Tool {
+    Tool {
+        tip: Vector3::new(p[0], p[1], p[2]),
+        z_axis: Vector3::z(),
+        rotation: Vector3::new(p[3], p[4], p[5]),
+        velocity: Vector3::new(v[0], v[1], v[2]),
+        radius: 0.0,
     }
 }
 
@@ -404,5 +441,67 @@ mod tests {
         assert!((f[5] - 0.8).abs() < 1e-12, "{f:?}");
         tool.rotation[2] = 0.0;
         assert_eq!(w.tool_wrench(&tool, 0.0), [0.0; 6]);
+    }
+
+    /// `wrench` is `tool_wrench` of the point tool to the bit: springs on
+    /// every axis and planes with friction, a progressive law and a
+    /// vibration, at coordinates that are exactly at, inside and outside
+    /// contact, signed zeros and NaN among them.
+    #[test]
+    fn the_decoupled_wrench_is_the_tool_wrench_of_a_point_to_the_bit() {
+        use rand_chacha::rand_core::{RngCore, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut uniform = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let progressive = ContactLaw {
+            exponent: 1.5,
+            reference: 0.002,
+        };
+        let mut objects: Vec<Object> = (0..6)
+            .map(|axis| Object {
+                name: None,
+                shape: Shape::Spring {
+                    axis,
+                    at: if axis % 2 == 0 { 0.0 } else { 0.01 },
+                    stiffness: 1000.0 + axis as f64,
+                    law: if axis < 4 {
+                        ContactLaw::LINEAR
+                    } else {
+                        progressive
+                    },
+                },
+            })
+            .collect();
+        objects.push(Object {
+            name: None,
+            shape: Shape::Plane {
+                point: Vector3::new(0.0, 0.0, 0.01),
+                normal: Vector3::new(0.0, 0.6, 0.8),
+                stiffness: 5000.0,
+                friction: 0.3,
+                law: progressive,
+                vibration: Vibration {
+                    amplitude: 2.0,
+                    frequency: 40.0,
+                },
+            },
+        });
+        let world = World { objects };
+        let special = [0.0, -0.0, 0.01, f64::NAN, 1e-300];
+        for k in 0..20_000 {
+            let mut p = [0.0; 6];
+            let mut v = [0.0; 6];
+            for i in 0..6 {
+                p[i] = if k % 3 == 0 {
+                    special[(k / 3 + i) % special.len()]
+                } else {
+                    0.04 * (uniform() - 0.5)
+                };
+                v[i] = if k % 5 == 0 { 0.0 } else { uniform() - 0.5 };
+            }
+            let t = 0.001 * k as f64;
+            let fast = world.wrench(&p, &v, t);
+            let general = world.tool_wrench(&point_tool_at(&p, &v), t);
+            assert_eq!(fast.map(f64::to_bits), general.map(f64::to_bits), "{p:?}");
+        }
     }
 }
