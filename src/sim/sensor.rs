@@ -66,74 +66,126 @@ impl ForceSensorConfig {
     }
 }
 
-/// When a sensor samples: every `period` ticks from tick 0, counted
-/// rather than divided out of the tick count.
+/// When a sensor samples, and which of its filtered values its dead time
+/// delivers to a sample: samples every `period` ticks from tick 0, each
+/// reading the value filtered `delay` ticks before it. Only those values
+/// are kept, one slot per sample in flight, where a delay line of a value
+/// per tick would store `period` times as many and read all but one in
+/// vain. Counted rather than divided out of the tick count.
+///
+/// The value for sample n (tick n * period) is stored at tick n * period -
+/// delay into slot n mod `slots`; the samples before the first such tick
+/// read what the slots were filled with. With `slots` = delay / period + 1
+/// no sample's slot is written again before it is read: the next write to
+/// it is for sample n + `slots`, at a tick past n * period.
 #[derive(Clone, Copy, Debug)]
-struct Sampler {
+struct Schedule {
     period: u32,
-    /// Ticks since the last sample.
+    /// Ticks since the last sample (`ticks % period`).
     phase: u32,
+    /// The phase of the ticks whose value a sample reads `delay` ticks on.
+    store_phase: u32,
+    slots: usize,
+    /// The slot the next stored value goes to, and the one the next
+    /// sample reads.
+    write: usize,
+    read: usize,
 }
 
-impl Sampler {
-    fn new(period_ticks: u32) -> Sampler {
-        Sampler {
-            period: period_ticks.max(1),
+/// What a tick does with a sensor's delay line: store its filtered value
+/// in a slot, then read a slot for a sample (the same one when there is
+/// no dead time).
+#[derive(Clone, Copy, Debug)]
+struct Due {
+    store: Option<usize>,
+    sample: Option<usize>,
+}
+
+impl Schedule {
+    fn new(period_ticks: u32, delay_ticks: u32) -> Schedule {
+        let period = period_ticks.max(1);
+        let slots = (delay_ticks / period) as usize + 1;
+        Schedule {
+            period,
             phase: 0,
+            store_phase: (period - delay_ticks % period) % period,
+            slots,
+            // the first value stored is that of the first sample at or
+            // after the dead time, sample ceil(delay / period)
+            write: delay_ticks.div_ceil(period) as usize % slots,
+            read: 0,
         }
     }
 
-    /// Whether this tick samples (`ticks % period == 0`); moves on a tick.
-    fn due(&mut self) -> bool {
-        let due = self.phase == 0;
-        self.phase = if self.phase + 1 == self.period {
-            0
-        } else {
-            self.phase + 1
-        };
-        due
+    /// What this tick does; moves on a tick.
+    #[inline]
+    fn advance(&mut self) -> Due {
+        let store = (self.phase == self.store_phase).then(|| {
+            let slot = self.write;
+            self.write = next(slot, self.slots);
+            slot
+        });
+        let sample = (self.phase == 0).then(|| {
+            let slot = self.read;
+            self.read = next(slot, self.slots);
+            slot
+        });
+        // (compares, not `%`: a division per tick costs more than the tick)
+        self.phase = next(self.phase as usize, self.period as usize) as u32;
+        Due { store, sample }
     }
 }
 
-/// A sensor whose output is a held sample of a delayed, filtered signal.
+/// `i + 1` wrapped to 0 at `n`.
+#[inline]
+fn next(i: usize, n: usize) -> usize {
+    if i + 1 == n {
+        0
+    } else {
+        i + 1
+    }
+}
+
+/// A sensor's signal path: a first-order filter ticked on every tick, the
+/// values of it that samples read (see [`Schedule`]) and the held sample.
 #[derive(Clone, Debug)]
 struct Channel<const N: usize> {
     pole: f64,
     lag: [f64; N],
-    ring: Vec<[f64; N]>,
-    head: usize,
+    slots: Vec<[f64; N]>,
     held: [f64; N],
 }
 
 impl<const N: usize> Channel<N> {
-    fn new(bandwidth: Option<f64>, tick: f64, delay_ticks: u32) -> Self {
+    /// A channel at rest at `value`, the slots of `schedule`.
+    fn new(bandwidth: Option<f64>, tick: f64, schedule: &Schedule, value: [f64; N]) -> Self {
         Channel {
             pole: bandwidth.map_or(0.0, |a| (-a * tick).exp()),
             lag: [0.0; N],
-            ring: vec![[0.0; N]; delay_ticks as usize],
-            head: 0,
-            held: [0.0; N],
+            slots: vec![value; schedule.slots],
+            held: value,
         }
     }
 
-    /// Advances one tick with the true signal `u`; returns the delayed,
-    /// filtered value available now.
-    fn tick(&mut self, u: &[f64; N]) -> [f64; N] {
+    /// Advances the filter one tick with the true signal `u`.
+    #[inline]
+    fn filter(&mut self, u: &[f64; N]) {
         for (l, x) in self.lag.iter_mut().zip(u) {
             *l = self.pole * *l + (1.0 - self.pole) * x;
         }
-        if self.ring.is_empty() {
-            return self.lag;
+    }
+
+    /// Keeps the filtered value for a sample in `slot`.
+    #[inline]
+    fn store(&mut self, slot: usize) {
+        if let Some(s) = self.slots.get_mut(slot) {
+            *s = self.lag;
         }
-        let out = self.ring[self.head];
-        self.ring[self.head] = self.lag;
-        // (a compare, not `%`: a division per tick costs more than the tick)
-        self.head = if self.head + 1 == self.ring.len() {
-            0
-        } else {
-            self.head + 1
-        };
-        out
+    }
+
+    /// The delayed, filtered value kept in `slot`.
+    fn delayed(&self, slot: usize) -> [f64; N] {
+        self.slots.get(slot).copied().unwrap_or(self.lag)
     }
 }
 
@@ -149,7 +201,7 @@ pub struct ForceSensor {
     offset: Channel<6>,
     offset_active: bool,
     ticks: u64,
-    sampler: Sampler,
+    schedule: Schedule,
     rng: ChaCha8Rng,
     fresh: bool,
     /// Whether the held sample was clipped at the range.
@@ -162,13 +214,14 @@ pub struct ForceSensor {
 impl ForceSensor {
     /// A sensor at rest reading zero.
     pub fn new(config: ForceSensorConfig) -> ForceSensor {
+        let schedule = Schedule::new(config.period_ticks, config.delay_ticks);
         ForceSensor {
             config,
-            channel: Channel::new(config.bandwidth, config.tick, config.delay_ticks),
-            offset: Channel::new(config.bandwidth, config.tick, config.delay_ticks),
+            channel: Channel::new(config.bandwidth, config.tick, &schedule, [0.0; 6]),
+            offset: Channel::new(config.bandwidth, config.tick, &schedule, [0.0; 6]),
             offset_active: config.has_offset(),
             ticks: 0,
-            sampler: Sampler::new(config.period_ticks),
+            schedule,
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             fresh: false,
             saturated: false,
@@ -213,63 +266,91 @@ impl ForceSensor {
     /// Advances one tick with the true contact wrench `contact` and the
     /// weight of the load `load` (both in base, at the tool tip), the
     /// sensor's axes turned by `rotation` (sensor to base).
+    ///
+    /// Every tick filters; a tick whose value a sample will read keeps it,
+    /// and a sample tick samples ([`ForceSensor::sample`], out of line).
+    #[inline]
     pub fn tick(&mut self, contact: &Six, load: &Six, rotation: &Matrix3<f64>) {
-        let delayed = self.channel.tick(contact);
+        self.channel.filter(contact);
         if !self.offset_active && load.iter().any(|v| *v != 0.0) {
             self.offset_active = true;
         }
-        let offset = if self.offset_active {
-            let own = to_tip(&self.gauge_offset(), &self.config.tip);
-            let weight = turn(&rotation.transpose(), load);
-            let total: Six = core::array::from_fn(|i| weight[i] + own[i]);
-            Some(turn(rotation, &self.offset.tick(&total)))
-        } else {
-            None
-        };
-        let sampling = self.sampler.due();
-        let (dropped, frozen, added, nan) = if sampling && !self.faults.is_empty() {
+        if self.offset_active {
+            self.filter_offset(load, rotation);
+        }
+        let due = self.schedule.advance();
+        if let Some(slot) = due.store {
+            self.channel.store(slot);
+            if self.offset_active {
+                self.offset.store(slot);
+            }
+        }
+        if let Some(slot) = due.sample {
+            self.sample(slot, rotation);
+        }
+        self.ticks += 1;
+    }
+
+    /// Filters the load's weight, bias and drift of this tick, in the
+    /// sensor's axes at the tool tip.
+    fn filter_offset(&mut self, load: &Six, rotation: &Matrix3<f64>) {
+        let own = to_tip(&self.gauge_offset(), &self.config.tip);
+        let weight = turn(&rotation.transpose(), load);
+        let total: Six = core::array::from_fn(|i| weight[i] + own[i]);
+        self.offset.filter(&total);
+    }
+
+    /// Takes the sample of this tick from the values kept in `slot`: the
+    /// contact wrench with noise, the offsets turned into base with the
+    /// wrist as it is now, the injected faults, saturation.
+    #[inline(never)]
+    fn sample(&mut self, slot: usize, rotation: &Matrix3<f64>) {
+        let delayed = self.channel.delayed(slot);
+        let offset = self
+            .offset_active
+            .then(|| turn(rotation, &self.offset.delayed(slot)));
+        let (dropped, frozen, added, nan) = if !self.faults.is_empty() {
             self.faults_at(self.ticks as f64 * self.config.tick)
         } else {
             (false, false, 0.0, false)
         };
-        if sampling && (dropped || frozen) {
+        if dropped || frozen {
             // a dropped sample never comes; a frozen one comes unchanged
             for _ in 0..6 {
                 let _: f64 = StandardNormal.sample(&mut self.rng);
             }
             self.fresh |= frozen;
-        } else if sampling {
-            let in_contact = delayed.iter().any(|v| *v != 0.0);
-            let c = &self.config;
-            let mut sample = [0.0; 6];
-            for (i, v) in delayed.iter().enumerate() {
-                let sigma = if i < 3 {
-                    c.noise
-                } else {
-                    c.noise * c.torque_noise_ratio
-                };
-                // draw every sample, so that the noise sequence does not
-                // depend on when contact begins
-                let z: f64 = StandardNormal.sample(&mut self.rng);
-                let noise = if in_contact { sigma * z } else { 0.0 };
-                sample[i] = match offset {
-                    Some(o) => v + noise + o[i],
-                    None => v + noise,
-                };
-            }
-            if added != 0.0 {
-                let z = rotation.column(2);
-                for k in 0..3 {
-                    sample[k] += added * z[k];
-                }
-            }
-            (self.channel.held, self.saturated) = self.saturate(&sample, rotation);
-            if nan {
-                self.channel.held[2] = f64::NAN;
-            }
-            self.fresh = true;
+            return;
         }
-        self.ticks += 1;
+        let in_contact = delayed.iter().any(|v| *v != 0.0);
+        let c = &self.config;
+        let mut sample = [0.0; 6];
+        for (i, v) in delayed.iter().enumerate() {
+            let sigma = if i < 3 {
+                c.noise
+            } else {
+                c.noise * c.torque_noise_ratio
+            };
+            // draw every sample, so that the noise sequence does not
+            // depend on when contact begins
+            let z: f64 = StandardNormal.sample(&mut self.rng);
+            let noise = if in_contact { sigma * z } else { 0.0 };
+            sample[i] = match offset {
+                Some(o) => v + noise + o[i],
+                None => v + noise,
+            };
+        }
+        if added != 0.0 {
+            let z = rotation.column(2);
+            for k in 0..3 {
+                sample[k] += added * z[k];
+            }
+        }
+        (self.channel.held, self.saturated) = self.saturate(&sample, rotation);
+        if nan {
+            self.channel.held[2] = f64::NAN;
+        }
+        self.fresh = true;
     }
 
     /// Starts the sensor as if it had been on, at rest, before the run:
@@ -284,7 +365,7 @@ impl ForceSensor {
         }
         self.offset_active = true;
         self.offset.lag = total;
-        for slot in &mut self.offset.ring {
+        for slot in &mut self.offset.slots {
             *slot = total;
         }
         (self.channel.held, self.saturated) = self.saturate(&turn(rotation, &total), rotation);
@@ -379,22 +460,18 @@ pub struct DistanceSensorConfig {
 pub struct DistanceSensor {
     config: DistanceSensorConfig,
     channel: Channel<1>,
-    sampler: Sampler,
+    schedule: Schedule,
     rng: ChaCha8Rng,
 }
 
 impl DistanceSensor {
     /// A sensor reading its range until its first sample.
     pub fn new(config: DistanceSensorConfig) -> DistanceSensor {
-        let mut channel = Channel::new(None, 1.0, config.delay_ticks);
-        channel.held = [config.range];
-        for slot in &mut channel.ring {
-            *slot = [config.range];
-        }
+        let schedule = Schedule::new(config.period_ticks, config.delay_ticks);
         DistanceSensor {
             config,
-            channel,
-            sampler: Sampler::new(config.period_ticks),
+            channel: Channel::new(None, 1.0, &schedule, [config.range]),
+            schedule,
             rng: ChaCha8Rng::seed_from_u64(config.seed),
         }
     }
@@ -402,8 +479,13 @@ impl DistanceSensor {
     /// Advances one tick with the true distance (`None`: nothing in front).
     pub fn tick(&mut self, distance: Option<f64>) {
         let d = distance.map_or(self.config.range, |d| d.min(self.config.range));
-        let delayed = self.channel.tick(&[d]);
-        if self.sampler.due() {
+        self.channel.filter(&[d]);
+        let due = self.schedule.advance();
+        if let Some(slot) = due.store {
+            self.channel.store(slot);
+        }
+        if let Some(slot) = due.sample {
+            let delayed = self.channel.delayed(slot);
             let noise = if self.config.noise > 0.0 {
                 let z: f64 = StandardNormal.sample(&mut self.rng);
                 self.config.noise * z
@@ -439,6 +521,48 @@ mod tests {
             tip: [0.0; 3],
             seed: 1,
         })
+    }
+
+    /// The slots of a schedule hand every sample what a delay line of a
+    /// value per tick would: dead times shorter than, equal to and many
+    /// times the period, and none.
+    #[test]
+    fn the_schedule_delivers_what_a_delay_line_of_every_tick_would() {
+        for period in 1..=9 {
+            for delay in 0..=25 {
+                let mut schedule = Schedule::new(period, delay);
+                let mut channel = Channel::<1>::new(Some(50.0), 0.001, &schedule, [-1.0]);
+                let (pole, mut lag) = (channel.pole, 0.0);
+                let mut line = vec![-1.0; delay as usize];
+                let mut head = 0;
+                for t in 0..200u32 {
+                    let u = [f64::from(t * 7919 % 101)];
+                    channel.filter(&u);
+                    lag = pole * lag + (1.0 - pole) * u[0];
+                    let out = if line.is_empty() {
+                        lag
+                    } else {
+                        let out = line[head];
+                        line[head] = lag;
+                        head = (head + 1) % line.len();
+                        out
+                    };
+                    let due = schedule.advance();
+                    if let Some(slot) = due.store {
+                        channel.store(slot);
+                    }
+                    assert_eq!(
+                        due.sample.is_some(),
+                        t % period == 0,
+                        "{period} {delay} {t}"
+                    );
+                    if let Some(slot) = due.sample {
+                        let delayed = channel.delayed(slot)[0];
+                        assert_eq!(delayed.to_bits(), out.to_bits(), "{period} {delay} {t}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]
