@@ -50,6 +50,18 @@ impl Decoupled {
         self.position
     }
 
+    /// Actual positions, in place.
+    #[inline]
+    pub fn position_ref(&self) -> &Six {
+        &self.position
+    }
+
+    /// Actual velocities, in place.
+    #[inline]
+    pub fn velocity_ref(&self) -> &Six {
+        &self.velocity
+    }
+
     /// Actual velocities.
     pub fn velocity(&self) -> Six {
         self.velocity

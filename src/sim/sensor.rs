@@ -269,7 +269,9 @@ impl ForceSensor {
     ///
     /// Every tick filters; a tick whose value a sample will read keeps it,
     /// and a sample tick samples ([`ForceSensor::sample`], out of line).
-    #[inline]
+    /// Inlined into the simulation's tick, where the decoupled plant's
+    /// load of zero drops out.
+    #[inline(always)]
     pub fn tick(&mut self, contact: &Six, load: &Six, rotation: &Matrix3<f64>) {
         self.channel.filter(contact);
         if !self.offset_active && load.iter().any(|v| *v != 0.0) {

@@ -294,17 +294,6 @@ impl Sim {
         self.ticks as f64 * self.tick
     }
 
-    /// The tool tip and the direction of its z axis.
-    fn tool_ray(&self) -> (Vector3<f64>, Vector3<f64>) {
-        match &self.plant {
-            Plant::Decoupled(p) => {
-                let x = p.position();
-                (Vector3::new(x[0], x[1], x[2]), Vector3::z())
-            }
-            Plant::Arm(a) => a.tool_ray(),
-        }
-    }
-
     /// The weight of the load as the wrist sensor reads it (base, at the
     /// tool tip), and the rotation of the sensor's axes into base. The
     /// decoupled robot is the paper's idealised plant: no gravity, its tool
@@ -316,34 +305,51 @@ impl Sim {
         }
     }
 
-    /// Ticks the sensors once with the plant as it is; returns the true
-    /// wrench when it was needed for the force sensor.
-    fn tick_sensors(&mut self) -> Option<Six> {
+    /// Runs the decoupled plant's fine ticks of a cycle with its set point
+    /// `held`, the sensors ticking after each; returns the true wrench of
+    /// the last tick when the force sensor needed it.
+    fn tick_decoupled(&mut self, held: &Six) -> Option<Six> {
+        let Plant::Decoupled(plant) = &mut self.plant else {
+            return None;
+        };
         let mut truth = None;
-        let t = self.time();
+        for _ in 0..self.ticks_per_cycle {
+            plant.tick(held);
+            self.ticks += 1;
+            if let Some(s) = &mut self.force_sensor {
+                let t = self.ticks as f64 * self.tick;
+                let w = self
+                    .world
+                    .wrench(plant.position_ref(), plant.velocity_ref(), t);
+                // no gravity, its axes those of base
+                s.tick(&w, &[0.0; 6], &BASE_AXES);
+                truth = Some(w);
+            }
+            if !self.distance_sensors.is_empty() {
+                let x = plant.position_ref();
+                let tip = Vector3::new(x[0], x[1], x[2]);
+                tick_distance(&self.world, &mut self.distance_sensors, &tip, &Vector3::z());
+            }
+        }
+        truth
+    }
+
+    /// Ticks the arm's sensors once with the arm as it is; returns the true
+    /// wrench when it was needed for the force sensor.
+    fn tick_arm_sensors(&mut self) -> Option<Six> {
+        let Plant::Arm(a) = &self.plant else {
+            return None;
+        };
+        let mut truth = None;
         if let Some(s) = &mut self.force_sensor {
-            let w = match &self.plant {
-                Plant::Decoupled(p) => {
-                    let w = self.world.wrench(&p.position(), &p.velocity(), t);
-                    // no gravity, its axes those of base
-                    s.tick(&w, &[0.0; 6], &BASE_AXES);
-                    w
-                }
-                Plant::Arm(a) => {
-                    let w = a.wrench();
-                    let (load, rotation) = a.load_on_sensor();
-                    s.tick(&w, &load, &rotation);
-                    w
-                }
-            };
+            let w = a.wrench();
+            let (load, rotation) = a.load_on_sensor();
+            s.tick(&w, &load, &rotation);
             truth = Some(w);
         }
         if !self.distance_sensors.is_empty() {
-            let (tip, dir) = self.tool_ray();
-            let d = self.world.distance(&tip, &dir);
-            for s in &mut self.distance_sensors {
-                s.tick(d);
-            }
+            let (tip, dir) = a.tool_ray();
+            tick_distance(&self.world, &mut self.distance_sensors, &tip, &dir);
         }
         truth
     }
@@ -386,6 +392,20 @@ impl Sim {
     }
 }
 
+/// Ticks the distance sensors once with the tool tip at `tip` pointing
+/// along `dir`.
+fn tick_distance(
+    world: &World,
+    sensors: &mut [DistanceSensor],
+    tip: &Vector3<f64>,
+    dir: &Vector3<f64>,
+) {
+    let d = world.distance(tip, dir);
+    for s in sensors {
+        s.tick(d);
+    }
+}
+
 impl Target for Sim {
     fn cycle(&self) -> f64 {
         self.cycle
@@ -411,7 +431,7 @@ impl Target for Sim {
             // the arm moved (a fault says what was clamped): the cycle is
             // completed, sensors and measurements included
             for _ in 0..self.ticks_per_cycle {
-                truth = self.tick_sensors();
+                truth = self.tick_arm_sensors();
                 self.ticks += 1;
             }
             [0.0; 6]
@@ -422,13 +442,7 @@ impl Target for Sim {
                 // an injected drive fault: the coordinate holds
                 held[j] = v;
             }
-            for _ in 0..self.ticks_per_cycle {
-                if let Plant::Decoupled(p) = &mut self.plant {
-                    p.tick(&held);
-                }
-                self.ticks += 1;
-                truth = self.tick_sensors();
-            }
+            truth = self.tick_decoupled(&held);
             if let Plant::Decoupled(p) = &self.plant {
                 if p.position().iter().any(|v| !v.is_finite()) {
                     return Cycle::Fault(TargetFault::Diverged);
