@@ -252,6 +252,18 @@ impl Sim {
         Ok(())
     }
 
+    /// Hands the injected faults that start now to `notice`, each once.
+    #[inline(never)]
+    fn announce(&mut self, notice: &mut dyn FnMut(&str)) {
+        let t = self.measurement.cycles as f64 * self.cycle;
+        for (f, done) in &mut self.announced {
+            if !*done && t >= f.at - 1e-12 {
+                *done = true;
+                notice(&format!("injected fault: {f}"));
+            }
+        }
+    }
+
     /// Applies the world's and the drives' injected faults for the cycle
     /// starting now: objects moved away from the tool, a joint held.
     fn apply_faults(&mut self) {
@@ -486,15 +498,8 @@ impl Target for Sim {
     }
 
     fn notices(&mut self, notice: &mut dyn FnMut(&str)) {
-        if self.announced.is_empty() {
-            return;
-        }
-        let t = self.measurement.cycles as f64 * self.cycle;
-        for (f, done) in &mut self.announced {
-            if !*done && t >= f.at - 1e-12 {
-                *done = true;
-                notice(&format!("injected fault: {f}"));
-            }
+        if !self.announced.is_empty() {
+            self.announce(notice);
         }
     }
 }
