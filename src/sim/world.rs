@@ -78,8 +78,7 @@ impl World {
                     }
                 }
                 Shape::Plane { .. } => {
-                    let tool = point_tool_at(p, v);
-                    if let Some((force, _)) = plane_force(&o.shape, &tool.tip, &tool, t) {
+                    if let Some(force) = point_plane_force(&o.shape, p, v, t) {
                         for i in 0..3 {
                             w[i] += force[i];
                         }
@@ -204,9 +203,20 @@ fn point_tool_at(p: &Six, v: &Six) -> Tool {
     }
 }
 
+/// The force of a plane on the decoupled plant's point tool at `p` moving
+/// with `v` (see [`World::wrench`]); out of line, so that the tick of a
+/// world of springs stays small and `tool_wrench` keeps [`plane_force`]
+/// inlined.
+#[inline(never)]
+fn point_plane_force(shape: &Shape, p: &Six, v: &Six, t: f64) -> Option<Vector3<f64>> {
+    let tool = point_tool_at(p, v);
+    plane_force(shape, &tool.tip, &tool, t).map(|(force, _)| force)
+}
+
 /// The force of a plane on a tool whose sphere (or point) has its centre at
 /// `centre`, and the contact point: the point of the sphere deepest behind
 /// the surface. `None` without contact.
+#[inline(always)]
 fn plane_force(
     shape: &Shape,
     centre: &Vector3<f64>,
