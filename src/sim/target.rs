@@ -252,6 +252,18 @@ impl Sim {
         Ok(())
     }
 
+    /// Hands the injected faults that start now to `notice`, each once.
+    #[inline(never)]
+    fn announce(&mut self, notice: &mut dyn FnMut(&str)) {
+        let t = self.measurement.cycles as f64 * self.cycle;
+        for (f, done) in &mut self.announced {
+            if !*done && t >= f.at - 1e-12 {
+                *done = true;
+                notice(&format!("injected fault: {f}"));
+            }
+        }
+    }
+
     /// Applies the world's and the drives' injected faults for the cycle
     /// starting now: objects moved away from the tool, a joint held.
     fn apply_faults(&mut self) {
@@ -294,17 +306,6 @@ impl Sim {
         self.ticks as f64 * self.tick
     }
 
-    /// The tool tip and the direction of its z axis.
-    fn tool_ray(&self) -> (Vector3<f64>, Vector3<f64>) {
-        match &self.plant {
-            Plant::Decoupled(p) => {
-                let x = p.position();
-                (Vector3::new(x[0], x[1], x[2]), Vector3::z())
-            }
-            Plant::Arm(a) => a.tool_ray(),
-        }
-    }
-
     /// The weight of the load as the wrist sensor reads it (base, at the
     /// tool tip), and the rotation of the sensor's axes into base. The
     /// decoupled robot is the paper's idealised plant: no gravity, its tool
@@ -316,34 +317,51 @@ impl Sim {
         }
     }
 
-    /// Ticks the sensors once with the plant as it is; returns the true
-    /// wrench when it was needed for the force sensor.
-    fn tick_sensors(&mut self) -> Option<Six> {
+    /// Runs the decoupled plant's fine ticks of a cycle with its set point
+    /// `held`, the sensors ticking after each; returns the true wrench of
+    /// the last tick when the force sensor needed it.
+    fn tick_decoupled(&mut self, held: &Six) -> Option<Six> {
+        let Plant::Decoupled(plant) = &mut self.plant else {
+            return None;
+        };
         let mut truth = None;
-        let t = self.time();
+        for _ in 0..self.ticks_per_cycle {
+            plant.tick(held);
+            self.ticks += 1;
+            if let Some(s) = &mut self.force_sensor {
+                let t = self.ticks as f64 * self.tick;
+                let w = self
+                    .world
+                    .wrench(plant.position_ref(), plant.velocity_ref(), t);
+                // no gravity, its axes those of base
+                s.tick(&w, &[0.0; 6], &BASE_AXES);
+                truth = Some(w);
+            }
+            if !self.distance_sensors.is_empty() {
+                let x = plant.position_ref();
+                let tip = Vector3::new(x[0], x[1], x[2]);
+                tick_distance(&self.world, &mut self.distance_sensors, &tip, &Vector3::z());
+            }
+        }
+        truth
+    }
+
+    /// Ticks the arm's sensors once with the arm as it is; returns the true
+    /// wrench when it was needed for the force sensor.
+    fn tick_arm_sensors(&mut self) -> Option<Six> {
+        let Plant::Arm(a) = &self.plant else {
+            return None;
+        };
+        let mut truth = None;
         if let Some(s) = &mut self.force_sensor {
-            let w = match &self.plant {
-                Plant::Decoupled(p) => {
-                    let w = self.world.wrench(&p.position(), &p.velocity(), t);
-                    // no gravity, its axes those of base
-                    s.tick(&w, &[0.0; 6], &BASE_AXES);
-                    w
-                }
-                Plant::Arm(a) => {
-                    let w = a.wrench();
-                    let (load, rotation) = a.load_on_sensor();
-                    s.tick(&w, &load, &rotation);
-                    w
-                }
-            };
+            let w = a.wrench();
+            let (load, rotation) = a.load_on_sensor();
+            s.tick(&w, &load, &rotation);
             truth = Some(w);
         }
         if !self.distance_sensors.is_empty() {
-            let (tip, dir) = self.tool_ray();
-            let d = self.world.distance(&tip, &dir);
-            for s in &mut self.distance_sensors {
-                s.tick(d);
-            }
+            let (tip, dir) = a.tool_ray();
+            tick_distance(&self.world, &mut self.distance_sensors, &tip, &dir);
         }
         truth
     }
@@ -386,6 +404,20 @@ impl Sim {
     }
 }
 
+/// Ticks the distance sensors once with the tool tip at `tip` pointing
+/// along `dir`.
+fn tick_distance(
+    world: &World,
+    sensors: &mut [DistanceSensor],
+    tip: &Vector3<f64>,
+    dir: &Vector3<f64>,
+) {
+    let d = world.distance(tip, dir);
+    for s in sensors {
+        s.tick(d);
+    }
+}
+
 impl Target for Sim {
     fn cycle(&self) -> f64 {
         self.cycle
@@ -411,7 +443,7 @@ impl Target for Sim {
             // the arm moved (a fault says what was clamped): the cycle is
             // completed, sensors and measurements included
             for _ in 0..self.ticks_per_cycle {
-                truth = self.tick_sensors();
+                truth = self.tick_arm_sensors();
                 self.ticks += 1;
             }
             [0.0; 6]
@@ -422,13 +454,7 @@ impl Target for Sim {
                 // an injected drive fault: the coordinate holds
                 held[j] = v;
             }
-            for _ in 0..self.ticks_per_cycle {
-                if let Plant::Decoupled(p) = &mut self.plant {
-                    p.tick(&held);
-                }
-                self.ticks += 1;
-                truth = self.tick_sensors();
-            }
+            truth = self.tick_decoupled(&held);
             if let Plant::Decoupled(p) = &self.plant {
                 if p.position().iter().any(|v| !v.is_finite()) {
                     return Cycle::Fault(TargetFault::Diverged);
@@ -472,15 +498,8 @@ impl Target for Sim {
     }
 
     fn notices(&mut self, notice: &mut dyn FnMut(&str)) {
-        if self.announced.is_empty() {
-            return;
-        }
-        let t = self.measurement.cycles as f64 * self.cycle;
-        for (f, done) in &mut self.announced {
-            if !*done && t >= f.at - 1e-12 {
-                *done = true;
-                notice(&format!("injected fault: {f}"));
-            }
+        if !self.announced.is_empty() {
+            self.announce(notice);
         }
     }
 }
