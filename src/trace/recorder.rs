@@ -78,15 +78,17 @@ pub struct RecorderOptions {
     /// cycle pushed with [`Recorder::cycle`] is one entry, so is an event.
     pub queue_capacity: usize,
     /// Target size of a chunk before compression, in bytes (default 128 KiB:
-    /// zstd compresses it as well as a larger one);
+    /// zstd and lz4 compress it as well as a larger one);
     /// the writer thread closes a chunk and flushes it to the file when it is
     /// full.
     pub chunk_size: u64,
-    /// Chunk compression and its level. The default, zstd's fast mode -3,
-    /// compresses a run's CDR messages about 2.5 to 1 at less writer time
-    /// than zstd 1 or 3, and at no more than lz4 at any level, whose files
-    /// are 7 to 18 % larger (`cargo bench --bench trace -- compression/`,
-    /// docs/performance.md); golden files use zstd 19.
+    /// Chunk compression and its level. The default, lz4 with acceleration
+    /// 8 (`lz4 --fast=8`), costs the writer thread a fifth less than zstd's
+    /// fast mode -3 for files 30 % larger (5.5 MB against 4.2 MB for 120 s
+    /// of a six-axis task): measured on the traced run as a whole, where
+    /// the writer, once its encoding was made cheap, is what sets the pace
+    /// (docs/performance.md, "Trace compression, again"). Golden files use
+    /// zstd 19.
     pub compression: Compression,
     /// What a push does on a full queue (default [`OnFull::Error`]).
     pub on_full: OnFull,
@@ -108,7 +110,7 @@ impl Default for RecorderOptions {
         RecorderOptions {
             queue_capacity: 2048,
             chunk_size: 128 * 1024,
-            compression: Compression::Zstd(-3),
+            compression: Compression::Lz4(-8),
             on_full: OnFull::Error,
             max_bytes: None,
             start_gate: None,

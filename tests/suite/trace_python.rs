@@ -15,8 +15,8 @@ fn python() -> Option<String> {
             let _ = writeln!(
                 std::io::stderr(),
                 "note: FPROG_PYTHON not set: the Python mcap contract check did not run \
-                 (needs Python's `mcap` and `mcap-ros2-support`: bash .ci/run installs them, or \
-                 python3 -m venv /tmp/mcapvenv && /tmp/mcapvenv/bin/pip install mcap mcap-ros2-support; \
+                 (needs Python's `mcap`, `mcap-ros2-support` and `lz4`: bash .ci/run installs them, or \
+                 python3 -m venv /tmp/mcapvenv && /tmp/mcapvenv/bin/pip install mcap mcap-ros2-support lz4; \
                  FPROG_PYTHON=/tmp/mcapvenv/bin/python cargo test)"
             );
             None
@@ -54,14 +54,14 @@ fn python_mcap_reads_a_trace_with_stock_decoding() {
     assert!(stdout.contains("/fprog/axes 1200"), "{stdout}");
 }
 
-/// lz4 chunks (the recorder's alternative to its zstd default) as the
-/// official reader decompresses them, with the `lz4` package.
+/// zstd chunks (the recorder's alternative to its lz4 default, and the
+/// golden files' compression) as the official reader decompresses them.
 #[test]
-fn python_mcap_reads_lz4_chunks() {
+fn python_mcap_reads_zstd_chunks() {
     let Some(python) = python() else { return };
-    let path = temp("contract-lz4.mcap");
+    let path = temp("contract-zstd.mcap");
     let options = RecorderOptions {
-        compression: trace::Compression::Lz4(-4),
+        compression: trace::Compression::Zstd(-3),
         ..RecorderOptions::default()
     };
     trace::write_trace(&synthetic::trace(1200), &path, options).expect("write");
