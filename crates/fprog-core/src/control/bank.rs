@@ -80,6 +80,9 @@ struct Coefficients<const N: usize> {
     max_force: [f64; N],
     /// f_act is a force, bounded by `max_force` (not a distance).
     force_bounded: [bool; N],
+    /// `max_force` on a force-bounded axis, infinity on a distance axis:
+    /// the cycle's one compare (f_act is finite there).
+    force_limit: [f64; N],
     /// The speed limit, for the supervision's watch on oscillation.
     v_max: [f64; N],
 }
@@ -103,6 +106,7 @@ impl<const N: usize> Coefficients<N> {
         max_correction: [0.0; N],
         max_force: [0.0; N],
         force_bounded: [true; N],
+        force_limit: [0.0; N],
         v_max: [0.0; N],
     };
 
@@ -134,6 +138,11 @@ impl<const N: usize> Coefficients<N> {
         self.max_correction[i] = s.max_correction;
         self.max_force[i] = s.max_force;
         self.force_bounded[i] = self.kind[i] != ModeKind::Distance;
+        self.force_limit[i] = if self.force_bounded[i] {
+            s.max_force
+        } else {
+            f64::INFINITY
+        };
         self.v_max[i] = s.v_max;
     }
 }
@@ -424,7 +433,7 @@ impl<const N: usize> Bank<N> {
             self.x2[i] = x2;
             let bad_measurement = !f_act[i].is_finite() | !servo_error[i].is_finite();
             let over_correction = x2.abs() > co.max_correction[i];
-            let over_force = co.force_bounded[i] & (f[i].abs() > co.max_force[i]);
+            let over_force = f[i].abs() > co.force_limit[i];
             any |= bad_measurement | bad_increment | over_correction | over_force;
         }
         if self.co.any_baseline {
