@@ -8,10 +8,19 @@ use fprog::control::ModeKind;
 use fprog::trace::golden::{self, compare, GoldenError, Tolerance};
 use fprog::trace::{synthetic, Outcome};
 
+/// A fresh path for `name` (each test uses its own): a file left there by
+/// an earlier test process with the same id is removed, or a test that
+/// needs the golden file missing would find it blessed.
 fn temp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("fprog-trace-golden-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir.join(name)
+    let path = dir.join(name);
+    std::fs::create_dir_all(path.parent().expect("a file in the directory")).expect("temp dir");
+    match std::fs::remove_file(&path) {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+        Err(e) => panic!("cannot clear {}: {e}", path.display()),
+    }
+    path
 }
 
 #[test]
