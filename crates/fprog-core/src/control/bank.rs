@@ -78,10 +78,8 @@ struct Coefficients<const N: usize> {
     max_step_change: [f64; N],
     max_correction: [f64; N],
     max_force: [f64; N],
-    /// f_act is a force, bounded by `max_force` (not a distance).
-    force_bounded: [bool; N],
-    /// `max_force` on a force-bounded axis, infinity on a distance axis:
-    /// the cycle's one compare (f_act is finite there).
+    /// The bound on |f_act|: `max_force` where f_act is a force, infinity
+    /// on a distance axis (f_act a distance, unbounded here).
     force_limit: [f64; N],
     /// The speed limit, for the supervision's watch on oscillation.
     v_max: [f64; N],
@@ -105,7 +103,6 @@ impl<const N: usize> Coefficients<N> {
         max_step_change: [0.0; N],
         max_correction: [0.0; N],
         max_force: [0.0; N],
-        force_bounded: [true; N],
         force_limit: [0.0; N],
         v_max: [0.0; N],
     };
@@ -137,11 +134,10 @@ impl<const N: usize> Coefficients<N> {
         self.max_step_change[i] = s.limiter.max_step_change;
         self.max_correction[i] = s.max_correction;
         self.max_force[i] = s.max_force;
-        self.force_bounded[i] = self.kind[i] != ModeKind::Distance;
-        self.force_limit[i] = if self.force_bounded[i] {
-            s.max_force
-        } else {
+        self.force_limit[i] = if self.kind[i] == ModeKind::Distance {
             f64::INFINITY
+        } else {
+            s.max_force
         };
         self.v_max[i] = s.v_max;
     }
@@ -470,7 +466,7 @@ impl<const N: usize> Bank<N> {
                     value: self.x2[i],
                     limit: co.max_correction[i],
                 }
-            } else if co.force_bounded[i] & (force.abs() > co.max_force[i]) {
+            } else if force.abs() > co.force_limit[i] {
                 Fault::ForceLimit {
                     value: f_act[i],
                     limit: co.max_force[i],
