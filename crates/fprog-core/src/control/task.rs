@@ -129,26 +129,20 @@ impl TaskCore {
     /// Advances all six axes by one cycle.
     pub fn step(&mut self, input: &TaskInput) -> TaskOutput {
         let mut out = TaskOutput::default();
-        self.step_into(input, &mut out);
-        out
-    }
-
-    /// [`TaskCore::step`] writing the output in place (the cycle's caller
-    /// keeps one, and a returned one is copied into it whole).
-    pub fn step_into(&mut self, input: &TaskInput, output: &mut TaskOutput) {
         let TaskInput {
             rotation,
             wrench,
             distance,
             servo_error,
         } = input;
-        self.step_parts(rotation, wrench, distance, servo_error, output);
+        self.step_parts(rotation, wrench, distance, servo_error, &mut out);
+        out
     }
 
-    /// [`TaskCore::step_into`] with the input's parts by reference (the
-    /// cycle's caller keeps them apart, and a [`TaskInput`] would copy
-    /// them): the rotation task to base, the wrench and the servo error
-    /// in base, the distance readings.
+    /// [`TaskCore::step`] with the input's parts by reference and the
+    /// output written in place: the cycle's caller keeps both, and a
+    /// [`TaskInput`] or a returned output would copy them. The rotation is
+    /// task to base, the wrench and the servo error are in base.
     pub fn step_parts(
         &mut self,
         rotation: &Matrix3<f64>,
