@@ -774,16 +774,27 @@ impl WriterState {
 }
 
 /// `*to = *from`, field by field: a few moves each rather than a call
-/// to `memcpy` for the whole record.
+/// to `memcpy` for the whole record. The pattern names every field, so
+/// that a field added to the record cannot be left out.
 fn copy_axes(from: &AxesRecord, to: &mut AxesRecord) {
-    to.t = from.t;
-    to.mode = from.mode;
-    to.f_des = from.f_des;
-    to.f_act = from.f_act;
-    to.p_pln = from.p_pln;
-    to.p_cor = from.p_cor;
-    to.p_des = from.p_des;
-    to.p_act = from.p_act;
+    let AxesRecord {
+        t,
+        mode,
+        f_des,
+        f_act,
+        p_pln,
+        p_cor,
+        p_des,
+        p_act,
+    } = from;
+    to.t = *t;
+    to.mode = *mode;
+    to.f_des = *f_des;
+    to.f_act = *f_act;
+    to.p_pln = *p_pln;
+    to.p_cor = *p_cor;
+    to.p_des = *p_des;
+    to.p_act = *p_act;
 }
 
 /// A cycle entry of default records: what an unused slot holds.
