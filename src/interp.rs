@@ -402,7 +402,7 @@ impl<'o> Interpreter<'o> {
         let (cycles, time) = self
             .machine
             .as_ref()
-            .map_or((0, 0.0), |m| (m.cycles, m.time()));
+            .map_or((0, 0.0), |m| (m.cycles(), m.time()));
         Outcome { cycles, time }
     }
 
@@ -635,7 +635,7 @@ impl<'o> Interpreter<'o> {
                 .collect::<Vec<_>>()
                 .join(", ")
         };
-        let _ = writeln!(s, "t = {:.3} s ({} cycles)", m.time(), m.cycles);
+        let _ = writeln!(s, "t = {:.3} s ({} cycles)", m.time(), m.cycles());
         let _ = writeln!(
             s,
             "pose (base):   x y z = ({}) mm, rx ry rz = ({}) deg",

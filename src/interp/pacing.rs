@@ -47,7 +47,7 @@ impl Interpreter<'_> {
 
     /// Marks the beginning of a pass.
     pub(super) fn pass_begins(&self, pacer: &mut Pacer) {
-        pacer.pass_began = self.machine.as_ref().map(|m| m.cycles);
+        pacer.pass_began = self.machine.as_ref().map(|m| m.cycles());
     }
 
     /// Ends a pass of the loop at `span`: when the body let no simulated
@@ -55,7 +55,7 @@ impl Interpreter<'_> {
     /// declared and has not moved yet), and refuses to go on once the loop
     /// has waited the robot's `max_wait` in a row.
     pub(super) fn pass_ends(&mut self, pacer: &mut Pacer, span: Span) -> Exec<()> {
-        let now = self.machine.as_ref().map(|m| m.cycles);
+        let now = self.machine.as_ref().map(|m| m.cycles());
         if now.is_some() && now != pacer.pass_began {
             pacer.idle_cycles = 0;
             return Ok(());

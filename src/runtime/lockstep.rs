@@ -45,8 +45,10 @@ pub struct Lockstep<T> {
     pub origin: Six,
     /// For each axis, the index of the distance sensor it reads.
     pub distance_sensor: [Option<usize>; 6],
-    /// Cycles run.
-    pub cycles: u64,
+    /// Cycles run, and the time they make (s): kept with the count, since
+    /// the interpreter and the supervision read it several times a cycle.
+    cycles: u64,
+    time: f64,
     /// The plan's and the actual pose's rotation vectors (base) after the
     /// last cycle, on the branch kept continuous since the start: see
     /// [`continuous`]. The actual pose follows the plan's branch.
@@ -180,6 +182,7 @@ impl<T: Target> Lockstep<T> {
             origin: [0.0; 6],
             distance_sensor: [None; 6],
             cycles: 0,
+            time: 0.0,
             rotation_anchors: [[0.0; 3]; 2],
             task_anchors: [[0.0; 3]; 2],
             true_rotations: plan_joints.is_some(),
@@ -214,6 +217,7 @@ impl<T: Target> Lockstep<T> {
             Cycle::Done => singular.map_or(Ok(()), Err),
         };
         self.cycles += 1;
+        self.time = self.cycles as f64 * self.target.cycle();
         let act = self.target.measurement().p_act;
         let [plan_anchor, _] = self.rotation_anchors;
         let plan = continuous([self.plan[3], self.plan[4], self.plan[5]], plan_anchor);
@@ -348,7 +352,12 @@ impl<T: Target> Lockstep<T> {
 
     /// Seconds since the start: the cycles run times the target's cycle.
     pub fn time(&self) -> f64 {
-        self.cycles as f64 * self.target.cycle()
+        self.time
+    }
+
+    /// Cycles run.
+    pub fn cycles(&self) -> u64 {
+        self.cycles
     }
 
     /// The axes record at the end of the last cycle, in the task frame: set

@@ -282,14 +282,21 @@ impl Supervisor {
                     ..Bang::default()
                 };
             }
+            let v = out.v_cor[i];
+            let below_limit = v.abs() < 0.99 * v_max[i];
+            if below_limit && bang.reversals == 0 {
+                // no run of reversals to watch: the range of the force is
+                // taken afresh at the first reversal, the gap has nothing
+                // to end
+                continue;
+            }
             if t - bang.last > OSCILLATION_GAP {
                 bang.reversals = 0;
             }
             let f = out.f_act[i];
             bang.f_lo = bang.f_lo.min(f);
             bang.f_hi = bang.f_hi.max(f);
-            let v = out.v_cor[i];
-            if v.abs() < 0.99 * v_max[i] {
+            if below_limit {
                 continue;
             }
             let sign = v.signum();

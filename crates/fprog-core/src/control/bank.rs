@@ -385,12 +385,7 @@ impl<const N: usize> Bank<N> {
     /// force (N, Nm) or, on a distance axis, distance (m); `servo_error`
     /// the position loop error Δp = p_des - p_act (eq. 20) for the set
     /// point held during the cycle that just ended. Both in the task frame.
-    #[inline(always)]
     pub fn step(&mut self, f_act: &[f64; N], servo_error: &[f64; N]) -> BankOutput<N> {
-        let t = self.cycle;
-        let p_act_sensed = self
-            .models
-            .predict(&self.x2, servo_error, &self.co.model_feedback);
         let mut out = BankOutput {
             increment: [0.0; N],
             p_cor: [0.0; N],
@@ -398,6 +393,32 @@ impl<const N: usize> Bank<N> {
             a_cor: [0.0; N],
             fault: None,
         };
+        let BankOutput {
+            increment,
+            p_cor,
+            v_cor,
+            a_cor,
+            fault,
+        } = &mut out;
+        *fault = self.step_to(f_act, servo_error, [increment, p_cor, v_cor, a_cor]);
+        out
+    }
+
+    /// [`Bank::step`] writing the increment, p_cor, v_cor and a_cor into
+    /// `out` (in that order) where the caller keeps them; returns the
+    /// fault.
+    #[inline(always)]
+    pub fn step_to(
+        &mut self,
+        f_act: &[f64; N],
+        servo_error: &[f64; N],
+        out: [&mut [f64; N]; 4],
+    ) -> Option<(usize, Fault)> {
+        let t = self.cycle;
+        let p_act_sensed = self
+            .models
+            .predict(&self.x2, servo_error, &self.co.model_feedback);
+        let [out_increment, out_p_cor, out_v_cor, out_a_cor] = out;
         let f: [f64; N] =
             core::array::from_fn(|i| if f_act[i].is_finite() { f_act[i] } else { 0.0 });
         let mut wanted = self.predictive_increments(&f, &p_act_sensed);
@@ -421,10 +442,10 @@ impl<const N: usize> Bank<N> {
             let x1 = x1_old + clamp_abs(target - x1_old, co.max_step_change[i]);
             let increment = 0.5 * (x1_old + x1);
             let x2 = self.x2[i] + increment;
-            out.increment[i] = increment;
-            out.p_cor[i] = x2;
-            out.v_cor[i] = x1 / t;
-            out.a_cor[i] = (x1 - x1_old) / (t * t);
+            out_increment[i] = increment;
+            out_p_cor[i] = x2;
+            out_v_cor[i] = x1 / t;
+            out_a_cor[i] = (x1 - x1_old) / (t * t);
             self.x1[i] = x1;
             self.x2[i] = x2;
             let bad_measurement = !f_act[i].is_finite() | !servo_error[i].is_finite();
@@ -436,9 +457,9 @@ impl<const N: usize> Bank<N> {
             self.lowpass_anti_windup();
         }
         if any {
-            out.fault = self.fault_all(f_act, servo_error, &wanted);
+            return self.fault_all(f_act, servo_error, &wanted);
         }
-        out
+        None
     }
 
     /// Halts every axis with a bad measurement (`f_act` or `servo_error`

@@ -164,17 +164,22 @@ impl TaskCore {
                 wrench[i]
             }
         });
-        let out = self.axes.step(&f_act, &servo_error);
-        if out.fault.is_some() {
+        let TaskOutput {
+            increment,
+            p_cor,
+            v_cor,
+            a_cor,
+            ..
+        } = output;
+        let fault = self
+            .axes
+            .step_to(&f_act, &servo_error, [increment, p_cor, v_cor, a_cor]);
+        if fault.is_some() {
             self.halt();
         }
-        output.increment = out.increment;
-        output.p_cor = out.p_cor;
-        output.v_cor = out.v_cor;
-        output.a_cor = out.a_cor;
-        output.increment_base = rotate(rotation, &out.increment);
+        output.increment_base = rotate(rotation, &output.increment);
         output.f_act = f_act;
-        output.fault = out.fault;
+        output.fault = fault;
     }
 
     /// Halts every axis within its acceleration limit.
