@@ -80,6 +80,7 @@ pub struct Lockstep<T> {
 /// rotation passing through 180° is not cut into a jump of 2π in a trace or in
 /// `pos.rx`. A null rotation has no axis: it becomes the whole number of
 /// turns about `near`'s axis nearest `near`.
+#[inline]
 pub fn continuous(v: [f64; 3], near: [f64; 3]) -> [f64; 3] {
     // The equivalents lie 2π apart on a line through the origin: one within
     // π of `near` is the nearest (the usual case, without a square root).
@@ -87,6 +88,13 @@ pub fn continuous(v: [f64; 3], near: [f64; 3]) -> [f64; 3] {
     if gap < std::f64::consts::PI.powi(2) {
         return v;
     }
+    continuous_far(v, near, gap)
+}
+
+/// [`continuous`] for `v` more than π from `near` (`gap`: the squared
+/// distance), out of the cycle's line.
+#[inline(never)]
+fn continuous_far(v: [f64; 3], near: [f64; 3], gap: f64) -> [f64; 3] {
     let theta = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
     if theta < 1e-9 {
         let far = gap.sqrt(); // |near|, give or take |v|
