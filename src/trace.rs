@@ -14,6 +14,7 @@ pub mod diff;
 pub mod error;
 pub mod export;
 pub mod golden;
+mod lz4frame;
 pub mod meta;
 pub mod plot;
 pub mod reader;

@@ -23,6 +23,8 @@
 //!   the footer, so readers can seek by index.
 //! - CRCs: every chunk's uncompressed CRC-32 is written; the data-section and
 //!   summary CRCs are 0, which the specification defines as "not computed".
+//! - An lz4 chunk is one frame of independent blocks, a block per chunk up
+//!   to 4 MiB ([`super::lz4frame`]), compressed from the chunk in place.
 //! - The chunk and compression buffers grow to a chunk's size once and are
 //!   reused, and so are the per-channel message index lists; a message is
 //!   encoded straight into the open chunk ([`ChunkedWriter::message_with`]).
@@ -111,24 +113,6 @@ where
 {
     out.clear();
     value.write_le(&mut Cursor::new(out)).map_err(binrw_error)
-}
-
-/// `raw` as one lz4 frame at `level`, appended to `out` (cleared first).
-fn lz4_frame(raw: &[u8], level: i32, mut out: Vec<u8>) -> io::Result<Vec<u8>> {
-    out.clear();
-    // The crate takes the level as `u32`; liblz4 reads the same field as
-    // `int`, so a negative level passes through as its two's-complement
-    // bits. No frame checksum: the chunk's uncompressed CRC-32 already
-    // covers the data.
-    let mut encoder = lz4::EncoderBuilder::new()
-        .level(level as u32)
-        .checksum(lz4::liblz4::ContentChecksum::NoChecksum)
-        .block_checksum(lz4::liblz4::BlockChecksum::NoBlockChecksum)
-        .build(out)?;
-    encoder.write_all(raw)?;
-    let (out, result) = encoder.finish();
-    result?;
-    Ok(out)
 }
 
 impl<W: Write> ChunkedWriter<W> {
@@ -332,10 +316,10 @@ impl<W: Write> ChunkedWriter<W> {
             return Ok(());
         };
         let raw = &self.chunk.records;
-        self.compressed.clear();
         let data: &[u8] = match self.compression {
             Compression::None => raw,
             Compression::Zstd(_) => {
+                self.compressed.clear();
                 let bound = zstd::zstd_safe::compress_bound(raw.len());
                 self.compressed.reserve(bound);
                 let zstd = self.zstd.as_mut().expect("a zstd context with zstd");
@@ -343,8 +327,8 @@ impl<W: Write> ChunkedWriter<W> {
                 &self.compressed
             }
             Compression::Lz4(level) => {
-                self.compressed = lz4_frame(raw, level, std::mem::take(&mut self.compressed))?;
-                &self.compressed
+                let length = super::lz4frame::compress_frame(raw, level, &mut self.compressed)?;
+                &self.compressed[..length]
             }
         };
         let header = records::ChunkHeader {
