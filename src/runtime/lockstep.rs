@@ -354,6 +354,11 @@ impl<T: Target> Lockstep<T> {
     /// The axes record at the end of the last cycle, in the task frame: set
     /// points, what each axis measures now, p_pln, p_cor and p_des held
     /// during the cycle, and p_act now.
+    ///
+    /// Called every cycle of a traced run: the measurement is fetched from
+    /// the target once, and the wrench is turned into the frame here, by
+    /// the same products as [`Lockstep::task_measurement`] (nalgebra's,
+    /// inlined: `rotate` is another crate's function).
     pub fn record(&self) -> AxesRecord {
         let m = self.target.measurement();
         let rt = self.rotation.transpose();
@@ -363,12 +368,24 @@ impl<T: Target> Lockstep<T> {
         let p_pln = self.in_frame(&rt, relative, &self.plan, [plan_anchor, task_plan]);
         let p_cor = self.core.p_cor();
         let modes = self.core.modes();
+        let w = self.wrench();
+        let force = rt * Vector3::new(w[0], w[1], w[2]);
+        let torque = rt * Vector3::new(w[3], w[4], w[5]);
+        let mut f_act = [
+            force[0], force[1], force[2], torque[0], torque[1], torque[2],
+        ];
+        // as `measurement_in`: a distance axis reads its sensor
+        for (i, value) in f_act.iter_mut().enumerate() {
+            if let (ModeKind::Distance, Some(s)) = (modes[i], self.distance_sensor[i]) {
+                *value = m.distances[s];
+            }
+        }
         AxesRecord {
             t: self.time(),
             mode: modes,
             // (a position axis's set point is 0)
             f_des: self.core.set_points(),
-            f_act: self.measurement_in(&rt, &modes),
+            f_act,
             p_pln,
             p_cor,
             p_des: core::array::from_fn(|i| p_pln[i] + p_cor[i]),
@@ -382,6 +399,8 @@ impl<T: Target> Lockstep<T> {
     /// frame (`relative`), the rotational part is instead the relative
     /// rotation nearest `anchors[1]` (a difference of rotation vectors is
     /// not one), and the rest is not computed only to be replaced.
+    /// Inlined into [`Lockstep::record`], its only caller, twice a cycle.
+    #[inline(always)]
     fn in_frame(
         &self,
         rt: &Matrix3<f64>,

@@ -204,28 +204,46 @@ fn all_finite<const N: usize, const K: usize>(t: f64, arrays: [&[f64; N]; K]) ->
     non_finite_bits(t, arrays) == 0
 }
 
-/// Whether one cycle's records hold only finite values: the fast paths of
-/// [`check_axes`], [`check_joints`] and [`check_wrench`] in one pass, for
-/// the control thread, which calls those (for the error naming the record
-/// and the field) only when this is false.
+/// Whether one cycle's records hold only finite values, for the control
+/// thread, which calls [`check_axes`], [`check_joints`] and
+/// [`check_wrench`] (for the error naming the record and the field) only
+/// when this is false. By a sum of every value, in two lanes: a NaN or an
+/// infinity makes every sum it enters a NaN or an infinity, so a finite
+/// sum means finite values; a sum of finite values that overflows says
+/// false, and the exact checks then pass. One addition a value, where
+/// [`non_finite_bits`] takes a product and an OR.
 #[inline]
 pub fn cycle_finite(
     axes: &AxesRecord,
     joints: &JointsRecord,
     wrench: Option<&WrenchRecord>,
 ) -> bool {
-    let a = [
+    let mut lanes = [axes.t + joints.t, 0.0];
+    let mut add = |values: &[f64]| {
+        for pair in values.chunks_exact(2) {
+            lanes[0] += pair[0];
+            lanes[1] += pair[1];
+        }
+    };
+    for values in [
         &axes.f_des,
         &axes.f_act,
         &axes.p_pln,
         &axes.p_cor,
         &axes.p_des,
         &axes.p_act,
-    ];
-    let bits =
-        non_finite_bits(axes.t, a) | non_finite_bits(joints.t, [&joints.q_des, &joints.q_act]);
-    let bits = bits | wrench.map_or(0, |w| non_finite_bits(w.t, [&w.force, &w.torque]));
-    bits == 0
+        &joints.q_des,
+        &joints.q_act,
+    ] {
+        add(values);
+    }
+    if let Some(w) = wrench {
+        add(&[w.t, 0.0]);
+        add(&w.force[..2]);
+        add(&[w.force[2], w.torque[0]]);
+        add(&w.torque[1..]);
+    }
+    (lanes[0] + lanes[1]).is_finite()
 }
 
 /// Refuses an axes record holding a NaN or an infinity.
@@ -618,5 +636,55 @@ mod tests {
             ..WrenchRecord::default()
         };
         assert!(check_wrench(&w).is_err());
+    }
+
+    #[test]
+    fn a_cycle_with_any_non_finite_value_is_not_finite() {
+        let wrench = WrenchRecord::default();
+        assert!(cycle_finite(
+            &AxesRecord::default(),
+            &JointsRecord::default(),
+            Some(&wrench)
+        ));
+        // every one of the 36 + 12 + 6 values and the three times
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -f64::NAN] {
+            for i in 0..57 {
+                let mut a = AxesRecord {
+                    p_act: [1e300, -1e300, 1.0, 2.0, -3.0, 0.5],
+                    ..AxesRecord::default()
+                };
+                let mut j = JointsRecord::default();
+                let mut w = WrenchRecord::default();
+                match i {
+                    0..36 => {
+                        let arrays = [
+                            &mut a.f_des,
+                            &mut a.f_act,
+                            &mut a.p_pln,
+                            &mut a.p_cor,
+                            &mut a.p_des,
+                            &mut a.p_act,
+                        ];
+                        arrays.into_iter().nth(i / 6).expect("six arrays")[i % 6] = bad;
+                    }
+                    36..42 => j.q_des[i - 36] = bad,
+                    42..48 => j.q_act[i - 42] = bad,
+                    48..51 => w.force[i - 48] = bad,
+                    51..54 => w.torque[i - 51] = bad,
+                    54 => a.t = bad,
+                    55 => j.t = bad,
+                    _ => w.t = bad,
+                }
+                assert!(!cycle_finite(&a, &j, Some(&w)), "value {i}: {bad}");
+            }
+        }
+        // finite values whose sum overflows: not shown finite here, and
+        // the exact checks pass them
+        let a = AxesRecord {
+            p_act: [f64::MAX, f64::MAX, 0.0, 0.0, 0.0, 0.0],
+            ..AxesRecord::default()
+        };
+        assert!(!cycle_finite(&a, &JointsRecord::default(), None));
+        assert!(check_axes(&a).is_ok());
     }
 }

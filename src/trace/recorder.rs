@@ -476,7 +476,9 @@ impl Recorder {
 
     /// One control cycle's records: axes, joints and, when the sensor
     /// delivered one, a wrench sample. Like [`Recorder::axes`]: no I/O, no
-    /// allocation on the calling thread.
+    /// allocation on the calling thread. Inlined into the observer that
+    /// calls it every cycle.
+    #[inline]
     pub fn cycle(
         &mut self,
         axes: &AxesRecord,
