@@ -345,7 +345,9 @@ impl Recorder {
 
     /// Writes the next slot of the open batch with `fill`, and hands the
     /// batch to the writer thread once it is full. `wait`: wait for an
-    /// empty batch rather than fail when there is none.
+    /// empty batch rather than fail when there is none. Inlined into the
+    /// per-cycle pushes.
+    #[inline]
     fn push(
         &mut self,
         fill: impl FnOnce(&mut Entry),
@@ -728,41 +730,51 @@ impl WriterState {
     fn write(&mut self, entry: &Entry) -> Result<(), TraceError> {
         match entry {
             Entry::Cycle(axes, joints, wrench) => {
-                self.message(0, axes.t, |out, enc| enc.append(axes, out))?;
-                self.message(1, joints.t, |out, _| channels::append_joints(joints, out))?;
+                // a cycle's records have one time (the log time computed once)
+                let time = nanoseconds(axes.t);
+                let same = |t: f64| if t == axes.t { time } else { nanoseconds(t) };
+                self.message(0, time, |out, enc| enc.append(axes, out))?;
+                let joints_time = same(joints.t);
+                self.message(1, joints_time, |out, _| {
+                    channels::append_joints(joints, out)
+                })?;
                 if let Some(w) = wrench {
-                    self.message(2, w.t, |out, _| channels::append_wrench(w, out))?;
+                    let wrench_time = same(w.t);
+                    self.message(2, wrench_time, |out, _| channels::append_wrench(w, out))?;
                 }
                 Ok(())
             }
-            Entry::Axes(r) => self.message(0, r.t, |out, enc| enc.append(r, out)),
-            Entry::Joints(r) => self.message(1, r.t, |out, _| channels::append_joints(r, out)),
-            Entry::Wrench(r) => self.message(2, r.t, |out, _| channels::append_wrench(r, out)),
-            Entry::Event(e) => self.message(3, e.t, |out, _| {
+            Entry::Axes(r) => self.message(0, nanoseconds(r.t), |out, enc| enc.append(r, out)),
+            Entry::Joints(r) => self.message(1, nanoseconds(r.t), |out, _| {
+                channels::append_joints(r, out)
+            }),
+            Entry::Wrench(r) => self.message(2, nanoseconds(r.t), |out, _| {
+                channels::append_wrench(r, out)
+            }),
+            Entry::Event(e) => self.message(3, nanoseconds(e.t), |out, _| {
                 channels::append_event(e.t, e.line, &e.text, out)
             }),
             Entry::Link(r) if self.link => {
-                self.message(4, r.t, |out, _| channels::append_link(r, out))
+                self.message(4, nanoseconds(r.t), |out, _| channels::append_link(r, out))
             }
             Entry::Link(_) => Ok(()),
         }
     }
 
-    /// Appends one message of channel `index` (of `ids`) at `t`, its data
-    /// written by `encode`, and closes the chunk when it is full.
+    /// Appends one message of channel `index` (of `ids`) at `log_time`
+    /// (ns, [`nanoseconds`]), its data written by `encode`, and closes the
+    /// chunk when it is full.
     fn message(
         &mut self,
         index: usize,
-        t: f64,
+        log_time: u64,
         encode: impl FnOnce(&mut Vec<u8>, &mut AxesEncoder),
     ) -> Result<(), TraceError> {
         let axes = &mut self.axes;
-        self.mcap.message_with(
-            self.ids[index],
-            self.sequence[index],
-            nanoseconds(t),
-            |out| encode(out, axes),
-        );
+        self.mcap
+            .message_with(self.ids[index], self.sequence[index], log_time, |out| {
+                encode(out, axes)
+            });
         self.sequence[index] = self.sequence[index].wrapping_add(1);
         if self.mcap.chunk_len() as u64 >= self.chunk_size {
             // Close the chunk and push it to the file, so that it survives a kill.

@@ -295,13 +295,9 @@ impl<W: Write> ChunkedWriter<W> {
             None => (log_time, log_time),
             Some((first, last)) => (first.min(log_time), last.max(log_time)),
         });
-        let stats = &mut self.statistics;
-        stats.message_count += 1;
-        if stats.message_count == 1 {
-            stats.message_start_time = log_time;
-        }
-        stats.message_start_time = stats.message_start_time.min(log_time);
-        stats.message_end_time = stats.message_end_time.max(log_time);
+        // (the statistics' first and last times are the chunks', taken
+        // in when a chunk closes)
+        self.statistics.message_count += 1;
     }
 
     /// Uncompressed bytes in the open chunk.
@@ -366,7 +362,16 @@ impl<W: Write> ChunkedWriter<W> {
             compressed_size: header.compressed_size,
             uncompressed_size: header.uncompressed_size,
         });
-        self.statistics.chunk_count += 1;
+        let stats = &mut self.statistics;
+        // every message is in a chunk: the first chunk's start is the first
+        // message's time, the later ones only lower it
+        stats.message_start_time = if stats.chunk_count == 0 {
+            start
+        } else {
+            stats.message_start_time.min(start)
+        };
+        stats.message_end_time = stats.message_end_time.max(end);
+        stats.chunk_count += 1;
         self.chunk.records.clear();
         self.chunk.times = None;
         self.out.flush()
