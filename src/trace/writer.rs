@@ -23,6 +23,8 @@
 //!   the footer, so readers can seek by index.
 //! - CRCs: every chunk's uncompressed CRC-32 is written; the data-section and
 //!   summary CRCs are 0, which the specification defines as "not computed".
+//! - An lz4 chunk is one frame of independent blocks, a block per chunk up
+//!   to 4 MiB ([`super::lz4frame`]), compressed from the chunk in place.
 //! - The chunk and compression buffers grow to a chunk's size once and are
 //!   reused, and so are the per-channel message index lists; a message is
 //!   encoded straight into the open chunk ([`ChunkedWriter::message_with`]).
@@ -111,24 +113,6 @@ where
 {
     out.clear();
     value.write_le(&mut Cursor::new(out)).map_err(binrw_error)
-}
-
-/// `raw` as one lz4 frame at `level`, appended to `out` (cleared first).
-fn lz4_frame(raw: &[u8], level: i32, mut out: Vec<u8>) -> io::Result<Vec<u8>> {
-    out.clear();
-    // The crate takes the level as `u32`; liblz4 reads the same field as
-    // `int`, so a negative level passes through as its two's-complement
-    // bits. No frame checksum: the chunk's uncompressed CRC-32 already
-    // covers the data.
-    let mut encoder = lz4::EncoderBuilder::new()
-        .level(level as u32)
-        .checksum(lz4::liblz4::ContentChecksum::NoChecksum)
-        .block_checksum(lz4::liblz4::BlockChecksum::NoBlockChecksum)
-        .build(out)?;
-    encoder.write_all(raw)?;
-    let (out, result) = encoder.finish();
-    result?;
-    Ok(out)
 }
 
 impl<W: Write> ChunkedWriter<W> {
@@ -311,13 +295,9 @@ impl<W: Write> ChunkedWriter<W> {
             None => (log_time, log_time),
             Some((first, last)) => (first.min(log_time), last.max(log_time)),
         });
-        let stats = &mut self.statistics;
-        stats.message_count += 1;
-        if stats.message_count == 1 {
-            stats.message_start_time = log_time;
-        }
-        stats.message_start_time = stats.message_start_time.min(log_time);
-        stats.message_end_time = stats.message_end_time.max(log_time);
+        // (the statistics' first and last times are the chunks', taken
+        // in when a chunk closes)
+        self.statistics.message_count += 1;
     }
 
     /// Uncompressed bytes in the open chunk.
@@ -332,10 +312,10 @@ impl<W: Write> ChunkedWriter<W> {
             return Ok(());
         };
         let raw = &self.chunk.records;
-        self.compressed.clear();
         let data: &[u8] = match self.compression {
             Compression::None => raw,
             Compression::Zstd(_) => {
+                self.compressed.clear();
                 let bound = zstd::zstd_safe::compress_bound(raw.len());
                 self.compressed.reserve(bound);
                 let zstd = self.zstd.as_mut().expect("a zstd context with zstd");
@@ -343,8 +323,8 @@ impl<W: Write> ChunkedWriter<W> {
                 &self.compressed
             }
             Compression::Lz4(level) => {
-                self.compressed = lz4_frame(raw, level, std::mem::take(&mut self.compressed))?;
-                &self.compressed
+                let length = super::lz4frame::compress_frame(raw, level, &mut self.compressed)?;
+                &self.compressed[..length]
             }
         };
         let header = records::ChunkHeader {
@@ -382,7 +362,16 @@ impl<W: Write> ChunkedWriter<W> {
             compressed_size: header.compressed_size,
             uncompressed_size: header.uncompressed_size,
         });
-        self.statistics.chunk_count += 1;
+        let stats = &mut self.statistics;
+        // every message is in a chunk: the first chunk's start is the first
+        // message's time, the later ones only lower it
+        stats.message_start_time = if stats.chunk_count == 0 {
+            start
+        } else {
+            stats.message_start_time.min(start)
+        };
+        stats.message_end_time = stats.message_end_time.max(end);
+        stats.chunk_count += 1;
         self.chunk.records.clear();
         self.chunk.times = None;
         self.out.flush()
