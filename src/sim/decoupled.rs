@@ -6,6 +6,14 @@
 use crate::control::model::SecondOrder;
 use crate::control::Six;
 
+/// A held set point's term `bd u` in the position and the velocity of
+/// each loop ([`Decoupled::input`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Held {
+    position: Six,
+    velocity: Six,
+}
+
 /// Six decoupled position loops.
 #[derive(Clone, Debug)]
 pub struct Decoupled {
@@ -36,12 +44,29 @@ impl Decoupled {
     /// order.
     #[inline]
     pub fn tick(&mut self, p_des: &Six) {
-        let ([[a00, a01], [a10, a11]], [b0, b1]) = (self.a, self.b);
-        let states = self.position.iter_mut().zip(&mut self.velocity);
-        for ((p, v), &u) in states.zip(p_des) {
-            let x = *p;
-            *p = (a00 * x + a01 * *v) + b0 * u;
-            *v = (a10 * x + a11 * *v) + b1 * u;
+        let input = self.input(p_des);
+        self.tick_held(&input);
+    }
+
+    /// The set point `p_des`'s term `bd u` of every loop: the same on
+    /// every tick it is held for, so computed once a cycle.
+    #[inline]
+    pub fn input(&self, p_des: &Six) -> Held {
+        let [b0, b1] = self.b;
+        Held {
+            position: p_des.map(|u| b0 * u),
+            velocity: p_des.map(|u| b1 * u),
+        }
+    }
+
+    /// [`Decoupled::tick`] with the held set point's term computed.
+    #[inline]
+    pub fn tick_held(&mut self, input: &Held) {
+        let [[a00, a01], [a10, a11]] = self.a;
+        for i in 0..6 {
+            let (x, v) = (self.position[i], self.velocity[i]);
+            self.position[i] = (a00 * x + a01 * v) + input.position[i];
+            self.velocity[i] = (a10 * x + a11 * v) + input.velocity[i];
         }
     }
 

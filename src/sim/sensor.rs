@@ -78,11 +78,18 @@ impl ForceSensorConfig {
 /// read what the slots were filled with. With `slots` = delay / period + 1
 /// no sample's slot is written again before it is read: the next write to
 /// it is for sample n + `slots`, at a tick past n * period.
+///
+/// The ticks between those on which something is due are only counted
+/// down: a tick costs a compare and a decrement until the next store or
+/// sample.
 #[derive(Clone, Copy, Debug)]
 struct Schedule {
     period: u32,
-    /// Ticks since the last sample (`ticks % period`).
-    phase: u32,
+    /// The phase (ticks since the last sample, `ticks % period`) of the
+    /// next tick on which a value is stored or a sample taken, and the
+    /// ticks before it on which nothing is.
+    due_phase: u32,
+    quiet: u32,
     /// The phase of the ticks whose value a sample reads `delay` ticks on.
     store_phase: u32,
     slots: usize,
@@ -107,7 +114,9 @@ impl Schedule {
         let slots = (delay_ticks / period) as usize + 1;
         Schedule {
             period,
-            phase: 0,
+            // tick 0 samples
+            due_phase: 0,
+            quiet: 0,
             store_phase: (period - delay_ticks % period) % period,
             slots,
             // the first value stored is that of the first sample at or
@@ -118,25 +127,55 @@ impl Schedule {
     }
 
     /// What this tick does; moves on a tick.
-    #[inline]
+    #[inline(always)]
     fn advance(&mut self) -> Due {
-        let store = (self.phase == self.store_phase).then(|| {
+        if self.quiet > 0 {
+            self.quiet -= 1;
+            return Due {
+                store: None,
+                sample: None,
+            };
+        }
+        let phase = self.due_phase;
+        let store = (phase == self.store_phase).then(|| {
             let slot = self.write;
             self.write = next(slot, self.slots);
             slot
         });
-        let sample = (self.phase == 0).then(|| {
+        let sample = (phase == 0).then(|| {
             let slot = self.read;
             self.read = next(slot, self.slots);
             slot
         });
-        // (compares, not `%`: a division per tick costs more than the tick)
-        self.phase = next(self.phase as usize, self.period as usize) as u32;
+        self.plan(next(phase as usize, self.period as usize) as u32);
         Due { store, sample }
+    }
+
+    /// Finds the next tick on which something is due from the next tick's
+    /// phase `from`: the nearer of the next sample (phase 0) and the next
+    /// store. (Compares and differences, not `%`: a division costs more
+    /// than a tick; and none of them can overflow.)
+    #[inline(always)]
+    fn plan(&mut self, from: u32) {
+        let period = self.period;
+        // ticks from `from` on to phase `to`
+        let ahead = |to: u32| {
+            if to >= from {
+                to - from
+            } else {
+                period - (from - to)
+            }
+        };
+        self.quiet = ahead(0).min(ahead(self.store_phase));
+        self.due_phase = if self.quiet < period - from {
+            from + self.quiet
+        } else {
+            self.quiet - (period - from)
+        };
     }
 }
 
-/// `i + 1` wrapped to 0 at `n`.
+/// `i + 1` wrapped to 0 at `n`./// `i + 1` wrapped to 0 at `n`.
 #[inline]
 fn next(i: usize, n: usize) -> usize {
     if i + 1 == n {
@@ -150,7 +189,9 @@ fn next(i: usize, n: usize) -> usize {
 /// values of it that samples read (see [`Schedule`]) and the held sample.
 #[derive(Clone, Debug)]
 struct Channel<const N: usize> {
+    /// The filter's pole, and `1 - pole`, its input's gain.
     pole: f64,
+    gain: f64,
     lag: [f64; N],
     slots: Vec<[f64; N]>,
     held: [f64; N],
@@ -159,8 +200,10 @@ struct Channel<const N: usize> {
 impl<const N: usize> Channel<N> {
     /// A channel at rest at `value`, the slots of `schedule`.
     fn new(bandwidth: Option<f64>, tick: f64, schedule: &Schedule, value: [f64; N]) -> Self {
+        let pole = bandwidth.map_or(0.0, |a| (-a * tick).exp());
         Channel {
-            pole: bandwidth.map_or(0.0, |a| (-a * tick).exp()),
+            pole,
+            gain: 1.0 - pole,
             lag: [0.0; N],
             slots: vec![value; schedule.slots],
             held: value,
@@ -171,7 +214,7 @@ impl<const N: usize> Channel<N> {
     #[inline]
     fn filter(&mut self, u: &[f64; N]) {
         for (l, x) in self.lag.iter_mut().zip(u) {
-            *l = self.pole * *l + (1.0 - self.pole) * x;
+            *l = self.pole * *l + self.gain * x;
         }
     }
 
@@ -209,6 +252,30 @@ pub struct ForceSensor {
     /// Injected faults (`fprog run --inject`), each with whether its one
     /// sample has been spoiled (`ft-nan`, `ft-spike`).
     faults: Vec<(Injection, bool)>,
+    /// The noise's standard deviation on each component (`noise`, and
+    /// `noise * torque_noise_ratio` on the torques).
+    sigma: Six,
+    /// Whether the tool tip is the sensor's origin, and each gauge
+    /// channel's bound for [`ForceSensor::saturate`]'s shortcut.
+    tip_at_origin: bool,
+    within: Six,
+}
+
+/// The axes of base: the decoupled robot's sensor keeps them.
+pub const BASE_AXES: Matrix3<f64> = Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+
+/// The bound a sample's component is held to in
+/// [`ForceSensor::saturate`]'s shortcut for a gauge channel of `range`:
+/// below it the component and the gauge are finite and within range. The
+/// range itself, at most `f64::MAX` (an infinite range bounds only the
+/// finite); -1, which nothing is within, for a range that is negative or
+/// NaN (the general path decides those as before).
+fn shortcut_bound(range: f64) -> f64 {
+    if range >= 0.0 {
+        range.min(f64::MAX)
+    } else {
+        -1.0
+    }
 }
 
 impl ForceSensor {
@@ -226,6 +293,21 @@ impl ForceSensor {
             fresh: false,
             saturated: false,
             faults: Vec::new(),
+            sigma: core::array::from_fn(|i| {
+                if i < 3 {
+                    config.noise
+                } else {
+                    config.noise * config.torque_noise_ratio
+                }
+            }),
+            tip_at_origin: config.tip == [0.0; 3],
+            within: core::array::from_fn(|i| {
+                shortcut_bound(if i < 3 {
+                    config.range
+                } else {
+                    config.torque_range
+                })
+            }),
         }
     }
 
@@ -269,10 +351,23 @@ impl ForceSensor {
     ///
     /// Every tick filters; a tick whose value a sample will read keeps it,
     /// and a sample tick samples ([`ForceSensor::sample`], out of line).
-    /// Inlined into the simulation's tick, where the decoupled plant's
-    /// load of zero drops out.
     #[inline(always)]
     pub fn tick(&mut self, contact: &Six, load: &Six, rotation: &Matrix3<f64>) {
+        self.advance(contact, load, rotation, false);
+    }
+
+    /// [`ForceSensor::tick`] of the decoupled robot's sensor: no load, its
+    /// axes those of base. Inlined into the simulation's tick, where the
+    /// load of zero drops out, and its samples may take
+    /// [`ForceSensor::saturate`]'s shortcut.
+    #[inline(always)]
+    pub fn tick_in_base(&mut self, contact: &Six) {
+        self.advance(contact, &[0.0; 6], &BASE_AXES, true);
+    }
+
+    /// [`ForceSensor::tick`]; `in_base`: `rotation` is [`BASE_AXES`].
+    #[inline(always)]
+    fn advance(&mut self, contact: &Six, load: &Six, rotation: &Matrix3<f64>, in_base: bool) {
         self.channel.filter(contact);
         if !self.offset_active && load.iter().any(|v| *v != 0.0) {
             self.offset_active = true;
@@ -288,7 +383,7 @@ impl ForceSensor {
             }
         }
         if let Some(slot) = due.sample {
-            self.sample(slot, rotation);
+            self.sample(slot, rotation, in_base);
         }
         self.ticks += 1;
     }
@@ -304,13 +399,14 @@ impl ForceSensor {
 
     /// Takes the sample of this tick from the values kept in `slot`: the
     /// contact wrench with noise, the offsets turned into base with the
-    /// wrist as it is now, the injected faults, saturation.
+    /// wrist as it is now, the injected faults, saturation. `in_base`:
+    /// `rotation` is [`BASE_AXES`].
     #[inline(never)]
-    fn sample(&mut self, slot: usize, rotation: &Matrix3<f64>) {
-        let delayed = self.channel.delayed(slot);
-        let offset = self
-            .offset_active
-            .then(|| turn(rotation, &self.offset.delayed(slot)));
+    fn sample(&mut self, slot: usize, rotation: &Matrix3<f64>, in_base: bool) {
+        // six draws for every sample, dropped, frozen or out of contact
+        // alike, so that the noise sequence does not depend on when
+        // contact begins or on the faults
+        let z: Six = core::array::from_fn(|_| StandardNormal.sample(&mut self.rng));
         let (dropped, frozen, added, nan) = if !self.faults.is_empty() {
             self.faults_at(self.ticks as f64 * self.config.tick)
         } else {
@@ -318,29 +414,22 @@ impl ForceSensor {
         };
         if dropped || frozen {
             // a dropped sample never comes; a frozen one comes unchanged
-            for _ in 0..6 {
-                let _: f64 = StandardNormal.sample(&mut self.rng);
-            }
             self.fresh |= frozen;
             return;
         }
-        let in_contact = delayed.iter().any(|v| *v != 0.0);
-        let c = &self.config;
-        let mut sample = [0.0; 6];
-        for (i, v) in delayed.iter().enumerate() {
-            let sigma = if i < 3 {
-                c.noise
-            } else {
-                c.noise * c.torque_noise_ratio
-            };
-            // draw every sample, so that the noise sequence does not
-            // depend on when contact begins
-            let z: f64 = StandardNormal.sample(&mut self.rng);
-            let noise = if in_contact { sigma * z } else { 0.0 };
-            sample[i] = match offset {
-                Some(o) => v + noise + o[i],
-                None => v + noise,
-            };
+        let delayed = self.channel.delayed(slot);
+        let mut sample = if delayed.iter().any(|v| *v != 0.0) {
+            core::array::from_fn(|i| delayed[i] + self.sigma[i] * z[i])
+        } else {
+            // out of contact the sensor is quiet: every component is a
+            // zero, and a zero plus the noise of 0.0 is +0
+            [0.0; 6]
+        };
+        if self.offset_active {
+            let offset = turn(rotation, &self.offset.delayed(slot));
+            for (s, o) in sample.iter_mut().zip(&offset) {
+                *s += o;
+            }
         }
         if added != 0.0 {
             let z = rotation.column(2);
@@ -348,7 +437,7 @@ impl ForceSensor {
                 sample[k] += added * z[k];
             }
         }
-        (self.channel.held, self.saturated) = self.saturate(&sample, rotation);
+        (self.channel.held, self.saturated) = self.saturate(&sample, rotation, in_base);
         if nan {
             self.channel.held[2] = f64::NAN;
         }
@@ -370,7 +459,8 @@ impl ForceSensor {
         for slot in &mut self.offset.slots {
             *slot = total;
         }
-        (self.channel.held, self.saturated) = self.saturate(&turn(rotation, &total), rotation);
+        (self.channel.held, self.saturated) =
+            self.saturate(&turn(rotation, &total), rotation, false);
     }
 
     /// Bias plus drift now, at the sensor's origin in its axes.
@@ -381,8 +471,25 @@ impl ForceSensor {
 
     /// Clips every gauge channel (at the sensor's origin, in its axes) to
     /// the range; a sample within range is returned as it is. Also whether
-    /// it was clipped.
-    fn saturate(&self, sample: &Six, rotation: &Matrix3<f64>) -> (Six, bool) {
+    /// it was clipped. `in_base`: `rotation` is [`BASE_AXES`].
+    ///
+    /// The shortcut: with the sensor's axes those of base and the tool tip
+    /// at its origin, each gauge of a sample whose components are all
+    /// finite has its component's magnitude (turning by the identity and
+    /// referring to the origin add only products of 0 with finite
+    /// values, which can change a zero's sign and nothing else), so a
+    /// sample whose every component is within [`shortcut_bound`] is
+    /// within range, as the general path would find.
+    fn saturate(&self, sample: &Six, rotation: &Matrix3<f64>, in_base: bool) -> (Six, bool) {
+        if in_base && self.tip_at_origin {
+            let within = sample
+                .iter()
+                .zip(&self.within)
+                .fold(true, |all, (v, bound)| all & (v.abs() <= *bound));
+            if within {
+                return (*sample, false);
+            }
+        }
         let c = &self.config;
         let gauges = to_sensor(sample, rotation, &c.tip);
         let limit = |i: usize| if i < 3 { c.range } else { c.torque_range };

@@ -14,7 +14,9 @@ use crate::control::model::SecondOrder;
 use crate::control::Six;
 use crate::sim::decoupled::Decoupled;
 use crate::sim::fault::{FaultKind, Injection};
-use crate::sim::sensor::{DistanceSensor, DistanceSensorConfig, ForceSensor, ForceSensorConfig};
+use crate::sim::sensor::{
+    DistanceSensor, DistanceSensorConfig, ForceSensor, ForceSensorConfig, BASE_AXES,
+};
 use crate::sim::world::World;
 use crate::spec::{RobotConfig, Setup, MAX_DISTANCE_SENSORS, MAX_SENSOR_DELAY};
 use crate::target::{
@@ -65,9 +67,6 @@ pub enum SimError {
 }
 
 const MIN_TICK_NS: u64 = 10_000;
-
-/// The axes of base, which the decoupled robot's sensor keeps.
-const BASE_AXES: Matrix3<f64> = Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
 
 fn nanos(s: f64) -> u64 {
     (s * 1e9).round() as u64
@@ -320,30 +319,38 @@ impl Sim {
     /// Runs the decoupled plant's fine ticks of a cycle with its set point
     /// `held`, the sensors ticking after each; returns the true wrench of
     /// the last tick when the force sensor needed it.
+    ///
+    /// Which sensors there are is looked at once a cycle, not every tick,
+    /// and the clock is counted in a local.
     fn tick_decoupled(&mut self, held: &Six) -> Option<Six> {
         let Plant::Decoupled(plant) = &mut self.plant else {
             return None;
         };
-        let mut truth = None;
+        let (world, tick) = (&self.world, self.tick);
+        let distance = !self.distance_sensors.is_empty();
+        let sensors = &mut self.distance_sensors;
+        let mut ticks = self.ticks;
+        let mut w = [0.0; 6];
+        let input = plant.input(held);
         for _ in 0..self.ticks_per_cycle {
-            plant.tick(held);
-            self.ticks += 1;
+            plant.tick_held(&input);
+            ticks += 1;
             if let Some(s) = &mut self.force_sensor {
-                let t = self.ticks as f64 * self.tick;
-                let w = self
-                    .world
-                    .wrench(plant.position_ref(), plant.velocity_ref(), t);
-                // no gravity, its axes those of base
-                s.tick(&w, &[0.0; 6], &BASE_AXES);
-                truth = Some(w);
+                w = world.wrench(
+                    plant.position_ref(),
+                    plant.velocity_ref(),
+                    ticks as f64 * tick,
+                );
+                s.tick_in_base(&w);
             }
-            if !self.distance_sensors.is_empty() {
+            if distance {
                 let x = plant.position_ref();
                 let tip = Vector3::new(x[0], x[1], x[2]);
-                tick_distance(&self.world, &mut self.distance_sensors, &tip, &Vector3::z());
+                tick_distance(world, sensors, &tip, &Vector3::z());
             }
         }
-        truth
+        self.ticks = ticks;
+        (self.ticks_per_cycle > 0 && self.force_sensor.is_some()).then_some(w)
     }
 
     /// Ticks the arm's sensors once with the arm as it is; returns the true
@@ -404,6 +411,14 @@ impl Sim {
     }
 }
 
+/// Whether every value is finite, by arithmetic rather than a branch per
+/// value: `v - v` is +0 for a finite `v` and NaN for an infinite or NaN
+/// one, and a sum of them is +0 unless one is NaN.
+#[inline(always)]
+fn all_finite(values: &[f64]) -> bool {
+    values.iter().fold(0.0, |sum, v| sum + (v - v)) == 0.0
+}
+
 /// Ticks the distance sensors once with the tool tip at `tip` pointing
 /// along `dir`.
 fn tick_distance(
@@ -456,7 +471,7 @@ impl Target for Sim {
             }
             truth = self.tick_decoupled(&held);
             if let Plant::Decoupled(p) = &self.plant {
-                if p.position().iter().any(|v| !v.is_finite()) {
+                if !all_finite(p.position_ref()) {
                     return Cycle::Fault(TargetFault::Diverged);
                 }
             }
@@ -471,8 +486,10 @@ impl Target for Sim {
         // (the true wrench: a sensor's NaN sample is the supervision's to
         // find, see `runtime::supervise`)
         let m = &self.measurement;
-        if !truth.iter().chain(&m.distances).all(|v| v.is_finite())
-            || m.wrench.iter().any(|v| v.is_infinite())
+        // (all finite, the usual case, is one test; else the two parts)
+        let finite = all_finite(&truth) & all_finite(&m.distances);
+        if !(finite & all_finite(&m.wrench))
+            && (!finite || m.wrench.iter().any(|v| v.is_infinite()))
         {
             return Cycle::Fault(TargetFault::Diverged);
         }
