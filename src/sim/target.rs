@@ -17,7 +17,7 @@ use crate::sim::fault::{FaultKind, Injection};
 use crate::sim::sensor::{
     DistanceSensor, DistanceSensorConfig, ForceSensor, ForceSensorConfig, BASE_AXES,
 };
-use crate::sim::world::World;
+use crate::sim::world::{Springs, World};
 use crate::spec::{RobotConfig, Setup, MAX_DISTANCE_SENSORS, MAX_SENSOR_DELAY};
 use crate::target::{
     BuildError, Builder, Cycle, Measurement, Paced, Pacing, RobotModel, SetPoints, Simulation,
@@ -141,6 +141,11 @@ pub struct Sim {
     ticks_per_cycle: u32,
     plant: Plant,
     world: World,
+    /// The world's linear springs for the decoupled plant's tick, and
+    /// whether the world changed since they were taken: every change of
+    /// `world` ([`Simulation::world_mut`], `contact-away`) sets it.
+    springs: Springs,
+    world_changed: bool,
     force_sensor: Option<ForceSensor>,
     distance_sensors: Vec<DistanceSensor>,
     measurement: Measurement,
@@ -215,6 +220,8 @@ impl Sim {
             ticks_per_cycle: (cycle_ns / tick_ns) as u32,
             plant,
             world: config.world.clone(),
+            springs: Springs::new(&config.world),
+            world_changed: false,
             force_sensor,
             distance_sensors,
             measurement: Measurement::default(),
@@ -272,6 +279,7 @@ impl Sim {
             match f.kind {
                 FaultKind::ContactAway if f.active(t) => {
                     let step = f.value * self.cycle;
+                    self.world_changed = true;
                     for o in &mut self.world.objects {
                         o.shape.retreat(step);
                     }
@@ -326,7 +334,11 @@ impl Sim {
         let Plant::Decoupled(plant) = &mut self.plant else {
             return None;
         };
-        let (world, tick) = (&self.world, self.tick);
+        if self.world_changed {
+            self.springs.refresh(&self.world);
+            self.world_changed = false;
+        }
+        let (world, springs, tick) = (&self.world, &self.springs, self.tick);
         let distance = !self.distance_sensors.is_empty();
         let sensors = &mut self.distance_sensors;
         let mut ticks = self.ticks;
@@ -336,11 +348,8 @@ impl Sim {
             plant.tick_held(&input);
             ticks += 1;
             if let Some(s) = &mut self.force_sensor {
-                w = world.wrench(
-                    plant.position_ref(),
-                    plant.velocity_ref(),
-                    ticks as f64 * tick,
-                );
+                let (p, v) = (plant.position_ref(), plant.velocity_ref());
+                w = springs.wrench(world, p, v, || ticks as f64 * tick);
                 s.tick_in_base(&w);
             }
             if distance {
@@ -523,6 +532,7 @@ impl Target for Sim {
 
 impl Simulation for Sim {
     fn world_mut(&mut self) -> &mut World {
+        self.world_changed = true;
         &mut self.world
     }
 }

@@ -43,6 +43,82 @@ pub struct Tool {
     pub radius: f64,
 }
 
+/// The decoupled plant's world when it is springs with the linear law
+/// only, its usual world: each spring's axis, position and stiffness, in
+/// the objects' order, so that [`Springs::wrench`] runs [`World::wrench`]'s
+/// operations without matching shapes or laws. Built in `new` with room
+/// for the world's objects; [`Springs::refresh`] after the world changed.
+#[derive(Clone, Debug)]
+pub struct Springs {
+    springs: Vec<LinearSpring>,
+    /// Whether every object is a linear spring on one of the six axes and
+    /// they fit in `springs`; else [`World::wrench`] applies.
+    only: bool,
+}
+
+/// A spring of [`Springs`]: `axis` < 6.
+#[derive(Clone, Copy, Debug)]
+struct LinearSpring {
+    axis: usize,
+    at: f64,
+    stiffness: f64,
+}
+
+impl Springs {
+    /// The springs of `world`, with room for as many as it has objects.
+    pub fn new(world: &World) -> Springs {
+        let mut springs = Springs {
+            springs: Vec::with_capacity(world.objects.len()),
+            only: false,
+        };
+        springs.refresh(world);
+        springs
+    }
+
+    /// Takes the springs of `world` again; allocates nothing (a world of
+    /// more objects than there is room for takes [`World::wrench`]).
+    pub fn refresh(&mut self, world: &World) {
+        self.springs.clear();
+        self.only = world.objects.len() <= self.springs.capacity();
+        for o in &world.objects {
+            match o.shape {
+                Shape::Spring {
+                    axis,
+                    at,
+                    stiffness,
+                    law,
+                } if axis < 6 && law.exponent == 1.0 && self.only => {
+                    self.springs.push(LinearSpring {
+                        axis,
+                        at,
+                        stiffness,
+                    });
+                }
+                _ => self.only = false,
+            }
+        }
+    }
+
+    /// [`World::wrench`] of `world`, whose springs these are: for a
+    /// world of linear springs the same operations in the same order (the
+    /// linear law's `stiffness * depth`), the time not needed.
+    #[inline(always)]
+    pub fn wrench(&self, world: &World, p: &Six, v: &Six, t: impl FnOnce() -> f64) -> Six {
+        if !self.only {
+            return world.wrench(p, v, t());
+        }
+        let mut w = [0.0; 6];
+        for s in &self.springs {
+            let depth = p[s.axis] - s.at;
+            // (NaN is not pressed either)
+            if depth > 0.0 {
+                w[s.axis] += s.stiffness * depth;
+            }
+        }
+        w
+    }
+}
+
 /// Below this sliding speed, friction is scaled down linearly (m/s), so that
 /// a surface at rest does not chatter.
 const FRICTION_SPEED: f64 = 1e-4;
@@ -451,6 +527,83 @@ mod tests {
         assert!((f[5] - 0.8).abs() < 1e-12, "{f:?}");
         tool.rotation[2] = 0.0;
         assert_eq!(w.tool_wrench(&tool, 0.0), [0.0; 6]);
+    }
+
+    /// `Springs::wrench` is `World::wrench` to the bit, for worlds of
+    /// linear springs (two on one axis among them) and, through the
+    /// general path, a progressive spring and a plane; and after the world
+    /// changed and the springs were refreshed.
+    #[test]
+    fn the_springs_wrench_is_the_worlds_to_the_bit() {
+        let spring = |axis, at, stiffness, law| Object {
+            name: None,
+            shape: Shape::Spring {
+                axis,
+                at,
+                stiffness,
+                law,
+            },
+        };
+        let linear = ContactLaw::LINEAR;
+        let progressive = ContactLaw {
+            exponent: 1.5,
+            reference: 0.002,
+        };
+        let mut worlds = vec![
+            World {
+                objects: vec![
+                    spring(2, 0.0, 2260.0, linear),
+                    spring(0, 0.0, 2260.0, linear),
+                ],
+            },
+            World {
+                objects: vec![
+                    spring(2, 0.001, 1000.0, linear),
+                    spring(2, -0.001, 3.0e4, linear),
+                    spring(5, 0.01, 20.0, linear),
+                    spring(3, -0.0, -5.0, linear),
+                ],
+            },
+            World {
+                objects: vec![
+                    spring(2, 0.0, 1000.0, linear),
+                    spring(1, 0.0, 1000.0, progressive),
+                ],
+            },
+            table(12000.0, linear, Vibration::NONE),
+            World { objects: vec![] },
+        ];
+        worlds[3].objects.push(spring(0, 0.0, 500.0, linear));
+        let special = [0.0, -0.0, 0.01, f64::NAN, 1e-300, f64::INFINITY, 0.002, 0.4];
+        for world in &mut worlds {
+            let mut springs = Springs::new(world);
+            for round in 0..2 {
+                for k in 0..400 {
+                    let p: Six = core::array::from_fn(|i| {
+                        if k % 2 == 0 {
+                            special[(k / 2 + i) % special.len()]
+                        } else {
+                            0.03 * ((k * 7 + i * 13) % 17) as f64 / 17.0 - 0.01
+                        }
+                    });
+                    let v: Six = core::array::from_fn(|i| 0.1 * i as f64 - 0.2);
+                    let t = 0.001 * k as f64;
+                    let fast = springs.wrench(world, &p, &v, || t);
+                    let general = world.wrench(&p, &v, t);
+                    assert_eq!(fast.map(f64::to_bits), general.map(f64::to_bits), "{p:?}");
+                }
+                // the world changes: every spring moves and stiffens
+                for o in &mut world.objects {
+                    if let Shape::Spring { at, stiffness, .. } = &mut o.shape {
+                        *at += 0.003 * (round + 1) as f64;
+                        *stiffness *= 2.0;
+                    }
+                }
+                springs.refresh(world);
+            }
+        }
+        // a world of linear springs takes the springs' path
+        assert!(Springs::new(&worlds[0]).only && !Springs::new(&worlds[2]).only);
     }
 
     /// `wrench` is `tool_wrench` of the point tool to the bit: springs on
