@@ -784,6 +784,62 @@ mod tests {
         );
     }
 
+    /// `saturate`'s shortcut for a sensor in base axes with its tip at its
+    /// origin returns what the general path does, to the bit: samples
+    /// within, at and beyond the ranges, zeros of both signs, infinities,
+    /// NaNs and subnormals, for finite, zero and infinite ranges.
+    #[test]
+    fn the_saturation_shortcut_is_the_general_path_to_the_bit() {
+        let special = [
+            0.0,
+            -0.0,
+            1.0,
+            -64.9,
+            65.0,
+            -65.0,
+            65.000_000_000_000_01,
+            5.0,
+            -5.000_000_000_000_001,
+            1e300,
+            f64::MIN_POSITIVE / 4.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for (range, torque_range) in [(65.0, 5.0), (f64::INFINITY, f64::INFINITY), (0.0, -0.0)] {
+            let s = ForceSensor::new(ForceSensorConfig {
+                range,
+                torque_range,
+                ..ideal(1, 0).config
+            });
+            let mut shortcuts = 0;
+            for k in 0..20_000usize {
+                let sample: Six = core::array::from_fn(|i| {
+                    let limit = if i < 3 { range } else { torque_range };
+                    let limit = if limit.is_infinite() { 1e3 } else { limit };
+                    let u = ((k * 7919 + i * 104_729) % 2001) as f64 / 1000.0 - 1.0;
+                    if k % 5 == 0 && i == (k / 5) % 6 {
+                        special[(k / 30) % special.len()]
+                    } else {
+                        u * [0.5, 0.99, 1.0, 1.01][k % 4] * limit
+                    }
+                });
+                let (fast, fast_clipped) = s.saturate(&sample, &BASE_AXES, true);
+                let (general, clipped) = s.saturate(&sample, &BASE_AXES, false);
+                assert_eq!(
+                    fast.map(f64::to_bits),
+                    general.map(f64::to_bits),
+                    "{sample:?}"
+                );
+                assert_eq!(fast_clipped, clipped, "{sample:?}");
+                let within = sample.iter().zip(&s.within).all(|(v, b)| v.abs() <= *b);
+                shortcuts += usize::from(within);
+            }
+            // both outcomes are exercised
+            assert!(shortcuts > 1000 && shortcuts < 19_900, "{shortcuts}");
+        }
+    }
+
     #[test]
     fn saturation_clips_the_gauges_in_the_sensor_frame() {
         let mut s = ForceSensor::new(ForceSensorConfig {

@@ -349,7 +349,7 @@ impl Sim {
             ticks += 1;
             if let Some(s) = &mut self.force_sensor {
                 let (p, v) = (plant.position_ref(), plant.velocity_ref());
-                w = springs.wrench(world, p, v, || ticks as f64 * tick);
+                springs.wrench_into(&mut w, world, p, v, || ticks as f64 * tick);
                 s.tick_in_base(&w);
             }
             if distance {
@@ -422,10 +422,20 @@ impl Sim {
 
 /// Whether every value is finite, by arithmetic rather than a branch per
 /// value: `v - v` is +0 for a finite `v` and NaN for an infinite or NaN
-/// one, and a sum of them is +0 unless one is NaN.
+/// one, and a sum of them is +0 unless one is NaN, in whatever order it
+/// is added up: here in two lanes, two values to a vector instruction.
 #[inline(always)]
 fn all_finite(values: &[f64]) -> bool {
-    values.iter().fold(0.0, |sum, v| sum + (v - v)) == 0.0
+    let mut sums = [0.0; 2];
+    let pairs = values.chunks_exact(2);
+    for v in pairs.remainder() {
+        sums[0] += v - v;
+    }
+    for pair in pairs {
+        sums[0] += pair[0] - pair[0];
+        sums[1] += pair[1] - pair[1];
+    }
+    sums[0] + sums[1] == 0.0
 }
 
 /// Ticks the distance sensors once with the tool tip at `tip` pointing

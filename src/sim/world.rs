@@ -104,10 +104,27 @@ impl Springs {
     /// linear law's `stiffness * depth`), the time not needed.
     #[inline(always)]
     pub fn wrench(&self, world: &World, p: &Six, v: &Six, t: impl FnOnce() -> f64) -> Six {
-        if !self.only {
-            return world.wrench(p, v, t());
-        }
         let mut w = [0.0; 6];
+        self.wrench_into(&mut w, world, p, v, t);
+        w
+    }
+
+    /// [`Springs::wrench`] into `w` (the tick's wrench stays where the
+    /// sensor reads it, rather than copied out of a return value).
+    #[inline(always)]
+    pub fn wrench_into(
+        &self,
+        w: &mut Six,
+        world: &World,
+        p: &Six,
+        v: &Six,
+        t: impl FnOnce() -> f64,
+    ) {
+        if !self.only {
+            *w = world.wrench(p, v, t());
+            return;
+        }
+        *w = [0.0; 6];
         for s in &self.springs {
             let depth = p[s.axis] - s.at;
             // (NaN is not pressed either)
@@ -115,7 +132,6 @@ impl Springs {
                 w[s.axis] += s.stiffness * depth;
             }
         }
-        w
     }
 }
 
