@@ -32,12 +32,16 @@ pub mod params;
 
 mod drive;
 mod finite;
+mod heun;
 mod rigid_body;
+mod split;
 
-pub use params::{ArmParams, Body, DriveParams, Friction, GearSpring, ServoGains};
+pub use params::{
+    ArmParams, Body, DriveParams, Friction, GearSpring, Integrator, ServoGains, SplitParts,
+};
 
 use crate::robot::manutec::{jacobian_of, tip_pose, Chain, Kinematics};
-use drive::{friction_torque, CurrentLoop};
+use drive::{friction_torque, CurrentLoop, CurrentRamp};
 use fprog_core::math::clamp_abs;
 use nalgebra::{Isometry3, Matrix6, Vector2, Vector6};
 
@@ -110,6 +114,8 @@ struct State {
 pub struct Arm {
     params: ArmParams,
     current_loops: [CurrentLoop; 6],
+    /// The current loops under a reference ramp ([`Integrator::Heun`]).
+    current_ramps: [CurrentRamp; 6],
     /// Rotor inertia of the rigid drives reflected to the link (i² J_m), 0 for elastic ones.
     reflected: Vector6<f64>,
     /// Sub-step (s).
@@ -121,6 +127,14 @@ pub struct Arm {
     /// The chain at the link angles `state.q`, and its tool tip's Jacobian.
     chain: Chain,
     jacobian: Matrix6<f64>,
+}
+
+/// The dynamics of one cycle, frozen over its sub-steps: `M^-1`, the bias
+/// `b(q, qd)` and `J^T`, at the cycle's start.
+struct Frozen {
+    mass_inverse: Matrix6<f64>,
+    bias: Vector6<f64>,
+    jacobian_transpose: Matrix6<f64>,
 }
 
 /// What the sub-steps of one cycle share: the servo's reference and
@@ -153,6 +167,9 @@ impl Arm {
         let current_loops = params
             .drives
             .map(|d| CurrentLoop::new(d.current_omega, d.current_damping, h));
+        let current_ramps = params
+            .drives
+            .map(|d| CurrentRamp::new(d.current_omega, d.current_damping, h));
         let reflected = Vector6::from_fn(|j, _| {
             let d = &params.drives[j];
             if d.spring.is_some() {
@@ -166,6 +183,7 @@ impl Arm {
         let mut arm = Arm {
             params,
             current_loops,
+            current_ramps,
             reflected,
             h,
             state: State {
@@ -268,16 +286,43 @@ impl Arm {
     {
         let p = &self.params;
         let n = p.substeps;
+        let integrator = p.integrator;
         let chain = &self.chain;
         let world = rigid_body::world_bodies(chain, &p.bodies, p.load());
         let mass = rigid_body::mass_matrix(chain, &world, &self.reflected);
         let mass_inverse = rigid_body::inverse_spd(&mass)
             .unwrap_or_else(|| Matrix6::from_diagonal(&mass.diagonal().map(|m| 1.0 / m.max(1e-9))));
-        let bias = rigid_body::bias(chain, &world, &self.state.qd, p.gravity);
-        let jacobian_transpose = self.jacobian.transpose();
-        let terms = self.cycle_terms(cmd, &mass, &mass_inverse);
+        let frozen = Frozen {
+            mass_inverse,
+            bias: rigid_body::bias(chain, &world, &self.state.qd, p.gravity),
+            jacobian_transpose: self.jacobian.transpose(),
+        };
+        let terms = self.cycle_terms(cmd, &mass, &frozen.mass_inverse);
         let mut fault = None;
         let mut wrench_finite = true;
+        match integrator {
+            Integrator::SemiImplicitEuler => {}
+            Integrator::Heun => {
+                self.advance_heun(
+                    &frozen,
+                    &terms,
+                    &mut wrench_at,
+                    &mut fault,
+                    &mut wrench_finite,
+                );
+                return (fault, wrench_finite);
+            }
+            Integrator::Split { coarse, fine } => {
+                let split = split::Split::new(n, coarse, fine);
+                self.advance_split(&split, &frozen, &terms, &mut wrench_at, &mut fault);
+                return (fault, true);
+            }
+        }
+        let Frozen {
+            mass_inverse,
+            bias,
+            jacobian_transpose,
+        } = frozen;
 
         for s in 0..n {
             let fraction = (s + 1) as f64 / n as f64;
@@ -290,9 +335,9 @@ impl Arm {
             };
             let link_torque = self.drive_torques(&terms, fraction);
             let free = mass_inverse * (link_torque - bias + external);
-            let (friction, stuck) = self.link_friction(&terms, &free);
+            let (friction, stuck) = self.link_friction(&terms, &free, self.h);
             let acceleration = free - mass_inverse * friction;
-            self.integrate_links(&acceleration, &friction, &stuck, &terms, &mut fault);
+            self.integrate_links(&acceleration, &friction, &stuck, &terms, self.h, &mut fault);
         }
         (fault, wrench_finite)
     }
@@ -338,15 +383,9 @@ impl Arm {
         let state = &mut self.state;
         let mut link_torque = Vector6::zeros();
         for (j, d) in p.drives.iter().enumerate() {
-            let gains = &p.gains[j];
             let ratio = d.gear_ratio;
-            // Servo: the MSL cascade in motor coordinates.
-            let q_ref = terms.q_from[j] + terms.q_step[j] * fraction;
-            let error = ratio * q_ref - state.motor_angle[j];
-            let v = gains.kp * error + terms.speed[j] - state.motor_speed[j];
-            let unlimited = gains.ks * (v + state.integral[j] / gains.ts) + terms.feed_forward[j];
-            let reference = clamp_abs(unlimited, d.max_current);
-            if reference == unlimited || reference.signum() != v.signum() {
+            let (reference, rate) = servo(p, j, terms, state, fraction);
+            if let Some(v) = rate {
                 state.integral[j] += v * h;
             }
             let current = clamp_abs(state.current[j][0], d.max_current);
@@ -362,7 +401,12 @@ impl Arm {
 
     /// The friction of the rigid drives at their links, from the links'
     /// acceleration `free` without it; and whether each sticks.
-    fn link_friction(&self, terms: &CycleTerms, free: &Vector6<f64>) -> (Vector6<f64>, [bool; 6]) {
+    fn link_friction(
+        &self,
+        terms: &CycleTerms,
+        free: &Vector6<f64>,
+        h: f64,
+    ) -> (Vector6<f64>, [bool; 6]) {
         let mut friction = Vector6::zeros();
         let mut stuck = [false; 6];
         for (j, d) in self.params.drives.iter().enumerate() {
@@ -373,7 +417,7 @@ impl Arm {
                     effective,
                     self.state.qd[j],
                     effective * free[j],
-                    self.h,
+                    h,
                 );
                 friction[j] = torque;
                 stuck[j] = sticks;
@@ -391,10 +435,10 @@ impl Arm {
         friction: &Vector6<f64>,
         stuck: &[bool; 6],
         terms: &CycleTerms,
+        h: f64,
         fault: &mut Option<ArmFault>,
     ) {
         let p = &self.params;
-        let h = self.h;
         let state = &mut self.state;
         for (j, d) in p.drives.iter().enumerate() {
             let speed = state.qd[j];
@@ -484,6 +528,27 @@ impl Arm {
     pub fn cycles(&self) -> u64 {
         self.cycles
     }
+}
+
+/// The servo of joint `j` (the MSL cascade in motor coordinates) at `state`,
+/// its reference `fraction` of the way from the last command to this one:
+/// the current it asks for and, if its integrator runs (it is not wound up
+/// against the current limit), the rate `v` at which it integrates.
+fn servo(
+    p: &ArmParams,
+    j: usize,
+    terms: &CycleTerms,
+    state: &State,
+    fraction: f64,
+) -> (f64, Option<f64>) {
+    let (d, gains) = (&p.drives[j], &p.gains[j]);
+    let q_ref = terms.q_from[j] + terms.q_step[j] * fraction;
+    let error = d.gear_ratio * q_ref - state.motor_angle[j];
+    let v = gains.kp * error + terms.speed[j] - state.motor_speed[j];
+    let unlimited = gains.ks * (v + state.integral[j] / gains.ts) + terms.feed_forward[j];
+    let reference = clamp_abs(unlimited, d.max_current);
+    let runs = reference == unlimited || reference.signum() != v.signum();
+    (reference, runs.then_some(v))
 }
 
 /// One sub-step of an elastic drive's motor: motor -> friction ->

@@ -4,7 +4,9 @@
 //! deflection under an external force, faults, and no allocation per cycle.
 
 use fprog::robot::manutec::home;
-use fprog::sim::manutec::{Arm, ArmFault, ArmParams, Friction, JointCommand};
+use fprog::sim::manutec::{
+    Arm, ArmFault, ArmParams, Friction, Integrator, JointCommand, SplitParts,
+};
 use nalgebra::{Matrix6, Vector6};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -451,10 +453,20 @@ fn step_response_table() {
 /// 2 ms cycle: the link angles and the contact force at every cycle, or
 /// `None` if the simulation diverged.
 fn pressing_run(substeps: usize) -> Option<Vec<(Vector6<f64>, f64)>> {
-    let params = ArmParams {
+    pressing_run_with(substeps, Integrator::SemiImplicitEuler)
+}
+
+/// [`pressing_run`] with the sub-steps integrated by `integrator`.
+fn pressing_run_with(substeps: usize, integrator: Integrator) -> Option<Vec<(Vector6<f64>, f64)>> {
+    pressing_run_of(ArmParams {
         substeps,
+        integrator,
         ..ArmParams::r3()
-    };
+    })
+}
+
+/// [`pressing_run`] of an arm of `params`.
+fn pressing_run_of(params: ArmParams) -> Option<Vec<(Vector6<f64>, f64)>> {
     let kinematics = params.kinematics;
     let mut arm = Arm::new(&params);
     let start = arm.q_measured();
@@ -542,4 +554,147 @@ fn sub_steps_converge_and_eight_are_near_sixty_four() {
     }
     let (angle, force) = differences[2];
     assert!(angle < 4e-4 && force < 0.15, "{differences:?}");
+}
+
+/// The largest link-angle (rad) and contact-force (N) differences of two pressing runs.
+fn run_difference(run: &[(Vector6<f64>, f64)], reference: &[(Vector6<f64>, f64)]) -> (f64, f64) {
+    let (mut angle, mut force) = (0.0f64, 0.0f64);
+    for ((q, f), (q_ref, f_ref)) in run.iter().zip(reference) {
+        angle = angle.max((q - q_ref).amax());
+        force = force.max((f - f_ref).abs());
+    }
+    (angle, force)
+}
+
+/// Where the first-order scheme's error comes from, and what Heun's scheme
+/// gives: `cargo test --release --test suite sub_step_study -- --ignored --nocapture`
+/// (the figures of docs/performance.md, "The r2's sub-steps: a cheaper scheme?").
+#[test]
+#[ignore = "prints the sub-step study"]
+fn sub_step_study() {
+    let euler = |n| pressing_run_with(n, Integrator::SemiImplicitEuler);
+    let heun = |n| pressing_run_with(n, Integrator::Heun);
+    let reference = euler(64).expect("stable");
+    let fine = euler(512).expect("stable");
+    let heun_fine = heun(64).expect("stable");
+    let show = |name: &str, run: Option<Vec<(Vector6<f64>, f64)>>| match run {
+        None => println!("{name}: diverged"),
+        Some(run) => {
+            let (a, f) = run_difference(&run, &reference);
+            let (a5, f5) = run_difference(&run, &fine);
+            let (ah, fh) = run_difference(&run, &heun_fine);
+            println!(
+                "{name}: vs euler 64 {:.3} mrad {:.4} N | vs euler 512 {:.3} mrad {:.4} N | vs heun 64 {:.4} mrad {:.5} N",
+                a * 1e3, f, a5 * 1e3, f5, ah * 1e3, fh
+            );
+        }
+    };
+    show("euler 64", Some(reference.clone()));
+    // Where the largest differences are: joint, cycle.
+    let worst = |run: &[(Vector6<f64>, f64)], against: &[(Vector6<f64>, f64)]| {
+        let mut best = (0.0, 0, 0);
+        for (n, ((q, _), (q_ref, _))) in run.iter().zip(against).enumerate() {
+            let d = q - q_ref;
+            let j = d.iamax();
+            if d[j].abs() > best.0 {
+                best = (d[j].abs(), j + 1, n);
+            }
+        }
+        best
+    };
+    for n in [2, 4, 8, 16, 32] {
+        let h = heun(n).expect("stable");
+        let e = euler(n).expect("stable");
+        println!(
+            "{n}: heun worst vs heun 64 (rad, joint, cycle) {:?}, euler worst vs euler 512 {:?}",
+            worst(&h, &heun_fine),
+            worst(&e, &fine)
+        );
+    }
+    let frictionless = |n, integrator| {
+        pressing_run_of(ArmParams {
+            substeps: n,
+            integrator,
+            ..ArmParams::r3().with_friction_scaled(0.0)
+        })
+        .expect("stable")
+    };
+    let smooth_heun = frictionless(128, Integrator::Heun);
+    let smooth_euler = frictionless(512, Integrator::SemiImplicitEuler);
+    for n in [1, 2, 4, 8, 16, 32] {
+        let (ah, fh) = run_difference(&frictionless(n, Integrator::Heun), &smooth_heun);
+        let (ae, fe) = run_difference(
+            &frictionless(n, Integrator::SemiImplicitEuler),
+            &smooth_euler,
+        );
+        println!(
+            "frictionless {n}: heun vs heun 128 {:.4} mrad {:.5} N; euler vs euler 512 {:.4} mrad {:.5} N",
+            ah * 1e3, fh, ae * 1e3, fe
+        );
+    }
+    for n in [1, 2, 4, 8, 16, 32, 128] {
+        show(&format!("euler {n}"), euler(n));
+    }
+    for n in [1, 2, 4, 8, 16, 32, 128] {
+        show(&format!("heun {n}"), heun(n));
+    }
+    let parts: [(&str, fn(&mut SplitParts)); 6] = [
+        ("servo", |p| p.servo = true),
+        ("reference", |p| p.reference = true),
+        ("current", |p| p.current = true),
+        ("gear", |p| p.gear = true),
+        ("links", |p| p.links = true),
+        ("wrench", |p| p.wrench = true),
+    ];
+    let all = SplitParts {
+        servo: true,
+        reference: true,
+        current: true,
+        gear: true,
+        links: true,
+        wrench: true,
+    };
+    for coarse in [4, 8] {
+        let split = |fine| pressing_run_with(64, Integrator::Split { coarse, fine });
+        show(
+            &format!("split {coarse}/64, none fine"),
+            split(SplitParts::default()),
+        );
+        show(&format!("split {coarse}/64, all fine"), split(all));
+        for (name, set) in parts {
+            let mut only = SplitParts::default();
+            set(&mut only);
+            show(&format!("split {coarse}/64, only {name} fine"), split(only));
+            let mut but = all;
+            let mut flip = SplitParts::default();
+            set(&mut flip);
+            but.servo &= !flip.servo;
+            but.reference &= !flip.reference;
+            but.current &= !flip.current;
+            but.gear &= !flip.gear;
+            but.links &= !flip.links;
+            but.wrench &= !flip.wrench;
+            show(
+                &format!("split {coarse}/64, only {name} coarse"),
+                split(but),
+            );
+        }
+    }
+}
+
+/// One pressing run with the scheme and sub-step count of the environment
+/// variable `SUB_STEP_SCHEME` (`euler 8`, `heun 2`, ...; `euler 8` if unset),
+/// for an instruction count of `Arm::step_in_contact` under callgrind (see
+/// docs/performance.md, "The r2's sub-steps: a cheaper scheme?").
+#[test]
+#[ignore = "a run to count the instructions of"]
+fn sub_step_cost() {
+    let scheme = std::env::var("SUB_STEP_SCHEME").unwrap_or_else(|_| "euler 8".into());
+    let (name, count) = scheme.split_once(' ').expect("scheme and count");
+    let integrator = match name {
+        "heun" => Integrator::Heun,
+        _ => Integrator::SemiImplicitEuler,
+    };
+    let run = pressing_run_with(count.parse().expect("a count"), integrator).expect("stable");
+    println!("{scheme}: {} cycles", run.len());
 }

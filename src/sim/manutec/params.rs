@@ -150,6 +150,50 @@ fn drive(
     }
 }
 
+/// The scheme of the arm's sub-steps (see `docs/performance.md`, "The r2's
+/// sub-steps: a cheaper scheme?").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Integrator {
+    /// First order: semi-implicit Euler for motors and links, the servo
+    /// sampled at each sub-step's start with the reference of its end, the
+    /// current loop exact under a held reference and the current of the
+    /// sub-step's start driving the motor; friction by projection. The default.
+    SemiImplicitEuler,
+    /// Second order: Heun's predictor-corrector for the servo, the gear
+    /// springs, the motors and the links, the current loop exact under a
+    /// reference ramp between the two stages with its mean over the sub-step
+    /// driving the motor; friction projected once, on the corrector.
+    Heun,
+    /// A diagnostic of where [`Integrator::SemiImplicitEuler`]'s error comes
+    /// from: that scheme at `ArmParams::substeps` sub-steps, except that the
+    /// parts not in `fine` are evaluated only every `substeps / coarse`
+    /// of them (with that longer step) and held in between.
+    Split {
+        /// The coarse sub-step count (a divisor of `substeps`).
+        coarse: usize,
+        /// The parts run at the fine sub-step.
+        fine: SplitParts,
+    },
+}
+
+/// The parts of a sub-step of [`Integrator::Split`] that run at the fine step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SplitParts {
+    /// The servo (its output current and its integrator).
+    pub servo: bool,
+    /// The position reference's interpolation (the end of the fine sub-step
+    /// instead of the coarse one's).
+    pub reference: bool,
+    /// The current delivered to the motor (the current loop runs exactly either way).
+    pub current: bool,
+    /// The elastic gears: spring-damper torque, motor, motor friction.
+    pub gear: bool,
+    /// The links: their integration and friction.
+    pub links: bool,
+    /// The contact wrench.
+    pub wrench: bool,
+}
+
 /// Everything needed to build an [`super::Arm`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ArmParams {
@@ -172,6 +216,8 @@ pub struct ArmParams {
     pub cycle: f64,
     /// Integration sub-steps per cycle.
     pub substeps: usize,
+    /// How a sub-step is integrated; [`Integrator::SemiImplicitEuler`] in [`ArmParams::r3`].
+    pub integrator: Integrator,
     /// Joint vector the arm starts at, at rest and balanced (rad).
     pub q_initial: Vector6<f64>,
 }
@@ -227,6 +273,7 @@ impl ArmParams {
             gravity: 9.81,
             cycle: 0.002,
             substeps: 8,
+            integrator: Integrator::SemiImplicitEuler,
             q_initial: home(),
         };
         params.tune();
