@@ -21,6 +21,10 @@
 //! linearly from the previous cycle's `q_des` to this one's, which it reaches at
 //! the end of the cycle. `M`, `b` and `J^T w` are evaluated once per cycle at its
 //! start; the gear springs, friction, currents and servos every sub-step.
+//! That is [`Integrator::SemiImplicitEuler`], the default; `ArmParams::integrator`
+//! selects instead Heun's second-order scheme ([`Integrator::Heun`], module
+//! `heun`), as accurate at two sub-steps as the default at eight, or the
+//! diagnostic [`Integrator::Split`] (module `split`).
 //!
 //! Invariants: `step` allocates nothing and is deterministic; every state stays
 //! finite for any input (non-finite inputs are replaced and reported); a joint

@@ -566,51 +566,134 @@ fn run_difference(run: &[(Vector6<f64>, f64)], reference: &[(Vector6<f64>, f64)]
     (angle, force)
 }
 
+/// Heun's scheme at two sub-steps of 1 ms against the default scheme's 64:
+/// closer to it than the default eight sub-steps are (measured: 0.070 mrad
+/// and 0.019 N, against 0.29 mrad and 0.11 N; asserted: under 0.1 mrad and
+/// 0.03 N, which the first-order scheme at two sub-steps, 1.1 mrad and
+/// 0.34 N, is far from). Without friction (whose stick-slip projection is
+/// first order at its events) it converges as a second-order scheme: each
+/// halving of the step cuts the largest differences from 128 sub-steps by
+/// 3.9 to 11 as measured, asserted by at least 3 (the first-order scheme: 2).
+#[test]
+fn heun_at_two_sub_steps_is_nearer_sixty_four_than_eight_are() {
+    let reference = pressing_run(64).expect("stable");
+    let heun = pressing_run_with(2, Integrator::Heun).expect("stable");
+    let (angle, force) = run_difference(&heun, &reference);
+    println!(
+        "heun 2 against euler 64: {:.3} mrad, {force:.4} N",
+        angle * 1e3
+    );
+    assert!(angle < 1e-4 && force < 0.03, "{angle} rad, {force} N");
+
+    let frictionless = |substeps| {
+        pressing_run_of(ArmParams {
+            substeps,
+            integrator: Integrator::Heun,
+            ..ArmParams::r3().with_friction_scaled(0.0)
+        })
+        .expect("stable")
+    };
+    let fine = frictionless(128);
+    let differences: Vec<(f64, f64)> = [2, 4, 8, 16]
+        .into_iter()
+        .map(|n| run_difference(&frictionless(n), &fine))
+        .collect();
+    println!("frictionless heun 2, 4, 8, 16 against 128: {differences:?}");
+    for pair in differences.windows(2) {
+        assert!(
+            pair[1].0 <= pair[0].0 / 3.0 && pair[1].1 <= pair[0].1 / 3.0,
+            "{differences:?}"
+        );
+    }
+}
+
+/// The link angles and contact forces of a pressing run.
+type Run = Vec<(Vector6<f64>, f64)>;
+
+/// The three references of the study: the first-order scheme at 64 and 512
+/// sub-steps, Heun's at 64.
+struct References {
+    euler_64: Run,
+    euler_512: Run,
+    heun_64: Run,
+}
+
+impl References {
+    fn new() -> Self {
+        Self {
+            euler_64: pressing_run(64).expect("stable"),
+            euler_512: pressing_run(512).expect("stable"),
+            heun_64: pressing_run_with(64, Integrator::Heun).expect("stable"),
+        }
+    }
+
+    /// Prints the differences of `run` from the three.
+    fn show(&self, name: &str, run: Option<Run>) {
+        let Some(run) = run else {
+            println!("{name}: diverged");
+            return;
+        };
+        let (a, f) = run_difference(&run, &self.euler_64);
+        let (a5, f5) = run_difference(&run, &self.euler_512);
+        let (ah, fh) = run_difference(&run, &self.heun_64);
+        println!(
+            "{name}: vs euler 64 {:.3} mrad {f:.4} N | vs euler 512 {:.3} mrad {f5:.4} N | vs heun 64 {:.4} mrad {fh:.5} N",
+            a * 1e3,
+            a5 * 1e3,
+            ah * 1e3,
+        );
+    }
+}
+
+/// The largest link-angle difference of `run` from `against`: (rad, joint from 1, cycle).
+fn worst_joint(
+    run: &[(Vector6<f64>, f64)],
+    against: &[(Vector6<f64>, f64)],
+) -> (f64, usize, usize) {
+    let mut worst = (0.0, 0, 0);
+    for (n, ((q, _), (q_ref, _))) in run.iter().zip(against).enumerate() {
+        let d = q - q_ref;
+        let j = d.iamax();
+        if d[j].abs() > worst.0 {
+            worst = (d[j].abs(), j + 1, n);
+        }
+    }
+    worst
+}
+
 /// Where the first-order scheme's error comes from, and what Heun's scheme
 /// gives: `cargo test --release --test suite sub_step_study -- --ignored --nocapture`
 /// (the figures of docs/performance.md, "The r2's sub-steps: a cheaper scheme?").
 #[test]
 #[ignore = "prints the sub-step study"]
 fn sub_step_study() {
+    let references = References::new();
     let euler = |n| pressing_run_with(n, Integrator::SemiImplicitEuler);
     let heun = |n| pressing_run_with(n, Integrator::Heun);
-    let reference = euler(64).expect("stable");
-    let fine = euler(512).expect("stable");
-    let heun_fine = heun(64).expect("stable");
-    let show = |name: &str, run: Option<Vec<(Vector6<f64>, f64)>>| match run {
-        None => println!("{name}: diverged"),
-        Some(run) => {
-            let (a, f) = run_difference(&run, &reference);
-            let (a5, f5) = run_difference(&run, &fine);
-            let (ah, fh) = run_difference(&run, &heun_fine);
-            println!(
-                "{name}: vs euler 64 {:.3} mrad {:.4} N | vs euler 512 {:.3} mrad {:.4} N | vs heun 64 {:.4} mrad {:.5} N",
-                a * 1e3, f, a5 * 1e3, f5, ah * 1e3, fh
-            );
-        }
-    };
-    show("euler 64", Some(reference.clone()));
-    // Where the largest differences are: joint, cycle.
-    let worst = |run: &[(Vector6<f64>, f64)], against: &[(Vector6<f64>, f64)]| {
-        let mut best = (0.0, 0, 0);
-        for (n, ((q, _), (q_ref, _))) in run.iter().zip(against).enumerate() {
-            let d = q - q_ref;
-            let j = d.iamax();
-            if d[j].abs() > best.0 {
-                best = (d[j].abs(), j + 1, n);
-            }
-        }
-        best
-    };
+    references.show("euler 64", Some(references.euler_64.clone()));
+    for n in [1, 2, 4, 8, 16, 32, 128] {
+        references.show(&format!("euler {n}"), euler(n));
+    }
+    for n in [1, 2, 4, 8, 16, 32, 128] {
+        references.show(&format!("heun {n}"), heun(n));
+    }
     for n in [2, 4, 8, 16, 32] {
-        let h = heun(n).expect("stable");
-        let e = euler(n).expect("stable");
         println!(
             "{n}: heun worst vs heun 64 (rad, joint, cycle) {:?}, euler worst vs euler 512 {:?}",
-            worst(&h, &heun_fine),
-            worst(&e, &fine)
+            worst_joint(&heun(n).expect("stable"), &references.heun_64),
+            worst_joint(&euler(n).expect("stable"), &references.euler_512)
         );
     }
+    let (a, f) = run_difference(&euler(8).expect("stable"), &heun(2).expect("stable"));
+    println!("euler 8 against heun 2: {:.3} mrad {f:.4} N", a * 1e3);
+    frictionless_study();
+    for coarse in [4, 8] {
+        split_study(&references, coarse);
+    }
+}
+
+/// Both schemes without friction, against their own runs at many sub-steps.
+fn frictionless_study() {
     let frictionless = |n, integrator| {
         pressing_run_of(ArmParams {
             substeps: n,
@@ -628,24 +711,17 @@ fn sub_step_study() {
             &smooth_euler,
         );
         println!(
-            "frictionless {n}: heun vs heun 128 {:.4} mrad {:.5} N; euler vs euler 512 {:.4} mrad {:.5} N",
-            ah * 1e3, fh, ae * 1e3, fe
+            "frictionless {n}: heun vs heun 128 {:.4} mrad {fh:.5} N; euler vs euler 512 {:.4} mrad {fe:.5} N",
+            ah * 1e3,
+            ae * 1e3,
         );
     }
-    for n in [1, 2, 4, 8, 16, 32, 128] {
-        show(&format!("euler {n}"), euler(n));
-    }
-    for n in [1, 2, 4, 8, 16, 32, 128] {
-        show(&format!("heun {n}"), heun(n));
-    }
-    let parts: [(&str, fn(&mut SplitParts)); 6] = [
-        ("servo", |p| p.servo = true),
-        ("reference", |p| p.reference = true),
-        ("current", |p| p.current = true),
-        ("gear", |p| p.gear = true),
-        ("links", |p| p.links = true),
-        ("wrench", |p| p.wrench = true),
-    ];
+}
+
+/// The first-order scheme at 64 sub-steps with each part in turn at
+/// `coarse` sub-steps (the rest at 64), and with each part alone at 64.
+fn split_study(references: &References, coarse: usize) {
+    let split = |fine| pressing_run_with(64, Integrator::Split { coarse, fine });
     let all = SplitParts {
         servo: true,
         reference: true,
@@ -654,31 +730,31 @@ fn sub_step_study() {
         links: true,
         wrench: true,
     };
-    for coarse in [4, 8] {
-        let split = |fine| pressing_run_with(64, Integrator::Split { coarse, fine });
-        show(
-            &format!("split {coarse}/64, none fine"),
-            split(SplitParts::default()),
+    // The diagnostic's ends: the first-order scheme at the coarse step (to
+    // rounding) and at the fine one (to the bit).
+    let none = split(SplitParts::default()).expect("stable");
+    let (a, f) = run_difference(&none, &pressing_run(coarse).expect("stable"));
+    assert!(a < 1e-9 && f < 1e-6, "{a} {f}");
+    assert_eq!(split(all).as_ref(), Some(&references.euler_64));
+    println!("split {coarse}/64 with no part fine against euler {coarse}: {a:.1e} rad, {f:.1e} N");
+    let parts: [(&str, fn(&mut SplitParts, bool)); 6] = [
+        ("servo", |p, on| p.servo = on),
+        ("reference", |p, on| p.reference = on),
+        ("current", |p, on| p.current = on),
+        ("gear", |p, on| p.gear = on),
+        ("links", |p, on| p.links = on),
+        ("wrench", |p, on| p.wrench = on),
+    ];
+    for (name, set) in parts {
+        let mut only = SplitParts::default();
+        set(&mut only, true);
+        references.show(&format!("split {coarse}/64, only {name} fine"), split(only));
+        let mut but = all;
+        set(&mut but, false);
+        references.show(
+            &format!("split {coarse}/64, only {name} coarse"),
+            split(but),
         );
-        show(&format!("split {coarse}/64, all fine"), split(all));
-        for (name, set) in parts {
-            let mut only = SplitParts::default();
-            set(&mut only);
-            show(&format!("split {coarse}/64, only {name} fine"), split(only));
-            let mut but = all;
-            let mut flip = SplitParts::default();
-            set(&mut flip);
-            but.servo &= !flip.servo;
-            but.reference &= !flip.reference;
-            but.current &= !flip.current;
-            but.gear &= !flip.gear;
-            but.links &= !flip.links;
-            but.wrench &= !flip.wrench;
-            show(
-                &format!("split {coarse}/64, only {name} coarse"),
-                split(but),
-            );
-        }
     }
 }
 
