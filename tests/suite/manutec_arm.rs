@@ -718,6 +718,9 @@ fn frictionless_study() {
     }
 }
 
+/// Sets one part of a split fine (`true`) or coarse.
+type SetPart = fn(&mut SplitParts, bool);
+
 /// The first-order scheme at 64 sub-steps with each part in turn at
 /// `coarse` sub-steps (the rest at 64), and with each part alone at 64.
 fn split_study(references: &References, coarse: usize) {
@@ -737,7 +740,7 @@ fn split_study(references: &References, coarse: usize) {
     assert!(a < 1e-9 && f < 1e-6, "{a} {f}");
     assert_eq!(split(all).as_ref(), Some(&references.euler_64));
     println!("split {coarse}/64 with no part fine against euler {coarse}: {a:.1e} rad, {f:.1e} N");
-    let parts: [(&str, fn(&mut SplitParts, bool)); 6] = [
+    let parts: [(&str, SetPart); 6] = [
         ("servo", |p, on| p.servo = on),
         ("reference", |p, on| p.reference = on),
         ("current", |p, on| p.current = on),
