@@ -14,7 +14,7 @@ use crate::control::Six;
 use crate::robot::load::ToolLoad;
 use crate::robot::manutec::Kinematics;
 use crate::robot::six_of;
-use crate::sim::manutec::{Arm, ArmFault, ArmParams, JointCommand};
+use crate::sim::manutec::{Arm, ArmFault, ArmParams, ContactWrench, JointCommand};
 use crate::sim::world::{Tool, World};
 use crate::target::{SetPoints, TargetFault};
 
@@ -51,6 +51,36 @@ struct Now {
     jacobian: Matrix6<f64>,
     pose: Isometry3<f64>,
     tool: Tool,
+}
+
+/// The tool's contact within a cycle: the tool moved from its pose at the
+/// cycle's start (`start`, the links at `q_start`) by the Jacobian times
+/// the joints' motion since, and the world's wrench on it there.
+struct ToolContact<'a> {
+    jacobian: Matrix6<f64>,
+    q_start: Vector6<f64>,
+    start: Tool,
+    world: &'a World,
+    time: f64,
+}
+
+impl ContactWrench for ToolContact<'_> {
+    #[inline(always)]
+    fn wrench_at(&mut self, q: &Vector6<f64>, qd: &Vector6<f64>) -> Vector6<f64> {
+        let (jacobian, start) = (&self.jacobian, &self.start);
+        let moved = jacobian * (q - self.q_start);
+        // the rows of the tip's linear velocity only
+        let velocity = jacobian.fixed_rows::<3>(0) * qd;
+        let turned = Vector3::new(moved[3], moved[4], moved[5]);
+        let tool = Tool {
+            tip: start.tip + Vector3::new(moved[0], moved[1], moved[2]),
+            z_axis: (start.z_axis + turned.cross(&start.z_axis)).normalize(),
+            rotation: start.rotation + turned,
+            velocity: Vector3::new(velocity[0], velocity[1], velocity[2]),
+            radius: start.radius,
+        };
+        -Vector6::from_column_slice(&self.world.tool_wrench(&tool, self.time))
+    }
 }
 
 fn six(v: &Vector6<f64>) -> [f64; 6] {
@@ -186,19 +216,12 @@ impl ArmPlant {
             ..
         } = self.now;
         let time = (self.arm.cycles() + 1) as f64 * self.cycle;
-        let contact_at = |q: &Vector6<f64>, qd: &Vector6<f64>| {
-            let moved = jacobian * (q - q_start);
-            // the rows of the tip's linear velocity only
-            let velocity = jacobian.fixed_rows::<3>(0) * qd;
-            let turned = Vector3::new(moved[3], moved[4], moved[5]);
-            let tool = Tool {
-                tip: start.tip + Vector3::new(moved[0], moved[1], moved[2]),
-                z_axis: (start.z_axis + turned.cross(&start.z_axis)).normalize(),
-                rotation: start.rotation + turned,
-                velocity: Vector3::new(velocity[0], velocity[1], velocity[2]),
-                radius: start.radius,
-            };
-            -Vector6::from_column_slice(&world.tool_wrench(&tool, time))
+        let contact_at = ToolContact {
+            jacobian,
+            q_start,
+            start,
+            world,
+            time,
         };
         let mut command = JointCommand {
             q_des,

@@ -133,6 +133,25 @@ pub struct Arm {
     jacobian: Matrix6<f64>,
 }
 
+/// The wrench on the tool at the links' angles and speeds within a cycle
+/// ([`Arm::step_in_contact`]): a closure, or a type of its own whose
+/// `wrench_at` is inlined into every scheme's sub-steps (the simulated
+/// arm's, `sim::arm`, which a closure shared by three schemes was not).
+pub trait ContactWrench {
+    /// The wrench (base, at the tool tip) at link angles `q` and speeds `qd`.
+    fn wrench_at(&mut self, q: &Vector6<f64>, qd: &Vector6<f64>) -> Vector6<f64>;
+}
+
+impl<F> ContactWrench for F
+where
+    F: FnMut(&Vector6<f64>, &Vector6<f64>) -> Vector6<f64>,
+{
+    #[inline(always)]
+    fn wrench_at(&mut self, q: &Vector6<f64>, qd: &Vector6<f64>) -> Vector6<f64> {
+        self(q, qd)
+    }
+}
+
 /// The dynamics of one cycle, frozen over its sub-steps: `M^-1`, the bias
 /// `b(q, qd)` and `J^T`, at the cycle's start.
 struct Frozen {
@@ -244,7 +263,7 @@ impl Arm {
     /// torque]` (N, Nm, in base, at the tool tip) exerted by the world on the
     /// tool. The cycle is always simulated; a fault says what was clamped.
     pub fn step(&mut self, cmd: &JointCommand, wrench_ext: &Vector6<f64>) -> Result<(), ArmFault> {
-        self.step_in_contact(cmd, |_, _| *wrench_ext)
+        self.step_in_contact(cmd, |_: &Vector6<f64>, _: &Vector6<f64>| *wrench_ext)
     }
 
     /// Like [`ArmDynamics::step`], with the wrench the world exerts on the
@@ -254,7 +273,7 @@ impl Arm {
     /// only if its force follows the tool within the cycle.
     pub fn step_in_contact<F>(&mut self, cmd: &JointCommand, wrench_at: F) -> Result<(), ArmFault>
     where
-        F: FnMut(&Vector6<f64>, &Vector6<f64>) -> Vector6<f64>,
+        F: ContactWrench,
     {
         let mut fault = None;
         let cmd = if cmd.is_finite() {
@@ -286,7 +305,7 @@ impl Arm {
     /// and whether every wrench was finite (a non-finite one acts as zero).
     fn advance<F>(&mut self, cmd: &JointCommand, mut wrench_at: F) -> (Option<ArmFault>, bool)
     where
-        F: FnMut(&Vector6<f64>, &Vector6<f64>) -> Vector6<f64>,
+        F: ContactWrench,
     {
         let p = &self.params;
         let n = p.substeps;
@@ -330,7 +349,7 @@ impl Arm {
 
         for s in 0..n {
             let fraction = (s + 1) as f64 / n as f64;
-            let wrench = wrench_at(&self.state.q, &self.state.qd);
+            let wrench = wrench_at.wrench_at(&self.state.q, &self.state.qd);
             let external = if finite::all_finite([&wrench]) {
                 jacobian_transpose * wrench
             } else {

@@ -17,7 +17,7 @@
 //! [`Integrator::Heun`]: super::Integrator::Heun
 
 use super::drive::friction_over_step;
-use super::{finite, servo, Arm, ArmFault, CycleTerms, Frozen, State};
+use super::{finite, servo, Arm, ArmFault, ContactWrench, CycleTerms, Frozen, State};
 use fprog_core::math::clamp_abs;
 use nalgebra::Vector6;
 
@@ -43,7 +43,7 @@ impl Arm {
         fault: &mut Option<ArmFault>,
         wrench_finite: &mut bool,
     ) where
-        F: FnMut(&Vector6<f64>, &Vector6<f64>) -> Vector6<f64>,
+        F: ContactWrench,
     {
         let n = self.params.substeps;
         let mut ignored = None;
@@ -83,10 +83,10 @@ impl Arm {
         wrench_finite: &mut bool,
     ) -> Stage
     where
-        F: FnMut(&Vector6<f64>, &Vector6<f64>) -> Vector6<f64>,
+        F: ContactWrench,
     {
         let p = &self.params;
-        let wrench = wrench_at(&state.q, &state.qd);
+        let wrench = wrench_at.wrench_at(&state.q, &state.qd);
         let external = if finite::all_finite([&wrench]) {
             frozen.jacobian_transpose * wrench
         } else {

@@ -14,7 +14,7 @@
 //! [`Integrator::Split`]: super::Integrator::Split
 
 use super::params::SplitParts;
-use super::{elastic_drive, finite, servo, Arm, ArmFault, CycleTerms, Frozen};
+use super::{elastic_drive, finite, servo, Arm, ArmFault, ContactWrench, CycleTerms, Frozen};
 use fprog_core::math::clamp_abs;
 use nalgebra::Vector6;
 
@@ -53,7 +53,7 @@ impl Arm {
         wrench_at: &mut F,
         fault: &mut Option<ArmFault>,
     ) where
-        F: FnMut(&Vector6<f64>, &Vector6<f64>) -> Vector6<f64>,
+        F: ContactWrench,
     {
         let (n, m, fine) = (split.fine_steps, split.per_coarse, split.fine);
         let (h, coarse_h) = (self.h, self.h * m as f64);
@@ -67,7 +67,7 @@ impl Arm {
         for k in 0..n {
             let due = |fine_part: bool| fine_part || k % m == 0;
             if due(fine.wrench) {
-                let wrench = wrench_at(&self.state.q, &self.state.qd);
+                let wrench = wrench_at.wrench_at(&self.state.q, &self.state.qd);
                 held.external = if finite::all_finite([&wrench]) {
                     frozen.jacobian_transpose * wrench
                 } else {
