@@ -471,19 +471,7 @@ impl Arm {
             let reverses = friction[j] != 0.0 && new_speed * speed < 0.0 && friction_stops;
             state.qd[j] = if stuck[j] || reverses { 0.0 } else { new_speed };
             state.q[j] += h * state.qd[j];
-            let range = p.kinematics.geometry.limits[j];
-            if !range.contains(state.q[j]) {
-                state.q[j] = state.q[j].clamp(range.min, range.max);
-                state.qd[j] = 0.0;
-                fault.get_or_insert(ArmFault::JointLimit {
-                    joint: j,
-                    q: state.q[j],
-                });
-            }
-            if d.spring.is_none() {
-                state.motor_angle[j] = d.gear_ratio * state.q[j];
-                state.motor_speed[j] = d.gear_ratio * state.qd[j];
-            }
+            hold_link(p, j, d, state, fault);
         }
     }
 
@@ -572,6 +560,31 @@ fn servo(
     let reference = clamp_abs(unlimited, d.max_current);
     let runs = reference == unlimited || reference.signum() != v.signum();
     (reference, runs.then_some(v))
+}
+
+/// Link `j` of `state` just integrated: held in its range (stopped there,
+/// the first joint-limit fault into `fault`), and a rigid drive's motor
+/// following it.
+fn hold_link(
+    p: &ArmParams,
+    j: usize,
+    d: &DriveParams,
+    state: &mut State,
+    fault: &mut Option<ArmFault>,
+) {
+    let range = p.kinematics.geometry.limits[j];
+    if !range.contains(state.q[j]) {
+        state.q[j] = state.q[j].clamp(range.min, range.max);
+        state.qd[j] = 0.0;
+        fault.get_or_insert(ArmFault::JointLimit {
+            joint: j,
+            q: state.q[j],
+        });
+    }
+    if d.spring.is_none() {
+        state.motor_angle[j] = d.gear_ratio * state.q[j];
+        state.motor_speed[j] = d.gear_ratio * state.qd[j];
+    }
 }
 
 /// One sub-step of an elastic drive's motor: motor -> friction ->

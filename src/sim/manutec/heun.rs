@@ -17,7 +17,7 @@
 //! [`Integrator::Heun`]: super::Integrator::Heun
 
 use super::drive::friction_over_step;
-use super::{finite, servo, Arm, ArmFault, ContactWrench, CycleTerms, Frozen, State};
+use super::{finite, hold_link, servo, Arm, ArmFault, ContactWrench, CycleTerms, Frozen, State};
 use fprog_core::math::clamp_abs;
 use nalgebra::Vector6;
 
@@ -204,19 +204,7 @@ impl Arm {
             let reverses = friction[j] != 0.0 && new_speed * speed < 0.0 && friction_stops;
             next.qd[j] = if stuck[j] || reverses { 0.0 } else { new_speed };
             next.q[j] = start.q[j] + 0.5 * h * (speed + next.qd[j]);
-            let range = p.kinematics.geometry.limits[j];
-            if !range.contains(next.q[j]) {
-                next.q[j] = next.q[j].clamp(range.min, range.max);
-                next.qd[j] = 0.0;
-                fault.get_or_insert(ArmFault::JointLimit {
-                    joint: j,
-                    q: next.q[j],
-                });
-            }
-            if d.spring.is_none() {
-                next.motor_angle[j] = d.gear_ratio * next.q[j];
-                next.motor_speed[j] = d.gear_ratio * next.qd[j];
-            }
+            hold_link(p, j, d, next, fault);
         }
     }
 }
