@@ -50,12 +50,17 @@ pub struct Lockstep<T> {
     cycles: u64,
     time: f64,
     /// The plan's and the actual pose's rotation vectors (base) after the
-    /// last cycle, on the branch kept continuous since the start: see
-    /// [`continuous`]. The actual pose follows the plan's branch.
+    /// last cycle, each on the branch kept continuous since the start: see
+    /// [`continuous`]. Each follows its own last value, so that neither
+    /// jumps however far apart they turn (a velocity or force axis about
+    /// rx may take the tool many turns from its plan); the actual pose
+    /// starts on the plan's branch, and a plan that takes the correction
+    /// in goes on from the actual pose's.
     pub rotation_anchors: [[f64; 3]; 2],
     /// The same for the plan's and the actual pose's rotation relative to
-    /// a task frame that is not base (with true rotations); 0 when a task
-    /// becomes active.
+    /// a task frame that is not base (with true rotations); when a task
+    /// becomes active, the plan's relative rotation and the actual pose's
+    /// on its branch.
     pub task_anchors: [[f64; 3]; 2],
     /// True when the rotational coordinates of poses are rotation vectors
     /// of a real orientation (the arm): a rotation relative to a task frame
@@ -227,14 +232,18 @@ impl<T: Target> Lockstep<T> {
         self.cycles += 1;
         self.time = self.cycles as f64 * self.target.cycle();
         let act = self.target.measurement().p_act;
-        let [plan_anchor, _] = self.rotation_anchors;
-        let plan = continuous([self.plan[3], self.plan[4], self.plan[5]], plan_anchor);
-        self.rotation_anchors = [plan, continuous([act[3], act[4], act[5]], plan)];
+        if self.true_rotations {
+            let [plan_anchor, act_anchor] = self.rotation_anchors;
+            let plan = continuous([self.plan[3], self.plan[4], self.plan[5]], plan_anchor);
+            // the first cycle puts the actual pose on the plan's branch
+            let act_near = if self.cycles == 1 { plan } else { act_anchor };
+            self.rotation_anchors = [plan, continuous([act[3], act[4], act[5]], act_near)];
+        }
         if self.relative_rotations() {
             let rt = self.rotation.transpose();
-            let [task_plan, _] = self.task_anchors;
+            let [task_plan, task_act] = self.task_anchors;
             let plan = continuous(relative_rotation(&rt, &self.plan), task_plan);
-            self.task_anchors = [plan, continuous(relative_rotation(&rt, &act), plan)];
+            self.task_anchors = [plan, continuous(relative_rotation(&rt, &act), task_act)];
         }
         let modes = self.core.modes();
         let v_max = self.core.v_max();
@@ -325,12 +334,18 @@ impl<T: Target> Lockstep<T> {
     }
 
     /// Makes a task frame active for the record: its rotation (task to
-    /// base) and origin. The origin's rotation vector is put on the branch
-    /// the plan is on, so that positions in the frame start near 0 and
-    /// those in base go on where they were; relative rotations start at 0.
+    /// base) and origin. With true rotations an origin that turns is put
+    /// on the branch the plan is on, so that positions in the frame start
+    /// near 0; one that does not stays 0, so that those in base go on
+    /// where they were, however many turns the tool has made. Relative
+    /// rotations start at the plan's.
     pub fn enter_frame(&mut self, rotation: Matrix3<f64>, origin: &Six) {
         self.rotation = rotation;
-        self.origin = with_continuous_rotation(origin, self.rotation_anchors[0]);
+        self.origin = if self.true_rotations && origin[3..6] != [0.0; 3] {
+            with_continuous_rotation(origin, self.rotation_anchors[0])
+        } else {
+            *origin
+        };
         self.task_anchors = [[0.0; 3]; 2];
         if self.relative_rotations() {
             let rt = self.rotation.transpose();
@@ -355,6 +370,10 @@ impl<T: Target> Lockstep<T> {
     /// Takes the correction summed so far into the plan and returns the
     /// new planned pose (and joints, for an arm): the set point stays put.
     pub fn fold_correction(&mut self) -> Folded {
+        // the plan jumps to where the correction took it: on the actual
+        // pose's branch, not its own last one a correction of more than π
+        // (a velocity axis about rx) left behind
+        self.rotation_anchors[0] = self.rotation_anchors[1];
         self.joints.fold()
     }
 
@@ -411,7 +430,8 @@ impl<T: Target> Lockstep<T> {
     }
 
     /// A pose (base) in the active task frame, whose transpose is `rt`: its
-    /// rotation vector put on the branch nearest `anchors[0]`, less the
+    /// rotation vector (with true rotations) put on the branch nearest
+    /// `anchors[0]`, less the
     /// origin, turned into the frame's axes. With true rotations in a task
     /// frame (`relative`), the rotational part is instead the relative
     /// rotation nearest `anchors[1]` (a difference of rotation vectors is
@@ -430,7 +450,12 @@ impl<T: Target> Lockstep<T> {
         let r = if relative {
             continuous(relative_rotation(rt, pose), anchors[1])
         } else {
-            let r = continuous([pose[3], pose[4], pose[5]], anchors[0]);
+            // the decoupled plant's rx ry rz are coordinates like x y z
+            let r = if self.true_rotations {
+                continuous([pose[3], pose[4], pose[5]], anchors[0])
+            } else {
+                [pose[3], pose[4], pose[5]]
+            };
             let w = rt * Vector3::new(r[0] - o[3], r[1] - o[4], r[2] - o[5]);
             [w[0], w[1], w[2]]
         };

@@ -327,3 +327,108 @@ with hold {
         last.p_pln
     );
 }
+
+/// The largest change of `signal(record)` from one cycle to the next over
+/// the trace's axes records.
+fn largest_step(trace: &Trace, signal: impl Fn(&fprog::trace::AxesRecord) -> f64) -> f64 {
+    trace
+        .axes
+        .windows(2)
+        .map(|w| (signal(&w[1]) - signal(&w[0])).abs())
+        .fold(0.0, f64::max)
+}
+
+/// A rotational velocity axis turns the tool far from its plan: the actual
+/// rotation follows its own branch, not the plan's, so that it reads the
+/// turns it has made (it used to wrap to the plan's branch once it was
+/// more than π from it: -75° after 5 rad), in `pos` and in the trace. On
+/// the decoupled plant rx is a coordinate like x: a second task in base
+/// goes on from where the first left it (it used to start 2π away).
+#[test]
+fn a_rotation_far_from_its_plan_stays_continuous_on_the_decoupled_plant() {
+    let program = "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)
+task p in base { rx: velocity(1 rad/s, max_correction: 100 rad) }
+with p { wait 5 s; print(\"first\", pos.rx / 1 rad) }
+wait 100 ms
+print(\"between\", pos.rx / 1 rad)
+with p { wait 2 s; print(\"second\", pos.rx / 1 rad) }
+";
+    let (trace, printed) = crate::common::run_ok(program);
+    let read: Vec<f64> = printed
+        .lines()
+        .map(|l| {
+            l.split_whitespace()
+                .nth(1)
+                .expect("a value")
+                .parse()
+                .expect("a number")
+        })
+        .collect();
+    // 1 rad/s for 5 s less the servo's lag (about 2 zeta / omega = 30 ms),
+    // then still, then 2 s more
+    assert!((read[0] - 4.97).abs() < 0.01, "{printed}");
+    assert!((read[1] - 5.0).abs() < 0.01, "{printed}");
+    assert!((read[2] - 6.97).abs() < 0.01, "{printed}");
+    // 1 rad/s is 2 mrad a cycle
+    for (name, signal) in [
+        (
+            "p_act",
+            (|r: &fprog::trace::AxesRecord| r.p_act[RX]) as fn(&_) -> f64,
+        ),
+        ("p_des", |r| r.p_des[RX]),
+    ] {
+        let step = largest_step(&trace, signal);
+        assert!(step < 2.2e-3, "{name}.rx steps by {step} rad");
+    }
+}
+
+/// The same on the arm, in a task frame (relative rotations): the tool
+/// turned 4 rad about the frame's z by joint 6 reads 229°, and its
+/// rotation in the trace never steps by more than a cycle's turn (it used
+/// to jump by 2π at 180°).
+#[test]
+fn a_tool_turned_by_more_than_half_a_turn_in_a_task_frame_reads_its_turn() {
+    let program = "use std.manutec_r2
+robot = manutec_r2(cycle: 2 ms)
+frame here = base * trans(600 mm, 0 mm, 600 mm) * rot_x(180 deg)
+move ptp to here
+task turn in here { rz: velocity(0.5 rad/s, max_correction: 100 rad) }
+with turn {
+    wait 8 s
+    print(\"turned\", pos.rz / 1 rad)
+    // the servo lags about 50 ms, 25 mrad at 0.5 rad/s
+    assert(abs(pos.rz - 4 rad) < 50 mrad, \"the tool should read its turn\")
+}
+";
+    let (trace, printed) = crate::common::run_ok(program);
+    let turning = stretch(&trace, RZ, ModeKind::Velocity);
+    let turn = |k: usize| trace.axes[k].p_act[RZ];
+    let step = turning
+        .windows(2)
+        .map(|w| (turn(w[1]) - turn(w[0])).abs())
+        .fold(0.0, f64::max);
+    // 0.5 rad/s is 1 mrad a cycle
+    assert!(step < 2e-3, "p_act.rz steps by {step} rad; {printed}");
+    assert!(turn(*turning.last().expect("cycles")) > 3.9, "{printed}");
+}
+
+/// On the arm in base, the tool pointing down and turned about base z: its
+/// rotation vector stays on the sphere of angle π, where the two branches
+/// meet at every cycle; the actual rotation follows its own, so neither it
+/// nor `pos` ever flips (it used to flip between the two, by 2π, wherever
+/// the plan's branch was the other one).
+#[test]
+fn a_tool_turned_about_base_z_pointing_down_never_flips_in_base() {
+    let program = "use std.manutec_r2
+robot = manutec_r2(cycle: 2 ms)
+move ptp to base * trans(600 mm, 0 mm, 600 mm) * rot_x(180 deg)
+task turn in base { rz: velocity(-0.5 rad/s, max_correction: 100 rad) }
+with turn { wait 8 s }
+";
+    let (trace, _) = crate::common::run_ok(program);
+    for axis in RX..=RZ {
+        let step = largest_step(&trace, |r| r.p_act[axis]);
+        // the tool's axis of rotation turns at half the rate about z
+        assert!(step < 0.02, "p_act[{axis}] steps by {step} rad");
+    }
+}
