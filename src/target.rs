@@ -97,7 +97,7 @@ pub enum Cycle {
 #[derive(Clone, Copy, PartialEq, Debug, thiserror::Error)]
 pub enum TargetFault {
     /// A joint reached its limit.
-    #[error("joint {joint} reached its limit at {value} rad")]
+    #[error("joint {joint} reached its limit at {:.2}° ({value:.4} rad)", value.to_degrees())]
     JointLimit {
         /// 1-based joint number.
         joint: usize,
@@ -444,6 +444,18 @@ impl<T: Target> Target for Paced<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_joint_limit_is_said_in_degrees_with_its_radians() {
+        let fault = TargetFault::JointLimit {
+            joint: 1,
+            value: -2.9670597283903604,
+        };
+        assert_eq!(
+            fault.to_string(),
+            "joint 1 reached its limit at -170.00° (-2.9671 rad)"
+        );
+    }
 
     /// A target that only counts its cycles.
     struct Counter(Measurement);

@@ -221,7 +221,7 @@ impl Interpreter<'_> {
                 },
             ),
             Fault::ForceLimit { value, limit } => (
-                format!("axis {name}{task} faulted at t = {t:.3} s: the force reached {}, beyond max_force {}", show(value, force), show(limit, force)),
+                format!("axis {name}{task} faulted at t = {t:.3} s: the {} reached {}, beyond max_force {}", if rot { "torque" } else { "force" }, show(value, force), show(limit, force)),
                 match mode {
                     ModeKind::Force | ModeKind::Impedance => "lower the set point or the approach speed, or raise `max_force`",
                     _ => "a position or velocity motion pressed into the world: stop it at contact with `until force... > F`, or control the force",

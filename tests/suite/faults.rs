@@ -301,3 +301,23 @@ fn a_bad_spec_is_a_usage_error() {
     );
     let _ = std::fs::remove_file(program);
 }
+
+/// A rotational axis's `max_force` bounds a torque, and says so.
+#[test]
+fn a_torque_beyond_max_force_is_called_a_torque() {
+    let program = "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)
+sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s)
+world { spring(axis: rx, at: 0 rad, stiffness: 100 Nm/rad) }
+task t in base { rx: velocity(0.5 rad/s, max_force: 5 Nm) }
+with t { wait 1 s }
+";
+    let (_, e, line) = crate::common::run_failing(program);
+    assert_eq!(line, 5);
+    // 100 Nm/rad reach 5 Nm at 0.05 rad, 0.1 s at 0.5 rad/s, plus the lags
+    assert!(
+        e.contains("axis rx of task `t` faulted at t = 0.1")
+            && e.contains("the torque reached 5.0")
+            && e.contains("beyond max_force 5 Nm"),
+        "{e}"
+    );
+}
