@@ -257,6 +257,12 @@ impl fmt::Display for Quantity {
             d => (1.0, d.to_string()),
         };
         let v = self.value / scale;
+        // a time of 1e308 s is not `inf ms`
+        let (v, name) = if v.is_finite() || !self.value.is_finite() {
+            (v, name)
+        } else {
+            (self.value, self.dim.to_string())
+        };
         let text = format_number(v);
         if name.is_empty() {
             f.write_str(&text)
@@ -314,6 +320,16 @@ mod tests {
         // kp = 0.5 * omega / ks: (1/s) / (N/m)
         let kp = Dim::RATE.div(Dim::STIFFNESS);
         assert_eq!(kp.to_string(), "m/(N*s)");
+    }
+
+    #[test]
+    fn a_quantity_too_large_for_its_familiar_unit_is_said_in_si() {
+        assert_eq!(Quantity::new(1e308, Dim::TIME).to_string(), "1e308 s");
+        assert_eq!(Quantity::new(1e308, Dim::LENGTH).to_string(), "1e308 m");
+        assert_eq!(
+            Quantity::new(f64::INFINITY, Dim::TIME).to_string(),
+            "inf ms"
+        );
     }
 
     #[test]
