@@ -250,20 +250,66 @@ fn clamp_span(sources: &SourceMap) -> impl Fn(&mut Diag) + '_ {
     }
 }
 
+/// Why a source file could not be taken as a program's text.
+pub(crate) enum SourceError {
+    /// It could not be read.
+    Io(std::io::Error),
+    /// It was read, but it is not UTF-8 text: `message` says so ("is not
+    /// UTF-8 text: byte 0xff at line 2"), `shown` is the text with the
+    /// bad bytes replaced, and `at` the offset of the first replacement.
+    NotText {
+        message: String,
+        shown: String,
+        at: usize,
+    },
+}
+
+/// The text of the source file `path`.
+pub(crate) fn read_source(path: &Path) -> Result<String, SourceError> {
+    let bytes = std::fs::read(path).map_err(SourceError::Io)?;
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let line = 1 + bytes[..at].iter().filter(|b| **b == b'\n').count();
+        SourceError::NotText {
+            message: format!("is not UTF-8 text: byte {:#04x} at line {line}", bytes[at]),
+            shown: String::from_utf8_lossy(bytes).into_owned(),
+            at,
+        }
+    })
+}
+
 /// Reads, parses and checks the program in `path`.
 pub fn check_path(path: &Path, options: &Options) -> Result<Checked, Rejected> {
     let name = path.display().to_string();
-    let text = match std::fs::read_to_string(path) {
+    let text = match read_source(path) {
         Ok(t) => t,
         Err(e) => {
             let mut sources = SourceMap::new();
-            let id = sources.add(name.clone(), "");
-            let d = Diag::error(
+            let (message, text, span) = match e {
+                SourceError::Io(e) => (format!("cannot read {name}: {e}"), String::new(), 0..0),
+                SourceError::NotText { message, shown, at } => (
+                    format!("{name} {message}"),
+                    shown,
+                    at..at + char::REPLACEMENT_CHARACTER.len_utf8(),
+                ),
+            };
+            let id = sources.add(name.clone(), text.as_str());
+            let code = if text.is_empty() {
+                code::IO
+            } else {
+                code::PARSE
+            };
+            let mut d = Diag::error(
                 Kind::Check,
-                code::IO,
-                Span::new(id, 0, 0),
-                format!("cannot read {name}: {e}"),
+                code,
+                Span::new(id, span.start, span.end),
+                message,
             );
+            if !text.is_empty() {
+                d.label = "here".into();
+                d.help = Some("a program is UTF-8 text: save it as UTF-8".into());
+            }
             return Err(Rejected {
                 sources,
                 diags: vec![d],

@@ -103,14 +103,18 @@ impl Ctx {
         }
         let text = match &found {
             Found::Embedded(m) => m.text.to_owned(),
-            Found::File(canonical) => match std::fs::read_to_string(canonical) {
+            Found::File(canonical) => match crate::check::read_source(canonical) {
                 Ok(t) => t,
                 Err(e) => {
-                    let d = self.error(
-                        code::MODULE,
-                        path_span,
-                        format!("cannot read module `{dotted}`: {e}"),
-                    );
+                    let why = match e {
+                        crate::check::SourceError::Io(e) => {
+                            format!("cannot read module `{dotted}`: {e}")
+                        }
+                        crate::check::SourceError::NotText { message, .. } => {
+                            format!("module `{dotted}` ({}) {message}", canonical.display())
+                        }
+                    };
+                    let d = self.error(code::MODULE, path_span, why);
                     d.label = "unreadable".into();
                     return;
                 }

@@ -413,3 +413,41 @@ with slide {
     );
     assert!(!stderr.contains("loses contact"), "{stderr}");
 }
+
+/// A program (or a module) that is not UTF-8 text is rejected as such,
+/// at its first bad byte, with exit 1: it was read, so it is no read error.
+#[test]
+fn a_program_that_is_not_utf8_is_rejected_at_its_first_bad_byte() {
+    let program = temp("latin1.fprog");
+    std::fs::write(
+        &program,
+        b"robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\n// \xe9t\xe9\nwait 1 s\n",
+    )
+    .unwrap();
+    for command in ["check", "run"] {
+        let out = fprog().arg(command).arg(&program).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{command}: {stderr}");
+        assert!(
+            stderr.contains("latin1.fprog is not UTF-8 text: byte 0xe9 at line 2")
+                && stderr.contains("latin1.fprog:2:4"),
+            "{command}: {stderr}"
+        );
+    }
+    let dir = temp("latin1-module");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("m.fprog"), b"// \xe9\n").unwrap();
+    std::fs::write(dir.join("main.fprog"), "use m\n").unwrap();
+    let out = fprog()
+        .arg("check")
+        .arg(dir.join("main.fprog"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("module `m` (")
+            && stderr.contains("is not UTF-8 text: byte 0xe9 at line 1"),
+        "{stderr}"
+    );
+}
