@@ -901,3 +901,17 @@ fn zero_statement_and_zero_as_a_name() {
 fn zero_with_a_misspelt_clause() {
     insta::assert_snapshot!(report("zero ft over 200 ms force\n"));
 }
+
+/// An invisible character where a value belongs is named by its code
+/// point, not shown as an empty pair of backquotes.
+#[test]
+fn an_invisible_character_is_named_by_its_code_point() {
+    for (c, name) in [
+        ('\0', "the character U+0000"),
+        ('\u{200b}', "the character U+200B"),
+        ('\u{7}', "the character U+0007"),
+    ] {
+        let r = report(&format!("let a = {c}1\n"));
+        assert!(r.contains(&format!("found {name}")), "{r}");
+    }
+}

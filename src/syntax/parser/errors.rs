@@ -342,7 +342,21 @@ fn token_at(text: &str, pos: usize) -> (usize, usize, String) {
             return (pos, pos + 2, format!("`{two}`"));
         }
     }
-    (pos, pos + c.len_utf8(), format!("`{c}`"))
+    // a control character, a BOM out of place or a zero-width space is
+    // invisible between backquotes: named by its code point instead
+    let shown = if c == ' ' {
+        "a space".to_string()
+    } else if c == '\t' {
+        "a tab".to_string()
+    } else if c.is_control()
+        || c.is_whitespace()
+        || matches!(c, '\u{200b}'..='\u{200f}' | '\u{feff}')
+    {
+        format!("the character U+{:04X}", u32::from(c))
+    } else {
+        format!("`{c}`")
+    };
+    (pos, pos + c.len_utf8(), shown)
 }
 
 /// The word before `pos` (over spaces only) if it is the first word of a
