@@ -10,6 +10,7 @@
 
 pub mod cdr;
 pub mod channels;
+mod chunk;
 pub mod diff;
 pub mod error;
 pub mod export;

@@ -12,11 +12,12 @@
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
-use mcap::read::{ChunkReader, LinearReader, Options};
+use mcap::read::{LinearReader, Options};
 use mcap::records::{ChunkHeader, Record};
 use mcap::McapError;
 
 use super::channels::{self, Encoding, AXES, EVENTS, JOINTS, LINK, WRENCH};
+use super::chunk;
 use super::record::{AxesRecord, EventRecord, JointsRecord, LinkRecord, WrenchRecord};
 use super::TraceError;
 
@@ -96,7 +97,8 @@ fn read_bytes(bytes: &[u8]) -> Result<Trace, ReadError> {
     let mut state = State::default();
     let mut data_end = false;
     let mut damaged: Vec<String> = Vec::new();
-    for record in records {
+    let mut records = records.into_iter();
+    for record in records.by_ref() {
         let record = match record {
             Ok(record) => record,
             Err(e) => {
@@ -118,6 +120,15 @@ fn read_bytes(bytes: &[u8]) -> Result<Trace, ReadError> {
             record => state.take(record)?,
         }
     }
+    damaged.append(&mut state.skipped);
+    if data_end {
+        // The summary's statistics count every message written: fewer read
+        // is damage that nothing else showed (no data-section CRC is kept).
+        // A chunk left out already says that its messages are missing.
+        if let Some(counts) = summary_counts(records).filter(|_| damaged.is_empty()) {
+            damaged.extend(state.missing(&counts));
+        }
+    }
     let mut trace = state.trace;
     note_truncation(&mut trace, data_end, bytes.ends_with(mcap::MAGIC), damaged);
     if state
@@ -131,6 +142,28 @@ fn read_bytes(bytes: &[u8]) -> Result<Trace, ReadError> {
         }));
     }
     Ok(trace)
+}
+
+/// What the summary says was written: the messages per channel id that
+/// its statistics count, and the topic of each channel id (if the summary
+/// can be read as far as its statistics).
+type Written = (BTreeMap<u16, u64>, HashMap<u16, String>);
+
+fn summary_counts<'a>(
+    records: impl Iterator<Item = Result<Record<'a>, McapError>>,
+) -> Option<Written> {
+    let mut topics = HashMap::new();
+    for record in records {
+        match record {
+            Ok(Record::Channel(c)) => {
+                topics.insert(c.id, c.topic);
+            }
+            Ok(Record::Statistics(s)) => return Some((s.channel_message_counts, topics)),
+            Ok(_) => {}
+            Err(_) => return None,
+        }
+    }
+    None
 }
 
 /// Why a record could not be read, in words.
@@ -172,9 +205,47 @@ fn note_truncation(trace: &mut Trace, data_end: bool, end_magic: bool, mut damag
 struct State {
     trace: Trace,
     topics: HashMap<u16, (String, Encoding)>,
+    /// The messages read on a channel of a known topic, by channel id.
+    counts: HashMap<u16, u64>,
+    /// Records skipped as damaged, in words.
+    skipped: Vec<String>,
 }
 
 impl State {
+    /// The messages of fprog's channels that the summary counts (`written`)
+    /// and that were not read, in words.
+    fn missing(&self, (counts, topics): &Written) -> Option<String> {
+        let mut total = 0;
+        let mut each = Vec::new();
+        for (id, &count) in counts {
+            let Some(topic) = topics
+                .get(id)
+                .filter(|t| channels::ALL.contains(&t.as_str()))
+            else {
+                continue;
+            };
+            // Messages read on a channel of another name (a damaged channel
+            // record) are not the summary's.
+            let same = self.topics.get(id).is_some_and(|(t, _)| t == topic);
+            let read = if same {
+                self.counts.get(id).copied().unwrap_or(0)
+            } else {
+                0
+            };
+            if read < count {
+                total += count - read;
+                each.push(format!("{} of {topic}", count - read));
+            }
+        }
+        (total > 0).then(|| {
+            format!(
+                "{total} messages that the summary counts are missing, damaged where no \
+                 CRC shows it ({})",
+                each.join(", ")
+            )
+        })
+    }
+
     /// Takes the records of a chunk, all or none: `Some` says why a
     /// damaged one is left out.
     fn take_chunk(
@@ -183,9 +254,8 @@ impl State {
         data: &[u8],
     ) -> Result<Option<String>, ReadError> {
         let span = (header.message_start_time, header.message_end_time);
-        let inner: Result<Vec<Record>, _> =
-            ChunkReader::new(header, data).and_then(Iterator::collect);
-        match inner {
+        let mut bytes = Vec::new();
+        match chunk::records(&header, data, &mut bytes) {
             Ok(inner) => {
                 for record in inner {
                     self.take(record)?;
@@ -217,11 +287,21 @@ impl State {
             }
             Record::Message { header, data } => {
                 if let Some((topic, encoding)) = self.topics.get(&header.channel_id) {
+                    *self.counts.entry(header.channel_id).or_insert(0) += 1;
                     add_message(&mut self.trace, topic, *encoding, &data)?;
                 }
             }
             Record::Metadata(m) => {
                 self.trace.metadata.insert(m.name, m.metadata);
+            }
+            // Opcodes below 0x80 are the specification's: an unknown one
+            // is a damaged record (a chunk's opcode, say), not another
+            // tool's own record.
+            Record::Unknown { opcode, data } if opcode < 0x80 => {
+                self.skipped.push(format!(
+                    "a record of unknown opcode {opcode:#04x} ({} bytes) is damaged and left out",
+                    data.len()
+                ));
             }
             _ => {}
         }

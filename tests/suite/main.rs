@@ -45,6 +45,7 @@ mod supervision;
 mod switching;
 mod tasks;
 mod tool_load;
+mod trace_damage;
 mod trace_export;
 mod trace_golden;
 mod trace_plot;
