@@ -75,6 +75,9 @@ pub struct Checked {
     pub decls: typed::Decls,
     /// Warnings (the program runs despite them).
     pub warnings: Vec<Diag>,
+    /// The module files read from disk (canonical paths), in first-use
+    /// order; the embedded standard library's are not files.
+    pub module_files: Vec<std::path::PathBuf>,
 }
 
 /// A program that did not pass: the sources (for rendering) and every
@@ -189,6 +192,17 @@ impl Session {
         std::mem::take(&mut self.decls)
     }
 
+    /// The module files read from disk so far (canonical paths), in
+    /// first-use order.
+    pub fn module_files(&self) -> Vec<std::path::PathBuf> {
+        let modules = self.ctx.modules.iter();
+        // An embedded module's key is `<std>/NAME`, never an absolute path.
+        modules
+            .filter(|m| m.path.is_absolute())
+            .map(|m| m.path.clone())
+            .collect()
+    }
+
     /// Takes the warnings of the inputs accepted since the last call.
     pub fn take_warnings(&mut self) -> Vec<Diag> {
         std::mem::take(&mut self.warnings)
@@ -278,6 +292,7 @@ pub fn check_path(path: &Path, options: &Options) -> Result<Checked, Rejected> {
         stmts,
         decls: session.take_decls(),
         warnings: session.take_warnings(),
+        module_files: session.module_files(),
     })
 }
 
@@ -290,5 +305,6 @@ pub fn check_source(name: &str, text: &str, options: &Options) -> Result<Checked
         stmts,
         decls: session.take_decls(),
         warnings: session.take_warnings(),
+        module_files: session.module_files(),
     })
 }

@@ -487,10 +487,28 @@ fn parse_injection(spec: &str) -> Result<crate::sim::fault::Injection, String> {
 
 /// Whether two paths name one existing file.
 fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        // The same file under another name too: a hard link, a symbolic one.
+        use std::os::unix::fs::MetadataExt;
+        match (std::fs::metadata(a), std::fs::metadata(b)) {
+            (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
     match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
         (Ok(a), Ok(b)) => a == b,
         _ => false,
     }
+}
+
+/// The source file of `checked` (the program `file` or one of its modules)
+/// that `output` is, if any: a file fprog is to write must be none of them.
+fn source_at<'a>(output: &Path, file: &'a Path, checked: &'a Checked) -> Option<&'a Path> {
+    std::iter::once(file)
+        .chain(checked.module_files.iter().map(PathBuf::as_path))
+        .find(|source| same_file(output, source))
 }
 
 /// A size in bytes: `5000`, `200kB`, `500MB`, `1GB` (decimal units).
@@ -697,6 +715,15 @@ fn accepted(
         }
     };
     report(&checked.warnings, &checked.sources);
+    let module = trace_path.and_then(|t| Some((t, source_at(t, file, &checked)?)));
+    if let Some((path, source)) = module {
+        say!(
+            "error: --trace {} is {}, a source file of the program; give the trace a file of its own (OUT.mcap)",
+            path.display(),
+            source.display()
+        );
+        return Err(Exit::Usage);
+    }
     Ok(checked)
 }
 
@@ -839,6 +866,14 @@ fn plot(
             return Exit::Usage;
         }
     };
+    if let Some(file) = files.iter().find(|f| same_file(f, output)) {
+        say!(
+            "error: -o {} is the trace {} itself; give the plot a file of its own (OUT.png or OUT.svg)",
+            output.display(),
+            file.display()
+        );
+        return Exit::Usage;
+    }
     let mut traces = Vec::new();
     for file in files {
         match trace::read(file) {

@@ -175,6 +175,10 @@ pub fn run(args: TestArgs, options: &check::Options) -> ExitCode {
             return TestExit::Usage.into();
         }
     };
+    if let Some(why) = args.junit.as_deref().and_then(|j| clobbers(j, &cases)) {
+        say!("error: --junit {why}; give the report a file of its own");
+        return TestExit::Usage.into();
+    }
     let settings = Settings {
         check: options.clone(),
         seed: args.seed,
@@ -267,7 +271,39 @@ fn cases(programs: Vec<PathBuf>, golden_dir: Option<&Path>) -> Result<Vec<Case>,
             golden,
         });
     }
+    for case in &cases {
+        if let Some(program) = programs.iter().find(|p| super::same_file(&case.golden, p)) {
+            return Err(format!(
+                "the golden trace of {} would be {}, the program {}; rename one",
+                case.program.display(),
+                case.golden.display(),
+                program.display()
+            ));
+        }
+    }
     Ok(cases)
+}
+
+/// Why `path` is no file to write a report to: it is a program or a golden
+/// trace of `cases`.
+fn clobbers(path: &Path, cases: &[Case]) -> Option<String> {
+    cases.iter().find_map(|case| {
+        if super::same_file(path, &case.program) {
+            Some(format!(
+                "{} is the program {}",
+                path.display(),
+                case.program.display()
+            ))
+        } else if super::same_file(path, &case.golden) {
+            Some(format!(
+                "{} is the golden trace {}",
+                path.display(),
+                case.golden.display()
+            ))
+        } else {
+            None
+        }
+    })
 }
 
 /// A finished case: its verdict, what the program printed, how long it took.
@@ -394,6 +430,16 @@ fn test_program(case: &Case, settings: &Settings, printed: &mut Vec<u8>) -> Verd
     trace
         .metadata
         .insert(meta::FINAL.to_string(), state.record());
+    if settings.bless {
+        let mut modules = checked.module_files.iter();
+        if let Some(module) = modules.find(|m| super::same_file(&case.golden, m)) {
+            return Verdict::Io(format!(
+                "the golden trace {} is the module {}, a source of the program; not written",
+                case.golden.display(),
+                module.display()
+            ));
+        }
+    }
     compare(&trace, &case.golden, settings)
 }
 

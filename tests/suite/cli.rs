@@ -386,6 +386,103 @@ fn a_trace_over_the_program_itself_is_refused() {
     assert_eq!(std::fs::read_to_string(&program).unwrap(), source);
 }
 
+/// Runs `fprog ARGS` in `dir`: its exit code and standard error.
+fn fprog_in(dir: &std::path::Path, args: &[&str]) -> (Option<i32>, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_fprog"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// A fresh directory `NAME` with a program `main.fprog` that uses the
+/// module `m1.fprog`; their texts.
+fn program_with_module(name: &str) -> (PathBuf, String, String) {
+    let dir = temp(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let main = "use m1\nrobot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\nwait 10 ms\n";
+    let module = "let k = 2260 N/m\n";
+    std::fs::write(dir.join("main.fprog"), main).unwrap();
+    std::fs::write(dir.join("m1.fprog"), module).unwrap();
+    (dir, main.into(), module.into())
+}
+
+#[test]
+fn a_trace_over_a_module_or_a_link_to_the_program_is_refused() {
+    let (dir, main, module) = program_with_module("sources");
+    let (code, stderr) = fprog_in(&dir, &["run", "main.fprog", "--trace", "m1.fprog"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stderr.contains("a source file of the program"), "{stderr}");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("m1.fprog")).unwrap(),
+        module
+    );
+    // The module by another name, through a symbolic link to its folder.
+    std::os::unix::fs::symlink(&dir, dir.join("again")).unwrap();
+    let (code, stderr) = fprog_in(&dir, &["run", "main.fprog", "--trace", "again/m1.fprog"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("m1.fprog")).unwrap(),
+        module
+    );
+    // A hard link to the program: the same file under another name.
+    std::fs::hard_link(dir.join("main.fprog"), dir.join("hard.fprog")).unwrap();
+    let (code, stderr) = fprog_in(&dir, &["run", "hard.fprog", "--trace", "main.fprog"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stderr.contains("is the program itself"), "{stderr}");
+    let (code, stderr) = fprog_in(&dir, &["run", "main.fprog", "--trace", "hard.fprog"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("main.fprog")).unwrap(),
+        main
+    );
+    // A file of its own is written.
+    let (code, stderr) = fprog_in(&dir, &["run", "main.fprog", "--trace", "out.mcap"]);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert!(fprog::trace::read(&dir.join("out.mcap")).is_ok());
+}
+
+#[test]
+fn a_plot_or_a_report_over_its_own_input_is_refused() {
+    let (dir, main, _) = program_with_module("outputs");
+    let (code, stderr) = fprog_in(&dir, &["run", "main.fprog", "--trace", "t.mcap"]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let trace = std::fs::read(dir.join("t.mcap")).unwrap();
+    std::fs::hard_link(dir.join("t.mcap"), dir.join("t.svg")).unwrap();
+    for out in ["t.mcap", "t.svg"] {
+        let (code, stderr) = fprog_in(&dir, &["plot", "t.mcap", "-o", out]);
+        assert_eq!(code, Some(2), "{out}: {stderr}");
+        assert!(stderr.contains("is the trace"), "{stderr}");
+        assert_eq!(std::fs::read(dir.join("t.mcap")).unwrap(), trace);
+    }
+    let (code, stderr) = fprog_in(&dir, &["test", "main.fprog", "--junit", "main.fprog"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stderr.contains("is the program"), "{stderr}");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("main.fprog")).unwrap(),
+        main
+    );
+}
+
+#[test]
+fn a_golden_trace_over_a_module_is_not_blessed() {
+    let (dir, _, module) = program_with_module("bless");
+    // `--golden .` makes the golden trace of m1.fprog ./m1.mcap; make that
+    // the module under another name.
+    std::fs::hard_link(dir.join("m1.fprog"), dir.join("main.mcap")).unwrap();
+    let (code, stderr) = fprog_in(&dir, &["test", "--bless", "--golden", ".", "main.fprog"]);
+    assert_ne!(code, Some(0), "{stderr}");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("m1.fprog")).unwrap(),
+        module
+    );
+}
+
 /// The help of a `max_correction` fault names the likely cause for the
 /// axis's controller: a velocity axis has no contact to lose.
 #[test]
