@@ -541,17 +541,17 @@ fn run(
 ) -> Exit {
     let serial = match run_target(target, inject) {
         Ok(s) => s,
-        Err(exit) => return exit,
+        Err(exit) => return no_trace(trace_path, exit),
     };
     let checked = match accepted(file, trace_path, options) {
         Ok(checked) => checked,
-        Err(exit) => return exit,
+        Err(exit) => return no_trace(trace_path, exit),
     };
     let link_report = std::sync::Arc::new(std::sync::Mutex::new(None));
     let on = (serial.as_ref(), preflight, link_report.clone());
     let builder = match target_builder(&checked, on, seed, inject) {
         Ok(b) => b,
-        Err(exit) => return exit,
+        Err(exit) => return no_trace(trace_path, exit),
     };
     let recorder = match trace_path {
         Some(path) => match record(path, max_trace_size, file, &checked, target, seed, inject) {
@@ -689,6 +689,23 @@ fn interpret(
         p_act,
         output_lost,
     )
+}
+
+/// `exit`, of a run refused before it started, after saying that no trace
+/// was written to `trace_path` and, if a file is there, that it is older:
+/// a refused run leaves every file as it was (docs/traces.md).
+fn no_trace(trace_path: Option<&Path>, exit: Exit) -> Exit {
+    if let Some(path) = trace_path {
+        if path.exists() {
+            say!(
+                "no trace was written: {} is left as it was, from before this run (not a trace of it)",
+                path.display()
+            );
+        } else {
+            say!("no trace was written ({} was not created)", path.display());
+        }
+    }
+    exit
 }
 
 /// The checked program `file` that `fprog run` is to run on `target`,

@@ -418,6 +418,7 @@ fn a_trace_over_a_module_or_a_link_to_the_program_is_refused() {
     let (code, stderr) = fprog_in(&dir, &["run", "main.fprog", "--trace", "m1.fprog"]);
     assert_eq!(code, Some(2), "{stderr}");
     assert!(stderr.contains("a source file of the program"), "{stderr}");
+    assert!(stderr.contains("no trace was written"), "{stderr}");
     assert_eq!(
         std::fs::read_to_string(dir.join("m1.fprog")).unwrap(),
         module
@@ -480,6 +481,48 @@ fn a_golden_trace_over_a_module_is_not_blessed() {
     assert_eq!(
         std::fs::read_to_string(dir.join("m1.fprog")).unwrap(),
         module
+    );
+}
+
+#[test]
+fn a_refused_run_writes_no_trace_and_says_the_file_there_is_older() {
+    let dir = temp("refused");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\nwait 10 ms\n";
+    let bad = "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\nwait 10 mm\n";
+    std::fs::write(dir.join("good.fprog"), good).unwrap();
+    std::fs::write(dir.join("bad.fprog"), bad).unwrap();
+    // No file there: none is made.
+    let (code, stderr) = fprog_in(&dir, &["run", "bad.fprog", "--trace", "t.mcap"]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(
+        stderr.contains("no trace was written (t.mcap was not created)"),
+        "{stderr}"
+    );
+    assert!(
+        !dir.join("t.mcap").exists(),
+        "a trace of a run that never started"
+    );
+    // An older trace there: left as it was, and named as not this run's.
+    let (code, stderr) = fprog_in(&dir, &["run", "good.fprog", "--trace", "t.mcap"]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let older = std::fs::read(dir.join("t.mcap")).unwrap();
+    let (code, stderr) = fprog_in(&dir, &["run", "bad.fprog", "--trace", "t.mcap"]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(
+        stderr.contains(
+            "no trace was written: t.mcap is left as it was, from before this run (not a trace of it)"
+        ),
+        "{stderr}"
+    );
+    assert_eq!(std::fs::read(dir.join("t.mcap")).unwrap(), older);
+    // A usage error before the check says the same.
+    let (code, stderr) = fprog_in(&dir, &["run", "good.fprog", "--trace", "good.fprog"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(
+        stderr.contains("no trace was written: good.fprog is left as it was"),
+        "{stderr}"
     );
 }
 
