@@ -13,7 +13,9 @@
 //!   block; the file ends with one newline;
 //! - every comment is kept: a comment on a line of its own stays before the
 //!   item it preceded, a comment after an item stays on its line; a
-//!   statement holding a comment anywhere else is copied as written.
+//!   statement holding a comment anywhere else is copied as written;
+//! - the file's own: a leading byte order mark is kept, and every line ends
+//!   as the first does (LF, CR LF, or a lone CR).
 //!
 //! Invariants: [`format_source`] never returns a text whose AST differs from
 //! the input's (spans aside) or whose comments differ; it refuses with
@@ -42,13 +44,41 @@ pub enum FmtError {
 }
 
 /// Formats a program's text. The result parses to the same tree (spans
-/// aside) and holds the same comments in the same order.
+/// aside) and holds the same comments in the same order. It keeps what is
+/// the file's rather than its layout: a leading UTF-8 byte order mark stays,
+/// and every line ends as the file's first line does (LF, CR LF or a lone
+/// CR, as the parser accepts each).
 pub fn format_source(text: &str) -> Result<String, FmtError> {
-    let program = parse(FileId(0), text).map_err(FmtError::Parse)?;
-    let found = comments::comments(text);
-    let out = print::Printer::new(text, &found).file(&program.stmts);
-    verify(text, &program, &found, &out)?;
-    Ok(out)
+    let (bom, body) = match text.strip_prefix('\u{feff}') {
+        Some(body) => ("\u{feff}", body),
+        None => ("", text),
+    };
+    let eol = line_end(body);
+    let text = source_text(text);
+    let program = parse(FileId(0), &text).map_err(FmtError::Parse)?;
+    let found = comments::comments(&text);
+    let out = print::Printer::new(&text, &found).file(&program.stmts);
+    verify(&text, &program, &found, &out)?;
+    Ok(match eol {
+        "\n" => format!("{bom}{out}"),
+        eol => format!("{bom}{}", out.replace('\n', eol)),
+    })
+}
+
+/// The text [`format_source`] lays out and reports syntax errors in: no
+/// byte order mark, every line end (CR LF, a lone CR) a LF.
+pub fn source_text(text: &str) -> String {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    text.replace("\r\n", "\n").replace('\r', "\n")
+}
+
+/// How the first line of `text` ends (LF when none does).
+fn line_end(text: &str) -> &'static str {
+    match text.find(['\r', '\n']).map(|i| &text.as_bytes()[i..]) {
+        Some([b'\r', b'\n', ..]) => "\r\n",
+        Some([b'\r', ..]) => "\r",
+        _ => "\n",
+    }
 }
 
 /// Checks that `out` is the same program as `text` with the same comments.

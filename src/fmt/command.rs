@@ -43,7 +43,8 @@ fn one(file: &PathBuf, check: bool, style: Style) -> Outcome {
         Ok(f) => f,
         Err(FmtError::Parse(diags)) => {
             let mut sources = SourceMap::new();
-            sources.add(name.clone(), text.as_str());
+            // The diagnostics' offsets are those of the text laid out.
+            sources.add(name.clone(), super::source_text(&text).as_str());
             eprint!("{}", diag::render(&diags, &sources, style));
             eprintln!("{name}: not formatted (syntax errors)");
             return Outcome::Refused;

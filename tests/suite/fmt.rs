@@ -281,3 +281,81 @@ fn fmt_check_names_files_and_writes_nothing_then_fmt_writes() {
     assert_eq!(std::fs::read_to_string(&broken).unwrap(), "let a = (1\n");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A program as an editor may save it: with a comment first, a statement to
+/// lay out, a comment after one, a block.
+const MESSY: &str = "// head\nrobot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\nprint( 1+2 )  // after\nif 1 > 0 {\n  print(2)\n}\n";
+
+#[test]
+fn fmt_takes_a_byte_order_mark_and_any_line_end_and_keeps_them() {
+    let tidy = assert_formats(MESSY, "LF");
+    assert_ne!(tidy, MESSY);
+    for (eol, bom) in [
+        ("\r\n", ""),
+        ("\r", ""),
+        ("\n", "\u{feff}"),
+        ("\r", "\u{feff}"),
+        ("\r\n", "\u{feff}"),
+    ] {
+        let what = format!("{eol:?} {bom:?}");
+        let text = format!("{bom}{}", MESSY.replace('\n', eol));
+        let once = format_source(&text).unwrap_or_else(|e| panic!("{what}: {e}"));
+        assert_eq!(once, format!("{bom}{}", tidy.replace('\n', eol)), "{what}");
+        assert_eq!(
+            format_source(&once).unwrap(),
+            once,
+            "{what}: not idempotent"
+        );
+    }
+    // Mixed line ends: the first one, on every line.
+    let mixed = "let a = 1\r\nlet  b = 2\nlet c = 3\r";
+    assert_eq!(
+        format_source(mixed).unwrap(),
+        "let a = 1\r\nlet b = 2\r\nlet c = 3\r\n"
+    );
+}
+
+#[test]
+fn a_file_fmt_formats_with_a_mark_or_lone_crs_checks_and_runs_as_before() {
+    let dir = std::env::temp_dir().join(format!("fprog-fmt-ends-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, text) in [
+        ("bom.fprog", format!("\u{feff}{MESSY}")),
+        ("cr.fprog", MESSY.replace('\n', "\r")),
+        ("crlf.fprog", MESSY.replace('\n', "\r\n")),
+    ] {
+        let path = dir.join(name);
+        std::fs::write(&path, &text).unwrap();
+        let file = path.to_str().unwrap();
+        let before = fprog(&["run", file]);
+        assert_eq!(before.status.code(), Some(0), "{name}");
+        let out = fprog(&["fmt", file]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{name}: {stderr}");
+        let formatted = std::fs::read_to_string(&path).unwrap();
+        assert_ne!(formatted, text, "{name}: nothing formatted");
+        assert_eq!(
+            formatted.starts_with('\u{feff}'),
+            text.starts_with('\u{feff}'),
+            "{name}"
+        );
+        assert_eq!(formatted.contains('\r'), text.contains('\r'), "{name}");
+        assert_eq!(fprog(&["check", file]).status.code(), Some(0), "{name}");
+        let after = fprog(&["run", file]);
+        assert_eq!(after.status.code(), Some(0), "{name}");
+        assert_eq!(after.stdout, before.stdout, "{name}: runs differently");
+        assert_eq!(
+            fprog(&["fmt", "--check", file]).status.code(),
+            Some(0),
+            "{name}"
+        );
+    }
+    // A syntax error is shown at its line in a file of lone CRs.
+    let broken = dir.join("broken.fprog");
+    std::fs::write(&broken, "let a = 1\rlet b = (1\r").unwrap();
+    let out = fprog(&["fmt", broken.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("broken.fprog:2:"), "{stderr}");
+    std::fs::remove_dir_all(&dir).ok();
+}
