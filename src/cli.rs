@@ -487,10 +487,28 @@ fn parse_injection(spec: &str) -> Result<crate::sim::fault::Injection, String> {
 
 /// Whether two paths name one existing file.
 fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        // The same file under another name too: a hard link, a symbolic one.
+        use std::os::unix::fs::MetadataExt;
+        match (std::fs::metadata(a), std::fs::metadata(b)) {
+            (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
     match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
         (Ok(a), Ok(b)) => a == b,
         _ => false,
     }
+}
+
+/// The source file of `checked` (the program `file` or one of its modules)
+/// that `output` is, if any: a file fprog is to write must be none of them.
+fn source_at<'a>(output: &Path, file: &'a Path, checked: &'a Checked) -> Option<&'a Path> {
+    std::iter::once(file)
+        .chain(checked.module_files.iter().map(PathBuf::as_path))
+        .find(|source| same_file(output, source))
 }
 
 /// A size in bytes: `5000`, `200kB`, `500MB`, `1GB` (decimal units).
@@ -523,17 +541,17 @@ fn run(
 ) -> Exit {
     let serial = match run_target(target, inject) {
         Ok(s) => s,
-        Err(exit) => return exit,
+        Err(exit) => return no_trace(trace_path, exit),
     };
     let checked = match accepted(file, trace_path, options) {
         Ok(checked) => checked,
-        Err(exit) => return exit,
+        Err(exit) => return no_trace(trace_path, exit),
     };
     let link_report = std::sync::Arc::new(std::sync::Mutex::new(None));
     let on = (serial.as_ref(), preflight, link_report.clone());
     let builder = match target_builder(&checked, on, seed, inject) {
         Ok(b) => b,
-        Err(exit) => return exit,
+        Err(exit) => return no_trace(trace_path, exit),
     };
     let recorder = match trace_path {
         Some(path) => match record(path, max_trace_size, file, &checked, target, seed, inject) {
@@ -673,6 +691,23 @@ fn interpret(
     )
 }
 
+/// `exit`, of a run refused before it started, after saying that no trace
+/// was written to `trace_path` and, if a file is there, that it is older:
+/// a refused run leaves every file as it was (docs/traces.md).
+fn no_trace(trace_path: Option<&Path>, exit: Exit) -> Exit {
+    if let Some(path) = trace_path {
+        if path.exists() {
+            say!(
+                "no trace was written: {} is left as it was, from before this run (not a trace of it)",
+                path.display()
+            );
+        } else {
+            say!("no trace was written ({} was not created)", path.display());
+        }
+    }
+    exit
+}
+
 /// The checked program `file` that `fprog run` is to run on `target`,
 /// its warnings reported; or the exit of a run refused before it starts.
 fn accepted(
@@ -697,6 +732,15 @@ fn accepted(
         }
     };
     report(&checked.warnings, &checked.sources);
+    let module = trace_path.and_then(|t| Some((t, source_at(t, file, &checked)?)));
+    if let Some((path, source)) = module {
+        say!(
+            "error: --trace {} is {}, a source file of the program; give the trace a file of its own (OUT.mcap)",
+            path.display(),
+            source.display()
+        );
+        return Err(Exit::Usage);
+    }
     Ok(checked)
 }
 
@@ -839,6 +883,14 @@ fn plot(
             return Exit::Usage;
         }
     };
+    if let Some(file) = files.iter().find(|f| same_file(f, output)) {
+        say!(
+            "error: -o {} is the trace {} itself; give the plot a file of its own (OUT.png or OUT.svg)",
+            output.display(),
+            file.display()
+        );
+        return Exit::Usage;
+    }
     let mut traces = Vec::new();
     for file in files {
         match trace::read(file) {
