@@ -141,7 +141,24 @@ pub enum Range {
     Duration,
     /// A duration greater than 0 and at most [`MAX_DURATION`].
     PositiveDuration,
+    /// A speed of a move or a robot's velocity limit: greater than 0, and
+    /// at least [`MIN_SPEED`], so that a move of 1 um takes at most an hour.
+    Speed,
+    /// A move's acceleration or a robot's acceleration limit: at least
+    /// [`MIN_ACCEL`], so that a move of 1 um takes at most an hour.
+    Acceleration,
 }
+
+/// The slowest speed a move may ask for, or a robot's velocity limit be
+/// (m/s, rad/s): 1 um (1 urad) an hour. A move that takes longer than an
+/// hour ([`MAX_DURATION`]) is a runtime error; below this every move of
+/// a micrometre or more would be one.
+pub const MIN_SPEED: f64 = 1e-6 / MAX_DURATION;
+
+/// The least acceleration a move may ask for, or a robot's acceleration
+/// limit be (m/s², rad/s²): with it a move of 1 um (1 urad) from rest to
+/// rest takes an hour (2 sqrt(d / a)).
+pub const MIN_ACCEL: f64 = 4e-6 / (MAX_DURATION * MAX_DURATION);
 
 /// The longest duration a `wait`, a `timeout` or the robot's `max_wait`
 /// may ask for (s): one hour. The checker refuses a constant beyond it, the
@@ -200,6 +217,8 @@ impl Range {
             Range::TipRadius => "from 0 to 200 mm (the tool's length)",
             Range::Duration => "from 0 to 1 h (3600 s)",
             Range::PositiveDuration => "greater than 0 and at most 1 h (3600 s)",
+            Range::Speed => "at least 1 um (1 urad) an hour (2.8e-10 per second): a move of 1 um may take at most 1 h",
+            Range::Acceleration => "at least 3.1e-13 per second squared: a move of 1 um (1 urad) from rest to rest may take at most 1 h",
         }
     }
 
@@ -219,6 +238,8 @@ impl Range {
             Range::TipRadius => (0.0..=MAX_TIP_RADIUS).contains(&v),
             Range::Duration => (0.0..=MAX_DURATION).contains(&v),
             Range::PositiveDuration => v > 0.0 && v <= MAX_DURATION,
+            Range::Speed => v >= MIN_SPEED,
+            Range::Acceleration => v >= MIN_ACCEL,
         }
     }
 }
@@ -800,8 +821,8 @@ fn build_robots() -> Vec<Signature> {
                 fixed(param("omega", same(Dim::RATE), Required, Range::Positive, "position loop omega_r")),
                 fixed(param("zeta", same(Dim::NONE), Required, Range::Positive, "position loop damping")),
                 cycle(),
-                or(fixed(param("a_max", same(Dim::ACCELERATION), Optional, Range::Positive, "acceleration limit")), 1000.0),
-                or(fixed(param("v_max", same(Dim::VELOCITY), Optional, Range::Positive, "velocity limit")), 1.0),
+                or(fixed(param("a_max", same(Dim::ACCELERATION), Optional, Range::Acceleration, "acceleration limit")), 1000.0),
+                or(fixed(param("v_max", same(Dim::VELOCITY), Optional, Range::Speed, "velocity limit")), 1.0),
                 max_wait(),
                 following_error(),
                 joint_following_error(),

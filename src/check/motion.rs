@@ -128,7 +128,7 @@ impl Ctx {
             MoveKind::Ptp if d == joint => self.ptp_joint_limit(&v, e, what, d),
             MoveKind::Ptp if d.is_none() => self.ptp_fraction(&v, e, what),
             _ => {
-                self.range(&format!("`{what}`"), Range::Positive, &v, e.span);
+                self.range(&format!("`{what}`"), pace(what), &v, e.span);
                 if kind == MoveKind::Lin {
                     let what = format!("the `{what}` of `move lin`");
                     self.within_robot_limit(&what, v.konst, false, what.contains("accel"), e.span);
@@ -149,7 +149,7 @@ impl Ctx {
         .iter()
         .cloned()
         .fold(0.0, f64::max);
-        self.range(&format!("`{what}`"), Range::Positive, v, e.span);
+        self.range(&format!("`{what}`"), pace(what), v, e.span);
         let arm = self
             .robot
             .as_ref()
@@ -318,5 +318,15 @@ impl Ctx {
                 });
             }
         }
+    }
+}
+
+/// The range of a move's `speed` or `accel` (`what`): fast enough that a
+/// move of 1 um takes at most an hour (a slower one never ended).
+fn pace(what: &str) -> Range {
+    if what == "speed" {
+        Range::Speed
+    } else {
+        Range::Acceleration
     }
 }

@@ -305,7 +305,10 @@ impl Interpreter<'_> {
         Err(Stop::Return(v))
     }
 
-    fn check_interrupt(&self) -> Exec<()> {
+    /// An interrupt (Ctrl-C, SIGTERM, SIGHUP) as the stop that halts the
+    /// robot: looked at on every loop pass and every sample of a path
+    /// check, so that they end on it as a motion does (one relaxed load).
+    pub(super) fn check_interrupt(&self) -> Exec<()> {
         if super::interrupted(&self.interrupt) {
             return Err(Stop::Interrupted {
                 span: self.current,

@@ -6,6 +6,7 @@ use crate::diag::code;
 use nalgebra::{Isometry3, Translation3};
 
 use super::checked_joints::CheckedJoints;
+use super::pacing::{seconds, LONGEST, MAX_DURATION};
 use super::planner::{Motion, Path, Profile, DEFAULT_ACCEL, DEFAULT_SPEED, ROT_ACCEL, ROT_SPEED};
 use super::setup::{JOINT_ACCEL, JOINT_SPEED};
 use super::value::{Anchor, Frame, Value};
@@ -406,6 +407,7 @@ impl Interpreter<'_> {
         if !(profile.v > 0.0 && profile.a > 0.0) {
             return Err(Stop::error(span, "speed and acceleration must be positive"));
         }
+        refuse_endless(&profile, span)?;
         let cycle = self.machine.as_ref().map_or(0.002, |m| m.target.cycle());
         let motion = Motion::new(path, profile, cycle);
         let kind = match (&motion.path, start.joints) {
@@ -668,6 +670,8 @@ impl Interpreter<'_> {
             )
         };
         for _ in 0..budget.unwrap_or(usize::MAX) {
+            // a long path takes long to check: Ctrl-C and SIGTERM stop it
+            self.check_interrupt()?;
             let sample = check.motion.advance();
             let Some(pose) = sample.pose else {
                 return Ok(true);
@@ -724,6 +728,7 @@ impl Interpreter<'_> {
         };
         let duration = check.motion.profile.duration();
         for _ in 0..budget.unwrap_or(usize::MAX) {
+            self.check_interrupt()?;
             let sample = check.motion.advance();
             let pose = sample.joints.and_then(|q| m.model().joints_to_pose(&q));
             if let Some(z) = pose.map(|p| p[2]).filter(|z| *z < floor) {
@@ -881,6 +886,24 @@ fn cartesian_profile(
         ratio(v, lt).min(ratio(ROT_SPEED, lr)),
         ratio(a, lt).min(ratio(ROT_ACCEL, lr)),
     ))
+}
+
+/// A move that would take longer than the longest a statement may take
+/// ([`MAX_DURATION`], as a `wait`): refused before anything moves (and
+/// before its path is checked, sample by sample).
+fn refuse_endless(profile: &Profile, span: Span) -> Exec<()> {
+    let duration = profile.duration();
+    if duration <= MAX_DURATION {
+        return Ok(());
+    }
+    Err(Stop::error(
+        span,
+        format!(
+            "this move would take {}, beyond the longest a statement may take, {LONGEST}",
+            seconds(duration),
+        ),
+    )
+    .with_help("raise the move's `speed` and `accel` (or the robot's `v_max` and `a_max`), or split the move"))
 }
 
 /// A computed `speed` or `accel` of `move lin` (with its unit) beyond the

@@ -113,9 +113,8 @@ impl Interpreter<'_> {
             return Err(Stop::error(
                 span,
                 format!(
-                    "{what} of {} is beyond the longest allowed, {}",
-                    Quantity::new(value, Dim::TIME),
-                    Quantity::new(MAX_DURATION, Dim::TIME)
+                    "{what} of {} is beyond the longest allowed, {LONGEST}",
+                    seconds(value),
                 ),
             )
             .with_help(
@@ -124,4 +123,13 @@ impl Interpreter<'_> {
         }
         Ok(())
     }
+}
+
+/// [`MAX_DURATION`] in words, for messages.
+pub(super) const LONGEST: &str = "1 h (3600 s)";
+
+/// A duration in seconds for a message: `-1 s`, `7200 s`, `1e298 s` (not
+/// a count of milliseconds three hundred digits long).
+pub(super) fn seconds(value: f64) -> String {
+    format!("{} s", crate::units::format_number(value))
 }

@@ -37,6 +37,7 @@ mod r2_rotational;
 mod r2_world;
 mod repl;
 mod run_props;
+mod runtime_bounds;
 mod scoping;
 mod self_contained;
 mod semantics_loops;

@@ -1,0 +1,203 @@
+//! What an adversarial tester found hanging or silently wrong at run time:
+//! a move slower than any statement may take, a path check or a
+//! computation deaf to Ctrl-C and SIGTERM, a computed negative `wait`, a
+//! `for` range that never ends near 2^53. Where a hang is the point, the
+//! program runs as a child process with a bound on its time, killed and
+//! failed beyond it.
+
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use crate::common::{rejected_codes, run_failing};
+
+fn fprog() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_fprog"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("fprog-runtime-bounds-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+const ROBOT: &str = "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\n";
+
+/// Waits at most `bound` for `child` to end, killing it (SIGKILL) and
+/// failing beyond: a hang is a failed test, never a stuck suite.
+fn bounded(mut child: Child, bound: Duration, what: &str) -> Output {
+    let start = Instant::now();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            return child.wait_with_output().unwrap();
+        }
+        if start.elapsed() > bound {
+            child.kill().unwrap();
+            let out = child.wait_with_output().unwrap();
+            panic!(
+                "{what}: still running after {bound:?}, killed; stderr: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// Runs `program` (written to `name`) with a trace, within `bound`.
+fn run_bounded(name: &str, program: &str, bound: Duration) -> (Output, PathBuf) {
+    let path = temp(&format!("{name}.fprog"));
+    std::fs::write(&path, program).unwrap();
+    let trace = temp(&format!("{name}.mcap"));
+    let child = fprog()
+        .args([
+            "run",
+            path.to_str().unwrap(),
+            "--trace",
+            trace.to_str().unwrap(),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    (bounded(child, bound, name), trace)
+}
+
+/// A move whose computed speed or acceleration would make it last far
+/// beyond an hour is refused at run time, at the move, before the robot
+/// moves (it ran for ever, or planned for ever on the r2); constant ones
+/// are refused by the checker.
+#[test]
+fn a_move_longer_than_an_hour_is_refused_before_it_moves() {
+    let k = "let k = 1 + time / 1 s\n";
+    let cases = [
+        ("speed", format!("{ROBOT}{k}move lin to trans(1 mm, 0 mm, 0 mm) speed k * 1e-300 m/s\n")),
+        ("accel", format!("{ROBOT}{k}move lin to trans(1 mm, 0 mm, 0 mm) accel k * 1e-300 m/s^2\n")),
+        (
+            "r2",
+            format!("use std.manutec_r2\nrobot = manutec_r2(cycle: 2 ms)\nmove ptp to home\n{k}move lin to tool * trans(0 mm, 0 mm, 10 mm) speed k * 1e-300 m/s\n"),
+        ),
+        // an hour and a bit: 1 mm at 1 mm per 3700 s
+        ("just beyond", format!("{ROBOT}{k}move lin to trans(1 mm, 0 mm, 0 mm) speed k * 0.00000027027 m/s\n")),
+        ("ptp", format!("use std.manutec_r2\nrobot = manutec_r2(cycle: 2 ms)\n{k}move ptp to joints(10 deg, -30 deg, 60 deg, 0 deg, 60 deg, 0 deg) speed k * 1e-300\n")),
+    ];
+    for (name, program) in cases {
+        let (out, trace) = run_bounded(name, &program, Duration::from_secs(60));
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(3), "{name}: {stderr}");
+        assert!(
+            stderr.contains("this move would take")
+                && stderr.contains("beyond the longest a statement may take, 1 h (3600 s)"),
+            "{name}: {stderr}"
+        );
+        let t = fprog::trace::read(&trace).expect("the trace is readable");
+        assert_eq!(t.meta(fprog::trace::meta::FINAL, "outcome"), Some("error"));
+        if !name.starts_with("r2") {
+            // the robot had not moved before: nothing ran
+            let moved = t.axes.iter().filter(|a| a.t > 0.0).count();
+            assert_eq!(moved, 0, "{name}: {moved} cycles ran");
+        }
+        let _ = std::fs::remove_file(&trace);
+    }
+    // constant figures, the robot's limits among them: refused before the run
+    for program in [
+        format!("{ROBOT}move lin to trans(1 mm, 0 mm, 0 mm) speed 1e-300 m/s\n"),
+        format!("{ROBOT}move lin to trans(1 mm, 0 mm, 0 mm) accel 1e-300 m/s^2\n"),
+        "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms, v_max: 1e-300 m/s)\nmove lin to trans(1 mm, 0 mm, 0 mm)\n".into(),
+        "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms, a_max: 1e-300 m/s^2)\nmove lin to trans(1 mm, 0 mm, 0 mm)\n".into(),
+        "use std.manutec_r2\nrobot = manutec_r2(cycle: 2 ms)\nmove ptp to home\nmove lin to tool * trans(0 mm, 0 mm, 10 mm) speed 1e-300 m/s\n".into(),
+        "use std.manutec_r2\nrobot = manutec_r2(cycle: 2 ms)\nmove ptp to home speed 1e-300 rad/s\n".into(),
+    ] {
+        assert_eq!(rejected_codes(&program), ["fprog::range"], "{program}");
+    }
+    // the slowest constant accepted: 1 um an hour
+    assert!(rejected_codes(&format!(
+        "{ROBOT}move lin to trans(1 um, 0 mm, 0 mm) speed 2.8e-10 m/s accel 3.1e-13 m/s^2\n"
+    ))
+    .is_empty());
+    // computed figures: the checker cannot know them
+    let (_, message, line) = run_failing(&format!(
+        "{ROBOT}let slow = 1e-300 * (1 + time / 1 s)\nmove lin to trans(1 mm, 0 mm, 0 mm) speed slow * 1 m/s\n"
+    ));
+    assert_eq!(line, 3);
+    assert_eq!(
+        message,
+        "this move would take 1e297 s, beyond the longest a statement may take, 1 h (3600 s)"
+    );
+}
+
+/// Sends `signal` to a child once it printed its first line, and holds it
+/// to ending within `bound` with exit status 130.
+fn interrupt_after_first_line(
+    mut child: Child,
+    signal: &str,
+    bound: Duration,
+    what: &str,
+) -> Output {
+    let stdout = child.stdout.take().unwrap();
+    let mut first = String::new();
+    BufReader::new(stdout).read_line(&mut first).unwrap();
+    assert_eq!(first.trim(), "start", "{what}");
+    let kill = Command::new("kill")
+        .args([&format!("-{signal}"), &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = bounded(child, bound, what);
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{what}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// Spawns `program` (written to `name`) with a trace, its output piped.
+fn spawn(name: &str, program: &str) -> (Child, PathBuf) {
+    let path = temp(&format!("{name}.fprog"));
+    std::fs::write(&path, program).unwrap();
+    let trace = temp(&format!("{name}.mcap"));
+    let child = fprog()
+        .args([
+            "run",
+            path.to_str().unwrap(),
+            "--trace",
+            trace.to_str().unwrap(),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    (child, trace)
+}
+
+fn assert_interrupted(trace: &std::path::Path, what: &str) {
+    let t = fprog::trace::read(trace).expect("the trace is readable");
+    assert!(t.truncated.is_none(), "{what}: {:?}", t.truncated);
+    assert_eq!(
+        t.meta(fprog::trace::meta::FINAL, "outcome"),
+        Some("interrupted"),
+        "{what}"
+    );
+    let _ = std::fs::remove_file(trace);
+}
+
+/// The path check of a long `move lin` (35 million samples, solved before
+/// the robot moves: 15 s of an optimised build) stops on SIGTERM and
+/// Ctrl-C at once; before, it went on to its end.
+#[test]
+fn sigterm_and_ctrl_c_stop_a_long_path_check() {
+    let program = "use std.manutec_r2\nrobot = manutec_r2(cycle: 0.1 ms)\nmove ptp to home\nprint(\"start\")\nmove lin to tool * trans(0 mm, 0 mm, 10 mm) speed 0.00000286 m/s\n";
+    for signal in ["TERM", "INT"] {
+        let what = format!("path check, SIG{signal}");
+        let (child, trace) = spawn(&format!("path-check-{signal}"), program);
+        let out = interrupt_after_first_line(child, signal, Duration::from_secs(5), &what);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains("the robot was halted"), "{stderr}");
+        assert_interrupted(&trace, &what);
+    }
+}
+
