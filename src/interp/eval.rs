@@ -365,6 +365,9 @@ impl Interpreter<'_> {
     }
 
     fn call_fn(&mut self, f: usize, call: &Call) -> Exec<Value> {
+        // computing without a cycle between (a recursion, say) ends on
+        // Ctrl-C or SIGTERM as a motion does
+        self.check_interrupt()?;
         let body = std::rc::Rc::clone(&self.fns[f]);
         // the arguments, evaluated in the caller's frame, are the first
         // locals of the function's, one for each parameter (the checker

@@ -306,8 +306,9 @@ impl Interpreter<'_> {
     }
 
     /// An interrupt (Ctrl-C, SIGTERM, SIGHUP) as the stop that halts the
-    /// robot: looked at on every loop pass and every sample of a path
-    /// check, so that they end on it as a motion does (one relaxed load).
+    /// robot: looked at on every loop pass, every call of a function and
+    /// every sample of a path check, so that computing ends on it as a
+    /// motion does (one relaxed load).
     pub(super) fn check_interrupt(&self) -> Exec<()> {
         if super::interrupted(&self.interrupt) {
             return Err(Stop::Interrupted {

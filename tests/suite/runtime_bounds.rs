@@ -201,3 +201,22 @@ fn sigterm_and_ctrl_c_stop_a_long_path_check() {
     }
 }
 
+/// A computation that lets no cycle pass (2^31 calls) stops on SIGTERM
+/// and Ctrl-C, with a robot and without one; before, only SIGKILL ended it.
+#[test]
+fn sigterm_and_ctrl_c_stop_a_long_computation() {
+    let compute =
+        "fn f(n) { if n > 0 { f(n - 1); f(n - 1) } }\nprint(\"start\")\nf(30)\nprint(\"done\")\n";
+    let with_robot = format!("{ROBOT}wait 2 ms\n{compute}");
+    for (name, program) in [("robot", with_robot.as_str()), ("no robot", compute)] {
+        for signal in ["TERM", "INT"] {
+            let what = format!("computing, {name}, SIG{signal}");
+            let (child, trace) = spawn(&format!("compute-{}-{signal}", name.len()), program);
+            let out = interrupt_after_first_line(child, signal, Duration::from_secs(15), &what);
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert!(stderr.contains("interrupted at t = "), "{what}: {stderr}");
+            assert_interrupted(&trace, &what);
+        }
+    }
+}
+
