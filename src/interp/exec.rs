@@ -6,7 +6,7 @@ use super::declare::within;
 use super::setup::set_param;
 use super::value::{Anchor, Frame, Value};
 use super::{Exec, Interpreter, Jump, Stop};
-use crate::check::builtins::Param;
+use crate::check::builtins::{Param, Range};
 use crate::check::typed::{CtrlParam, Place, ShapeParam, Var};
 use crate::control::{ControllerSpec, AXES};
 use crate::diag::code;
@@ -292,7 +292,7 @@ impl Interpreter<'_> {
     /// `wait D`.
     fn wait_for(&mut self, duration: &Expr, span: Span) -> Exec<()> {
         let d = self.quantity(duration)?.value;
-        self.check_duration("a `wait`", d, duration.span)?;
+        self.check_duration("a `wait`", Range::Duration, d, duration.span)?;
         self.wait(d, span)
     }
 

@@ -11,6 +11,7 @@ use super::planner::{Motion, Path, Profile, DEFAULT_ACCEL, DEFAULT_SPEED, ROT_AC
 use super::setup::{JOINT_ACCEL, JOINT_SPEED};
 use super::value::{Anchor, Frame, Value};
 use super::{Exec, Interpreter, Stop};
+use crate::check::builtins::Range;
 use crate::check::typed::LimitUnit;
 use crate::control::{Fault, ModeKind, AXES};
 use crate::diag::{Diag, Kind};
@@ -306,7 +307,7 @@ impl Interpreter<'_> {
         let timeout = match timeout {
             Some(e) => {
                 let d = self.quantity(e)?.value;
-                self.check_duration("a `timeout`", d, e.span)?;
+                self.check_duration("a `timeout`", Range::PositiveDuration, d, e.span)?;
                 Some(d)
             }
             None => None,

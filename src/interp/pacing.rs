@@ -12,6 +12,7 @@
 //! a loop then has at most [`MAX_PASSES_WITHOUT_ROBOT`] passes.
 
 use super::{Exec, Interpreter, Stop};
+use crate::check::builtins::Range;
 use crate::diag::code;
 use crate::diag::{Diag, Kind};
 use crate::syntax::span::Span;
@@ -106,9 +107,17 @@ impl Interpreter<'_> {
         self.decls.robot.map_or(DEFAULT_MAX_WAIT, |r| r.max_wait)
     }
 
-    /// Refuses a computed duration beyond [`MAX_DURATION`] (the checker
-    /// refuses a constant one).
-    pub(super) fn check_duration(&self, what: &str, value: f64, span: Span) -> Exec<()> {
+    /// Refuses a computed duration outside `range` (a `wait`'s
+    /// [`Range::Duration`], a `timeout`'s [`Range::PositiveDuration`]), as
+    /// the checker refuses a constant one: a negative or zero one is never
+    /// taken as another.
+    pub(super) fn check_duration(
+        &self,
+        what: &str,
+        range: Range,
+        value: f64,
+        span: Span,
+    ) -> Exec<()> {
         if value > MAX_DURATION {
             return Err(Stop::error(
                 span,
@@ -120,6 +129,17 @@ impl Interpreter<'_> {
             .with_help(
                 "split the run into shorter waits in a loop, or check how the duration is computed",
             ));
+        }
+        if !range.contains(value) {
+            return Err(Stop::error(
+                span,
+                format!(
+                    "{what} of {} is out of range: it must be {}",
+                    seconds(value),
+                    range.describe()
+                ),
+            )
+            .with_help("check how the duration is computed; to wait for a time that may have passed, clamp it, e.g. `max(T - time, 2 ms)`"));
         }
         Ok(())
     }

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::common::{rejected_codes, run_failing};
+use crate::common::{rejected_codes, run_failing, run_ok};
 
 fn fprog() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_fprog"));
@@ -218,5 +218,52 @@ fn sigterm_and_ctrl_c_stop_a_long_computation() {
             assert_interrupted(&trace, &what);
         }
     }
+}
+
+/// A computed negative `wait` or `timeout`, or a zero `timeout`, is a
+/// runtime error at the statement that names its value; before, it was
+/// taken as 0. A constant one is refused by the checker.
+#[test]
+fn a_computed_negative_wait_or_timeout_is_a_runtime_error() {
+    let (trace, message, line) = run_failing(&format!(
+        "{ROBOT}let z = time\nwait 10 ms\nwait z - 1 s\nprint(time)\n"
+    ));
+    assert_eq!(line, 4);
+    assert_eq!(
+        message,
+        "a `wait` of -1 s is out of range: it must be from 0 to 1 h (3600 s)"
+    );
+    // halted at the statement: 10 ms of cycles, then the halt
+    let last = trace.axes.last().expect("cycles ran").t;
+    assert!((0.0099..0.0101).contains(&last), "ran to {last} s");
+    let (_, message, line) = run_failing(&format!(
+        "{ROBOT}let z = time\nwait until time > 1 s timeout z - 1 s else {{ print(\"else\") }}\n"
+    ));
+    assert_eq!(line, 3);
+    assert_eq!(
+        message,
+        "a `timeout` of -1 s is out of range: it must be greater than 0 and at most 1 h (3600 s)"
+    );
+    let (_, message, _) = run_failing(&format!(
+        "{ROBOT}let z = time\nwait until time > 1 s timeout z else {{ print(\"else\") }}\n"
+    ));
+    assert!(
+        message.starts_with("a `timeout` of 0 s is out of range"),
+        "{message}"
+    );
+    let (_, message, _) = run_failing(&format!("{ROBOT}let z = time + 7200 s\nwait z\n"));
+    assert_eq!(
+        message,
+        "a `wait` of 7200 s is beyond the longest allowed, 1 h (3600 s)"
+    );
+    // a computed wait of 0 waits no time, as the constant one does
+    let (_, printed) = run_ok(&format!(
+        "{ROBOT}wait 4 ms\nlet z = time\nwait z - 4 ms\nprint(time)\n"
+    ));
+    assert_eq!(printed.trim(), "4 ms");
+    assert_eq!(
+        rejected_codes(&format!("{ROBOT}wait -1 s\n")),
+        ["fprog::range"]
+    );
 }
 
