@@ -296,6 +296,17 @@ pub fn format_number(v: f64) -> String {
     }
 }
 
+/// A number with every digit of a whole number up to 10^17 shown
+/// (`9007199254740994`, not `9.0072e15`), a larger or smaller one as
+/// [`format_number`] shows it.
+pub fn format_exact(v: f64) -> String {
+    if v.abs() < 1e17 && v.fract() == 0.0 {
+        format!("{v}")
+    } else {
+        format_number(v)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

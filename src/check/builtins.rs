@@ -147,6 +147,9 @@ pub enum Range {
     /// A move's acceleration or a robot's acceleration limit: at least
     /// [`MIN_ACCEL`], so that a move of 1 um takes at most an hour.
     Acceleration,
+    /// A bound of a `for` range: at most [`MAX_COUNT`] in magnitude, where
+    /// a step of 1 is exact in a float.
+    Count,
 }
 
 /// The slowest speed a move may ask for, or a robot's velocity limit be
@@ -159,6 +162,10 @@ pub const MIN_SPEED: f64 = 1e-6 / MAX_DURATION;
 /// limit be (m/s², rad/s²): with it a move of 1 um (1 urad) from rest to
 /// rest takes an hour (2 sqrt(d / a)).
 pub const MIN_ACCEL: f64 = 4e-6 / (MAX_DURATION * MAX_DURATION);
+
+/// The largest bound of a `for` range in magnitude: 2^53, beyond which a
+/// float no longer holds every whole number (there `i + 1 == i`).
+pub const MAX_COUNT: f64 = 9_007_199_254_740_992.0;
 
 /// The longest duration a `wait`, a `timeout` or the robot's `max_wait`
 /// may ask for (s): one hour. The checker refuses a constant beyond it, the
@@ -219,6 +226,7 @@ impl Range {
             Range::PositiveDuration => "greater than 0 and at most 1 h (3600 s)",
             Range::Speed => "at least 1 um (1 urad) an hour (2.8e-10 per second): a move of 1 um may take at most 1 h",
             Range::Acceleration => "at least 3.1e-13 per second squared: a move of 1 um (1 urad) from rest to rest may take at most 1 h",
+            Range::Count => "from -2^53 to 2^53 (9007199254740992), where every whole number is exact",
         }
     }
 
@@ -240,6 +248,7 @@ impl Range {
             Range::PositiveDuration => v > 0.0 && v <= MAX_DURATION,
             Range::Speed => v >= MIN_SPEED,
             Range::Acceleration => v >= MIN_ACCEL,
+            Range::Count => v.abs() <= MAX_COUNT,
         }
     }
 }

@@ -66,10 +66,35 @@ impl Ctx {
         let a = self.expr(start);
         let b = self.expr(end);
         let ty = self.for_range(&a, start, &b, end);
+        if ty == Ty::Quantity(Dim::NONE) {
+            for (v, e) in [(&a, start), (&b, end)] {
+                self.count_bound(v, e.span);
+            }
+        }
         self.locals.push(Vec::new());
         self.declare(var, Item::Var(ty), None);
         self.loop_body(body);
         self.locals.pop();
+    }
+
+    /// A constant bound `v` of a `for` range: within 2^53, where a step of 1
+    /// is exact (beyond, `i + 1 == i` and the range would never end).
+    fn count_bound(&mut self, v: &Val, at: Span) {
+        let Some(x) = v.konst.filter(|x| !Range::Count.contains(*x)) else {
+            return;
+        };
+        let d = self.error(
+            code::RANGE,
+            at,
+            format!(
+                "a bound of a `for` range must be {}",
+                Range::Count.describe()
+            ),
+        );
+        d.label = format!("this is {}", crate::units::format_exact(x));
+        d.help = Some(
+            "count the passes from 0 and offset them: `for k in 0..2 { let i = N + k }`".into(),
+        );
     }
 
     /// The kind of a `for` variable from its range's bounds `a` and `b`:

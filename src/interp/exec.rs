@@ -254,6 +254,22 @@ impl Interpreter<'_> {
             )
             .with_help("count the passes and scale them: `for i in 0..4 { let x = i * 1 mm }`"));
         }
+        for (q, e) in [(a, start), (b, end)] {
+            // beyond 2^53, `i + 1 == i`: the range would never end
+            if !Range::Count.contains(q.value) {
+                return Err(Stop::error(
+                    e.span,
+                    format!(
+                        "a bound of a `for` range must be {}, not {}",
+                        Range::Count.describe(),
+                        crate::units::format_exact(q.value)
+                    ),
+                )
+                .with_help(
+                    "count the passes from 0 and offset them: `for k in 0..2 { let i = N + k }`",
+                ));
+            }
+        }
         let mut pacer = self.pacer();
         let mut i = a.value;
         while i < b.value {

@@ -267,3 +267,27 @@ fn a_computed_negative_wait_or_timeout_is_a_runtime_error() {
     );
 }
 
+/// A `for` range beyond 2^53, where `i + 1 == i`, is refused: by the
+/// checker when its bounds are constants, at run time otherwise; one up
+/// to 2^53 counts its passes.
+#[test]
+fn a_for_range_beyond_two_to_the_53_is_refused() {
+    let constant = format!("{ROBOT}for i in 9007199254740992..9007199254740994 {{ wait 2 ms }}\n");
+    assert_eq!(rejected_codes(&constant), ["fprog::range"]);
+    let computed = format!(
+        "{ROBOT}let n = 9007199254740992 + time / 1 s\nfor i in n..n + 2 {{ wait 2 ms }}\n"
+    );
+    let (out, trace) = run_bounded("for-2pow53", &computed, Duration::from_secs(30));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    assert!(
+        stderr.contains("a bound of a `for` range must be from -2^53 to 2^53")
+            && stderr.contains("not 9007199254740994"),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_file(trace);
+    let (_, printed) = run_ok(&format!(
+        "{ROBOT}let n = 0\nfor i in 9007199254740990..9007199254740992 {{ wait 2 ms; n = n + 1 }}\nprint(n)\nfor i in -9007199254740992..-9007199254740991 {{ n = n + 1 }}\nprint(n)\n"
+    ));
+    assert_eq!(printed, "2\n3\n");
+}
