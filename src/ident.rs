@@ -26,6 +26,7 @@
 
 use nalgebra::{DMatrix, Vector2};
 
+use crate::check::builtins::Range;
 use crate::control::model::SecondOrder;
 use crate::trace::{Trace, AXIS_NAMES};
 
@@ -675,33 +676,100 @@ impl Identification {
             .iter()
             .position(|n| *n == axis_name)
             .ok_or_else(|| format!("`{axis_name}` is no axis (x, y, z, rx, ry or rz)"))?;
-        let cycle = number("cycle").unwrap_or(0.002);
-        let positive = |name: &str, e: Estimate| -> Result<Estimate, String> {
-            if e.value > 0.0 {
-                Ok(e)
-            } else {
-                Err(format!("`{name}` must be positive, not {}", e.value))
-            }
+        let cycle = optional(v, "cycle", "s", Range::Cycle)?.unwrap_or(0.002);
+        let sensor_period = optional(v, "sensor_period", "s", SENSOR_PERIOD)?.unwrap_or(cycle);
+        let within = |key: &str, unit: &str, range: Figure| -> Result<Estimate, String> {
+            let e = estimate(key)?;
+            check_figure(key, e.value, unit, range)?;
+            Ok(e)
         };
-        let delay = estimate("sensor_delay")?;
-        if delay.value < 0.0 {
-            return Err(format!(
-                "`sensor_delay` must not be negative, not {}",
-                delay.value
-            ));
-        }
+        let positive = Figure::Language(Range::Positive);
         Ok(Identification {
             axis,
-            stiffness: positive("stiffness", estimate("stiffness")?)?,
-            sensor_delay: delay,
-            sensor_bandwidth: positive("sensor_bandwidth", estimate("sensor_bandwidth")?)?,
-            servo_omega: positive("servo_omega", estimate("servo_omega")?)?,
-            servo_zeta: positive("servo_zeta", estimate("servo_zeta")?)?,
+            stiffness: within("stiffness", "N/m", positive)?,
+            sensor_delay: within("sensor_delay", "s", SENSOR_DELAY)?,
+            sensor_bandwidth: within("sensor_bandwidth", "/s", positive)?,
+            servo_omega: within("servo_omega", "/s", positive)?,
+            servo_zeta: within("servo_zeta", "", positive)?,
             residual: number("residual")?,
             servo_residual: number("servo_residual").unwrap_or(0.0),
             cycle,
-            sensor_period: number("sensor_period").unwrap_or(cycle),
+            sensor_period,
             window: (0.0, 0.0),
         })
     }
+}
+
+/// The range of a figure of an identification file: the range the
+/// language holds the same quantity to (a robot's `cycle`, a sensor's
+/// `period` and `delay`, a spring's `stiffness`, a plant's `omega` and
+/// `zeta`), or a sensor's time within what the simulator can lag.
+#[derive(Clone, Copy)]
+enum Figure {
+    /// As the checker holds a parameter.
+    Language(Range),
+    /// From the first to the second (s).
+    Between(f64, f64, &'static str),
+}
+
+/// A sensor's sample period: from the shortest cycle to the longest lag.
+const SENSOR_PERIOD: Figure = Figure::Between(
+    1e-4,
+    crate::spec::MAX_SENSOR_DELAY,
+    "from 100 us to 1 s (a sensor sampled at least once a second)",
+);
+
+/// A sensor's dead time: from 0 to the longest a sensor may lag.
+const SENSOR_DELAY: Figure = Figure::Between(
+    0.0,
+    crate::spec::MAX_SENSOR_DELAY,
+    "from 0 to 1 s (the longest a sensor may lag)",
+);
+
+impl From<Range> for Figure {
+    fn from(r: Range) -> Figure {
+        Figure::Language(r)
+    }
+}
+
+/// Refuses a figure `key` of `value` (in `unit`) outside `range`, naming
+/// the key and the value as other messages write numbers (`1e300`, not
+/// three hundred digits).
+fn check_figure(key: &str, value: f64, unit: &str, range: Figure) -> Result<(), String> {
+    let (ok, allowed) = match range {
+        Figure::Language(r) => (r.contains(value) && value.is_finite(), r.describe()),
+        Figure::Between(lo, hi, words) => ((lo..=hi).contains(&value), words),
+    };
+    if ok {
+        return Ok(());
+    }
+    let shown = crate::units::format_number(value);
+    let shown = if shown == "0" && value != 0.0 {
+        format!("{value:e}")
+    } else {
+        shown
+    };
+    let unit = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    };
+    Err(format!("`{key}` must be {allowed}, not {shown}{unit}"))
+}
+
+/// An optional figure `key` of `v`, held to `range` when given.
+fn optional(
+    v: &serde_json::Value,
+    key: &str,
+    unit: &str,
+    range: impl Into<Figure>,
+) -> Result<Option<f64>, String> {
+    let Some(x) = v.get(key) else {
+        return Ok(None);
+    };
+    let value = x
+        .as_f64()
+        .ok_or_else(|| format!("`{key}` of the identification must be a number, not {x}"))?;
+    check_figure(key, value, unit, range.into())?;
+    Ok(Some(value))
 }

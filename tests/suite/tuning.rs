@@ -257,3 +257,64 @@ fn identify_tune_and_diff_on_the_command_line() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `tune --from` holds each figure of the identification to the range the
+/// language holds the same quantity to, naming the key and its value in
+/// short; before, a cycle of 0 or 1e-300 s or a sensor period of 0 was
+/// taken (and rounded to 0.5 ms), and 1e300 s was printed in 301 digits.
+#[test]
+fn tune_from_refuses_an_impossible_identification() {
+    use fprog::ident::Identification;
+    let base = serde_json::json!({
+        "axis": "z", "stiffness": 2260.0, "sensor_delay": 0.01,
+        "sensor_bandwidth": 120.0, "servo_omega": 50.0, "servo_zeta": 0.75,
+        "residual": 0.02, "cycle": 0.002, "sensor_period": 0.007,
+    });
+    let id = Identification::from_json(&base).expect("a possible identification");
+    assert_eq!((id.cycle, id.sensor_period), (0.002, 0.007));
+    let with = |key: &str, value: serde_json::Value| {
+        let mut v = base.clone();
+        v[key] = value;
+        Identification::from_json(&v).map(|_| ()).unwrap_err()
+    };
+    let cycle = "`cycle` must be a whole number of microseconds from 100 us to 100 ms";
+    assert_eq!(with("cycle", 0.into()), format!("{cycle}, not 0 s"));
+    assert_eq!(
+        with("cycle", 1e-300.into()),
+        format!("{cycle}, not 1e-300 s")
+    );
+    assert_eq!(with("cycle", 1e300.into()), format!("{cycle}, not 1e300 s"));
+    assert_eq!(
+        with("cycle", 0.0020005.into()),
+        format!("{cycle}, not 0.0020005 s")
+    );
+    assert_eq!(
+        with("sensor_period", 0.into()),
+        "`sensor_period` must be from 100 us to 1 s (a sensor sampled at least once a second), not 0 s"
+    );
+    assert_eq!(
+        with("sensor_delay", 5.into()),
+        "`sensor_delay` must be from 0 to 1 s (the longest a sensor may lag), not 5 s"
+    );
+    assert_eq!(
+        with("stiffness", (-1e300).into()),
+        "`stiffness` must be greater than 0, not -1e300 N/m"
+    );
+    assert_eq!(
+        with("servo_zeta", 0.into()),
+        "`servo_zeta` must be greater than 0, not 0"
+    );
+    assert!(with("cycle", "2 ms".into()).contains("`cycle` of the identification must be a number"));
+    // on the command line: refused, no controller suggested
+    let dir = std::env::temp_dir().join(format!("fprog-tuning-from-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("zero-cycle.json");
+    let mut zero = base.clone();
+    zero["cycle"] = 0.into();
+    std::fs::write(&file, zero.to_string()).unwrap();
+    let out = fprog(&["tune".as_ref(), "--from".as_ref(), file.as_os_str()]);
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    assert!(out.stdout.is_empty(), "{out:?}");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains(&format!("{cycle}, not 0 s")), "{stderr}");
+}
