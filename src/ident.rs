@@ -743,12 +743,7 @@ fn check_figure(key: &str, value: f64, unit: &str, range: Figure) -> Result<(), 
     if ok {
         return Ok(());
     }
-    let shown = crate::units::format_number(value);
-    let shown = if shown == "0" && value != 0.0 {
-        format!("{value:e}")
-    } else {
-        shown
-    };
+    let shown = crate::units::format_number_short(value);
     let unit = if unit.is_empty() {
         String::new()
     } else {

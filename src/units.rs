@@ -307,6 +307,17 @@ pub fn format_exact(v: f64) -> String {
     }
 }
 
+/// A number as [`format_number`] shows it, but one too small for its
+/// decimals in short (`1e-300`, not `0`).
+pub fn format_number_short(v: f64) -> String {
+    let shown = format_number(v);
+    if shown == "0" && v != 0.0 {
+        format!("{v:e}")
+    } else {
+        shown
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -184,8 +184,48 @@ impl Ctx {
                 err.label = format!("this is {}", crate::units::format_number(x));
                 err.help =
                     Some("allowed: greater than 0 and at most 1 (1 is the joints' maximum)".into());
+            } else {
+                self.ptp_fraction_pace(x, e, what);
             }
         }
+    }
+
+    /// A `move ptp` fraction `x` of the limits so small that the slowest
+    /// joint (or the decoupled robot's axis) would take longer than an
+    /// hour to move 1 urad (1 um): refused, as a `speed` or `accel` so slow.
+    fn ptp_fraction_pace(&mut self, x: f64, e: &Expr, what: &str) {
+        let accel = what != "speed";
+        let Some(robot) = self.robot.as_ref() else {
+            return;
+        };
+        let slowest = if robot.model == Some(crate::spec::RobotKind::ManutecR2) {
+            let limits = if accel {
+                builtins::JOINT_ACCEL
+            } else {
+                builtins::JOINT_SPEED
+            };
+            Some(limits.iter().cloned().fold(f64::INFINITY, f64::min))
+        } else {
+            robot.limits[accel as usize][0]
+        };
+        let Some(slowest) = slowest else {
+            return;
+        };
+        let range = pace(what);
+        if range.contains(x * slowest) {
+            return;
+        }
+        let err = self.error(
+            code::RANGE,
+            e.span,
+            format!(
+                "a `{what}` fraction of {} is too slow: the robot's slowest limit times it must be {}",
+                crate::units::format_number_short(x),
+                range.describe()
+            ),
+        );
+        err.label = format!("this is {}", crate::units::format_number_short(x));
+        err.help = Some("a move may take at most 1 h: give a larger fraction".into());
     }
 
     /// `wait T`: T a time that a wait can last.

@@ -109,10 +109,14 @@ fn a_move_longer_than_an_hour_is_refused_before_it_moves() {
         "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms, a_max: 1e-300 m/s^2)\nmove lin to trans(1 mm, 0 mm, 0 mm)\n".into(),
         "use std.manutec_r2\nrobot = manutec_r2(cycle: 2 ms)\nmove ptp to home\nmove lin to tool * trans(0 mm, 0 mm, 10 mm) speed 1e-300 m/s\n".into(),
         "use std.manutec_r2\nrobot = manutec_r2(cycle: 2 ms)\nmove ptp to home speed 1e-300 rad/s\n".into(),
+        "use std.manutec_r2\nrobot = manutec_r2(cycle: 2 ms)\nmove ptp to home speed 1e-300\n".into(),
+        "use std.manutec_r2\nrobot = manutec_r2(cycle: 2 ms)\nmove ptp to home accel 1e-20\n".into(),
+        format!("{ROBOT}move ptp to trans(1 mm, 0 mm, 0 mm) speed 1e-12\n"),
     ] {
         assert_eq!(rejected_codes(&program), ["fprog::range"], "{program}");
     }
-    // the slowest constant accepted: 1 um an hour
+    // the slowest constants accepted: 1 um an hour
+    assert!(rejected_codes("use std.manutec_r2\nrobot = manutec_r2(cycle: 2 ms)\nmove ptp to home speed 2e-10 accel 2.1e-14\n").is_empty());
     assert!(rejected_codes(&format!(
         "{ROBOT}move lin to trans(1 um, 0 mm, 0 mm) speed 2.8e-10 m/s accel 3.1e-13 m/s^2\n"
     ))
