@@ -302,6 +302,28 @@ pub fn format_number(v: f64) -> String {
     }
 }
 
+/// A number with every digit of a whole number up to 10^17 shown
+/// (`9007199254740994`, not `9.0072e15`), a larger or smaller one as
+/// [`format_number`] shows it.
+pub fn format_exact(v: f64) -> String {
+    if v.abs() < 1e17 && v.fract() == 0.0 {
+        format!("{v}")
+    } else {
+        format_number(v)
+    }
+}
+
+/// A number as [`format_number`] shows it, but one too small for its
+/// decimals in short (`1e-300`, not `0`).
+pub fn format_number_short(v: f64) -> String {
+    let shown = format_number(v);
+    if shown == "0" && v != 0.0 {
+        format!("{v:e}")
+    } else {
+        shown
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -6,7 +6,7 @@ use super::declare::within;
 use super::setup::set_param;
 use super::value::{Anchor, Frame, Value};
 use super::{Exec, Interpreter, Jump, Stop};
-use crate::check::builtins::Param;
+use crate::check::builtins::{Param, Range};
 use crate::check::typed::{CtrlParam, Place, ShapeParam, Var};
 use crate::control::{ControllerSpec, AXES};
 use crate::diag::code;
@@ -254,6 +254,22 @@ impl Interpreter<'_> {
             )
             .with_help("count the passes and scale them: `for i in 0..4 { let x = i * 1 mm }`"));
         }
+        for (q, e) in [(a, start), (b, end)] {
+            // beyond 2^53, `i + 1 == i`: the range would never end
+            if !Range::Count.contains(q.value) {
+                return Err(Stop::error(
+                    e.span,
+                    format!(
+                        "a bound of a `for` range must be {}, not {}",
+                        Range::Count.describe(),
+                        crate::units::format_exact(q.value)
+                    ),
+                )
+                .with_help(
+                    "count the passes from 0 and offset them: `for k in 0..2 { let i = N + k }`",
+                ));
+            }
+        }
         let mut pacer = self.pacer();
         let mut i = a.value;
         while i < b.value {
@@ -292,7 +308,7 @@ impl Interpreter<'_> {
     /// `wait D`.
     fn wait_for(&mut self, duration: &Expr, span: Span) -> Exec<()> {
         let d = self.quantity(duration)?.value;
-        self.check_duration("a `wait`", d, duration.span)?;
+        self.check_duration("a `wait`", Range::Duration, d, duration.span)?;
         self.wait(d, span)
     }
 
@@ -305,7 +321,11 @@ impl Interpreter<'_> {
         Err(Stop::Return(v))
     }
 
-    fn check_interrupt(&self) -> Exec<()> {
+    /// An interrupt (Ctrl-C, SIGTERM, SIGHUP) as the stop that halts the
+    /// robot: looked at on every loop pass, every call of a function and
+    /// every sample of a path check, so that computing ends on it as a
+    /// motion does (one relaxed load).
+    pub(super) fn check_interrupt(&self) -> Exec<()> {
         if super::interrupted(&self.interrupt) {
             return Err(Stop::Interrupted {
                 span: self.current,

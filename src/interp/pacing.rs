@@ -12,6 +12,7 @@
 //! a loop then has at most [`MAX_PASSES_WITHOUT_ROBOT`] passes.
 
 use super::{Exec, Interpreter, Stop};
+use crate::check::builtins::Range;
 use crate::diag::code;
 use crate::diag::{Diag, Kind};
 use crate::syntax::span::Span;
@@ -106,22 +107,49 @@ impl Interpreter<'_> {
         self.decls.robot.map_or(DEFAULT_MAX_WAIT, |r| r.max_wait)
     }
 
-    /// Refuses a computed duration beyond [`MAX_DURATION`] (the checker
-    /// refuses a constant one).
-    pub(super) fn check_duration(&self, what: &str, value: f64, span: Span) -> Exec<()> {
+    /// Refuses a computed duration outside `range` (a `wait`'s
+    /// [`Range::Duration`], a `timeout`'s [`Range::PositiveDuration`]), as
+    /// the checker refuses a constant one: a negative or zero one is never
+    /// taken as another.
+    pub(super) fn check_duration(
+        &self,
+        what: &str,
+        range: Range,
+        value: f64,
+        span: Span,
+    ) -> Exec<()> {
         if value > MAX_DURATION {
             return Err(Stop::error(
                 span,
                 format!(
-                    "{what} of {} is beyond the longest allowed, {}",
-                    Quantity::new(value, Dim::TIME),
-                    Quantity::new(MAX_DURATION, Dim::TIME)
+                    "{what} of {} is beyond the longest allowed, {LONGEST}",
+                    seconds(value),
                 ),
             )
             .with_help(
                 "split the run into shorter waits in a loop, or check how the duration is computed",
             ));
         }
+        if !range.contains(value) {
+            return Err(Stop::error(
+                span,
+                format!(
+                    "{what} of {} is out of range: it must be {}",
+                    seconds(value),
+                    range.describe()
+                ),
+            )
+            .with_help("check how the duration is computed; to wait for a time that may have passed, clamp it, e.g. `max(T - time, 2 ms)`"));
+        }
         Ok(())
     }
+}
+
+/// [`MAX_DURATION`] in words, for messages.
+pub(super) const LONGEST: &str = "1 h (3600 s)";
+
+/// A duration in seconds for a message: `-1 s`, `7200 s`, `1e298 s` (not
+/// a count of milliseconds three hundred digits long).
+pub(super) fn seconds(value: f64) -> String {
+    format!("{} s", crate::units::format_number(value))
 }
