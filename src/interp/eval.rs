@@ -485,11 +485,23 @@ fn binary(op: BinaryOp, l: Value, r: Value, span: Span) -> Exec<Value> {
                     ))
                 }
                 B::Pow => {
+                    // as the checker's `power`: a whole exponent up to 64
+                    // by `powi`, with the dimension's powers; any other of
+                    // a plain number by `powf`
                     let k = b.value;
-                    if !b.dim.is_none() || k.fract() != 0.0 || k.abs() > 16.0 {
-                        return Err(Stop::internal(span, "the exponent must be a whole number"));
+                    if !b.dim.is_none() {
+                        return Err(Stop::internal(span, "an exponent with a unit"));
                     }
-                    Ok(Value::num(a.value.powi(k as i32), a.dim.powi(k as i8)))
+                    if k.fract() == 0.0 && k.abs() <= 64.0 {
+                        Ok(Value::num(a.value.powi(k as i32), a.dim.powi(k as i8)))
+                    } else if a.dim.is_none() {
+                        Ok(Value::num(a.value.powf(k), a.dim))
+                    } else {
+                        Err(Stop::internal(
+                            span,
+                            "a quantity with a unit to a power not a constant whole number",
+                        ))
+                    }
                 }
                 B::Lt => need_same().and_then(|_| cmp(a.value < b.value)),
                 B::Le => need_same().and_then(|_| cmp(a.value <= b.value)),

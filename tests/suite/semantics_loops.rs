@@ -448,3 +448,39 @@ fn fig15_trace_shows_what_its_comment_says() {
         "moved at {moved} s, felt at {felt} s"
     );
 }
+
+/// Powers run as the checker folds them: a whole exponent up to 64 of any
+/// quantity, any exponent of a plain number, constant or computed (a
+/// plain number to a fraction, or to 20, was an internal error at run
+/// time: the interpreter took whole exponents up to 16 only).
+#[test]
+fn powers_the_checker_accepts_run() {
+    let (_, printed) = crate::common::run_ok(
+        "print(2^0.5)
+print(2^20)
+let k = 3
+print(2^k)
+let x = 0.5
+print(4^x)
+let n = 40
+print(2^n)
+print((2 mm)^20 / (1 mm)^20)
+",
+    );
+    let values: Vec<f64> = printed
+        .lines()
+        .map(|l| l.trim().parse().expect("a number"))
+        .collect();
+    let expected = [
+        2f64.sqrt(),
+        1_048_576.0,
+        8.0,
+        2.0,
+        1_099_511_627_776.0,
+        1_048_576.0,
+    ];
+    assert_eq!(values.len(), expected.len(), "{printed}");
+    for (v, e) in values.iter().zip(expected) {
+        assert!((v - e).abs() <= 1e-5 * e, "{v} for {e}: {printed}");
+    }
+}
