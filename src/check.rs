@@ -122,6 +122,42 @@ impl Session {
         dir: Option<PathBuf>,
     ) -> Result<Vec<Stmt>, Rejected> {
         let saved = self.ctx.clone();
+        loop {
+            self.ctx.task_vars_widened = false;
+            let result = self.check_once(name, text, dir.clone());
+            if !self.ctx.task_vars_widened {
+                let (out, warnings, decls) = result.map_err(|r| self.rejected(&saved, r))?;
+                self.warnings.extend(warnings);
+                self.decls.extend(decls);
+                return Ok(out);
+            }
+            // a variable holds more tasks than its uses were checked with:
+            // again from the start, with all it was found to hold (each
+            // pass adds a task to a variable, so the passes end)
+            let task_vars = std::mem::take(&mut self.ctx.task_vars);
+            self.ctx = saved.clone();
+            self.ctx.widen_task_vars(&task_vars);
+            self.ctx.task_vars = task_vars;
+        }
+    }
+
+    /// Restores the context to `saved` after a rejected input, keeping
+    /// what editors record.
+    fn rejected(&mut self, saved: &Ctx, rejected: Rejected) -> Rejected {
+        let recorded = self.ctx.recorded.take();
+        self.ctx = saved.clone();
+        self.ctx.recorded = recorded;
+        rejected
+    }
+
+    /// One pass of the checker over an input (see [`Session::check_input`]):
+    /// the statements to run, the warnings and the typed declarations.
+    fn check_once(
+        &mut self,
+        name: &str,
+        text: &str,
+        dir: Option<PathBuf>,
+    ) -> Result<(Vec<Stmt>, Vec<Diag>, typed::Decls), Rejected> {
         let ctx = &mut self.ctx;
         ctx.diags.clear();
         ctx.top_kinds.clear();
@@ -164,18 +200,13 @@ impl Session {
         diags.dedup_by(|a, b| a.span == b.span && a.message == b.message);
         if diags.iter().any(Diag::is_error) {
             let sources = ctx.sources.clone();
-            let recorded = ctx.recorded.take();
-            self.ctx = saved;
-            self.ctx.recorded = recorded;
             return Err(Rejected { sources, diags });
         }
         let mut out = std::mem::take(&mut ctx.module_stmts);
         out.append(&mut stmts);
-        self.warnings.extend(diags);
         let mut decls = std::mem::take(&mut ctx.typed);
         std::mem::take(&mut ctx.resolved).into_decls(&mut decls);
-        self.decls.extend(decls);
-        Ok(out)
+        Ok((out, diags, decls))
     }
 
     /// Every source file read so far.

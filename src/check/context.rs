@@ -13,7 +13,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use super::builtins::{self, SensorKind, Signature};
-use super::types::Ty;
+use super::types::{TaskSet, Ty};
 use super::Options;
 use crate::diag::{Diag, Kind};
 use crate::syntax::ast::{Block, Ident, Stmt};
@@ -40,7 +40,7 @@ impl Item {
         match self {
             Item::Var(t) => t.clone(),
             Item::Frame => Ty::Frame,
-            Item::Task(i) => Ty::Task(Some(*i)),
+            Item::Task(i) => Ty::Task(TaskSet::one(*i)),
             Item::Sensor(i) => Ty::Sensor(ctx.sensors[*i].kind),
             Item::Function(_) => Ty::Function,
         }
@@ -63,6 +63,9 @@ impl Item {
 pub enum TaskRef {
     /// A task: index into [`Ctx::tasks`].
     Task(usize),
+    /// A variable that holds one of several tasks, which one known only
+    /// when the program runs.
+    Several(TaskSet),
     /// A function parameter of unknown kind (no error to report).
     Unknown,
     /// Something else, declared there.
@@ -245,6 +248,13 @@ pub struct Ctx {
     pub later: BTreeMap<String, Span>,
     /// Names assigned anywhere: a `let` of such a name is no constant.
     pub reassigned: BTreeSet<String>,
+    /// The tasks each variable assigned again was found to hold, by the
+    /// span of its declaration: what it may hold from its `let` on (the
+    /// input is checked again while an assignment widens one).
+    pub task_vars: BTreeMap<Span, TaskSet>,
+    /// True once an assignment gave a variable a task `task_vars` did not
+    /// have for it: this pass's kinds of it were too narrow.
+    pub task_vars_widened: bool,
     /// The `with` being checked.
     pub active_with: Option<Span>,
     /// The task active at this point (a `with`, or the REPL's `:with`).
@@ -302,6 +312,8 @@ impl Ctx {
             fns: Vec::new(),
             later: BTreeMap::new(),
             reassigned: BTreeSet::new(),
+            task_vars: BTreeMap::new(),
+            task_vars_widened: false,
             active_with: None,
             active: Active::Nothing,
             repl_with: None,
@@ -423,6 +435,17 @@ impl Ctx {
         }
         if let Some(&i) = self.global_index.get(name) {
             self.globals[i].item = Item::Var(ty);
+        }
+    }
+
+    /// Gives each variable of `task_vars` declared before this input all
+    /// the tasks it was found to hold (an assignment in this input widened
+    /// a variable of an earlier one).
+    pub fn widen_task_vars(&mut self, task_vars: &BTreeMap<Span, TaskSet>) {
+        for b in &mut self.globals {
+            if let (Item::Var(Ty::Task(held)), Some(all)) = (&b.item, task_vars.get(&b.span)) {
+                b.item = Item::Var(Ty::Task(held.union(all)));
+            }
         }
     }
 
@@ -551,8 +574,12 @@ impl Ctx {
     pub fn task_ref(&self, name: &str) -> TaskRef {
         match self.lookup(name) {
             Some(b) => match &b.item {
-                Item::Task(i) | Item::Var(Ty::Task(Some(i))) => TaskRef::Task(*i),
-                Item::Var(Ty::Unknown | Ty::Task(None)) => TaskRef::Unknown,
+                Item::Task(i) => TaskRef::Task(*i),
+                Item::Var(Ty::Task(set)) => match set.single() {
+                    Some(i) => TaskRef::Task(i),
+                    None => TaskRef::Several(set.clone()),
+                },
+                Item::Var(Ty::Unknown) => TaskRef::Unknown,
                 other => TaskRef::Other(other.clone(), b.span),
             },
             None => TaskRef::Missing,

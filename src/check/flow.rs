@@ -13,7 +13,8 @@ use crate::units::Dim;
 
 impl Ctx {
     /// `let NAME = VALUE`: a variable assigned again elsewhere is not a
-    /// constant, and holds some task if it holds one.
+    /// constant, and holds, if it holds a task, any of the tasks it is
+    /// assigned (found by checking the input again, `Ctx::task_vars`).
     pub(super) fn let_stmt(&mut self, name: &Ident, value: &Expr) {
         let v = self.expr(value);
         if v.ty == Ty::Nothing {
@@ -27,8 +28,13 @@ impl Ctx {
         };
         let ty = match v.ty {
             Ty::Nothing => Ty::Unknown,
-            // a variable assigned again holds some task
-            Ty::Task(_) if self.reassigned.contains(&name.name) => Ty::Task(None),
+            // a variable assigned again holds any task it is assigned
+            Ty::Task(set) if self.reassigned.contains(&name.name) => {
+                match self.task_vars.get(&name.span) {
+                    Some(all) => Ty::Task(all.union(&set)),
+                    None => Ty::Task(set),
+                }
+            }
             ty => ty,
         };
         self.declare(name, Item::Var(ty), konst);
@@ -150,9 +156,7 @@ impl Ctx {
                     *slot = Some((ty, span));
                 } else if let (Ty::Task(a), Ty::Task(b)) = (&*first, &ty) {
                     // one of several tasks: which one, the run decides
-                    if a != b {
-                        *first = Ty::Task(None);
-                    }
+                    *first = Ty::Task(a.union(b));
                 } else if *first != ty && !ty.is_unknown() {
                     let (first, first_span) = (first.clone(), *first_span);
                     let d = self.error(

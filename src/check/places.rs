@@ -5,7 +5,7 @@
 
 use super::builtins::{self, Param, Signature, ValueRule};
 use super::context::{Ctx, Item, TaskRef, WorldInfo, WorldObjectInfo};
-use super::types::Ty;
+use super::types::{TaskSet, Ty};
 use crate::diag::code;
 use crate::diag::suggest;
 use crate::syntax::ast::{Expr, Ident};
@@ -60,8 +60,8 @@ impl Ctx {
                     d.label = format!("this is {}", v.ty);
                     d.related.push((b.1, "declared here".into()));
                 }
-                if tasks && ty != v.ty {
-                    self.set_var_ty(&var.name, Ty::Task(None));
+                if let (Ty::Task(held), Ty::Task(given)) = (&ty, &v.ty) {
+                    self.widen_task_var(&var.name, b.1, held, given);
                 }
                 self.forget_konst(&var.name);
             }
@@ -75,6 +75,29 @@ impl Ctx {
                 d.related.push((b.1, "declared here".into()));
             }
         }
+    }
+
+    /// A variable `name` declared at `decl` that holds one of the tasks
+    /// `held` is assigned one of `given`: if that is a task it was not
+    /// known to hold, it holds both from now on, and the input is checked
+    /// again with it holding both from its declaration on (its uses before
+    /// this assignment, in a loop, were checked with too few).
+    fn widen_task_var(&mut self, name: &str, decl: Span, held: &TaskSet, given: &TaskSet) {
+        if held.holds(given) {
+            return;
+        }
+        let all = held.union(given);
+        let known = self
+            .task_vars
+            .get(&decl)
+            .map_or(all.clone(), |k| k.union(&all));
+        // a pass again only if this widens what the next one assumes (so
+        // the passes end: each adds a task to a variable)
+        if self.task_vars.get(&decl) != Some(&known) {
+            self.task_vars.insert(decl, known);
+            self.task_vars_widened = true;
+        }
+        self.set_var_ty(name, Ty::Task(all));
     }
 
     /// Reports an assignment to a name not declared (yet): a built-in value,
@@ -165,9 +188,13 @@ impl Ctx {
         let Some(PlaceParam { param, rot }) = found else {
             return;
         };
-        if let TaskRef::Task(t) = self.task_ref(&target[0].name) {
-            self.param_within_robot_limit(param.name, &v, rot, value.span);
-            self.only_active(t, span, "a change of task");
+        match self.task_ref(&target[0].name) {
+            TaskRef::Task(t) => {
+                self.param_within_robot_limit(param.name, &v, rot, value.span);
+                self.only_active(t, span, "a change of task");
+            }
+            TaskRef::Several(_) => self.param_within_robot_limit(param.name, &v, rot, value.span),
+            _ => {}
         }
         self.arg_value(param, value, rot);
     }
@@ -259,7 +286,7 @@ impl Ctx {
         if let TaskRef::Unknown = task {
             return Some(None);
         }
-        if let TaskRef::Task(_) = task {
+        if let TaskRef::Task(_) | TaskRef::Several(_) = task {
             return self.axis_place(root, middle, name, assign);
         }
         self.world_place(root, middle, name, assign)
@@ -274,7 +301,11 @@ impl Ctx {
         name: &Ident,
         assign: bool,
     ) -> Option<Option<PlaceParam>> {
-        let (t, a) = self.task_axis(root, middle)?;
+        let (tasks, a) = self.task_axis(root, middle)?;
+        let t = tasks[0];
+        if !self.one_param(&tasks, a, [root, middle, name]) {
+            return Some(None);
+        }
         let sig = self.tasks[t].axes[a].controller;
         let rot = builtins::is_rotational(a);
         let param = if name.name == "setpoint" {
@@ -299,6 +330,79 @@ impl Ctx {
             return Some(None);
         }
         Some(Some(PlaceParam { param, rot }))
+    }
+
+    /// True if `PARAM` of axis `a` (`path`: `T.AXIS.PARAM`) is one
+    /// parameter, of one unit, in each of the `tasks` `T` may hold (always
+    /// for one task); otherwise reports that which one the run will reach
+    /// is not known, and so neither its unit.
+    fn one_param(&mut self, tasks: &[usize], a: usize, path: [&Ident; 3]) -> bool {
+        let [root, middle, name] = path;
+        let param_of = |sig: &'static Signature| match name.name.as_str() {
+            "setpoint" => sig.set_point.and_then(|p| sig.param(p)),
+            other => sig.param(other),
+        };
+        let sigs: Vec<&'static Signature> = tasks
+            .iter()
+            .map(|&t| self.tasks[t].axes[a].controller)
+            .collect();
+        let first = param_of(sigs[0]);
+        let same = sigs.iter().all(|&sig| {
+            sig.name == sigs[0].name
+                || matches!((param_of(sig), first), (Some(p), Some(f))
+                    if p.rule == f.rule && p.assignable == f.assignable)
+        });
+        if same {
+            return true;
+        }
+        // the controllers, each with the tasks that have it here
+        let mut by_controller: Vec<(&str, Vec<String>)> = Vec::new();
+        for (&t, sig) in tasks.iter().zip(&sigs) {
+            let task = format!("`{}`", self.tasks[t].name);
+            match by_controller.iter_mut().find(|(c, _)| *c == sig.name) {
+                Some((_, ts)) => ts.push(task),
+                None => by_controller.push((sig.name, vec![task])),
+            }
+        }
+        let modes: Vec<String> = by_controller
+            .iter()
+            .map(|(c, ts)| format!("{c} in {}", ts.join(", ")))
+            .collect();
+        let words: Vec<&str> = by_controller.iter().map(|(c, _)| *c).collect();
+        let related: Vec<(Span, String)> = tasks
+            .iter()
+            .zip(&sigs)
+            .map(|(&t, sig)| {
+                let task = &self.tasks[t];
+                let at = task.axes[a].declared.unwrap_or(task.span);
+                (
+                    at,
+                    format!("`{}.{}` under {} control", task.name, middle.name, sig.name),
+                )
+            })
+            .collect();
+        let place = format!("{}.{}.{}", root.name, middle.name, name.name);
+        let named = format!(
+            "{}.{}.{}",
+            self.tasks[tasks[0]].name, middle.name, name.name
+        );
+        let d = self.error(
+            code::UNIT,
+            name.span,
+            format!(
+                "`{place}` has no single unit: `{}` may hold tasks whose axis {} is under different control ({})",
+                root.name,
+                middle.name,
+                modes.join("; ")
+            ),
+        );
+        d.label = format!("{} control", words.join(" or "));
+        d.related = related;
+        d.help = Some(format!(
+            "which task `{}` holds is known only when the program runs; give axis {} the same controller in these tasks, or name the task: `{named}`",
+            root.name, middle.name
+        ));
+        false
     }
 
     /// The set point of axis `a` of task `t` (`path`: `T.AXIS.setpoint`);

@@ -242,17 +242,25 @@ impl Ctx {
         if let Some(a) = builtins::axis_index(&axis.name) {
             self.typed.switches.insert(span, a);
         }
-        if let Some((t, a)) = self.task_axis(task, axis) {
+        if let Some((tasks, a)) = self.task_axis(task, axis) {
             let whole = Span {
                 end: axis.span.end,
                 ..span
             };
-            self.only_active(t, whole, "`switch` of an axis of task");
+            if let [t] = tasks[..] {
+                self.only_active(t, whole, "`switch` of an axis of task");
+            }
             if let Some(sig) = self.controller(controller, a, axis.span) {
-                self.tasks[t].axes[a].controller = sig;
+                // a variable holding one of several tasks: each may be the
+                // one switched, and is checked on as switched
+                for t in tasks {
+                    self.tasks[t].axes[a].controller = sig;
+                }
             }
         } else {
-            self.controller(controller, 0, axis.span);
+            // the controller's units still follow the axis: `rx` is rotational
+            let a = builtins::axis_index(&axis.name).unwrap_or(0);
+            self.controller(controller, a, axis.span);
         }
     }
 
@@ -744,7 +752,12 @@ impl Ctx {
         self.locals.push(Vec::new());
         for (p, t) in info.params.iter().zip(&key.1) {
             if !self.locals[0].iter().any(|b| b.name == p.name) {
-                self.declare(p, Item::Var(t.clone()), None);
+                // a parameter assigned another task holds it from the start
+                let t = match (t, self.task_vars.get(&p.span)) {
+                    (Ty::Task(given), Some(all)) => Ty::Task(given.union(all)),
+                    _ => t.clone(),
+                };
+                self.declare(p, Item::Var(t), None);
             }
         }
         self.returns.push(None);
@@ -772,9 +785,10 @@ impl Ctx {
         }
         self.needs_robot(span, true);
         self.note_slot(task);
-        let active = match self.task_ref(&task.name) {
-            TaskRef::Task(t) => Active::Task(t),
-            TaskRef::Unknown => Active::Unknown,
+        let task_ref = self.task_ref(&task.name);
+        let active = match &task_ref {
+            TaskRef::Task(t) => Active::Task(*t),
+            TaskRef::Several(_) | TaskRef::Unknown => Active::Unknown,
             TaskRef::Other(item, decl) => {
                 let d = self.error(
                     code::KIND,
@@ -782,7 +796,7 @@ impl Ctx {
                     format!("`{}` is a {}, not a task", task.name, item.word()),
                 );
                 d.label = "not a task".into();
-                d.related.push((decl, "declared here".into()));
+                d.related.push((*decl, "declared here".into()));
                 Active::Unknown
             }
             TaskRef::Missing => {
@@ -800,16 +814,21 @@ impl Ctx {
         }
         // each `with` starts from the declaration: what the block switches
         // lasts until its end
-        let declared = match active {
-            Active::Task(t) => Some(self.tasks[t].axes.clone()),
-            _ => None,
+        let entered: Vec<usize> = match task_ref {
+            TaskRef::Task(t) => vec![t],
+            TaskRef::Several(set) => set.tasks().to_vec(),
+            _ => Vec::new(),
         };
+        let declared: Vec<Vec<AxisInfo>> = entered
+            .iter()
+            .map(|&t| self.tasks[t].axes.clone())
+            .collect();
         let outer_active = std::mem::replace(&mut self.active, active);
         self.active_with = Some(span);
         self.block(body);
         self.active_with = None;
         self.active = outer_active;
-        if let (Active::Task(t), Some(axes)) = (active, declared) {
+        for (t, axes) in entered.into_iter().zip(declared) {
             self.tasks[t].axes = axes;
         }
     }
@@ -846,11 +865,13 @@ impl Ctx {
         });
     }
 
-    /// Resolves `T.AXIS` to a task and axis index, reporting errors.
-    pub fn task_axis(&mut self, task: &Ident, axis: &Ident) -> Option<(usize, usize)> {
+    /// Resolves `T.AXIS` to the tasks `T` may be (one, or several for a
+    /// variable assigned several) and an axis index, reporting errors.
+    pub fn task_axis(&mut self, task: &Ident, axis: &Ident) -> Option<(Vec<usize>, usize)> {
         self.note_slot(task);
         let t = match self.task_ref(&task.name) {
-            TaskRef::Task(t) => t,
+            TaskRef::Task(t) => vec![t],
+            TaskRef::Several(set) => set.tasks().to_vec(),
             TaskRef::Unknown => return None,
             TaskRef::Other(item, _) => {
                 self.error(

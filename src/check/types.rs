@@ -25,10 +25,11 @@ pub enum Ty {
     Frame,
     /// A joint vector (six angles).
     Joints,
-    /// A task: index into the context's tasks, `None` when which task is
-    /// known only when the program runs (a function returning one of
-    /// several, a variable assigned another task).
-    Task(Option<usize>),
+    /// A task: the tasks (indices into the context's tasks) it may be;
+    /// more than one when which is known only when the program runs (a
+    /// function returning one of several, a variable assigned another
+    /// task).
+    Task(TaskSet),
     /// A sensor.
     Sensor(SensorKind),
     /// A function.
@@ -73,6 +74,44 @@ impl fmt::Display for Ty {
             Ty::Nothing => f.write_str("no value"),
             Ty::Unknown => f.write_str("an unknown value"),
         }
+    }
+}
+
+/// The tasks a value may be, by index into the context's tasks: sorted,
+/// without repetition, never empty.
+#[derive(Clone, PartialEq, Eq, Hash, Debug)]
+pub struct TaskSet(Vec<usize>);
+
+impl TaskSet {
+    /// Task `i` alone.
+    pub fn one(i: usize) -> TaskSet {
+        TaskSet(vec![i])
+    }
+
+    /// The task, when there is only one.
+    pub fn single(&self) -> Option<usize> {
+        match self.0.as_slice() {
+            [i] => Some(*i),
+            _ => None,
+        }
+    }
+
+    /// The tasks, in declaration order.
+    pub fn tasks(&self) -> &[usize] {
+        &self.0
+    }
+
+    /// True if every task of `other` is one of these.
+    pub fn holds(&self, other: &TaskSet) -> bool {
+        other.0.iter().all(|i| self.0.binary_search(i).is_ok())
+    }
+
+    /// The tasks of both.
+    pub fn union(&self, other: &TaskSet) -> TaskSet {
+        let mut all: Vec<usize> = self.0.iter().chain(&other.0).copied().collect();
+        all.sort_unstable();
+        all.dedup();
+        TaskSet(all)
     }
 }
 

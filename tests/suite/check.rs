@@ -768,3 +768,67 @@ fn the_predictor_fits_the_cycle_at_its_limits() {
     }
 }
 snap!(sensor_dead_time_of_a_million_seconds, leak(with_robot("sensor ft = force_torque(period: 2 ms, delay: 1e6 s, bandwidth: 120/s)\nsensor gap = distance(period: 2 ms, delay: 2 s)\n")));
+
+// ---------------------------------------------------------------- variables holding a task
+
+snap!(reassigned_task_keeps_its_units, leak(with_robot("task q in base { x: velocity(1 mm/s), z: force(1 N, stiffness: 2260 N/m) }\nlet r = q\nif time < 1 s {\n    r = q\n}\nwith r {\n    r.x.setpoint = 0.5 N\n    r.z.stiffness = 5 mm\n    wait r.x.setpoint\n    switch r.rx to force(1 N, stiffness: 1 N/m)\n}\n")));
+snap!(task_variable_over_axes_of_different_control, leak(with_robot("task q in base { x: velocity(1 mm/s) }\ntask p in base { x: force(1 N, stiffness: 1000 N/m) }\nlet r = q\nwhile time < 10 ms {\n    with r {\n        r.x.setpoint = 1 mm/s\n    }\n    r = p\n}\n")));
+
+/// The first error of a program, as `message @ source snippet`.
+fn first_error(program: &str) -> String {
+    let r = reject(program);
+    let d = &r.diags[0];
+    format!("{} @ {}", d.message, r.sources.snippet(d.span))
+}
+
+#[test]
+fn a_reassigned_task_variable_is_checked_with_every_task_it_may_hold() {
+    // assigned after its use in a loop: the use is checked with both tasks
+    let later = with_robot("task q in base { x: velocity(1 mm/s) }\ntask p in base { x: force(1 N, stiffness: 1000 N/m) }\nlet r = q\nrepeat 2 {\n    print(r.x.setpoint + 1 mm/s)\n    r = p\n}\n");
+    assert_eq!(
+        first_error(&later),
+        "`r.x.setpoint` has no single unit: `r` may hold tasks whose axis x is under different control (velocity in `q`; force in `p`) @ setpoint"
+    );
+    // one of two tasks returned by a function
+    let returned = with_robot("task q in base { x: velocity(1 mm/s) }\ntask p in base { x: force(1 N, stiffness: 1000 N/m) }\nfn pick(k) {\n    if k > 0 {\n        return q\n    }\n    return p\n}\nlet r = pick(1)\nwith r {\n    r.x.setpoint = 1 N\n}\n");
+    assert_eq!(
+        first_error(&returned),
+        "`r.x.setpoint` has no single unit: `r` may hold tasks whose axis x is under different control (velocity in `q`; force in `p`) @ setpoint"
+    );
+    // a function's parameter assigned another task in a loop
+    let param = with_robot("task q in base { x: velocity(1 mm/s) }\ntask p in base { x: force(1 N, stiffness: 1000 N/m) }\nfn f(t) {\n    repeat 2 {\n        print(t.x.setpoint + 1 mm/s)\n        t = p\n    }\n}\nf(q)\n");
+    assert_eq!(
+        first_error(&param),
+        "`t.x.setpoint` has no single unit: `t` may hold tasks whose axis x is under different control (velocity in `q`; force in `p`) @ setpoint"
+    );
+    // tasks of the same mode: the unit is known, and checked
+    let same = with_robot("task q in base { x: velocity(1 mm/s) }\ntask s in base { x: velocity(2 mm/s) }\nlet r = q\nif time < 1 s {\n    r = s\n}\nwith r {\n    r.x.setpoint = 1 N\n}\n");
+    assert_eq!(
+        first_error(&same),
+        "the set point of `velocity` expects a velocity (m/s), found a force (N) @ 1 N"
+    );
+}
+
+#[test]
+fn a_task_variable_over_tasks_of_one_mode_passes() {
+    let program = with_robot("task q in base { x: velocity(1 mm/s), z: force(1 N, stiffness: 2260 N/m) }\ntask s in base { x: velocity(2 mm/s), z: impedance(k_rel: 1, stiffness: 1000 N/m) }\nlet r = q\nif time < 1 s {\n    r = s\n}\nwith r {\n    r.x.setpoint = 3 mm/s\n    r.z.stiffness = 2000 N/m\n    switch r.z to force(2 N, stiffness: 2000 N/m)\n    r.z.setpoint = 1 N\n    wait 2 ms\n}\n");
+    if let Err(r) = check_source("test.fprog", &program, &options()) {
+        panic!("{}", report(&program, &r));
+    }
+}
+
+#[test]
+fn a_session_widens_a_task_variable_of_an_earlier_input() {
+    let mut s = Session::new(options());
+    s.check_more("1", &with_robot("task q in base { x: velocity(1 mm/s) }\ntask p in base { x: force(1 N, stiffness: 1000 N/m) }\nlet r = q\n"))
+        .expect("declarations");
+    let r = s
+        .check_more(
+            "2",
+            "repeat 2 {\n    print(r.x.setpoint + 1 mm/s)\n    r = p\n}\n",
+        )
+        .expect_err("r may be p");
+    assert!(r.diags[0]
+        .message
+        .starts_with("`r.x.setpoint` has no single unit"));
+}
