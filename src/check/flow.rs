@@ -7,7 +7,7 @@ use super::decls::example_of;
 use super::exprs::Val;
 use super::types::{describe_dim, Ty};
 use crate::diag::code;
-use crate::syntax::ast::{Block, Expr, Ident, Stmt, StmtKind};
+use crate::syntax::ast::{Block, Expr, ExprKind, Ident, Stmt, StmtKind};
 use crate::syntax::span::Span;
 use crate::units::Dim;
 
@@ -179,4 +179,44 @@ impl Ctx {
             self.top_kinds.push((expr.span, v.ty));
         }
     }
+}
+
+/// True if running `stmts` can reach their end: no statement among them
+/// returns on every path (`return`; an `if` whose both branches return; a
+/// `with` whose body returns; a `while true` without `break`).
+pub(super) fn falls_through(stmts: &[Stmt]) -> bool {
+    !stmts.iter().any(always_returns)
+}
+
+/// True if statement `s` returns on every path through it.
+fn always_returns(s: &Stmt) -> bool {
+    match &s.kind {
+        StmtKind::Return { .. } => true,
+        StmtKind::If {
+            then,
+            otherwise: Some(otherwise),
+            ..
+        } => !falls_through(&then.stmts) && !falls_through(&otherwise.stmts),
+        StmtKind::With { body, .. } => !falls_through(&body.stmts),
+        StmtKind::While { cond, body } => {
+            matches!(cond.kind, ExprKind::Bool(true)) && !breaks(&body.stmts)
+        }
+        _ => false,
+    }
+}
+
+/// True if a `break` among `stmts` leaves the loop they are the body of
+/// (one in a nested loop leaves only that).
+fn breaks(stmts: &[Stmt]) -> bool {
+    stmts.iter().any(|s| match &s.kind {
+        StmtKind::Break => true,
+        StmtKind::If {
+            then, otherwise, ..
+        } => breaks(&then.stmts) || otherwise.as_ref().is_some_and(|o| breaks(&o.stmts)),
+        StmtKind::With { body, .. } => breaks(&body.stmts),
+        StmtKind::WaitUntil {
+            otherwise: Some(o), ..
+        } => breaks(&o.stmts),
+        _ => false,
+    })
 }

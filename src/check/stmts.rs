@@ -768,11 +768,47 @@ impl Ctx {
         }
         self.loops = saved_loops;
         let ret = self.returns.pop().flatten();
+        if let Some((ty, at)) = &ret {
+            self.returns_on_every_path(&info, ty, *at);
+        }
         self.locals = saved_locals;
         self.visible_globals = saved_visible;
         let ty = ret.map_or(Ty::Nothing, |(t, _)| t);
         self.memo.insert(key, ty.clone());
         Val::of(ty)
+    }
+
+    /// Refuses a function that returns `ty` (at `at`) but can also reach
+    /// the end of its body, where it returns nothing: its value would be
+    /// missing when the run takes that path.
+    fn returns_on_every_path(&mut self, info: &FnInfo, ty: &Ty, at: Span) {
+        if matches!(ty, Ty::Nothing | Ty::Unknown) || !super::flow::falls_through(&info.body.stmts)
+        {
+            return;
+        }
+        let end = Span {
+            start: info
+                .body
+                .span
+                .end
+                .saturating_sub(1)
+                .max(info.body.span.start),
+            ..info.body.span
+        };
+        let d = self.error(
+            code::KIND,
+            end,
+            format!(
+                "`{}` can reach its end without `return`, but returns {ty} elsewhere",
+                info.name.name
+            ),
+        );
+        d.label = "ends here with no value".into();
+        d.related.push((at, format!("returns {ty} here")));
+        d.help = Some(
+            "return a value on every path: an `else` with its own `return`, or a `return` before the end"
+                .into(),
+        );
     }
 
     fn with(&mut self, task: &Ident, body: &Block, span: Span) {

@@ -832,3 +832,39 @@ fn a_session_widens_a_task_variable_of_an_earlier_input() {
         .message
         .starts_with("`r.x.setpoint` has no single unit"));
 }
+
+// ---------------------------------------------------------------- functions that return a value
+
+snap!(
+    function_falls_off_its_end,
+    "fn f(x) {\n    if x > 0 {\n        return 1 N\n    }\n}\nprint(f(-1) + 1 N)\n"
+);
+
+#[test]
+fn a_function_returning_a_value_returns_one_on_every_path() {
+    let task = with_robot("task q in base { z: force(1 N, stiffness: 1000 N/m) }\nfn pick(x) {\n    if x > 0 {\n        return q\n    } else if x < -1 {\n        return q\n    }\n}\nlet t = pick(-1)\nwith t {\n    wait 2 ms\n}\n");
+    let r = reject(&task);
+    let d = &r.diags[0];
+    assert_eq!(
+        d.message,
+        "`pick` can reach its end without `return`, but returns a task elsewhere"
+    );
+    // the closing brace of the body, and the `return` that gives a value
+    let (line, _) = r.sources.line_col(d.span);
+    assert_eq!((line, r.sources.snippet(d.span)), (9, "}"));
+    assert_eq!(r.sources.snippet(d.related[0].0), "q");
+    // a loop that may end is no `return`
+    let looped = "fn f(n) {\n    while n > 0 {\n        return 1 s\n    }\n}\nwait f(1)\n";
+    assert_eq!(
+        reject(looped).diags[0].message,
+        "`f` can reach its end without `return`, but returns a time (s) elsewhere"
+    );
+}
+
+#[test]
+fn functions_that_return_on_every_path_pass() {
+    let program = with_robot("fn sign(x) {\n    if x > 0 {\n        return 1 N\n    } else {\n        return -1 N\n    }\n}\nfn first(n) {\n    while true {\n        if n > 0 {\n            return n * 1 s\n        }\n        n = n + 1\n    }\n}\nfn just(x) {\n    if x > 0 {\n        print(x)\n    }\n}\nfn early(x) {\n    if x > 0 {\n        return\n    }\n    print(x)\n}\nprint(sign(-1) + 1 N)\nwait first(-2) * 0.001\njust(1)\nearly(1)\n");
+    if let Err(r) = check_source("test.fprog", &program, &options()) {
+        panic!("{}", report(&program, &r));
+    }
+}
