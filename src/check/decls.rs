@@ -3,7 +3,7 @@
 //! dimension rule per axis kind, required parameters, ranges of constants,
 //! and warnings for parameters that have no effect.
 
-use super::builtins::{self, Effect, Need, Param, Range, Signature, ValueRule};
+use super::builtins::{self, Effect, Fallback, Need, Param, Range, Signature, ValueRule};
 use super::context::{Ctx, Item};
 use super::exprs::{unit_help, Val};
 use super::types::{describe_dim, Ty};
@@ -179,7 +179,7 @@ impl Ctx {
                 self.range(&format!("`{}`", param.name), param.range, &v, e.span);
                 if let Some(x) = v.konst.filter(|x| param.range.contains(*x)) {
                     match param.name {
-                        "c" => self.pole_for_cycle(x, e.span),
+                        "c" => self.pole_for_cycle(x, e.span, false),
                         "sensor_delay" => self.delay_for_cycle(x, e.span, None),
                         _ => {}
                     }
@@ -385,8 +385,9 @@ impl Ctx {
     }
 
     /// Reports a constant double pole c too fast for the robot's constant
-    /// cycle: the filter of eq. 14-16 needs c T < 1.
-    fn pole_for_cycle(&mut self, c: f64, span: Span) {
+    /// cycle: the filter of eq. 14-16 needs c T < 1. `default`: c was not
+    /// given, `span` is the controller that takes it by default.
+    fn pole_for_cycle(&mut self, c: f64, span: Span, default: bool) {
         let Some((cycle, robot)) = self.robot.as_ref().and_then(|r| Some((r.cycle?, r.span)))
         else {
             return;
@@ -397,9 +398,18 @@ impl Ctx {
                 span,
                 "`c` is too fast for the control cycle: c * cycle must be below 1",
             );
-            d.label = format!("this is {}", show(c, Dim::RATE));
-            d.help = Some(format!("allowed: below {}", show(1.0 / cycle, Dim::RATE)));
             d.related.push((robot, "the cycle is set here".into()));
+            if default {
+                d.label = format!("`c` is {} by default", show(c, Dim::RATE));
+                d.help = Some(format!(
+                    "allowed: below {}; give a slower pole, e.g. `c: {}`, or a shorter cycle",
+                    show(1.0 / cycle, Dim::RATE),
+                    show(0.5 / cycle, Dim::RATE)
+                ));
+            } else {
+                d.label = format!("this is {}", show(c, Dim::RATE));
+                d.help = Some(format!("allowed: below {}", show(1.0 / cycle, Dim::RATE)));
+            }
         }
     }
 
@@ -649,6 +659,7 @@ impl Ctx {
             None => self.unresolved(e.span),
         }
         self.default_delay(sig, args, &given, callee.span);
+        self.default_pole(sig, &given, callee.span);
         for g in &given {
             self.param_within_robot_limit(g.param.name, &g.val, rot, g.value_span);
         }
@@ -751,6 +762,20 @@ impl Ctx {
         };
         if let Some((delay, span)) = sensor.and_then(|s| s.delay) {
             self.delay_for_cycle(delay, at, Some(span));
+        }
+    }
+}
+
+impl Ctx {
+    /// A controller without `c` (at `at`) takes its default pole, which
+    /// must fit the cycle as a given one must (the runtime refuses it
+    /// whatever the law).
+    fn default_pole(&mut self, sig: &Signature, given: &[Given], at: Span) {
+        if given.iter().any(|g| g.param.name == "c") {
+            return;
+        }
+        if let Some(Fallback::Num(c)) = sig.param("c").map(|p| p.default) {
+            self.pole_for_cycle(c, at, true);
         }
     }
 }

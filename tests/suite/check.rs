@@ -868,3 +868,40 @@ fn functions_that_return_on_every_path_pass() {
         panic!("{}", report(&program, &r));
     }
 }
+
+// ---------------------------------------------------------------- parameters the run would refuse
+
+snap!(
+    default_c_too_fast_for_the_cycle,
+    "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 20 ms)\ntask press in base { z: force(2 N, stiffness: 2260 N/m) }\nwith press {\n    wait 300 ms\n}\n"
+);
+
+#[test]
+fn the_default_pole_fits_the_cycle_of_every_predictive_controller() {
+    let slow = "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 20 ms)\n";
+    let r = reject(&format!("{slow}sensor gap = distance(period: 20 ms)\ntask p in base {{ z: impedance(k_rel: 1, stiffness: 2260 N/m), x: distance(5 mm, sensor: gap) }}\nwith p {{\n    switch p.y to force(1 N, stiffness: 100 N/m)\n}}\n"));
+    let found: Vec<(String, &str)> = r
+        .diags
+        .iter()
+        .map(|d| (d.message.clone(), r.sources.snippet(d.span)))
+        .collect();
+    let too_fast = "`c` is too fast for the control cycle: c * cycle must be below 1".to_string();
+    assert_eq!(
+        found,
+        [
+            (too_fast.clone(), "impedance"),
+            (too_fast.clone(), "distance"),
+            (too_fast, "force")
+        ]
+    );
+    assert_eq!(r.diags[0].label, "`c` is 50/s by default");
+    // a slower pole given, or a shorter cycle: the run accepts them
+    for program in [
+        format!("{slow}task p in base {{ z: force(2 N, stiffness: 2260 N/m, c: 25/s) }}\n"),
+        "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 19 ms)\ntask p in base { z: force(2 N, stiffness: 2260 N/m) }\n".to_string(),
+    ] {
+        if let Err(r) = check_source("test.fprog", &program, &options()) {
+            panic!("{}", report(&program, &r));
+        }
+    }
+}
