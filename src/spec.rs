@@ -13,6 +13,10 @@ pub use world::World;
 /// line holds one sample per tick.
 pub const MAX_SENSOR_DELAY: f64 = 1.0;
 
+/// The finest tick the simulation runs on (ns): a cycle and sensor times
+/// whose common divisor is finer are refused.
+pub const MIN_TICK_NS: u64 = 10_000;
+
 /// Distance sensors a target serves at most.
 pub const MAX_DISTANCE_SENSORS: usize = 4;
 

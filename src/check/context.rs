@@ -117,6 +117,10 @@ pub struct RobotInfo {
     /// velocity (m/s, rad/s) then acceleration (m/s², rad/s²), each for
     /// translational then rotational axes.
     pub limits: [[Option<f64>; 2]; 2],
+    /// The position loop (omega in 1/s, zeta) when constant: the
+    /// decoupled robot's as declared, the arm's as described; the
+    /// predictor's model of it by default.
+    pub servo: Option<(f64, f64)>,
 }
 
 /// A declared sensor.
@@ -292,6 +296,9 @@ pub struct Ctx {
     /// When `Some`, the kind of every expression checked, with its span
     /// (for editors: [`super::query`]).
     pub recorded: Option<Vec<(Span, Ty)>>,
+    /// The values of the vectors written as tuples of constants, by span
+    /// (a plane's constant normal is checked).
+    pub tuple_konsts: HashMap<Span, Vec<f64>>,
 }
 
 impl Ctx {
@@ -335,6 +342,7 @@ impl Ctx {
             call_sites: Vec::new(),
             instantiations: 0,
             recorded: None,
+            tuple_konsts: HashMap::new(),
         }
     }
 

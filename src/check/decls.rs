@@ -359,7 +359,11 @@ impl Ctx {
     fn vector3_arg(&mut self, param: &Param, e: &Expr, dim: Dim) -> (Val, Option<String>) {
         let v = self.expr(e);
         match &v.ty {
-            Ty::Vector(dims) if dims.len() == 3 && dims.iter().all(|d| *d == dim) => {}
+            Ty::Vector(dims) if dims.len() == 3 && dims.iter().all(|d| *d == dim) => {
+                if param.name == "normal" {
+                    self.normal_not_zero(e);
+                }
+            }
             Ty::Unknown => {}
             found => {
                 let found = found.clone();
@@ -382,6 +386,23 @@ impl Ctx {
             }
         }
         (v, None)
+    }
+
+    /// Refuses a plane's normal written as a constant vector of length zero
+    /// (or not a number): it has no direction.
+    fn normal_not_zero(&mut self, e: &Expr) {
+        let Some(xs) = self.tuple_konsts.get(&e.span) else {
+            return;
+        };
+        let norm = xs.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if norm > 0.0 {
+            return;
+        }
+        let d = self.error(code::RANGE, e.span, "the plane's normal must not be zero");
+        d.label = "no direction".into();
+        d.help = Some(
+            "the normal points out of the surface, e.g. `normal: (0, 0, 1)` for a table".into(),
+        );
     }
 
     /// Reports a constant double pole c too fast for the robot's constant
@@ -660,6 +681,7 @@ impl Ctx {
         }
         self.default_delay(sig, args, &given, callee.span);
         self.default_pole(sig, &given, callee.span);
+        self.servo_model(sig, &given, callee.span);
         for g in &given {
             self.param_within_robot_limit(g.param.name, &g.val, rot, g.value_span);
         }
@@ -767,6 +789,64 @@ impl Ctx {
 }
 
 impl Ctx {
+    /// The predictor's model of the position loop (eq. 19), `servo_omega`
+    /// and `servo_zeta` given or the robot's, when constant: refused, as
+    /// the run would refuse it, if its discretisation over the cycle
+    /// overflows. `at` is the controller, for values taken by default.
+    fn servo_model(&mut self, sig: &Signature, given: &[Given], at: Span) {
+        if sig.param("servo_omega").is_none() {
+            return;
+        }
+        let Some(robot) = self.robot.as_ref() else {
+            return;
+        };
+        let (Some(cycle), robot_span) = (robot.cycle, robot.span) else {
+            return;
+        };
+        let find = |name: &str| given.iter().find(|g| g.param.name == name);
+        let value = |name: &str, default: Option<f64>| match find(name) {
+            Some(g) => g.val.konst.map(|x| (x, g.value_span, true)),
+            None => default.map(|x| (x, at, false)),
+        };
+        let servo = robot.servo;
+        let omega = value("servo_omega", servo.map(|s| s.0));
+        let zeta = value("servo_zeta", servo.map(|s| s.1));
+        let (Some((omega, omega_at, omega_given)), Some((zeta, zeta_at, zeta_given))) =
+            (omega, zeta)
+        else {
+            return;
+        };
+        if crate::control::model::SecondOrder::new(omega, zeta, cycle).is_finite() {
+            return;
+        }
+        let primary = if omega_given || !zeta_given {
+            omega_at
+        } else {
+            zeta_at
+        };
+        let d = self.error(
+            code::RANGE,
+            primary,
+            format!(
+                "the position-loop model with servo_omega = {} and servo_zeta = {} overflows when discretised",
+                show(omega, Dim::RATE),
+                crate::units::format_number(zeta)
+            ),
+        );
+        d.label = match (omega_given, zeta_given) {
+            (true, _) => format!("this is {}", show(omega, Dim::RATE)),
+            (false, true) => format!("this is {}", crate::units::format_number(zeta)),
+            (false, false) => "the robot's position loop by default".into(),
+        };
+        if omega_given && zeta_given {
+            d.related.push((zeta_at, "with this servo_zeta".into()));
+        } else {
+            d.related
+                .push((robot_span, "the robot's position loop".into()));
+        }
+        d.help = Some("the model is of the robot's position loop; the paper's has omega = 50/s and zeta = 0.75".into());
+    }
+
     /// A controller without `c` (at `at`) takes its default pole, which
     /// must fit the cycle as a given one must (the runtime refuses it
     /// whatever the law).

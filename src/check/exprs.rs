@@ -70,9 +70,11 @@ impl Ctx {
             } => self.binary(*op, *op_span, lhs, rhs, e.span),
             ExprKind::Tuple(items) => {
                 let mut dims = Vec::new();
+                let mut konsts = Vec::new();
                 let mut unknown = false;
                 for item in items {
                     let v = self.expr(item);
+                    konsts.push(v.konst);
                     match v.ty {
                         Ty::Quantity(d) => dims.push(d),
                         Ty::Unknown => unknown = true,
@@ -82,6 +84,9 @@ impl Ctx {
                             unknown = true;
                         }
                     }
+                }
+                if let Some(xs) = konsts.into_iter().collect::<Option<Vec<f64>>>() {
+                    self.tuple_konsts.insert(e.span, xs);
                 }
                 if unknown {
                     Val::unknown()

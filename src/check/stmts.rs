@@ -303,6 +303,7 @@ impl Ctx {
                 span,
                 cycle: None,
                 limits: [[None; 2]; 2],
+                servo: None,
             });
             return;
         };
@@ -321,6 +322,13 @@ impl Ctx {
                 _ => None,
             },
         };
+        let servo = match sig.name {
+            "manutec_r2" => Some(crate::spec::MANUTEC_R2.servo),
+            _ => konst("omega").zip(konst("zeta")),
+        };
+        if sig.name == "decoupled" {
+            self.plant_discretises(servo, &given);
+        }
         let limits = match sig.name {
             "manutec_r2" => [
                 [Some(builtins::ARM_V_MAX), Some(builtins::ARM_ROT_V_MAX)],
@@ -336,7 +344,42 @@ impl Ctx {
             span,
             cycle,
             limits,
+            servo,
         });
+    }
+
+    /// Refuses the decoupled robot's constant `omega` and `zeta` (`servo`)
+    /// if the position loop's discretisation overflows even on the finest
+    /// tick the simulation may run on (a coarser one overflows sooner).
+    fn plant_discretises(&mut self, servo: Option<(f64, f64)>, given: &[Given]) {
+        let Some((omega, zeta)) = servo else {
+            return;
+        };
+        let finest = crate::spec::MIN_TICK_NS as f64 * 1e-9;
+        if crate::control::model::SecondOrder::new(omega, zeta, finest).is_finite() {
+            return;
+        }
+        let at = |name: &str| {
+            given
+                .iter()
+                .find(|g| g.param.name == name)
+                .map(|g| g.value_span)
+        };
+        let (Some(omega_at), Some(zeta_at)) = (at("omega"), at("zeta")) else {
+            return;
+        };
+        let d = self.error(
+            code::RANGE,
+            omega_at,
+            format!(
+                "the robot's omega of {} and zeta of {} overflow the position loop's discretisation",
+                show(omega, Dim::RATE),
+                crate::units::format_number(zeta)
+            ),
+        );
+        d.label = format!("this is {}", show(omega, Dim::RATE));
+        d.related.push((zeta_at, "with this zeta".into()));
+        d.help = Some("the paper's position loop has omega = 50/s and zeta = 0.75".into());
     }
 
     fn constructor(

@@ -18,7 +18,7 @@ use crate::sim::sensor::{
     DistanceSensor, DistanceSensorConfig, ForceSensor, ForceSensorConfig, BASE_AXES,
 };
 use crate::sim::world::{Springs, World};
-use crate::spec::{RobotConfig, Setup, MAX_DISTANCE_SENSORS, MAX_SENSOR_DELAY};
+use crate::spec::{RobotConfig, Setup, MAX_DISTANCE_SENSORS, MAX_SENSOR_DELAY, MIN_TICK_NS};
 use crate::target::{
     BuildError, Builder, Cycle, Measurement, Paced, Pacing, RobotModel, SetPoints, Simulation,
     Target, TargetFault,
@@ -65,8 +65,6 @@ pub enum SimError {
     #[error("at most {MAX_DISTANCE_SENSORS} distance sensors are supported")]
     TooManySensors,
 }
-
-const MIN_TICK_NS: u64 = 10_000;
 
 fn nanos(s: f64) -> u64 {
     (s * 1e9).round() as u64

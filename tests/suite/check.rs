@@ -905,3 +905,43 @@ fn the_default_pole_fits_the_cycle_of_every_predictive_controller() {
         }
     }
 }
+
+snap!(
+    robot_omega_overflows_the_discretisation,
+    "robot = decoupled(omega: 1e300/s, zeta: 1e300, cycle: 2 ms)\nwait 2 ms\n"
+);
+snap!(
+    constant_zero_plane_normal,
+    leak(with_robot("world {\n    table = plane(point: (0 mm, 0 mm, 0 mm), normal: (0, 0, 0), stiffness: 2260 N/m)\n}\nwait 2 ms\n"))
+);
+
+#[test]
+fn constant_parameters_the_run_would_refuse_are_refused() {
+    // the predictor's model, given or the robot's by default
+    let servo = with_robot("task t in base {\n    z: force(1 N, stiffness: 1000 N/m, feedback: model, servo_omega: 1e300/s, servo_zeta: 1e300)\n    x: force(1 N, stiffness: 1000 N/m, servo_zeta: 1e300)\n}\n");
+    let r = reject(&servo);
+    let found: Vec<(String, &str)> = r
+        .diags
+        .iter()
+        .filter(|d| d.severity == Severity::Error)
+        .map(|d| (d.message.clone(), r.sources.snippet(d.span)))
+        .collect();
+    assert_eq!(
+        found,
+        [
+            ("the position-loop model with servo_omega = 1e300/s and servo_zeta = 1e300 overflows when discretised".to_string(), "1e300/s"),
+            ("the position-loop model with servo_omega = 50/s and servo_zeta = 1e300 overflows when discretised".to_string(), "1e300"),
+        ]
+    );
+    // a zero normal assigned while the program runs
+    let assigned = with_robot("world {\n    table = plane(point: (0 mm, 0 mm, 0 mm), normal: (0, 0, 1), stiffness: 2260 N/m)\n}\nworld.table.normal = (0, 0, 0 * 1)\n");
+    assert_eq!(
+        first_error(&assigned),
+        "the plane's normal must not be zero @ (0, 0, 0 * 1)"
+    );
+    // large but finite values, and a normal known only when the program runs
+    let fine = "robot = decoupled(omega: 1e6/s, zeta: 10, cycle: 2 ms)\nlet k = 0\nif time > 1 s {\n    k = 1\n}\nworld {\n    table = plane(point: (0 mm, 0 mm, 0 mm), normal: (0, 0, 1), stiffness: 2260 N/m)\n}\nworld.table.normal = (0, 1, k)\ntask t in base { z: force(1 N, stiffness: 1000 N/m, feedback: model, servo_omega: 1000/s, servo_zeta: 2) }\n";
+    if let Err(r) = check_source("test.fprog", fine, &options()) {
+        panic!("{}", report(fine, &r));
+    }
+}

@@ -431,12 +431,14 @@ fn a_planes_normal_is_assigned_and_a_zero_one_refused() {
         "{plane}world.table.normal = (0, 0, 2)\nwait 10 ms\n"
     ));
     run_ok(&ok);
+    // a zero normal known only when the program runs (a constant one is
+    // the checker's: tests/suite/check.rs)
     let zero = program(&format!(
-        "{plane}let n = 0\nworld.table.normal = (0, 0, n)\n"
+        "{plane}let n = 0\nif time > 1 s {{\n    n = 1\n}}\nworld.table.normal = (0, 0, n)\n"
     ));
     let (_, message, line) = crate::common::run_failing(&zero);
     assert!(message.contains("normal must not be zero"), "{message}");
-    assert_eq!(line, 4);
+    assert_eq!(line, 7);
 }
 
 /// A module's declarations run before the program's, though a `use` after
