@@ -428,6 +428,7 @@ impl Ctx {
         self.record(span, decl.map(super::typed::Decl::Sensor));
         self.tool_load_without_gravity(&given);
         self.sensor_period(&given);
+        self.sensor_timeout(&given);
         self.sensor_delay(&given);
         if kind == builtins::SensorKind::ForceTorque {
             self.one_force_torque(call);
@@ -497,6 +498,50 @@ impl Ctx {
                 }
             }
         }
+    }
+
+    /// A force-torque sensor's constant `timeout` against its constant
+    /// `period` and the robot's constant cycle: the cycle sees a new sample
+    /// at most every `ceil(period / cycle)` cycles, and the supervision
+    /// counts the time since the last one at each cycle that has none, up
+    /// to that gap less one cycle; a timeout below that faults in every run.
+    fn sensor_timeout(&mut self, given: &[Given]) {
+        let find = |name: &str| given.iter().find(|g| g.param.name == name);
+        let (Some(timeout), Some(period)) = (find("timeout"), find("period")) else {
+            return;
+        };
+        let robot = self.robot.as_ref().and_then(|r| Some((r.cycle?, r.span)));
+        let (Some(t), Some(p), Some((cycle, robot_span))) =
+            (timeout.val.konst, period.val.konst, robot)
+        else {
+            return;
+        };
+        let (p_ns, cycle_ns) = ((p * 1e9).round() as u64, (cycle * 1e9).round() as u64);
+        if t.is_nan() || t <= 0.0 || p_ns < cycle_ns || cycle_ns == 0 {
+            return;
+        }
+        let gap = p_ns.div_ceil(cycle_ns) as f64 * cycle;
+        let bound = gap - cycle;
+        if bound <= t + 1e-9 {
+            return;
+        }
+        let d = self.error(
+            code::RANGE,
+            timeout.value_span,
+            format!(
+                "a sensor timeout of {} can never be met: the cycle sees a new sample only every {}",
+                show(t, Dim::TIME),
+                show(gap, Dim::TIME)
+            ),
+        );
+        d.label = format!("this is {}", show(t, Dim::TIME));
+        d.related
+            .push((period.value_span, "the sample period".into()));
+        d.related.push((robot_span, "the cycle is set here".into()));
+        d.help = Some(format!(
+            "allowed: at least {} (the period rounded up to whole cycles, less one cycle); leave it out for the default, four periods",
+            show(bound, Dim::TIME)
+        ));
     }
 
     /// A sensor's `delay`: at most the dead time a sensor can have.

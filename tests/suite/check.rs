@@ -945,3 +945,36 @@ fn constant_parameters_the_run_would_refuse_are_refused() {
         panic!("{}", report(fine, &r));
     }
 }
+
+snap!(
+    sensor_timeout_below_the_sample_gap,
+    leak(with_robot("sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s, timeout: 1 ms)\nwait 100 ms\n"))
+);
+
+#[test]
+fn a_sensor_timeout_covers_the_gap_between_samples_less_a_cycle() {
+    // period 7 ms on a 2 ms cycle: a new sample every 6 or 8 ms; the
+    // supervision looks at most 6 ms after one
+    let sensor = |timeout: &str| {
+        with_robot(&format!("sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s, timeout: {timeout})\n"))
+    };
+    assert_eq!(
+        first_error(&sensor("5.9 ms")),
+        "a sensor timeout of 5.9 ms can never be met: the cycle sees a new sample only every 8 ms @ 5.9 ms"
+    );
+    assert_eq!(
+        reject(&sensor("5.9 ms")).diags[0].help.as_deref(),
+        Some("allowed: at least 6 ms (the period rounded up to whole cycles, less one cycle); leave it out for the default, four periods")
+    );
+    for fine in ["6 ms", "7 ms", "100 ms"] {
+        let program = sensor(fine);
+        if let Err(r) = check_source("test.fprog", &program, &options()) {
+            panic!("{}", report(&program, &r));
+        }
+    }
+    // a sample every cycle: any timeout is met
+    let every_cycle = with_robot(
+        "sensor ft = force_torque(period: 2 ms, delay: 10 ms, bandwidth: 120/s, timeout: 0.1 ms)\n",
+    );
+    assert!(check_source("test.fprog", &every_cycle, &options()).is_ok());
+}
