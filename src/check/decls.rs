@@ -3,7 +3,7 @@
 //! dimension rule per axis kind, required parameters, ranges of constants,
 //! and warnings for parameters that have no effect.
 
-use super::builtins::{self, Effect, Need, Param, Range, Signature, ValueRule};
+use super::builtins::{self, Effect, Fallback, Need, Param, Range, Signature, ValueRule};
 use super::context::{Ctx, Item};
 use super::exprs::{unit_help, Val};
 use super::types::{describe_dim, Ty};
@@ -179,7 +179,7 @@ impl Ctx {
                 self.range(&format!("`{}`", param.name), param.range, &v, e.span);
                 if let Some(x) = v.konst.filter(|x| param.range.contains(*x)) {
                     match param.name {
-                        "c" => self.pole_for_cycle(x, e.span),
+                        "c" => self.pole_for_cycle(x, e.span, false),
                         "sensor_delay" => self.delay_for_cycle(x, e.span, None),
                         _ => {}
                     }
@@ -359,7 +359,11 @@ impl Ctx {
     fn vector3_arg(&mut self, param: &Param, e: &Expr, dim: Dim) -> (Val, Option<String>) {
         let v = self.expr(e);
         match &v.ty {
-            Ty::Vector(dims) if dims.len() == 3 && dims.iter().all(|d| *d == dim) => {}
+            Ty::Vector(dims) if dims.len() == 3 && dims.iter().all(|d| *d == dim) => {
+                if param.name == "normal" {
+                    self.normal_not_zero(e);
+                }
+            }
             Ty::Unknown => {}
             found => {
                 let found = found.clone();
@@ -384,9 +388,27 @@ impl Ctx {
         (v, None)
     }
 
+    /// Refuses a plane's normal written as a constant vector of length zero
+    /// (or not a number): it has no direction.
+    fn normal_not_zero(&mut self, e: &Expr) {
+        let Some(xs) = self.tuple_konsts.get(&e.span) else {
+            return;
+        };
+        let norm = xs.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if norm > 0.0 {
+            return;
+        }
+        let d = self.error(code::RANGE, e.span, "the plane's normal must not be zero");
+        d.label = "no direction".into();
+        d.help = Some(
+            "the normal points out of the surface, e.g. `normal: (0, 0, 1)` for a table".into(),
+        );
+    }
+
     /// Reports a constant double pole c too fast for the robot's constant
-    /// cycle: the filter of eq. 14-16 needs c T < 1.
-    fn pole_for_cycle(&mut self, c: f64, span: Span) {
+    /// cycle: the filter of eq. 14-16 needs c T < 1. `default`: c was not
+    /// given, `span` is the controller that takes it by default.
+    fn pole_for_cycle(&mut self, c: f64, span: Span, default: bool) {
         let Some((cycle, robot)) = self.robot.as_ref().and_then(|r| Some((r.cycle?, r.span)))
         else {
             return;
@@ -397,9 +419,18 @@ impl Ctx {
                 span,
                 "`c` is too fast for the control cycle: c * cycle must be below 1",
             );
-            d.label = format!("this is {}", show(c, Dim::RATE));
-            d.help = Some(format!("allowed: below {}", show(1.0 / cycle, Dim::RATE)));
             d.related.push((robot, "the cycle is set here".into()));
+            if default {
+                d.label = format!("`c` is {} by default", show(c, Dim::RATE));
+                d.help = Some(format!(
+                    "allowed: below {}; give a slower pole, e.g. `c: {}`, or a shorter cycle",
+                    show(1.0 / cycle, Dim::RATE),
+                    show(0.5 / cycle, Dim::RATE)
+                ));
+            } else {
+                d.label = format!("this is {}", show(c, Dim::RATE));
+                d.help = Some(format!("allowed: below {}", show(1.0 / cycle, Dim::RATE)));
+            }
         }
     }
 
@@ -649,6 +680,8 @@ impl Ctx {
             None => self.unresolved(e.span),
         }
         self.default_delay(sig, args, &given, callee.span);
+        self.default_pole(sig, &given, callee.span);
+        self.servo_model(sig, &given, callee.span);
         for g in &given {
             self.param_within_robot_limit(g.param.name, &g.val, rot, g.value_span);
         }
@@ -751,6 +784,78 @@ impl Ctx {
         };
         if let Some((delay, span)) = sensor.and_then(|s| s.delay) {
             self.delay_for_cycle(delay, at, Some(span));
+        }
+    }
+}
+
+impl Ctx {
+    /// The predictor's model of the position loop (eq. 19), `servo_omega`
+    /// and `servo_zeta` given or the robot's, when constant: refused, as
+    /// the run would refuse it, if its discretisation over the cycle
+    /// overflows. `at` is the controller, for values taken by default.
+    fn servo_model(&mut self, sig: &Signature, given: &[Given], at: Span) {
+        if sig.param("servo_omega").is_none() {
+            return;
+        }
+        let Some(robot) = self.robot.as_ref() else {
+            return;
+        };
+        let (Some(cycle), robot_span) = (robot.cycle, robot.span) else {
+            return;
+        };
+        let find = |name: &str| given.iter().find(|g| g.param.name == name);
+        let value = |name: &str, default: Option<f64>| match find(name) {
+            Some(g) => g.val.konst.map(|x| (x, g.value_span, true)),
+            None => default.map(|x| (x, at, false)),
+        };
+        let servo = robot.servo;
+        let omega = value("servo_omega", servo.map(|s| s.0));
+        let zeta = value("servo_zeta", servo.map(|s| s.1));
+        let (Some((omega, omega_at, omega_given)), Some((zeta, zeta_at, zeta_given))) =
+            (omega, zeta)
+        else {
+            return;
+        };
+        if crate::control::model::SecondOrder::new(omega, zeta, cycle).is_finite() {
+            return;
+        }
+        let primary = if omega_given || !zeta_given {
+            omega_at
+        } else {
+            zeta_at
+        };
+        let d = self.error(
+            code::RANGE,
+            primary,
+            format!(
+                "the position-loop model with servo_omega = {} and servo_zeta = {} overflows when discretised",
+                show(omega, Dim::RATE),
+                crate::units::format_number(zeta)
+            ),
+        );
+        d.label = match (omega_given, zeta_given) {
+            (true, _) => format!("this is {}", show(omega, Dim::RATE)),
+            (false, true) => format!("this is {}", crate::units::format_number(zeta)),
+            (false, false) => "the robot's position loop by default".into(),
+        };
+        if omega_given && zeta_given {
+            d.related.push((zeta_at, "with this servo_zeta".into()));
+        } else {
+            d.related
+                .push((robot_span, "the robot's position loop".into()));
+        }
+        d.help = Some("the model is of the robot's position loop; the paper's has omega = 50/s and zeta = 0.75".into());
+    }
+
+    /// A controller without `c` (at `at`) takes its default pole, which
+    /// must fit the cycle as a given one must (the runtime refuses it
+    /// whatever the law).
+    fn default_pole(&mut self, sig: &Signature, given: &[Given], at: Span) {
+        if given.iter().any(|g| g.param.name == "c") {
+            return;
+        }
+        if let Some(Fallback::Num(c)) = sig.param("c").map(|p| p.default) {
+            self.pole_for_cycle(c, at, true);
         }
     }
 }

@@ -7,13 +7,14 @@ use super::decls::example_of;
 use super::exprs::Val;
 use super::types::{describe_dim, Ty};
 use crate::diag::code;
-use crate::syntax::ast::{Block, Expr, Ident, Stmt, StmtKind};
+use crate::syntax::ast::{Block, Expr, ExprKind, Ident, Stmt, StmtKind};
 use crate::syntax::span::Span;
 use crate::units::Dim;
 
 impl Ctx {
     /// `let NAME = VALUE`: a variable assigned again elsewhere is not a
-    /// constant, and holds some task if it holds one.
+    /// constant, and holds, if it holds a task, any of the tasks it is
+    /// assigned (found by checking the input again, `Ctx::task_vars`).
     pub(super) fn let_stmt(&mut self, name: &Ident, value: &Expr) {
         let v = self.expr(value);
         if v.ty == Ty::Nothing {
@@ -27,8 +28,13 @@ impl Ctx {
         };
         let ty = match v.ty {
             Ty::Nothing => Ty::Unknown,
-            // a variable assigned again holds some task
-            Ty::Task(_) if self.reassigned.contains(&name.name) => Ty::Task(None),
+            // a variable assigned again holds any task it is assigned
+            Ty::Task(set) if self.reassigned.contains(&name.name) => {
+                match self.task_vars.get(&name.span) {
+                    Some(all) => Ty::Task(all.union(&set)),
+                    None => Ty::Task(set),
+                }
+            }
             ty => ty,
         };
         self.declare(name, Item::Var(ty), konst);
@@ -175,9 +181,7 @@ impl Ctx {
                     *slot = Some((ty, span));
                 } else if let (Ty::Task(a), Ty::Task(b)) = (&*first, &ty) {
                     // one of several tasks: which one, the run decides
-                    if a != b {
-                        *first = Ty::Task(None);
-                    }
+                    *first = Ty::Task(a.union(b));
                 } else if *first != ty && !ty.is_unknown() {
                     let (first, first_span) = (first.clone(), *first_span);
                     let d = self.error(
@@ -200,4 +204,44 @@ impl Ctx {
             self.top_kinds.push((expr.span, v.ty));
         }
     }
+}
+
+/// True if running `stmts` can reach their end: no statement among them
+/// returns on every path (`return`; an `if` whose both branches return; a
+/// `with` whose body returns; a `while true` without `break`).
+pub(super) fn falls_through(stmts: &[Stmt]) -> bool {
+    !stmts.iter().any(always_returns)
+}
+
+/// True if statement `s` returns on every path through it.
+fn always_returns(s: &Stmt) -> bool {
+    match &s.kind {
+        StmtKind::Return { .. } => true,
+        StmtKind::If {
+            then,
+            otherwise: Some(otherwise),
+            ..
+        } => !falls_through(&then.stmts) && !falls_through(&otherwise.stmts),
+        StmtKind::With { body, .. } => !falls_through(&body.stmts),
+        StmtKind::While { cond, body } => {
+            matches!(cond.kind, ExprKind::Bool(true)) && !breaks(&body.stmts)
+        }
+        _ => false,
+    }
+}
+
+/// True if a `break` among `stmts` leaves the loop they are the body of
+/// (one in a nested loop leaves only that).
+fn breaks(stmts: &[Stmt]) -> bool {
+    stmts.iter().any(|s| match &s.kind {
+        StmtKind::Break => true,
+        StmtKind::If {
+            then, otherwise, ..
+        } => breaks(&then.stmts) || otherwise.as_ref().is_some_and(|o| breaks(&o.stmts)),
+        StmtKind::With { body, .. } => breaks(&body.stmts),
+        StmtKind::WaitUntil {
+            otherwise: Some(o), ..
+        } => breaks(&o.stmts),
+        _ => false,
+    })
 }

@@ -242,17 +242,25 @@ impl Ctx {
         if let Some(a) = builtins::axis_index(&axis.name) {
             self.typed.switches.insert(span, a);
         }
-        if let Some((t, a)) = self.task_axis(task, axis) {
+        if let Some((tasks, a)) = self.task_axis(task, axis) {
             let whole = Span {
                 end: axis.span.end,
                 ..span
             };
-            self.only_active(t, whole, "`switch` of an axis of task");
+            if let [t] = tasks[..] {
+                self.only_active(t, whole, "`switch` of an axis of task");
+            }
             if let Some(sig) = self.controller(controller, a, axis.span) {
-                self.tasks[t].axes[a].controller = sig;
+                // a variable holding one of several tasks: each may be the
+                // one switched, and is checked on as switched
+                for t in tasks {
+                    self.tasks[t].axes[a].controller = sig;
+                }
             }
         } else {
-            self.controller(controller, 0, axis.span);
+            // the controller's units still follow the axis: `rx` is rotational
+            let a = builtins::axis_index(&axis.name).unwrap_or(0);
+            self.controller(controller, a, axis.span);
         }
     }
 
@@ -295,6 +303,7 @@ impl Ctx {
                 span,
                 cycle: None,
                 limits: [[None; 2]; 2],
+                servo: None,
             });
             return;
         };
@@ -313,6 +322,13 @@ impl Ctx {
                 _ => None,
             },
         };
+        let servo = match sig.name {
+            "manutec_r2" => Some(crate::spec::MANUTEC_R2.servo),
+            _ => konst("omega").zip(konst("zeta")),
+        };
+        if sig.name == "decoupled" {
+            self.plant_discretises(servo, &given);
+        }
         let limits = match sig.name {
             "manutec_r2" => [
                 [Some(builtins::ARM_V_MAX), Some(builtins::ARM_ROT_V_MAX)],
@@ -328,7 +344,42 @@ impl Ctx {
             span,
             cycle,
             limits,
+            servo,
         });
+    }
+
+    /// Refuses the decoupled robot's constant `omega` and `zeta` (`servo`)
+    /// if the position loop's discretisation overflows even on the finest
+    /// tick the simulation may run on (a coarser one overflows sooner).
+    fn plant_discretises(&mut self, servo: Option<(f64, f64)>, given: &[Given]) {
+        let Some((omega, zeta)) = servo else {
+            return;
+        };
+        let finest = crate::spec::MIN_TICK_NS as f64 * 1e-9;
+        if crate::control::model::SecondOrder::new(omega, zeta, finest).is_finite() {
+            return;
+        }
+        let at = |name: &str| {
+            given
+                .iter()
+                .find(|g| g.param.name == name)
+                .map(|g| g.value_span)
+        };
+        let (Some(omega_at), Some(zeta_at)) = (at("omega"), at("zeta")) else {
+            return;
+        };
+        let d = self.error(
+            code::RANGE,
+            omega_at,
+            format!(
+                "the robot's omega of {} and zeta of {} overflow the position loop's discretisation",
+                show(omega, Dim::RATE),
+                crate::units::format_number(zeta)
+            ),
+        );
+        d.label = format!("this is {}", show(omega, Dim::RATE));
+        d.related.push((zeta_at, "with this zeta".into()));
+        d.help = Some("the paper's position loop has omega = 50/s and zeta = 0.75".into());
     }
 
     fn constructor(
@@ -377,6 +428,7 @@ impl Ctx {
         self.record(span, decl.map(super::typed::Decl::Sensor));
         self.tool_load_without_gravity(&given);
         self.sensor_period(&given);
+        self.sensor_timeout(&given);
         self.sensor_delay(&given);
         if kind == builtins::SensorKind::ForceTorque {
             self.one_force_torque(call);
@@ -446,6 +498,50 @@ impl Ctx {
                 }
             }
         }
+    }
+
+    /// A force-torque sensor's constant `timeout` against its constant
+    /// `period` and the robot's constant cycle: the cycle sees a new sample
+    /// at most every `ceil(period / cycle)` cycles, and the supervision
+    /// counts the time since the last one at each cycle that has none, up
+    /// to that gap less one cycle; a timeout below that faults in every run.
+    fn sensor_timeout(&mut self, given: &[Given]) {
+        let find = |name: &str| given.iter().find(|g| g.param.name == name);
+        let (Some(timeout), Some(period)) = (find("timeout"), find("period")) else {
+            return;
+        };
+        let robot = self.robot.as_ref().and_then(|r| Some((r.cycle?, r.span)));
+        let (Some(t), Some(p), Some((cycle, robot_span))) =
+            (timeout.val.konst, period.val.konst, robot)
+        else {
+            return;
+        };
+        let (p_ns, cycle_ns) = ((p * 1e9).round() as u64, (cycle * 1e9).round() as u64);
+        if t.is_nan() || t <= 0.0 || p_ns < cycle_ns || cycle_ns == 0 {
+            return;
+        }
+        let gap = p_ns.div_ceil(cycle_ns) as f64 * cycle;
+        let bound = gap - cycle;
+        if bound <= t + 1e-9 {
+            return;
+        }
+        let d = self.error(
+            code::RANGE,
+            timeout.value_span,
+            format!(
+                "a sensor timeout of {} can never be met: the cycle sees a new sample only every {}",
+                show(t, Dim::TIME),
+                show(gap, Dim::TIME)
+            ),
+        );
+        d.label = format!("this is {}", show(t, Dim::TIME));
+        d.related
+            .push((period.value_span, "the sample period".into()));
+        d.related.push((robot_span, "the cycle is set here".into()));
+        d.help = Some(format!(
+            "allowed: at least {} (the period rounded up to whole cycles, less one cycle); leave it out for the default, four periods",
+            show(bound, Dim::TIME)
+        ));
     }
 
     /// A sensor's `delay`: at most the dead time a sensor can have.
@@ -744,7 +840,12 @@ impl Ctx {
         self.locals.push(Vec::new());
         for (p, t) in info.params.iter().zip(&key.1) {
             if !self.locals[0].iter().any(|b| b.name == p.name) {
-                self.declare(p, Item::Var(t.clone()), None);
+                // a parameter assigned another task holds it from the start
+                let t = match (t, self.task_vars.get(&p.span)) {
+                    (Ty::Task(given), Some(all)) => Ty::Task(given.union(all)),
+                    _ => t.clone(),
+                };
+                self.declare(p, Item::Var(t), None);
             }
         }
         self.returns.push(None);
@@ -755,11 +856,47 @@ impl Ctx {
         }
         self.loops = saved_loops;
         let ret = self.returns.pop().flatten();
+        if let Some((ty, at)) = &ret {
+            self.returns_on_every_path(&info, ty, *at);
+        }
         self.locals = saved_locals;
         self.visible_globals = saved_visible;
         let ty = ret.map_or(Ty::Nothing, |(t, _)| t);
         self.memo.insert(key, ty.clone());
         Val::of(ty)
+    }
+
+    /// Refuses a function that returns `ty` (at `at`) but can also reach
+    /// the end of its body, where it returns nothing: its value would be
+    /// missing when the run takes that path.
+    fn returns_on_every_path(&mut self, info: &FnInfo, ty: &Ty, at: Span) {
+        if matches!(ty, Ty::Nothing | Ty::Unknown) || !super::flow::falls_through(&info.body.stmts)
+        {
+            return;
+        }
+        let end = Span {
+            start: info
+                .body
+                .span
+                .end
+                .saturating_sub(1)
+                .max(info.body.span.start),
+            ..info.body.span
+        };
+        let d = self.error(
+            code::KIND,
+            end,
+            format!(
+                "`{}` can reach its end without `return`, but returns {ty} elsewhere",
+                info.name.name
+            ),
+        );
+        d.label = "ends here with no value".into();
+        d.related.push((at, format!("returns {ty} here")));
+        d.help = Some(
+            "return a value on every path: an `else` with its own `return`, or a `return` before the end"
+                .into(),
+        );
     }
 
     fn with(&mut self, task: &Ident, body: &Block, span: Span) {
@@ -772,9 +909,10 @@ impl Ctx {
         }
         self.needs_robot(span, true);
         self.note_slot(task);
-        let active = match self.task_ref(&task.name) {
-            TaskRef::Task(t) => Active::Task(t),
-            TaskRef::Unknown => Active::Unknown,
+        let task_ref = self.task_ref(&task.name);
+        let active = match &task_ref {
+            TaskRef::Task(t) => Active::Task(*t),
+            TaskRef::Several(_) | TaskRef::Unknown => Active::Unknown,
             TaskRef::Other(item, decl) => {
                 let d = self.error(
                     code::KIND,
@@ -782,7 +920,7 @@ impl Ctx {
                     format!("`{}` is a {}, not a task", task.name, item.word()),
                 );
                 d.label = "not a task".into();
-                d.related.push((decl, "declared here".into()));
+                d.related.push((*decl, "declared here".into()));
                 Active::Unknown
             }
             TaskRef::Missing => {
@@ -800,16 +938,21 @@ impl Ctx {
         }
         // each `with` starts from the declaration: what the block switches
         // lasts until its end
-        let declared = match active {
-            Active::Task(t) => Some(self.tasks[t].axes.clone()),
-            _ => None,
+        let entered: Vec<usize> = match task_ref {
+            TaskRef::Task(t) => vec![t],
+            TaskRef::Several(set) => set.tasks().to_vec(),
+            _ => Vec::new(),
         };
+        let declared: Vec<Vec<AxisInfo>> = entered
+            .iter()
+            .map(|&t| self.tasks[t].axes.clone())
+            .collect();
         let outer_active = std::mem::replace(&mut self.active, active);
         self.active_with = Some(span);
         self.block(body);
         self.active_with = None;
         self.active = outer_active;
-        if let (Active::Task(t), Some(axes)) = (active, declared) {
+        for (t, axes) in entered.into_iter().zip(declared) {
             self.tasks[t].axes = axes;
         }
     }
@@ -846,11 +989,13 @@ impl Ctx {
         });
     }
 
-    /// Resolves `T.AXIS` to a task and axis index, reporting errors.
-    pub fn task_axis(&mut self, task: &Ident, axis: &Ident) -> Option<(usize, usize)> {
+    /// Resolves `T.AXIS` to the tasks `T` may be (one, or several for a
+    /// variable assigned several) and an axis index, reporting errors.
+    pub fn task_axis(&mut self, task: &Ident, axis: &Ident) -> Option<(Vec<usize>, usize)> {
         self.note_slot(task);
         let t = match self.task_ref(&task.name) {
-            TaskRef::Task(t) => t,
+            TaskRef::Task(t) => vec![t],
+            TaskRef::Several(set) => set.tasks().to_vec(),
             TaskRef::Unknown => return None,
             TaskRef::Other(item, _) => {
                 self.error(

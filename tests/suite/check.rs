@@ -768,3 +768,213 @@ fn the_predictor_fits_the_cycle_at_its_limits() {
     }
 }
 snap!(sensor_dead_time_of_a_million_seconds, leak(with_robot("sensor ft = force_torque(period: 2 ms, delay: 1e6 s, bandwidth: 120/s)\nsensor gap = distance(period: 2 ms, delay: 2 s)\n")));
+
+// ---------------------------------------------------------------- variables holding a task
+
+snap!(reassigned_task_keeps_its_units, leak(with_robot("task q in base { x: velocity(1 mm/s), z: force(1 N, stiffness: 2260 N/m) }\nlet r = q\nif time < 1 s {\n    r = q\n}\nwith r {\n    r.x.setpoint = 0.5 N\n    r.z.stiffness = 5 mm\n    wait r.x.setpoint\n    switch r.rx to force(1 N, stiffness: 1 N/m)\n}\n")));
+snap!(task_variable_over_axes_of_different_control, leak(with_robot("task q in base { x: velocity(1 mm/s) }\ntask p in base { x: force(1 N, stiffness: 1000 N/m) }\nlet r = q\nwhile time < 10 ms {\n    with r {\n        r.x.setpoint = 1 mm/s\n    }\n    r = p\n}\n")));
+
+/// The first error of a program, as `message @ source snippet`.
+fn first_error(program: &str) -> String {
+    let r = reject(program);
+    let d = &r.diags[0];
+    format!("{} @ {}", d.message, r.sources.snippet(d.span))
+}
+
+#[test]
+fn a_reassigned_task_variable_is_checked_with_every_task_it_may_hold() {
+    // assigned after its use in a loop: the use is checked with both tasks
+    let later = with_robot("task q in base { x: velocity(1 mm/s) }\ntask p in base { x: force(1 N, stiffness: 1000 N/m) }\nlet r = q\nrepeat 2 {\n    print(r.x.setpoint + 1 mm/s)\n    r = p\n}\n");
+    assert_eq!(
+        first_error(&later),
+        "`r.x.setpoint` has no single unit: `r` may hold tasks whose axis x is under different control (velocity in `q`; force in `p`) @ setpoint"
+    );
+    // one of two tasks returned by a function
+    let returned = with_robot("task q in base { x: velocity(1 mm/s) }\ntask p in base { x: force(1 N, stiffness: 1000 N/m) }\nfn pick(k) {\n    if k > 0 {\n        return q\n    }\n    return p\n}\nlet r = pick(1)\nwith r {\n    r.x.setpoint = 1 N\n}\n");
+    assert_eq!(
+        first_error(&returned),
+        "`r.x.setpoint` has no single unit: `r` may hold tasks whose axis x is under different control (velocity in `q`; force in `p`) @ setpoint"
+    );
+    // a function's parameter assigned another task in a loop
+    let param = with_robot("task q in base { x: velocity(1 mm/s) }\ntask p in base { x: force(1 N, stiffness: 1000 N/m) }\nfn f(t) {\n    repeat 2 {\n        print(t.x.setpoint + 1 mm/s)\n        t = p\n    }\n}\nf(q)\n");
+    assert_eq!(
+        first_error(&param),
+        "`t.x.setpoint` has no single unit: `t` may hold tasks whose axis x is under different control (velocity in `q`; force in `p`) @ setpoint"
+    );
+    // tasks of the same mode: the unit is known, and checked
+    let same = with_robot("task q in base { x: velocity(1 mm/s) }\ntask s in base { x: velocity(2 mm/s) }\nlet r = q\nif time < 1 s {\n    r = s\n}\nwith r {\n    r.x.setpoint = 1 N\n}\n");
+    assert_eq!(
+        first_error(&same),
+        "the set point of `velocity` expects a velocity (m/s), found a force (N) @ 1 N"
+    );
+}
+
+#[test]
+fn a_task_variable_over_tasks_of_one_mode_passes() {
+    let program = with_robot("task q in base { x: velocity(1 mm/s), z: force(1 N, stiffness: 2260 N/m) }\ntask s in base { x: velocity(2 mm/s), z: impedance(k_rel: 1, stiffness: 1000 N/m) }\nlet r = q\nif time < 1 s {\n    r = s\n}\nwith r {\n    r.x.setpoint = 3 mm/s\n    r.z.stiffness = 2000 N/m\n    switch r.z to force(2 N, stiffness: 2000 N/m)\n    r.z.setpoint = 1 N\n    wait 2 ms\n}\n");
+    if let Err(r) = check_source("test.fprog", &program, &options()) {
+        panic!("{}", report(&program, &r));
+    }
+}
+
+#[test]
+fn a_session_widens_a_task_variable_of_an_earlier_input() {
+    let mut s = Session::new(options());
+    s.check_more("1", &with_robot("task q in base { x: velocity(1 mm/s) }\ntask p in base { x: force(1 N, stiffness: 1000 N/m) }\nlet r = q\n"))
+        .expect("declarations");
+    let r = s
+        .check_more(
+            "2",
+            "repeat 2 {\n    print(r.x.setpoint + 1 mm/s)\n    r = p\n}\n",
+        )
+        .expect_err("r may be p");
+    assert!(r.diags[0]
+        .message
+        .starts_with("`r.x.setpoint` has no single unit"));
+}
+
+// ---------------------------------------------------------------- functions that return a value
+
+snap!(
+    function_falls_off_its_end,
+    "fn f(x) {\n    if x > 0 {\n        return 1 N\n    }\n}\nprint(f(-1) + 1 N)\n"
+);
+
+#[test]
+fn a_function_returning_a_value_returns_one_on_every_path() {
+    let task = with_robot("task q in base { z: force(1 N, stiffness: 1000 N/m) }\nfn pick(x) {\n    if x > 0 {\n        return q\n    } else if x < -1 {\n        return q\n    }\n}\nlet t = pick(-1)\nwith t {\n    wait 2 ms\n}\n");
+    let r = reject(&task);
+    let d = &r.diags[0];
+    assert_eq!(
+        d.message,
+        "`pick` can reach its end without `return`, but returns a task elsewhere"
+    );
+    // the closing brace of the body, and the `return` that gives a value
+    let (line, _) = r.sources.line_col(d.span);
+    assert_eq!((line, r.sources.snippet(d.span)), (9, "}"));
+    assert_eq!(r.sources.snippet(d.related[0].0), "q");
+    // a loop that may end is no `return`
+    let looped = "fn f(n) {\n    while n > 0 {\n        return 1 s\n    }\n}\nwait f(1)\n";
+    assert_eq!(
+        reject(looped).diags[0].message,
+        "`f` can reach its end without `return`, but returns a time (s) elsewhere"
+    );
+}
+
+#[test]
+fn functions_that_return_on_every_path_pass() {
+    let program = with_robot("fn sign(x) {\n    if x > 0 {\n        return 1 N\n    } else {\n        return -1 N\n    }\n}\nfn first(n) {\n    while true {\n        if n > 0 {\n            return n * 1 s\n        }\n        n = n + 1\n    }\n}\nfn just(x) {\n    if x > 0 {\n        print(x)\n    }\n}\nfn early(x) {\n    if x > 0 {\n        return\n    }\n    print(x)\n}\nprint(sign(-1) + 1 N)\nwait first(-2) * 0.001\njust(1)\nearly(1)\n");
+    if let Err(r) = check_source("test.fprog", &program, &options()) {
+        panic!("{}", report(&program, &r));
+    }
+}
+
+// ---------------------------------------------------------------- parameters the run would refuse
+
+snap!(
+    default_c_too_fast_for_the_cycle,
+    "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 20 ms)\ntask press in base { z: force(2 N, stiffness: 2260 N/m) }\nwith press {\n    wait 300 ms\n}\n"
+);
+
+#[test]
+fn the_default_pole_fits_the_cycle_of_every_predictive_controller() {
+    let slow = "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 20 ms)\n";
+    let r = reject(&format!("{slow}sensor gap = distance(period: 20 ms)\ntask p in base {{ z: impedance(k_rel: 1, stiffness: 2260 N/m), x: distance(5 mm, sensor: gap) }}\nwith p {{\n    switch p.y to force(1 N, stiffness: 100 N/m)\n}}\n"));
+    let found: Vec<(String, &str)> = r
+        .diags
+        .iter()
+        .map(|d| (d.message.clone(), r.sources.snippet(d.span)))
+        .collect();
+    let too_fast = "`c` is too fast for the control cycle: c * cycle must be below 1".to_string();
+    assert_eq!(
+        found,
+        [
+            (too_fast.clone(), "impedance"),
+            (too_fast.clone(), "distance"),
+            (too_fast, "force")
+        ]
+    );
+    assert_eq!(r.diags[0].label, "`c` is 50/s by default");
+    // a slower pole given, or a shorter cycle: the run accepts them
+    for program in [
+        format!("{slow}task p in base {{ z: force(2 N, stiffness: 2260 N/m, c: 25/s) }}\n"),
+        "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 19 ms)\ntask p in base { z: force(2 N, stiffness: 2260 N/m) }\n".to_string(),
+    ] {
+        if let Err(r) = check_source("test.fprog", &program, &options()) {
+            panic!("{}", report(&program, &r));
+        }
+    }
+}
+
+snap!(
+    robot_omega_overflows_the_discretisation,
+    "robot = decoupled(omega: 1e300/s, zeta: 1e300, cycle: 2 ms)\nwait 2 ms\n"
+);
+snap!(
+    constant_zero_plane_normal,
+    leak(with_robot("world {\n    table = plane(point: (0 mm, 0 mm, 0 mm), normal: (0, 0, 0), stiffness: 2260 N/m)\n}\nwait 2 ms\n"))
+);
+
+#[test]
+fn constant_parameters_the_run_would_refuse_are_refused() {
+    // the predictor's model, given or the robot's by default
+    let servo = with_robot("task t in base {\n    z: force(1 N, stiffness: 1000 N/m, feedback: model, servo_omega: 1e300/s, servo_zeta: 1e300)\n    x: force(1 N, stiffness: 1000 N/m, servo_zeta: 1e300)\n}\n");
+    let r = reject(&servo);
+    let found: Vec<(String, &str)> = r
+        .diags
+        .iter()
+        .filter(|d| d.severity == Severity::Error)
+        .map(|d| (d.message.clone(), r.sources.snippet(d.span)))
+        .collect();
+    assert_eq!(
+        found,
+        [
+            ("the position-loop model with servo_omega = 1e300/s and servo_zeta = 1e300 overflows when discretised".to_string(), "1e300/s"),
+            ("the position-loop model with servo_omega = 50/s and servo_zeta = 1e300 overflows when discretised".to_string(), "1e300"),
+        ]
+    );
+    // a zero normal assigned while the program runs
+    let assigned = with_robot("world {\n    table = plane(point: (0 mm, 0 mm, 0 mm), normal: (0, 0, 1), stiffness: 2260 N/m)\n}\nworld.table.normal = (0, 0, 0 * 1)\n");
+    assert_eq!(
+        first_error(&assigned),
+        "the plane's normal must not be zero @ (0, 0, 0 * 1)"
+    );
+    // large but finite values, and a normal known only when the program runs
+    let fine = "robot = decoupled(omega: 1e6/s, zeta: 10, cycle: 2 ms)\nlet k = 0\nif time > 1 s {\n    k = 1\n}\nworld {\n    table = plane(point: (0 mm, 0 mm, 0 mm), normal: (0, 0, 1), stiffness: 2260 N/m)\n}\nworld.table.normal = (0, 1, k)\ntask t in base { z: force(1 N, stiffness: 1000 N/m, feedback: model, servo_omega: 1000/s, servo_zeta: 2) }\n";
+    if let Err(r) = check_source("test.fprog", fine, &options()) {
+        panic!("{}", report(fine, &r));
+    }
+}
+
+snap!(
+    sensor_timeout_below_the_sample_gap,
+    leak(with_robot("sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s, timeout: 1 ms)\nwait 100 ms\n"))
+);
+
+#[test]
+fn a_sensor_timeout_covers_the_gap_between_samples_less_a_cycle() {
+    // period 7 ms on a 2 ms cycle: a new sample every 6 or 8 ms; the
+    // supervision looks at most 6 ms after one
+    let sensor = |timeout: &str| {
+        with_robot(&format!("sensor ft = force_torque(period: 7 ms, delay: 10 ms, bandwidth: 120/s, timeout: {timeout})\n"))
+    };
+    assert_eq!(
+        first_error(&sensor("5.9 ms")),
+        "a sensor timeout of 5.9 ms can never be met: the cycle sees a new sample only every 8 ms @ 5.9 ms"
+    );
+    assert_eq!(
+        reject(&sensor("5.9 ms")).diags[0].help.as_deref(),
+        Some("allowed: at least 6 ms (the period rounded up to whole cycles, less one cycle); leave it out for the default, four periods")
+    );
+    for fine in ["6 ms", "7 ms", "100 ms"] {
+        let program = sensor(fine);
+        if let Err(r) = check_source("test.fprog", &program, &options()) {
+            panic!("{}", report(&program, &r));
+        }
+    }
+    // a sample every cycle: any timeout is met
+    let every_cycle = with_robot(
+        "sensor ft = force_torque(period: 2 ms, delay: 10 ms, bandwidth: 120/s, timeout: 0.1 ms)\n",
+    );
+    assert!(check_source("test.fprog", &every_cycle, &options()).is_ok());
+}
