@@ -449,6 +449,26 @@ fn finite(v: Value, span: Span) -> Exec<Value> {
     }
 }
 
+/// `a ^ b` as the checker's `power` folds it: a whole exponent up to 64
+/// by `powi`, with the dimension's powers; any other of a plain number by
+/// `powf`.
+fn power(a: Quantity, b: Quantity, span: Span) -> Exec<Value> {
+    let k = b.value;
+    if !b.dim.is_none() {
+        return Err(Stop::internal(span, "an exponent with a unit"));
+    }
+    if k.fract() == 0.0 && k.abs() <= 64.0 {
+        Ok(Value::num(a.value.powi(k as i32), a.dim.powi(k as i8)))
+    } else if a.dim.is_none() {
+        Ok(Value::num(a.value.powf(k), a.dim))
+    } else {
+        Err(Stop::internal(
+            span,
+            "a quantity with a unit to a power not a constant whole number",
+        ))
+    }
+}
+
 fn binary(op: BinaryOp, l: Value, r: Value, span: Span) -> Exec<Value> {
     use BinaryOp as B;
     match (l, r) {
@@ -484,25 +504,7 @@ fn binary(op: BinaryOp, l: Value, r: Value, span: Span) -> Exec<Value> {
                         a.dim,
                     ))
                 }
-                B::Pow => {
-                    // as the checker's `power`: a whole exponent up to 64
-                    // by `powi`, with the dimension's powers; any other of
-                    // a plain number by `powf`
-                    let k = b.value;
-                    if !b.dim.is_none() {
-                        return Err(Stop::internal(span, "an exponent with a unit"));
-                    }
-                    if k.fract() == 0.0 && k.abs() <= 64.0 {
-                        Ok(Value::num(a.value.powi(k as i32), a.dim.powi(k as i8)))
-                    } else if a.dim.is_none() {
-                        Ok(Value::num(a.value.powf(k), a.dim))
-                    } else {
-                        Err(Stop::internal(
-                            span,
-                            "a quantity with a unit to a power not a constant whole number",
-                        ))
-                    }
-                }
+                B::Pow => power(a, b, span),
                 B::Lt => need_same().and_then(|_| cmp(a.value < b.value)),
                 B::Le => need_same().and_then(|_| cmp(a.value <= b.value)),
                 B::Gt => need_same().and_then(|_| cmp(a.value > b.value)),
