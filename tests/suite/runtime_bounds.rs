@@ -71,6 +71,8 @@ fn run_bounded(name: &str, program: &str, bound: Duration) -> (Output, PathBuf) 
 /// are refused by the checker.
 #[test]
 fn a_move_longer_than_an_hour_is_refused_before_it_moves() {
+    // busy for seconds: not beside the link's real-time cases
+    let _one = crate::common::wall_clock();
     let k = "let k = 1 + time / 1 s\n";
     let cases = [
         ("speed", format!("{ROBOT}{k}move lin to trans(1 mm, 0 mm, 0 mm) speed k * 1e-300 m/s\n")),
@@ -194,6 +196,8 @@ fn assert_interrupted(trace: &std::path::Path, what: &str) {
 /// Ctrl-C at once; before, it went on to its end.
 #[test]
 fn sigterm_and_ctrl_c_stop_a_long_path_check() {
+    // busy for seconds: not beside the link's real-time cases
+    let _one = crate::common::wall_clock();
     let program = "use std.manutec_r2\nrobot = manutec_r2(cycle: 0.1 ms)\nmove ptp to home\nprint(\"start\")\nmove lin to tool * trans(0 mm, 0 mm, 10 mm) speed 0.00000286 m/s\n";
     for signal in ["TERM", "INT"] {
         let what = format!("path check, SIG{signal}");
@@ -209,6 +213,8 @@ fn sigterm_and_ctrl_c_stop_a_long_path_check() {
 /// and Ctrl-C, with a robot and without one; before, only SIGKILL ended it.
 #[test]
 fn sigterm_and_ctrl_c_stop_a_long_computation() {
+    // busy for seconds: not beside the link's real-time cases
+    let _one = crate::common::wall_clock();
     let compute =
         "fn f(n) { if n > 0 { f(n - 1); f(n - 1) } }\nprint(\"start\")\nf(30)\nprint(\"done\")\n";
     let with_robot = format!("{ROBOT}wait 2 ms\n{compute}");

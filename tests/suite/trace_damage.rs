@@ -176,6 +176,8 @@ enum Outcome {
 
 #[test]
 fn a_trace_damaged_anywhere_is_read_as_far_as_it_is_good() {
+    // busy for seconds: not beside the link's real-time cases
+    let _one = crate::common::wall_clock();
     let tag = "anywhere";
     let (good, bytes) = recorded(tag);
     let whole = trace::read(&good).expect("the undamaged trace");
@@ -222,6 +224,8 @@ fn a_trace_damaged_anywhere_is_read_as_far_as_it_is_good() {
 
 #[test]
 fn a_damaged_chunk_header_or_length_is_no_crash() {
+    // busy for seconds: not beside the link's real-time cases
+    let _one = crate::common::wall_clock();
     let tag = "header";
     let (good, bytes) = recorded(tag);
     let whole = trace::read(&good).expect("the undamaged trace");
@@ -251,6 +255,8 @@ fn a_damaged_chunk_header_or_length_is_no_crash() {
 
 #[test]
 fn a_cut_trace_is_read_up_to_the_cut() {
+    // busy for seconds: not beside the link's real-time cases
+    let _one = crate::common::wall_clock();
     let tag = "cut";
     let (good, bytes) = recorded(tag);
     let whole = trace::read(&good).expect("the undamaged trace");
@@ -270,6 +276,8 @@ fn a_cut_trace_is_read_up_to_the_cut() {
 
 #[test]
 fn damage_no_crc_covers_is_reported_not_silent() {
+    // busy for seconds: not beside the link's real-time cases
+    let _one = crate::common::wall_clock();
     let tag = "silent";
     let (good, bytes) = recorded(tag);
     let whole_axes = trace::read(&good).expect("the undamaged trace").axes.len();

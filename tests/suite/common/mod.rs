@@ -354,3 +354,16 @@ impl fprog::target::Target for PacedSim {
         true
     }
 }
+
+/// One lock for the cases that keep to the wall clock (the serial link's
+/// fault cases, in real time over a pseudo-terminal) and the cases that
+/// keep both cores busy for seconds (hundreds of child processes on
+/// damaged traces, long path checks interrupted): neither runs beside
+/// the other. The pty's bytes pass a kernel worker of no real-time
+/// priority, which busy cores delay by milliseconds: with the heavy cases
+/// beside them, every attempt of eleven link cases failed on their late
+/// frames on a 2-core machine.
+pub fn wall_clock() -> std::sync::MutexGuard<'static, ()> {
+    static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
+}
