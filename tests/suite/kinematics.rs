@@ -1,27 +1,9 @@
 //! Kinematics of the simulated Manutec r2: FK/IK round trips, the Jacobian
 //! against finite differences of FK, singularities and unreachable poses.
 
+use crate::common::SplitMix64;
 use fprog::robot::manutec::{home, IkError, Kinematics, Singularity};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
-
-/// splitmix64: a tiny seeded generator, so every run draws the same joints.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [lo, hi).
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        let unit = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * unit
-    }
-}
 
 /// A joint vector within the ranges (shrunk by 1°), at least `margin` away
 /// from every singularity (in the sense of `Kinematics::singularity`).

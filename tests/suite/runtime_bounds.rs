@@ -48,20 +48,7 @@ fn bounded(mut child: Child, bound: Duration, what: &str) -> Output {
 
 /// Runs `program` (written to `name`) with a trace, within `bound`.
 fn run_bounded(name: &str, program: &str, bound: Duration) -> (Output, PathBuf) {
-    let path = temp(&format!("{name}.fprog"));
-    std::fs::write(&path, program).unwrap();
-    let trace = temp(&format!("{name}.mcap"));
-    let child = fprog()
-        .args([
-            "run",
-            path.to_str().unwrap(),
-            "--trace",
-            trace.to_str().unwrap(),
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let (child, trace) = spawn(name, program);
     (bounded(child, bound, name), trace)
 }
 

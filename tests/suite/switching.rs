@@ -2,6 +2,7 @@
 //! validation of the controller core on the decoupled plant.
 
 use crate::common;
+use crate::common::SplitMix64;
 
 use fprog::control::{
     Contact, ControllerSpec, Fault, Filter, LoopParams, Mode, ModeKind, ParamError,
@@ -19,41 +20,25 @@ fn params(c: f64) -> LoopParams {
     }
 }
 
-/// A small deterministic generator for the switch sequences.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
-fn random_spec(rng: &mut SplitMix) -> ControllerSpec {
-    let a_max = [None, Some(0.2), Some(0.5), Some(2.0)][(rng.next() % 4) as usize];
-    let c = 10.0 + 60.0 * rng.uniform();
-    let mode = match rng.next() % 5 {
+fn random_spec(rng: &mut SplitMix64) -> ControllerSpec {
+    let a_max = [None, Some(0.2), Some(0.5), Some(2.0)][(rng.next_u64() % 4) as usize];
+    let c = 10.0 + 60.0 * rng.unit();
+    let mode = match rng.next_u64() % 5 {
         0 => Mode::Position,
         1 => Mode::Velocity {
-            v: 0.004 * (rng.uniform() - 0.5),
+            v: 0.004 * (rng.unit() - 0.5),
         },
         2 => Mode::Force {
-            f_des: 5.0 * rng.uniform(),
+            f_des: 5.0 * rng.unit(),
             params: params(c),
         },
         3 => Mode::Impedance {
-            k_rel: 3.0 * rng.uniform(),
-            f_des: 2.0 * rng.uniform(),
+            k_rel: 3.0 * rng.unit(),
+            f_des: 2.0 * rng.unit(),
             params: params(c),
         },
         _ => Mode::Force {
-            f_des: 4.0 * rng.uniform(),
+            f_des: 4.0 * rng.unit(),
             params: LoopParams {
                 filter: Filter::First,
                 ..params(c)
@@ -68,7 +53,7 @@ fn random_spec(rng: &mut SplitMix) -> ControllerSpec {
 
 #[test]
 fn random_switch_sequences_never_jump_and_hold_the_limits() {
-    let mut rng = SplitMix(2024);
+    let mut rng = SplitMix64(2024);
     let mut switches = 0;
     let mut kinds = std::collections::BTreeSet::new();
     for _run in 0..20 {
@@ -76,7 +61,7 @@ fn random_switch_sequences_never_jump_and_hold_the_limits() {
         let mut previous_v = 0.0f64;
         let mut previous_p = 0.0f64;
         for k in 0..3000 {
-            if k % 97 == 0 || rng.uniform() < 0.01 {
+            if k % 97 == 0 || rng.unit() < 0.01 {
                 let spec = random_spec(&mut rng);
                 kinds.insert(format!("{:?}", spec.mode.kind()));
                 ls.core.switch(Z, &spec).unwrap();

@@ -4,6 +4,7 @@
 //! panic (exit 101), an abort (134) or a hang. Before the chunk reader of
 //! src/trace/chunk.rs, about one corruption in four crashed every reader.
 
+use crate::common::SplitMix64;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -46,25 +47,8 @@ fn recorded(tag: &str) -> (PathBuf, Vec<u8>) {
     (path, bytes)
 }
 
-/// splitmix64: the corruptions are the same on every run.
-struct Seeded(u64);
-
-impl Seeded {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-}
-
 /// `bytes` with 1-5 bytes from `at` on overwritten (at least one changed).
-fn corrupt(bytes: &[u8], rng: &mut Seeded) -> (usize, Vec<u8>) {
+fn corrupt(bytes: &[u8], rng: &mut SplitMix64) -> (usize, Vec<u8>) {
     let n = 1 + rng.below(5);
     let at = rng.below(bytes.len() - n);
     let mut copy = bytes.to_vec();
@@ -191,7 +175,7 @@ fn a_trace_damaged_anywhere_is_read_as_far_as_it_is_good() {
         summary.chunk_indexes.len()
     );
     let bad = temp(&format!("{tag}-damaged.mcap"));
-    let mut rng = Seeded(0x7261_6365);
+    let mut rng = SplitMix64(0x7261_6365);
     let mut outcomes = Vec::new();
     for k in 0..300 {
         // Half of the corruptions inside a chunk, where the crashes were.
@@ -261,7 +245,7 @@ fn a_cut_trace_is_read_up_to_the_cut() {
     let (good, bytes) = recorded(tag);
     let whole = trace::read(&good).expect("the undamaged trace");
     let bad = temp(&format!("{tag}-damaged.mcap"));
-    let mut rng = Seeded(0x0063_7574);
+    let mut rng = SplitMix64(0x0063_7574);
     for k in 0..60 {
         let len = rng.below(bytes.len());
         let what = format!("cut {k} at {len} of {} bytes", bytes.len());
