@@ -441,6 +441,25 @@ impl<T: Target> Target for Paced<T> {
     }
 }
 
+/// Whether every value is finite, by arithmetic rather than a branch per
+/// value: `v * 0.0` is a zero for a finite `v` and NaN for an infinite or
+/// NaN one, and a sum of them is a zero unless one is NaN, in whatever
+/// order it is added up: here in two lanes, two values to a vector
+/// instruction.
+#[inline(always)]
+pub(crate) fn all_finite(values: &[f64]) -> bool {
+    let mut sums = [0.0; 2];
+    let pairs = values.chunks_exact(2);
+    for v in pairs.remainder() {
+        sums[0] += v * 0.0;
+    }
+    for pair in pairs {
+        sums[0] += pair[0] * 0.0;
+        sums[1] += pair[1] * 0.0;
+    }
+    sums[0] + sums[1] == 0.0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -194,8 +194,9 @@ impl Supervisor {
     }
 
     fn watch_sensor(&mut self, m: &Measurement, force: f64) -> (Option<Alarm>, Option<Note>) {
-        if let Some(channel) = m.wrench.iter().position(|v| !v.is_finite()) {
-            return (Some(Alarm::SensorNan { channel }), None);
+        if !crate::target::all_finite(&m.wrench) {
+            let channel = m.wrench.iter().position(|v| !v.is_finite());
+            return (channel.map(|channel| Alarm::SensorNan { channel }), None);
         }
         self.good_wrench = m.wrench;
         let Some(period) = self.bounds.sensor_period else {

@@ -20,8 +20,8 @@ use crate::sim::sensor::{
 use crate::sim::world::{Springs, World};
 use crate::spec::{RobotConfig, Setup, MAX_DISTANCE_SENSORS, MAX_SENSOR_DELAY, MIN_TICK_NS};
 use crate::target::{
-    BuildError, Builder, Cycle, Measurement, Paced, Pacing, RobotModel, SetPoints, Simulation,
-    Target, TargetFault,
+    all_finite, BuildError, Builder, Cycle, Measurement, Paced, Pacing, RobotModel, SetPoints,
+    Simulation, Target, TargetFault,
 };
 
 /// The simulated robot's dynamics.
@@ -416,25 +416,6 @@ impl Sim {
             *slot = s.reading();
         }
     }
-}
-
-/// Whether every value is finite, by arithmetic rather than a branch per
-/// value: `v * 0.0` is a zero for a finite `v` and NaN for an infinite or
-/// NaN one, and a sum of them is a zero unless one is NaN, in whatever
-/// order it is added up: here in two lanes, two values to a vector
-/// instruction.
-#[inline(always)]
-fn all_finite(values: &[f64]) -> bool {
-    let mut sums = [0.0; 2];
-    let pairs = values.chunks_exact(2);
-    for v in pairs.remainder() {
-        sums[0] += v * 0.0;
-    }
-    for pair in pairs {
-        sums[0] += pair[0] * 0.0;
-        sums[1] += pair[1] * 0.0;
-    }
-    sums[0] + sums[1] == 0.0
 }
 
 /// Ticks the distance sensors once with the tool tip at `tip` pointing

@@ -151,9 +151,16 @@ impl TaskCore {
         servo_error: &Six,
         output: &mut TaskOutput,
     ) {
-        let rt = rotation.transpose();
-        let wrench = rotate(&rt, wrench);
-        let servo_error = rotate(&rt, servo_error);
+        // a task in base (the usual frame of the decoupled plant) skips
+        // the rotations: turned by the identity a finite value is itself,
+        // but for the sign of a zero
+        let identity = *rotation == Matrix3::identity();
+        let (wrench, servo_error) = if identity {
+            (*wrench, *servo_error)
+        } else {
+            let rt = rotation.transpose();
+            (rotate(&rt, wrench), rotate(&rt, servo_error))
+        };
         let kinds = self.axes.kinds();
         // a distance axis without a reading has a bad measurement, as one
         // with a sample that is not a number: it halts
@@ -177,7 +184,11 @@ impl TaskCore {
         if fault.is_some() {
             self.halt();
         }
-        output.increment_base = rotate(rotation, &output.increment);
+        output.increment_base = if identity {
+            output.increment
+        } else {
+            rotate(rotation, &output.increment)
+        };
         output.f_act = f_act;
         output.fault = fault;
     }
@@ -220,5 +231,113 @@ fn on_axis(e: ParamError, i: usize) -> ParamError {
             rotational: i >= 3,
         },
         e => e,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::params::{Contact, Feedback, Filter, Law, LoopParams, Mode};
+
+    fn params(k_s: f64, feedback: Feedback) -> LoopParams {
+        LoopParams {
+            contact: Contact::Stiffness(k_s),
+            c: 50.0,
+            filter: Filter::Second,
+            feedback,
+            servo_omega: 50.0,
+            servo_zeta: 0.75,
+            sensor_delay: 0.01,
+            sensor_bandwidth: Some(120.0),
+            law: Law::Predictive,
+        }
+    }
+
+    fn core() -> TaskCore {
+        let defaults = AxisDefaults {
+            v_max: 0.5,
+            a_max: 5.0,
+            max_correction: 1.0,
+            max_force: 1e4,
+            servo_omega: 50.0,
+            servo_zeta: 0.75,
+            sensor_delay: 0.01,
+            sensor_bandwidth: Some(120.0),
+        };
+        let mut core = TaskCore::new(0.002, |_| defaults);
+        let modes = [
+            Mode::Force {
+                f_des: 3.0,
+                params: params(2000.0, Feedback::ServoError),
+            },
+            Mode::Impedance {
+                k_rel: 1.0,
+                f_des: -2.0,
+                params: params(1500.0, Feedback::Model),
+            },
+            Mode::Force {
+                f_des: 6.0,
+                params: params(2260.0, Feedback::ServoError),
+            },
+            Mode::Velocity { v: 0.01 },
+            Mode::Position,
+            Mode::Force {
+                f_des: 0.5,
+                params: params(40.0, Feedback::Model),
+            },
+        ];
+        for (i, mode) in modes.into_iter().enumerate() {
+            core.switch(i, &ControllerSpec::new(mode)).unwrap();
+        }
+        core
+    }
+
+    /// A task in base skips the rotations (`step_parts`): it computes what
+    /// a task turned by a rotation of exact entries (0, 1, -1) computes
+    /// from the same wrench and servo error seen in its own axes, which
+    /// takes the rotations.
+    #[test]
+    fn a_task_in_base_is_a_turned_task_seen_in_its_axes() {
+        // 90 degrees about z: the task's x is base's y, its y base's -x
+        let r = Matrix3::new(0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0);
+        let (mut base, mut turned) = (core(), core());
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for k in 0..3000 {
+            let wrench: Six = [3.0, -2.0, 6.0, 1.0, 1.0, 0.5].map(|f| f + next());
+            let servo_error: Six = core::array::from_fn(|_| 1e-4 * next());
+            let input = |rotation: Matrix3<f64>| TaskInput {
+                rotation,
+                wrench: rotate(&rotation, &wrench),
+                distance: [None; 6],
+                servo_error: rotate(&rotation, &servo_error),
+            };
+            let a = base.step(&input(Matrix3::identity()));
+            let b = turned.step(&input(r));
+            for (x, y) in [
+                (a.increment, b.increment),
+                (a.p_cor, b.p_cor),
+                (a.v_cor, b.v_cor),
+                (a.a_cor, b.a_cor),
+                (a.f_act, b.f_act),
+                (rotate(&r, &a.increment_base), b.increment_base),
+            ] {
+                // (== takes a zero of either sign for the other: a turned
+                // zero may change its sign)
+                assert_eq!(x, y, "cycle {k}");
+            }
+            assert_eq!(a.fault, None, "cycle {k}");
+            assert_eq!(b.fault, None, "cycle {k}");
+        }
+        assert!(
+            base.p_cor().iter().any(|p| p.abs() > 1e-4),
+            "{:?}",
+            base.p_cor()
+        );
     }
 }
