@@ -486,7 +486,7 @@ fn parse_injection(spec: &str) -> Result<crate::sim::fault::Injection, String> {
 }
 
 /// Whether two paths name one existing file.
-fn same_file(a: &Path, b: &Path) -> bool {
+pub(crate) fn same_file(a: &Path, b: &Path) -> bool {
     #[cfg(unix)]
     {
         // The same file under another name too: a hard link, a symbolic one.

@@ -94,6 +94,9 @@ pub struct Engine {
     slot: InterruptSlot,
     inputs: usize,
     tracing: Option<Tracing>,
+    /// The files loaded (`fprog repl FILE`, `:load`): a trace or a plot
+    /// must not overwrite one, nor a module they use.
+    loaded: Vec<PathBuf>,
 }
 
 impl Engine {
@@ -125,6 +128,7 @@ impl Engine {
             slot,
             inputs: 0,
             tracing: None,
+            loaded: Vec::new(),
         }
     }
 
@@ -168,6 +172,7 @@ impl Engine {
     pub fn load(&mut self, path: &Path) {
         match std::fs::read_to_string(path) {
             Ok(text) => {
+                self.loaded.push(path.to_path_buf());
                 self.run_text(&path.display().to_string(), &text);
             }
             Err(e) => self.say_err(&format!("error: cannot read {}: {e}", path.display())),
@@ -314,7 +319,36 @@ impl Engine {
         text
     }
 
+    /// The source file (loaded, or a module of one) that `output` is, if
+    /// any: the REPL writes none of them.
+    fn source_at(&self, output: &Path) -> Option<PathBuf> {
+        self.loaded
+            .iter()
+            .cloned()
+            .chain(self.session.module_files())
+            .find(|source| crate::cli::same_file(output, source))
+    }
+
+    /// Says so and returns false when `output` is a source file.
+    fn writable(&mut self, what: &str, output: &Path) -> bool {
+        match self.source_at(output) {
+            Some(source) => {
+                let text = format!(
+                    "error: {what} {} is {}, a source file; give it a file of its own",
+                    output.display(),
+                    source.display()
+                );
+                self.say_err(&text);
+                false
+            }
+            None => true,
+        }
+    }
+
     fn trace_start(&mut self, path: &Path) {
+        if !self.writable("the trace", path) {
+            return;
+        }
         if let Some(t) = &self.tracing {
             let text = format!(
                 "error: already tracing to {}; `:trace stop` first",
@@ -370,6 +404,9 @@ impl Engine {
     }
 
     fn plot(&mut self, path: &Path) {
+        if !self.writable("the plot", path) {
+            return;
+        }
         let Some(recent) = self.recent.borrow().snapshot() else {
             self.say_err("error: nothing has moved yet; there is nothing to plot");
             return;

@@ -359,3 +359,55 @@ fn a_declaration_an_input_did_not_reach_is_not_declared() {
     let out = String::from_utf8_lossy(&_out.borrow()).to_string();
     assert!(out.contains("1 mm/s"), "{out}");
 }
+
+/// `:trace start` and `:plot` refuse to write over a file the session
+/// loaded, or a module it uses (found as the same file by another name):
+/// the file stays as it was, and another path still works.
+#[test]
+fn a_trace_or_a_plot_never_overwrites_a_loaded_source() {
+    let dir = temp_dir("guard");
+    let module = dir.join("moves.fprog");
+    std::fs::write(
+        &module,
+        "fn nudge() { move lin to trans(0 mm, 0 mm, 1 mm) }\n",
+    )
+    .unwrap();
+    let program = dir.join("cell.fprog");
+    let text = "use moves\nrobot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\nnudge()\n";
+    std::fs::write(&program, text).unwrap();
+    let (mut e, out, err) = crate::common::buffered_engine();
+    e.load(&program);
+    assert!(
+        err.borrow().is_empty(),
+        "{}",
+        String::from_utf8_lossy(&err.borrow())
+    );
+    // the program under its own name and by another; the module
+    let other_name = dir.join(".").join("cell.fprog");
+    for (command, path) in [
+        ("trace start", &program),
+        ("plot", &other_name),
+        ("trace start", &module),
+        ("plot", &module),
+    ] {
+        err.borrow_mut().clear();
+        e.input(&format!(":{command} {}", path.display()));
+        let said = String::from_utf8_lossy(&err.borrow()).to_string();
+        assert!(
+            said.contains("a source file; give it a file of its own"),
+            "{command}: {said}"
+        );
+    }
+    assert_eq!(std::fs::read_to_string(&program).unwrap(), text);
+    assert!(std::fs::read_to_string(&module)
+        .unwrap()
+        .starts_with("fn nudge()"));
+    let trace = dir.join("out.mcap");
+    e.input(&format!(":trace start {}", trace.display()));
+    e.input("nudge()");
+    e.input(":trace stop");
+    let said = String::from_utf8_lossy(&out.borrow()).to_string();
+    assert!(said.contains("wrote"), "{said}");
+    assert!(std::fs::metadata(&trace).unwrap().len() > 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
