@@ -132,6 +132,25 @@ pub enum TargetFault {
     /// A value in the simulation became non-finite.
     #[error("the simulation diverged")]
     Diverged,
+    /// The simulated arm met (or was about to meet) a contact stiffer than
+    /// its sub-steps resolve: its oscillation against the arm's inertia
+    /// there, `sqrt(stiffness / inertia)`, would be faster than
+    /// [`crate::sim::arm::FOLLOWED`] radians a sub-step, where the simulated
+    /// motion is no longer the physics.
+    #[error("{}", too_stiff_text(&format!("the world's object {}", object + 1), *stiffness, *limit, *sub_step, *rotational))]
+    ContactTooStiff {
+        /// The object's index in the world (`World::objects`).
+        object: usize,
+        /// Its local stiffness (N/m, or Nm/rad on a rotational spring).
+        stiffness: f64,
+        /// The stiffest contact the sub-step resolves at this pose, along
+        /// the same direction.
+        limit: f64,
+        /// The arm's sub-step (s).
+        sub_step: f64,
+        /// A rotational spring (stiffness in Nm/rad).
+        rotational: bool,
+    },
     /// The link to the robot is lost: what happened, when, and the last
     /// good frame.
     #[error("the link to the robot is lost: {0}")]
@@ -209,6 +228,27 @@ pub struct LinkSample {
     pub damaged: u64,
     /// Frames received twice or out of order, so far.
     pub duplicates: u64,
+}
+
+/// What [`TargetFault::ContactTooStiff`] says, its object called `object`.
+pub fn too_stiff_text(
+    object: &str,
+    stiffness: f64,
+    limit: f64,
+    sub_step: f64,
+    rotational: bool,
+) -> String {
+    let unit = if rotational { "Nm/rad" } else { "N/m" };
+    let followed = crate::sim::arm::FOLLOWED / (std::f64::consts::TAU * sub_step);
+    let hertz = |k: f64| (k / limit).sqrt() * followed;
+    format!(
+        "the contact with {object} is too stiff for the simulated arm: {stiffness:.3e} {unit}, \
+         where its {:.3} ms sub-step resolves at most {limit:.3e} {unit} at this pose \
+         (a contact oscillating at {:.0} Hz against the arm, above the {:.0} Hz it follows)",
+        sub_step * 1e3,
+        hertz(stiffness),
+        hertz(limit)
+    )
 }
 
 /// A singularity's name in diagnostics: `wrist`, `elbow`, `shoulder`.
@@ -321,6 +361,8 @@ pub trait Target {
 pub trait Simulation {
     /// The world the tool touches, to change it while a program runs.
     fn world_mut(&mut self) -> &mut crate::spec::World;
+    /// The world the tool touches.
+    fn world(&self) -> &crate::spec::World;
 }
 
 /// Builds the target a program runs on from what it declares.

@@ -111,6 +111,30 @@ impl Interpreter<'_> {
         let modes = m.core.modes();
         let fault = match m.cycle() {
             Ok(out) => out.fault,
+            Err(TargetFault::ContactTooStiff {
+                object,
+                stiffness,
+                limit,
+                sub_step,
+                rotational,
+            }) => {
+                let time = m.time();
+                let name = m
+                    .target
+                    .simulation()
+                    .and_then(|s| s.world().objects.get(object)?.name.clone())
+                    .map_or_else(
+                        || format!("the world's object {}", object + 1),
+                        |n| format!("`{n}`"),
+                    );
+                let text =
+                    crate::target::too_stiff_text(&name, stiffness, limit, sub_step, rotational);
+                let unit = if rotational { "Nm/rad" } else { "N/m" };
+                return Err(Stop::error(span, format!("the robot stopped at t = {time:.3} s: {text}"))
+                    .with_help(&format!(
+                        "declare {name} with a stiffness of at most {limit:.1e} {unit}: the simulated arm cannot follow a stiffer contact at this pose"
+                    )));
+            }
             Err(e) => {
                 return Err(Stop::error(
                     span,

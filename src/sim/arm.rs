@@ -41,7 +41,19 @@ pub struct ArmPlant {
     stuck: Option<(usize, f64)>,
     /// The arm's kinematic state as the last cycle left it.
     now: Now,
+    /// A contact too stiff for the sub-step was reported: not again.
+    too_stiff_reported: bool,
+    /// Where the arm's contacts were last found within its sub-step's
+    /// limit, and their stiffnesses' signature (`ArmPlant::too_stiff`).
+    stiffness_checked: Option<(Vector6<f64>, f64)>,
 }
+
+/// The fastest contact oscillation the arm's sub-steps follow, in radians a
+/// sub-step: without friction the eight sub-steps of a cycle hold a
+/// contact as 64 do up to about 0.7 to 0.85 (the suite's
+/// `a_contact_past_the_sub_steps_limit_is_refused_where_it_stops_being_followed`),
+/// and bounce on one past it.
+pub const FOLLOWED: f64 = 0.7;
 
 /// What the cycle, the sensors and the trace read of the arm between two
 /// cycles, computed once when a cycle ends: the Jacobian and the tool's
@@ -117,6 +129,8 @@ impl ArmPlant {
                 com,
             },
             stuck: None,
+            too_stiff_reported: false,
+            stiffness_checked: None,
             now: Now {
                 jacobian: Matrix6::zeros(),
                 pose: Isometry3::identity(),
@@ -202,6 +216,13 @@ impl ArmPlant {
             qd_des,
             qdd_des,
         } = *set_points;
+        if !world.objects.is_empty() && !self.too_stiff_reported {
+            if let Some(fault) = self.too_stiff(world) {
+                // refused before the arm moves into it
+                self.too_stiff_reported = true;
+                return Err(fault);
+            }
+        }
         self.q_des = q_des;
         // The contact follows the tool within the cycle: at every sub-step
         // the tool is moved from its pose at the cycle's start by the
@@ -246,6 +267,69 @@ impl ArmPlant {
         let time = self.arm.cycles() as f64 * self.cycle;
         self.contact = Vector6::from_column_slice(&world.tool_wrench(&self.now.tool, time));
         Ok(())
+    }
+
+    /// A contact the tool touches, or will within about two cycles at its
+    /// speed (a rotational spring: within 0.02 rad), that is stiffer than the arm's sub-step resolves: one that
+    /// would oscillate against the arm's inertia along it faster than
+    /// [`FOLLOWED`] radians a sub-step (`sqrt(k g^T M^-1 g) h`, `g` the
+    /// joint torques of its unit force), past which the sub-steps bounce
+    /// on it, and then diverge. The r2 resolves about 2e8 N/m along the
+    /// tool pointing down onto a table at (600, 0, 400) mm.
+    fn too_stiff(&mut self, world: &World) -> Option<TargetFault> {
+        let tool = &self.now.tool;
+        // (a rotational spring: within 0.02 rad, two cycles at 5 rad/s)
+        let gaps = [2.0 * tool.velocity.norm() * self.cycle + 1e-4, 0.02];
+        let (mut near, mut signature) = (false, 0.0);
+        world.stiffness_near(tool, gaps, |s| {
+            near = true;
+            signature += (s.object + 1) as f64 * s.stiffness;
+        });
+        if !near {
+            self.stiffness_checked = None;
+            return None;
+        }
+        let q = self.arm.q();
+        if let Some((at, checked)) = self.stiffness_checked {
+            // the same contacts, the arm within 0.005 rad of where they
+            // were found within the limit: its inertia along them the same
+            // to within a per cent
+            if checked == signature && (q - at).amax() < 0.005 {
+                return None;
+            }
+        }
+        let jacobian = &self.now.jacobian;
+        let h = self.arm.sub_step();
+        let mut fault = None;
+        world.stiffness_near(tool, gaps, |s| {
+            let unit = if s.rotational {
+                Vector6::new(
+                    0.0,
+                    0.0,
+                    0.0,
+                    s.direction[0],
+                    s.direction[1],
+                    s.direction[2],
+                )
+            } else {
+                let moment = s.lever.cross(&s.direction);
+                let d = s.direction;
+                Vector6::new(d[0], d[1], d[2], moment[0], moment[1], moment[2])
+            };
+            let mobility = self.arm.mobility(&(jacobian.transpose() * unit));
+            let limit = FOLLOWED * FOLLOWED / (h * h * mobility);
+            if s.stiffness > limit && fault.is_none() {
+                fault = Some(TargetFault::ContactTooStiff {
+                    object: s.object,
+                    stiffness: s.stiffness,
+                    limit,
+                    sub_step: h,
+                    rotational: s.rotational,
+                });
+            }
+        });
+        self.stiffness_checked = fault.is_none().then_some((q, signature));
+        fault
     }
 
     /// The wrench the tool exerts on the world, in base, the torque about
@@ -371,5 +455,84 @@ mod tests {
         let arm = pressed(0.010);
         close(&arm.wrench(), &[0.0, 0.0, -1.0, 0.0, -0.01, 0.0]);
         close(&arm.sensor_wrench(), &[1.0, 0.0, 0.0, 0.0, 0.19, 0.0]);
+    }
+
+    /// The arm at home, without friction, at `substeps` a cycle, held with
+    /// its tip 0.1 mm into a plane of `stiffness` for 1.5 s, the guard on or
+    /// off: the normal force's least and largest value over the last 0.5 s,
+    /// or the guard's fault.
+    fn held_into(stiffness: f64, guard: bool, substeps: usize) -> Result<(f64, f64), TargetFault> {
+        let mut arm = ArmPlant::new(0.002, 0.0, None, 0.0);
+        arm.arm = Arm::new(&ArmParams {
+            substeps,
+            ..*arm.arm.params()
+        });
+        arm.too_stiff_reported = !guard;
+        let (tip, _) = arm.tool_ray();
+        let world = World {
+            objects: vec![Object {
+                name: None,
+                shape: Shape::Plane {
+                    point: Vector3::new(0.0, 0.0, tip[2] + 1e-4),
+                    normal: Vector3::z(),
+                    stiffness,
+                    friction: 0.0,
+                    law: ContactLaw::LINEAR,
+                    vibration: Vibration::NONE,
+                },
+            }],
+        };
+        let hold = SetPoints {
+            q_des: arm.q_des,
+            ..SetPoints::default()
+        };
+        let (mut low, mut high) = (f64::INFINITY, f64::NEG_INFINITY);
+        for k in 0..750 {
+            arm.step(&hold, &world)?;
+            if k >= 500 {
+                let f = -arm.wrench()[2];
+                (low, high) = (low.min(f), high.max(f));
+            }
+        }
+        Ok((low, high))
+    }
+
+    /// The guard's limit is about where the sub-steps stop following a
+    /// stiff contact: frictionless, held 0.1 mm into a plane, the arm at
+    /// eight sub-steps a cycle holds the force of the arm at 64 (whose
+    /// sub-step resolves contacts 64 times as stiff) below the limit, and
+    /// bounces past it (the guard off); the guard stops the arm before the
+    /// first cycle of a contact past its limit.
+    #[test]
+    fn a_contact_past_the_sub_steps_limit_is_refused_where_it_stops_being_followed() {
+        let limit = match held_into(1e12, true, 8) {
+            Err(TargetFault::ContactTooStiff {
+                limit,
+                stiffness,
+                sub_step,
+                ..
+            }) => {
+                assert_eq!((stiffness, sub_step), (1e12, 0.00025));
+                limit
+            }
+            other => panic!("{other:?}"),
+        };
+        assert!((5e7..5e8).contains(&limit), "{limit}");
+        let (low, high) = held_into(0.9 * limit, true, 8).unwrap();
+        let (low_64, high_64) = held_into(0.9 * limit, false, 64).unwrap();
+        println!(
+            "limit {limit:.3e} N/m; at 0.9: {low:.3} .. {high:.3} N, at 64 sub-steps {low_64:.3} .. {high_64:.3} N"
+        );
+        assert!(low > 30.0, "{low} N");
+        assert!((low - low_64).abs() < 0.05 && (high - high_64).abs() < 0.05);
+        let (low, high) = held_into(1.5 * limit, false, 8).unwrap();
+        let (low_64, high_64) = held_into(1.5 * limit, false, 64).unwrap();
+        println!("at 1.5: {low:.3} .. {high:.3} N, at 64 sub-steps {low_64:.3} .. {high_64:.3} N");
+        assert!(high_64 - low_64 < 0.2, "{low_64} .. {high_64} N");
+        assert!(high - low > 10.0, "{low} .. {high} N");
+        assert!(matches!(
+            held_into(1.01 * limit, true, 8),
+            Err(TargetFault::ContactTooStiff { .. })
+        ));
     }
 }

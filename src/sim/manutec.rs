@@ -131,6 +131,8 @@ pub struct Arm {
     /// The chain at the link angles `state.q`, and its tool tip's Jacobian.
     chain: Chain,
     jacobian: Matrix6<f64>,
+    /// `M^-1` of the last cycle's start (of the start, before the first).
+    mass_inverse: Matrix6<f64>,
 }
 
 /// The wrench on the tool at the links' angles and speeds within a cycle
@@ -150,6 +152,12 @@ where
     fn wrench_at(&mut self, q: &Vector6<f64>, qd: &Vector6<f64>) -> Vector6<f64> {
         self(q, qd)
     }
+}
+
+/// `M^-1`, or a diagonal inverse where `M` is not positive definite.
+fn inverse_of(mass: &Matrix6<f64>) -> Matrix6<f64> {
+    rigid_body::inverse_spd(mass)
+        .unwrap_or_else(|| Matrix6::from_diagonal(&mass.diagonal().map(|m| 1.0 / m.max(1e-9))))
 }
 
 /// The dynamics of one cycle, frozen over its sub-steps: `M^-1`, the bias
@@ -221,10 +229,36 @@ impl Arm {
             cycles: 0,
             chain,
             jacobian: jacobian_of(&chain),
+            mass_inverse: Matrix6::identity(),
         };
         arm.balance();
         arm.update_chain();
+        arm.mass_inverse = arm.mass_inverse_now();
         arm
+    }
+
+    /// `M^-1` at the links' angles as they are, as a cycle takes it.
+    fn mass_inverse_now(&self) -> Matrix6<f64> {
+        let p = &self.params;
+        let world = rigid_body::world_bodies(&self.chain, &p.bodies, p.load());
+        inverse_of(&rigid_body::mass_matrix(
+            &self.chain,
+            &world,
+            &self.reflected,
+        ))
+    }
+
+    /// The inverse of the inertia that the generalised force `g` (joint
+    /// torques per unit of a force or torque at the tool) meets: `g^T M^-1
+    /// g`, with `M` of the last cycle's start. A contact of stiffness `k`
+    /// along `g` then oscillates at `sqrt(k * g^T M^-1 g)` (rad/s).
+    pub fn mobility(&self, g: &Vector6<f64>) -> f64 {
+        g.dot(&(self.mass_inverse * g))
+    }
+
+    /// The sub-step (s).
+    pub fn sub_step(&self) -> f64 {
+        self.h
     }
 
     /// The chain and the Jacobian at the link angles as they are now.
@@ -313,8 +347,8 @@ impl Arm {
         let chain = &self.chain;
         let world = rigid_body::world_bodies(chain, &p.bodies, p.load());
         let mass = rigid_body::mass_matrix(chain, &world, &self.reflected);
-        let mass_inverse = rigid_body::inverse_spd(&mass)
-            .unwrap_or_else(|| Matrix6::from_diagonal(&mass.diagonal().map(|m| 1.0 / m.max(1e-9))));
+        let mass_inverse = inverse_of(&mass);
+        self.mass_inverse = mass_inverse;
         let frozen = Frozen {
             mass_inverse,
             bias: rigid_body::bias(chain, &world, &self.state.qd, p.gravity),

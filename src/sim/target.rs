@@ -525,6 +525,10 @@ impl Simulation for Sim {
         self.world_changed = true;
         &mut self.world
     }
+
+    fn world(&self) -> &World {
+        &self.world
+    }
 }
 
 /// Builds simulated targets, with the faults to inject into each.

@@ -43,6 +43,22 @@ pub struct Tool {
     pub radius: f64,
 }
 
+/// An object's stiffness where the tool touches it
+/// ([`World::stiffness_near`]).
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub struct Stiffness {
+    /// The object's index in the world.
+    pub object: usize,
+    /// Its local stiffness (N/m; Nm/rad for a rotational spring).
+    pub stiffness: f64,
+    /// The unit direction (base) of its force, or of its torque.
+    pub direction: Vector3<f64>,
+    /// From the tool tip to where the force acts (m; zero for a torque).
+    pub lever: Vector3<f64>,
+    /// A torque about `direction`, not a force along it.
+    pub rotational: bool,
+}
+
 /// The decoupled plant's world when it is springs with the linear law
 /// only, its usual world: each spring's axis, position and stiffness, in
 /// the objects' order, so that [`Springs::wrench`] runs [`World::wrench`]'s
@@ -247,6 +263,77 @@ impl World {
             }
         }
         w
+    }
+
+    /// Calls `visit` with every object the tool touches or is within `gap`
+    /// of touching (m; the second, rad, for a rotational spring): its index, the
+    /// local stiffness it has (or will have `gap` deeper than now), and
+    /// the direction of its force, with the lever from the tool tip to where
+    /// the force acts. What the simulated arm checks its sub-step against
+    /// ([`crate::sim::arm`]).
+    pub fn stiffness_near(&self, tool: &Tool, gaps: [f64; 2], mut visit: impl FnMut(Stiffness)) {
+        let centre = tool.tip - tool.z_axis * tool.radius;
+        for (object, o) in self.objects.iter().enumerate() {
+            let (depth, stiffness, law, direction, point, rotational) = match o.shape {
+                Shape::Spring {
+                    axis,
+                    at,
+                    stiffness,
+                    law,
+                } if axis < 3 => {
+                    let mut point = centre;
+                    point[axis] += tool.radius;
+                    let mut e = Vector3::zeros();
+                    e[axis] = 1.0;
+                    (point[axis] - at, stiffness, law, e, point, false)
+                }
+                Shape::Spring {
+                    axis,
+                    at,
+                    stiffness,
+                    law,
+                } => {
+                    let mut e = Vector3::zeros();
+                    e[axis - 3] = 1.0;
+                    (
+                        tool.rotation[axis - 3] - at,
+                        stiffness,
+                        law,
+                        e,
+                        tool.tip,
+                        true,
+                    )
+                }
+                Shape::Plane {
+                    point,
+                    normal,
+                    stiffness,
+                    law,
+                    ..
+                } => {
+                    let depth = (point - centre).dot(&normal) + tool.radius;
+                    (
+                        depth,
+                        stiffness,
+                        law,
+                        normal,
+                        centre - normal * tool.radius,
+                        false,
+                    )
+                }
+            };
+            let gap = gaps[usize::from(rotational)];
+            if depth.is_nan() || depth <= -gap {
+                continue;
+            }
+            visit(Stiffness {
+                object,
+                stiffness: law.stiffness_at(stiffness, depth.max(0.0) + gap),
+                direction,
+                lever: point - tool.tip,
+                rotational,
+            });
+        }
     }
 
     /// The distance from `origin` along the unit direction `dir` to the

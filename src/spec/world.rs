@@ -36,6 +36,16 @@ impl ContactLaw {
             stiffness * self.reference * (depth / self.reference).powf(self.exponent)
         }
     }
+
+    /// The local stiffness d force / d depth at depth `depth` >= 0 with
+    /// stiffness `k` (N/m or Nm/rad): `k` for the linear law.
+    pub fn stiffness_at(&self, stiffness: f64, depth: f64) -> f64 {
+        if self.exponent == 1.0 {
+            stiffness
+        } else {
+            stiffness * self.exponent * (depth.max(0.0) / self.reference).powf(self.exponent - 1.0)
+        }
+    }
 }
 
 /// The reference depth when none is declared: 1 mm (or 1 mrad).

@@ -240,3 +240,53 @@ with hold {
         "the force swings {low} .. {high} N around {mean} N"
     );
 }
+
+/// A contact stiffer than the r2's sub-steps resolve (a 1e11 N/m table,
+/// where they follow about 2e8 N/m) stops the arm before it touches, with
+/// a message naming the object and the figures, instead of the following
+/// error or joint limit its diverging simulation used to report; an
+/// unnamed object is named by its place in the world.
+#[test]
+fn a_contact_too_stiff_to_simulate_stops_the_arm_before_it_touches() {
+    let program = |world: &str| {
+        format!(
+            "use std.manutec_r2
+robot = manutec_r2(cycle: 2 ms)
+world {{ {world} }}
+frame surface = base * trans(600 mm, 0 mm, 400 mm) * rot_x(180 deg)
+move ptp to home
+move ptp to surface * trans(0 mm, 0 mm, -5 mm)
+move lin to surface * trans(0 mm, 0 mm, 5 mm) speed 20 mm/s
+"
+        )
+    };
+    let table =
+        "table = plane(point: (600 mm, 0 mm, 400 mm), normal: (0, 0, 1), stiffness: 1e11 N/m)";
+    let (trace, message, line) = crate::common::run_failing(&program(table));
+    assert_eq!(line, 7, "{message}");
+    assert!(
+        message
+            .contains("the contact with `table` is too stiff for the simulated arm: 1.000e11 N/m"),
+        "{message}"
+    );
+    let limit: f64 = message
+        .split("resolves at most ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|figure| figure.parse().ok())
+        .unwrap_or_else(|| panic!("{message}"));
+    assert!((1e8..4e8).contains(&limit), "{message}");
+    // it never pressed: the stop came before the contact
+    let pressed = trace
+        .axes
+        .iter()
+        .map(|a| a.f_act[Z].abs())
+        .fold(0.0, f64::max);
+    assert!(pressed < 1.0, "{pressed} N");
+    let spring = "spring(axis: z, at: 400 mm, stiffness: 1e12 N/m)";
+    let (_, message, _) = crate::common::run_failing(&program(spring));
+    assert!(
+        message.contains("the contact with the world's object 1 is too stiff"),
+        "{message}"
+    );
+}
