@@ -61,19 +61,81 @@ pub fn round3(x: f64) -> f64 {
 }
 
 impl Plant {
-    /// The plant of an identification, rounded (0.5 ms for times).
+    /// The plant of an identification, rounded: the dead time to 0.5 ms;
+    /// the cycle and the sensor period as identified (whole microseconds)
+    /// where the three share a tick of [`FINEST_TICK`] or more, the
+    /// simulations' step, else to 0.5 ms too ([`Plant::rounding_notes`]
+    /// says what changed).
     pub fn from_identification(id: &Identification) -> Plant {
         let ms = |s: f64| round_to(s * 1e3, 0.5).max(0.5) * 1e-3;
+        let sensor_delay = round_to(id.sensor_delay.value * 1e3, 0.5) * 1e-3;
+        let micros = |s: f64| (s * 1e6).round() as u64;
+        let tick = gcd(
+            gcd(micros(id.cycle), micros(id.sensor_period)),
+            micros(sensor_delay),
+        );
+        let (cycle, sensor_period) = if tick as f64 * 1e-6 >= FINEST_TICK {
+            (
+                micros(id.cycle) as f64 / 1e6,
+                micros(id.sensor_period) as f64 / 1e6,
+            )
+        } else {
+            (ms(id.cycle), ms(id.sensor_period))
+        };
         Plant {
             stiffness: id.stiffness.value.round().max(1.0),
-            sensor_delay: round_to(id.sensor_delay.value * 1e3, 0.5) * 1e-3,
+            sensor_delay,
             sensor_bandwidth: (id.sensor_bandwidth.value < 4000.0)
                 .then(|| id.sensor_bandwidth.value.round().max(1.0)),
-            sensor_period: ms(id.sensor_period),
+            sensor_period,
             servo_omega: round_to(id.servo_omega.value, 0.1).max(0.1),
             servo_zeta: round_to(id.servo_zeta.value, 0.01).max(0.01),
-            cycle: ms(id.cycle),
+            cycle,
         }
+    }
+
+    /// What the plant tuned for takes differently from the identification
+    /// `id` it came from, in its times (by more than their rounding to
+    /// whole microseconds): one line each, for the user.
+    pub fn rounding_notes(&self, id: &Identification) -> Vec<String> {
+        let mut notes = Vec::new();
+        let mut note = |what: &str, used: f64, identified: f64| {
+            if (used - identified).abs() > 0.5e-6 {
+                notes.push(format!(
+                    "note: tuned for {what} of {} ms, the identification's {:.3} ms rounded to 0.5 ms",
+                    used * 1e3,
+                    identified * 1e3
+                ));
+                true
+            } else {
+                false
+            }
+        };
+        note(
+            "a sensor dead time",
+            self.sensor_delay,
+            id.sensor_delay.value,
+        );
+        let cycle = note("a cycle", self.cycle, id.cycle);
+        let period = note("a sensor period", self.sensor_period, id.sensor_period);
+        if cycle || period {
+            notes.push(format!(
+                "note: the identification's cycle, sensor period and rounded dead time share no step of {} us, the finest the tuning simulates on",
+                FINEST_TICK * 1e6
+            ));
+        }
+        notes
+    }
+}
+
+/// The finest simulation step tuning takes (s): 50 us, 40 to a 2 ms cycle.
+pub const FINEST_TICK: f64 = 50e-6;
+
+fn gcd(a: u64, b: u64) -> u64 {
+    if b == 0 {
+        a
+    } else {
+        gcd(b, a % b)
     }
 }
 
@@ -558,6 +620,45 @@ pub fn line(plant: &Plant, goal: Goal, step: f64, tuning: &Tuning) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn identified(cycle: f64, period: f64, delay: f64) -> Identification {
+        Identification::from_json(&serde_json::json!({
+            "axis": "z", "stiffness": 2260.0, "sensor_delay": delay,
+            "sensor_bandwidth": 120.0, "servo_omega": 50.0, "servo_zeta": 0.75,
+            "residual": 0.02, "cycle": cycle, "sensor_period": period,
+        }))
+        .expect("a possible identification")
+    }
+
+    /// A cycle or a sensor period off the 0.5 ms grid is tuned for as it
+    /// is when the times share a step of 50 us (1.25 ms was tuned as 1.5
+    /// ms, silently); rounded, with notes, when they do not; the dead time,
+    /// an estimate, to 0.5 ms, with a note when that changes it.
+    #[test]
+    fn times_off_the_half_millisecond_grid_are_kept_or_said_to_be_rounded() {
+        let id = identified(0.00125, 0.007, 0.0100);
+        let plant = Plant::from_identification(&id);
+        assert_eq!(
+            (plant.cycle, plant.sensor_period, plant.sensor_delay),
+            (0.00125, 0.007, 0.010)
+        );
+        assert!(plant.rounding_notes(&id).is_empty());
+        let id = identified(0.002, 0.007, 0.0103);
+        let plant = Plant::from_identification(&id);
+        assert_eq!(plant.sensor_delay, 0.0105);
+        assert_eq!(
+            plant.rounding_notes(&id),
+            ["note: tuned for a sensor dead time of 10.5 ms, the identification's 10.300 ms rounded to 0.5 ms"]
+        );
+        // 7.013 ms and 1.25 ms share only 1 us
+        let id = identified(0.00125, 0.007013, 0.010);
+        let plant = Plant::from_identification(&id);
+        assert_eq!((plant.cycle, plant.sensor_period), (0.0015, 0.007));
+        let notes = plant.rounding_notes(&id);
+        assert_eq!(notes.len(), 3, "{notes:?}");
+        assert!(notes[0].contains("a cycle of 1.5 ms, the identification's 1.250 ms"));
+        assert!(notes[2].contains("share no step of 50 us"));
+    }
 
     fn paper() -> Request {
         Request {

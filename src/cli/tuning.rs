@@ -256,8 +256,12 @@ pub fn tune(args: &TuneArgs) -> Exit {
             return Exit::Usage;
         }
     };
+    let plant = Plant::from_identification(&id);
+    for note in plant.rounding_notes(&id) {
+        say!("{note}");
+    }
     let request = Request {
-        plant: Plant::from_identification(&id),
+        plant,
         goal,
         step: args.step,
         margin_stiffness: args.margin_stiffness,
