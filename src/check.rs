@@ -134,13 +134,17 @@ impl Session {
                 self.decls.extend(decls);
                 return Ok(out);
             }
-            // a variable holds more tasks than its uses were checked with:
-            // again from the start, with all it was found to hold (each
-            // pass adds a task to a variable, so the passes end)
+            // a variable holds more tasks than its uses were checked with,
+            // or a loop's body ends with its axes under controllers its
+            // start was not checked with: again from the start, with all
+            // that was found (each pass adds a task to a variable or a
+            // controller to an axis at a loop, so the passes end)
             let task_vars = std::mem::take(&mut self.ctx.task_vars);
+            let loop_ends = std::mem::take(&mut self.ctx.loop_ends);
             self.ctx = saved.clone();
             self.ctx.widen_task_vars(&task_vars);
             self.ctx.task_vars = task_vars;
+            self.ctx.loop_ends = loop_ends;
         }
     }
 

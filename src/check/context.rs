@@ -163,8 +163,32 @@ pub struct WorldInfo {
 pub struct AxisInfo {
     /// The controller at this point of the program (declared or switched to).
     pub controller: &'static Signature,
+    /// The other controllers the axis may be under at this point: those of
+    /// a `switch` that may or may not have run (in a branch, in a loop's
+    /// body, through a variable that holds one of several tasks), or of the
+    /// controller it replaced.
+    pub alternatives: Vec<&'static Signature>,
     /// Where the axis was declared (`None` for an unlisted axis).
     pub declared: Option<Span>,
+}
+
+impl AxisInfo {
+    /// Every controller the axis may be under here, `controller` first.
+    pub fn possible(&self) -> impl Iterator<Item = &'static Signature> + '_ {
+        std::iter::once(self.controller).chain(self.alternatives.iter().copied())
+    }
+
+    /// Adds the controllers `other` may be under; true if one was new.
+    pub fn widen(&mut self, other: &AxisInfo) -> bool {
+        let mut widened = false;
+        for sig in other.possible() {
+            if !self.possible().any(|s| std::ptr::eq(s, sig)) {
+                self.alternatives.push(sig);
+                widened = true;
+            }
+        }
+        widened
+    }
 }
 
 /// A declared task.
@@ -259,6 +283,13 @@ pub struct Ctx {
     /// True once an assignment gave a variable a task `task_vars` did not
     /// have for it: this pass's kinds of it were too narrow.
     pub task_vars_widened: bool,
+    /// For each loop (its body's span), the controllers its tasks' axes may
+    /// be under at the end of its body: a second pass starts from them,
+    /// and a pass that widens one is checked again (`task_vars_widened`).
+    pub loop_ends: BTreeMap<Span, Vec<Vec<AxisInfo>>>,
+    /// For each loop being checked, innermost last, the axes' controllers
+    /// at its `break`s and `continue`s so far.
+    pub loop_exits: Vec<Option<Vec<Vec<AxisInfo>>>>,
     /// The `with` being checked.
     pub active_with: Option<Span>,
     /// The task active at this point (a `with`, or the REPL's `:with`).
@@ -272,7 +303,10 @@ pub struct Ctx {
     /// `continue` may stand.
     pub loops: u32,
     /// Results of function instantiations by function, argument kinds and `with`.
-    pub memo: HashMap<(usize, Vec<Ty>, Active), Ty>,
+    /// (The key also holds the controllers every task's axes may be under
+    /// at the call, by name; the value, besides the result, those after
+    /// it: a call's `switch` is its effect.)
+    pub memo: HashMap<(usize, Vec<Ty>, Active, Vec<&'static str>), (Ty, Vec<Vec<AxisInfo>>)>,
     /// The first motion, `with` or `wait` seen without a robot.
     pub robotless: Option<Span>,
     /// The first sensor, world, task or motion statement of the main file.
@@ -321,6 +355,8 @@ impl Ctx {
             reassigned: BTreeSet::new(),
             task_vars: BTreeMap::new(),
             task_vars_widened: false,
+            loop_ends: BTreeMap::new(),
+            loop_exits: Vec::new(),
             active_with: None,
             active: Active::Nothing,
             repl_with: None,

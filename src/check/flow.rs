@@ -44,10 +44,16 @@ impl Ctx {
     pub(super) fn if_stmt(&mut self, cond: &Expr, then: &Block, otherwise: Option<&Block>) {
         let c = self.expr(cond);
         self.want_bool(&c, cond.span, "the condition of `if`");
+        // either branch may run: a switch in one leaves its axis under
+        // either controller after the `if`
+        let before = self.axes_state();
         self.block(then);
+        let after_then = self.axes_state();
+        self.set_axes_state(before);
         if let Some(b) = otherwise {
             self.block(b);
         }
+        self.widen_state(&after_then);
     }
 
     /// `while C { BODY }`.
@@ -143,6 +149,17 @@ impl Ctx {
 
     /// `break` or `continue` (`s`): inside a loop of the same function.
     pub(super) fn break_or_continue(&mut self, s: &Stmt) {
+        // the axes as they leave the body here: the loop's end state
+        // takes them in (`loop_body`)
+        let here = self.axes_state();
+        if let Some(exits) = self.loop_exits.last_mut() {
+            match exits {
+                Some(state) => {
+                    super::stmts::widen_all(state, &here);
+                }
+                None => *exits = Some(here),
+            }
+        }
         if self.loops == 0 {
             let in_fn = !self.returns.is_empty();
             let word = if matches!(s.kind, StmtKind::Break) {

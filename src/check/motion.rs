@@ -266,18 +266,18 @@ impl Ctx {
         let Active::Task(t) = self.active else {
             return;
         };
+        let held =
+            |sig: &builtins::Signature| matches!(sig.name, "force" | "impedance" | "distance");
+        // (an axis that may be under one of them: a switch that may have run)
         let held = self.tasks[t]
             .axes
             .iter()
-            .position(|a| matches!(a.controller.name, "force" | "impedance" | "distance"));
-        let Some(i) = held else {
+            .enumerate()
+            .find_map(|(i, a)| a.possible().find(|sig| held(sig)).map(|sig| (i, sig.name)));
+        let Some((i, ctl)) = held else {
             return;
         };
-        let (name, axis, ctl) = (
-            self.tasks[t].name.clone(),
-            builtins::AXES[i],
-            self.tasks[t].axes[i].controller.name,
-        );
+        let (name, axis) = (self.tasks[t].name.clone(), builtins::AXES[i]);
         let decl = self.tasks[t].axes[i].declared.unwrap_or(self.tasks[t].span);
         let d = self.error(
             code::MOVE,

@@ -342,10 +342,12 @@ impl Ctx {
             "setpoint" => sig.set_point.and_then(|p| sig.param(p)),
             other => sig.param(other),
         };
-        let sigs: Vec<&'static Signature> = tasks
+        // every controller each task may have the axis under here
+        let pairs: Vec<(usize, &'static Signature)> = tasks
             .iter()
-            .map(|&t| self.tasks[t].axes[a].controller)
+            .flat_map(|&t| self.tasks[t].axes[a].possible().map(move |sig| (t, sig)))
             .collect();
+        let sigs: Vec<&'static Signature> = pairs.iter().map(|&(_, sig)| sig).collect();
         let first = param_of(sigs[0]);
         let same = sigs.iter().all(|&sig| {
             sig.name == sigs[0].name
@@ -357,7 +359,7 @@ impl Ctx {
         }
         // the controllers, each with the tasks that have it here
         let mut by_controller: Vec<(&str, Vec<String>)> = Vec::new();
-        for (&t, sig) in tasks.iter().zip(&sigs) {
+        for &(t, sig) in &pairs {
             let task = format!("`{}`", self.tasks[t].name);
             match by_controller.iter_mut().find(|(c, _)| *c == sig.name) {
                 Some((_, ts)) => ts.push(task),
@@ -369,10 +371,32 @@ impl Ctx {
             .map(|(c, ts)| format!("{c} in {}", ts.join(", ")))
             .collect();
         let words: Vec<&str> = by_controller.iter().map(|(c, _)| *c).collect();
-        let related: Vec<(Span, String)> = tasks
+        if let [t] = tasks[..] {
+            // one task, whose axis a `switch` may or may not have reached
+            let place = format!("{}.{}.{}", root.name, middle.name, name.name);
+            let task = &self.tasks[t];
+            let declared = task.axes[a].declared.unwrap_or(task.span);
+            let d = self.error(
+                code::UNIT,
+                name.span,
+                format!(
+                    "`{place}` has no single unit here: axis {} of `{}` may be under {} control, as a `switch` may or may not have run (in a branch, in a loop, or through a variable holding one of several tasks)",
+                    middle.name,
+                    task.name,
+                    words.join(" or ")
+                ),
+            );
+            d.label = format!("{} control", words.join(" or "));
+            d.related.push((declared, "declared here".into()));
+            d.help = Some(format!(
+                "switch axis {} on every path that reaches this (both branches of an `if`, before a loop), or read it where the switch has surely run",
+                middle.name
+            ));
+            return false;
+        }
+        let related: Vec<(Span, String)> = pairs
             .iter()
-            .zip(&sigs)
-            .map(|(&t, sig)| {
+            .map(|&(t, sig)| {
                 let task = &self.tasks[t];
                 let at = task.axes[a].declared.unwrap_or(task.span);
                 (

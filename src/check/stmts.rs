@@ -48,10 +48,53 @@ impl Ctx {
     }
 
     /// Checks the body of a loop, where `break` and `continue` may stand.
+    /// A loop's body, which may run no times or many: checked from the
+    /// axes' controllers before the loop widened by those it was found to
+    /// end with (an earlier pass's, `Ctx::loop_ends`), and leaving them
+    /// widened by those before it.
     pub(super) fn loop_body(&mut self, b: &Block) {
+        let before = self.axes_state();
+        if let Some(ends) = self.loop_ends.get(&b.span).cloned() {
+            self.widen_state(&ends);
+        }
+        let start = self.axes_state();
         self.loops += 1;
+        self.loop_exits.push(None);
         self.block(b);
+        let exits = self.loop_exits.pop().flatten();
         self.loops -= 1;
+        // the body ends at its end, or at a `break` or a `continue`
+        if let Some(exits) = &exits {
+            self.widen_state(exits);
+        }
+        let end = self.axes_state();
+        let mut known = start.clone();
+        if widen_all(&mut known, &end) {
+            self.loop_ends.insert(b.span, known);
+            self.task_vars_widened = true;
+        }
+        self.widen_state(&before);
+    }
+
+    /// Every task's axes as they are here.
+    pub(super) fn axes_state(&self) -> Vec<Vec<AxisInfo>> {
+        self.tasks.iter().map(|t| t.axes.clone()).collect()
+    }
+
+    /// Puts the tasks' axes back to `state`.
+    pub(super) fn set_axes_state(&mut self, state: Vec<Vec<AxisInfo>>) {
+        for (task, axes) in self.tasks.iter_mut().zip(state) {
+            task.axes = axes;
+        }
+    }
+
+    /// Widens every task's axes by the controllers they have in `state`.
+    pub(super) fn widen_state(&mut self, state: &[Vec<AxisInfo>]) {
+        for (task, axes) in self.tasks.iter_mut().zip(state) {
+            for (axis, other) in task.axes.iter_mut().zip(axes) {
+                axis.widen(other);
+            }
+        }
     }
 
     fn top_only(&mut self, s: &Stmt, top: bool, what: &str) -> bool {
@@ -251,10 +294,21 @@ impl Ctx {
                 self.only_active(t, whole, "`switch` of an axis of task");
             }
             if let Some(sig) = self.controller(controller, a, axis.span) {
-                // a variable holding one of several tasks: each may be the
-                // one switched, and is checked on as switched
-                for t in tasks {
-                    self.tasks[t].axes[a].controller = sig;
+                if let [t] = tasks[..] {
+                    let axis = &mut self.tasks[t].axes[a];
+                    axis.controller = sig;
+                    axis.alternatives.clear();
+                } else {
+                    // a variable holding one of several tasks: each may be
+                    // the one switched, or not
+                    for t in tasks {
+                        let switched = AxisInfo {
+                            controller: sig,
+                            alternatives: Vec::new(),
+                            declared: None,
+                        };
+                        self.tasks[t].axes[a].widen(&switched);
+                    }
                 }
             }
         } else {
@@ -690,6 +744,7 @@ impl Ctx {
             axes: (0..6)
                 .map(|_| AxisInfo {
                     controller: position,
+                    alternatives: Vec::new(),
                     declared: None,
                 })
                 .collect(),
@@ -825,15 +880,22 @@ impl Ctx {
     }
 
     fn instantiate(&mut self, f: usize, tys: Vec<Ty>) -> Val {
-        let key = (f, tys, self.active);
-        if let Some(t) = self.memo.get(&key) {
-            return Val::of(t.clone());
+        let entry = self.axes_state();
+        let controllers = entry
+            .iter()
+            .flatten()
+            .flat_map(|axis| axis.possible().map(|sig| sig.name).chain(["|"]))
+            .collect();
+        let key = (f, tys, self.active, controllers);
+        if let Some((t, after)) = self.memo.get(&key).cloned() {
+            self.set_axes_state(after);
+            return Val::of(t);
         }
         if self.returns.len() >= MAX_CALL_DEPTH || self.instantiations >= MAX_INSTANTIATIONS {
             return Val::unknown();
         }
         self.instantiations += 1;
-        self.memo.insert(key.clone(), Ty::Unknown);
+        self.memo.insert(key.clone(), (Ty::Unknown, entry));
         let info = self.fns[f].clone();
         let saved_locals = mem::take(&mut self.locals);
         let saved_visible = mem::replace(&mut self.visible_globals, info.visible);
@@ -851,10 +913,12 @@ impl Ctx {
         self.returns.push(None);
         // a loop around the call is no loop for the body's `break`
         let saved_loops = std::mem::take(&mut self.loops);
+        let saved_exits = std::mem::take(&mut self.loop_exits);
         for s in &info.body.stmts {
             self.stmt(s, false);
         }
         self.loops = saved_loops;
+        self.loop_exits = saved_exits;
         let ret = self.returns.pop().flatten();
         if let Some((ty, at)) = &ret {
             self.returns_on_every_path(&info, ty, *at);
@@ -862,7 +926,7 @@ impl Ctx {
         self.locals = saved_locals;
         self.visible_globals = saved_visible;
         let ty = ret.map_or(Ty::Nothing, |(t, _)| t);
-        self.memo.insert(key, ty.clone());
+        self.memo.insert(key, (ty.clone(), self.axes_state()));
         Val::of(ty)
     }
 
@@ -1068,4 +1132,16 @@ fn collect_assigned(s: &Stmt, out: &mut std::collections::BTreeSet<String>) {
             collect_assigned(s, out);
         }
     }
+}
+
+/// Widens `state` by `other`, axis by axis; true if any axis gained a
+/// controller.
+pub(super) fn widen_all(state: &mut [Vec<AxisInfo>], other: &[Vec<AxisInfo>]) -> bool {
+    let mut widened = false;
+    for (axes, others) in state.iter_mut().zip(other) {
+        for (axis, o) in axes.iter_mut().zip(others) {
+            widened |= axis.widen(o);
+        }
+    }
+    widened
 }

@@ -475,3 +475,55 @@ fn a_computed_declaration_argument_is_held_to_the_tables_range() {
         assert!(trace.axes.is_empty(), "nothing moved: {text}");
     }
 }
+
+const VELOCITY_TASKS: &str = "world { spring(axis: z, at: 0 mm, stiffness: 2000 N/m) }
+task a in base { z: velocity(1 mm/s) }
+task b in base { z: velocity(2 mm/s) }
+fn press(t) { switch t.z to force(2 N, stiffness: 2000 N/m) }
+";
+
+/// A `switch` that may or may not have run (in one branch of an `if`, in
+/// a loop's body read again on its next pass, through a variable holding
+/// one of two tasks, before a `break`) leaves its axis under either
+/// controller: a set point read there has no single unit and is refused.
+/// Before, the checker took the switch as run, and the program failed at
+/// run time with an internal error (`+` of m/s and N) when it had not.
+#[test]
+fn a_switch_that_may_not_have_run_leaves_either_controller() {
+    let no_single_unit = |body: &str| {
+        let errors = check_errors(&program(&format!("{VELOCITY_TASKS}{body}")));
+        assert!(
+            errors
+                .iter()
+                .any(|e| e.contains("`a.z.setpoint` has no single unit here")
+                    && e.contains("velocity or force control")),
+            "{body}: {errors:?}"
+        );
+    };
+    for read in ["a.z.setpoint + 1 N", "a.z.setpoint + 1 mm/s"] {
+        no_single_unit(&format!(
+            "with a {{\n if time > 1 s {{ press(a) }}\n wait 10 ms\n print({read})\n}}\n"
+        ));
+        no_single_unit(&format!(
+            "with a {{\n repeat 2 {{\n print({read})\n press(a)\n wait 10 ms\n }}\n}}\n"
+        ));
+        no_single_unit(&format!(
+            "with a {{\n while time < 1 s {{\n press(a)\n if time > 0.5 s {{ break }}\n switch a.z to velocity(3 mm/s)\n wait 10 ms\n }}\n print({read})\n}}\n"
+        ));
+    }
+    // one of two tasks: the other may still be under velocity control
+    no_single_unit(
+        "let r = a\nif time < 1 s { r = b }\nwith r {\n switch r.z to force(2 N, stiffness: 2000 N/m)\n wait 10 ms\n print(a.z.setpoint + 1 N)\n}\n",
+    );
+    // switched on every path, or read where it surely ran: one unit
+    for body in [
+        "with a {\n if time > 1 s { press(a) } else { switch a.z to force(1 N, stiffness: 2000 N/m) }\n wait 10 ms\n print(a.z.setpoint + 1 N)\n}\n",
+        "with a {\n repeat 2 {\n press(a)\n wait 10 ms\n print(a.z.setpoint + 1 N)\n }\n}\n",
+        // the same call in two `with`s: each call switches (the second
+        // was once taken from the first's memo without its switch)
+        "with a {\n press(a)\n wait 10 ms\n}\nwith a {\n press(a)\n wait 10 ms\n print(a.z.setpoint + 1 N)\n}\nwith a { print(a.z.setpoint + 1 mm/s) }\n",
+    ] {
+        let (_, printed) = run_ok(&program(&format!("{VELOCITY_TASKS}{body}")));
+        assert!(printed.contains(" N") || printed.contains("m/s"), "{printed}");
+    }
+}
