@@ -178,6 +178,16 @@ impl AxisInfo {
         std::iter::once(self.controller).chain(self.alternatives.iter().copied())
     }
 
+    /// The same controllers, in the same order, declared at the same place.
+    pub fn same_as(&self, other: &AxisInfo) -> bool {
+        self.declared == other.declared
+            && self.alternatives.len() == other.alternatives.len()
+            && self
+                .possible()
+                .zip(other.possible())
+                .all(|(a, b)| std::ptr::eq(a, b))
+    }
+
     /// Adds the controllers `other` may be under; true if one was new.
     pub fn widen(&mut self, other: &AxisInfo) -> bool {
         let mut widened = false;
@@ -189,6 +199,17 @@ impl AxisInfo {
         }
         widened
     }
+}
+
+/// Axis `axis` of task `task` and what it is (or was) under.
+#[derive(Clone, Debug)]
+pub struct AxisChange {
+    /// The task's index.
+    pub task: usize,
+    /// The axis, 0..6.
+    pub axis: usize,
+    /// Its controllers.
+    pub info: AxisInfo,
 }
 
 /// A declared task.
@@ -286,10 +307,17 @@ pub struct Ctx {
     /// For each loop (its body's span), the controllers its tasks' axes may
     /// be under at the end of its body: a second pass starts from them,
     /// and a pass that widens one is checked again (`task_vars_widened`).
-    pub loop_ends: BTreeMap<Span, Vec<Vec<AxisInfo>>>,
-    /// For each loop being checked, innermost last, the axes' controllers
-    /// at its `break`s and `continue`s so far.
-    pub loop_exits: Vec<Option<Vec<Vec<AxisInfo>>>>,
+    pub loop_ends: BTreeMap<Span, Vec<AxisChange>>,
+    /// For each loop being checked, innermost last: where its changes of
+    /// axes start in `axes_log`, and the axes' controllers at its `break`s
+    /// and `continue`s so far.
+    pub loop_exits: Vec<(usize, Vec<AxisChange>)>,
+    /// Every change of a task's axis, with the value it replaced, in order
+    /// (`Ctx::set_axis`): a branch or a loop is undone and merged from it.
+    pub axes_log: Vec<AxisChange>,
+    /// A sum of a hash of every task's every axis as it is now: the state a
+    /// function's call is checked in, for its memo.
+    pub axes_hash: u64,
     /// The `with` being checked.
     pub active_with: Option<Span>,
     /// The task active at this point (a `with`, or the REPL's `:with`).
@@ -303,10 +331,10 @@ pub struct Ctx {
     /// `continue` may stand.
     pub loops: u32,
     /// Results of function instantiations by function, argument kinds and `with`.
-    /// (The key also holds the controllers every task's axes may be under
-    /// at the call, by name; the value, besides the result, those after
-    /// it: a call's `switch` is its effect.)
-    pub memo: HashMap<(usize, Vec<Ty>, Active, Vec<&'static str>), (Ty, Vec<Vec<AxisInfo>>)>,
+    /// (The key also holds `axes_hash` at the call; the value, besides the
+    /// result, the axes the call changed, as they are after it: a call's
+    /// `switch` is its effect.)
+    pub memo: HashMap<(usize, Vec<Ty>, Active, u64), (Ty, Vec<AxisChange>)>,
     /// The first motion, `with` or `wait` seen without a robot.
     pub robotless: Option<Span>,
     /// The first sensor, world, task or motion statement of the main file.
@@ -357,6 +385,8 @@ impl Ctx {
             task_vars_widened: false,
             loop_ends: BTreeMap::new(),
             loop_exits: Vec::new(),
+            axes_log: Vec::new(),
+            axes_hash: 0,
             active_with: None,
             active: Active::Nothing,
             repl_with: None,

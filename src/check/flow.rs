@@ -46,14 +46,14 @@ impl Ctx {
         self.want_bool(&c, cond.span, "the condition of `if`");
         // either branch may run: a switch in one leaves its axis under
         // either controller after the `if`
-        let before = self.axes_state();
+        let mark = self.axes_log.len();
         self.block(then);
-        let after_then = self.axes_state();
-        self.set_axes_state(before);
+        let after_then = self.changes_since(mark);
+        self.undo_to(mark);
         if let Some(b) = otherwise {
             self.block(b);
         }
-        self.widen_state(&after_then);
+        self.widen_axes(&after_then);
     }
 
     /// `while C { BODY }`.
@@ -151,13 +151,10 @@ impl Ctx {
     pub(super) fn break_or_continue(&mut self, s: &Stmt) {
         // the axes as they leave the body here: the loop's end state
         // takes them in (`loop_body`)
-        let here = self.axes_state();
-        if let Some(exits) = self.loop_exits.last_mut() {
-            match exits {
-                Some(state) => {
-                    super::stmts::widen_all(state, &here);
-                }
-                None => *exits = Some(here),
+        if let Some(&(mark, _)) = self.loop_exits.last() {
+            let here = self.changes_since(mark);
+            if let Some((_, exits)) = self.loop_exits.last_mut() {
+                super::stmts::merge_changes(exits, &here);
             }
         }
         if self.loops == 0 {

@@ -7,8 +7,8 @@ use std::mem;
 
 use super::builtins::{self, Signature};
 use super::context::{
-    Active, AxisInfo, Ctx, FnInfo, Item, RobotInfo, SensorInfo, TaskInfo, TaskRef, WorldInfo,
-    WorldObjectInfo, MAX_CALL_DEPTH, MAX_INSTANTIATIONS,
+    Active, AxisChange, AxisInfo, Ctx, FnInfo, Item, RobotInfo, SensorInfo, TaskInfo, TaskRef,
+    WorldInfo, WorldObjectInfo, MAX_CALL_DEPTH, MAX_INSTANTIATIONS,
 };
 use super::decls::{show, Given};
 use super::exprs::Val;
@@ -53,47 +53,117 @@ impl Ctx {
     /// end with (an earlier pass's, `Ctx::loop_ends`), and leaving them
     /// widened by those before it.
     pub(super) fn loop_body(&mut self, b: &Block) {
-        let before = self.axes_state();
+        let mark = self.axes_log.len();
         if let Some(ends) = self.loop_ends.get(&b.span).cloned() {
-            self.widen_state(&ends);
+            self.widen_axes(&ends);
         }
-        let start = self.axes_state();
+        let start = self.changes_since(mark);
         self.loops += 1;
-        self.loop_exits.push(None);
+        self.loop_exits.push((mark, Vec::new()));
         self.block(b);
-        let exits = self.loop_exits.pop().flatten();
+        let (_, exits) = self.loop_exits.pop().unwrap_or_default();
         self.loops -= 1;
         // the body ends at its end, or at a `break` or a `continue`
-        if let Some(exits) = &exits {
-            self.widen_state(exits);
-        }
-        let end = self.axes_state();
-        let mut known = start.clone();
-        if widen_all(&mut known, &end) {
-            self.loop_ends.insert(b.span, known);
+        self.widen_axes(&exits);
+        let end = self.changes_since(mark);
+        let before = self.values_before(mark);
+        // a second pass of the body starts from its end: a controller its
+        // start was not checked with is checked in another pass (the start
+        // of an axis the ends did not widen is what it was before)
+        let at_start = |c: &AxisChange| {
+            start
+                .iter()
+                .chain(&before)
+                .find(|s| (s.task, s.axis) == (c.task, c.axis))
+        };
+        let widened = end.iter().any(|c| match at_start(c) {
+            Some(s) => c
+                .info
+                .possible()
+                .any(|sig| !s.info.possible().any(|k| std::ptr::eq(k, sig))),
+            None => true,
+        });
+        if widened {
+            let mut ends = self.loop_ends.get(&b.span).cloned().unwrap_or_default();
+            merge_changes(&mut ends, &end);
+            self.loop_ends.insert(b.span, ends);
             self.task_vars_widened = true;
         }
-        self.widen_state(&before);
+        // and the loop may not run at all
+        self.widen_axes(&before);
     }
 
-    /// Every task's axes as they are here.
-    pub(super) fn axes_state(&self) -> Vec<Vec<AxisInfo>> {
-        self.tasks.iter().map(|t| t.axes.clone()).collect()
+    /// Sets axis `a` of task `t` to `info`, logging what it was.
+    pub(super) fn set_axis(&mut self, t: usize, a: usize, info: AxisInfo) {
+        if self.tasks[t].axes[a].same_as(&info) {
+            return;
+        }
+        self.axes_hash = self
+            .axes_hash
+            .wrapping_sub(axis_hash(t, a, &self.tasks[t].axes[a]))
+            .wrapping_add(axis_hash(t, a, &info));
+        let old = std::mem::replace(&mut self.tasks[t].axes[a], info);
+        self.axes_log.push(AxisChange {
+            task: t,
+            axis: a,
+            info: old,
+        });
     }
 
-    /// Puts the tasks' axes back to `state`.
-    pub(super) fn set_axes_state(&mut self, state: Vec<Vec<AxisInfo>>) {
-        for (task, axes) in self.tasks.iter_mut().zip(state) {
-            task.axes = axes;
+    /// The axes changed since `mark` (a length of `axes_log`), as they are.
+    pub(super) fn changes_since(&self, mark: usize) -> Vec<AxisChange> {
+        let mut changed: Vec<AxisChange> = Vec::new();
+        for c in &self.axes_log[mark.min(self.axes_log.len())..] {
+            if !changed.iter().any(|k| (k.task, k.axis) == (c.task, c.axis)) {
+                changed.push(AxisChange {
+                    info: self.tasks[c.task].axes[c.axis].clone(),
+                    ..c.clone()
+                });
+            }
+        }
+        changed
+    }
+
+    /// The axes changed since `mark`, as they were at `mark`.
+    pub(super) fn values_before(&self, mark: usize) -> Vec<AxisChange> {
+        let mut before: Vec<AxisChange> = Vec::new();
+        for c in &self.axes_log[mark.min(self.axes_log.len())..] {
+            if !before.iter().any(|k| (k.task, k.axis) == (c.task, c.axis)) {
+                before.push(c.clone());
+            }
+        }
+        before
+    }
+
+    /// Puts the axes back as they were at `mark`.
+    pub(super) fn undo_to(&mut self, mark: usize) {
+        while self.axes_log.len() > mark {
+            let Some(c) = self.axes_log.pop() else {
+                break;
+            };
+            let now = &self.tasks[c.task].axes[c.axis];
+            self.axes_hash = self
+                .axes_hash
+                .wrapping_sub(axis_hash(c.task, c.axis, now))
+                .wrapping_add(axis_hash(c.task, c.axis, &c.info));
+            self.tasks[c.task].axes[c.axis] = c.info;
         }
     }
 
-    /// Widens every task's axes by the controllers they have in `state`.
-    pub(super) fn widen_state(&mut self, state: &[Vec<AxisInfo>]) {
-        for (task, axes) in self.tasks.iter_mut().zip(state) {
-            for (axis, other) in task.axes.iter_mut().zip(axes) {
-                axis.widen(other);
+    /// Widens each axis of `changes` by the controllers it has there.
+    pub(super) fn widen_axes(&mut self, changes: &[AxisChange]) {
+        for c in changes {
+            let mut axis = self.tasks[c.task].axes[c.axis].clone();
+            if axis.widen(&c.info) {
+                self.set_axis(c.task, c.axis, axis);
             }
+        }
+    }
+
+    /// Sets each axis of `changes` to what it has there.
+    pub(super) fn apply_axes(&mut self, changes: &[AxisChange]) {
+        for c in changes {
+            self.set_axis(c.task, c.axis, c.info.clone());
         }
     }
 
@@ -295,19 +365,25 @@ impl Ctx {
             }
             if let Some(sig) = self.controller(controller, a, axis.span) {
                 if let [t] = tasks[..] {
-                    let axis = &mut self.tasks[t].axes[a];
-                    axis.controller = sig;
-                    axis.alternatives.clear();
+                    let axis = AxisInfo {
+                        controller: sig,
+                        alternatives: Vec::new(),
+                        ..self.tasks[t].axes[a].clone()
+                    };
+                    self.set_axis(t, a, axis);
                 } else {
                     // a variable holding one of several tasks: each may be
                     // the one switched, or not
+                    let switched = AxisInfo {
+                        controller: sig,
+                        alternatives: Vec::new(),
+                        declared: None,
+                    };
                     for t in tasks {
-                        let switched = AxisInfo {
-                            controller: sig,
-                            alternatives: Vec::new(),
-                            declared: None,
-                        };
-                        self.tasks[t].axes[a].widen(&switched);
+                        let mut axis = self.tasks[t].axes[a].clone();
+                        if axis.widen(&switched) {
+                            self.set_axis(t, a, axis);
+                        }
                     }
                 }
             }
@@ -775,6 +851,10 @@ impl Ctx {
         }
         self.record_task(name, frame, axes, span);
         let index = self.tasks.len();
+        let t = self.tasks.len();
+        for (a, axis) in info.axes.iter().enumerate() {
+            self.axes_hash = self.axes_hash.wrapping_add(axis_hash(t, a, axis));
+        }
         self.tasks.push(info);
         self.declare(name, Item::Task(index), None);
         self.typed
@@ -880,22 +960,17 @@ impl Ctx {
     }
 
     fn instantiate(&mut self, f: usize, tys: Vec<Ty>) -> Val {
-        let entry = self.axes_state();
-        let controllers = entry
-            .iter()
-            .flatten()
-            .flat_map(|axis| axis.possible().map(|sig| sig.name).chain(["|"]))
-            .collect();
-        let key = (f, tys, self.active, controllers);
-        if let Some((t, after)) = self.memo.get(&key).cloned() {
-            self.set_axes_state(after);
+        let key = (f, tys, self.active, self.axes_hash);
+        if let Some((t, effect)) = self.memo.get(&key).cloned() {
+            self.apply_axes(&effect);
             return Val::of(t);
         }
+        let mark = self.axes_log.len();
         if self.returns.len() >= MAX_CALL_DEPTH || self.instantiations >= MAX_INSTANTIATIONS {
             return Val::unknown();
         }
         self.instantiations += 1;
-        self.memo.insert(key.clone(), (Ty::Unknown, entry));
+        self.memo.insert(key.clone(), (Ty::Unknown, Vec::new()));
         let info = self.fns[f].clone();
         let saved_locals = mem::take(&mut self.locals);
         let saved_visible = mem::replace(&mut self.visible_globals, info.visible);
@@ -926,7 +1001,8 @@ impl Ctx {
         self.locals = saved_locals;
         self.visible_globals = saved_visible;
         let ty = ret.map_or(Ty::Nothing, |(t, _)| t);
-        self.memo.insert(key, (ty.clone(), self.axes_state()));
+        let effect = self.changes_since(mark);
+        self.memo.insert(key, (ty.clone(), effect));
         Val::of(ty)
     }
 
@@ -1017,7 +1093,9 @@ impl Ctx {
         self.active_with = None;
         self.active = outer_active;
         for (t, axes) in entered.into_iter().zip(declared) {
-            self.tasks[t].axes = axes;
+            for (a, axis) in axes.into_iter().enumerate() {
+                self.set_axis(t, a, axis);
+            }
         }
     }
 
@@ -1134,14 +1212,28 @@ fn collect_assigned(s: &Stmt, out: &mut std::collections::BTreeSet<String>) {
     }
 }
 
-/// Widens `state` by `other`, axis by axis; true if any axis gained a
-/// controller.
-pub(super) fn widen_all(state: &mut [Vec<AxisInfo>], other: &[Vec<AxisInfo>]) -> bool {
-    let mut widened = false;
-    for (axes, others) in state.iter_mut().zip(other) {
-        for (axis, o) in axes.iter_mut().zip(others) {
-            widened |= axis.widen(o);
+/// Widens `into` by `other`, axis by axis (adding the axes it lacks).
+pub(super) fn merge_changes(into: &mut Vec<AxisChange>, other: &[AxisChange]) {
+    for c in other {
+        match into
+            .iter_mut()
+            .find(|k| (k.task, k.axis) == (c.task, c.axis))
+        {
+            Some(k) => {
+                k.info.widen(&c.info);
+            }
+            None => into.push(c.clone()),
         }
     }
-    widened
+}
+
+/// A hash of axis `a` of task `t` under the controllers of `info`.
+fn axis_hash(t: usize, a: usize, info: &AxisInfo) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    (t, a).hash(&mut h);
+    for sig in info.possible() {
+        (sig as *const builtins::Signature as usize).hash(&mut h);
+    }
+    h.finish()
 }
