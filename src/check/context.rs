@@ -201,6 +201,12 @@ impl AxisInfo {
     }
 }
 
+/// A function instantiation: the function, its arguments' kinds, the task
+/// active and `Ctx::axes_hash` at the call.
+pub type MemoKey = (usize, Vec<Ty>, Active, u64);
+/// An instantiation's result and the axes it changed, as it left them.
+pub type MemoEntry = (Ty, Vec<AxisChange>);
+
 /// Axis `axis` of task `task` and what it is (or was) under.
 #[derive(Clone, Debug)]
 pub struct AxisChange {
@@ -334,7 +340,7 @@ pub struct Ctx {
     /// (The key also holds `axes_hash` at the call; the value, besides the
     /// result, the axes the call changed, as they are after it: a call's
     /// `switch` is its effect.)
-    pub memo: HashMap<(usize, Vec<Ty>, Active, u64), (Ty, Vec<AxisChange>)>,
+    pub memo: HashMap<MemoKey, MemoEntry>,
     /// The first motion, `with` or `wait` seen without a robot.
     pub robotless: Option<Span>,
     /// The first sensor, world, task or motion statement of the main file.
