@@ -135,7 +135,7 @@ pub enum TargetFault {
     /// The simulated arm met (or was about to meet) a contact stiffer than
     /// its sub-steps resolve: its oscillation against the arm's inertia
     /// there, `sqrt(stiffness / inertia)`, would be faster than
-    /// [`crate::sim::arm::FOLLOWED`] radians a sub-step, where the simulated
+    /// [`FOLLOWED`] radians a sub-step, where the simulated
     /// motion is no longer the physics.
     #[error("{}", too_stiff_text(&format!("the world's object {}", object + 1), *stiffness, *limit, *sub_step, *rotational))]
     ContactTooStiff {
@@ -230,6 +230,13 @@ pub struct LinkSample {
     pub duplicates: u64,
 }
 
+/// The fastest contact oscillation the arm's sub-steps follow, in radians a
+/// sub-step: without friction the eight sub-steps of a cycle hold a
+/// contact as 64 do up to about 0.7 to 0.85 (the suite's
+/// `a_contact_past_the_sub_steps_limit_is_refused_where_it_stops_being_followed`, in `sim::arm`),
+/// and bounce on one past it.
+pub const FOLLOWED: f64 = 0.7;
+
 /// What [`TargetFault::ContactTooStiff`] says, its object called `object`.
 pub fn too_stiff_text(
     object: &str,
@@ -239,7 +246,7 @@ pub fn too_stiff_text(
     rotational: bool,
 ) -> String {
     let unit = if rotational { "Nm/rad" } else { "N/m" };
-    let followed = crate::sim::arm::FOLLOWED / (std::f64::consts::TAU * sub_step);
+    let followed = FOLLOWED / (std::f64::consts::TAU * sub_step);
     let hertz = |k: f64| (k / limit).sqrt() * followed;
     format!(
         "the contact with {object} is too stiff for the simulated arm: {stiffness:.3e} {unit}, \

@@ -372,26 +372,7 @@ impl Ctx {
             .collect();
         let words: Vec<&str> = by_controller.iter().map(|(c, _)| *c).collect();
         if let [t] = tasks[..] {
-            // one task, whose axis a `switch` may or may not have reached
-            let place = format!("{}.{}.{}", root.name, middle.name, name.name);
-            let task = &self.tasks[t];
-            let declared = task.axes[a].declared.unwrap_or(task.span);
-            let d = self.error(
-                code::UNIT,
-                name.span,
-                format!(
-                    "`{place}` has no single unit here: axis {} of `{}` may be under {} control, as a `switch` may or may not have run (in a branch, in a loop, or through a variable holding one of several tasks)",
-                    middle.name,
-                    task.name,
-                    words.join(" or ")
-                ),
-            );
-            d.label = format!("{} control", words.join(" or "));
-            d.related.push((declared, "declared here".into()));
-            d.help = Some(format!(
-                "switch axis {} on every path that reaches this (both branches of an `if`, before a loop), or read it where the switch has surely run",
-                middle.name
-            ));
+            self.no_single_unit_here(t, a, path, &words);
             return false;
         }
         let related: Vec<(Span, String)> = pairs
@@ -427,6 +408,32 @@ impl Ctx {
             root.name, middle.name
         ));
         false
+    }
+
+    /// Reports that `PARAM` of axis `a` of task `t` (`path`) has no single
+    /// unit here: a `switch` may or may not have run, leaving the axis
+    /// under any of the controllers `words`.
+    fn no_single_unit_here(&mut self, t: usize, a: usize, path: [&Ident; 3], words: &[&str]) {
+        let [root, middle, name] = path;
+        let place = format!("{}.{}.{}", root.name, middle.name, name.name);
+        let task = &self.tasks[t];
+        let declared = task.axes[a].declared.unwrap_or(task.span);
+        let d = self.error(
+            code::UNIT,
+            name.span,
+            format!(
+                "`{place}` has no single unit here: axis {} of `{}` may be under {} control, as a `switch` may or may not have run (in a branch, in a loop, or through a variable holding one of several tasks)",
+                middle.name,
+                task.name,
+                words.join(" or ")
+            ),
+        );
+        d.label = format!("{} control", words.join(" or "));
+        d.related.push((declared, "declared here".into()));
+        d.help = Some(format!(
+            "switch axis {} on every path that reaches this (both branches of an `if`, before a loop), or read it where the switch has surely run",
+            middle.name
+        ));
     }
 
     /// The set point of axis `a` of task `t` (`path`: `T.AXIS.setpoint`);

@@ -111,29 +111,8 @@ impl Interpreter<'_> {
         let modes = m.core.modes();
         let fault = match m.cycle() {
             Ok(out) => out.fault,
-            Err(TargetFault::ContactTooStiff {
-                object,
-                stiffness,
-                limit,
-                sub_step,
-                rotational,
-            }) => {
-                let time = m.time();
-                let name = m
-                    .target
-                    .simulation()
-                    .and_then(|s| s.world().objects.get(object)?.name.clone())
-                    .map_or_else(
-                        || format!("the world's object {}", object + 1),
-                        |n| format!("`{n}`"),
-                    );
-                let text =
-                    crate::target::too_stiff_text(&name, stiffness, limit, sub_step, rotational);
-                let unit = if rotational { "Nm/rad" } else { "N/m" };
-                return Err(Stop::error(span, format!("the robot stopped at t = {time:.3} s: {text}"))
-                    .with_help(&format!(
-                        "declare {name} with a stiffness of at most {limit:.1e} {unit}: the simulated arm cannot follow a stiffer contact at this pose"
-                    )));
+            Err(fault @ TargetFault::ContactTooStiff { .. }) => {
+                return Err(too_stiff_stop(m, fault, span));
             }
             Err(e) => {
                 return Err(Stop::error(
@@ -988,3 +967,36 @@ const CHECK_FIRST: usize = 500;
 /// Samples checked each cycle after that: the check runs 8 times as fast
 /// as the motion (about 7 us a cycle on the r2).
 const CHECK_PER_CYCLE: usize = 8;
+
+/// The stop of a contact too stiff for the simulated arm, naming the
+/// object as the program does.
+fn too_stiff_stop(
+    m: &mut crate::runtime::Lockstep<Box<dyn crate::target::Target>>,
+    fault: TargetFault,
+    span: Span,
+) -> Stop {
+    let TargetFault::ContactTooStiff {
+        object,
+        stiffness,
+        limit,
+        sub_step,
+        rotational,
+    } = fault
+    else {
+        return Stop::internal(span, "not a contact's fault");
+    };
+    let time = m.time();
+    let name = m
+        .target
+        .simulation()
+        .and_then(|s| s.world().objects.get(object)?.name.clone())
+        .map_or_else(
+            || format!("the world's object {}", object + 1),
+            |n| format!("`{n}`"),
+        );
+    let text = crate::target::too_stiff_text(&name, stiffness, limit, sub_step, rotational);
+    let unit = if rotational { "Nm/rad" } else { "N/m" };
+    Stop::error(span, format!("the robot stopped at t = {time:.3} s: {text}")).with_help(&format!(
+        "declare {name} with a stiffness of at most {limit:.1e} {unit}: the simulated arm cannot follow a stiffer contact at this pose"
+    ))
+}

@@ -48,12 +48,7 @@ pub struct ArmPlant {
     stiffness_checked: Option<(Vector6<f64>, f64)>,
 }
 
-/// The fastest contact oscillation the arm's sub-steps follow, in radians a
-/// sub-step: without friction the eight sub-steps of a cycle hold a
-/// contact as 64 do up to about 0.7 to 0.85 (the suite's
-/// `a_contact_past_the_sub_steps_limit_is_refused_where_it_stops_being_followed`),
-/// and bounce on one past it.
-pub const FOLLOWED: f64 = 0.7;
+pub use crate::target::FOLLOWED;
 
 /// What the cycle, the sensors and the trace read of the arm between two
 /// cycles, computed once when a cycle ends: the Jacobian and the tool's
