@@ -486,7 +486,7 @@ fn parse_injection(spec: &str) -> Result<crate::sim::fault::Injection, String> {
 }
 
 /// Whether two paths name one existing file.
-pub(crate) fn same_file(a: &Path, b: &Path) -> bool {
+fn same_file(a: &Path, b: &Path) -> bool {
     #[cfg(unix)]
     {
         // The same file under another name too: a hard link, a symbolic one.
@@ -506,9 +506,20 @@ pub(crate) fn same_file(a: &Path, b: &Path) -> bool {
 /// The source file of `checked` (the program `file` or one of its modules)
 /// that `output` is, if any: a file fprog is to write must be none of them.
 fn source_at<'a>(output: &Path, file: &'a Path, checked: &'a Checked) -> Option<&'a Path> {
-    std::iter::once(file)
-        .chain(checked.module_files.iter().map(PathBuf::as_path))
-        .find(|source| same_file(output, source))
+    source_among(
+        output,
+        std::iter::once(file).chain(checked.module_files.iter().map(PathBuf::as_path)),
+    )
+}
+
+/// The one of `sources` that `output` is (the same file, by any name).
+pub(crate) fn source_among<P: AsRef<Path>>(
+    output: &Path,
+    sources: impl IntoIterator<Item = P>,
+) -> Option<P> {
+    sources
+        .into_iter()
+        .find(|source| same_file(output, source.as_ref()))
 }
 
 /// A size in bytes: `5000`, `200kB`, `500MB`, `1GB` (decimal units).

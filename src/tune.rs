@@ -21,7 +21,7 @@ use crate::control::{
 };
 use crate::ident::Identification;
 use crate::runtime::Lockstep;
-use crate::sim::target::Sim;
+use crate::sim::target::{gcd, Sim};
 use crate::spec::world::{ContactLaw, Object, Shape, World};
 use crate::spec::{ForceSensorSpec, RobotConfig, Setup};
 
@@ -130,14 +130,6 @@ impl Plant {
 
 /// The finest simulation step tuning takes (s): 50 us, 40 to a 2 ms cycle.
 pub const FINEST_TICK: f64 = 50e-6;
-
-fn gcd(a: u64, b: u64) -> u64 {
-    if b == 0 {
-        a
-    } else {
-        gcd(b, a % b)
-    }
-}
 
 /// Force control, or impedance control with k_r' = `k_rel` (eq. 22).
 #[derive(Clone, Copy, PartialEq, Debug)]

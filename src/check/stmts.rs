@@ -112,14 +112,9 @@ impl Ctx {
 
     /// The axes changed since `mark` (a length of `axes_log`), as they are.
     pub(super) fn changes_since(&self, mark: usize) -> Vec<AxisChange> {
-        let mut changed: Vec<AxisChange> = Vec::new();
-        for c in &self.axes_log[mark.min(self.axes_log.len())..] {
-            if !changed.iter().any(|k| (k.task, k.axis) == (c.task, c.axis)) {
-                changed.push(AxisChange {
-                    info: self.tasks[c.task].axes[c.axis].clone(),
-                    ..c.clone()
-                });
-            }
+        let mut changed = self.values_before(mark);
+        for c in &mut changed {
+            c.info = self.tasks[c.task].axes[c.axis].clone();
         }
         changed
     }

@@ -322,11 +322,8 @@ impl Engine {
     /// The source file (loaded, or a module of one) that `output` is, if
     /// any: the REPL writes none of them.
     fn source_at(&self, output: &Path) -> Option<PathBuf> {
-        self.loaded
-            .iter()
-            .cloned()
-            .chain(self.session.module_files())
-            .find(|source| crate::cli::same_file(output, source))
+        let loaded = self.loaded.iter().cloned();
+        crate::cli::source_among(output, loaded.chain(self.session.module_files()))
     }
 
     /// Says so and returns false when `output` is a source file.

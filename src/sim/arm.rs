@@ -392,6 +392,31 @@ mod tests {
     use super::*;
     use crate::sim::world::{ContactLaw, Object, Shape, Vibration};
 
+    /// A frictionless linear table of `stiffness` at height `z`, facing up.
+    fn table(z: f64, stiffness: f64) -> World {
+        World {
+            objects: vec![Object {
+                name: None,
+                shape: Shape::Plane {
+                    point: Vector3::new(0.0, 0.0, z),
+                    normal: Vector3::z(),
+                    stiffness,
+                    friction: 0.0,
+                    law: ContactLaw::LINEAR,
+                    vibration: Vibration::NONE,
+                },
+            }],
+        }
+    }
+
+    /// The set points that hold `arm` where it is commanded.
+    fn hold(arm: &ArmPlant) -> SetPoints {
+        SetPoints {
+            q_des: arm.q_des,
+            ..SetPoints::default()
+        }
+    }
+
     /// The arm at home (tool horizontal along +x, so R = Ry(90 deg)) with a
     /// 1000 N/m table placed 1 mm above the lowest point of the tip, held
     /// for one cycle.
@@ -400,24 +425,8 @@ mod tests {
         let (tip, z_axis) = arm.tool_ray();
         assert!((z_axis - Vector3::x()).amax() < 1e-3, "{z_axis}");
         let lowest = tip[2] - radius;
-        let world = World {
-            objects: vec![Object {
-                name: None,
-                shape: Shape::Plane {
-                    point: Vector3::new(0.0, 0.0, lowest + 0.001),
-                    normal: Vector3::z(),
-                    stiffness: 1000.0,
-                    friction: 0.0,
-                    law: ContactLaw::LINEAR,
-                    vibration: Vibration::NONE,
-                },
-            }],
-        };
-        let hold = SetPoints {
-            q_des: arm.q_des,
-            ..SetPoints::default()
-        };
-        arm.step(&hold, &world).expect("holds");
+        arm.step(&hold(&arm), &table(lowest + 0.001, 1000.0))
+            .expect("holds");
         arm
     }
 
@@ -464,23 +473,7 @@ mod tests {
         });
         arm.too_stiff_reported = !guard;
         let (tip, _) = arm.tool_ray();
-        let world = World {
-            objects: vec![Object {
-                name: None,
-                shape: Shape::Plane {
-                    point: Vector3::new(0.0, 0.0, tip[2] + 1e-4),
-                    normal: Vector3::z(),
-                    stiffness,
-                    friction: 0.0,
-                    law: ContactLaw::LINEAR,
-                    vibration: Vibration::NONE,
-                },
-            }],
-        };
-        let hold = SetPoints {
-            q_des: arm.q_des,
-            ..SetPoints::default()
-        };
+        let (world, hold) = (table(tip[2] + 1e-4, stiffness), hold(&arm));
         let (mut low, mut high) = (f64::INFINITY, f64::NEG_INFINITY);
         for k in 0..750 {
             arm.step(&hold, &world)?;

@@ -70,7 +70,8 @@ fn nanos(s: f64) -> u64 {
     (s * 1e9).round() as u64
 }
 
-fn gcd(a: u64, b: u64) -> u64 {
+/// The greatest common divisor of `a` and `b`.
+pub(crate) fn gcd(a: u64, b: u64) -> u64 {
     if b == 0 {
         a
     } else {

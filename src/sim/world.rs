@@ -311,15 +311,8 @@ impl World {
                     law,
                     ..
                 } => {
-                    let depth = (point - centre).dot(&normal) + tool.radius;
-                    (
-                        depth,
-                        stiffness,
-                        law,
-                        normal,
-                        centre - normal * tool.radius,
-                        false,
-                    )
+                    let (depth, contact) = plane_contact(&point, &normal, &centre, tool.radius);
+                    (depth, stiffness, law, normal, contact, false)
                 }
             };
             let gap = gaps[usize::from(rotational)];
@@ -413,7 +406,7 @@ fn plane_force(
     else {
         return None;
     };
-    let depth = (point - centre).dot(&normal) + tool.radius;
+    let (depth, contact) = plane_contact(&point, &normal, centre, tool.radius);
     if depth.is_nan() || depth <= 0.0 {
         return None;
     }
@@ -428,7 +421,23 @@ fn plane_force(
             f += tangential * scale;
         }
     }
-    Some((f, centre - normal * tool.radius))
+    Some((f, contact))
+}
+
+/// How deep a sphere of `radius` about `centre` is behind the plane
+/// through `point` with the unit `normal`, and the point of it deepest
+/// in (the contact point).
+#[inline(always)]
+fn plane_contact(
+    point: &Vector3<f64>,
+    normal: &Vector3<f64>,
+    centre: &Vector3<f64>,
+    radius: f64,
+) -> (f64, Vector3<f64>) {
+    (
+        (point - centre).dot(normal) + radius,
+        centre - normal * radius,
+    )
 }
 
 #[cfg(test)]

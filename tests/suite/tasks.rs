@@ -515,15 +515,26 @@ fn a_switch_that_may_not_have_run_leaves_either_controller() {
     no_single_unit(
         "let r = a\nif time < 1 s { r = b }\nwith r {\n switch r.z to force(2 N, stiffness: 2000 N/m)\n wait 10 ms\n print(a.z.setpoint + 1 N)\n}\n",
     );
-    // switched on every path, or read where it surely ran: one unit
-    for body in [
-        "with a {\n if time > 1 s { press(a) } else { switch a.z to force(1 N, stiffness: 2000 N/m) }\n wait 10 ms\n print(a.z.setpoint + 1 N)\n}\n",
-        "with a {\n repeat 2 {\n press(a)\n wait 10 ms\n print(a.z.setpoint + 1 N)\n }\n}\n",
+    // switched on every path, or read where it surely ran: one unit, and
+    // the value the run reads
+    for (body, expected) in [
+        (
+            "with a {\n if time > 1 s { press(a) } else { switch a.z to force(1 N, stiffness: 2000 N/m) }\n wait 10 ms\n print(a.z.setpoint + 1 N)\n}\n",
+            vec!["2 N"],
+        ),
+        (
+            "with a {\n repeat 2 {\n press(a)\n wait 10 ms\n print(a.z.setpoint + 1 N)\n }\n}\n",
+            vec!["3 N", "3 N"],
+        ),
         // the same call in two `with`s: each call switches (the second
         // was once taken from the first's memo without its switch)
-        "with a {\n press(a)\n wait 10 ms\n}\nwith a {\n press(a)\n wait 10 ms\n print(a.z.setpoint + 1 N)\n}\nwith a { print(a.z.setpoint + 1 mm/s) }\n",
+        (
+            "with a {\n press(a)\n wait 10 ms\n}\nwith a {\n press(a)\n wait 10 ms\n print(a.z.setpoint + 1 N)\n}\nwith a { print(a.z.setpoint + 1 mm/s) }\n",
+            vec!["3 N", "2 mm/s"],
+        ),
     ] {
         let (_, printed) = run_ok(&program(&format!("{VELOCITY_TASKS}{body}")));
-        assert!(printed.contains(" N") || printed.contains("m/s"), "{printed}");
+        let lines: Vec<&str> = printed.lines().map(str::trim).collect();
+        assert_eq!(lines, expected, "{body}");
     }
 }
