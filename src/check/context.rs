@@ -318,6 +318,11 @@ pub struct Ctx {
     /// axes start in `axes_log`, and the axes' controllers at its `break`s
     /// and `continue`s so far.
     pub loop_exits: Vec<(usize, Vec<AxisChange>)>,
+    /// For each function being checked, innermost last: where its changes
+    /// of axes start in `axes_log`, and the axes it changed as they were at
+    /// each of its `return`s so far (a switch after a `return` that may be
+    /// taken may not run).
+    pub fn_exits: Vec<(usize, Vec<Vec<AxisChange>>)>,
     /// Every change of a task's axis, with the value it replaced, in order
     /// (`Ctx::set_axis`): a branch or a loop is undone and merged from it.
     pub axes_log: Vec<AxisChange>,
@@ -391,6 +396,7 @@ impl Ctx {
             task_vars_widened: false,
             loop_ends: BTreeMap::new(),
             loop_exits: Vec::new(),
+            fn_exits: Vec::new(),
             axes_log: Vec::new(),
             axes_hash: 0,
             active_with: None,

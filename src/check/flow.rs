@@ -46,14 +46,27 @@ impl Ctx {
         self.want_bool(&c, cond.span, "the condition of `if`");
         // either branch may run: a switch in one leaves its axis under
         // either controller after the `if`
-        let mark = self.axes_log.len();
-        self.block(then);
-        let after_then = self.changes_since(mark);
-        self.undo_to(mark);
-        if let Some(b) = otherwise {
-            self.block(b);
+        match otherwise {
+            None => self.may_run(then),
+            Some(b) => {
+                let mark = self.axes_log.len();
+                self.block(then);
+                let after_then = self.changes_since(mark);
+                self.undo_to(mark);
+                self.block(b);
+                self.widen_axes(&after_then);
+            }
         }
-        self.widen_axes(&after_then);
+    }
+
+    /// A block that may or may not run: a switch in it leaves its axis
+    /// under either controller after it.
+    pub(super) fn may_run(&mut self, b: &Block) {
+        let mark = self.axes_log.len();
+        self.block(b);
+        let after = self.changes_since(mark);
+        self.undo_to(mark);
+        self.widen_axes(&after);
     }
 
     /// `while C { BODY }`.
@@ -179,6 +192,14 @@ impl Ctx {
     /// gives one kind of value (or one of several tasks).
     pub(super) fn return_stmt(&mut self, span: Span, value: Option<&Expr>) {
         let v = value.map(|e| (self.expr(e), e.span));
+        // the axes as the function leaves here: its effect takes them in
+        // (`Ctx::instantiate`)
+        if let Some(&(mark, _)) = self.fn_exits.last() {
+            let here = self.changes_since(mark);
+            if let Some((_, exits)) = self.fn_exits.last_mut() {
+                exits.push(here);
+            }
+        }
         let Some(slot) = self.returns.last_mut() else {
             self.error(code::PLACE, span, "`return` outside a function")
                 .label = "not in a function".into();

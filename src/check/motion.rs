@@ -254,8 +254,10 @@ impl Ctx {
                 self.range("`timeout`", Range::PositiveDuration, &v, t.span);
             }
         }
+        // the `else` runs only on a timeout: a switch in it leaves its
+        // axis under either controller after the `wait`
         if let Some(b) = otherwise {
-            self.block(b);
+            self.may_run(b);
         }
     }
 

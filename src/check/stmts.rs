@@ -984,9 +984,12 @@ impl Ctx {
         // a loop around the call is no loop for the body's `break`
         let saved_loops = std::mem::take(&mut self.loops);
         let saved_exits = std::mem::take(&mut self.loop_exits);
+        self.fn_exits.push((mark, Vec::new()));
         for s in &info.body.stmts {
             self.stmt(s, false);
         }
+        let (_, returns) = self.fn_exits.pop().unwrap_or_default();
+        self.leave_at(mark, &returns);
         self.loops = saved_loops;
         self.loop_exits = saved_exits;
         let ret = self.returns.pop().flatten();
@@ -999,6 +1002,24 @@ impl Ctx {
         let effect = self.changes_since(mark);
         self.memo.insert(key, (ty.clone(), effect));
         Val::of(ty)
+    }
+
+    /// The axes after a function whose body changed them since `mark` and
+    /// that may also have left at its `return`s, with the axes it had
+    /// changed by then (`returns`): each axis under what it has at the end
+    /// or at any `return`, an axis changed only after a `return` also under
+    /// what it had before the call.
+    fn leave_at(&mut self, mark: usize, returns: &[Vec<AxisChange>]) {
+        let before = self.values_before(mark);
+        for here in returns {
+            self.widen_axes(here);
+            let unchanged: Vec<AxisChange> = before
+                .iter()
+                .filter(|b| !here.iter().any(|h| (h.task, h.axis) == (b.task, b.axis)))
+                .cloned()
+                .collect();
+            self.widen_axes(&unchanged);
+        }
     }
 
     /// Refuses a function that returns `ty` (at `at`) but can also reach

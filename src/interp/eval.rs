@@ -13,6 +13,7 @@ use crate::check::typed::{
     Builtin, BuiltinValue, CtrlParam, GeometryFn, MathFn, Place, Reading, Var,
 };
 use crate::control::task::rotate;
+use crate::control::ControllerSpec;
 use crate::syntax::ast::{BinaryOp, Call, Expr, ExprKind, Ident, UnaryOp};
 use crate::syntax::span::Span;
 use crate::units::{Dim, Quantity};
@@ -231,32 +232,16 @@ impl Interpreter<'_> {
         } else {
             self.decls.tasks[t].specs[i]
         };
-        let sig = crate::check::builtins::controller_of(spec.mode.kind());
-        let name = match which {
-            CtrlParam::SetPoint => sig.set_point.unwrap_or("setpoint"),
-            other => other.name(),
-        };
-        let dim = match sig.param(name).map(|p| &p.rule) {
-            Some(crate::check::builtins::ValueRule::Quantity {
-                translational,
-                rotational,
-            }) => {
-                if i < 3 {
-                    *translational
-                } else {
-                    *rotational
-                }
-            }
+        let Some(dim) = param_dim(&spec, i, which) else {
             // a task the checker could not resolve (one of several)
-            _ => {
-                return Err(Stop::error(
-                    span,
-                    format!(
-                        "`{}.{axis}` is under {} control, which has no quantity `{param}`",
-                        self.decls.tasks[t].name, sig.name
-                    ),
-                ))
-            }
+            let sig = crate::check::builtins::controller_of(spec.mode.kind());
+            return Err(Stop::error(
+                span,
+                format!(
+                    "`{}.{axis}` is under {} control, which has no quantity `{param}`",
+                    self.decls.tasks[t].name, sig.name
+                ),
+            ));
         };
         match super::setup::get_param(&spec, which) {
             Some(v) => Ok(Value::num(v, dim)),
@@ -645,5 +630,23 @@ fn geometry(f: GeometryFn, args: &Args) -> Exec<Value> {
             }
             Ok(Value::Joints(j))
         }
+    }
+}
+
+/// The dimension of parameter `which` of axis `i` (x y z, then rx ry rz)
+/// under the controller of `spec`; `None` if that controller has no such
+/// quantity.
+pub(super) fn param_dim(spec: &ControllerSpec, i: usize, which: CtrlParam) -> Option<Dim> {
+    let sig = crate::check::builtins::controller_of(spec.mode.kind());
+    let name = match which {
+        CtrlParam::SetPoint => sig.set_point.unwrap_or("setpoint"),
+        other => other.name(),
+    };
+    match sig.param(name).map(|p| &p.rule) {
+        Some(crate::check::builtins::ValueRule::Quantity {
+            translational,
+            rotational,
+        }) => Some(if i < 3 { *translational } else { *rotational }),
+        _ => None,
     }
 }

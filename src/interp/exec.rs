@@ -573,6 +573,25 @@ impl Interpreter<'_> {
         let t = self.task_index(task)?;
         self.require_active(t, span)?;
         let mut spec = self.live[i];
+        // the checker gave the value the parameter's unit: a value of
+        // another unit would be taken as a number of this one
+        let given = match v {
+            Value::Num(q) => Some(q.dim),
+            _ => None,
+        };
+        if let (Some(want), Some(dim)) = (super::eval::param_dim(&spec, i, param), given) {
+            if want != dim {
+                return Err(Stop::internal(
+                    at,
+                    format!(
+                        "`{}` takes {}, not {}",
+                        param.name(),
+                        crate::check::types::describe_dim(want),
+                        crate::check::types::describe_dim(dim)
+                    ),
+                ));
+            }
+        }
         set_param(&mut spec, param, v, at)?;
         let cycle = self.decls.robot.map_or(0.002, |r| r.cycle);
         let message = |e| format!("axis {}: {}", AXES[i], crate::units::ParamMessage(&e));

@@ -480,11 +480,21 @@ const VELOCITY_TASKS: &str = "world { spring(axis: z, at: 0 mm, stiffness: 2000 
 task a in base { z: velocity(1 mm/s) }
 task b in base { z: velocity(2 mm/s) }
 fn press(t) { switch t.z to force(2 N, stiffness: 2000 N/m) }
+fn press_unless(t) {
+ if time > 1 s { return }
+ switch t.z to force(2 N, stiffness: 2000 N/m)
+}
+fn press_then_leave(t) {
+ switch t.z to force(2 N, stiffness: 2000 N/m)
+ if time > 1 s { return }
+ wait 2 ms
+}
 ";
 
 /// A `switch` that may or may not have run (in one branch of an `if`, in
 /// a loop's body read again on its next pass, through a variable holding
-/// one of two tasks, before a `break`) leaves its axis under either
+/// one of two tasks, before a `break`, in the `else` of a `wait until`,
+/// after a `return` a function may take) leaves its axis under either
 /// controller: a set point read there has no single unit and is refused.
 /// Before, the checker took the switch as run, and the program failed at
 /// run time with an internal error (`+` of m/s and N) when it had not.
@@ -496,7 +506,8 @@ fn a_switch_that_may_not_have_run_leaves_either_controller() {
             errors
                 .iter()
                 .any(|e| e.contains("`a.z.setpoint` has no single unit here")
-                    && e.contains("velocity or force control")),
+                    && (e.contains("velocity or force control")
+                        || e.contains("force or velocity control"))),
             "{body}: {errors:?}"
         );
     };
@@ -509,6 +520,12 @@ fn a_switch_that_may_not_have_run_leaves_either_controller() {
         ));
         no_single_unit(&format!(
             "with a {{\n while time < 1 s {{\n press(a)\n if time > 0.5 s {{ break }}\n switch a.z to velocity(3 mm/s)\n wait 10 ms\n }}\n print({read})\n}}\n"
+        ));
+        no_single_unit(&format!(
+            "with a {{\n wait until time > 0 s timeout 10 ms else {{ press(a) }}\n print({read})\n}}\n"
+        ));
+        no_single_unit(&format!(
+            "with a {{\n wait 10 ms\n press_unless(a)\n print({read})\n}}\n"
         ));
     }
     // one of two tasks: the other may still be under velocity control
@@ -525,6 +542,11 @@ fn a_switch_that_may_not_have_run_leaves_either_controller() {
         (
             "with a {\n repeat 2 {\n press(a)\n wait 10 ms\n print(a.z.setpoint + 1 N)\n }\n}\n",
             vec!["3 N", "3 N"],
+        ),
+        // switched before the `return` a function may take
+        (
+            "with a {\n press_then_leave(a)\n wait 10 ms\n print(a.z.setpoint + 1 N)\n}\n",
+            vec!["3 N"],
         ),
         // the same call in two `with`s: each call switches (the second
         // was once taken from the first's memo without its switch)
