@@ -150,7 +150,27 @@ pub enum Range {
     /// A bound of a `for` range: at most [`MAX_COUNT`] in magnitude, where
     /// a step of 1 is exact in a float.
     Count,
+    /// A surface's friction coefficient: from 0 to [`MAX_FRICTION`].
+    Friction,
+    /// A surface's vibration amplitude: from 0 to [`MAX_VIBRATION`] N.
+    Vibration,
+    /// A surface's vibration frequency: from 0 to [`MAX_VIBRATION_FREQUENCY`] Hz.
+    VibrationFrequency,
 }
+
+/// The largest friction coefficient of a surface: real pairs stay below
+/// about 1.5, and 10 still simulates (a tool that sticks); 1e300 once sent
+/// the simulated arm into a joint limit in one step.
+pub const MAX_FRICTION: f64 = 10.0;
+
+/// The largest vibration amplitude of a surface (N): ten times the force
+/// that already drives the arm past its following-error bound (1e5 N did,
+/// 1e300 N threw it into a joint limit).
+pub const MAX_VIBRATION: f64 = 1e4;
+
+/// The highest vibration frequency of a surface (Hz): the simulated arm
+/// samples it at its 4 kHz sub-steps, so past 2 kHz it would alias.
+pub const MAX_VIBRATION_FREQUENCY: f64 = 1e3;
 
 /// The slowest speed a move may ask for, or a robot's velocity limit be
 /// (m/s, rad/s): 1 um (1 urad) an hour. A move that takes longer than an
@@ -227,6 +247,9 @@ impl Range {
             Range::Speed => "at least 1 um (1 urad) an hour (2.8e-10 per second): a move of 1 um may take at most 1 h",
             Range::Acceleration => "at least 3.1e-13 per second squared: a move of 1 um (1 urad) from rest to rest may take at most 1 h",
             Range::Count => "from -2^53 to 2^53 (9007199254740992), where every whole number is exact",
+            Range::Friction => "from 0 to 10",
+            Range::Vibration => "from 0 to 10 kN",
+            Range::VibrationFrequency => "from 0 to 1000 Hz (the simulated arm samples it at 4000 Hz)",
         }
     }
 
@@ -249,6 +272,9 @@ impl Range {
             Range::Speed => v >= MIN_SPEED,
             Range::Acceleration => v >= MIN_ACCEL,
             Range::Count => v.abs() <= MAX_COUNT,
+            Range::Friction => (0.0..=MAX_FRICTION).contains(&v),
+            Range::Vibration => (0.0..=MAX_VIBRATION).contains(&v),
+            Range::VibrationFrequency => (0.0..=MAX_VIBRATION_FREQUENCY).contains(&v),
         }
     }
 }
@@ -1148,7 +1174,7 @@ fn plane_object() -> Signature {
                     "friction",
                     same(Dim::NONE),
                     Optional,
-                    Range::NonNegative,
+                    Range::Friction,
                     "friction coefficient",
                 ),
                 0.0,
@@ -1160,7 +1186,7 @@ fn plane_object() -> Signature {
                     "vibration",
                     same(Dim::FORCE),
                     Optional,
-                    Range::NonNegative,
+                    Range::Vibration,
                     "amplitude of a vibration of the normal force in contact (grinding)",
                 ),
                 0.0,
@@ -1170,7 +1196,7 @@ fn plane_object() -> Signature {
                     "frequency",
                     same(Dim::RATE),
                     Optional,
-                    Range::NonNegative,
+                    Range::VibrationFrequency,
                     "frequency of the vibration",
                 ),
                 0.0,

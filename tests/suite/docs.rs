@@ -74,6 +74,9 @@ fn range(range: &Range) -> &'static str {
         Range::Exponent => "1 to 4",
         Range::Payload => "0 to 15 kg",
         Range::TipRadius => "0 to 200 mm",
+        Range::Friction => "0 to 10",
+        Range::Vibration => "0 to 10 kN",
+        Range::VibrationFrequency => "0 to 1000 Hz",
         #[allow(unreachable_patterns)]
         _ => "see the checker",
     }

@@ -171,11 +171,25 @@ fn computed_law_parameters_out_of_range_stop_the_run() {
         ),
         (
             "world.table.vibration = -1 N - time * 1 N/s",
-            "`vibration` must be 0 or more, not -1 N",
+            "`vibration` must be from 0 to 10 kN, not -1 N",
         ),
         (
             "world.table.friction = -0.5 - time / 1 s",
-            "`friction` must be 0 or more, not -0.5",
+            "`friction` must be from 0 to 10, not -0.5",
+        ),
+        // past what the arm's simulation can take: 1e300 once threw the
+        // arm into a joint limit in one step, the error blaming the joint
+        (
+            "world.table.friction = 1e300 + time / 1 s",
+            "`friction` must be from 0 to 10, not 1e300",
+        ),
+        (
+            "world.table.vibration = 2e4 N + time * 1 N/s",
+            "`vibration` must be from 0 to 10 kN, not 20000 N",
+        ),
+        (
+            "world.table.frequency = 5000 Hz + time / 1 s^2",
+            "`frequency` must be from 0 to 1000 Hz (the simulated arm samples it at 4000 Hz), not 5000/s",
         ),
     ];
     for (line, message) in cases {
@@ -190,6 +204,57 @@ world {{
         let (_, got, _) = crate::common::run_failing(&program);
         assert!(got.contains(message), "{line}: {got}");
     }
+}
+
+/// A surface's friction, vibration and frequency past what the simulated
+/// arm can take are refused before the run, in the table's words: a
+/// friction of 1e300 or a vibration of 1e300 N once passed the checker and
+/// threw the arm into joint 1's limit in one step ("joint 1 reached its
+/// limit"), naming neither the contact nor the value.
+#[test]
+fn a_surface_past_what_the_arm_can_take_is_refused_before_the_run() {
+    use fprog::check::{check_source, Options};
+    let cases = [
+        ("friction: 1e300", "`friction` must be from 0 to 10"),
+        ("friction: 10.5", "`friction` must be from 0 to 10"),
+        (
+            "vibration: 1e300 N, frequency: 40 Hz",
+            "`vibration` must be from 0 to 10 kN",
+        ),
+        (
+            "vibration: 2 N, frequency: 1e300 Hz",
+            "`frequency` must be from 0 to 1000 Hz",
+        ),
+    ];
+    for (extra, message) in cases {
+        let program = format!(
+            "robot = manutec_r2(cycle: 2 ms)
+world {{
+    table = plane(point: (600 mm, 0 mm, 400 mm), normal: (0, 0, 1), stiffness: 12000 N/m, {extra})
+}}
+"
+        );
+        let errors: Vec<String> = match check_source("test.fprog", &program, &Options::default()) {
+            Ok(_) => Vec::new(),
+            Err(r) => r
+                .diags
+                .iter()
+                .filter(|d| d.is_error())
+                .map(|d| d.message.clone())
+                .collect(),
+        };
+        assert!(
+            errors.iter().any(|e| e.starts_with(message)),
+            "{extra}: {errors:?}"
+        );
+    }
+    // the edges are allowed
+    let edges = "robot = manutec_r2(cycle: 2 ms)
+world {
+    table = plane(point: (600 mm, 0 mm, 400 mm), normal: (0, 0, 1), stiffness: 12000 N/m, friction: 10, vibration: 10000 N, frequency: 1000 Hz)
+}
+";
+    assert!(check_source("test.fprog", edges, &Options::default()).is_ok());
 }
 
 /// A plane as stiff as steel on steel (1e7 N/m), the tool held in position
