@@ -247,11 +247,15 @@ pub fn too_stiff_text(
 ) -> String {
     let unit = if rotational { "Nm/rad" } else { "N/m" };
     let followed = FOLLOWED / (std::f64::consts::TAU * sub_step);
-    let hertz = |k: f64| (k / limit).sqrt() * followed;
+    // in the stiffness's notation past 100 kHz (not 150 digits for 1e308 N/m)
+    let hertz = |k: f64| match (k / limit).sqrt() * followed {
+        f if f < 1e5 => format!("{f:.0}"),
+        f => format!("{f:.3e}"),
+    };
     format!(
         "the contact with {object} is too stiff for the simulated arm: {stiffness:.3e} {unit}, \
          where its {:.3} ms sub-step resolves at most {limit:.3e} {unit} at this pose \
-         (a contact oscillating at {:.0} Hz against the arm, above the {:.0} Hz it follows)",
+         (a contact oscillating at {} Hz against the arm, above the {} Hz it follows)",
         sub_step * 1e3,
         hertz(stiffness),
         hertz(limit)
@@ -522,6 +526,27 @@ mod tests {
         assert_eq!(
             fault.to_string(),
             "joint 1 reached its limit at -170.00° (-2.9671 rad)"
+        );
+    }
+
+    /// The frequencies of a too-stiff contact: whole Hz where they are
+    /// readable, in the stiffness's notation where they are not (1e308 N/m
+    /// once printed a figure of 150 digits). The limit oscillates at what
+    /// the sub-step follows, 0.7 rad a sub-step: 445.6 Hz at 0.25 ms.
+    #[test]
+    fn a_too_stiff_contact_says_its_frequency_in_a_readable_figure() {
+        let text = |k: f64| too_stiff_text("`table`", k, 2e8, 0.25e-3, false);
+        assert!(
+            text(8e8).ends_with(
+                "(a contact oscillating at 891 Hz against the arm, above the 446 Hz it follows)"
+            ),
+            "{}",
+            text(8e8)
+        );
+        assert!(
+            text(1e308).ends_with("(a contact oscillating at 3.151e152 Hz against the arm, above the 446 Hz it follows)"),
+            "{}",
+            text(1e308)
         );
     }
 
