@@ -273,6 +273,28 @@ impl Session {
         ctx.active = active;
     }
 
+    /// Tells the checker the controllers the active task's axes are under
+    /// after an input ran (the REPL's `:with`): a switch the checker took as
+    /// one that may or may not have run (in an `if`, a loop) has run or not,
+    /// and the axis is under the one controller the run left it with.
+    pub fn narrow_active_axes(&mut self, modes: [crate::control::ModeKind; 6]) {
+        let context::Active::Task(t) = self.ctx.active else {
+            return;
+        };
+        for (a, kind) in modes.into_iter().enumerate() {
+            let now = builtins::controller_of(kind);
+            let axis = &self.ctx.tasks[t].axes[a];
+            if axis.possible().any(|sig| std::ptr::eq(sig, now)) {
+                let narrowed = context::AxisInfo {
+                    controller: now,
+                    alternatives: Vec::new(),
+                    declared: axis.declared,
+                };
+                self.ctx.set_axis(t, a, narrowed);
+            }
+        }
+    }
+
     /// The checked context: names, robot, sensors, world, tasks.
     pub fn context(&self) -> &Ctx {
         &self.ctx

@@ -421,6 +421,13 @@ impl<'o> Interpreter<'o> {
         self.active.map(|i| self.decls.tasks[i].name.as_str())
     }
 
+    /// The controllers the active task's six axes are under now, as the
+    /// run switched them (`None` when no task is active).
+    pub fn active_modes(&self) -> Option<[crate::control::ModeKind; 6]> {
+        self.active?;
+        Some(self.live.map(|spec| spec.mode.kind()))
+    }
+
     /// 1-based line of a span.
     fn line(&self, span: Span) -> u32 {
         line_of(&self.sources, span)

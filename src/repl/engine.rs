@@ -222,6 +222,9 @@ impl Engine {
         self.interp.set_sources(sources);
         self.pacing.restart.store(true, Ordering::Relaxed);
         let result = self.interp.exec_input(&stmts);
+        if let Some(modes) = self.interp.active_modes() {
+            self.session.narrow_active_axes(modes);
+        }
         let _ = self.out.flush();
         match result {
             Ok(Some(value)) => self.say(&value.to_string()),

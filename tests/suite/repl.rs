@@ -411,3 +411,28 @@ fn a_trace_or_a_plot_never_overwrites_a_loaded_source() {
     assert!(std::fs::metadata(&trace).unwrap().len() > 0);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Under `:with`, a switch in an `if` is one that may or may not have run
+/// when the input is checked; once it ran (or did not), the next input
+/// knows which: the axis has the one controller the run left it with.
+/// Before, every later read or assignment of the axis's set point was
+/// refused ("may be under force or velocity control") until `:end`.
+#[test]
+fn a_switch_that_ran_or_not_leaves_one_controller_for_the_next_input() {
+    let (mut e, out, err) = crate::common::buffered_engine();
+    e.input("robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2 ms)\nworld { spring(axis: z, at: 0 mm, stiffness: 1000 N/m) }\ntask t in base { z: force(3 N, stiffness: 1000 N/m) }");
+    e.input(":with t");
+    e.input("if time > 1 s { switch t.z to velocity(1 mm/s) }");
+    e.input("t.z.setpoint");
+    e.input("t.z.setpoint = 2 N");
+    e.input("t.z.setpoint");
+    e.input("wait 1500 ms\nif time > 1 s { switch t.z to velocity(1 mm/s) }");
+    e.input("t.z.setpoint + 1 mm/s");
+    let errors = String::from_utf8_lossy(&err.borrow()).to_string();
+    assert!(errors.is_empty(), "{errors}");
+    assert_eq!(String::from_utf8_lossy(&out.borrow()), "3 N\n2 N\n2 mm/s\n");
+    // within one input the switch may still not have run: refused
+    e.input("if time > 5 s { switch t.z to force(2 N, stiffness: 1000 N/m) }\nprint(t.z.setpoint)");
+    let errors = String::from_utf8_lossy(&err.borrow()).to_string();
+    assert!(errors.contains("has no single unit here"), "{errors}");
+}
