@@ -231,7 +231,7 @@ enum Command {
         #[arg(long, value_name = "K_REL")]
         impedance: Option<f64>,
         /// The set point step to tune for (N), from 0 in contact.
-        #[arg(long, value_name = "N", default_value_t = 5.0)]
+        #[arg(long, value_name = "N", default_value_t = crate::tune::GRID_STEP)]
         step: f64,
     },
     /// Run programs and compare their traces with golden traces (`--bless` writes them).

@@ -44,8 +44,15 @@ pub struct Plant {
     pub cycle: f64,
 }
 
+/// `x` to a multiple of `step`; `x` itself where the multiple overflows
+/// (1e308 to 0.1 is no infinity).
 fn round_to(x: f64, step: f64) -> f64 {
-    (x / step).round() * step
+    let r = (x / step).round() * step;
+    if r.is_finite() {
+        r
+    } else {
+        x
+    }
 }
 
 /// Rounds to three significant digits.
@@ -123,6 +130,33 @@ impl Plant {
                 "note: the identification's cycle, sensor period and rounded dead time share no step of {} us, the finest the tuning simulates on",
                 FINEST_TICK * 1e6
             ));
+        }
+        // the figures raised to the least the tuning takes (a bandwidth of
+        // 1e-300/s was tuned as 1/s without a word)
+        let floors = [
+            ("stiffness", self.stiffness, id.stiffness.value, 1.0, "N/m"),
+            (
+                "sensor bandwidth",
+                self.sensor_bandwidth.unwrap_or(f64::INFINITY),
+                id.sensor_bandwidth.value,
+                1.0,
+                "/s",
+            ),
+            (
+                "servo omega",
+                self.servo_omega,
+                id.servo_omega.value,
+                0.1,
+                "/s",
+            ),
+            ("servo zeta", self.servo_zeta, id.servo_zeta.value, 0.01, ""),
+        ];
+        for (what, used, identified, least, unit) in floors {
+            if used == least && identified < least / 2.0 {
+                notes.push(format!(
+                    "note: tuned for a {what} of {least}{unit}, the least the tuning takes; the identification's is {identified:e}{unit}"
+                ));
+            }
         }
         notes
     }
@@ -210,10 +244,14 @@ pub enum TuneError {
     #[error("{0}")]
     Request(String),
     /// No controller meets the margins.
-    #[error("no controller of c in 2..{c_max}/s and a_max in 0.01..100 m/s^2 keeps the overshoot within {percent} % in every margin case")]
+    #[error("no controller of c in 2..{c_max}/s and a_max in {a_min}..{a_max} m/s^2 keeps the overshoot within {percent} % in every margin case")]
     Infeasible {
         /// Largest c tried.
         c_max: f64,
+        /// Smallest a_max tried (m/s²).
+        a_min: f64,
+        /// Largest a_max tried (m/s²).
+        a_max: f64,
         /// The bound (%).
         percent: f64,
     },
@@ -435,14 +473,25 @@ fn coarse_c(cycle: f64) -> Vec<f64> {
         .collect()
 }
 
-/// The acceleration limits tried first (m/s²), E6 from 0.01 to 100.
-fn coarse_a() -> Vec<f64> {
+/// The step the acceleration limits of [`coarse_a`] are for (N): the
+/// default of `fprog tune --step`.
+pub const GRID_STEP: f64 = 5.0;
+
+/// The acceleration limits tried first (m/s²), E6 from 0.01 to 100 for a
+/// step of [`GRID_STEP`], in proportion for another: the loop is linear but
+/// for its limits, so the limit that shapes a step's response grows with
+/// the step (a 1 N step took 0.015 m/s², a 100 N one 1.5; a 0.1 N step
+/// found none from 0.01 up).
+fn coarse_a(step: f64) -> Vec<f64> {
     let e6 = [1.0, 1.5, 2.2, 3.3, 4.7, 6.8];
-    [0.01, 0.1, 1.0, 10.0]
+    let grid = [0.01, 0.1, 1.0, 10.0]
         .iter()
         .flat_map(|d| e6.iter().map(move |m| round3(m * d)))
-        .chain([100.0])
-        .collect()
+        .chain([100.0]);
+    if step == GRID_STEP {
+        return grid.collect();
+    }
+    grid.map(|a| round3(a * step / GRID_STEP)).collect()
 }
 
 /// `n` values from `lo` to `hi`, geometric, to three digits.
@@ -547,7 +596,7 @@ pub fn tune(request: &Request) -> Result<Tuning, TuneError> {
     lockstep(&request.plant, NOMINAL, 1)?;
     let cases = cases(request);
     let cs = coarse_c(request.plant.cycle);
-    let az = coarse_a();
+    let az = coarse_a(request.step);
     let grid: Vec<(f64, f64)> = cs
         .iter()
         .flat_map(|c| az.iter().map(move |a| (*c, *a)))
@@ -555,6 +604,8 @@ pub fn tune(request: &Request) -> Result<Tuning, TuneError> {
     let coarse = evaluate_all(request, &cases, &grid)?;
     let infeasible = || TuneError::Infeasible {
         c_max: cs.last().copied().unwrap_or(0.0),
+        a_min: az.first().copied().unwrap_or(0.0),
+        a_max: az.last().copied().unwrap_or(0.0),
         percent: request.max_overshoot * 100.0,
     };
     let best = fastest(&coarse).ok_or_else(infeasible)?;
@@ -689,5 +740,26 @@ mod tests {
             assert!(m.overshoot <= 0.02 && m.rise_time.is_some(), "{t:?}");
         }
         assert!(t.nominal.overshoot <= 0.02, "{t:?}");
+    }
+
+    /// The loop is linear but for its limits: a step 50 times smaller is
+    /// tuned to the same c and a 50 times smaller a_max, and rises as fast.
+    /// Before, the acceleration limits tried were 0.01 to 100 m/s² whatever
+    /// the step, and a 0.1 N step found no controller at all.
+    #[test]
+    fn a_small_step_is_tuned_as_the_default_scaled() {
+        let five = tune(&paper()).unwrap();
+        let tenth = tune(&Request {
+            step: 0.1,
+            ..paper()
+        })
+        .unwrap();
+        assert_eq!(tenth.c, five.c);
+        assert_eq!(tenth.a_max, round3(five.a_max * 0.1 / GRID_STEP));
+        let (a, b) = (tenth.nominal.rise_time, five.nominal.rise_time);
+        assert!(
+            a.zip(b).is_some_and(|(a, b)| (a - b).abs() < 1e-9),
+            "{a:?} {b:?}"
+        );
     }
 }

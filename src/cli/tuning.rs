@@ -216,6 +216,10 @@ fn load_identification(args: &TuneArgs) -> Result<Identification, Exit> {
                 Exit::Usage
             })?;
             if let Some(a) = args.axis {
+                if let Err(e) = parse_axis(a) {
+                    say!("error: --axis: {e}");
+                    return Err(Exit::Usage);
+                }
                 if parse_axis(a) != Ok(id.axis) {
                     say!(
                         "error: {} identifies axis {}, not {a}",
@@ -271,7 +275,8 @@ pub fn tune(args: &TuneArgs) -> Exit {
     let started = Instant::now();
     let tuning = match tune::tune(&request) {
         Ok(t) => t,
-        Err(e @ tune::TuneError::Request(_)) => {
+        // figures of the request or of the identification it was given
+        Err(e @ (tune::TuneError::Request(_) | tune::TuneError::Plant(_))) => {
             say!("error: {e}");
             return Exit::Usage;
         }

@@ -318,3 +318,49 @@ fn tune_from_refuses_an_impossible_identification() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains(&format!("{cycle}, not 0 s")), "{stderr}");
 }
+
+/// `tune --from` says what it raised to the least it takes, refuses a
+/// plant that overflows as bad input (exit 2, its figure as given), and an
+/// `--axis` that is no axis as such. Before: a bandwidth of 1e-300/s was
+/// tuned as 1/s without a word, a servo omega of 1e308/s was reported as
+/// "omega of inf" with the exit of a runtime error (3), and `--axis q`
+/// said the file "identifies axis z, not q".
+#[test]
+fn tune_from_says_what_it_raised_and_refuses_what_overflows() {
+    let base = serde_json::json!({
+        "axis": "z", "stiffness": 2260.0, "sensor_delay": 0.01,
+        "sensor_bandwidth": 120.0, "servo_omega": 50.0, "servo_zeta": 0.75,
+        "residual": 0.02, "cycle": 0.002, "sensor_period": 0.007,
+    });
+    let dir = std::env::temp_dir().join(format!("fprog-tuning-floors-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let tune = |key: &str, value: f64, extra: &[&str]| {
+        let mut v = base.clone();
+        v[key] = value.into();
+        let file = dir.join(format!("{key}.json"));
+        std::fs::write(&file, v.to_string()).unwrap();
+        let mut args: Vec<&std::ffi::OsStr> =
+            vec!["tune".as_ref(), "--from".as_ref(), file.as_os_str()];
+        args.extend(extra.iter().map(|a| std::ffi::OsStr::new(a)));
+        let out = fprog(&args);
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).to_string(),
+            String::from_utf8_lossy(&out.stdout).to_string(),
+        )
+    };
+    let (code, stderr, stdout) = tune("sensor_bandwidth", 1e-300, &[]);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert!(stderr.contains("note: tuned for a sensor bandwidth of 1/s, the least the tuning takes; the identification's is 1e-300/s"), "{stderr}");
+    assert!(stdout.contains("sensor_bandwidth: 1/s"), "{stdout}");
+    let (code, stderr, stdout) = tune("servo_omega", 1e308, &[]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stderr.contains("the robot's omega of 1e308 /s"), "{stderr}");
+    assert!(stdout.is_empty(), "{stdout}");
+    let (code, stderr, _) = tune("stiffness", 2260.0, &["--axis", "q"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(
+        stderr.contains("--axis: `q` is no axis; give one of x, y, z, rx, ry, rz"),
+        "{stderr}"
+    );
+}
