@@ -117,6 +117,9 @@ impl Ctx {
                 for a in &args[1..] {
                     self.want(a, d, &format!("`{name}` takes values of one dimension"));
                 }
+                if name == "clamp" {
+                    self.clamp_bounds(&args);
+                }
                 Val::quantity(d)
             }
             "trans" => self.all_of(
@@ -170,6 +173,27 @@ impl Ctx {
     }
 
     /// `abs`, `floor`, `round`: a quantity of the same dimension.
+    /// Refuses constant bounds of `clamp(x, lo, hi)` with lo above hi,
+    /// between which no value is (the run would give hi).
+    fn clamp_bounds(&mut self, args: &[(&Val, Span)]) {
+        let [_, (lo, lo_at), (hi, hi_at)] = args else {
+            return;
+        };
+        let (Some(l), Some(h)) = (lo.konst, hi.konst) else {
+            return;
+        };
+        if l > h {
+            let d = self.error(
+                code::RANGE,
+                *lo_at,
+                "the low bound of `clamp(x, lo, hi)` is above its high bound",
+            );
+            d.label = "the low bound".into();
+            d.related.push((*hi_at, "the high bound, below it".into()));
+            d.help = Some("give the bounds low first: `clamp(x, lo, hi)`".into());
+        }
+    }
+
     fn rounding(&mut self, name: &str, args: &[(&Val, Span)]) -> Val {
         let Some(d) = self.want_quantity(name, &args[0]) else {
             return Val::unknown();

@@ -170,16 +170,20 @@ impl Ctx {
     pub fn finite(&mut self, v: Val, span: Span) -> Val {
         match v.konst {
             Some(x) if !x.is_finite() => {
-                let what = if x.is_nan() {
-                    "not a number (NaN)"
+                let (what, help) = if x.is_nan() {
+                    (
+                        "not a number (NaN)",
+                        "every value must be a finite number; is there a square root or a logarithm of a negative value, or 0 / 0?",
+                    )
                 } else {
-                    "infinite"
+                    (
+                        "infinite",
+                        "every value must be a finite number; is there a division by zero, or a product too large?",
+                    )
                 };
                 let d = self.error(code::RANGE, span, format!("this value is {what}"));
                 d.label = what.to_string();
-                d.help = Some(
-                    "every value must be a finite number; is there a division by zero?".into(),
-                );
+                d.help = Some(help.into());
                 Val { konst: None, ..v }
             }
             _ => v,

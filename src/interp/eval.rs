@@ -589,6 +589,13 @@ fn math(f: MathFn, args: &Args) -> Exec<Value> {
             let (x, lo, hi) = (q(0)?, q(1)?, q(2)?);
             args.same(x, lo)?;
             args.same(x, hi)?;
+            if lo.value > hi.value {
+                return Err(Stop::error(
+                    args.span,
+                    format!("`clamp(x, lo, hi)` with lo = {lo} above hi = {hi}: no value is between them"),
+                )
+                .with_help("give the bounds low first, or check how they are computed"));
+            }
             Ok(Value::num(x.value.max(lo.value).min(hi.value), x.dim))
         }
         MathFn::Sin => number(q(0)?.value.sin()),

@@ -302,6 +302,7 @@ snap!(
         "let zero = 0\ntask t in base { z: force(1 N, stiffness: 1000 N/m * (zero / zero)) }\n"
     ))
 );
+snap!(clamp_bounds_reversed, "let t = clamp(1 s, 2 s, 0 s)\n");
 snap!(
     cycle_not_whole_microseconds,
     "robot = decoupled(omega: 50/s, zeta: 0.75, cycle: 2.5 us)\n"

@@ -288,3 +288,17 @@ fn a_for_range_beyond_two_to_the_53_is_refused() {
     ));
     assert_eq!(printed, "2\n3\n");
 }
+
+/// `clamp(x, lo, hi)` with computed bounds the wrong way round stops the
+/// run where it is called (a constant pair is refused by the checker);
+/// before, it gave hi whatever x was.
+#[test]
+fn clamp_with_its_bounds_reversed_stops_the_run() {
+    let (_, message, line) =
+        crate::common::run_failing("let k = 1 + time / 1 s\nprint(clamp(1 s, 2 s * k, 0 s))\n");
+    assert_eq!(line, 2, "{message}");
+    assert!(
+        message.contains("`clamp(x, lo, hi)` with lo = 2000 ms above hi = 0 ms"),
+        "{message}"
+    );
+}
