@@ -173,7 +173,7 @@ impl Ctx {
                 let (what, help) = if x.is_nan() {
                     (
                         "not a number (NaN)",
-                        "every value must be a finite number; is there a square root or a logarithm of a negative value, or 0 / 0?",
+                        "every value must be a finite number; is there a square root or a fractional power of a negative value, or 0 / 0?",
                     )
                 } else {
                     (
