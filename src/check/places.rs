@@ -375,17 +375,7 @@ impl Ctx {
             self.no_single_unit_here(t, a, path, &words);
             return false;
         }
-        let related: Vec<(Span, String)> = pairs
-            .iter()
-            .map(|&(t, sig)| {
-                let task = &self.tasks[t];
-                let at = task.axes[a].declared.unwrap_or(task.span);
-                (
-                    at,
-                    format!("`{}.{}` under {} control", task.name, middle.name, sig.name),
-                )
-            })
-            .collect();
+        let related = self.axis_labels(&pairs, a, &middle.name);
         let place = format!("{}.{}.{}", root.name, middle.name, name.name);
         let named = format!(
             "{}.{}.{}",
@@ -408,6 +398,38 @@ impl Ctx {
             root.name, middle.name
         ));
         false
+    }
+
+    /// One label a task of `pairs` (task, controller), at its axis `a`'s
+    /// declaration: the controllers it may be under here (a switch may have
+    /// left it under several).
+    fn axis_labels(
+        &self,
+        pairs: &[(usize, &'static Signature)],
+        a: usize,
+        axis: &str,
+    ) -> Vec<(Span, String)> {
+        let mut per_task: Vec<(usize, Vec<&str>)> = Vec::new();
+        for &(t, sig) in pairs {
+            match per_task.iter_mut().find(|(k, _)| *k == t) {
+                Some((_, sigs)) => sigs.push(sig.name),
+                None => per_task.push((t, vec![sig.name])),
+            }
+        }
+        per_task
+            .iter()
+            .map(|(t, sigs)| {
+                let task = &self.tasks[*t];
+                let at = task.axes[a].declared.unwrap_or(task.span);
+                let here = if sigs.len() > 1 { " here" } else { "" };
+                let text = format!(
+                    "`{}.{axis}` under {} control{here}",
+                    task.name,
+                    sigs.join(" or ")
+                );
+                (at, text)
+            })
+            .collect()
     }
 
     /// Reports that `PARAM` of axis `a` of task `t` (`path`) has no single

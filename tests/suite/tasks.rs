@@ -560,3 +560,33 @@ fn a_switch_that_may_not_have_run_leaves_either_controller() {
         assert_eq!(lines, expected, "{body}");
     }
 }
+
+/// A set point read through a variable that may hold either of two tasks,
+/// one of whose axis a switch may have changed, labels each task's axis
+/// once, with every controller it may be under. Before, the axis switched
+/// got two labels on its one declaration, "`b.z` under force control" on
+/// `z: velocity(2 mm/s)` among them.
+#[test]
+fn a_read_through_a_variable_labels_each_tasks_axis_once() {
+    let text = program(&format!(
+        "{VELOCITY_TASKS}task f in base {{ z: force(3 N, stiffness: 2000 N/m) }}\nlet r = f\nif time < 1 s {{ r = b }}\nwith r {{\n switch r.z to force(2 N, stiffness: 2000 N/m)\n wait 10 ms\n print(r.z.setpoint + 1 N)\n}}\n"
+    ));
+    let Err(rejected) = check_source("test.fprog", &text, &Options::default()) else {
+        panic!("accepted:\n{text}");
+    };
+    let d = rejected
+        .diags
+        .iter()
+        .find(|d| d.message.starts_with("`r.z.setpoint` has no single unit"))
+        .unwrap_or_else(|| panic!("{:?}", rejected.diags));
+    let labels: Vec<&str> = d.related.iter().map(|(_, l)| l.as_str()).collect();
+    assert_eq!(
+        labels,
+        [
+            "`b.z` under velocity or force control here",
+            "`f.z` under force control"
+        ],
+        "{}",
+        d.message
+    );
+}
