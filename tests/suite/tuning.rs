@@ -341,7 +341,7 @@ fn tune_from_says_what_it_raised_and_refuses_what_overflows() {
         std::fs::write(&file, v.to_string()).unwrap();
         let mut args: Vec<&std::ffi::OsStr> =
             vec!["tune".as_ref(), "--from".as_ref(), file.as_os_str()];
-        args.extend(extra.iter().map(|a| std::ffi::OsStr::new(a)));
+        args.extend(extra.iter().map(std::ffi::OsStr::new));
         let out = fprog(&args);
         (
             out.status.code(),
