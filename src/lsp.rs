@@ -273,7 +273,8 @@ fn diagnostic(doc: &Document, d: &Diag) -> Diagnostic {
         Range::new(Position::new(0, 0), Position::new(0, 0))
     };
     let mut message = d.message.clone();
-    if d.span.file != MAIN {
+    // (a span into a file the analysis does not hold is shown unplaced)
+    if d.span.file != MAIN && (d.span.file.0 as usize) < doc.analysis.sources.len() {
         let file = &doc.analysis.sources.file(d.span.file).name;
         let (line, col) = doc.analysis.sources.line_col(d.span);
         message = format!("{file}:{line}:{col}: {message}");
@@ -318,4 +319,37 @@ fn related(doc: &Document, d: &Diag) -> Vec<DiagnosticRelatedInformation> {
             message: label.clone(),
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A program using a module with an error gets the module's diagnostic,
+    /// named by the module's file and place, as `fprog check` reports it.
+    /// Before, the analysis kept the sources of the context, which lack a
+    /// module that failed, and making the diagnostic panicked: the server
+    /// caught it and published none, so the editor showed a clean file.
+    #[test]
+    fn a_modules_error_reaches_the_editor() {
+        let dir = std::env::temp_dir().join(format!("fprog-lsp-module-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("broken.fprog"), "let bad = 1 N + 1 m\n").unwrap();
+        let main = dir.join("main.fprog");
+        let text = "use broken\nlet y = 1 N + 1 m\n".to_string();
+        let doc = Document::new(text, Some(main), &Options::default());
+        let messages: Vec<String> = doc
+            .analysis
+            .diags
+            .iter()
+            .map(|d| diagnostic(&doc, d).message)
+            .collect();
+        std::fs::remove_dir_all(&dir).ok();
+        assert!(
+            messages.iter().any(
+                |m| m.starts_with("broken.fprog:1:15: cannot add a force (N) and a length (m)")
+            ),
+            "{messages:?}"
+        );
+    }
 }

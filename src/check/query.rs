@@ -32,12 +32,14 @@ pub fn analyze(name: &str, text: &str, options: &Options) -> Analysis {
     let mut session = Session::new(options.clone());
     session.ctx.recorded = Some(Vec::new());
     let dir = Path::new(name).parent().map(PathBuf::from);
-    let diags = match session.check_input(name, text, dir) {
-        Ok(_) => session.take_warnings(),
-        Err(rejected) => rejected.diags,
+    // a rejected check's sources hold the modules its diagnostics point
+    // into (the context's may not: a module with an error is not taken in)
+    let (diags, sources) = match session.check_input(name, text, dir) {
+        Ok(_) => (session.take_warnings(), session.ctx.sources.clone()),
+        Err(rejected) => (rejected.diags, rejected.sources),
     };
     Analysis {
-        sources: session.ctx.sources.clone(),
+        sources,
         diags,
         kinds: session.ctx.recorded.take().unwrap_or_default(),
     }
