@@ -88,6 +88,12 @@ impl Interpreter<'_> {
                 let v = self.eval(operand)?;
                 match (op, v) {
                     (UnaryOp::Neg, Value::Num(q)) => Ok(Value::num(-q.value, q.dim)),
+                    (UnaryOp::Neg, Value::Vector(v)) => Ok(Value::Vector(
+                        v.iter()
+                            .map(|q| Quantity::new(-q.value, q.dim))
+                            .collect::<Vec<_>>()
+                            .into(),
+                    )),
                     (UnaryOp::Not, Value::Bool(b)) => Ok(Value::Bool(!b)),
                     (_, v) => Err(Stop::internal(
                         expr.span,
@@ -506,10 +512,41 @@ fn binary(op: BinaryOp, l: Value, r: Value, span: Span) -> Exec<Value> {
         (Value::Str(a), Value::Str(b)) if op == B::Add => {
             Ok(Value::Str(Rc::from(format!("{a}{b}").as_str())))
         }
+        (Value::Str(a), Value::Str(b)) if matches!(op, B::Eq | B::Ne) => {
+            Ok(Value::Bool((a == b) == (op == B::Eq)))
+        }
         (Value::Num(a), Value::Vector(v)) | (Value::Vector(v), Value::Num(a)) if op == B::Mul => {
             Ok(Value::Vector(
                 v.iter()
                     .map(|q| Quantity::new(q.value * a.value, q.dim.mul(a.dim)))
+                    .collect::<Vec<_>>()
+                    .into(),
+            ))
+        }
+        (Value::Vector(v), Value::Num(a)) if op == B::Div => {
+            if a.value == 0.0 {
+                return Err(Stop::error(span, "division by zero"));
+            }
+            Ok(Value::Vector(
+                v.iter()
+                    .map(|q| Quantity::new(q.value / a.value, q.dim.div(a.dim)))
+                    .collect::<Vec<_>>()
+                    .into(),
+            ))
+        }
+        (Value::Vector(a), Value::Vector(b)) if matches!(op, B::Add | B::Sub) => {
+            // element by element, as the checker gave both the same dimensions
+            if a.len() != b.len() || a.iter().zip(b.iter()).any(|(x, y)| x.dim != y.dim) {
+                return Err(Stop::internal(
+                    span,
+                    format!("`{}` of vectors of other dimensions", op.symbol()),
+                ));
+            }
+            let sign = if op == B::Add { 1.0 } else { -1.0 };
+            Ok(Value::Vector(
+                a.iter()
+                    .zip(b.iter())
+                    .map(|(x, y)| Quantity::new(x.value + sign * y.value, x.dim))
                     .collect::<Vec<_>>()
                     .into(),
             ))

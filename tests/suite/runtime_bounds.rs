@@ -302,3 +302,34 @@ fn clamp_with_its_bounds_reversed_stops_the_run() {
         "{message}"
     );
 }
+
+/// What the checker accepts of strings and vectors, the run computes:
+/// strings compared, vectors added, subtracted, divided by a quantity and
+/// negated, element by element. Each was an internal error at run time
+/// ("`==` of a string and a string", "`+` of a vector and a vector"),
+/// after the statements before it had run.
+#[test]
+fn strings_and_vectors_compute_what_the_checker_accepts() {
+    let (_, printed) = crate::common::run_ok(
+        "print(\"x\" == \"x\", \"x\" != \"y\", \"a\" == \"b\")
+print((1 N, 2 N, 3 N) + (1 N, 2 N, 3 N))
+print((1 N, 2 N, 3 N) - (0.5 N, 2 N, 4 N))
+print((1 m, 2 m, 3 m) / 2 s)
+print(-(1 N, 2 N, 3 N))
+",
+    );
+    let lines: Vec<&str> = printed.lines().map(str::trim).collect();
+    assert_eq!(
+        lines,
+        [
+            "true true false",
+            "(2 N, 4 N, 6 N)",
+            "(0.5 N, 0 N, -1 N)",
+            "(500 mm/s, 1000 mm/s, 1500 mm/s)",
+            "(-1 N, -2 N, -3 N)"
+        ]
+    );
+    let (_, message, line) =
+        crate::common::run_failing("let z = time * 1/s\nprint((1 N, 2 N, 3 N) / z)\n");
+    assert_eq!((message.as_str(), line), ("division by zero", 2));
+}
