@@ -395,7 +395,10 @@ fn test_program(case: &Case, settings: &Settings, printed: &mut Vec<u8>) -> Verd
         Ok(t) => t,
         Err(e) => return Verdict::Io(format!("cannot read {}: {e}", case.program.display())),
     };
-    if text.lines().next().map(str::trim_end) == Some(SKIP_MARKER) {
+    // (a byte-order mark and lone CR line ends read as the checker reads them)
+    let first = text.strip_prefix('\u{feff}').unwrap_or(&text);
+    let first = first.split(['\n', '\r']).next().map(str::trim_end);
+    if first == Some(SKIP_MARKER) {
         return Verdict::Skipped;
     }
     let style = Style {
@@ -468,14 +471,22 @@ fn compare(trace: &Trace, path: &Path, settings: &Settings) -> Verdict {
             Ok(()) => Verdict::Ok,
             Err(GoldenError::Missing { path }) => Verdict::NoGolden(path),
             Err(GoldenError::Differs { mismatch, .. }) => Verdict::Differs(mismatch.to_string()),
-            Err(e @ (GoldenError::Trace { .. } | GoldenError::Damaged { .. })) => {
-                Verdict::Io(e.to_string())
-            }
+            // the library's advice names its environment variable; here
+            // the option does it
+            Err(GoldenError::Damaged { path, why }) => Verdict::Io(format!(
+                "golden trace {} is damaged ({why}); restore it (`git checkout -- {}`) or rewrite it with `fprog test --bless`",
+                path.display(),
+                path.display()
+            )),
+            Err(e @ GoldenError::Trace { .. }) => Verdict::Io(e.to_string()),
         };
     }
     let change = match checked {
         Ok(()) => return Verdict::Unchanged,
         Err(GoldenError::Differs { mismatch, .. }) => Some(mismatch.to_string()),
+        Err(GoldenError::Damaged { why, .. }) => {
+            Some(format!("the golden trace it replaces was damaged ({why})"))
+        }
         Err(_) => None,
     };
     match golden::bless(trace, path) {

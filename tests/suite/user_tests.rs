@@ -431,3 +431,49 @@ fn run_at_a_terminal_ends_with_one_closing_line() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// A damaged golden trace: `fprog test` says to rewrite it with its own
+/// `--bless` (it named the library's environment variable, which `fprog
+/// test` does not read), and `--bless` says it replaced a damaged one
+/// (it said "new golden trace"). The skip marker is found after a
+/// byte-order mark and before a lone CR, as the checker reads such files.
+#[test]
+fn a_damaged_golden_is_rewritten_with_bless_and_the_skip_marker_reads_any_line_end() {
+    let dir = temp_dir("damaged");
+    std::fs::write(dir.join("move.fprog"), MOVE).unwrap();
+    let (out, stdout) = test_in(&dir, &["--bless"]);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    let golden = dir.join("move.golden.mcap");
+    let bytes = std::fs::read(&golden).unwrap();
+    std::fs::write(&golden, &bytes[..bytes.len() / 2]).unwrap();
+    let (out, stdout) = test_in(&dir, &[]);
+    assert_eq!(out.status.code(), Some(4), "{stdout}");
+    assert!(
+        stdout.contains("is damaged") && stdout.contains("or rewrite it with `fprog test --bless`"),
+        "{stdout}"
+    );
+    let (out, stdout) = test_in(&dir, &["--bless"]);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    assert!(
+        stdout.contains("./move.fprog: blessed (changed)")
+            && stdout.contains("the golden trace it replaces was damaged"),
+        "{stdout}"
+    );
+    for (name, text) in [
+        (
+            "bom.fprog",
+            "\u{feff}// fprog test: skip\nlet x = 1 N + 1 m\n",
+        ),
+        ("cr.fprog", "// fprog test: skip\rlet x = 1 N + 1 m\r"),
+    ] {
+        std::fs::write(dir.join(name), text).unwrap();
+    }
+    let (out, stdout) = test_in(&dir, &["--jobs", "1"]);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    assert_eq!(
+        summary(&stdout),
+        "1 passed, 0 failed, 2 skipped",
+        "{stdout}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
