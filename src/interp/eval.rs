@@ -428,6 +428,12 @@ fn finite(v: Value, span: Span) -> Exec<Value> {
     let ok = match &v {
         Value::Num(q) => q.value.is_finite(),
         Value::Vector(items) => items.iter().all(|q| q.value.is_finite()),
+        // a composed frame: `trans(0 m, 0 m, 1e308 m) * trans(0 m, 0 m,
+        // 1e308 m)` was printed with `inf mm` and moved to
+        Value::Frame(f) => {
+            f.iso.translation.vector.iter().all(|x| x.is_finite())
+                && f.iso.rotation.coords.iter().all(|x| x.is_finite())
+        }
         _ => true,
     };
     if ok {

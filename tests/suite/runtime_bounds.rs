@@ -333,3 +333,18 @@ print(-(1 N, 2 N, 3 N))
         crate::common::run_failing("let z = time * 1/s\nprint((1 N, 2 N, 3 N) / z)\n");
     assert_eq!((message.as_str(), line), ("division by zero", 2));
 }
+
+/// A composed frame that overflows stops the run at the product, as an
+/// overflowing number does; it was printed with `inf mm` (and `NaN mm`
+/// once turned), and a move to it was planned.
+#[test]
+fn a_frame_that_overflows_stops_at_the_product() {
+    let (_, message, line) = crate::common::run_failing(
+        "let t = trans(0 m, 0 m, 1e308 m) * trans(0 m, 0 m, 1e308 m)\nprint(rot_z(30 deg) * t)\n",
+    );
+    assert_eq!(line, 1, "{message}");
+    assert!(
+        message.starts_with("this value is not a finite number (base * trans(0 mm, 0 mm, inf mm)"),
+        "{message}"
+    );
+}
