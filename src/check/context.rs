@@ -366,6 +366,9 @@ pub struct Ctx {
     pub call_sites: Vec<Span>,
     /// Function instantiations checked so far (bounded by [`MAX_INSTANTIATIONS`]).
     pub instantiations: usize,
+    /// Calls that found their own instantiation still being checked (a
+    /// recursion), so far: each took its value as unknown.
+    pub recursion_hits: usize,
     /// When `Some`, the kind of every expression checked, with its span
     /// (for editors: [`super::query`]).
     pub recorded: Option<Vec<(Span, Ty)>>,
@@ -419,6 +422,7 @@ impl Ctx {
             top_kinds: Vec::new(),
             call_sites: Vec::new(),
             instantiations: 0,
+            recursion_hits: 0,
             recorded: None,
             tuple_konsts: HashMap::new(),
         }

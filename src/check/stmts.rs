@@ -957,6 +957,9 @@ impl Ctx {
     fn instantiate(&mut self, f: usize, tys: Vec<Ty>) -> Val {
         let key = (f, tys, self.active, self.axes_hash);
         if let Some((t, effect)) = self.memo.get(&key).cloned() {
+            if matches!(t, Ty::Unknown) && effect.is_empty() {
+                self.recursion_hits += 1;
+            }
             self.apply_axes(&effect);
             return Val::of(t);
         }
@@ -967,10 +970,29 @@ impl Ctx {
         self.instantiations += 1;
         self.memo.insert(key.clone(), (Ty::Unknown, Vec::new()));
         let info = self.fns[f].clone();
+        let hits = self.recursion_hits;
+        let mut ty = self.check_body(&info, &key.1, mark);
+        if self.recursion_hits > hits && !ty.is_unknown() {
+            // a recursive call took the value as unknown: check the body
+            // again with the kind it returns (`1 m + f(n - 1)` where f
+            // returns a force passed), from the axes it started with
+            let effect = self.changes_since(mark);
+            self.undo_to(mark);
+            self.memo.insert(key.clone(), (ty.clone(), effect));
+            ty = self.check_body(&info, &key.1, mark);
+        }
+        let effect = self.changes_since(mark);
+        self.memo.insert(key, (ty.clone(), effect));
+        Val::of(ty)
+    }
+
+    /// Checks the body of function `info` called with arguments of kinds
+    /// `tys`, its axes' changes logged from `mark`: the kind it returns.
+    fn check_body(&mut self, info: &FnInfo, tys: &[Ty], mark: usize) -> Ty {
         let saved_locals = mem::take(&mut self.locals);
-        let saved_visible = mem::replace(&mut self.visible_globals, info.visible);
+        let saved_visible = mem::replace(&mut self.visible_globals, info.visible.clone());
         self.locals.push(Vec::new());
-        for (p, t) in info.params.iter().zip(&key.1) {
+        for (p, t) in info.params.iter().zip(tys) {
             if !self.locals[0].iter().any(|b| b.name == p.name) {
                 // a parameter assigned another task holds it from the start
                 let t = match (t, self.task_vars.get(&p.span)) {
@@ -994,14 +1016,11 @@ impl Ctx {
         self.loop_exits = saved_exits;
         let ret = self.returns.pop().flatten();
         if let Some((ty, at)) = &ret {
-            self.returns_on_every_path(&info, ty, *at);
+            self.returns_on_every_path(info, ty, *at);
         }
         self.locals = saved_locals;
         self.visible_globals = saved_visible;
-        let ty = ret.map_or(Ty::Nothing, |(t, _)| t);
-        let effect = self.changes_since(mark);
-        self.memo.insert(key, (ty.clone(), effect));
-        Val::of(ty)
+        ret.map_or(Ty::Nothing, |(t, _)| t)
     }
 
     /// The axes after a function whose body changed them since `mark` and

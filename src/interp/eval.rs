@@ -511,6 +511,16 @@ fn binary(op: BinaryOp, l: Value, r: Value, span: Span) -> Exec<Value> {
                 B::And | B::Or => Err(Stop::internal(span, "`and`/`or` of quantities")),
             }
         }
+        (l, r) => compound(op, l, r, span),
+    }
+}
+
+/// `l op r` of values not both quantities: frames composed, truth values
+/// and strings compared, strings joined, vectors scaled, added and
+/// subtracted element by element.
+fn compound(op: BinaryOp, l: Value, r: Value, span: Span) -> Exec<Value> {
+    use BinaryOp as B;
+    match (l, r) {
         (Value::Frame(a), Value::Frame(b)) if op == B::Mul => Ok(Value::Frame(a.compose(&b))),
         (Value::Bool(a), Value::Bool(b)) if matches!(op, B::Eq | B::Ne) => {
             Ok(Value::Bool((a == b) == (op == B::Eq)))

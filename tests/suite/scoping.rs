@@ -260,3 +260,17 @@ with b {
     );
     assert_eq!(out, ["40/s 2 N", "30/s"]);
 }
+
+/// A recursive call's value is checked as what the function returns: the
+/// body is checked again with it. `1 m + mix(n - 1)`, mix returning a
+/// force, passed the checker (the recursive call was taken as unknown) and
+/// failed at run time with an internal error after `print("before")` ran.
+/// Recursions of one dimension still run.
+#[test]
+fn a_recursive_call_is_checked_as_what_the_function_returns() {
+    let mix = "fn mix(n) {\n if n <= 0 { return 0 N }\n return 1 m + mix(n - 1)\n}\nprint(\"before\")\nprint(mix(3))\n";
+    let codes = crate::common::rejected_codes(mix);
+    assert_eq!(codes, ["fprog::unit"], "{mix}");
+    let ok = "fn fact(n) {\n if n <= 1 { return 1 N }\n return n * fact(n - 1)\n}\nfn sum(n) {\n if n <= 0 { return 0 N }\n return 1 N + sum(n - 1)\n}\nprint(fact(5), sum(4))\n";
+    assert_eq!(printed(ok), ["120 N 4 N"]);
+}
