@@ -352,4 +352,28 @@ mod tests {
             "{messages:?}"
         );
     }
+
+    /// Lone CR line ends and a byte-order mark: diagnostics where the
+    /// editor shows the text, as `fprog check` places them. Before, a
+    /// lone-CR file was all line 0, and a mark moved every column by 3.
+    #[test]
+    fn line_ends_and_a_mark_keep_diagnostics_in_place() {
+        for text in [
+            "let a = 1 N\rlet c = a + 1 m\r",
+            "\u{feff}let a = 1 N\nlet c = a + 1 m\n",
+        ] {
+            let doc = Document::new(text.to_string(), None, &Options::default());
+            let ranges: Vec<Range> = doc
+                .analysis
+                .diags
+                .iter()
+                .map(|d| diagnostic(&doc, d).range)
+                .collect();
+            assert_eq!(
+                ranges,
+                [Range::new(Position::new(1, 10), Position::new(1, 11))],
+                "{text:?}"
+            );
+        }
+    }
 }

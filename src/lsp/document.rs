@@ -28,8 +28,16 @@ pub struct Document {
 }
 
 impl Document {
-    /// Analyses `text` (at `path`, if a file).
+    /// Analyses `text` (at `path`, if a file), read as the checker reads
+    /// a file ([`crate::syntax::span::normalize`]): without a byte-order
+    /// mark, a lone CR a line end (as LSP counts lines), so that the
+    /// checker's offsets are the index's. (Editors send no mark; one that
+    /// did would see columns of the first line one less.)
     pub fn new(text: String, path: Option<PathBuf>, options: &Options) -> Document {
+        let text = match crate::syntax::span::normalize(&text) {
+            std::borrow::Cow::Borrowed(t) if t.len() == text.len() => text,
+            t => t.into_owned(),
+        };
         let name = path
             .as_ref()
             .map_or_else(|| "<editor>".to_string(), |p| p.display().to_string());
