@@ -237,8 +237,14 @@ impl Ctx {
     }
 }
 
-/// The `.fprog` files in `dir`, by stem, sorted.
+/// The `.fprog` files in `dir`, by stem, sorted (the empty folder of a
+/// bare file name, `fprog check n.fprog`, is the working one).
 fn modules_in(dir: &Path) -> Vec<String> {
+    let dir = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
     let mut available: Vec<String> = std::fs::read_dir(dir)
         .map(|entries| {
             entries

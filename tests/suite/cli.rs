@@ -591,3 +591,27 @@ fn a_program_that_is_not_utf8_is_rejected_at_its_first_bad_byte() {
         "{stderr}"
     );
 }
+
+/// `fprog check n.fprog` (a bare file name) lists the modules beside it
+/// when one is missing, as `./n.fprog` does; it said "there are no modules
+/// beside this file" (the folder of a bare name is empty, and reading it
+/// failed).
+#[test]
+fn a_missing_module_of_a_bare_file_name_lists_those_beside_it() {
+    let dir = std::env::temp_dir().join(format!("fprog-bare-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("mymod.fprog"), "let m = 1\n").unwrap();
+    std::fs::write(dir.join("n.fprog"), "use mymodd\n").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_fprog"))
+        .args(["check", "n.fprog"])
+        .current_dir(&dir)
+        .env("NO_COLOR", "1")
+        .output()
+        .unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("did you mean `mymod`? modules beside this file: mymod, n"),
+        "{stderr}"
+    );
+}
