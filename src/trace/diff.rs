@@ -294,10 +294,14 @@ impl fmt::Display for Diff {
             writeln!(f, "{channel}: {a} messages against {b}")?;
         }
         for d in &self.signals {
+            // the time to the nanosecond: a sum of cycles, not 0.10200000000000001
             let at = |p: &Point| {
                 format!(
                     "t = {} s (message {}): {} against {}",
-                    p.t, p.index, p.a, p.b
+                    (p.t * 1e9).round() / 1e9,
+                    p.index,
+                    p.a,
+                    p.b
                 )
             };
             writeln!(f, "{} {}: {} messages differ", d.channel, d.signal, d.count)?;
@@ -309,9 +313,14 @@ impl fmt::Display for Diff {
         for (key, a, b) in &self.outcome {
             writeln!(f, "final {key}: {a} against {b}")?;
         }
+        let beyond = if self.exact {
+            "compared bit for bit"
+        } else {
+            "beyond tolerance"
+        };
         writeln!(
             f,
-            "differ {how}: {} signals, {} channels with other message counts, {} final entries",
+            "differ ({beyond}): {} signals, {} channels with other message counts, {} final entries",
             self.signals.len(),
             self.counts.len(),
             self.outcome.len()

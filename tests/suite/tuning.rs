@@ -255,6 +255,16 @@ fn identify_tune_and_diff_on_the_command_line() {
         !out.contains("/fprog/axes p_pln.z"),
         "the plan does not depend on the noise: {out}"
     );
+    // the summary says what differs, and times are to the nanosecond
+    // (they read "differ within tolerance" and "t = 0.10200000000000001 s")
+    assert!(out.contains("\ndiffer (beyond tolerance): "), "{out}");
+    let times = out
+        .split("t = ")
+        .skip(1)
+        .filter_map(|rest| rest.split(' ').next());
+    for t in times {
+        assert!(t.len() <= 11, "{t} in {out}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 
