@@ -990,7 +990,7 @@ impl Ctx {
     /// `tys`, its axes' changes logged from `mark`: the kind it returns.
     fn check_body(&mut self, info: &FnInfo, tys: &[Ty], mark: usize) -> Ty {
         let saved_locals = mem::take(&mut self.locals);
-        let saved_visible = mem::replace(&mut self.visible_globals, info.visible.clone());
+        let saved_visible = mem::replace(&mut self.visible_globals, info.visible);
         self.locals.push(Vec::new());
         for (p, t) in info.params.iter().zip(tys) {
             if !self.locals[0].iter().any(|b| b.name == p.name) {
