@@ -9,7 +9,7 @@ use super::exprs::Val;
 use super::types::{describe_dim, Ty};
 use crate::diag::code;
 use crate::diag::suggest;
-use crate::syntax::ast::{Block, Expr, Ident, MoveKind};
+use crate::syntax::ast::{Block, Expr, ExprKind, Ident, MoveKind};
 use crate::syntax::span::Span;
 use crate::units::Dim;
 
@@ -56,7 +56,8 @@ impl Ctx {
     fn move_target(&mut self, kind: MoveKind, target: &Expr) {
         let t = self.expr(target);
         match (kind, &t.ty) {
-            (_, Ty::Unknown | Ty::Frame) | (MoveKind::Ptp, Ty::Joints) => {}
+            (MoveKind::Ptp, Ty::Joints) => self.joints_in_range(target),
+            (_, Ty::Unknown | Ty::Frame) => {}
             (MoveKind::Lin, Ty::Joints) => {
                 let d = self.error(
                     code::KIND,
@@ -258,6 +259,43 @@ impl Ctx {
         // axis under either controller after the `wait`
         if let Some(b) = otherwise {
             self.may_run(b);
+        }
+    }
+
+    /// Refuses a constant `joints(...)` target of `move ptp` on the r2 with a
+    /// joint outside its range, in the run's words: it was refused only at
+    /// the move, after the statements before it had run.
+    fn joints_in_range(&mut self, target: &Expr) {
+        let ExprKind::Call(call) = &target.kind else {
+            return;
+        };
+        let arm = self
+            .robot
+            .as_ref()
+            .is_some_and(|r| r.model == Some(crate::spec::RobotKind::ManutecR2));
+        if call.callee.name != "joints" || call.args.len() != 6 || !arm {
+            return;
+        }
+        let limits = fprog_core::robot::manutec::Geometry::manutec_r2().limits;
+        for (j, (arg, range)) in call.args.iter().zip(limits).enumerate() {
+            let Some(q) = self.expr(&arg.value).konst else {
+                continue;
+            };
+            if !range.contains(q) {
+                let d = self.error(
+                    code::RANGE,
+                    arg.value.span,
+                    format!(
+                        "joint {} would go to {:.1} deg, outside its range {:.0} deg .. {:.0} deg",
+                        j + 1,
+                        q.to_degrees(),
+                        range.min.to_degrees(),
+                        range.max.to_degrees()
+                    ),
+                );
+                d.label = "outside the joint's range".into();
+                return;
+            }
         }
     }
 

@@ -23,12 +23,14 @@ fn largest_departure(trace: &Trace, q: &Vector6<f64>) -> f64 {
 
 const HEADER: &str = "use std.manutec_r2\nrobot = manutec_r2(cycle: 2 ms)\n";
 
-/// Joint 1's range is ±170°: 200° is refused, and the robot stays at home
-/// (before, it drove into the limit at 3 rad/s and was stopped there).
+/// Joint 1's range is ±170°: 200° (computed, so that the run, not the
+/// checker, meets it) is refused, and the robot stays at home (before, it
+/// drove into the limit at 3 rad/s and was stopped there).
 #[test]
 fn a_joint_target_outside_its_range_is_refused_before_moving() {
-    let program =
-        format!("{HEADER}move ptp to joints(200 deg, -30 deg, 60 deg, 0 deg, 60 deg, 0 deg)\n");
+    let program = format!(
+        "{HEADER}move ptp to joints(200 deg * (1 + time / 1 s), -30 deg, 60 deg, 0 deg, 60 deg, 0 deg)\n"
+    );
     let (trace, message, line) = run_failing(&program);
     assert!(
         message.contains("joint 1 would go to 200.0 deg, outside its range -170 deg .. 170 deg"),
@@ -259,4 +261,33 @@ with press {{
         .t;
     let end = trace.axes.last().expect("ran").t;
     assert!(end > change && end < change + 0.5, "{change} {end}");
+}
+
+/// A constant joint target of `move ptp` outside a joint's range is refused
+/// before the run, in the words the run uses; it was refused only at the
+/// move, after `print("start")` had run. A computed one is still refused
+/// at the move, and a target within the ranges passes.
+#[test]
+fn a_constant_joint_target_out_of_range_is_refused_before_the_run() {
+    let program = |target: &str| {
+        format!("use std.manutec_r2\nrobot = manutec_r2(cycle: 2 ms)\nprint(\"start\")\nmove ptp to joints({target})\n")
+    };
+    let out = program("0 deg, 200 deg, 0 deg, 0 deg, 0 deg, 0 deg");
+    let Err(rejected) = fprog::check::check_source("test.fprog", &out, &Default::default()) else {
+        panic!("accepted:\n{out}");
+    };
+    let messages: Vec<&str> = rejected.diags.iter().map(|d| d.message.as_str()).collect();
+    assert_eq!(
+        messages,
+        ["joint 2 would go to 200.0 deg, outside its range -115 deg .. 115 deg"]
+    );
+    let within = program("10 deg, -20 deg, 30 deg, 0 deg, 45 deg, 0 deg");
+    assert!(fprog::check::check_source("test.fprog", &within, &Default::default()).is_ok());
+    let computed = program("0 deg, 200 deg * (1 + time / 1 s), 0 deg, 0 deg, 0 deg, 0 deg");
+    let (_, message, line) = crate::common::run_failing(&computed);
+    assert_eq!(line, 4, "{message}");
+    assert!(
+        message.contains("joint 2 would go to 200.0 deg"),
+        "{message}"
+    );
 }
