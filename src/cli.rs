@@ -858,7 +858,16 @@ fn trace_command(file: &Path, csv: Option<&str>) -> Exit {
             Err(e) => output_failed(&e),
         },
         Some(channel) => match trace::write_csv(&t, channel, &mut out) {
-            Ok(()) => Exit::Ok,
+            Ok(()) => {
+                // what is exported is whole, but not the run's end
+                if let Some(why) = &t.truncated {
+                    say!(
+                        "warning: {} is cut short ({why}): the CSV holds what is left",
+                        file.display()
+                    );
+                }
+                Exit::Ok
+            }
             Err(trace::TraceError::Output(e)) => output_failed(&e),
             Err(e) => {
                 say!("error: {e}");

@@ -297,3 +297,35 @@ fn damage_no_crc_covers_is_reported_not_silent() {
         "{why}"
     );
 }
+
+/// `trace FILE --csv CHANNEL` of a trace cut short exports what is left
+/// (exit 0) and says on standard error that it is cut short; it said
+/// nothing, and the CSV passed for the whole run.
+#[test]
+fn a_csv_of_a_cut_trace_says_it_is_cut_short() {
+    let whole = temp("csv-whole.mcap");
+    let cut = temp("csv-cut.mcap");
+    let run = Command::new(env!("CARGO_BIN_EXE_fprog"))
+        .arg("run")
+        .arg(crate::common::source("programs/fig08_second_order.fprog"))
+        .arg("--trace")
+        .arg(&whole)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{run:?}");
+    let bytes = std::fs::read(&whole).unwrap();
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_fprog"))
+        .arg("trace")
+        .arg(&cut)
+        .args(["--csv", "/fprog/axes"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(String::from_utf8_lossy(&out.stdout).lines().count() > 10);
+    assert!(
+        stderr.starts_with("warning: ") && stderr.contains("is cut short"),
+        "{stderr}"
+    );
+}
