@@ -96,6 +96,13 @@ impl Ctx {
         {
             return unchecked_builtin(name);
         }
+        // a joint vector of constants, as a tuple of constants: a target
+        // of `move ptp` is held to the joints' ranges
+        if name == "joints" {
+            if let Some(qs) = vals.iter().map(|v| v.konst).collect::<Option<Vec<f64>>>() {
+                self.tuple_konsts.insert(call.span, qs);
+            }
+        }
         match name {
             "abs" | "floor" | "round" => self.rounding(name, &args),
             "sqrt" => self.sqrt(&args, call.span),

@@ -372,8 +372,9 @@ pub struct Ctx {
     /// When `Some`, the kind of every expression checked, with its span
     /// (for editors: [`super::query`]).
     pub recorded: Option<Vec<(Span, Ty)>>,
-    /// The values of the vectors written as tuples of constants, by span
-    /// (a plane's constant normal is checked).
+    /// The values of the vectors written as tuples of constants, and of
+    /// `joints(...)` of constants, by span (a plane's constant normal and a
+    /// constant joint target are checked).
     pub tuple_konsts: HashMap<Span, Vec<f64>>,
 }
 

@@ -273,29 +273,24 @@ impl Ctx {
             .robot
             .as_ref()
             .is_some_and(|r| r.model == Some(crate::spec::RobotKind::ManutecR2));
-        if call.callee.name != "joints" || call.args.len() != 6 || !arm {
+        let Some(qs) = self.tuple_konsts.get(&call.span).filter(|_| arm).cloned() else {
             return;
-        }
+        };
         let limits = fprog_core::robot::manutec::Geometry::manutec_r2().limits;
-        for (j, (arg, range)) in call.args.iter().zip(limits).enumerate() {
-            let Some(q) = self.expr(&arg.value).konst else {
-                continue;
-            };
-            if !range.contains(q) {
-                let d = self.error(
-                    code::RANGE,
-                    arg.value.span,
-                    format!(
-                        "joint {} would go to {:.1} deg, outside its range {:.0} deg .. {:.0} deg",
-                        j + 1,
-                        q.to_degrees(),
-                        range.min.to_degrees(),
-                        range.max.to_degrees()
-                    ),
-                );
-                d.label = "outside the joint's range".into();
-                return;
-            }
+        let mut outside = call.args.iter().zip(qs).zip(limits).enumerate();
+        if let Some((j, ((arg, q), range))) = outside.find(|(_, ((_, q), r))| !r.contains(*q)) {
+            let d = self.error(
+                code::RANGE,
+                arg.value.span,
+                format!(
+                    "joint {} would go to {:.1} deg, outside its range {:.0} deg .. {:.0} deg",
+                    j + 1,
+                    q.to_degrees(),
+                    range.min.to_degrees(),
+                    range.max.to_degrees()
+                ),
+            );
+            d.label = "outside the joint's range".into();
         }
     }
 
