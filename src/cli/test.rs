@@ -395,10 +395,9 @@ fn test_program(case: &Case, settings: &Settings, printed: &mut Vec<u8>) -> Verd
         Ok(t) => t,
         Err(e) => return Verdict::Io(format!("cannot read {}: {e}", case.program.display())),
     };
-    // (a byte-order mark and lone CR line ends read as the checker reads them)
-    let first = text.strip_prefix('\u{feff}').unwrap_or(&text);
-    let first = first.split(['\n', '\r']).next().map(str::trim_end);
-    if first == Some(SKIP_MARKER) {
+    // the first line as the checker reads it (a byte-order mark, lone CRs)
+    let read = crate::syntax::span::normalize(&text);
+    if read.lines().next().map(str::trim_end) == Some(SKIP_MARKER) {
         return Verdict::Skipped;
     }
     let style = Style {

@@ -216,11 +216,11 @@ fn load_identification(args: &TuneArgs) -> Result<Identification, Exit> {
                 Exit::Usage
             })?;
             if let Some(a) = args.axis {
-                if let Err(e) = parse_axis(a) {
+                let axis = parse_axis(a).map_err(|e| {
                     say!("error: --axis: {e}");
-                    return Err(Exit::Usage);
-                }
-                if parse_axis(a) != Ok(id.axis) {
+                    Exit::Usage
+                })?;
+                if axis != id.axis {
                     say!(
                         "error: {} identifies axis {}, not {a}",
                         path.display(),
