@@ -44,6 +44,17 @@ pub struct Plant {
     pub cycle: f64,
 }
 
+/// The steps the tuner rounds an identification's figures to, and the
+/// least it takes of each: stiffness (N/m), sensor bandwidth (1/s), servo
+/// omega (1/s), servo zeta.
+const LEAST_STIFFNESS: f64 = 1.0;
+/// See [`LEAST_STIFFNESS`].
+const LEAST_BANDWIDTH: f64 = 1.0;
+/// See [`LEAST_STIFFNESS`].
+const LEAST_OMEGA: f64 = 0.1;
+/// See [`LEAST_STIFFNESS`].
+const LEAST_ZETA: f64 = 0.01;
+
 /// `x` to a multiple of `step`; `x` itself where the multiple overflows
 /// (1e308 to 0.1 is no infinity).
 fn round_to(x: f64, step: f64) -> f64 {
@@ -90,13 +101,13 @@ impl Plant {
             (ms(id.cycle), ms(id.sensor_period))
         };
         Plant {
-            stiffness: id.stiffness.value.round().max(1.0),
+            stiffness: round_to(id.stiffness.value, LEAST_STIFFNESS).max(LEAST_STIFFNESS),
             sensor_delay,
             sensor_bandwidth: (id.sensor_bandwidth.value < 4000.0)
-                .then(|| id.sensor_bandwidth.value.round().max(1.0)),
+                .then(|| round_to(id.sensor_bandwidth.value, LEAST_BANDWIDTH).max(LEAST_BANDWIDTH)),
             sensor_period,
-            servo_omega: round_to(id.servo_omega.value, 0.1).max(0.1),
-            servo_zeta: round_to(id.servo_zeta.value, 0.01).max(0.01),
+            servo_omega: round_to(id.servo_omega.value, LEAST_OMEGA).max(LEAST_OMEGA),
+            servo_zeta: round_to(id.servo_zeta.value, LEAST_ZETA).max(LEAST_ZETA),
             cycle,
         }
     }
@@ -134,22 +145,34 @@ impl Plant {
         // the figures raised to the least the tuning takes (a bandwidth of
         // 1e-300/s was tuned as 1/s without a word)
         let floors = [
-            ("stiffness", self.stiffness, id.stiffness.value, 1.0, "N/m"),
+            (
+                "stiffness",
+                self.stiffness,
+                id.stiffness.value,
+                LEAST_STIFFNESS,
+                "N/m",
+            ),
             (
                 "sensor bandwidth",
                 self.sensor_bandwidth.unwrap_or(f64::INFINITY),
                 id.sensor_bandwidth.value,
-                1.0,
+                LEAST_BANDWIDTH,
                 "/s",
             ),
             (
                 "servo omega",
                 self.servo_omega,
                 id.servo_omega.value,
-                0.1,
+                LEAST_OMEGA,
                 "/s",
             ),
-            ("servo zeta", self.servo_zeta, id.servo_zeta.value, 0.01, ""),
+            (
+                "servo zeta",
+                self.servo_zeta,
+                id.servo_zeta.value,
+                LEAST_ZETA,
+                "",
+            ),
         ];
         for (what, used, identified, least, unit) in floors {
             if used == least && identified < least / 2.0 {
