@@ -234,15 +234,7 @@ world {{
 }}
 "
         );
-        let errors: Vec<String> = match check_source("test.fprog", &program, &Options::default()) {
-            Ok(_) => Vec::new(),
-            Err(r) => r
-                .diags
-                .iter()
-                .filter(|d| d.is_error())
-                .map(|d| d.message.clone())
-                .collect(),
-        };
+        let errors = crate::common::rejected_messages(&program);
         assert!(
             errors.iter().any(|e| e.starts_with(message)),
             "{extra}: {errors:?}"

@@ -25,18 +25,7 @@ fn printed_newtons(printed: &str) -> f64 {
         .unwrap_or_else(|_| panic!("not a number: {line}"))
 }
 
-/// The checker's error messages for a program (empty if accepted).
-fn check_errors(text: &str) -> Vec<String> {
-    match check_source("test.fprog", text, &Options::default()) {
-        Ok(_) => Vec::new(),
-        Err(r) => r
-            .diags
-            .iter()
-            .filter(|d| d.is_error())
-            .map(|d| d.message.clone())
-            .collect(),
-    }
-}
+use crate::common::rejected_messages as check_errors;
 
 const TWO_TASKS: &str = "world { spring(axis: z, at: 0 mm, stiffness: 2000 N/m) }
 task a in base { z: force(1 N, stiffness: 2000 N/m) }

@@ -268,6 +268,16 @@ fn identify_tune_and_diff_on_the_command_line() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The identification of the paper's plant, as `fprog identify --json`
+/// writes it.
+fn identification() -> serde_json::Value {
+    serde_json::json!({
+        "axis": "z", "stiffness": 2260.0, "sensor_delay": 0.01,
+        "sensor_bandwidth": 120.0, "servo_omega": 50.0, "servo_zeta": 0.75,
+        "residual": 0.02, "cycle": 0.002, "sensor_period": 0.007,
+    })
+}
+
 /// `tune --from` holds each figure of the identification to the range the
 /// language holds the same quantity to, naming the key and its value in
 /// short; before, a cycle of 0 or 1e-300 s or a sensor period of 0 was
@@ -275,11 +285,7 @@ fn identify_tune_and_diff_on_the_command_line() {
 #[test]
 fn tune_from_refuses_an_impossible_identification() {
     use fprog::ident::Identification;
-    let base = serde_json::json!({
-        "axis": "z", "stiffness": 2260.0, "sensor_delay": 0.01,
-        "sensor_bandwidth": 120.0, "servo_omega": 50.0, "servo_zeta": 0.75,
-        "residual": 0.02, "cycle": 0.002, "sensor_period": 0.007,
-    });
+    let base = identification();
     let id = Identification::from_json(&base).expect("a possible identification");
     assert_eq!((id.cycle, id.sensor_period), (0.002, 0.007));
     let with = |key: &str, value: serde_json::Value| {
@@ -337,11 +343,7 @@ fn tune_from_refuses_an_impossible_identification() {
 /// said the file "identifies axis z, not q".
 #[test]
 fn tune_from_says_what_it_raised_and_refuses_what_overflows() {
-    let base = serde_json::json!({
-        "axis": "z", "stiffness": 2260.0, "sensor_delay": 0.01,
-        "sensor_bandwidth": 120.0, "servo_omega": 50.0, "servo_zeta": 0.75,
-        "residual": 0.02, "cycle": 0.002, "sensor_period": 0.007,
-    });
+    let base = identification();
     let dir = std::env::temp_dir().join(format!("fprog-tuning-floors-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let tune = |key: &str, value: f64, extra: &[&str]| {

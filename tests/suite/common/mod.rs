@@ -297,6 +297,21 @@ pub fn buffered_engine() -> (
     (engine, out, err)
 }
 
+/// The messages of the errors the checker reports for `program` (empty
+/// if accepted).
+pub fn rejected_messages(program: &str) -> Vec<String> {
+    use fprog::check::{check_source, Options};
+    match check_source("test.fprog", program, &Options::default()) {
+        Ok(_) => Vec::new(),
+        Err(r) => r
+            .diags
+            .iter()
+            .filter(|d| d.is_error())
+            .map(|d| d.message.clone())
+            .collect(),
+    }
+}
+
 /// The codes of the errors the checker reports for `program` (empty if
 /// accepted).
 pub fn rejected_codes(program: &str) -> Vec<String> {
